@@ -1,0 +1,100 @@
+"""Transient metrics of a run, computed the same way from the in-process result and from bags."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from quad_ftc_ros.core.model import PITCH, ROLL, X, Y, YAW, Z
+
+AXES = {'x': X, 'y': Y, 'z': Z, 'yaw': YAW}
+SETTLING_BAND = 0.02      # 2 % of the step
+SATURATION_TOL = 1e-9     # [N] a commanded thrust this close to 0 or F_max is saturated
+
+
+@dataclasses.dataclass(frozen=True)
+class AxisMetrics:
+    """Transient figures of one axis; distances in m (yaw: rad), times in s."""
+
+    step: float             # reference - initial value
+    overshoot: float        # [%] of |step| beyond the reference (nan for a zero step)
+    settling_time: float    # [s] 2 % band, from t = 0 (nan for a zero step, inf: never)
+    iae: float              # integral of |e| dt
+    ise: float              # integral of e^2 dt
+    final_error: float      # |e| at the last step
+    max_deviation: float    # max |e| after t = 0 (for a zero step: how far it was pushed)
+
+
+@dataclasses.dataclass(frozen=True)
+class RunMetrics:
+    """All figures of a run."""
+
+    axes: dict[str, AxisMetrics]
+    max_tilt_deg: float          # max angle between body z and world z [deg]
+    saturation_time: float       # [s] with any commanded thrust at 0 or F_max
+    effort_integral: np.ndarray  # integral of U_i^2 dt, i = 1..4
+
+    def rows(self) -> list[tuple[str, str]]:
+        """(label, value) pairs for a printed table."""
+        out = []
+        for name, axis in self.axes.items():
+            unit = 'rad' if name == 'yaw' else 'm'
+            if axis.step != 0.0:
+                out.append((f'{name} overshoot [%]', f'{axis.overshoot:.2f}'))
+                out.append((f'{name} settling 2% [s]', f'{axis.settling_time:.3f}'))
+            out.append((f'{name} IAE [{unit} s]', f'{axis.iae:.4f}'))
+            out.append((f'{name} ISE [{unit}^2 s]', f'{axis.ise:.4f}'))
+            out.append((f'{name} final error [{unit}]', f'{axis.final_error:.2e}'))
+            out.append((f'{name} max deviation [{unit}]', f'{axis.max_deviation:.4f}'))
+        out.append(('max tilt [deg]', f'{self.max_tilt_deg:.2f}'))
+        out.append(('time in saturation [s]', f'{self.saturation_time:.3f}'))
+        for i, value in enumerate(self.effort_integral, start=1):
+            out.append((f'integral U{i}^2 dt', f'{value:.4g}'))
+        return out
+
+
+def axis_metrics(t: np.ndarray, values: np.ndarray, reference: float) -> AxisMetrics:
+    """Figures of one axis sampled at times ``t`` tracking a constant ``reference``."""
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    error = reference - values
+    step = float(reference - values[0])
+    iae = float(np.sum(np.abs(error)) * dt)
+    ise = float(np.sum(error ** 2) * dt)
+    max_deviation = float(np.max(np.abs(error[1:]))) if len(error) > 1 else 0.0
+    if step == 0.0:
+        overshoot = settling = math.nan
+    else:
+        beyond = -error * math.copysign(1.0, step)   # > 0 once past the reference
+        overshoot = max(0.0, float(np.max(beyond))) / abs(step) * 100.0
+        outside = np.nonzero(np.abs(error) > SETTLING_BAND * abs(step))[0]
+        if len(outside) == 0:
+            settling = 0.0
+        elif outside[-1] == len(t) - 1:
+            settling = math.inf
+        else:
+            settling = float(t[outside[-1] + 1])
+    return AxisMetrics(step, overshoot, settling, iae, ise, float(abs(error[-1])), max_deviation)
+
+
+def run_metrics(t: np.ndarray, state: np.ndarray, reference: np.ndarray, effort: np.ndarray,
+                thrust_cmd: np.ndarray, max_thrust: float) -> RunMetrics:
+    """Figures of a run from its arrays; ``reference`` is (x, y, z, yaw)."""
+    refs = dict(zip(('x', 'y', 'z', 'yaw'), reference))
+    axes = {name: axis_metrics(t, state[:, index], float(refs[name]))
+            for name, index in AXES.items()}
+    tilt = np.degrees(np.arccos(np.clip(np.cos(state[:, ROLL]) * np.cos(state[:, PITCH]),
+                                        -1.0, 1.0)))
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    at_limit = np.any((thrust_cmd <= SATURATION_TOL)
+                      | (thrust_cmd >= max_thrust - SATURATION_TOL), axis=1)
+    return RunMetrics(axes=axes, max_tilt_deg=float(tilt.max()),
+                      saturation_time=float(at_limit.sum() * dt),
+                      effort_integral=np.sum(effort ** 2, axis=0) * dt)
+
+
+def result_metrics(result) -> RunMetrics:
+    """Figures of an in-process ``Result``."""
+    return run_metrics(result.t, result.state, result.scenario.reference.as_array(),
+                       result.effort, result.thrust_cmd, result.config.vehicle.max_thrust)

@@ -1,0 +1,95 @@
+"""The ``quad-ftc`` entry script: simulate in process, run the ROS graph, inspect bags."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from quad_ftc_ros.core.errors import QuadFtcError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def print_metrics(title: str, metrics) -> None:
+    """Print a RunMetrics as an aligned two-column table."""
+    rows = metrics.rows()
+    width = max(len(label) for label, _ in rows)
+    print(title)
+    for label, value in rows:
+        print(f'  {label:<{width}}  {value}')
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    """Run a scenario in process, without ROS."""
+    from quad_ftc_ros.analysis.metrics import result_metrics
+    from quad_ftc_ros.core.closed_loop import simulate
+    from quad_ftc_ros.core.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    if args.out is not None and args.out.suffix != '.npz':
+        raise QuadFtcError(f'--out {args.out}: expected a .npz file name')
+    result = simulate(scenario)
+    print_metrics(f'{scenario.name}: {scenario.steps} steps, {scenario.duration:g} s simulated '
+                  f'(in process)', result_metrics(result))
+    if args.out is not None:
+        result.save(args.out)
+        print(f'arrays written to {args.out}')
+    return EXIT_OK
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Run a scenario through the ROS 2 graph and record it."""
+    from quad_ftc_ros.launch import run_graph
+
+    return run_graph(args.scenario, bag=args.bag, realtime=args.realtime, plot=args.plot)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """Describe a bag like ``ros2 bag info``."""
+    from quad_ftc_ros.bag.reader import describe
+
+    print(describe(args.bag))
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``quad-ftc``."""
+    parser = argparse.ArgumentParser(
+        prog='quad-ftc', description='Fault-tolerant SMC of a quadrotor with delayed feedback.')
+    commands = parser.add_subparsers(dest='command', required=True)
+
+    sim = commands.add_parser('sim', help='simulate a scenario in process (no ROS)')
+    sim.add_argument('scenario', help='bundled scenario name or path to a scenario YAML file')
+    sim.add_argument('--out', type=Path, help='save every signal to this .npz file')
+    sim.set_defaults(func=cmd_sim)
+
+    run = commands.add_parser('run', help='run a scenario through the ROS 2 graph, record a bag')
+    run.add_argument('scenario', help='bundled scenario name or path to a scenario YAML file')
+    run.add_argument('--bag', type=Path, help='bag folder to create '
+                     '(default: bags/<scenario>-<timestamp>)')
+    run.add_argument('--realtime', action='store_true', help='integrate on the wall clock')
+    run.add_argument('--plot', action='store_true', help='write figures of the bag')
+    run.set_defaults(func=cmd_run)
+
+    info = commands.add_parser('info', help='topics, types, counts and duration of a bag')
+    info.add_argument('bag', type=Path, help='rosbag2 folder (or its .mcap file)')
+    info.set_defaults(func=cmd_info)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; user mistakes end as one line on stderr and exit status 2."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except QuadFtcError as exc:
+        print(f'quad-ftc: error: {exc}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

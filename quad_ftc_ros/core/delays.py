@@ -1,0 +1,75 @@
+"""Divided state feedback (eq. 19, Table I): every state component reaches the controller late.
+
+Component i released at time t is the latest sample whose stamp is <= t - tau_i; before any
+such sample exists, the first sample. Stamps are integer nanoseconds, so lockstep delays that
+are whole control periods are exact, and the same class serves wall-clock time.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Mapping
+
+import numpy as np
+
+from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
+from quad_ftc_ros.core.timebase import seconds_to_ns
+
+# Table I, "optimal delays" [s].
+TABLE_I = {
+    'x': 0.25, 'vx': 0.01, 'y': 0.35, 'vy': 0.01, 'z': 0.1, 'vz': 0.01,
+    'roll': 0.045, 'roll_rate': 0.0, 'pitch': 0.045, 'pitch_rate': 0.0,
+    'yaw': 0.005, 'yaw_rate': 0.0,
+}
+NO_DELAY = {name: 0.0 for name in STATE_NAMES}
+
+
+def delay_vector(delays: Mapping[str, float]) -> np.ndarray:
+    """Delays in the paper's state order [s]; names missing from ``delays`` get 0."""
+    return np.array([float(delays.get(name, 0.0)) for name in STATE_NAMES])
+
+
+class StateDelayLine:
+    """Twelve independent delays on a stream of stamped state vectors."""
+
+    def __init__(self, delays_s: np.ndarray) -> None:
+        delays_s = np.asarray(delays_s, dtype=float)
+        if delays_s.shape != (STATE_SIZE,):
+            raise ValueError(f'expected {STATE_SIZE} delays, got shape {delays_s.shape}')
+        if np.any(delays_s < 0.0) or not np.all(np.isfinite(delays_s)):
+            raise ValueError('delays must be finite and >= 0')
+        self.delays_ns = np.array([seconds_to_ns(d) for d in delays_s], dtype=np.int64)
+        self._max_delay_ns = int(self.delays_ns.max())
+        self._stamps: deque[int] = deque()
+        self._states: deque[np.ndarray] = deque()
+        self._first: np.ndarray | None = None
+
+    def push(self, stamp_ns: int, state: np.ndarray) -> None:
+        """Add a sample; stamps must not go backwards."""
+        if self._stamps and stamp_ns < self._stamps[-1]:
+            raise ValueError(f'stamp {stamp_ns} ns is older than the last sample '
+                             f'{self._stamps[-1]} ns')
+        state = np.array(state, dtype=float)
+        if self._first is None:
+            self._first = state
+        self._stamps.append(int(stamp_ns))
+        self._states.append(state)
+        # Keep only what a later release can still need: the newest sample at or before
+        # stamp - max_delay, and everything after it.
+        horizon = stamp_ns - self._max_delay_ns
+        while len(self._stamps) > 1 and self._stamps[1] <= horizon:
+            self._stamps.popleft()
+            self._states.popleft()
+
+    def release(self, stamp_ns: int) -> np.ndarray:
+        """The delayed state at ``stamp_ns``: component i from the sample at t - tau_i."""
+        if self._first is None:
+            raise ValueError('no sample pushed yet')
+        stamps = np.fromiter(self._stamps, dtype=np.int64, count=len(self._stamps))
+        wanted = stamp_ns - self.delays_ns
+        index = np.searchsorted(stamps, wanted, side='right') - 1
+        out = np.empty(STATE_SIZE)
+        for component, row in enumerate(index):
+            source = self._states[row] if row >= 0 else self._first
+            out[component] = source[component]
+        return out

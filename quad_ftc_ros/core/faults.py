@@ -1,0 +1,46 @@
+"""Loss-of-effectiveness faults (eq. 14-16): applied thrust = diag(k1..k4) x commanded thrust."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Sequence
+
+import numpy as np
+
+from quad_ftc_ros.core.model import ROTORS
+from quad_ftc_ros.core.timebase import seconds_to_ns
+
+
+@dataclasses.dataclass(frozen=True)
+class Fault:
+    """Rotor ``rotor`` (1..4) produces ``k`` times its command for start <= t < end [s]."""
+
+    rotor: int
+    k: float
+    start: float = 0.0
+    end: float | None = None   # None: until the end of the run
+
+    def active(self, stamp_ns: int) -> bool:
+        """True when the fault is in force at the stamp (integer nanoseconds)."""
+        if stamp_ns < seconds_to_ns(self.start):
+            return False
+        return self.end is None or stamp_ns < seconds_to_ns(self.end)
+
+
+class FaultSchedule:
+    """Delta(t) for a list of faults. Where windows on one rotor overlap, the later-listed wins."""
+
+    def __init__(self, faults: Sequence[Fault] = ()) -> None:
+        self.faults = tuple(faults)
+
+    def effectiveness(self, stamp_ns: int) -> np.ndarray:
+        """The diagonal of Delta at the stamp: k_i per rotor, 1.0 where healthy."""
+        k = np.ones(ROTORS)
+        for fault in self.faults:
+            if fault.active(stamp_ns):
+                k[fault.rotor - 1] = fault.k
+        return k
+
+    def apply(self, stamp_ns: int, commanded: np.ndarray) -> np.ndarray:
+        """Thrusts the rotors produce for the commanded ones at the stamp."""
+        return self.effectiveness(stamp_ns) * np.asarray(commanded, dtype=float)

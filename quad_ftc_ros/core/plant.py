@@ -1,0 +1,53 @@
+"""The simulated vehicle: rigid body, rotor limits and optional motors, integrated by RK4."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from quad_ftc_ros.core.model import (allocation, dynamics, held_input_derivative,
+                                     residual_rotor_speed, rk4_held, rk4_step, STATE_SIZE)
+from quad_ftc_ros.core.params import RotorParams, VehicleParams
+from quad_ftc_ros.core.rotor import limit_thrusts, MotorModel
+
+
+class Plant:
+    """Integrates the quadrotor over one control period under zero-order-hold thrusts."""
+
+    def __init__(self, vehicle: VehicleParams, rotor: RotorParams, *, substeps: int,
+                 initial_state: np.ndarray) -> None:
+        self.vehicle = vehicle
+        self.substeps = substeps
+        self.state = np.array(initial_state, dtype=float)
+        if self.state.shape != (STATE_SIZE,):
+            raise ValueError(f'initial state must have {STATE_SIZE} entries')
+        self.motors = MotorModel(rotor, vehicle) if rotor.enabled else None
+
+    def step(self, thrusts: np.ndarray, period: float) -> np.ndarray:
+        """Advance by ``period`` seconds with the applied thrusts held; return the new state."""
+        held = limit_thrusts(np.asarray(thrusts, dtype=float), self.vehicle)
+        dt = period / self.substeps
+        if self.motors is None:
+            derivative = held_input_derivative(
+                self.vehicle, *allocation(held, self.vehicle).tolist(),
+                residual_rotor_speed(held, self.vehicle))
+            self.state = np.array(rk4_held(derivative, self.state.tolist(), dt, self.substeps))
+            return self.state
+        voltage = self.motors.voltage(held)
+        joint = np.concatenate([self.state, self.motors.speeds])
+        for _ in range(self.substeps):
+            joint = rk4_step(lambda t, s: self._with_motors(t, s, voltage), 0.0, joint, dt)
+        self.state, self.motors.speeds = joint[:STATE_SIZE], joint[STATE_SIZE:]
+        return self.state
+
+    def _with_motors(self, t: float, joint: np.ndarray, voltage: np.ndarray) -> np.ndarray:
+        speeds = joint[STATE_SIZE:]
+        residual = float(speeds[1] + speeds[3] - speeds[0] - speeds[2])
+        body = dynamics(t, joint[:STATE_SIZE], self.motors.thrusts(speeds), self.vehicle,
+                        rotor_speed_residual=residual)
+        return np.concatenate([body, self.motors.speed_derivative(speeds, voltage)])
+
+    def produced_thrusts(self, applied: np.ndarray) -> np.ndarray:
+        """Thrust the rotors actually produce now for the applied command [N]."""
+        if self.motors is None:
+            return limit_thrusts(np.asarray(applied, dtype=float), self.vehicle)
+        return self.motors.thrusts(self.motors.speeds)

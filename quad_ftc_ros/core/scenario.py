@@ -1,0 +1,225 @@
+"""Scenario files (DESIGN.md schema): loading and validation with one-line errors."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from quad_ftc_ros.core.delays import delay_vector, NO_DELAY, TABLE_I
+from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.faults import Fault, FaultSchedule
+from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
+from quad_ftc_ros.core.params import as_float, config_dir, load_yaml
+from quad_ftc_ros.core.smc import Reference
+from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
+
+KEYS = ('name', 'description', 'duration', 'control_rate', 'initial_state', 'reference',
+        'faults', 'delays')
+REQUIRED = ('name', 'duration')
+FAULT_KEYS = ('rotor', 'k', 'start', 'end')
+REFERENCE_KEYS = ('x', 'y', 'z', 'yaw')
+DEFAULT_RATE = 200.0   # [Hz]
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: what to fly, for how long, with which faults and delays."""
+
+    name: str
+    duration: float                  # [s] simulated
+    control_rate: float              # [Hz]
+    initial_state: np.ndarray        # paper order, 12 entries
+    reference: Reference
+    faults: tuple[Fault, ...]
+    delays: np.ndarray               # [s] per state, paper order
+    description: str = ''
+    source: str = ''
+
+    @property
+    def period_ns(self) -> int:
+        """Control period [ns]."""
+        return period_ns(self.control_rate)
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps, one state and one command each."""
+        return int(round(self.duration * self.control_rate))
+
+    def stamps_ns(self) -> np.ndarray:
+        """Stamp of every control step [ns]: t_k = k * period."""
+        return np.arange(self.steps, dtype=np.int64) * self.period_ns
+
+    def fault_schedule(self) -> FaultSchedule:
+        """The LOE schedule Delta(t)."""
+        return FaultSchedule(self.faults)
+
+    def delay_table(self) -> dict[str, float]:
+        """Delays by state name [s]."""
+        return {name: float(d) for name, d in zip(STATE_NAMES, self.delays)}
+
+
+def bundled_scenarios() -> list[str]:
+    """Names of the scenarios shipped in ``msg_configs/scenarios``."""
+    return sorted(p.stem for p in (config_dir() / 'scenarios').glob('*.yaml'))
+
+
+def resolve_scenario_path(name_or_path: str) -> Path:
+    """A path as given if it exists or looks like one; else the bundled scenario of that name."""
+    path = Path(name_or_path)
+    if path.suffix in ('.yaml', '.yml') or path.exists() or len(path.parts) > 1:
+        return path
+    bundled = config_dir() / 'scenarios' / f'{name_or_path}.yaml'
+    if not bundled.is_file():
+        known = ', '.join(bundled_scenarios())
+        raise ConfigError(name_or_path, '', f'no such scenario file or bundled name '
+                          f'(bundled: {known})')
+    return bundled
+
+
+def load_scenario(name_or_path: str) -> Scenario:
+    """Load and validate a scenario given by bundled name or path."""
+    path = resolve_scenario_path(name_or_path)
+    return parse_scenario(load_yaml(path), str(path))
+
+
+def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
+    """Validate a scenario mapping; every refusal is a ConfigError naming source and key."""
+    for key in data:
+        if key not in KEYS:
+            raise ConfigError(source, str(key), f'unknown key (expected {", ".join(KEYS)})')
+    for key in REQUIRED:
+        if key not in data:
+            raise ConfigError(source, key, 'missing required key')
+    name = data['name']
+    if not isinstance(name, str) or not name.strip():
+        raise ConfigError(source, 'name', f'expected a non-empty string, got {name!r}')
+    description = data.get('description', '')
+    if not isinstance(description, str):
+        raise ConfigError(source, 'description', f'expected a string, got {description!r}')
+    duration = as_float(data['duration'], source, 'duration')
+    if duration <= 0.0:
+        raise ConfigError(source, 'duration', f'must be > 0 s, got {duration!r}')
+    rate = as_float(data.get('control_rate', DEFAULT_RATE), source, 'control_rate')
+    if rate <= 0.0:
+        raise ConfigError(source, 'control_rate', f'must be > 0 Hz, got {rate!r}')
+    if abs(NS_PER_S / rate - round(NS_PER_S / rate)) > 1e-6:
+        raise ConfigError(source, 'control_rate', f'{rate!r} Hz does not give a whole number '
+                          'of nanoseconds per period')
+    if not _whole(duration * rate):
+        raise ConfigError(source, 'duration', f'{duration!r} s is not a whole number of '
+                          f'control periods at {rate!r} Hz')
+    initial = _initial_state(data.get('initial_state', {}), source)
+    reference = _reference(data.get('reference', {}), source)
+    faults = _faults(data.get('faults', []), source)
+    delays = _delays(data.get('delays', 'none'), rate, source)
+    return Scenario(name=name, duration=duration, control_rate=rate, initial_state=initial,
+                    reference=reference, faults=faults, delays=delays,
+                    description=description.strip(), source=source)
+
+
+def _whole(value: float) -> bool:
+    return abs(value - round(value)) < 1e-6
+
+
+def _mapping(value: Any, source: str, key: str) -> Mapping[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ConfigError(source, key, f'expected a mapping, got {type(value).__name__}')
+    return value
+
+
+def _initial_state(value: Any, source: str) -> np.ndarray:
+    state = np.zeros(STATE_SIZE)
+    for key, item in _mapping(value, source, 'initial_state').items():
+        if key not in STATE_NAMES:
+            raise ConfigError(source, f'initial_state.{key}', 'unknown state (expected one of '
+                              f'{", ".join(STATE_NAMES)})')
+        state[STATE_NAMES.index(key)] = as_float(item, source, f'initial_state.{key}')
+    if abs(state[STATE_NAMES.index('pitch')]) >= math.pi / 2:
+        raise ConfigError(source, 'initial_state.pitch', 'must be within (-pi/2, pi/2) rad')
+    return state
+
+
+def _reference(value: Any, source: str) -> Reference:
+    values = {}
+    for key, item in _mapping(value, source, 'reference').items():
+        if key not in REFERENCE_KEYS:
+            raise ConfigError(source, f'reference.{key}', 'unknown key (expected '
+                              f'{", ".join(REFERENCE_KEYS)})')
+        values[key] = as_float(item, source, f'reference.{key}')
+    return Reference(**values)
+
+
+def _faults(value: Any, source: str) -> tuple[Fault, ...]:
+    if value is None:
+        return ()
+    if not isinstance(value, list):
+        raise ConfigError(source, 'faults', f'expected a list, got {type(value).__name__}')
+    faults = []
+    for index, item in enumerate(value):
+        where = f'faults[{index}]'
+        if not isinstance(item, Mapping):
+            raise ConfigError(source, where, f'expected a mapping, got {type(item).__name__}')
+        for key in item:
+            if key not in FAULT_KEYS:
+                raise ConfigError(source, f'{where}.{key}', 'unknown key (expected '
+                                  f'{", ".join(FAULT_KEYS)})')
+        for key in ('rotor', 'k'):
+            if key not in item:
+                raise ConfigError(source, f'{where}.{key}', 'missing required key')
+        rotor = item['rotor']
+        if isinstance(rotor, bool) or not isinstance(rotor, int) or not 1 <= rotor <= 4:
+            raise ConfigError(source, f'{where}.rotor', f'must be an integer 1..4, got {rotor!r}')
+        k = as_float(item['k'], source, f'{where}.k')
+        if not 0.0 <= k <= 1.0:
+            raise ConfigError(source, f'{where}.k', f'must be within [0, 1], got {k!r}')
+        start = as_float(item.get('start', 0.0), source, f'{where}.start')
+        if start < 0.0:
+            raise ConfigError(source, f'{where}.start', f'must be >= 0 s, got {start!r}')
+        end = item.get('end')
+        if end is not None:
+            end = as_float(end, source, f'{where}.end')
+            if end <= start:
+                raise ConfigError(source, f'{where}.end', f'must be after start ({start!r} s), '
+                                  f'got {end!r}')
+        fault = Fault(rotor=rotor, k=k, start=start, end=end)
+        for other_index, other in enumerate(faults):
+            if other.rotor == rotor and _overlap(other, fault):
+                raise ConfigError(source, where, f'overlaps faults[{other_index}] on rotor '
+                                  f'{rotor}; give one window per time span')
+        faults.append(fault)
+    return tuple(faults)
+
+
+def _overlap(a: Fault, b: Fault) -> bool:
+    a_end = math.inf if a.end is None else a.end
+    b_end = math.inf if b.end is None else b.end
+    return a.start < b_end and b.start < a_end
+
+
+def _delays(value: Any, rate: float, source: str) -> np.ndarray:
+    if value == 'none':
+        table: Mapping[str, Any] = NO_DELAY
+    elif value == 'table1':
+        table = TABLE_I
+    elif isinstance(value, Mapping):
+        table = value
+    else:
+        raise ConfigError(source, 'delays', f"expected 'none', 'table1' or a mapping of state "
+                          f'names to seconds, got {value!r}')
+    for key, item in table.items():
+        if key not in STATE_NAMES:
+            raise ConfigError(source, f'delays.{key}', 'unknown state (expected one of '
+                              f'{", ".join(STATE_NAMES)})')
+        seconds = as_float(item, source, f'delays.{key}')
+        if seconds < 0.0:
+            raise ConfigError(source, f'delays.{key}', f'must be >= 0 s, got {seconds!r}')
+        if not _whole(seconds * rate):
+            raise ConfigError(source, f'delays.{key}', f'{seconds!r} s is not a whole number of '
+                              f'control periods at {rate!r} Hz')
+    return delay_vector({k: float(v) for k, v in table.items()})

@@ -1,0 +1,67 @@
+"""Eq. 13 as resolved: the mixer inverts eq. 2, and its saturation policy."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from numpy.testing import assert_allclose
+import pytest
+
+from quad_ftc_ros.core.mixer import mix, mixing_matrix
+from quad_ftc_ros.core.model import allocation
+from quad_ftc_ros.core.params import load_model_config
+
+VEHICLE = load_model_config().vehicle
+
+
+def test_mixing_matrix_is_the_inverse_of_allocation():
+    columns = np.stack([allocation(e, VEHICLE) for e in np.eye(4)], axis=1)
+    assert_allclose(mixing_matrix(VEHICLE) @ columns, np.eye(4), atol=1e-12)
+
+
+def test_allocation_of_mixer_is_identity_for_random_feasible_efforts():
+    rng = np.random.default_rng(7)
+    for _ in range(500):
+        thrusts = rng.uniform(0.0, VEHICLE.max_thrust, 4)
+        efforts = allocation(thrusts, VEHICLE)
+        result = mix(efforts, VEHICLE)
+        assert not result.saturated
+        assert_allclose(allocation(result.thrusts, VEHICLE), efforts, rtol=1e-10, atol=1e-12)
+        assert_allclose(result.thrusts, mixing_matrix(VEHICLE) @ efforts, atol=1e-12)
+
+
+def test_yaw_gives_way_first():
+    hover = 4 * VEHICLE.hover_thrust
+    efforts = np.array([hover, 0.2, -0.1, 0.5])   # far more yaw torque than the rotors have
+    result = mix(efforts, VEHICLE)
+    produced = allocation(result.thrusts, VEHICLE)
+    assert result.saturated and 0.0 < result.yaw_scale < 1.0
+    assert_allclose(produced[:3], efforts[:3], atol=1e-12)      # U1..U3 kept exactly
+    assert 0.0 < produced[3] < efforts[3]
+
+
+def test_thrust_gives_way_before_roll_and_pitch():
+    efforts = np.array([4 * VEHICLE.max_thrust, 1.0, 0.0, 0.0])  # full throttle plus roll
+    result = mix(efforts, VEHICLE)
+    produced = allocation(result.thrusts, VEHICLE)
+    assert result.attitude_scale == 1.0 and result.thrust_shift < 0.0
+    assert_allclose(produced[1:3], efforts[1:3], atol=1e-12)
+    assert produced[0] < efforts[0]
+
+
+def test_roll_and_pitch_scale_only_beyond_the_rotor_span():
+    efforts = np.array([4 * VEHICLE.hover_thrust, 10.0, 0.0, 0.0])
+    result = mix(efforts, VEHICLE)
+    assert result.attitude_scale < 1.0
+    assert result.thrusts.min() >= 0.0 and result.thrusts.max() <= VEHICLE.max_thrust
+
+
+@pytest.mark.parametrize('u1', [-5.0, 0.0, 100.0])
+def test_thrusts_always_within_limits(u1):
+    rng = np.random.default_rng(3)
+    small = dataclasses.replace(VEHICLE, max_thrust=1.7)
+    for _ in range(200):
+        efforts = np.concatenate([[u1], rng.normal(0.0, 2.0, 3)])
+        thrusts = mix(efforts, small).thrusts
+        assert thrusts.min() >= 0.0 and thrusts.max() <= small.max_thrust
