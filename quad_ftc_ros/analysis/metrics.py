@@ -98,3 +98,25 @@ def result_metrics(result) -> RunMetrics:
     """Figures of an in-process ``Result``."""
     return run_metrics(result.t, result.state, result.scenario.reference.as_array(),
                        result.effort, result.thrust_cmd, result.config.vehicle.max_thrust)
+
+
+def bag_efforts(wrench: np.ndarray, arm_length: float) -> np.ndarray:
+    """U1..U4 from /quad/control_effort rows (force xyz, torque xyz): U2 = tau_x / l, ..."""
+    return np.column_stack([wrench[:, 2], wrench[:, 3] / arm_length, wrench[:, 4] / arm_length,
+                            wrench[:, 5]])
+
+
+def bag_metrics(bag, config) -> RunMetrics:
+    """Figures of a recorded run; vehicle and reference come from the bag's own metadata."""
+    import json
+
+    vehicle = json.loads(bag.custom_data.get('quad_ftc_ros.vehicle', 'null')) or {
+        'arm_length': config.vehicle.arm_length, 'max_thrust': config.vehicle.max_thrust}
+    scenario = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null'))
+    reference = (scenario or {}).get('reference', {})
+    odom = bag['/quad/odom']
+    return run_metrics(odom.stamp_ns / 1e9, odom.values['state'],
+                       np.array([reference.get(k, 0.0) for k in ('x', 'y', 'z', 'yaw')]),
+                       bag_efforts(bag['/quad/control_effort'].values['wrench'],
+                                   vehicle['arm_length']),
+                       bag['/quad/thrust_cmd'].values['effort'], vehicle['max_thrust'])

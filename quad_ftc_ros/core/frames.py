@@ -62,3 +62,41 @@ def body_rates_to_euler_rates(roll: float, pitch: float, body: np.ndarray) -> np
         q * cr - r * sr,
         (q * sr + r * cr) / cp,
     ])
+
+
+def odometry_fields(state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """REP 105 odometry of a 12-state vector: (position, quaternion xyzw, body velocity, body rates).
+
+    Position and orientation in the world frame; velocity R^T (vx, vy, vz) and rates (p, q, r)
+    in the body frame.
+    """
+    roll, pitch, yaw = float(state[6]), float(state[8]), float(state[10])
+    position = np.array([state[0], state[2], state[4]], dtype=float)
+    quat = euler_to_quaternion(roll, pitch, yaw)
+    velocity = rotation_matrix(roll, pitch, yaw).T @ np.array([state[1], state[3], state[5]])
+    rates = euler_rates_to_body_rates(roll, pitch, np.array([state[7], state[9], state[11]]))
+    return position, quat, velocity, rates
+
+
+def state_from_odometry_fields(position, quat, velocity, rates) -> np.ndarray:
+    """12-state vector (paper order) from REP 105 odometry fields, inverse of odometry_fields."""
+    quat = np.asarray(quat, dtype=float)
+    roll, pitch, yaw = quaternion_to_euler(quat / np.linalg.norm(quat))
+    world_velocity = rotation_matrix(roll, pitch, yaw) @ np.asarray(velocity, dtype=float)
+    euler_rates = body_rates_to_euler_rates(roll, pitch, np.asarray(rates, dtype=float))
+    return np.array([position[0], world_velocity[0], position[1], world_velocity[1],
+                     position[2], world_velocity[2], roll, euler_rates[0], pitch, euler_rates[1],
+                     yaw, euler_rates[2]])
+
+
+def vector3(msg) -> tuple[float, float, float]:
+    """(x, y, z) of any message with those fields (geometry_msgs Point or Vector3)."""
+    return msg.x, msg.y, msg.z
+
+
+def odometry_message_state(msg) -> np.ndarray:
+    """12-state vector of an Odometry message object (rclpy's or rosbags'), unchecked."""
+    pose, twist = msg.pose.pose, msg.twist.twist
+    q = pose.orientation
+    return state_from_odometry_fields(vector3(pose.position), (q.x, q.y, q.z, q.w),
+                                      vector3(twist.linear), vector3(twist.angular))

@@ -155,6 +155,11 @@ def _reference(value: Any, source: str) -> Reference:
     return Reference(**values)
 
 
+def parse_faults(value: Any, source: str) -> FaultSchedule:
+    """A fault list in scenario syntax as a FaultSchedule (for nodes that take it as text)."""
+    return FaultSchedule(_faults(value, source))
+
+
 def _faults(value: Any, source: str) -> tuple[Fault, ...]:
     if value is None:
         return ()

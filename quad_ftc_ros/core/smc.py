@@ -36,6 +36,10 @@ class Reference:
     z: float = 0.0
     yaw: float = 0.0
 
+    def validate(self) -> tuple[str, str] | None:
+        """Every value is acceptable once finite (checked on loading)."""
+        return None
+
     def as_array(self) -> np.ndarray:
         """(x, y, z, yaw)."""
         return np.array([self.x, self.y, self.z, self.yaw])

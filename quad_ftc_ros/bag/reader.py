@@ -1,0 +1,164 @@
+"""Read rosbag2 bags into numpy arrays keyed by topic, with rosbags alone (no rclpy needed)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import yaml
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import get_typestore, Stores
+
+from quad_ftc_ros.core.errors import QuadFtcError
+from quad_ftc_ros.core.frames import odometry_message_state
+
+NS = 1_000_000_000
+
+
+class BagError(QuadFtcError):
+    """A bag that cannot be read."""
+
+
+@dataclasses.dataclass
+class TopicData:
+    """One topic of a bag as arrays, one row per message in log order."""
+
+    msgtype: str
+    log_ns: np.ndarray                     # (N,) int64 log time
+    stamp_ns: np.ndarray                   # (N,) int64 header stamp (log time if none)
+    values: dict[str, np.ndarray]          # e.g. 'state' (N, 12), 'effort' (N, 4)
+
+    def __len__(self) -> int:
+        return len(self.log_ns)
+
+
+@dataclasses.dataclass
+class BagData:
+    """Every topic of a bag plus what its metadata says."""
+
+    path: Path
+    topics: dict[str, TopicData]
+    custom_data: dict[str, str]
+
+    def counts(self) -> dict[str, int]:
+        """Messages per topic."""
+        return {name: len(topic) for name, topic in self.topics.items()}
+
+    def recorded_counts(self) -> dict[str, dict[str, int]] | None:
+        """What the recorder said it received and wrote per topic, if it said."""
+        text = self.custom_data.get('quad_ftc_ros.counts')
+        return json.loads(text) if text else None
+
+    def __getitem__(self, topic: str) -> TopicData:
+        if topic not in self.topics:
+            raise BagError(f'{self.path}: no topic {topic} (has {", ".join(self.topics)})')
+        return self.topics[topic]
+
+
+def _values(msgtype: str, msg) -> dict[str, np.ndarray]:
+    if msgtype == 'nav_msgs/msg/Odometry':
+        return {'state': odometry_message_state(msg)}
+    if msgtype == 'sensor_msgs/msg/JointState':
+        return {'effort': np.asarray(msg.effort, dtype=float),
+                'position': np.asarray(msg.position, dtype=float)}
+    if msgtype == 'geometry_msgs/msg/WrenchStamped':
+        f, t = msg.wrench.force, msg.wrench.torque
+        return {'wrench': np.array([f.x, f.y, f.z, t.x, t.y, t.z])}
+    if msgtype == 'geometry_msgs/msg/PoseStamped':
+        p, q = msg.pose.position, msg.pose.orientation
+        return {'pose': np.array([p.x, p.y, p.z, q.x, q.y, q.z, q.w])}
+    return {}
+
+
+def _stamp(msg, log_ns: int) -> int:
+    header = getattr(msg, 'header', None)
+    stamp = header.stamp if header is not None else getattr(msg, 'clock', None)
+    return stamp.sec * NS + stamp.nanosec if stamp is not None else log_ns
+
+
+def bag_folder(path: Path) -> Path:
+    """The rosbag2 folder of a path given as the folder or as its .mcap file."""
+    path = Path(path)
+    if path.suffix == '.mcap':
+        path = path.parent
+    if not (path / 'metadata.yaml').is_file():
+        raise BagError(f'{path}: not a rosbag2 folder (no metadata.yaml)')
+    return path
+
+
+def read_bag(path: Path, topics: list[str] | None = None) -> BagData:
+    """Read a bag into arrays; ``topics`` restricts which are decoded."""
+    folder = bag_folder(path)
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    rows: dict[str, dict] = {}
+    try:
+        with AnyReader([folder], default_typestore=typestore) as reader:
+            connections = [c for c in reader.connections if topics is None or c.topic in topics]
+            for connection in connections:
+                rows.setdefault(connection.topic, {'msgtype': connection.msgtype, 'log': [],
+                                                   'stamp': [], 'values': {}})
+            for connection, log_ns, raw in reader.messages(connections=connections):
+                msg = reader.deserialize(raw, connection.msgtype)
+                entry = rows[connection.topic]
+                entry['log'].append(log_ns)
+                entry['stamp'].append(_stamp(msg, log_ns))
+                for key, value in _values(connection.msgtype, msg).items():
+                    entry['values'].setdefault(key, []).append(value)
+    except QuadFtcError:
+        raise
+    except Exception as exc:  # rosbags raises several types for a damaged bag
+        raise BagError(f'{folder}: cannot read bag ({type(exc).__name__}: {exc})') from None
+    data = {}
+    for topic, entry in rows.items():
+        values = {}
+        for key, items in entry['values'].items():
+            if len({len(np.atleast_1d(item)) for item in items}) <= 1:
+                values[key] = np.array(items)
+        data[topic] = TopicData(entry['msgtype'], np.array(entry['log'], dtype=np.int64),
+                                np.array(entry['stamp'], dtype=np.int64), values)
+    return BagData(folder, data, dict(bag_metadata(folder).get('custom_data') or {}))
+
+
+def bag_metadata(folder: Path) -> dict:
+    """The ``rosbag2_bagfile_information`` mapping of a bag's metadata.yaml."""
+    try:
+        info = yaml.safe_load((Path(folder) / 'metadata.yaml').read_text())
+        return dict(info['rosbag2_bagfile_information'])
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        raise BagError(f'{folder}: metadata.yaml is not rosbag2 metadata') from None
+
+
+def describe(path: Path) -> str:
+    """A summary like ``ros2 bag info``: storage, duration, topics with types and counts."""
+    folder = bag_folder(path)
+    metadata = bag_metadata(folder)
+    try:
+        reader = Reader(folder)
+        reader.open()
+    except Exception as exc:  # rosbags raises several types for a damaged bag
+        raise BagError(f'{folder}: cannot read bag ({type(exc).__name__}: {exc})') from None
+    try:
+        lines = [f'Bag:          {folder}',
+                 f'Storage:      {metadata.get("storage_identifier", "?")}',
+                 f'Files:        {", ".join(metadata.get("relative_file_paths", []))}',
+                 f'Duration:     {reader.duration / NS:.3f} s',
+                 f'Start:        {reader.start_time / NS:.3f} s',
+                 f'End:          {reader.end_time / NS:.3f} s',
+                 f'Messages:     {reader.message_count}',
+                 'Topics:']
+        width = max((len(c.topic) for c in reader.connections), default=0)
+        for connection in reader.connections:
+            lines.append(f'  {connection.topic:<{width}}  {connection.msgtype:<34} '
+                         f'{connection.msgcount} msgs')
+        custom = metadata.get('custom_data') or {}
+        if 'quad_ftc_ros.complete' in custom:
+            complete = json.loads(custom['quad_ftc_ros.complete'])
+            lines.append(f'Complete:     {"yes" if complete else "no"}')
+        if 'quad_ftc_ros.scenario' in custom:
+            lines.append(f'Scenario:     {json.loads(custom["quad_ftc_ros.scenario"])["name"]}')
+    finally:
+        reader.close()
+    return '\n'.join(lines)

@@ -1,0 +1,152 @@
+"""recorder: writes topics, as their serialized bytes went over DDS, into a rosbag2 MCAP bag.
+
+Like ``ros2 bag record``: raw subscriptions, one connection per topic with its full message
+definition. Log time is the message's header stamp (``log_time: stamp``, the lockstep default:
+sim time) or the receive time (``log_time: receive``). With ``expected_messages`` > 0 the
+recorder closes the bag and exits by itself once every topic in ``expected_topics`` has that
+many messages; SIGINT or SIGTERM close it at any time. ``metadata_json`` (an object) is stored
+in the bag's custom_data as ``quad_ftc_ros.<key>``, so a bag says what produced it.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import struct
+import time
+
+from rclpy.qos import QoSProfile
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                QosTime)
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
+from rosbags.typesys import get_typestore, Stores
+
+from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.nodes.common import CONTRACT_QOS, EXIT_OK, QuadNode, run_node
+
+# Types whose serialized form starts with a builtin_interfaces/Time (a Header or a Clock).
+STAMPED_TYPES = {'nav_msgs/msg/Odometry', 'geometry_msgs/msg/WrenchStamped',
+                 'sensor_msgs/msg/JointState', 'geometry_msgs/msg/PoseStamped',
+                 'rosgraph_msgs/msg/Clock'}
+CDR_LITTLE_ENDIAN = b'\x00\x01'
+STAMP = struct.Struct('<iI')
+
+
+def message_class(msgtype: str):
+    """The rclpy message class of a ``pkg/msg/Name`` type."""
+    try:
+        package, kind, name = msgtype.split('/')
+        return getattr(importlib.import_module(f'{package}.{kind}'), name)
+    except (ValueError, ImportError, AttributeError):
+        raise ConfigError('node recorder parameters', 'types',
+                          f'unknown message type {msgtype!r}') from None
+
+
+def header_stamp_ns(data: bytes) -> int | None:
+    """Stamp of a serialized stamped message (CDR little endian), without deserializing it."""
+    if len(data) < 12 or data[:2] != CDR_LITTLE_ENDIAN:
+        return None
+    sec, nanosec = STAMP.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+def bag_qos(profile: QoSProfile) -> Qos:
+    """rosbags' description of an rclpy QoS profile, for the bag's offered_qos_profiles."""
+    return Qos(history=QosHistory(profile.history.value), depth=profile.depth,
+               reliability=QosReliability(profile.reliability.value),
+               durability=QosDurability(profile.durability.value), deadline=QosTime(0, 0),
+               lifespan=QosTime(0, 0), liveliness=QosLiveliness.AUTOMATIC,
+               liveliness_lease_duration=QosTime(0, 0), avoid_ros_namespace_conventions=False)
+
+
+class RecorderNode(QuadNode):
+    """Records a list of topics to one MCAP bag."""
+
+    def __init__(self) -> None:
+        super().__init__('recorder')
+        self.bag_path = self.declare_parameter('bag_path', '').value
+        topics = list(self.declare_parameter('topics', ['/quad/odom']).value)
+        types = list(self.declare_parameter('types', ['nav_msgs/msg/Odometry']).value)
+        self.expected = int(self.declare_parameter('expected_messages', 0).value)
+        expected_topics = list(self.declare_parameter('expected_topics', ['']).value)
+        log_time = self.declare_parameter('log_time', 'stamp').value
+        compression = self.declare_parameter('compression', 'none').value
+        metadata_json = self.declare_parameter('metadata_json', '{}').value
+        source = 'node recorder parameters'
+        try:
+            metadata = json.loads(metadata_json)
+        except json.JSONDecodeError:
+            raise ConfigError(source, 'metadata_json', 'not valid JSON') from None
+        if not isinstance(metadata, dict):
+            raise ConfigError(source, 'metadata_json', 'expected a JSON object')
+        if not self.bag_path:
+            raise ConfigError(source, 'bag_path', 'must name the bag folder to create')
+        if len(topics) != len(types):
+            raise ConfigError(source, 'types', f'{len(types)} types for {len(topics)} topics')
+        if log_time not in ('stamp', 'receive'):
+            raise ConfigError(source, 'log_time', f"must be 'stamp' or 'receive', got {log_time!r}")
+        if compression not in ('none', 'zstd'):
+            raise ConfigError(source, 'compression', f"must be 'none' or 'zstd', "
+                              f'got {compression!r}')
+        classes = [message_class(t) for t in types]
+        self.use_stamp = log_time == 'stamp'
+        self.writer = Writer(self.bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
+        if compression == 'zstd':
+            self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        self.writer.open()
+        for key, value in metadata.items():
+            self.writer.set_custom_data(f'quad_ftc_ros.{key}', json.dumps(value, sort_keys=True))
+        typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.received: dict[str, int] = {}
+        self.written: dict[str, int] = {}
+        self.expected_topics = [t for t in expected_topics if t] or topics
+        self.subscriptions_by_topic = {}
+        for topic, msgtype, cls in zip(topics, types, classes):
+            connection = self.writer.add_connection(
+                topic, msgtype, typestore=typestore, offered_qos_profiles=[bag_qos(CONTRACT_QOS)])
+            stamped = msgtype in STAMPED_TYPES
+            self.received[topic] = self.written[topic] = 0
+            self.subscriptions_by_topic[topic] = self.create_subscription(
+                cls, topic, self._callback(topic, connection, stamped), CONTRACT_QOS, raw=True)
+        self.get_logger().info(f'recording {len(topics)} topics to {self.bag_path}')
+
+    def _callback(self, topic: str, connection, stamped: bool):
+        def record(data: bytes) -> None:
+            self.received[topic] += 1
+            stamp = header_stamp_ns(data) if stamped and self.use_stamp else None
+            self.writer.write(connection, stamp if stamp is not None else time.time_ns(), data)
+            self.written[topic] += 1
+            if self.expected and self.written[topic] == self.expected and self._complete():
+                self.finish(EXIT_OK, f'all {len(self.expected_topics)} topics have '
+                            f'{self.expected} messages')
+        return record
+
+    def _complete(self) -> bool:
+        return all(self.written.get(t, 0) >= self.expected for t in self.expected_topics)
+
+    def close(self) -> None:
+        """Close the bag, recording the per-topic counts in its metadata."""
+        counts = {topic: {'received': self.received[topic], 'written': self.written[topic]}
+                  for topic in self.received}
+        self.writer.set_custom_data('quad_ftc_ros.counts', json.dumps(counts, sort_keys=True))
+        self.writer.set_custom_data('quad_ftc_ros.complete', json.dumps(
+            bool(self.expected) and self._complete()))
+        self.writer.close()
+        self.get_logger().info('bag closed: ' + ', '.join(
+            f'{topic} {count["written"]}' for topic, count in counts.items()))
+
+    def destroy_node(self) -> None:
+        """Close the bag whatever ended the node."""
+        if self.writer.storage is not None:
+            self.close()
+        super().destroy_node()
+
+
+def main(args=None) -> int:
+    """Run the recorder node."""
+    return run_node(RecorderNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,145 @@
+"""The one conversion between the paper's vectors and ROS messages (REP 103 / REP 105).
+
+Odometry: pose in ``world`` (ENU), orientation the quaternion of R = Rz(yaw) Ry(pitch) Rx(roll);
+twist in ``base_link`` (FLU): linear = R^T (vx, vy, vz), angular = body rates (p, q, r).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from quad_ftc_ros.core.frames import (euler_to_quaternion, odometry_fields,
+                                      odometry_message_state, quaternion_to_euler, vector3)
+from quad_ftc_ros.core.smc import Reference
+from quad_ftc_ros.core.timebase import NS_PER_S
+
+WORLD_FRAME = 'world'
+BODY_FRAME = 'base_link'
+ROTOR_NAMES = ['rotor_1', 'rotor_2', 'rotor_3', 'rotor_4']
+
+
+class MessageError(ValueError):
+    """A message that cannot be used: names the field and why."""
+
+
+def time_from_ns(stamp_ns: int) -> Time:
+    """builtin_interfaces/Time of an integer-nanosecond stamp."""
+    sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def ns_from_time(stamp: Time) -> int:
+    """Integer nanoseconds of a builtin_interfaces/Time."""
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def clock_message(stamp_ns: int) -> Clock:
+    """rosgraph_msgs/Clock at the stamp."""
+    return Clock(clock=time_from_ns(stamp_ns))
+
+
+def odometry_from_state(state: np.ndarray, stamp_ns: int) -> Odometry:
+    """nav_msgs/Odometry of a 12-state vector (paper order)."""
+    msg = Odometry()
+    msg.header.stamp = time_from_ns(stamp_ns)
+    msg.header.frame_id = WORLD_FRAME
+    msg.child_frame_id = BODY_FRAME
+    position, quat, velocity, rates = odometry_fields(state)
+    pose, twist = msg.pose.pose, msg.twist.twist
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
+    q = pose.orientation
+    q.x, q.y, q.z, q.w = (float(v) for v in quat)
+    twist.linear.x, twist.linear.y, twist.linear.z = (float(v) for v in velocity)
+    twist.angular.x, twist.angular.y, twist.angular.z = (float(v) for v in rates)
+    return msg
+
+
+def state_from_odometry(msg: Odometry) -> np.ndarray:
+    """12-state vector (paper order) of a nav_msgs/Odometry; raises MessageError if unusable."""
+    pose, twist = msg.pose.pose, msg.twist.twist
+    q = pose.orientation
+    fields = {
+        'pose.pose.position': vector3(pose.position),
+        'pose.pose.orientation': (q.x, q.y, q.z, q.w),
+        'twist.twist.linear': vector3(twist.linear),
+        'twist.twist.angular': vector3(twist.angular),
+    }
+    for field, numbers in fields.items():
+        if not all(math.isfinite(v) for v in numbers):
+            raise MessageError(f'{field} is not finite')
+    norm = math.sqrt(sum(v * v for v in fields['pose.pose.orientation']))
+    if not 0.5 < norm < 1.5:
+        raise MessageError(f'pose.pose.orientation is not a unit quaternion (norm {norm:.3g})')
+    return odometry_message_state(msg)
+
+
+def joint_state_from_thrusts(thrusts: Sequence[float], stamp_ns: int) -> JointState:
+    """sensor_msgs/JointState with effort = F1..F4 [N] for rotor_1..rotor_4."""
+    msg = JointState()
+    msg.header.stamp = time_from_ns(stamp_ns)
+    msg.header.frame_id = BODY_FRAME
+    msg.name = list(ROTOR_NAMES)
+    msg.effort = [float(f) for f in thrusts]
+    return msg
+
+
+def thrusts_from_joint_state(msg: JointState) -> np.ndarray:
+    """F1..F4 [N] of a JointState in rotor order; raises MessageError if unusable."""
+    if len(msg.effort) != 4:
+        raise MessageError(f'effort has {len(msg.effort)} entries, expected 4')
+    thrusts = np.array(msg.effort, dtype=float)
+    if msg.name and list(msg.name) != ROTOR_NAMES:
+        order = {name: i for i, name in enumerate(msg.name)}
+        if set(order) != set(ROTOR_NAMES):
+            raise MessageError(f'name {list(msg.name)} is not rotor_1..rotor_4')
+        thrusts = thrusts[[order[name] for name in ROTOR_NAMES]]
+    if not np.all(np.isfinite(thrusts)):
+        raise MessageError('effort is not finite')
+    return thrusts
+
+
+def wrench_from_efforts(efforts: Sequence[float], arm_length: float,
+                        stamp_ns: int) -> WrenchStamped:
+    """WrenchStamped: force.z = U1 [N]; torque = (l U2, l U3, U4) [N m] in base_link."""
+    u1, u2, u3, u4 = (float(u) for u in efforts)
+    msg = WrenchStamped()
+    msg.header.stamp = time_from_ns(stamp_ns)
+    msg.header.frame_id = BODY_FRAME
+    msg.wrench.force.z = u1
+    msg.wrench.torque.x = arm_length * u2
+    msg.wrench.torque.y = arm_length * u3
+    msg.wrench.torque.z = u4
+    return msg
+
+
+def reference_from_pose(msg: PoseStamped) -> Reference:
+    """Setpoint (x, y, z, yaw) of a PoseStamped in ``world``; raises MessageError if unusable."""
+    p, q = msg.pose.position, msg.pose.orientation
+    numbers = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+    if not all(math.isfinite(v) for v in numbers):
+        raise MessageError('pose is not finite')
+    quat = np.array([q.x, q.y, q.z, q.w])
+    norm = float(np.linalg.norm(quat))
+    yaw = quaternion_to_euler(quat / norm)[2] if norm > 0.5 else 0.0
+    return Reference(x=p.x, y=p.y, z=p.z, yaw=yaw)
+
+
+def pose_from_reference(reference: Reference, stamp_ns: int) -> PoseStamped:
+    """PoseStamped of a setpoint, orientation = yaw about z."""
+    msg = PoseStamped()
+    msg.header.stamp = time_from_ns(stamp_ns)
+    msg.header.frame_id = WORLD_FRAME
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (
+        reference.x, reference.y, reference.z)
+    qx, qy, qz, qw = euler_to_quaternion(0.0, 0.0, reference.yaw)
+    msg.pose.orientation.x, msg.pose.orientation.y = float(qx), float(qy)
+    msg.pose.orientation.z, msg.pose.orientation.w = float(qz), float(qw)
+    return msg

@@ -1,0 +1,178 @@
+"""What every node of the graph shares: parameters from dataclasses, QoS, start-up gate, main."""
+
+from __future__ import annotations
+
+import dataclasses
+import signal
+import sys
+import time
+from typing import Any, Callable, Sequence
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental.events_executor import EventsExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
+from quad_ftc_ros.core.model import STATE_NAMES
+from quad_ftc_ros.core.params import (CHANNELS, ChannelGains, controller_from_mapping,
+                                      ControllerParams, from_mapping)
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+# Nothing may be lost: reliable and KEEP_ALL, so a reader that falls behind (the recorder on a
+# busy machine) slows its writer down instead of having old samples overwritten.
+CONTRACT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL,
+                          depth=1000, durability=DurabilityPolicy.VOLATILE)
+
+
+def declare_dataclass(node: Node, prefix: str, defaults: Any) -> Any:
+    """Declare one ROS parameter per field of the frozen dataclass ``defaults``.
+
+    Returns the dataclass built from the parameter values, validated like a YAML file; a bad
+    value raises ConfigError naming the node and ``prefix.field``.
+    """
+    values = {}
+    for field in dataclasses.fields(defaults):
+        name = f'{prefix}.{field.name}'
+        values[field.name] = node.declare_parameter(name, getattr(defaults, field.name)).value
+    return from_mapping(type(defaults), values, f'node {node.get_name()} parameters', prefix)
+
+
+def declare_controller(node: Node, prefix: str, defaults: ControllerParams) -> ControllerParams:
+    """Declare ``prefix.<channel>.<gain>``, ``prefix.max_tilt`` and ``prefix.switching``."""
+    data: dict[str, Any] = {}
+    for channel in CHANNELS:
+        gains = defaults.channel(channel)
+        data[channel] = {f.name: node.declare_parameter(f'{prefix}.{channel}.{f.name}',
+                                                        getattr(gains, f.name)).value
+                         for f in dataclasses.fields(ChannelGains)}
+    data['max_tilt'] = node.declare_parameter(f'{prefix}.max_tilt', defaults.max_tilt).value
+    data['switching'] = node.declare_parameter(f'{prefix}.switching', defaults.switching).value
+    return controller_from_mapping(data, f'node {node.get_name()} parameters', prefix)
+
+
+def declare_state_vector(node: Node, name: str, defaults: Sequence[float]) -> list[float]:
+    """A 12-entry double array parameter in the paper's state order."""
+    value = list(node.declare_parameter(name, [float(v) for v in defaults]).value)
+    if len(value) != len(STATE_NAMES):
+        raise ConfigError(f'node {node.get_name()} parameters', name,
+                          f'expected {len(STATE_NAMES)} values ({", ".join(STATE_NAMES)}), '
+                          f'got {len(value)}')
+    return [float(v) for v in value]
+
+
+class OutputGate:
+    """Holds a node's work until each of its publishers has its expected subscribers.
+
+    In lockstep a message published before its readers are matched is lost and the loop
+    stalls, so a node acts only once the ones it feeds are listening. The expected counts come
+    from ``min_subscribers.<output>`` parameters (0: do not wait, the default when run alone).
+    """
+
+    def __init__(self, node: Node, publishers: dict[str, Any]) -> None:
+        self.node = node
+        self.required = {
+            name: (publisher, node.declare_parameter(f'min_subscribers.{name}', 0).value)
+            for name, publisher in publishers.items()}
+        self.open = False
+        self.pending: list[tuple[Callable[[Any], None], Any]] = []
+        # A steady clock: with use_sim_time, sim time stands still until the loop runs.
+        self.timer = node.create_timer(0.01, self._drain,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def is_open(self) -> bool:
+        """True once every output has its subscribers (and from then on)."""
+        if not self.open:
+            self.open = all(publisher.get_subscription_count() >= count
+                            for publisher, count in self.required.values())
+            if self.open:
+                self.timer.cancel()
+        return self.open
+
+    def submit(self, handler: Callable[[Any], None], msg: Any) -> None:
+        """Run ``handler(msg)`` now if open, else once the gate opens, in arrival order."""
+        if self.pending or not self.is_open():
+            self.pending.append((handler, msg))
+            self._drain()
+            return
+        handler(msg)
+
+    def _drain(self) -> None:
+        if not self.pending or not self.is_open():
+            return
+        pending, self.pending = self.pending, []
+        for handler, msg in pending:
+            handler(msg)
+
+
+class QuadNode(Node):
+    """A node of the graph: it may finish on its own (``finish``) with an exit status."""
+
+    def __init__(self, name: str, **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        self.exit_status: int | None = None
+
+    def finish(self, status: int, message: str) -> None:
+        """Ask the main loop to stop with ``status``; ``message`` is logged once."""
+        if self.exit_status is None:
+            log = self.get_logger().info if status == EXIT_OK else self.get_logger().error
+            log(message)
+            self.exit_status = status
+
+    def flush(self, timeout: float = 2.0) -> None:
+        """Wait until every reliable message published so far is acknowledged."""
+        for publisher in self.publishers:
+            publisher.wait_for_all_acked(Duration(seconds=timeout))
+
+
+def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None) -> int:
+    """The main of every node: init, spin until done or signalled, flush, shut down.
+
+    SIGINT and SIGTERM end the loop between callbacks, so the node can still flush what it
+    published; bad parameters end it with one line and exit status 2.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda number, frame: stop.append(number))
+    node = None
+    status = EXIT_OK
+    try:
+        node = factory()
+        # EventsExecutor.spin() busy-loops and ignores signals in this rclpy build;
+        # spin_once with a timeout works, idles cheaply and lets the stop flag be seen.
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while not stop and node.exit_status is None:
+            executor.spin_once(timeout_sec=0.05)
+        status = node.exit_status if node.exit_status is not None else EXIT_OK
+        node.flush()
+    except QuadFtcError as exc:
+        print(f'[{_node_name(node)}] error: {exc}', file=sys.stderr, flush=True)
+        status = EXIT_BAD_INPUT
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+def _node_name(node: Node | None) -> str:
+    return node.get_name() if node is not None else 'node'
+
+
+def wait_until(predicate: Callable[[], bool], timeout: float, poll: float = 0.01) -> bool:
+    """Poll ``predicate`` until true or ``timeout`` seconds pass; return its last value."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(poll)
+    return True

@@ -1,0 +1,64 @@
+"""delay: divided state feedback, each state component of /quad/odom delayed by its own tau.
+
+Publishes /quad/odom_delayed with the stamp of the odometry it answers; the delays come from
+``delay.<state>`` parameters (Table I by default) and act on header stamps.
+"""
+
+from __future__ import annotations
+
+from nav_msgs.msg import Odometry
+
+from quad_ftc_ros import conversions
+from quad_ftc_ros.core.delays import StateDelayLine, TABLE_I
+from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.model import STATE_NAMES
+from quad_ftc_ros.nodes.common import CONTRACT_QOS, OutputGate, QuadNode, run_node
+
+
+class DelayNode(QuadNode):
+    """Twelve per-state delays between the plant (or a sensor) and the controller."""
+
+    def __init__(self) -> None:
+        super().__init__('delay')
+        delays = []
+        for name in STATE_NAMES:
+            value = float(self.declare_parameter(f'delay.{name}', TABLE_I[name]).value)
+            if not value >= 0.0:
+                raise ConfigError('node delay parameters', f'delay.{name}',
+                                  f'must be >= 0 s, got {value!r}')
+            delays.append(value)
+        self.line = StateDelayLine(delays)
+        self.rejected = 0
+        self.pub = self.create_publisher(Odometry, '/quad/odom_delayed', CONTRACT_QOS)
+        self.gate = OutputGate(self, {'state_delayed': self.pub})
+        self.sub = self.create_subscription(
+            Odometry, '/quad/odom', lambda msg: self.gate.submit(self.on_odom, msg), CONTRACT_QOS)
+        table = ', '.join(f'{n}={d:g}' for n, d in zip(STATE_NAMES, delays) if d)
+        self.get_logger().info(f'delays [s]: {table or "none"}')
+
+    def on_odom(self, msg: Odometry) -> None:
+        """Push the sample, release the delayed state at its stamp."""
+        try:
+            state = conversions.state_from_odometry(msg)
+        except conversions.MessageError as exc:
+            self.rejected += 1
+            self.get_logger().warn(f'/quad/odom rejected: {exc}', throttle_duration_sec=1.0)
+            return
+        stamp = conversions.ns_from_time(msg.header.stamp)
+        try:
+            self.line.push(stamp, state)
+        except ValueError as exc:
+            self.get_logger().warn(f'/quad/odom rejected: {exc}', throttle_duration_sec=1.0)
+            return
+        delayed = conversions.odometry_from_state(self.line.release(stamp), stamp)
+        delayed.header.frame_id, delayed.child_frame_id = msg.header.frame_id, msg.child_frame_id
+        self.pub.publish(delayed)
+
+
+def main(args=None) -> int:
+    """Run the delay node."""
+    return run_node(DelayNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

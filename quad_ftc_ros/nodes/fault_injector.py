@@ -1,0 +1,63 @@
+"""fault_injector: loss of effectiveness, /quad/thrust_applied = Delta(t) x /quad/thrust_cmd.
+
+The schedule is the ``faults`` parameter, a YAML list in the scenario syntax, e.g.
+``"[{rotor: 1, k: 0.75, start: 2.0, end: null}]"``; Delta(t) is also published on
+/quad/fault_state (JointState, same stamp, ``position`` = k_1..k_4) for plots and monitoring.
+"""
+
+from __future__ import annotations
+
+from sensor_msgs.msg import JointState
+import yaml
+
+from quad_ftc_ros import conversions
+from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.scenario import parse_faults
+from quad_ftc_ros.nodes.common import CONTRACT_QOS, OutputGate, QuadNode, run_node
+
+
+class FaultInjectorNode(QuadNode):
+    """Scales each rotor's commanded thrust by its effectiveness k_i(t)."""
+
+    def __init__(self) -> None:
+        super().__init__('fault_injector')
+        text = self.declare_parameter('faults', '[]').value
+        source = 'node fault_injector parameters'
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise ConfigError(source, 'faults', 'not valid YAML') from None
+        self.schedule = parse_faults(data, source)
+        self.rejected = 0
+        self.pub = self.create_publisher(JointState, '/quad/thrust_applied', CONTRACT_QOS)
+        self.fault_pub = self.create_publisher(JointState, '/quad/fault_state', CONTRACT_QOS)
+        self.gate = OutputGate(self, {'thrust_applied': self.pub})
+        self.sub = self.create_subscription(
+            JointState, '/quad/thrust_cmd', lambda msg: self.gate.submit(self.on_command, msg),
+            CONTRACT_QOS)
+        self.get_logger().info(f'fault schedule: {text}')
+
+    def on_command(self, msg: JointState) -> None:
+        """Apply Delta(t) at the command's stamp."""
+        try:
+            commanded = conversions.thrusts_from_joint_state(msg)
+        except conversions.MessageError as exc:
+            self.rejected += 1
+            self.get_logger().warn(f'/quad/thrust_cmd rejected: {exc}', throttle_duration_sec=1.0)
+            return
+        stamp = conversions.ns_from_time(msg.header.stamp)
+        effectiveness = self.schedule.effectiveness(stamp)
+        self.pub.publish(conversions.joint_state_from_thrusts(effectiveness * commanded, stamp))
+        fault_state = conversions.joint_state_from_thrusts([0.0] * 4, stamp)
+        fault_state.effort = []
+        fault_state.position = [float(k) for k in effectiveness]
+        self.fault_pub.publish(fault_state)
+
+
+def main(args=None) -> int:
+    """Run the fault injector node."""
+    return run_node(FaultInjectorNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,136 @@
+"""plant: integrates the quadrotor and publishes /clock and /quad/odom.
+
+Lockstep (default): publish the state of t_k, wait for /quad/thrust_applied stamped t_k,
+integrate [t_k, t_k+1], repeat; a missing command ends the run after ``step_timeout``.
+Real time (``realtime: true``): integrate on a wall-clock timer with the latest applied thrust.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from quad_ftc_ros import conversions
+from quad_ftc_ros.core.params import RotorParams, VehicleParams
+from quad_ftc_ros.core.plant import Plant
+from quad_ftc_ros.core.timebase import ns_to_seconds, period_ns
+from quad_ftc_ros.nodes.common import (CONTRACT_QOS, declare_dataclass, declare_state_vector,
+                                       EXIT_FAILED, EXIT_OK, OutputGate, QuadNode, run_node)
+
+
+class PlantNode(QuadNode):
+    """The simulated vehicle as a node."""
+
+    def __init__(self) -> None:
+        super().__init__('plant')
+        vehicle = declare_dataclass(self, 'vehicle', VehicleParams())
+        rotor = declare_dataclass(self, 'rotor', RotorParams())
+        substeps = self.declare_parameter('substeps', 5).value
+        self.duration = float(self.declare_parameter('duration', 20.0).value)
+        rate = float(self.declare_parameter('control_rate', 200.0).value)
+        self.realtime = bool(self.declare_parameter('realtime', False).value)
+        self.step_timeout = float(self.declare_parameter('step_timeout', 5.0).value)
+        initial = declare_state_vector(self, 'initial_state', np.zeros(12))
+        self.plant = Plant(vehicle, rotor, substeps=substeps, initial_state=np.array(initial))
+        self.period_ns = period_ns(rate)
+        self.steps = int(round(self.duration * rate))
+        self.step = 0
+        self.thrusts = np.full(4, vehicle.hover_thrust)
+        self.rejected = 0
+
+        self.odom_pub = self.create_publisher(Odometry, '/quad/odom', CONTRACT_QOS)
+        self.clock_pub = self.create_publisher(Clock, '/clock', CONTRACT_QOS)
+        self.thrust_sub = self.create_subscription(JointState, '/quad/thrust_applied',
+                                                   self.on_thrust, CONTRACT_QOS)
+        self.gate = OutputGate(self, {'odom': self.odom_pub, 'clock': self.clock_pub})
+        self.waiting_since = time.monotonic()
+        self.started = False
+        self.wall_start = 0.0
+        if self.realtime:
+            self.timer = self.create_timer(ns_to_seconds(self.period_ns), self.on_tick)
+        else:
+            self.timer = self.create_timer(0.01, self.on_watchdog)
+        self.get_logger().info(
+            f'{"real-time" if self.realtime else "lockstep"} plant: {self.steps} steps of '
+            f'{self.period_ns / 1e6:g} ms')
+
+    @property
+    def stamp_ns(self) -> int:
+        """Stamp of the current step, t_k = k * period [ns]."""
+        return self.step * self.period_ns
+
+    def publish_state(self, stamp_ns: int) -> None:
+        """Publish /clock then /quad/odom for the current state."""
+        if not self.realtime:
+            self.clock_pub.publish(conversions.clock_message(stamp_ns))
+        self.odom_pub.publish(conversions.odometry_from_state(self.plant.state, stamp_ns))
+        self.waiting_since = time.monotonic()
+
+    def on_watchdog(self) -> None:
+        """Lockstep: start once the readers listen; end the run if a command never comes."""
+        if not self.started:
+            if self.gate.is_open() and self.thrust_sub.get_publisher_count() > 0:
+                self.started = True
+                self.wall_start = time.monotonic()
+                self.publish_state(self.stamp_ns)
+            return
+        waited = time.monotonic() - self.waiting_since
+        if waited > self.step_timeout:
+            self.finish(EXIT_FAILED, f'watchdog: no /quad/thrust_applied stamped '
+                        f'{ns_to_seconds(self.stamp_ns):.3f} s within {self.step_timeout:g} s')
+
+    def on_thrust(self, msg: JointState) -> None:
+        """Take the applied thrusts; in lockstep, step when they are for the current t_k."""
+        try:
+            thrusts = conversions.thrusts_from_joint_state(msg)
+        except conversions.MessageError as exc:
+            self.rejected += 1
+            self.get_logger().warn(f'/quad/thrust_applied rejected: {exc}',
+                                   throttle_duration_sec=1.0)
+            return
+        if self.realtime:
+            self.thrusts = thrusts
+            return
+        stamp = conversions.ns_from_time(msg.header.stamp)
+        if not self.started or stamp != self.stamp_ns or self.exit_status is not None:
+            self.get_logger().warn(f'/quad/thrust_applied stamped {stamp} ns ignored: '
+                                   f'waiting for {self.stamp_ns} ns', throttle_duration_sec=1.0)
+            return
+        self.plant.step(thrusts, ns_to_seconds(self.period_ns))
+        self.step += 1
+        if self.step >= self.steps:
+            self.report_done()
+            return
+        self.publish_state(self.stamp_ns)
+
+    def on_tick(self) -> None:
+        """Real time: one period with the latest applied thrust."""
+        if not self.started:
+            if not self.gate.is_open():
+                return
+            self.started = True
+            self.wall_start = time.monotonic()
+        if self.step >= self.steps:
+            self.report_done()
+            return
+        self.publish_state(self.get_clock().now().nanoseconds)
+        self.plant.step(self.thrusts, ns_to_seconds(self.period_ns))
+        self.step += 1
+
+    def report_done(self) -> None:
+        wall = time.monotonic() - self.wall_start
+        self.finish(EXIT_OK, f'done: {self.steps} steps, {self.duration:g} s simulated in '
+                    f'{wall:.2f} s wall (real-time factor {self.duration / max(wall, 1e-9):.1f})')
+
+
+def main(args=None) -> int:
+    """Run the plant node."""
+    return run_node(PlantNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
