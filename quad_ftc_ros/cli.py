@@ -54,6 +54,14 @@ def cmd_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_sweep_faults(args: argparse.Namespace) -> int:
+    """Smallest tracking LOE per rotor, in process."""
+    from quad_ftc_ros.analysis.sweeps import envelope_report
+
+    print(envelope_report(args.scenarios, step=args.step))
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``quad-ftc``."""
     parser = argparse.ArgumentParser(
@@ -72,6 +80,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--realtime', action='store_true', help='integrate on the wall clock')
     run.add_argument('--plot', action='store_true', help='write figures of the bag')
     run.set_defaults(func=cmd_run)
+
+    sweep = commands.add_parser('sweep', help='parameter sweeps with the in-process loop')
+    sweeps = sweep.add_subparsers(dest='sweep', required=True)
+    faults = sweeps.add_parser('faults', help='smallest LOE k per rotor that still tracks')
+    faults.add_argument('scenarios', nargs='*', default=['paper_fig4_ftsmc', 'paper_fig4_dsf'],
+                        help='scenarios whose fault is replaced (default: the Fig. 4 pair)')
+    faults.add_argument('--step', type=float, default=0.01, help='k grid spacing')
+    faults.set_defaults(func=cmd_sweep_faults)
 
     info = commands.add_parser('info', help='topics, types, counts and duration of a bag')
     info.add_argument('bag', type=Path, help='rosbag2 folder (or its .mcap file)')

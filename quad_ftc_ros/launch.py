@@ -92,7 +92,7 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
         'delay': {**sim_time, 'delay': scenario.delay_table(),
                   'min_subscribers': {'state_delayed': 2}},
         'fault_injector': {**sim_time, 'faults': json.dumps(faults),
-                           'min_subscribers': {'thrust_applied': 2}},
+                           'min_subscribers': {'thrust_applied': 2, 'fault_state': 1}},
         'smc_controller': {
             **sim_time, 'vehicle': vehicle, 'controller': controller,
             'reference': dataclasses.asdict(scenario.reference),

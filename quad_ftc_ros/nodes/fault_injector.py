@@ -31,7 +31,7 @@ class FaultInjectorNode(QuadNode):
         self.rejected = 0
         self.pub = self.create_publisher(JointState, '/quad/thrust_applied', CONTRACT_QOS)
         self.fault_pub = self.create_publisher(JointState, '/quad/fault_state', CONTRACT_QOS)
-        self.gate = OutputGate(self, {'thrust_applied': self.pub})
+        self.gate = OutputGate(self, {'thrust_applied': self.pub, 'fault_state': self.fault_pub})
         self.sub = self.create_subscription(
             JointState, '/quad/thrust_cmd', lambda msg: self.gate.submit(self.on_command, msg),
             CONTRACT_QOS)

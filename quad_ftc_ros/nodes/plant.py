@@ -34,6 +34,7 @@ class PlantNode(QuadNode):
         rate = float(self.declare_parameter('control_rate', 200.0).value)
         self.realtime = bool(self.declare_parameter('realtime', False).value)
         self.step_timeout = float(self.declare_parameter('step_timeout', 5.0).value)
+        self.startup_timeout = float(self.declare_parameter('startup_timeout', 30.0).value)
         initial = declare_state_vector(self, 'initial_state', np.zeros(12))
         self.plant = Plant(vehicle, rotor, substeps=substeps, initial_state=np.array(initial))
         self.period_ns = period_ns(rate)
@@ -77,11 +78,23 @@ class PlantNode(QuadNode):
                 self.started = True
                 self.wall_start = time.monotonic()
                 self.publish_state(self.stamp_ns)
+            elif time.monotonic() - self.waiting_since > self.startup_timeout:
+                self.finish(EXIT_FAILED, f'startup: {self.missing_peers()} after '
+                            f'{self.startup_timeout:g} s')
             return
         waited = time.monotonic() - self.waiting_since
         if waited > self.step_timeout:
             self.finish(EXIT_FAILED, f'watchdog: no /quad/thrust_applied stamped '
                         f'{ns_to_seconds(self.stamp_ns):.3f} s within {self.step_timeout:g} s')
+
+    def missing_peers(self) -> str:
+        """What the lockstep start still waits for, in words."""
+        missing = [f'{self.odom_pub.topic_name} has {self.odom_pub.get_subscription_count()} '
+                   f'of {self.gate.required["odom"][1]} subscribers'
+                   if not self.gate.is_open() else '']
+        if self.thrust_sub.get_publisher_count() == 0:
+            missing.append(f'{self.thrust_sub.topic_name} has no publisher')
+        return '; '.join(m for m in missing if m)
 
     def on_thrust(self, msg: JointState) -> None:
         """Take the applied thrusts; in lockstep, step when they are for the current t_k."""

@@ -1,0 +1,110 @@
+"""Shared fixtures: every ROS process a test starts is on loopback, on a private domain."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+from typing import Any, Callable
+
+import pytest
+
+from quad_ftc_ros.launch import DomainLease, write_params_file
+
+# Set before anything creates a DDS participant: this process and every child stay private.
+_LEASE = DomainLease()
+os.environ['ROS_DOMAIN_ID'] = str(_LEASE.domain)
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.pop('ROS_STATIC_PEERS', None)
+os.environ.setdefault('ROS_LOG_DIR', str(Path(os.environ.get('TMPDIR', '/tmp')) / 'quad_ftc_test_log'))
+os.environ['PYTHONUNBUFFERED'] = '1'
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope='session')
+def ros():
+    """rclpy initialised once for the test process (on the private domain)."""
+    import rclpy
+
+    rclpy.init()
+    yield rclpy
+    rclpy.try_shutdown()
+
+
+class NodeProcess:
+    """A node started as its own process, as ``python -m <module> --ros-args ...``."""
+
+    def __init__(self, module: str, tmp_path: Path, params: dict[str, Any] | None = None,
+                 ros_args: list[str] | None = None, name: str | None = None) -> None:
+        name = name or module.rsplit('.', 1)[-1]
+        args = [sys.executable, '-m', module, '--ros-args']
+        if params:
+            params_file = tmp_path / f'{name}.params.yaml'
+            write_params_file(params_file, {name: {'ros__parameters': params}})
+            args += ['--params-file', str(params_file)]
+        args += ros_args or []
+        self.log = tmp_path / f'{name}.log'
+        self._log_handle = open(self.log, 'w')
+        self.proc = subprocess.Popen(args, stdout=self._log_handle, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
+
+    def output(self) -> str:
+        """Everything the node logged so far."""
+        return self.log.read_text(errors='replace')
+
+    def stop(self, timeout: float = 10.0) -> int:
+        """SIGINT, wait, SIGKILL if needed; return the exit status."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(2)
+            try:
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._log_handle.close()
+        return self.proc.returncode
+
+
+@pytest.fixture
+def start_node(tmp_path):
+    """Factory of NodeProcess; every node started is stopped at the end of the test."""
+    started: list[NodeProcess] = []
+
+    def start(module: str, params: dict[str, Any] | None = None, **kwargs) -> NodeProcess:
+        node = NodeProcess(module, tmp_path, params, **kwargs)
+        started.append(node)
+        return node
+
+    yield start
+    for node in started:
+        node.stop()
+
+
+def spin_until(executor, predicate: Callable[[], bool], timeout: float) -> bool:
+    """Spin ``executor`` until ``predicate`` holds or ``timeout`` seconds pass."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.02)
+    return True
+
+
+def processes_on_domain(domain: int) -> list[int]:
+    """PIDs of live processes (other than this one) whose environment has ROS_DOMAIN_ID=domain."""
+    wanted = f'ROS_DOMAIN_ID={domain}'.encode()
+    pids = []
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            environ = (entry / 'environ').read_bytes().split(b'\0')
+            state = (entry / 'stat').read_text().split()[2]
+        except OSError:
+            continue
+        if wanted in environ and state != 'Z':
+            pids.append(int(entry.name))
+    return pids

@@ -1,0 +1,99 @@
+"""The entry script as a user drives it: Ctrl-C, two runs at once, bad input."""
+
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+import sys
+import time
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+import pytest
+
+from quad_ftc_ros.bag.reader import describe, read_bag
+from quad_ftc_ros.launch import PER_STEP_TOPICS
+from test.conftest import processes_on_domain
+
+SHORT = '''\
+name: short
+duration: {duration}
+control_rate: 200.0
+reference: {{x: 1.0, y: -1.0, z: 0.5, yaw: 0.2}}
+faults:
+  - {{rotor: 2, k: 0.8, start: 0.5}}
+delays: table1
+'''
+
+
+def start_run(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, '-m', 'quad_ftc_ros.cli', 'run', *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def domain_of(proc: subprocess.Popen) -> int:
+    first = proc.stdout.readline()
+    match = re.search(r'ROS_DOMAIN_ID=(\d+)', first)
+    assert match, first
+    return int(match.group(1))
+
+
+def mcap_counts(bag) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    with open(next(bag.glob('*.mcap')), 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, _, _ in reader.iter_decoded_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    return counts
+
+
+def test_sigint_mid_run_leaves_a_readable_bag_and_no_process(tmp_path):
+    bag = tmp_path / 'interrupted'
+    proc = start_run('paper_fig4_dsf', '--bag', str(bag))
+    domain = domain_of(proc)
+    deadline = time.monotonic() + 60
+    while not (bag / 'metadata.yaml').exists() and not list(bag.glob('*.mcap')):
+        assert time.monotonic() < deadline, 'the recorder never created the bag'
+        time.sleep(0.1)
+    time.sleep(3.0)                          # well inside the 20 s scenario
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert 'interrupted' in err
+    data = read_bag(bag)
+    counts = {t: len(data[t]) for t in PER_STEP_TOPICS}
+    assert 0 < counts['/quad/odom'] < 4000
+    assert mcap_counts(bag) == {t: n for t, n in data.counts().items() if n}
+    assert 'Complete:     no' in describe(bag)
+    time.sleep(0.5)
+    assert processes_on_domain(domain) == []
+
+
+def test_two_runs_at_once_do_not_see_each_other(tmp_path):
+    scenario = tmp_path / 'short.yaml'
+    scenario.write_text(SHORT.format(duration=2.0))
+    runs = [start_run(str(scenario), '--bag', str(tmp_path / f'bag{i}')) for i in range(2)]
+    domains = [domain_of(proc) for proc in runs]
+    assert domains[0] != domains[1]
+    for proc in runs:
+        out, err = proc.communicate(timeout=180)
+        assert proc.returncode == 0, out + err
+    for i in range(2):
+        counts = read_bag(tmp_path / f'bag{i}').counts()
+        assert all(counts[t] == 400 for t in PER_STEP_TOPICS), counts
+
+
+@pytest.mark.parametrize('args, message', [
+    (['no_such_scenario'], 'no such scenario'),
+    (['nominal', '--bag', '{existing}'], 'already exists'),
+])
+def test_bad_input_exits_2_with_one_line_and_starts_nothing(tmp_path, args, message):
+    existing = tmp_path / 'existing'
+    existing.mkdir()
+    args = [a.format(existing=existing) for a in args]
+    done = subprocess.run([sys.executable, '-m', 'quad_ftc_ros.cli', 'run', *args],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1
+    assert 'ROS_DOMAIN_ID' not in done.stdout        # no node was started

@@ -1,0 +1,148 @@
+"""Each node alone, as its own process on real DDS, fed and read by a test node."""
+
+from __future__ import annotations
+
+import json
+
+from nav_msgs.msg import Odometry
+import numpy as np
+from numpy.testing import assert_allclose, assert_array_equal
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from quad_ftc_ros import conversions
+from quad_ftc_ros.core.delays import delay_vector, TABLE_I
+from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
+from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.plant import Plant
+from quad_ftc_ros.core.smc import Reference, SlidingModeController
+from quad_ftc_ros.launch import node_parameters
+from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.nodes.common import CONTRACT_QOS
+from test.conftest import spin_until
+
+PERIOD = 5_000_000
+CONFIG = load_model_config()
+
+
+class Probe:
+    """A test node: one publisher, one subscription that collects what arrives."""
+
+    def __init__(self, ros, name, pub_type, pub_topic, sub_type, sub_topic):
+        self.node = ros.create_node(name)
+        self.pub = self.node.create_publisher(pub_type, pub_topic, CONTRACT_QOS)
+        self.received = []
+        self.sub = self.node.create_subscription(sub_type, sub_topic, self.received.append,
+                                                 CONTRACT_QOS)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+
+    def wait_matched(self, timeout=20.0):
+        assert spin_until(self.executor, lambda: self.pub.get_subscription_count() > 0
+                          and self.sub.get_publisher_count() > 0, timeout), 'node never matched'
+
+    def exchange(self, msg, count, timeout=10.0):
+        """Publish ``msg`` and wait until ``count`` messages have arrived in total."""
+        self.pub.publish(msg)
+        assert spin_until(self.executor, lambda: len(self.received) >= count, timeout)
+        return self.received[-1]
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+@pytest.fixture
+def probe(ros):
+    made = []
+
+    def make(*args):
+        made.append(Probe(ros, f'probe_{len(made)}', *args))
+        return made[-1]
+
+    yield make
+    for item in made:
+        item.close()
+
+
+def sample_state(k: int) -> np.ndarray:
+    """A distinct, valid state per step (small angles so the Euler round trip is unique)."""
+    base = np.array([1.0, 0.5, -2.0, 0.2, 3.0, -0.1, 0.05, 0.3, -0.04, 0.2, 0.3, 0.1])
+    return base + 1e-3 * k * np.arange(1, STATE_SIZE + 1)
+
+
+def test_delay_node_releases_each_component_exactly_tau_late(start_node, probe):
+    node = start_node('quad_ftc_ros.nodes.delay', {'delay': TABLE_I})
+    test = probe(Odometry, '/quad/odom', Odometry, '/quad/odom_delayed')
+    test.wait_matched()
+    lags = np.round(delay_vector(TABLE_I) * 1e9 / PERIOD).astype(int)
+    for k in range(90):
+        out = test.exchange(conversions.odometry_from_state(sample_state(k), k * PERIOD), k + 1)
+        assert conversions.ns_from_time(out.header.stamp) == k * PERIOD
+        released = conversions.state_from_odometry(out)
+        expected = np.array([sample_state(max(k - lag, 0))[i] for i, lag in enumerate(lags)])
+        assert_allclose(released, expected, atol=1e-9, err_msg=f'step {k}')
+    assert 'delays [s]: x=0.25' in node.output()
+
+
+def test_fault_injector_scales_only_the_scheduled_rotor_from_its_step(start_node, probe):
+    faults = [{'rotor': 3, 'k': 0.5, 'start': 0.1, 'end': 0.2}]
+    start_node('quad_ftc_ros.nodes.fault_injector', {'faults': json.dumps(faults)})
+    test = probe(JointState, '/quad/thrust_cmd', JointState, '/quad/thrust_applied')
+    test.wait_matched()
+    command = [1.0, 2.0, 3.0, 4.0]
+    for k in range(50):
+        out = test.exchange(conversions.joint_state_from_thrusts(command, k * PERIOD), k + 1)
+        expected = list(command)
+        if 20 <= k < 40:
+            expected[2] = 1.5
+        assert list(out.effort) == expected, f'step {k}'
+        assert list(out.name) == conversions.ROTOR_NAMES
+
+
+def test_controller_alone_remapped_to_a_sensor_topic(start_node, probe):
+    scenario = load_scenario('paper_fig4_ftsmc')
+    params = node_parameters(scenario, CONFIG, 'unused', realtime=False)
+    controller_params = params['smc_controller']['ros__parameters']
+    controller_params.update(use_sim_time=False, min_subscribers={'effort': 0, 'thrust_cmd': 0})
+    start_node('quad_ftc_ros.nodes.smc_controller', controller_params,
+               ros_args=['-r', '/quad/odom_delayed:=/sensor/odom'])
+    test = probe(Odometry, '/sensor/odom', JointState, '/quad/thrust_cmd')
+    test.wait_matched()
+    reference = SlidingModeController(CONFIG.vehicle, CONFIG.controller)
+    for k in range(30):
+        state = sample_state(k)
+        out = test.exchange(conversions.odometry_from_state(state, k * PERIOD), k + 1)
+        measured = conversions.state_from_odometry(conversions.odometry_from_state(state, 0))
+        expected = reference.update(PERIOD / 1e9, measured, scenario.reference).thrusts
+        assert conversions.ns_from_time(out.header.stamp) == k * PERIOD
+        assert_allclose(out.effort, expected, rtol=0, atol=1e-12, err_msg=f'step {k}')
+
+
+def test_plant_alone_steps_only_on_the_command_of_its_stamp(start_node, probe, ros):
+    steps = 12
+    start_node('quad_ftc_ros.nodes.plant', {'duration': steps * PERIOD / 1e9,
+                                            'step_timeout': 30.0,
+                                            'min_subscribers': {'odom': 1, 'clock': 1}})
+    test = probe(JointState, '/quad/thrust_applied', Odometry, '/quad/odom')
+    clocks = []
+    test.node.create_subscription(Clock, '/clock', clocks.append, CONTRACT_QOS)
+    test.wait_matched()
+    assert spin_until(test.executor, lambda: len(test.received) >= 1, 10.0)
+    reference = Plant(CONFIG.vehicle, CONFIG.rotor, substeps=CONFIG.substeps,
+                      initial_state=np.zeros(STATE_SIZE))
+    thrusts = np.array([1.7, 1.6, 1.5, 1.62])
+    stale = conversions.joint_state_from_thrusts(thrusts * 0.0, 999 * PERIOD)
+    test.pub.publish(stale)                       # a stamp that is not t_k: ignored
+    for k in range(steps):
+        odom = test.received[k]
+        assert conversions.ns_from_time(odom.header.stamp) == k * PERIOD
+        assert_allclose(conversions.state_from_odometry(odom), reference.state, atol=1e-12)
+        reference.step(thrusts, PERIOD / 1e9)
+        if k + 1 < steps:
+            test.exchange(conversions.joint_state_from_thrusts(thrusts, k * PERIOD), k + 2)
+    assert [conversions.ns_from_time(c.clock) for c in clocks[:steps]] == [
+        k * PERIOD for k in range(steps)]
+    assert_array_equal(len(test.received), steps)
