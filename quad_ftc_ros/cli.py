@@ -54,6 +54,35 @@ def cmd_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_plot(args: argparse.Namespace) -> int:
+    """Figures of one or more bags."""
+    from quad_ftc_ros.analysis.figures import plot_bags
+
+    for path in plot_bags(args.bags, args.out):
+        print(f'figure: {path}')
+    return EXIT_OK
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Metrics of several bags side by side."""
+    from quad_ftc_ros.analysis.figures import bag_label
+    from quad_ftc_ros.analysis.metrics import bag_metrics
+    from quad_ftc_ros.bag.reader import read_bag
+    from quad_ftc_ros.core.params import load_model_config
+
+    config = load_model_config()
+    bags = [read_bag(path) for path in args.bags]
+    tables = [dict(bag_metrics(bag, config).rows()) for bag in bags]
+    labels = [bag_label(bag) for bag in bags]
+    width = max(len(label) for label in tables[0])
+    columns = [max(len(label), 12) for label in labels]
+    print(f'{"":<{width}}  ' + '  '.join(f'{l:>{c}}' for l, c in zip(labels, columns)))
+    for key in tables[0]:
+        print(f'{key:<{width}}  ' + '  '.join(f'{t.get(key, "-"):>{c}}'
+                                               for t, c in zip(tables, columns)))
+    return EXIT_OK
+
+
 def cmd_sweep_faults(args: argparse.Namespace) -> int:
     """Smallest tracking LOE per rotor, in process."""
     from quad_ftc_ros.analysis.sweeps import envelope_report
@@ -88,6 +117,16 @@ def build_parser() -> argparse.ArgumentParser:
                         help='scenarios whose fault is replaced (default: the Fig. 4 pair)')
     faults.add_argument('--step', type=float, default=0.01, help='k grid spacing')
     faults.set_defaults(func=cmd_sweep_faults)
+
+    plot = commands.add_parser('plot', help='PNG figures of bags (Fig. 4, Fig. 5, thrusts, '
+                               'delays)')
+    plot.add_argument('bags', nargs='+', type=Path, help='rosbag2 folders')
+    plot.add_argument('--out', type=Path, default=Path('figures'), help='folder for the PNGs')
+    plot.set_defaults(func=cmd_plot)
+
+    compare = commands.add_parser('compare', help='metrics of bags side by side')
+    compare.add_argument('bags', nargs='+', type=Path, help='rosbag2 folders')
+    compare.set_defaults(func=cmd_compare)
 
     info = commands.add_parser('info', help='topics, types, counts and duration of a bag')
     info.add_argument('bag', type=Path, help='rosbag2 folder (or its .mcap file)')

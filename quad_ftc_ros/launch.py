@@ -46,6 +46,11 @@ RECORDED = [
     ('/quad/reference', 'geometry_msgs/msg/PoseStamped'),
 ]
 PER_STEP_TOPICS = [topic for topic, _ in RECORDED if topic != '/quad/reference']
+
+
+def per_step_topics(realtime: bool) -> list[str]:
+    """Topics with one message per step; on the wall clock there is no /clock."""
+    return [t for t in PER_STEP_TOPICS if not (realtime and t == '/clock')]
 DOMAIN_IDS = range(1, 101)
 LOCK_DIR = Path(tempfile.gettempdir()) / 'quad_ftc_ros'
 STOP_GRACE = 5.0          # [s] a node has to exit after SIGINT before it is killed
@@ -102,7 +107,7 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
         'recorder': {
             **sim_time, 'bag_path': str(bag), 'topics': [t for t, _ in RECORDED],
             'types': [m for _, m in RECORDED], 'expected_messages': scenario.steps,
-            'expected_topics': PER_STEP_TOPICS, 'log_time': 'receive' if realtime else 'stamp',
+            'expected_topics': per_step_topics(realtime), 'log_time': 'receive' if realtime else 'stamp',
             'metadata_json': json.dumps(metadata),
         },
     }
@@ -250,7 +255,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     wall = time.monotonic() - wall_start
     _keep_run_files(run_dir, bag)
     if status == EXIT_OK:
-        status = _summarize(bag, scenario, config, wall)
+        status = _summarize(bag, scenario, config, wall, per_step_topics(realtime))
     elif (bag / 'metadata.yaml').is_file():
         print(f'bag (partial): {bag}')
     if status == EXIT_OK and plot:
@@ -298,7 +303,8 @@ def _keep_run_files(run_dir: Path, bag: Path) -> None:
     shutil.rmtree(run_dir, ignore_errors=True)
 
 
-def _summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float) -> int:
+def _summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
+               topics: list[str]) -> int:
     """Check the bag holds one message per topic per step, then print the metrics from it."""
     from quad_ftc_ros.analysis.metrics import bag_metrics
     from quad_ftc_ros.bag.reader import read_bag
@@ -306,7 +312,7 @@ def _summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float) 
 
     data = read_bag(bag)
     counts = data.counts()
-    wrong = {t: counts.get(t, 0) for t in PER_STEP_TOPICS if counts.get(t, 0) != scenario.steps}
+    wrong = {t: counts.get(t, 0) for t in topics if counts.get(t, 0) != scenario.steps}
     if wrong:
         print(f'bag {bag}: expected {scenario.steps} messages per topic, got '
               + ', '.join(f'{t} {n}' for t, n in wrong.items()), file=sys.stderr)

@@ -115,7 +115,7 @@ def bag_metrics(bag, config) -> RunMetrics:
     scenario = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null'))
     reference = (scenario or {}).get('reference', {})
     odom = bag['/quad/odom']
-    return run_metrics(odom.stamp_ns / 1e9, odom.values['state'],
+    return run_metrics((odom.stamp_ns - odom.stamp_ns[0]) / 1e9, odom.values['state'],
                        np.array([reference.get(k, 0.0) for k in ('x', 'y', 'z', 'yaw')]),
                        bag_efforts(bag['/quad/control_effort'].values['wrench'],
                                    vehicle['arm_length']),

@@ -97,3 +97,22 @@ def test_bad_input_exits_2_with_one_line_and_starts_nothing(tmp_path, args, mess
     assert done.returncode == 2
     assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1
     assert 'ROS_DOMAIN_ID' not in done.stdout        # no node was started
+
+
+def test_realtime_run_records_every_message_on_the_wall_clock(tmp_path):
+    scenario = tmp_path / 'short.yaml'
+    scenario.write_text(SHORT.format(duration=1.0))
+    bag = tmp_path / 'rt'
+    done = subprocess.run([sys.executable, '-m', 'quad_ftc_ros.cli', 'run', str(scenario),
+                           '--realtime', '--bag', str(bag)], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    data = read_bag(bag)
+    assert len(data['/clock']) == 0                       # no sim time on the wall clock
+    odom = data['/quad/odom']
+    for topic in PER_STEP_TOPICS[1:]:
+        assert len(data[topic]) == 200, topic
+    wall = (odom.stamp_ns[-1] - odom.stamp_ns[0]) / 1e9
+    assert 0.9 < wall < 1.5                               # 200 steps of 5 ms, paced
+    assert odom.log_ns[0] > 1_600_000_000 * 10**9         # receive time, epoch ns
+    assert 'x settling 2% [s]' in done.stdout

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from numpy.testing import assert_allclose, assert_array_equal
@@ -111,12 +112,19 @@ def test_controller_alone_remapped_to_a_sensor_topic(start_node, probe):
                ros_args=['-r', '/quad/odom_delayed:=/sensor/odom'])
     test = probe(Odometry, '/sensor/odom', JointState, '/quad/thrust_cmd')
     test.wait_matched()
+    setpoint = test.node.create_publisher(PoseStamped, '/quad/reference', CONTRACT_QOS)
+    assert spin_until(test.executor, lambda: setpoint.get_subscription_count() > 0, 20.0)
     reference = SlidingModeController(CONFIG.vehicle, CONFIG.controller)
+    target = scenario.reference
     for k in range(30):
+        if k == 15:      # a new setpoint on the topic replaces the parameters'
+            target = Reference(x=-3.0, y=1.0, z=2.0, yaw=0.5)
+            setpoint.publish(conversions.pose_from_reference(target, k * PERIOD))
+            spin_until(test.executor, lambda: False, 0.3)
         state = sample_state(k)
         out = test.exchange(conversions.odometry_from_state(state, k * PERIOD), k + 1)
         measured = conversions.state_from_odometry(conversions.odometry_from_state(state, 0))
-        expected = reference.update(PERIOD / 1e9, measured, scenario.reference).thrusts
+        expected = reference.update(PERIOD / 1e9, measured, target).thrusts
         assert conversions.ns_from_time(out.header.stamp) == k * PERIOD
         assert_allclose(out.effort, expected, rtol=0, atol=1e-12, err_msg=f'step {k}')
 

@@ -1,0 +1,152 @@
+"""Figures from bags: the paper's Fig. 4 and Fig. 5 layouts, rotor thrusts, delayed states."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import numpy as np  # noqa: E402
+
+from quad_ftc_ros.analysis.metrics import bag_efforts  # noqa: E402
+from quad_ftc_ros.bag.reader import BagData, read_bag  # noqa: E402
+from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y  # noqa: E402
+
+STATE_UNITS = {'x': 'm', 'y': 'm', 'z': 'm', 'vx': 'm/s', 'vy': 'm/s', 'vz': 'm/s',
+               'roll': 'rad', 'pitch': 'rad', 'yaw': 'rad', 'roll_rate': 'rad/s',
+               'pitch_rate': 'rad/s', 'yaw_rate': 'rad/s'}
+
+
+def bag_label(bag: BagData) -> str:
+    """The scenario name stored in the bag, else the folder name."""
+    scenario = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null'))
+    return scenario['name'] if scenario else bag.path.name
+
+
+def _time(topic) -> np.ndarray:
+    return (topic.stamp_ns - topic.stamp_ns[0]) / 1e9 if len(topic) else np.zeros(0)
+
+
+def _arm_length(bag: BagData) -> float:
+    vehicle = json.loads(bag.custom_data.get('quad_ftc_ros.vehicle', 'null'))
+    if vehicle:
+        return float(vehicle['arm_length'])
+    from quad_ftc_ros.core.params import load_model_config
+    return load_model_config().vehicle.arm_length
+
+
+def _grid(title: str):
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    fig.suptitle(title)
+    return fig, axes.ravel()
+
+
+def _save(fig, path: Path) -> Path:
+    for ax in fig.axes:
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def figure_4(bags: Sequence[BagData], path: Path) -> Path:
+    """Fig. 4 layout: (a) roll, (b) pitch, (c) x, (d) y over time, one line per bag."""
+    fig, axes = _grid('Fig. 4: FT-SMC with and without DSF')
+    panels = [(ROLL, '(a) roll angle', 'roll [rad]'), (PITCH, '(b) pitch angle', 'pitch [rad]'),
+              (X, '(c) x displacement', 'x [m]'), (Y, '(d) y displacement', 'y [m]')]
+    for ax, (index, title, ylabel) in zip(axes, panels):
+        for bag in bags:
+            odom = bag['/quad/odom']
+            ax.plot(_time(odom), odom.values['state'][:, index], label=bag_label(bag))
+        ax.set_title(title)
+        ax.set_ylabel(ylabel)
+    for ax in axes[2:]:
+        ax.set_xlabel('time [s]')
+    axes[0].legend()
+    return _save(fig, path)
+
+
+def figure_5(bags: Sequence[BagData], path: Path) -> Path:
+    """Fig. 5 layout: control efforts U1..U4 over time, one line per bag."""
+    fig, axes = _grid('Fig. 5: control efforts')
+    units = ['U1 [N]', 'U2 [N]', 'U3 [N]', 'U4 [N m]']
+    for bag in bags:
+        topic = bag['/quad/control_effort']
+        efforts = bag_efforts(topic.values['wrench'], _arm_length(bag))
+        for i, ax in enumerate(axes):
+            ax.plot(_time(topic), efforts[:, i], label=bag_label(bag))
+    for i, ax in enumerate(axes):
+        ax.set_title(f'({"abcd"[i]}) control effort U{i + 1}')
+        ax.set_ylabel(units[i])
+    for ax in axes[2:]:
+        ax.set_xlabel('time [s]')
+    axes[0].legend()
+    return _save(fig, path)
+
+
+def figure_thrusts(bag: BagData, path: Path) -> Path:
+    """Commanded vs applied thrust of each rotor, fault onsets marked."""
+    fig, axes = _grid(f'rotor thrusts: {bag_label(bag)}')
+    commanded, applied = bag['/quad/thrust_cmd'], bag['/quad/thrust_applied']
+    faults = bag.topics.get('/quad/fault_state')
+    for i, ax in enumerate(axes):
+        ax.plot(_time(commanded), commanded.values['effort'][:, i], label='commanded F')
+        ax.plot(_time(applied), applied.values['effort'][:, i], '--', label='applied k F')
+        if faults is not None and len(faults) and 'position' in faults.values:
+            k = faults.values['position'][:, i]
+            for onset in np.nonzero(np.diff(k) != 0)[0] + 1:
+                ax.axvline(_time(faults)[onset], color='red', alpha=0.6,
+                           label=f'k = {k[onset]:g}')
+        ax.set_title(f'rotor {i + 1}')
+        ax.set_ylabel('thrust [N]')
+        ax.legend(fontsize=8)
+    for ax in axes[2:]:
+        ax.set_xlabel('time [s]')
+    return _save(fig, path)
+
+
+def figure_delays(bag: BagData, path: Path) -> Path | None:
+    """True vs delayed value of every delayed state component (None when nothing is delayed)."""
+    scenario = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null')) or {}
+    delays = scenario.get('delays', {})
+    delayed = [name for name in STATE_NAMES if delays.get(name, 0.0) > 0.0]
+    if not delayed:
+        return None
+    columns = 3
+    rows = -(-len(delayed) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(13, 2.6 * rows), sharex=True, squeeze=False)
+    fig.suptitle(f'true vs delayed feedback: {bag_label(bag)}')
+    true, seen = bag['/quad/odom'], bag['/quad/odom_delayed']
+    for ax, name in zip(axes.ravel(), delayed):
+        index = STATE_NAMES.index(name)
+        ax.plot(_time(true), true.values['state'][:, index], label='true')
+        ax.plot(_time(seen), seen.values['state'][:, index], '--', label='delayed')
+        ax.set_title(f'{name}, tau = {delays[name] * 1000:g} ms')
+        ax.set_ylabel(f'{name} [{STATE_UNITS[name]}]')
+    for ax in axes.ravel()[len(delayed):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel('time [s]')
+    axes[0][0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def plot_bags(paths: Sequence[Path], out_dir: Path) -> list[Path]:
+    """Every figure for the bags: Fig. 4 and Fig. 5 across them, thrusts and delays per bag."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    bags = [read_bag(path) for path in paths]
+    written = [figure_4(bags, out_dir / 'fig4_attitude_position.png'),
+               figure_5(bags, out_dir / 'fig5_control_efforts.png')]
+    for bag in bags:
+        label = bag_label(bag)
+        written.append(figure_thrusts(bag, out_dir / f'thrusts_{label}.png'))
+        delays = figure_delays(bag, out_dir / f'delays_{label}.png')
+        if delays is not None:
+            written.append(delays)
+    return written
