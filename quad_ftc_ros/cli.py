@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from quad_ftc_ros.bag.compare import DEFAULT_TOLERANCE
 from quad_ftc_ros.core.errors import QuadFtcError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -43,7 +44,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     """Run a scenario through the ROS 2 graph and record it."""
     from quad_ftc_ros.launch import run_graph
 
-    return run_graph(args.scenario, bag=args.bag, realtime=args.realtime, plot=args.plot)
+    return run_graph(args.scenario, bag=args.bag, realtime=args.realtime, plot=args.plot,
+                     compression=args.compression)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -83,6 +85,60 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_regress(args: argparse.Namespace) -> int:
+    """Rerun golden scenarios through the graph and compare with their golden bags."""
+    from quad_ftc_ros.regression import compare_with_golden, verdict
+
+    directory = args.golden or _golden_dir()
+    failed = False
+    for scenario in args.scenarios or _golden_names(directory):
+        golden = directory / scenario
+        if not (golden / 'metadata.yaml').is_file():
+            raise QuadFtcError(f'{golden}: no golden bag (record one with quad-ftc bless)')
+        reports = compare_with_golden(scenario, golden, tolerance=args.tolerance)
+        line = verdict(scenario, reports)
+        failed |= line.startswith('FAIL')
+        print(line, flush=True)
+    return EXIT_FAILED if failed else EXIT_OK
+
+
+def cmd_bless(args: argparse.Namespace) -> int:
+    """Re-record golden bags on purpose."""
+    from quad_ftc_ros.regression import bless, GOLDEN_SCENARIOS
+
+    bless(args.scenarios or GOLDEN_SCENARIOS, args.golden or _golden_dir())
+    return EXIT_OK
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Replay a bag's inputs into one real node and compare its outputs."""
+    from quad_ftc_ros.bag.compare import first_divergence
+    from quad_ftc_ros.bag.replay import replay_node
+    from quad_ftc_ros.core.params import load_model_config
+
+    reports = replay_node(args.bag, args.node, load_model_config(), against=args.against,
+                          tolerance=args.tolerance)
+    divergence = first_divergence(reports)
+    against = args.against or args.bag
+    if divergence is None:
+        worst = max(r.max_abs_diff for r in reports)
+        print(f'PASS {args.node}: {", ".join(r.topic for r in reports)} match {against} '
+              f'(max abs diff {worst:.3g})')
+        return EXIT_OK
+    print(f'FAIL {args.node}: first divergence from {against}: {divergence}')
+    return EXIT_FAILED
+
+
+def _golden_dir() -> Path:
+    from quad_ftc_ros.regression import golden_dir
+
+    return golden_dir()
+
+
+def _golden_names(directory: Path) -> list[str]:
+    return sorted(p.parent.name for p in directory.glob('*/metadata.yaml'))
+
+
 def cmd_sweep_faults(args: argparse.Namespace) -> int:
     """Smallest tracking LOE per rotor, in process."""
     from quad_ftc_ros.analysis.sweeps import envelope_report
@@ -108,6 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
                      '(default: bags/<scenario>-<timestamp>)')
     run.add_argument('--realtime', action='store_true', help='integrate on the wall clock')
     run.add_argument('--plot', action='store_true', help='write figures of the bag')
+    run.add_argument('--compression', choices=('none', 'zstd'), default='none',
+                     help='MCAP chunk compression of the bag')
     run.set_defaults(func=cmd_run)
 
     sweep = commands.add_parser('sweep', help='parameter sweeps with the in-process loop')
@@ -127,6 +185,31 @@ def build_parser() -> argparse.ArgumentParser:
     compare = commands.add_parser('compare', help='metrics of bags side by side')
     compare.add_argument('bags', nargs='+', type=Path, help='rosbag2 folders')
     compare.set_defaults(func=cmd_compare)
+
+    regress = commands.add_parser('regress', help='rerun golden scenarios through the graph '
+                                  'and compare with the golden bags')
+    regress.add_argument('scenarios', nargs='*', help='golden scenario names (default: all)')
+    regress.add_argument('--golden', type=Path, help='golden bag folder (default: bags/golden)')
+    regress.add_argument('--tolerance', type=float, default=DEFAULT_TOLERANCE,
+                         help='absolute tolerance on every value')
+    regress.set_defaults(func=cmd_regress)
+
+    bless_cmd = commands.add_parser('bless', help='re-record golden bags and print what changed')
+    bless_cmd.add_argument('scenarios', nargs='*', help='scenario names (default: the four '
+                           'paper scenarios)')
+    bless_cmd.add_argument('--golden', type=Path, help='golden bag folder (default: bags/golden)')
+    bless_cmd.set_defaults(func=cmd_bless)
+
+    replay = commands.add_parser('replay', help="replay a bag's inputs into one real node and "
+                                 'compare its outputs')
+    replay.add_argument('bag', type=Path, help='rosbag2 folder with the inputs')
+    replay.add_argument('--node', required=True,
+                        choices=('plant', 'delay', 'fault_injector', 'smc_controller'))
+    replay.add_argument('--against', type=Path, help='bag with the expected outputs '
+                        '(default: the same bag)')
+    replay.add_argument('--tolerance', type=float, default=DEFAULT_TOLERANCE,
+                        help='absolute tolerance on every value')
+    replay.set_defaults(func=cmd_replay)
 
     info = commands.add_parser('info', help='topics, types, counts and duration of a bag')
     info.add_argument('bag', type=Path, help='rosbag2 folder (or its .mcap file)')

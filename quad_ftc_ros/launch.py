@@ -78,7 +78,7 @@ def _as_dict(instance: Any) -> dict[str, Any]:
 
 
 def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
-                    realtime: bool) -> dict[str, dict[str, Any]]:
+                    realtime: bool, compression: str = 'none') -> dict[str, dict[str, Any]]:
     """The ``--params-file`` content of every node for a scenario."""
     vehicle = _as_dict(config.vehicle)
     sim_time = {'use_sim_time': not realtime}
@@ -108,7 +108,7 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
             **sim_time, 'bag_path': str(bag), 'topics': [t for t, _ in RECORDED],
             'types': [m for _, m in RECORDED], 'expected_messages': scenario.steps,
             'expected_topics': per_step_topics(realtime), 'log_time': 'receive' if realtime else 'stamp',
-            'metadata_json': json.dumps(metadata),
+            'metadata_json': json.dumps(metadata), 'compression': compression,
         },
     }
     return {node: {'ros__parameters': values} for node, values in params.items()}
@@ -214,7 +214,8 @@ def default_bag_path(scenario: Scenario) -> Path:
 
 
 def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = False,
-              plot: bool = False, config: ModelConfig | None = None) -> int:
+              plot: bool = False, config: ModelConfig | None = None,
+              compression: str = 'none') -> int:
     """Run a scenario through the ROS 2 graph; return the exit status (0, 1, 2 or 130)."""
     scenario = load_scenario(scenario_name)
     config = load_model_config() if config is None else config
@@ -225,7 +226,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     run_dir = Path(tempfile.mkdtemp(prefix=f'quad-ftc-{scenario.name}-'))
     params_file = run_dir / 'params.yaml'
     write_params_file(params_file, node_parameters(scenario, config, bag.resolve(),
-                                                   realtime=realtime))
+                                                   realtime=realtime, compression=compression))
     lease = DomainLease()
     graph = Graph(params_file, run_dir, ros_environment(lease.domain, run_dir / 'ros_log'))
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}

@@ -73,7 +73,7 @@ def _values(msgtype: str, msg) -> dict[str, np.ndarray]:
     return {}
 
 
-def _stamp(msg, log_ns: int) -> int:
+def _stamp(msg, log_ns: int | None) -> int | None:
     header = getattr(msg, 'header', None)
     stamp = header.stamp if header is not None else getattr(msg, 'clock', None)
     return stamp.sec * NS + stamp.nanosec if stamp is not None else log_ns
@@ -162,3 +162,26 @@ def describe(path: Path) -> str:
     finally:
         reader.close()
     return '\n'.join(lines)
+
+
+def raw_messages(path: Path, topics: list[str]) -> dict[str, tuple[str, list[bytes]]]:
+    """The serialized messages of ``topics`` as recorded, with each topic's type."""
+    folder = bag_folder(path)
+    out: dict[str, tuple[str, list[bytes]]] = {}
+    with AnyReader([folder], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        connections = [c for c in reader.connections if c.topic in topics]
+        for connection in connections:
+            out.setdefault(connection.topic, (connection.msgtype, []))
+        for connection, _, raw in reader.messages(connections=connections):
+            out[connection.topic][1].append(bytes(raw))
+    return out
+
+
+def values_of(msgtype: str, msg) -> dict[str, np.ndarray]:
+    """The arrays this module keeps of one message (rclpy's or rosbags' objects alike)."""
+    return _values(msgtype, msg)
+
+
+def stamp_of(msg) -> int | None:
+    """Header (or Clock) stamp of a message object [ns], None when it has none."""
+    return _stamp(msg, None)

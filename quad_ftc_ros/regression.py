@@ -1,0 +1,81 @@
+"""Golden bags as the regression oracle: rerun the graph and compare, bless on purpose."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+from pathlib import Path
+import shutil
+import sys
+import tempfile
+from typing import Sequence
+
+from quad_ftc_ros.bag.compare import (compare_recordings, DEFAULT_TOLERANCE, first_divergence,
+                                      TopicReport)
+from quad_ftc_ros.bag.reader import read_bag
+from quad_ftc_ros.core.params import ModelConfig
+from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.launch import EXIT_OK, PER_STEP_TOPICS, run_graph
+
+GOLDEN_SCENARIOS = ('nominal', 'paper_fig4_ftsmc', 'delayed_inferior', 'paper_fig4_dsf')
+GOLDEN_COMPRESSION = 'zstd'
+
+
+def golden_dir() -> Path:
+    """bags/golden of the source checkout, else of the working directory."""
+    checkout = Path(__file__).resolve().parents[1] / 'bags' / 'golden'
+    return checkout if checkout.is_dir() else Path('bags') / 'golden'
+
+
+def record(scenario: str, bag: Path, config: ModelConfig | None = None) -> None:
+    """Record a scenario through the graph; on failure, show what the run printed."""
+    captured = io.StringIO()
+    with contextlib.redirect_stdout(captured):
+        status = run_graph(scenario, bag=bag, config=config, compression=GOLDEN_COMPRESSION)
+    if status != EXIT_OK:
+        sys.stdout.write(captured.getvalue())
+        raise RuntimeError(f'{scenario}: the graph run failed (status {status})')
+
+
+def compare_with_golden(scenario: str, golden: Path, config: ModelConfig | None = None,
+                        tolerance: float = DEFAULT_TOLERANCE) -> list[TopicReport]:
+    """Rerun ``scenario`` through the graph and compare every per-step topic with ``golden``."""
+    with tempfile.TemporaryDirectory(prefix=f'quad-ftc-regress-{scenario}-') as tmp:
+        bag = Path(tmp) / scenario
+        record(scenario, bag, config)
+        return compare_recordings(read_bag(golden).topics, read_bag(bag).topics,
+                                  PER_STEP_TOPICS, tolerance)
+
+
+def verdict(name: str, reports: Sequence[TopicReport]) -> str:
+    """One line: PASS, or FAIL with the first divergence."""
+    divergence = first_divergence(reports)
+    if divergence is None:
+        worst = max(r.max_abs_diff for r in reports)
+        return f'PASS {name}: {len(reports)} topics equal (max abs diff {worst:.3g})'
+    return f'FAIL {name}: first divergence: {divergence}'
+
+
+def bless(scenarios: Sequence[str], directory: Path, config: ModelConfig | None = None) -> None:
+    """Re-record golden bags and print, per topic, how far they moved from the old ones."""
+    directory.mkdir(parents=True, exist_ok=True)
+    for scenario in scenarios:
+        target = directory / load_scenario(scenario).name
+        with tempfile.TemporaryDirectory(prefix=f'quad-ftc-bless-{target.name}-') as tmp:
+            fresh = Path(tmp) / target.name
+            record(scenario, fresh, config)
+            shutil.rmtree(fresh / 'run' / 'ros_log', ignore_errors=True)
+            for log in (fresh / 'run').glob('*.log'):
+                log.unlink()
+            if (target / 'metadata.yaml').is_file():
+                reports = compare_recordings(read_bag(target).topics, read_bag(fresh).topics,
+                                             PER_STEP_TOPICS, 0.0)
+                print(f'{target.name}: changes against the previous golden bag')
+                for report in reports:
+                    print(f'  {report.topic:<22} max abs diff {report.max_abs_diff:.3g}')
+            else:
+                print(f'{target.name}: new golden bag')
+            shutil.rmtree(target, ignore_errors=True)
+            shutil.copytree(fresh, target)
+            mcap = next(target.glob('*.mcap'))
+            print(f'  written {target} ({mcap.stat().st_size / 1e6:.2f} MB)')

@@ -1,0 +1,109 @@
+"""Golden bags as the oracle: the graph reproduces them, each node reproduces its part, and a
+changed parameter is caught and located."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+import pytest
+
+from quad_ftc_ros.bag.compare import first_divergence
+from quad_ftc_ros.bag.reader import describe, read_bag
+from quad_ftc_ros.bag.replay import NODE_IO, replay_node
+from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.launch import PER_STEP_TOPICS
+from quad_ftc_ros.regression import compare_with_golden, GOLDEN_SCENARIOS, golden_dir
+from test.conftest import REPO
+
+GOLDEN = golden_dir()
+
+
+def cli(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', 'quad_ftc_ros.cli', *args], capture_output=True,
+                          text=True, timeout=600, env=env)
+
+
+@pytest.fixture(scope='module')
+def heavier_config(tmp_path_factory) -> dict:
+    """Environment whose configuration is a copy with the mass 1 % higher."""
+    folder = tmp_path_factory.mktemp('config') / 'msg_configs'
+    shutil.copytree(REPO / 'msg_configs', folder)
+    vehicle = folder / 'vehicle.yaml'
+    vehicle.write_text(vehicle.read_text().replace('mass: 0.65 ', 'mass: 0.6565 '))
+    assert '0.6565' in vehicle.read_text()
+    return {**os.environ, 'QUAD_FTC_CONFIG_DIR': str(folder)}
+
+
+def test_every_paper_scenario_has_a_golden_bag():
+    assert GOLDEN == REPO / 'bags' / 'golden'
+    for scenario in GOLDEN_SCENARIOS:
+        assert (GOLDEN / scenario / 'metadata.yaml').is_file(), scenario
+        assert 'Complete:     yes' in describe(GOLDEN / scenario)
+
+
+@pytest.mark.parametrize('scenario', GOLDEN_SCENARIOS)
+def test_goldens_are_read_by_the_mcap_reader(scenario):
+    counts: dict[str, int] = {}
+    with open(GOLDEN / scenario / f'{scenario}.mcap', 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, message, decoded in reader.iter_decoded_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    assert {t: counts.get(t) for t in PER_STEP_TOPICS} == {t: 4000 for t in PER_STEP_TOPICS}
+
+
+@pytest.mark.parametrize('scenario', GOLDEN_SCENARIOS)
+def test_whole_graph_reproduces_its_golden_bag(scenario):
+    reports = compare_with_golden(scenario, GOLDEN / scenario)
+    assert first_divergence(reports) is None, first_divergence(reports)
+    assert [r.topic for r in reports] == PER_STEP_TOPICS
+
+
+@pytest.mark.parametrize('node', sorted(NODE_IO))
+def test_each_node_replays_its_golden_inputs_into_its_golden_outputs(node):
+    reports = replay_node(GOLDEN / 'paper_fig4_dsf', node, load_model_config())
+    assert first_divergence(reports) is None, first_divergence(reports)
+    assert [r.topic for r in reports] == NODE_IO[node][1]
+
+
+def test_regression_catches_a_one_percent_mass_change_and_names_the_topic(heavier_config):
+    done = cli('regress', 'paper_fig4_ftsmc', env=heavier_config)
+    assert done.returncode == 1, done.stdout + done.stderr
+    line = done.stdout.strip().splitlines()[-1]
+    # The controller's thrust is the first thing the mass changes: U1 = m (g + ...) at t = 0.
+    assert line.startswith('FAIL paper_fig4_ftsmc: first divergence: /quad/control_effort '
+                           'force.z at stamp 0.000 s'), line
+
+
+@pytest.mark.parametrize('node, verdict', [
+    ('smc_controller', 'FAIL smc_controller: first divergence from {bag}: /quad/control_effort '
+                       'force.z at stamp 0.000 s'),
+    ('plant', 'FAIL plant: first divergence from {bag}: /quad/odom state.'),
+    ('delay', 'PASS delay: /quad/odom_delayed match {bag}'),
+])
+def test_replay_locates_the_mass_change_in_the_nodes_that_use_it(heavier_config, node, verdict):
+    bag = GOLDEN / 'paper_fig4_ftsmc'
+    done = cli('replay', str(bag), '--node', node, env=heavier_config)
+    assert done.stdout.startswith(verdict.format(bag=bag)), done.stdout + done.stderr
+    assert done.returncode == (0 if verdict.startswith('PASS') else 1)
+
+
+def test_bless_records_and_reports_what_changed(tmp_path, heavier_config):
+    scenario = tmp_path / 'blessed.yaml'
+    scenario.write_text('name: blessed\nduration: 1.0\nreference: {x: 1.0}\n'
+                        'faults: [{rotor: 2, k: 0.8, start: 0.5}]\ndelays: table1\n')
+    golden = tmp_path / 'golden'
+    first = cli('bless', str(scenario), '--golden', str(golden))
+    assert first.returncode == 0 and 'new golden bag' in first.stdout, first.stderr
+    again = cli('bless', str(scenario), '--golden', str(golden))
+    assert '/quad/odom             max abs diff 0' in again.stdout, again.stdout
+    changed = cli('bless', str(scenario), '--golden', str(golden), env=heavier_config)
+    diffs = {line.split()[0]: float(line.split()[-1]) for line in changed.stdout.splitlines()
+             if 'max abs diff' in line}
+    assert diffs['/quad/odom'] > 1e-4 and diffs['/clock'] == 0.0
+    assert len(read_bag(golden / 'blessed')['/quad/odom']) == 200
