@@ -139,6 +139,34 @@ def _golden_names(directory: Path) -> list[str]:
     return sorted(p.parent.name for p in directory.glob('*/metadata.yaml'))
 
 
+def cmd_sweep_delays(args: argparse.Namespace) -> int:
+    """The Table I search: one state's delay at a time, the others at the scenario's."""
+    from quad_ftc_ros.analysis.figures import figure_delay_search
+    from quad_ftc_ros.analysis.sweeps import DELAY_TABLE_HEADER, delay_search, delay_search_table
+    from quad_ftc_ros.core.model import STATE_NAMES
+    from quad_ftc_ros.core.scenario import load_scenario
+
+    unknown = [s for s in args.states if s not in STATE_NAMES]
+    if unknown:
+        raise QuadFtcError(f'--states {unknown[0]}: not a state ({", ".join(STATE_NAMES)})')
+    curves = delay_search(load_scenario(args.scenario), states=args.states or STATE_NAMES)
+    rows = [DELAY_TABLE_HEADER] + delay_search_table(curves)
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    for row in rows:
+        print('  '.join(cell.ljust(width) for cell, width in zip(row, widths)))
+    args.out.mkdir(parents=True, exist_ok=True)
+    print(f'figure: {figure_delay_search(curves, args.out / "delay_search.png")}')
+    return EXIT_OK
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """Regenerate docs/REPRODUCTION.md and its figures from fresh bags and sweeps."""
+    from quad_ftc_ros.analysis.reproduce import reproduce
+
+    print(f'written {reproduce(args.out, args.bags)}')
+    return EXIT_OK
+
+
 def cmd_sweep_faults(args: argparse.Namespace) -> int:
     """Smallest tracking LOE per rotor, in process."""
     from quad_ftc_ros.analysis.sweeps import envelope_report
@@ -170,6 +198,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     sweep = commands.add_parser('sweep', help='parameter sweeps with the in-process loop')
     sweeps = sweep.add_subparsers(dest='sweep', required=True)
+    delays = sweeps.add_parser('delays', help='repeat the Table I search (cost in '
+                               'quad_ftc_ros.analysis.sweeps)')
+    delays.add_argument('--scenario', default='paper_fig4_dsf', help='base scenario')
+    delays.add_argument('--states', nargs='*', default=[], help='states to vary (default: all)')
+    delays.add_argument('--out', type=Path, default=Path('figures'), help='folder for the PNG')
+    delays.set_defaults(func=cmd_sweep_delays)
     faults = sweeps.add_parser('faults', help='smallest LOE k per rotor that still tracks')
     faults.add_argument('scenarios', nargs='*', default=['paper_fig4_ftsmc', 'paper_fig4_dsf'],
                         help='scenarios whose fault is replaced (default: the Fig. 4 pair)')
@@ -210,6 +244,13 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--tolerance', type=float, default=DEFAULT_TOLERANCE,
                         help='absolute tolerance on every value')
     replay.set_defaults(func=cmd_replay)
+
+    reproduce = commands.add_parser('reproduce', help='regenerate docs/REPRODUCTION.md: '
+                                    'figures, tables and verdicts from fresh runs')
+    reproduce.add_argument('--out', type=Path, default=Path('docs'), help='output folder')
+    reproduce.add_argument('--bags', type=Path, default=Path('bags'),
+                           help='where the fresh bags go')
+    reproduce.set_defaults(func=cmd_reproduce)
 
     info = commands.add_parser('info', help='topics, types, counts and duration of a bag')
     info.add_argument('bag', type=Path, help='rosbag2 folder (or its .mcap file)')

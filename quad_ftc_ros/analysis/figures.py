@@ -150,3 +150,36 @@ def plot_bags(paths: Sequence[Path], out_dir: Path) -> list[Path]:
         if delays is not None:
             written.append(delays)
     return written
+
+
+def figure_delay_search(curves, path: Path) -> Path:
+    """The cost J against each state's delay, Table I and the search optimum marked."""
+    columns = 4
+    rows = -(-len(curves) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(14, 2.8 * rows), squeeze=False)
+    fig.suptitle('Table I search: cost J against one state\'s delay, the others at Table I')
+    for ax, curve in zip(axes.ravel(), curves):
+        finite = np.isfinite(curve.costs)
+        ax.plot(curve.delays[finite] * 1000, curve.costs[finite], '.-')
+        ax.axvline(curve.base_delay * 1000, color='green', ls='--', label='Table I')
+        ax.axvline(curve.optimum * 1000, color='red', ls=':', label='optimum')
+        ax.set_title(curve.state)
+        ax.set_xlabel('delay [ms]')
+        ax.set_ylabel('J')
+        low, high = np.nanmin(curve.costs), np.nanpercentile(curve.costs[finite], 90)
+        ax.set_ylim(low - 0.05 * (high - low + 1e-9), high + 0.1 * (high - low + 1e-9))
+    for ax in axes.ravel()[len(curves):]:
+        ax.set_visible(False)
+    axes[0][0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def figure_uniform_delay(curve, path: Path) -> Path:
+    """The cost J when every state has the same delay (plain latency)."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    finite = np.isfinite(curve.costs)
+    ax.semilogy(curve.delays[finite] * 1000, curve.costs[finite], 'o-')
+    ax.set_title('the same delay on every state (no DSF)')
+    ax.set_xlabel('delay on every state [ms]')
+    ax.set_ylabel('J (log scale)')
+    return _save(fig, path)

@@ -1,8 +1,13 @@
-"""Parameter sweeps with the in-process loop: the single-rotor fault envelope.
+"""Parameter sweeps with the in-process loop: the Table I delay search and the fault envelope.
 
 "Tracks" (the criterion of the envelope): over the whole run the state stays finite, x and y
 end within 0.05 m of the reference and settle in their 2 % band before the run ends, the
-altitude never leaves the reference by more than 0.5 m and the tilt stays below 45 deg.
+altitude never leaves the reference by more than 0.5 m, the yaw never by more than 0.5 rad, and
+the tilt stays below 45 deg.
+
+The delay search scores a run by the transient cost
+J = ITAE_x + ITAE_y + ITAE_z + 100 * integral(roll^2 + pitch^2) dt   [m s^2 + rad^2 s],
+with ITAE = integral(t |e| dt); a run that does not stay finite scores inf.
 """
 
 from __future__ import annotations
@@ -11,19 +16,23 @@ from concurrent.futures import ProcessPoolExecutor
 import dataclasses
 import math
 import os
-from typing import Sequence
+import sys
+from typing import Callable, Sequence
 
 import numpy as np
 
 from quad_ftc_ros.analysis.metrics import result_metrics
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.faults import Fault
+from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y, Z
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 
 FINAL_ERROR_LIMIT = 0.05      # [m]
 ALTITUDE_LIMIT = 0.5          # [m]
+YAW_LIMIT = 0.5               # [rad]
 TILT_LIMIT_DEG = 45.0
+TILT_WEIGHT = 100.0           # weight of integral(roll^2 + pitch^2) in the delay-search cost
 
 
 def tracks(scenario: Scenario, config: ModelConfig) -> bool:
@@ -35,6 +44,7 @@ def tracks(scenario: Scenario, config: ModelConfig) -> bool:
     horizontal = all(metrics.axes[a].final_error < FINAL_ERROR_LIMIT
                      and math.isfinite(metrics.axes[a].settling_time) for a in ('x', 'y'))
     return (horizontal and metrics.axes['z'].max_deviation < ALTITUDE_LIMIT
+            and metrics.axes['yaw'].max_deviation < YAW_LIMIT
             and metrics.max_tilt_deg < TILT_LIMIT_DEG)
 
 
@@ -91,3 +101,152 @@ def envelope_report(scenario_names: Sequence[str], *, step: float = 0.01,
         envelope = fault_envelope(load_scenario(name), ks=ks, config=config)
         lines.append(f'{name:<20} ' + ' '.join(f'{envelope[r]:<10.2f}' for r in (1, 2, 3, 4)))
     return '\n'.join(lines)
+
+
+def transient_cost(scenario: Scenario, config: ModelConfig) -> float:
+    """J of one run (module docstring); inf when the state leaves the finite numbers."""
+    result = simulate(scenario, config)
+    if not np.all(np.isfinite(result.state)):
+        return math.inf
+    t, state = result.t, result.state
+    dt = float(t[1] - t[0])
+    reference = scenario.reference
+    itae = np.sum(t * (np.abs(reference.x - state[:, X]) + np.abs(reference.y - state[:, Y])
+                       + np.abs(reference.z - state[:, Z])))
+    tilt = np.sum(state[:, ROLL] ** 2 + state[:, PITCH] ** 2)
+    return float((itae + TILT_WEIGHT * tilt) * dt)
+
+
+@dataclasses.dataclass(frozen=True)
+class DelayCell:
+    """One run of the delay search: ``state``'s delay set to ``delay``, the rest as the base."""
+
+    state: str
+    delay: float
+
+
+def delay_cost(scenario: Scenario, config: ModelConfig, cell: DelayCell) -> float:
+    """transient_cost with one delay replaced (a picklable evaluator for the process pool)."""
+    delays = scenario.delays.copy()
+    delays[STATE_NAMES.index(cell.state)] = cell.delay
+    return transient_cost(dataclasses.replace(scenario, delays=delays), config)
+
+
+class Progress:
+    """A one-line progress bar on stderr."""
+
+    def __init__(self, total: int, label: str, *, width: int = 30) -> None:
+        self.total, self.label, self.width, self.done = total, label, width, 0
+        self.enabled = sys.stderr.isatty()
+
+    def advance(self) -> None:
+        self.done += 1
+        if self.enabled:
+            filled = self.width * self.done // self.total
+            sys.stderr.write(f'\r{self.label} [{"#" * filled}{"." * (self.width - filled)}] '
+                             f'{self.done}/{self.total}')
+            if self.done == self.total:
+                sys.stderr.write('\n')
+            sys.stderr.flush()
+
+
+def _evaluate(args):
+    evaluator, scenario, config, cell = args
+    return cell, evaluator(scenario, config, cell)
+
+
+def run_cells(cells: Sequence[DelayCell], scenario: Scenario, config: ModelConfig, *,
+              evaluator: Callable[[Scenario, ModelConfig, DelayCell], float] = delay_cost,
+              workers: int | None = None, label: str = 'sweep') -> dict[DelayCell, float]:
+    """Evaluate every cell in parallel processes, with a progress bar."""
+    progress = Progress(len(cells), label)
+    costs = {}
+    with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+        for cell, cost in pool.map(_evaluate, [(evaluator, scenario, config, c) for c in cells]):
+            costs[cell] = cost
+            progress.advance()
+    return costs
+
+
+@dataclasses.dataclass(frozen=True)
+class DelayCurve:
+    """The cost of one state's delay over a grid, the others held at the base scenario's."""
+
+    state: str
+    delays: np.ndarray
+    costs: np.ndarray
+    base_delay: float        # the base scenario's delay of this state (Table I)
+
+    @property
+    def optimum(self) -> float:
+        """The grid delay of least cost (the smallest such, on ties)."""
+        return float(self.delays[int(np.argmin(self.costs))])
+
+    def cost_at(self, delay: float) -> float:
+        """The cost at a grid delay."""
+        return float(self.costs[int(np.argmin(np.abs(self.delays - delay)))])
+
+    @property
+    def shape(self) -> str:
+        """'improves, then deteriorates' when the optimum is inside the grid and both ends cost
+        more; else which way the cost only goes."""
+        best = int(np.argmin(self.costs))
+        if 0 < best < len(self.costs) - 1:
+            return 'improves, then deteriorates'
+        if best == 0:
+            return 'deteriorates from zero' if self.costs[-1] > self.costs[0] else 'flat'
+        return 'improves to the end of the grid'
+
+
+def delay_grid(state: str, period: float) -> np.ndarray:
+    """The delays tried for one state: whole control periods up to about twice Table I."""
+    span = {'x': 0.6, 'y': 0.8, 'z': 0.3, 'roll': 0.12, 'pitch': 0.12, 'yaw': 0.05}.get(
+        state, 0.1)
+    count = int(round(span / period))
+    step = max(1, count // 24)
+    return np.arange(0, count + 1, step) * period
+
+
+def delay_search(scenario: Scenario, *, states: Sequence[str] = STATE_NAMES,
+                 config: ModelConfig | None = None,
+                 evaluator: Callable[[Scenario, ModelConfig, DelayCell], float] = delay_cost,
+                 grids: dict[str, np.ndarray] | None = None,
+                 workers: int | None = None) -> list[DelayCurve]:
+    """Vary one state's delay at a time around the base scenario; one curve per state."""
+    config = load_model_config() if config is None else config
+    period = 1.0 / scenario.control_rate
+    base = {state: float(scenario.delays[STATE_NAMES.index(state)]) for state in states}
+    grids = grids or {state: np.union1d(delay_grid(state, period), [base[state]])
+                      for state in states}
+    cells = [DelayCell(state, float(d)) for state in states for d in grids[state]]
+    costs = run_cells(cells, scenario, config, evaluator=evaluator, workers=workers,
+                      label='delay search')
+    return [DelayCurve(state, np.array(grids[state], dtype=float),
+                       np.array([costs[DelayCell(state, float(d))] for d in grids[state]]),
+                       base[state])
+            for state in states]
+
+
+def uniform_delay_curve(scenario: Scenario, delays: Sequence[float], *,
+                        config: ModelConfig | None = None) -> DelayCurve:
+    """The cost of the same delay on every state: plain sensory latency, no DSF."""
+    config = load_model_config() if config is None else config
+    costs = []
+    for delay in delays:
+        uniform = dataclasses.replace(scenario, delays=np.full(len(STATE_NAMES), float(delay)))
+        costs.append(transient_cost(uniform, config))
+    return DelayCurve('all states', np.array(delays, dtype=float), np.array(costs), 0.0)
+
+
+def delay_search_table(curves: Sequence[DelayCurve]) -> list[list[str]]:
+    """Rows: state, Table I delay, our optimum, J at 0, at Table I, at the optimum, shape."""
+    rows = []
+    for curve in curves:
+        rows.append([curve.state, f'{curve.base_delay:g}', f'{curve.optimum:g}',
+                     f'{curve.costs[0]:.2f}', f'{curve.cost_at(curve.base_delay):.2f}',
+                     f'{curve.costs.min():.2f}', curve.shape])
+    return rows
+
+
+DELAY_TABLE_HEADER = ['state', 'Table I [s]', 'search optimum [s]', 'J at 0', 'J at Table I',
+                      'J at optimum', 'shape of J(tau)']

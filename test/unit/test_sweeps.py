@@ -1,0 +1,53 @@
+"""The delay search finds a known optimum; the fault envelope respects the physical bound."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from quad_ftc_ros.analysis.sweeps import (delay_search, fault_envelope, physical_bound,
+                                          transient_cost)
+from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
+
+CONFIG = load_model_config()
+
+
+def synthetic_cost(scenario, config, cell) -> float:
+    """A bowl with its bottom at 20 ms for roll and 0 for everything else."""
+    target = 0.02 if cell.state == 'roll' else 0.0
+    return 1.0 + (cell.delay - target) ** 2
+
+
+def test_delay_search_finds_a_known_optimum():
+    grid = np.arange(0, 11) * 0.005
+    curves = delay_search(load_scenario('paper_fig4_dsf'), states=['roll', 'x'],
+                          evaluator=synthetic_cost, grids={'roll': grid, 'x': grid}, workers=2)
+    roll, x = curves
+    assert roll.optimum == pytest.approx(0.02) and roll.shape == 'improves, then deteriorates'
+    assert x.optimum == 0.0 and x.shape == 'deteriorates from zero'
+    assert roll.cost_at(0.02) == 1.0
+
+
+def test_transient_cost_is_worse_for_a_large_uniform_delay():
+    scenario = load_scenario('paper_fig4_ftsmc')
+    slow = dataclasses.replace(scenario, delays=np.full(12, 0.1))
+    assert transient_cost(slow, CONFIG) > 2 * transient_cost(scenario, CONFIG)
+
+
+def test_fault_envelope_never_goes_below_the_physical_bound():
+    weak = dataclasses.replace(CONFIG, vehicle=dataclasses.replace(
+        CONFIG.vehicle, max_thrust=1.05 * CONFIG.vehicle.hover_thrust))
+    bound = physical_bound(weak)
+    assert bound == pytest.approx(1 / 1.05)
+    scenario = parse_scenario({'name': 'small_step', 'duration': 8.0,
+                               'reference': {'x': 0.5, 'y': 0.5},
+                               'faults': [{'rotor': 1, 'k': 1.0, 'start': 1.0}]}, 'test')
+    ks = np.round(np.arange(1.0, 0.89, -0.01), 6)
+    envelope = fault_envelope(scenario, ks=ks, config=weak, workers=2)
+    for rotor, k in envelope.items():
+        assert not math.isnan(k), f'rotor {rotor} does not even track healthy'
+        assert k >= bound - 1e-9, f'rotor {rotor}: k = {k} below the bound {bound:.3f}'
