@@ -45,14 +45,32 @@ def cmd_run(args: argparse.Namespace) -> int:
     from quad_ftc_ros.launch import run_graph
 
     return run_graph(args.scenario, bag=args.bag, realtime=args.realtime, plot=args.plot,
-                     compression=args.compression)
+                     compression=args.compression, step_timeout=args.step_timeout)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
     """Describe a bag like ``ros2 bag info``."""
     from quad_ftc_ros.bag.reader import describe
+    from quad_ftc_ros.bag.recover import needs_recovery
 
+    folder = args.bag.parent if args.bag.suffix == '.mcap' else args.bag
+    if needs_recovery(folder):
+        print(f'Bag:          {folder}\nComplete:     no: the recorder did not close it (no '
+              f'metadata.yaml); `quad-ftc recover {folder}` rebuilds what was written')
+        return EXIT_FAILED
     print(describe(args.bag))
+    return EXIT_OK
+
+
+def cmd_recover(args: argparse.Namespace) -> int:
+    """Rebuild a bag whose recorder died before closing it."""
+    from quad_ftc_ros.bag.recover import needs_recovery, recover_bag
+
+    if not needs_recovery(args.bag):
+        raise QuadFtcError(f'{args.bag}: nothing to recover (it has a metadata.yaml, or no .mcap)')
+    counts = recover_bag(args.bag)
+    print(f'recovered {sum(counts.values())} messages into {args.bag} (marked incomplete): '
+          + ', '.join(f'{topic} {count}' for topic, count in counts.items()))
     return EXIT_OK
 
 
@@ -194,6 +212,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--plot', action='store_true', help='write figures of the bag')
     run.add_argument('--compression', choices=('none', 'zstd'), default='none',
                      help='MCAP chunk compression of the bag')
+    run.add_argument('--step-timeout', type=float, default=5.0, metavar='S',
+                     help='lockstep watchdog: end the run when a step waits longer [s]')
     run.set_defaults(func=cmd_run)
 
     sweep = commands.add_parser('sweep', help='parameter sweeps with the in-process loop')
@@ -255,6 +275,10 @@ def build_parser() -> argparse.ArgumentParser:
     info = commands.add_parser('info', help='topics, types, counts and duration of a bag')
     info.add_argument('bag', type=Path, help='rosbag2 folder (or its .mcap file)')
     info.set_defaults(func=cmd_info)
+
+    recover = commands.add_parser('recover', help='rebuild a bag whose recorder was killed')
+    recover.add_argument('bag', type=Path, help='rosbag2 folder without metadata.yaml')
+    recover.set_defaults(func=cmd_recover)
     return parser
 
 

@@ -19,10 +19,12 @@ from typing import Any
 
 import yaml
 
+from quad_ftc_ros.bag.recover import needs_recovery, recover_bag
 from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import CHANNELS, load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
+from quad_ftc_ros.shm import clean_zombie_segments
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -54,6 +56,7 @@ def per_step_topics(realtime: bool) -> list[str]:
 DOMAIN_IDS = range(1, 101)
 LOCK_DIR = Path(tempfile.gettempdir()) / 'quad_ftc_ros'
 STOP_GRACE = 5.0          # [s] a node has to exit after SIGINT before it is killed
+DEFAULT_STEP_TIMEOUT = 5.0   # [s] the lockstep watchdog: longest wait for one step's command
 RECORDER_GRACE = 10.0     # [s] the recorder has after the plant finished
 
 
@@ -78,7 +81,8 @@ def _as_dict(instance: Any) -> dict[str, Any]:
 
 
 def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
-                    realtime: bool, compression: str = 'none') -> dict[str, dict[str, Any]]:
+                    realtime: bool, compression: str = 'none',
+                    step_timeout: float = DEFAULT_STEP_TIMEOUT) -> dict[str, dict[str, Any]]:
     """The ``--params-file`` content of every node for a scenario."""
     vehicle = _as_dict(config.vehicle)
     sim_time = {'use_sim_time': not realtime}
@@ -92,7 +96,7 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
             'vehicle': vehicle, 'rotor': _as_dict(config.rotor), 'substeps': config.substeps,
             'duration': scenario.duration, 'control_rate': scenario.control_rate,
             'initial_state': [float(v) for v in scenario.initial_state], 'realtime': realtime,
-            'min_subscribers': {'odom': 2, 'clock': 1},
+            'min_subscribers': {'odom': 2, 'clock': 1}, 'step_timeout': step_timeout,
         },
         'delay': {**sim_time, 'delay': scenario.delay_table(),
                   'min_subscribers': {'state_delayed': 2}},
@@ -194,14 +198,15 @@ class Graph:
         return {name: proc.returncode for name, proc in self.processes.items()
                 if proc.poll() is not None}
 
-    def stop(self, order: list[str] | None = None) -> None:
-        """SIGINT every node still running (in ``order``), then SIGKILL what outlives the grace."""
-        for name in order or list(self.processes):
-            proc = self.processes[name]
+    def stop(self) -> None:
+        """SIGINT every node still running, then SIGKILL what outlives the grace."""
+        for proc in self.processes.values():
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + STOP_GRACE
+        for proc in self.processes.values():
             try:
-                proc.wait(timeout=STOP_GRACE)
+                proc.wait(timeout=max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
@@ -215,10 +220,12 @@ def default_bag_path(scenario: Scenario) -> Path:
 
 def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = False,
               plot: bool = False, config: ModelConfig | None = None,
-              compression: str = 'none') -> int:
+              compression: str = 'none', step_timeout: float = DEFAULT_STEP_TIMEOUT) -> int:
     """Run a scenario through the ROS 2 graph; return the exit status (0, 1, 2 or 130)."""
     scenario = load_scenario(scenario_name)
     config = load_model_config() if config is None else config
+    if not step_timeout > 0.0:
+        raise QuadFtcError(f'--step-timeout {step_timeout}: must be > 0 s')
     bag = default_bag_path(scenario) if bag is None else Path(bag)
     if bag.exists():
         raise QuadFtcError(f'--bag {bag}: already exists; choose a new folder')
@@ -226,7 +233,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     run_dir = Path(tempfile.mkdtemp(prefix=f'quad-ftc-{scenario.name}-'))
     params_file = run_dir / 'params.yaml'
     write_params_file(params_file, node_parameters(scenario, config, bag.resolve(),
-                                                   realtime=realtime, compression=compression))
+                                                   realtime=realtime, compression=compression,
+                                                   step_timeout=step_timeout))
     lease = DomainLease()
     graph = Graph(params_file, run_dir, ros_environment(lease.domain, run_dir / 'ros_log'))
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -248,12 +256,17 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
         status = EXIT_INTERRUPTED
     finally:
         try:
-            graph.stop(['plant', 'smc_controller', 'fault_injector', 'delay', 'recorder'])
+            graph.stop()
         finally:
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
             lease.release()
     wall = time.monotonic() - wall_start
+    _recover_if_needed(bag)
+    removed = clean_zombie_segments()
+    if removed:
+        print(f'removed {len(removed)} shared-memory files left by killed processes',
+              file=sys.stderr)
     _keep_run_files(run_dir, bag)
     if status == EXIT_OK:
         status = _summarize(bag, scenario, config, wall, per_step_topics(realtime))
@@ -296,6 +309,18 @@ def _supervise(graph: Graph) -> int:
         time.sleep(0.02)
 
 
+def _recover_if_needed(bag: Path) -> None:
+    """Rebuild the bag of a recorder that died before closing it."""
+    if needs_recovery(bag):
+        try:
+            counts = recover_bag(bag)
+        except QuadFtcError as exc:
+            print(f'bag could not be recovered: {exc}', file=sys.stderr)
+            return
+        print(f'recorder did not close the bag: recovered {sum(counts.values())} messages '
+              'written before it died (marked incomplete)', file=sys.stderr)
+
+
 def _keep_run_files(run_dir: Path, bag: Path) -> None:
     """Move the parameters and logs of the run into the bag folder, beside the .mcap."""
     if bag.is_dir():
@@ -313,10 +338,19 @@ def _summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
 
     data = read_bag(bag)
     counts = data.counts()
+    recorded = data.recorded_counts() or {}
     wrong = {t: counts.get(t, 0) for t in topics if counts.get(t, 0) != scenario.steps}
     if wrong:
         print(f'bag {bag}: expected {scenario.steps} messages per topic, got '
               + ', '.join(f'{t} {n}' for t, n in wrong.items()), file=sys.stderr)
+        return EXIT_FAILED
+    lost = {t: c for t, c in recorded.items() if t in topics
+            and not c['received'] == c['written'] == scenario.steps}
+    if lost or not recorded:
+        print(f'bag {bag}: the recorder received/wrote '
+              + (', '.join(f'{t} {c["received"]}/{c["written"]}' for t, c in lost.items())
+                 or 'nothing it reported') + f', expected {scenario.steps} each',
+              file=sys.stderr)
         return EXIT_FAILED
     print_metrics(f'{scenario.name}: {scenario.duration:g} s simulated in {wall:.1f} s wall '
                   f'(real-time factor {scenario.duration / wall:.1f}), from the bag',

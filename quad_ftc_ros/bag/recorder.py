@@ -4,17 +4,21 @@ Like ``ros2 bag record``: raw subscriptions, one connection per topic with its f
 definition. Log time is the message's header stamp (``log_time: stamp``, the lockstep default:
 sim time) or the receive time (``log_time: receive``). With ``expected_messages`` > 0 the
 recorder closes the bag and exits by itself once every topic in ``expected_topics`` has that
-many messages; SIGINT or SIGTERM close it at any time. ``metadata_json`` (an object) is stored
-in the bag's custom_data as ``quad_ftc_ros.<key>``, so a bag says what produced it.
+many messages; SIGINT or SIGTERM close it at any time. A chunk is flushed to disk every
+FLUSH_PERIOD seconds, so a killed recorder leaves a file that ``bag.recover`` can rebuild.
+``metadata_json`` (an object) is stored in the bag's custom_data as ``quad_ftc_ros.<key>``, so
+a bag says what produced it.
 """
 
 from __future__ import annotations
 
 import importlib
 import json
+from pathlib import Path
 import struct
 import time
 
+from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
@@ -22,14 +26,17 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import get_typestore, Stores
 
+from quad_ftc_ros.bag.recover import SIDECAR
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.nodes.common import CONTRACT_QOS, EXIT_OK, QuadNode, run_node
+from quad_ftc_ros.nodes.common import (CONTRACT_QOS, EXIT_OK, on_parameter_change, QuadNode,
+                                       refuse_all, run_node)
 
 # Types whose serialized form starts with a builtin_interfaces/Time (a Header or a Clock).
 STAMPED_TYPES = {'nav_msgs/msg/Odometry', 'geometry_msgs/msg/WrenchStamped',
                  'sensor_msgs/msg/JointState', 'geometry_msgs/msg/PoseStamped',
                  'rosgraph_msgs/msg/Clock'}
 CDR_LITTLE_ENDIAN = b'\x00\x01'
+FLUSH_PERIOD = 0.5   # [s] wall time between chunk flushes: the most a SIGKILL can lose
 STAMP = struct.Struct('<iI')
 
 
@@ -97,6 +104,10 @@ class RecorderNode(QuadNode):
         self.writer.open()
         for key, value in metadata.items():
             self.writer.set_custom_data(f'quad_ftc_ros.{key}', json.dumps(value, sort_keys=True))
+        # If this process is killed, metadata.yaml is never written: keep what recovery needs.
+        (Path(self.bag_path) / SIDECAR).write_text(json.dumps(metadata, sort_keys=True))
+        self.flush_timer = self.create_timer(FLUSH_PERIOD, self.flush_chunk,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self.received: dict[str, int] = {}
         self.written: dict[str, int] = {}
@@ -109,6 +120,7 @@ class RecorderNode(QuadNode):
             self.received[topic] = self.written[topic] = 0
             self.subscriptions_by_topic[topic] = self.create_subscription(
                 cls, topic, self._callback(topic, connection, stamped), CONTRACT_QOS, raw=True)
+        on_parameter_change(self, refuse_all('recorder'))
         self.get_logger().info(f'recording {len(topics)} topics to {self.bag_path}')
 
     def _callback(self, topic: str, connection, stamped: bool):
@@ -121,6 +133,13 @@ class RecorderNode(QuadNode):
                 self.finish(EXIT_OK, f'all {len(self.expected_topics)} topics have '
                             f'{self.expected} messages')
         return record
+
+    def flush_chunk(self) -> None:
+        """Write the pending MCAP chunk to disk, so that a killed recorder loses little."""
+        storage = self.writer.storage
+        if storage is not None and storage.chunk.msgs:
+            storage.close_chunk()
+            storage.bio.flush()
 
     def _complete(self) -> bool:
         return all(self.written.get(t, 0) >= self.expected for t in self.expected_topics)

@@ -33,16 +33,22 @@ class StateDelayLine:
     """Twelve independent delays on a stream of stamped state vectors."""
 
     def __init__(self, delays_s: np.ndarray) -> None:
+        self.set_delays(delays_s)
+        self._stamps: deque[int] = deque()
+        self._states: deque[np.ndarray] = deque()
+        self._first: np.ndarray | None = None
+
+    def set_delays(self, delays_s: np.ndarray) -> None:
+        """Change the delays [s]; a longer delay than before reaches back only as far as the
+        samples still kept (the first sample when none is)."""
         delays_s = np.asarray(delays_s, dtype=float)
         if delays_s.shape != (STATE_SIZE,):
             raise ValueError(f'expected {STATE_SIZE} delays, got shape {delays_s.shape}')
         if np.any(delays_s < 0.0) or not np.all(np.isfinite(delays_s)):
             raise ValueError('delays must be finite and >= 0')
+        self.delays_s = delays_s.copy()
         self.delays_ns = np.array([seconds_to_ns(d) for d in delays_s], dtype=np.int64)
         self._max_delay_ns = int(self.delays_ns.max())
-        self._stamps: deque[int] = deque()
-        self._states: deque[np.ndarray] = deque()
-        self._first: np.ndarray | None = None
 
     def push(self, stamp_ns: int, state: np.ndarray) -> None:
         """Add a sample; stamps must not go backwards."""

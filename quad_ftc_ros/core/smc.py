@@ -101,6 +101,13 @@ class SlidingModeController:
         hover = np.full(4, vehicle.hover_thrust)
         self.last_thrusts = hover   # for the gyroscopic term, Omega_i = sqrt(F_i / b)
 
+    def retune(self, params: ControllerParams) -> None:
+        """New gains from the next update on; the integrals carry over."""
+        self.params = params
+        for name, channel in self.channels.items():
+            channel.gains = params.channel(name)
+            channel.reach = sat if params.switching == 'sat' else sign
+
     def reset(self) -> None:
         """Forget integrals and the last command."""
         for channel in self.channels.values():

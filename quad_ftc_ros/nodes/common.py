@@ -13,7 +13,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental.events_executor import EventsExecutor
+from rcl_interfaces.msg import SetParametersResult
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
@@ -125,9 +129,16 @@ class QuadNode(Node):
             self.exit_status = status
 
     def flush(self, timeout: float = 2.0) -> None:
-        """Wait until every reliable message published so far is acknowledged."""
+        """Wait (``timeout`` in all) until every reliable message published is acknowledged.
+
+        A reader whose process was killed stays matched until its lease ends and never
+        acknowledges, hence one deadline for all publishers.
+        """
+        deadline = time.monotonic() + timeout
         for publisher in self.publishers:
-            publisher.wait_for_all_acked(Duration(seconds=timeout))
+            left = deadline - time.monotonic()
+            if left <= 0.0 or not publisher.wait_for_all_acked(Duration(seconds=left)):
+                break
 
 
 def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None) -> int:
@@ -136,7 +147,11 @@ def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None)
     SIGINT and SIGTERM end the loop between callbacks, so the node can still flush what it
     published; bad parameters end it with one line and exit status 2.
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as exc:      # e.g. a --params-file rcl cannot parse
+        print(f'[{_program()}] error: {str(exc).splitlines()[0]}', file=sys.stderr, flush=True)
+        return EXIT_BAD_INPUT
     stop = []
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda number, frame: stop.append(number))
@@ -155,6 +170,9 @@ def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None)
     except QuadFtcError as exc:
         print(f'[{_node_name(node)}] error: {exc}', file=sys.stderr, flush=True)
         status = EXIT_BAD_INPUT
+    except ParameterException as exc:     # a parameter of the wrong type
+        print(f'[{_node_name(node)}] error: parameter {exc}', file=sys.stderr, flush=True)
+        status = EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -165,7 +183,47 @@ def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None)
 
 
 def _node_name(node: Node | None) -> str:
-    return node.get_name() if node is not None else 'node'
+    return node.get_name() if node is not None else _program()
+
+
+def _program() -> str:
+    return sys.argv[0].rsplit('/', 1)[-1].removesuffix('.py') if sys.argv else 'node'
+
+
+def on_parameter_change(node: Node, handler: Callable[[dict[str, Any]], str | None]) -> None:
+    """Check (and apply) run-time parameter changes: ``handler`` returns a refusal or None.
+
+    A refused change is not applied; ``ros2 param set`` shows the reason.
+    """
+    def callback(params: list[Parameter]) -> SetParametersResult:
+        try:
+            reason = handler({p.name: p.value for p in params})
+        except QuadFtcError as exc:
+            reason = str(exc)
+        if reason:
+            node.get_logger().warn(f'parameter change refused: {reason}')
+        return SetParametersResult(successful=not reason, reason=reason or '')
+
+    node.add_on_set_parameters_callback(callback)
+
+
+def nested(flat: dict[str, Any], prefix: str) -> dict[str, Any]:
+    """``{'prefix.a.b': v}`` -> ``{'a': {'b': v}}`` for the names under ``prefix``."""
+    out: dict[str, Any] = {}
+    for name, value in flat.items():
+        if not name.startswith(prefix + '.'):
+            continue
+        *parents, leaf = name[len(prefix) + 1:].split('.')
+        level = out
+        for parent in parents:
+            level = level.setdefault(parent, {})
+        level[leaf] = value
+    return out
+
+
+def refuse_all(name: str) -> Callable[[dict[str, Any]], str]:
+    """A handler for nodes whose parameters are fixed once they run."""
+    return lambda changes: f'{", ".join(changes)}: the {name} parameters are fixed while it runs'
 
 
 def wait_until(predicate: Callable[[], bool], timeout: float, poll: float = 0.01) -> bool:

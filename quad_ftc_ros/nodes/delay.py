@@ -12,7 +12,17 @@ from quad_ftc_ros import conversions
 from quad_ftc_ros.core.delays import StateDelayLine, TABLE_I
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.nodes.common import CONTRACT_QOS, OutputGate, QuadNode, run_node
+from quad_ftc_ros.core.params import as_float
+from quad_ftc_ros.nodes.common import (CONTRACT_QOS, on_parameter_change, OutputGate, QuadNode,
+                                       run_node)
+
+
+def delay_value(name: str, value) -> float:
+    """A delay parameter as seconds, or a ConfigError naming it."""
+    seconds = as_float(value, 'node delay parameters', name)
+    if seconds < 0.0:
+        raise ConfigError('node delay parameters', name, f'must be >= 0 s, got {seconds!r}')
+    return seconds
 
 
 class DelayNode(QuadNode):
@@ -20,13 +30,9 @@ class DelayNode(QuadNode):
 
     def __init__(self) -> None:
         super().__init__('delay')
-        delays = []
-        for name in STATE_NAMES:
-            value = float(self.declare_parameter(f'delay.{name}', TABLE_I[name]).value)
-            if not value >= 0.0:
-                raise ConfigError('node delay parameters', f'delay.{name}',
-                                  f'must be >= 0 s, got {value!r}')
-            delays.append(value)
+        delays = [delay_value(f'delay.{name}',
+                              self.declare_parameter(f'delay.{name}', TABLE_I[name]).value)
+                  for name in STATE_NAMES]
         self.line = StateDelayLine(delays)
         self.rejected = 0
         self.pub = self.create_publisher(Odometry, '/quad/odom_delayed', CONTRACT_QOS)
@@ -35,6 +41,18 @@ class DelayNode(QuadNode):
             Odometry, '/quad/odom', lambda msg: self.gate.submit(self.on_odom, msg), CONTRACT_QOS)
         table = ', '.join(f'{n}={d:g}' for n, d in zip(STATE_NAMES, delays) if d)
         self.get_logger().info(f'delays [s]: {table or "none"}')
+        on_parameter_change(self, self.change_delays)   # after the last declaration
+
+    def change_delays(self, changes: dict) -> str | None:
+        """Run-time ``delay.<state>`` changes: checked, then applied from the next sample."""
+        delays = dict(zip(STATE_NAMES, self.line.delays_s))
+        for name, value in changes.items():
+            state = name.removeprefix('delay.')
+            if state not in delays or name == state:
+                return f'{name}: only delay.<state> can change while the node runs'
+            delays[state] = delay_value(name, value)
+        self.line.set_delays([delays[name] for name in STATE_NAMES])
+        return None
 
     def on_odom(self, msg: Odometry) -> None:
         """Push the sample, release the delayed state at its stamp."""

@@ -12,8 +12,22 @@ import yaml
 
 from quad_ftc_ros import conversions
 from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.faults import FaultSchedule
 from quad_ftc_ros.core.scenario import parse_faults
-from quad_ftc_ros.nodes.common import CONTRACT_QOS, OutputGate, QuadNode, run_node
+from quad_ftc_ros.nodes.common import (CONTRACT_QOS, on_parameter_change, OutputGate, QuadNode,
+                                       run_node)
+
+
+def schedule_from_text(text) -> FaultSchedule:
+    """The ``faults`` parameter (YAML text) as a FaultSchedule, or a ConfigError."""
+    source = 'node fault_injector parameters'
+    if not isinstance(text, str):
+        raise ConfigError(source, 'faults', f'expected YAML text, got {text!r}')
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError:
+        raise ConfigError(source, 'faults', 'not valid YAML') from None
+    return parse_faults(data, source)
 
 
 class FaultInjectorNode(QuadNode):
@@ -22,12 +36,7 @@ class FaultInjectorNode(QuadNode):
     def __init__(self) -> None:
         super().__init__('fault_injector')
         text = self.declare_parameter('faults', '[]').value
-        source = 'node fault_injector parameters'
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError:
-            raise ConfigError(source, 'faults', 'not valid YAML') from None
-        self.schedule = parse_faults(data, source)
+        self.schedule = schedule_from_text(text)
         self.rejected = 0
         self.pub = self.create_publisher(JointState, '/quad/thrust_applied', CONTRACT_QOS)
         self.fault_pub = self.create_publisher(JointState, '/quad/fault_state', CONTRACT_QOS)
@@ -36,6 +45,15 @@ class FaultInjectorNode(QuadNode):
             JointState, '/quad/thrust_cmd', lambda msg: self.gate.submit(self.on_command, msg),
             CONTRACT_QOS)
         self.get_logger().info(f'fault schedule: {text}')
+        on_parameter_change(self, self.change_faults)   # after the last declaration
+
+    def change_faults(self, changes: dict) -> str | None:
+        """A new ``faults`` schedule at run time, checked like a scenario's."""
+        if set(changes) != {'faults'}:
+            return f'{", ".join(changes)}: only faults can change while the node runs'
+        self.schedule = schedule_from_text(changes['faults'])
+        self.get_logger().info(f'fault schedule: {changes["faults"]}')
+        return None
 
     def on_command(self, msg: JointState) -> None:
         """Apply Delta(t) at the command's stamp."""

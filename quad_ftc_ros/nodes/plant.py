@@ -19,7 +19,8 @@ from quad_ftc_ros.core.params import RotorParams, VehicleParams
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.timebase import ns_to_seconds, period_ns
 from quad_ftc_ros.nodes.common import (CONTRACT_QOS, declare_dataclass, declare_state_vector,
-                                       EXIT_FAILED, EXIT_OK, OutputGate, QuadNode, run_node)
+                                       EXIT_FAILED, EXIT_OK, on_parameter_change, OutputGate,
+                                       QuadNode, refuse_all, run_node)
 
 
 class PlantNode(QuadNode):
@@ -41,13 +42,16 @@ class PlantNode(QuadNode):
         self.steps = int(round(self.duration * rate))
         self.step = 0
         self.thrusts = np.full(4, vehicle.hover_thrust)
+        self.max_thrust = vehicle.max_thrust
         self.rejected = 0
+        self.clipped = 0
 
         self.odom_pub = self.create_publisher(Odometry, '/quad/odom', CONTRACT_QOS)
         self.clock_pub = self.create_publisher(Clock, '/clock', CONTRACT_QOS)
         self.thrust_sub = self.create_subscription(JointState, '/quad/thrust_applied',
                                                    self.on_thrust, CONTRACT_QOS)
         self.gate = OutputGate(self, {'odom': self.odom_pub, 'clock': self.clock_pub})
+        on_parameter_change(self, refuse_all('plant'))   # after the last declaration
         self.waiting_since = time.monotonic()
         self.started = False
         self.wall_start = 0.0
@@ -105,6 +109,10 @@ class PlantNode(QuadNode):
             self.get_logger().warn(f'/quad/thrust_applied rejected: {exc}',
                                    throttle_duration_sec=1.0)
             return
+        if np.any(thrusts < 0.0) or np.any(thrusts > self.max_thrust):
+            self.clipped += 1
+            self.get_logger().warn(f'/quad/thrust_applied effort outside [0, {self.max_thrust:g}] '
+                                   f'N clipped ({self.clipped} so far)', throttle_duration_sec=1.0)
         if self.realtime:
             self.thrusts = thrusts
             return
@@ -137,7 +145,8 @@ class PlantNode(QuadNode):
     def report_done(self) -> None:
         wall = time.monotonic() - self.wall_start
         self.finish(EXIT_OK, f'done: {self.steps} steps, {self.duration:g} s simulated in '
-                    f'{wall:.2f} s wall (real-time factor {self.duration / max(wall, 1e-9):.1f})')
+                    f'{wall:.2f} s wall (real-time factor {self.duration / max(wall, 1e-9):.1f}); '
+                    f'{self.rejected} commands rejected, {self.clipped} clipped')
 
 
 def main(args=None) -> int:

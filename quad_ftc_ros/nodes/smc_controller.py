@@ -11,12 +11,16 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
+import numpy as np
+
 from quad_ftc_ros import conversions
-from quad_ftc_ros.core.params import ControllerParams, VehicleParams
+from quad_ftc_ros.core.params import (controller_from_mapping, ControllerParams, from_mapping,
+                                      VehicleParams)
 from quad_ftc_ros.core.smc import Reference, SlidingModeController
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.nodes.common import (CONTRACT_QOS, declare_controller, declare_dataclass,
-                                       OutputGate, QuadNode, run_node)
+                                       nested, on_parameter_change, OutputGate, QuadNode,
+                                       run_node)
 
 
 class SmcControllerNode(QuadNode):
@@ -42,6 +46,22 @@ class SmcControllerNode(QuadNode):
             CONTRACT_QOS)
         self.reference_sub = self.create_subscription(PoseStamped, '/quad/reference',
                                                       self.on_reference, CONTRACT_QOS)
+        on_parameter_change(self, self.change_parameters)   # after the last declaration
+
+    def change_parameters(self, changes: dict) -> str | None:
+        """Run-time ``reference.*`` and ``controller.*`` changes; the vehicle is fixed."""
+        fixed = [name for name in changes if not name.startswith(('reference.', 'controller.'))]
+        if fixed:
+            return f'{", ".join(fixed)}: fixed while the node runs (reference.* and ' \
+                   'controller.* can change)'
+        source = 'node smc_controller parameters'
+        current = {name: p.value for name, p in self._parameters.items()}
+        current.update(changes)
+        reference = from_mapping(Reference, nested(current, 'reference'), source, 'reference')
+        gains = controller_from_mapping(nested(current, 'controller'), source)
+        self.reference = reference
+        self.controller.retune(gains)
+        return None
 
     def on_reference(self, msg: PoseStamped) -> None:
         """A new setpoint from the topic replaces the parameters'."""
@@ -67,6 +87,10 @@ class SmcControllerNode(QuadNode):
             return
         self.last_stamp = stamp
         output = self.controller.update(elapsed / NS_PER_S, state, self.reference)
+        if not (np.all(np.isfinite(output.efforts)) and np.all(np.isfinite(output.thrusts))):
+            self.get_logger().error(f'no command for {stamp} ns: the control law gave a '
+                                    'non-finite value', throttle_duration_sec=1.0)
+            return
         self.effort_pub.publish(conversions.wrench_from_efforts(
             output.efforts, self.vehicle.arm_length, stamp))
         self.thrust_pub.publish(conversions.joint_state_from_thrusts(output.thrusts, stamp))

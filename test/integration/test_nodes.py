@@ -151,6 +151,7 @@ def test_plant_alone_steps_only_on_the_command_of_its_stamp(start_node, probe, r
         reference.step(thrusts, PERIOD / 1e9)
         if k + 1 < steps:
             test.exchange(conversions.joint_state_from_thrusts(thrusts, k * PERIOD), k + 2)
+    assert spin_until(test.executor, lambda: len(clocks) >= steps, 10.0)
     assert [conversions.ns_from_time(c.clock) for c in clocks[:steps]] == [
         k * PERIOD for k in range(steps)]
     assert_array_equal(len(test.received), steps)

@@ -1,0 +1,382 @@
+"""Bad input, failures injected into real runs, and a soak: one line, no hang, nothing lost."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+import numpy as np
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+
+from quad_ftc_ros.bag.reader import describe, read_bag
+from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.launch import PER_STEP_TOPICS
+from quad_ftc_ros.shm import fastdds_files, zombie_files
+from test.conftest import processes_on_domain, REPO, spin_until
+from test.unit.test_scenario import BAD as BAD_SCENARIOS, GOOD
+
+CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
+SHORT = ('name: short\nduration: {duration}\nreference: {{x: 1.0, y: -1.0}}\n'
+         'faults: [{{rotor: 1, k: 0.8, start: 0.3}}]\ndelays: table1\n')
+
+
+# --- bad input: files and ROS parameters ---------------------------------------------------
+
+def config_case(file: str, old: str, new: str):
+    return ('config', file, old, new)
+
+
+FILE_CASES = {
+    **{f'scenario: {name}': ('scenario', text, key) for name, text, key, _ in BAD_SCENARIOS},
+    'scenario: empty file': ('scenario', '', 'file is empty'),
+    'scenario: not YAML': ('scenario', 'name: [x\n', 'not valid YAML'),
+    'scenario: a list': ('scenario', '- 1\n', 'expected a mapping'),
+    'vehicle: negative mass': config_case('vehicle.yaml', 'mass: 0.65', 'mass: -0.65'),
+    'vehicle: unknown key': config_case('vehicle.yaml', 'mass: 0.65', 'wingspan: 0.65'),
+    'vehicle: text for a number': config_case('vehicle.yaml', 'max_thrust: 2.54',
+                                              'max_thrust: lots'),
+    'vehicle: bool for a flag': config_case('vehicle.yaml', 'enabled: false', 'enabled: 3'),
+    'controller: unknown channel': config_case('controller.yaml', '  yaw:', '  yawn:'),
+    'controller: zero boundary': config_case('controller.yaml', 'boundary: 2.0', 'boundary: 0'),
+    'controller: negative gain': config_case('controller.yaml', 'lam: 4.0', 'lam: -4.0'),
+    'controller: bad switching': config_case('controller.yaml', 'switching: sat',
+                                             'switching: tanh'),
+    'controller: tilt beyond 90 deg': config_case('controller.yaml', 'max_tilt: 0.4363',
+                                                  'max_tilt: 2.0'),
+    'controller: zero substeps': config_case('controller.yaml', 'substeps: 5', 'substeps: 0'),
+}
+
+
+@pytest.mark.parametrize('case', sorted(FILE_CASES))
+def test_bad_file_exits_2_with_one_line_and_starts_no_node(tmp_path, case):
+    spec = FILE_CASES[case]
+    env = dict(os.environ)
+    scenario = tmp_path / 'scenario.yaml'
+    if spec[0] == 'scenario':
+        scenario.write_text(spec[1])
+        expected = str(scenario)
+    else:
+        _, file, old, new = spec
+        scenario.write_text(GOOD)
+        configs = tmp_path / 'msg_configs'
+        shutil.copytree(REPO / 'msg_configs', configs)
+        text = (configs / file).read_text()
+        assert old in text, f'{file} has no {old!r}'
+        (configs / file).write_text(text.replace(old, new, 1))
+        env['QUAD_FTC_CONFIG_DIR'] = str(configs)
+        expected = str(configs / file)
+    done = subprocess.run(CLI + ['run', str(scenario), '--bag', str(tmp_path / 'bag')],
+                          capture_output=True, text=True, timeout=60, env=env)
+    assert done.returncode == 2, done.stdout + done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('quad-ftc: error: '), done.stderr
+    assert expected in lines[0]
+    assert 'ROS_DOMAIN_ID' not in done.stdout and not (tmp_path / 'bag').exists()
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--bag', '{existing}'], 'already exists'),
+    (['--step-timeout', '0'], '--step-timeout 0.0: must be > 0 s'),
+    (['--bag', '{existing}/x', 'no_such.yaml'], 'cannot read file'),
+], ids=['bag exists', 'zero watchdog', 'missing file'])
+def test_bad_command_line_exits_2(tmp_path, args, message):
+    existing = tmp_path / 'existing'
+    existing.mkdir()
+    scenario = tmp_path / 'scenario.yaml'
+    scenario.write_text(GOOD)
+    args = [a.format(existing=existing) for a in args]
+    positional = [a for a in args if a.endswith('.yaml')] or [str(scenario)]
+    options = [a for a in args if not a.endswith('.yaml')]
+    done = subprocess.run(CLI + ['run', *positional, *options], capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 2 and message in done.stderr, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and 'ROS_DOMAIN_ID' not in done.stdout
+
+
+NODE_CASES = {
+    'delay: negative delay': ('delay', ['-p', 'delay.x:=-0.1'], 'delay.x: must be >= 0 s'),
+    'delay: text for a delay': ('delay', ['-p', 'delay.x:=abc'], "'delay.x'"),
+    'controller: zero boundary': ('smc_controller', ['-p', 'controller.z.boundary:=0.0'],
+                                  'controller.z.boundary: must be > 0'),
+    'controller: negative mass': ('smc_controller', ['-p', 'vehicle.mass:=-1.0'],
+                                  'vehicle.mass: must be > 0'),
+    'fault_injector: rotor 9': ('fault_injector', ['-p', 'faults:="[{rotor: 9, k: 0.5}]"'],
+                                'faults[0].rotor: must be an integer 1..4'),
+    'fault_injector: not YAML': ('fault_injector', ['-p', 'faults:="[{rotor"'],
+                                 'faults: not valid YAML'),
+    'plant: 11 initial states': ('plant', ['-p', f'initial_state:={[0.0] * 11}'],
+                                 'initial_state: expected 12 values'),
+    'recorder: no bag path': ('recorder', [], 'bag_path: must name the bag folder'),
+}
+MODULES = {'delay': 'quad_ftc_ros.nodes.delay', 'smc_controller': 'quad_ftc_ros.nodes.smc_controller',
+           'fault_injector': 'quad_ftc_ros.nodes.fault_injector',
+           'plant': 'quad_ftc_ros.nodes.plant', 'recorder': 'quad_ftc_ros.bag.recorder'}
+
+
+@pytest.mark.parametrize('case', sorted(NODE_CASES))
+def test_bad_ros_parameter_stops_the_node_before_it_starts(case):
+    node, args, message = NODE_CASES[case]
+    done = subprocess.run([sys.executable, '-m', MODULES[node], '--ros-args', *args],
+                          capture_output=True, text=True, timeout=60)
+    output = done.stdout + done.stderr
+    errors = [line for line in output.splitlines() if ' error: ' in line]
+    assert done.returncode == 2, output
+    assert len(errors) == 1 and errors[0].startswith(f'[{node}] error: '), output
+    assert message in errors[0] and 'Traceback' not in output
+    assert '[INFO]' not in output          # it never got as far as its start-up line
+
+
+def test_parameter_changes_at_run_time_are_checked(start_node, ros):
+    start_node(MODULES['smc_controller'])
+    start_node(MODULES['delay'])
+    node = ros.create_node('param_probe')
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+
+    def set_on(target, name, value):
+        client = AsyncParameterClient(node, target)
+        assert client.wait_for_services(timeout_sec=20.0), target
+        future = client.set_parameters([Parameter(name, value=value)])
+        assert spin_until(executor, future.done, 10.0)
+        return future.result().results[0]
+
+    try:
+        refused = set_on('smc_controller', 'controller.z.boundary', -1.0)
+        assert not refused.successful and 'controller.z.boundary: must be > 0' in refused.reason
+        fixed = set_on('smc_controller', 'vehicle.mass', 1.0)
+        assert not fixed.successful and 'fixed while the node runs' in fixed.reason
+        assert set_on('smc_controller', 'reference.x', 5.0).successful
+        refused = set_on('delay', 'delay.y', -0.2)
+        assert not refused.successful and 'delay.y: must be >= 0 s' in refused.reason
+        assert set_on('delay', 'delay.y', 0.2).successful
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+
+
+# --- failures injected into real runs ------------------------------------------------------
+
+class Run:
+    """`quad-ftc run` in the background, its output lines time-stamped as they come."""
+
+    def __init__(self, *args: str) -> None:
+        self.proc = subprocess.Popen(CLI + ['run', *args], stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
+        self.lines: list[tuple[float, str]] = []
+        self.threads = [threading.Thread(target=self._read, args=(s,), daemon=True)
+                        for s in (self.proc.stdout, self.proc.stderr)]
+        for thread in self.threads:
+            thread.start()
+        deadline = time.monotonic() + 30
+        while not self.domain:
+            assert time.monotonic() < deadline and self.proc.poll() is None, self.text()
+            time.sleep(0.05)
+
+    def _read(self, stream) -> None:
+        for line in stream:
+            self.lines.append((time.monotonic(), line.rstrip()))
+
+    @property
+    def domain(self) -> int | None:
+        for _, line in self.lines:
+            match = re.search(r'ROS_DOMAIN_ID=(\d+)', line)
+            if match:
+                return int(match.group(1))
+        return None
+
+    def text(self) -> str:
+        return '\n'.join(line for _, line in self.lines)
+
+    def when(self, pattern: str) -> float | None:
+        return next((t for t, line in self.lines if pattern in line), None)
+
+    def pid_of(self, module: str) -> int:
+        for pid in processes_on_domain(self.domain):
+            try:
+                if module in Path(f'/proc/{pid}/cmdline').read_text():
+                    return pid
+            except OSError:
+                continue
+        raise AssertionError(f'no {module} process on domain {self.domain}')
+
+    def wait(self, timeout: float = 90.0) -> int:
+        self.proc.wait(timeout=timeout)
+        for thread in self.threads:
+            thread.join(timeout=5)
+        return self.proc.returncode
+
+
+def wait_for_progress(bag: Path, seconds: float = 2.0) -> None:
+    deadline = time.monotonic() + 60
+    while not list(bag.glob('*.mcap')):
+        assert time.monotonic() < deadline, 'the recorder never created the bag'
+        time.sleep(0.05)
+    time.sleep(seconds)
+
+
+def assert_clean(run: Run, bag: Path, *, complete: bool) -> None:
+    """Both readers open the bag, info says whether it is complete, nothing is left behind."""
+    data = read_bag(bag)
+    with open(next(bag.glob('*.mcap')), 'rb') as stream:
+        decoded = sum(1 for _ in make_reader(
+            stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
+    assert decoded == sum(data.counts().values()) > 0
+    assert f'Complete:     {"yes" if complete else "no"}' in describe(bag)
+    time.sleep(0.3)
+    assert processes_on_domain(run.domain) == []
+    assert zombie_files() == []
+
+
+@pytest.mark.parametrize('node', sorted(MODULES))
+def test_kill_9_of_any_node_is_reported_within_2_s_with_a_readable_bag(tmp_path, node):
+    bag = tmp_path / 'bag'
+    run = Run('paper_fig4_dsf', '--bag', str(bag))
+    wait_for_progress(bag)
+    killed_at = time.monotonic()
+    os.kill(run.pid_of(MODULES[node]), signal.SIGKILL)
+    assert run.wait() == 1, run.text()
+    noticed = run.when(f'node {node} was killed by signal 9')
+    assert noticed is not None and noticed - killed_at < 2.0, run.text()
+    if node == 'recorder':
+        assert 'recorder did not close the bag: recovered' in run.text(), run.text()
+    assert_clean(run, bag, complete=False)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_sigint_and_sigterm_to_the_entry_script_close_the_bag(tmp_path, signum):
+    bag = tmp_path / 'bag'
+    run = Run('paper_fig4_dsf', '--bag', str(bag))
+    wait_for_progress(bag)
+    run.proc.send_signal(signum)
+    assert run.wait() == 130, run.text()
+    assert_clean(run, bag, complete=False)
+    counts = read_bag(bag).recorded_counts()
+    assert all(c['received'] == c['written'] for c in counts.values())
+
+
+ROGUE = '''
+import math, sys, time
+import rclpy
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from quad_ftc_ros.nodes.common import CONTRACT_QOS
+rclpy.init()
+node = rclpy.create_node('rogue')
+thrust = node.create_publisher(JointState, '/quad/thrust_applied', CONTRACT_QOS)
+odom = node.create_publisher(Odometry, '/quad/odom_delayed', CONTRACT_QOS)
+deadline = time.monotonic() + 20
+while (thrust.get_subscription_count() < 2 or odom.get_subscription_count() < 2) \\
+        and time.monotonic() < deadline:
+    time.sleep(0.05)
+for _ in range(20):
+    bad = JointState(name=['rotor_1', 'rotor_2', 'rotor_3', 'rotor_4'],
+                     effort=[math.nan, 1.0, 1.0, math.inf])
+    thrust.publish(bad)
+    short = JointState(effort=[1.0, 2.0])
+    thrust.publish(short)
+    nan_odom = Odometry()
+    nan_odom.pose.pose.orientation.w = 1.0
+    nan_odom.pose.pose.position.x = math.nan
+    odom.publish(nan_odom)
+    time.sleep(0.05)
+for pub in (thrust, odom):
+    pub.wait_for_all_acked()
+print('rogue done', flush=True)
+'''
+
+
+def test_nan_and_malformed_messages_are_rejected_and_never_integrated(tmp_path):
+    bag = tmp_path / 'bag'
+    run = Run('paper_fig4_dsf', '--bag', str(bag))
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(run.domain)}
+    rogue = subprocess.run([sys.executable, '-c', ROGUE], env=env, capture_output=True,
+                           text=True, timeout=90)
+    assert 'rogue done' in rogue.stdout, rogue.stderr
+    status = run.wait()
+    # The rogue messages are on the graph's topics, so the bag holds more than one per step:
+    # the run says so and fails rather than passing a bag that is not what the loop did.
+    assert status == 1, run.text()
+    assert re.search(r'expected 4000 messages per topic, got .*/quad/thrust_applied 40[1-4]\d',
+                     run.text()), run.text()
+    logs = {name: (bag / 'run' / f'{name}.log').read_text() for name in ('plant', 'smc_controller')}
+    assert '/quad/thrust_applied rejected: effort is not finite' in logs['plant']
+    assert '40 commands rejected, 0 clipped' in logs['plant']     # NaN/inf and short ones
+    assert ('/quad/odom_delayed rejected: pose.pose.position is not finite'
+            in logs['smc_controller'])
+    data = read_bag(bag)
+    expected = simulate(load_scenario('paper_fig4_dsf'))
+    np.testing.assert_allclose(data['/quad/odom'].values['state'], expected.state, atol=1e-9)
+    assert np.all(np.isfinite(data['/quad/thrust_cmd'].values['effort']))
+    assert_clean(run, bag, complete=True)
+
+
+def test_a_stalled_node_trips_the_watchdog_naming_the_topic(tmp_path):
+    bag = tmp_path / 'bag'
+    run = Run('paper_fig4_dsf', '--bag', str(bag), '--step-timeout', '1.0')
+    wait_for_progress(bag, 1.0)
+    os.kill(run.pid_of(MODULES['smc_controller']), signal.SIGSTOP)
+    assert run.wait() == 1, run.text()
+    assert re.search(r'node plant exited \(status 1\): .*watchdog: no /quad/thrust_applied '
+                     r'stamped [\d.]+ s within 1 s', run.text()), run.text()
+    assert_clean(run, bag, complete=False)
+
+
+def test_soak_twenty_runs_lose_nothing_and_leave_nothing(tmp_path):
+    scenario = tmp_path / 'short.yaml'
+    scenario.write_text(SHORT.format(duration=1.0))
+    before = fastdds_files()
+    domains = []
+    for i in range(20):
+        bag = tmp_path / f'bag{i}'
+        run = Run(str(scenario), '--bag', str(bag))
+        domains.append(run.domain)
+        assert run.wait() == 0, run.text()
+        data = read_bag(bag)
+        assert all(len(data[t]) == 200 for t in PER_STEP_TOPICS), data.counts()
+        recorded = data.recorded_counts()
+        assert all(recorded[t] == {'received': 200, 'written': 200} for t in PER_STEP_TOPICS)
+    time.sleep(0.5)
+    assert all(processes_on_domain(d) == [] for d in set(domains))
+    assert fastdds_files() - before == set()
+
+
+def test_info_and_recover_on_a_bag_whose_recorder_was_killed(tmp_path, start_node):
+    bag = tmp_path / 'cut'
+    recorder = start_node(MODULES['recorder'], {'bag_path': str(bag),
+                                                'topics': ['/quad/odom'],
+                                                'types': ['nav_msgs/msg/Odometry']})
+    publisher = subprocess.Popen([sys.executable, '-c', '''
+import time, rclpy
+from nav_msgs.msg import Odometry
+from quad_ftc_ros.nodes.common import CONTRACT_QOS
+rclpy.init(); node = rclpy.create_node('feeder')
+pub = node.create_publisher(Odometry, '/quad/odom', CONTRACT_QOS)
+while pub.get_subscription_count() == 0: time.sleep(0.02)
+for k in range(300):
+    msg = Odometry(); msg.header.stamp.nanosec = k * 5_000_000; msg.pose.pose.orientation.w = 1.0
+    pub.publish(msg); time.sleep(0.005)
+pub.wait_for_all_acked(); print('fed', flush=True)
+'''], stdout=subprocess.PIPE, text=True)
+    assert 'fed' in publisher.communicate(timeout=60)[0]
+    time.sleep(1.0)                            # past the next chunk flush
+    os.kill(recorder.proc.pid, signal.SIGKILL)
+    recorder.proc.wait()
+    info = subprocess.run(CLI + ['info', str(bag)], capture_output=True, text=True, timeout=60)
+    assert info.returncode == 1 and 'quad-ftc recover' in info.stdout
+    done = subprocess.run(CLI + ['recover', str(bag)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert len(read_bag(bag)['/quad/odom']) == 300         # everything up to the last flush
+    assert 'Complete:     no' in describe(bag)
