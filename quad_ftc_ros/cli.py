@@ -45,7 +45,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from quad_ftc_ros.launch import run_graph
 
     return run_graph(args.scenario, bag=args.bag, realtime=args.realtime, plot=args.plot,
-                     compression=args.compression, step_timeout=args.step_timeout)
+                     compression=args.compression, step_timeout=args.step_timeout,
+                     topics=args.topics, no_plant=args.no_plant, domain=args.domain)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -59,6 +60,19 @@ def cmd_info(args: argparse.Namespace) -> int:
               f'metadata.yaml); `quad-ftc recover {folder}` rebuilds what was written')
         return EXIT_FAILED
     print(describe(args.bag))
+    return EXIT_OK
+
+
+def cmd_play(args: argparse.Namespace) -> int:
+    """Publish a bag's messages with their recorded spacing."""
+    import os
+
+    from quad_ftc_ros.bag.play import play_bag
+
+    if args.domain is not None:
+        os.environ['ROS_DOMAIN_ID'] = str(args.domain)
+    count = play_bag(args.bag, rate=args.rate, topics=args.topics or None, wait=args.wait)
+    print(f'played {count} messages from {args.bag}')
     return EXIT_OK
 
 
@@ -214,6 +228,13 @@ def build_parser() -> argparse.ArgumentParser:
                      help='MCAP chunk compression of the bag')
     run.add_argument('--step-timeout', type=float, default=5.0, metavar='S',
                      help='lockstep watchdog: end the run when a step waits longer [s]')
+    run.add_argument('--topics', default='sim', metavar='MAP',
+                     help='topic map: bundled name (sim, mocap) or path')
+    run.add_argument('--no-plant', action='store_true',
+                     help='no simulated plant: the state comes from the map\'s state_in topic '
+                          '(needs --realtime)')
+    run.add_argument('--domain', type=int, help='use this ROS_DOMAIN_ID instead of a private one '
+                     '(to meet an outside source)')
     run.set_defaults(func=cmd_run)
 
     sweep = commands.add_parser('sweep', help='parameter sweeps with the in-process loop')
@@ -275,6 +296,16 @@ def build_parser() -> argparse.ArgumentParser:
     info = commands.add_parser('info', help='topics, types, counts and duration of a bag')
     info.add_argument('bag', type=Path, help='rosbag2 folder (or its .mcap file)')
     info.set_defaults(func=cmd_info)
+
+    play = commands.add_parser('play', help="publish a bag's messages on the wall clock, like "
+                               'ros2 bag play')
+    play.add_argument('bag', type=Path, help='rosbag2 folder')
+    play.add_argument('--rate', type=float, default=1.0, help='speed factor (2 = twice as fast)')
+    play.add_argument('--topics', nargs='*', default=[], help='topics to play (default: all)')
+    play.add_argument('--wait', type=int, nargs='?', const=1, default=0, metavar='N',
+                      help='first wait until every topic has N subscribers (default 1)')
+    play.add_argument('--domain', type=int, help='ROS_DOMAIN_ID to publish on')
+    play.set_defaults(func=cmd_play)
 
     recover = commands.add_parser('recover', help='rebuild a bag whose recorder was killed')
     recover.add_argument('bag', type=Path, help='rosbag2 folder without metadata.yaml')

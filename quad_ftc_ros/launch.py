@@ -25,6 +25,8 @@ from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import CHANNELS, load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 from quad_ftc_ros.shm import clean_zombie_segments
+from quad_ftc_ros.topics import (DEFAULT_MAP, load_topic_map, resolve_topic_map, ROLE_TYPES,
+                                 TopicMap)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -36,28 +38,32 @@ NODES = {
     'smc_controller': 'quad_ftc_ros.nodes.smc_controller',
     'plant': 'quad_ftc_ros.nodes.plant',
 }
-# (topic, type) recorded; every one but /quad/reference carries one message per step.
-RECORDED = [
-    ('/clock', 'rosgraph_msgs/msg/Clock'),
-    ('/quad/odom', 'nav_msgs/msg/Odometry'),
-    ('/quad/odom_delayed', 'nav_msgs/msg/Odometry'),
-    ('/quad/control_effort', 'geometry_msgs/msg/WrenchStamped'),
-    ('/quad/thrust_cmd', 'sensor_msgs/msg/JointState'),
-    ('/quad/thrust_applied', 'sensor_msgs/msg/JointState'),
-    ('/quad/fault_state', 'sensor_msgs/msg/JointState'),
-    ('/quad/reference', 'geometry_msgs/msg/PoseStamped'),
-]
-PER_STEP_TOPICS = [topic for topic, _ in RECORDED if topic != '/quad/reference']
-
-
-def per_step_topics(realtime: bool) -> list[str]:
-    """Topics with one message per step; on the wall clock there is no /clock."""
-    return [t for t in PER_STEP_TOPICS if not (realtime and t == '/clock')]
+# Roles with one message per control step (every recorded role but the reference).
+PER_STEP_ROLES = ['clock', 'state_in', 'state_delayed', 'effort', 'thrust_cmd', 'thrust_applied',
+                  'fault_state']
+DEFAULT_TOPICS = load_topic_map(DEFAULT_MAP)
+RECORDED = [(spec.name, spec.type) for spec in DEFAULT_TOPICS.topics.values()]
+PER_STEP_TOPICS = [DEFAULT_TOPICS.name(role) for role in PER_STEP_ROLES]
 DOMAIN_IDS = range(1, 101)
 LOCK_DIR = Path(tempfile.gettempdir()) / 'quad_ftc_ros'
-STOP_GRACE = 5.0          # [s] a node has to exit after SIGINT before it is killed
+STOP_GRACE = 5.0             # [s] a node has to exit after SIGINT before it is killed
 DEFAULT_STEP_TIMEOUT = 5.0   # [s] the lockstep watchdog: longest wait for one step's command
-RECORDER_GRACE = 10.0     # [s] the recorder has after the plant finished
+RECORDER_GRACE = 10.0        # [s] the recorder has after the plant finished
+MAX_DOMAIN_ID = 232          # the largest domain Fast DDS maps to valid ports
+WALL_CLOCK_SANITY_MS = 60_000  # a stamp-to-arrival latency beyond this means sim-time stamps
+STALE_AFTER = 0.1            # [s] on the wall clock, older input makes the controller fall back
+HEALTH_PERIOD = 5.0          # [s] on the wall clock, between the nodes' health lines
+FIRST_STATE_TIMEOUT = 30.0   # [s] without a plant, how long to wait for the source
+
+
+def per_step_roles(realtime: bool) -> list[str]:
+    """Roles with one message per step; on the wall clock there is no /clock."""
+    return [role for role in PER_STEP_ROLES if not (realtime and role == 'clock')]
+
+
+def per_step_topics(realtime: bool, topics: TopicMap = DEFAULT_TOPICS) -> list[str]:
+    """Topic names with one message per step."""
+    return [topics.name(role) for role in per_step_roles(realtime)]
 
 
 class _NoAliasDumper(yaml.SafeDumper):
@@ -82,36 +88,45 @@ def _as_dict(instance: Any) -> dict[str, Any]:
 
 def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
                     realtime: bool, compression: str = 'none',
-                    step_timeout: float = DEFAULT_STEP_TIMEOUT) -> dict[str, dict[str, Any]]:
+                    step_timeout: float = DEFAULT_STEP_TIMEOUT, topic_map: str = DEFAULT_MAP,
+                    no_plant: bool = False) -> dict[str, dict[str, Any]]:
     """The ``--params-file`` content of every node for a scenario."""
     vehicle = _as_dict(config.vehicle)
-    sim_time = {'use_sim_time': not realtime}
+    common = {'use_sim_time': not realtime, 'topic_map': topic_map}
+    wall = {'health_period': HEALTH_PERIOD if realtime else 0.0}
     controller = {name: _as_dict(config.controller.channel(name)) for name in CHANNELS}
     controller.update(max_tilt=config.controller.max_tilt, switching=config.controller.switching)
     faults = [dataclasses.asdict(f) for f in scenario.faults]
     metadata = {'scenario': scenario_record(scenario), 'vehicle': vehicle,
-                'realtime': realtime}
+                'realtime': realtime, 'no_plant': no_plant}
+    # Without the plant the source's rate is not ours: record for the scenario's duration.
+    recording = ({'stop_after': scenario.duration, 'expected_messages': 0,
+                  'first_state_timeout': FIRST_STATE_TIMEOUT} if no_plant else
+                 {'expected_messages': scenario.steps, 'expected_roles': per_step_roles(realtime)})
     params = {
         'plant': {
-            'vehicle': vehicle, 'rotor': _as_dict(config.rotor), 'substeps': config.substeps,
-            'duration': scenario.duration, 'control_rate': scenario.control_rate,
+            'topic_map': topic_map, 'vehicle': vehicle, 'rotor': _as_dict(config.rotor),
+            'substeps': config.substeps, 'duration': scenario.duration,
+            'control_rate': scenario.control_rate,
             'initial_state': [float(v) for v in scenario.initial_state], 'realtime': realtime,
             'min_subscribers': {'odom': 2, 'clock': 1}, 'step_timeout': step_timeout,
         },
-        'delay': {**sim_time, 'delay': scenario.delay_table(),
+        'delay': {**common, **wall, 'delay': scenario.delay_table(),
                   'min_subscribers': {'state_delayed': 2}},
-        'fault_injector': {**sim_time, 'faults': json.dumps(faults),
-                           'min_subscribers': {'thrust_applied': 2, 'fault_state': 1}},
+        'fault_injector': {**common, **wall, 'faults': json.dumps(faults),
+                           'time_origin': 'first' if realtime else 'zero',
+                           'min_subscribers': {'thrust_applied': 1 if no_plant else 2,
+                                               'fault_state': 1}},
         'smc_controller': {
-            **sim_time, 'vehicle': vehicle, 'controller': controller,
+            **common, **wall, 'vehicle': vehicle, 'controller': controller,
             'reference': dataclasses.asdict(scenario.reference),
             'control_rate': scenario.control_rate,
+            'stale_after': STALE_AFTER if realtime else 0.0,
             'min_subscribers': {'effort': 1, 'thrust_cmd': 2},
         },
         'recorder': {
-            **sim_time, 'bag_path': str(bag), 'topics': [t for t, _ in RECORDED],
-            'types': [m for _, m in RECORDED], 'expected_messages': scenario.steps,
-            'expected_topics': per_step_topics(realtime), 'log_time': 'receive' if realtime else 'stamp',
+            **common, 'bag_path': str(bag), 'roles': list(ROLE_TYPES), **recording,
+            'log_time': 'receive' if realtime else 'stamp',
             'metadata_json': json.dumps(metadata), 'compression': compression,
         },
     }
@@ -130,18 +145,46 @@ def scenario_record(scenario: Scenario) -> dict[str, Any]:
     }
 
 
+def processes_on_domain(domain: int) -> list[int]:
+    """PIDs of live processes (but this one) whose environment has ROS_DOMAIN_ID=domain."""
+    wanted = f'ROS_DOMAIN_ID={domain}'.encode()
+    pids = []
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            environ = (entry / 'environ').read_bytes().split(b'\0')
+            state = (entry / 'stat').read_text().rsplit(')', 1)[-1].split()[0]
+        except OSError:
+            continue
+        if wanted in environ and state != 'Z':
+            pids.append(int(entry.name))
+    return pids
+
+
+def _lock_file(domain: int):
+    LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    return open(LOCK_DIR / f'domain-{domain}.lock', 'w')
+
+
 class DomainLease:
-    """A ROS_DOMAIN_ID that no other run on this machine holds (a file lock per id)."""
+    """A ROS_DOMAIN_ID no other run holds (a file lock per id) and no live process is on.
+
+    The second test keeps a run off a domain where processes of an earlier run that were never
+    stopped are still alive, and would answer its messages.
+    """
 
     def __init__(self) -> None:
-        LOCK_DIR.mkdir(parents=True, exist_ok=True)
         ids = list(DOMAIN_IDS)
         random.shuffle(ids)
         for domain in ids:
-            handle = open(LOCK_DIR / f'domain-{domain}.lock', 'w')
+            handle = _lock_file(domain)
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
+                handle.close()
+                continue
+            if processes_on_domain(domain):
                 handle.close()
                 continue
             self.domain, self._handle = domain, handle
@@ -151,6 +194,27 @@ class DomainLease:
 
     def release(self) -> None:
         """Give the id back."""
+        self._handle.close()
+
+
+class FixedDomain:
+    """A ROS_DOMAIN_ID chosen by the user (to meet an outside source).
+
+    Where it can, it holds a shared lock on the id, so that no private run picks it meanwhile.
+    """
+
+    def __init__(self, domain: int) -> None:
+        if not 0 <= domain <= MAX_DOMAIN_ID:
+            raise QuadFtcError(f'--domain {domain}: must be within 0..{MAX_DOMAIN_ID}')
+        self.domain = domain
+        self._handle = _lock_file(domain)
+        try:
+            fcntl.flock(self._handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:     # whoever holds it chose this domain for us
+            pass
+
+    def release(self) -> None:
+        """Give the shared lock back."""
         self._handle.close()
 
 
@@ -175,8 +239,9 @@ def last_lines(path: Path, count: int = 5) -> list[str]:
 class Graph:
     """The processes of one run, supervised."""
 
-    def __init__(self, params_file: Path, run_dir: Path, env: dict[str, str]) -> None:
-        self.params_file, self.run_dir, self.env = params_file, run_dir, env
+    def __init__(self, params_file: Path, run_dir: Path, env: dict[str, str],
+                 nodes: list[str]) -> None:
+        self.params_file, self.run_dir, self.env, self.nodes = params_file, run_dir, env, nodes
         self.processes: dict[str, subprocess.Popen] = {}
 
     def log_path(self, name: str) -> Path:
@@ -185,7 +250,8 @@ class Graph:
 
     def start(self) -> None:
         """Start every node as its own process, in its own session (Ctrl-C is ours to pass)."""
-        for name, module in NODES.items():
+        for name in self.nodes:
+            module = NODES[name]
             with open(self.log_path(name), 'w') as log:
                 self.processes[name] = subprocess.Popen(
                     [sys.executable, '-m', module, '--ros-args', '--params-file',
@@ -220,23 +286,36 @@ def default_bag_path(scenario: Scenario) -> Path:
 
 def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = False,
               plot: bool = False, config: ModelConfig | None = None,
-              compression: str = 'none', step_timeout: float = DEFAULT_STEP_TIMEOUT) -> int:
-    """Run a scenario through the ROS 2 graph; return the exit status (0, 1, 2 or 130)."""
+              compression: str = 'none', step_timeout: float = DEFAULT_STEP_TIMEOUT,
+              topics: str = DEFAULT_MAP, no_plant: bool = False,
+              domain: int | None = None) -> int:
+    """Run a scenario through the ROS 2 graph; return the exit status (0, 1, 2 or 130).
+
+    ``no_plant`` (wall clock only) leaves the state to an outside source on the map's
+    ``state_in`` topic and records for the scenario's duration from its first message.
+    """
     scenario = load_scenario(scenario_name)
     config = load_model_config() if config is None else config
     if not step_timeout > 0.0:
         raise QuadFtcError(f'--step-timeout {step_timeout}: must be > 0 s')
+    if no_plant and not realtime:
+        raise QuadFtcError('--no-plant needs --realtime: without the plant nothing steps the '
+                           'lockstep clock')
+    topic_map_path = resolve_topic_map(topics).resolve()
+    topic_map = load_topic_map(str(topic_map_path))
     bag = default_bag_path(scenario) if bag is None else Path(bag)
     if bag.exists():
         raise QuadFtcError(f'--bag {bag}: already exists; choose a new folder')
     bag.parent.mkdir(parents=True, exist_ok=True)
     run_dir = Path(tempfile.mkdtemp(prefix=f'quad-ftc-{scenario.name}-'))
     params_file = run_dir / 'params.yaml'
-    write_params_file(params_file, node_parameters(scenario, config, bag.resolve(),
-                                                   realtime=realtime, compression=compression,
-                                                   step_timeout=step_timeout))
-    lease = DomainLease()
-    graph = Graph(params_file, run_dir, ros_environment(lease.domain, run_dir / 'ros_log'))
+    write_params_file(params_file, node_parameters(
+        scenario, config, bag.resolve(), realtime=realtime, compression=compression,
+        step_timeout=step_timeout, topic_map=str(topic_map_path), no_plant=no_plant))
+    lease = DomainLease() if domain is None else FixedDomain(domain)
+    nodes = [name for name in NODES if not (no_plant and name == 'plant')]
+    graph = Graph(params_file, run_dir, ros_environment(lease.domain, run_dir / 'ros_log'),
+                  nodes)
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
     def interrupt(signum, frame):
@@ -246,11 +325,15 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
         signal.signal(signum, interrupt)
     status = EXIT_OK
     wall_start = time.monotonic()
-    print(f'{scenario.name}: {scenario.steps} steps at {scenario.control_rate:g} Hz, '
-          f'{"real time" if realtime else "lockstep"}, ROS_DOMAIN_ID={lease.domain}', flush=True)
+    mode = 'lockstep' if not realtime else 'real time, no plant' if no_plant else 'real time'
+    print(f'{scenario.name}: {scenario.steps} steps at {scenario.control_rate:g} Hz, {mode}, '
+          f'ROS_DOMAIN_ID={lease.domain}', flush=True)
+    if no_plant:
+        print(f'waiting for {topic_map.name("state_in")}; recording {scenario.duration:g} s '
+              'from its first message', flush=True)
     try:
         graph.start()
-        status = _supervise(graph)
+        status = _supervise(graph, ('recorder',) if no_plant else ('plant', 'recorder'))
     except Interrupted:
         print('interrupted: stopping the graph and closing the bag', file=sys.stderr)
         status = EXIT_INTERRUPTED
@@ -268,8 +351,10 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
         print(f'removed {len(removed)} shared-memory files left by killed processes',
               file=sys.stderr)
     _keep_run_files(run_dir, bag)
-    if status == EXIT_OK:
-        status = _summarize(bag, scenario, config, wall, per_step_topics(realtime))
+    if status == EXIT_OK and no_plant:
+        status = _summarize_wall(bag, topic_map)
+    elif status == EXIT_OK:
+        status = _summarize(bag, scenario, config, wall, per_step_topics(realtime, topic_map))
     elif (bag / 'metadata.yaml').is_file():
         print(f'bag (partial): {bag}')
     if status == EXIT_OK and plot:
@@ -280,9 +365,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     return status
 
 
-def _supervise(graph: Graph) -> int:
-    """Wait for the plant to finish and the recorder to close; any other exit is a failure."""
-    finishers = ('plant', 'recorder')
+def _supervise(graph: Graph, finishers: tuple[str, ...]) -> int:
+    """Wait for the finishers (plant, recorder) to end; any other exit is a failure."""
     first_done_at = None
     while True:
         exited = graph.exited()
@@ -290,11 +374,13 @@ def _supervise(graph: Graph) -> int:
             if name in finishers and code == 0:
                 continue
             lines = last_lines(graph.log_path(name))
+            errors = [line for line in lines if '[ERROR]' in line or ' error: ' in line]
+            headline = errors[-1] if errors else lines[-1] if lines else 'no log output'
             reason = 'exited' if code >= 0 else f'was killed by signal {-code}'
-            print(f'node {name} {reason} (status {code}): '
-                  f'{lines[-1] if lines else "no log output"}', file=sys.stderr)
-            for line in lines[:-1]:
-                print(f'  {name}: {line}', file=sys.stderr)
+            print(f'node {name} {reason} (status {code}): {headline}', file=sys.stderr)
+            for line in lines:
+                if line != headline:
+                    print(f'  {name}: {line}', file=sys.stderr)
             return EXIT_FAILED
         done = [name for name in finishers if name in exited]
         if len(done) == len(finishers):
@@ -356,4 +442,32 @@ def _summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
                   f'(real-time factor {scenario.duration / wall:.1f}), from the bag',
                   bag_metrics(data, config))
     print(f'bag: {bag} ({sum(counts.values())} messages, {scenario.steps} per topic)')
+    return EXIT_OK
+
+
+def _summarize_wall(bag: Path, topic_map: TopicMap) -> int:
+    """Without a plant: what arrived, how regularly, and how old each command's state was."""
+    import numpy as np
+
+    from quad_ftc_ros.bag.reader import read_bag
+
+    data = read_bag(bag)
+    source, commands = data[topic_map.name('state_in')], data[topic_map.name('thrust_cmd')]
+    print(f'bag: {bag} ({sum(data.counts().values())} messages)')
+    for topic, count in data.counts().items():
+        print(f'  {topic:<24} {count}')
+    if len(source) < 2 or len(commands) == 0:
+        print(f'no state arrived on {topic_map.name("state_in")}', file=sys.stderr)
+        return EXIT_FAILED
+    gaps = np.diff(source.log_ns) / 1e6
+    print(f'source {topic_map.name("state_in")}: {1e3 / gaps.mean():.1f} Hz, inter-arrival '
+          f'jitter (std) {gaps.std():.3f} ms, largest gap {gaps.max():.1f} ms')
+    answered = np.isin(commands.stamp_ns, source.stamp_ns)
+    latency = (commands.log_ns[answered] - commands.stamp_ns[answered]) / 1e6
+    if np.median(np.abs(latency)) > WALL_CLOCK_SANITY_MS:
+        print(f'{int(answered.sum())} commands answered states whose stamps are not wall-clock '
+              'time (a played bag?): no latency to measure')
+    else:
+        print(f'state stamp -> command at the recorder: median {np.median(latency):.2f} ms, '
+              f'p99 {np.percentile(latency, 99):.2f} ms ({int(answered.sum())} commands)')
     return EXIT_OK

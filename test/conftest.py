@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
 import time
@@ -11,7 +12,7 @@ from typing import Any, Callable
 
 import pytest
 
-from quad_ftc_ros.launch import DomainLease, write_params_file
+from quad_ftc_ros.launch import DomainLease, processes_on_domain, write_params_file  # noqa: F401
 
 # Set before anything creates a DDS participant: this process and every child stay private.
 _LEASE = DomainLease()
@@ -57,15 +58,20 @@ class NodeProcess:
 
     def stop(self, timeout: float = 10.0) -> int:
         """SIGINT, wait, SIGKILL if needed; return the exit status."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(2)
-            try:
-                self.proc.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+        stop_process(self.proc, timeout)
         self._log_handle.close()
         return self.proc.returncode
+
+
+def stop_process(proc: subprocess.Popen, timeout: float = 30.0) -> None:
+    """Interrupt a process as Ctrl-C would (so it stops what it started); kill it if it hangs."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 @pytest.fixture
@@ -91,20 +97,3 @@ def spin_until(executor, predicate: Callable[[], bool], timeout: float) -> bool:
             return False
         executor.spin_once(timeout_sec=0.02)
     return True
-
-
-def processes_on_domain(domain: int) -> list[int]:
-    """PIDs of live processes (other than this one) whose environment has ROS_DOMAIN_ID=domain."""
-    wanted = f'ROS_DOMAIN_ID={domain}'.encode()
-    pids = []
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
-            continue
-        try:
-            environ = (entry / 'environ').read_bytes().split(b'\0')
-            state = (entry / 'stat').read_text().split()[2]
-        except OSError:
-            continue
-        if wanted in environ and state != 'Z':
-            pids.append(int(entry.name))
-    return pids

@@ -1,10 +1,12 @@
 """recorder: writes topics, as their serialized bytes went over DDS, into a rosbag2 MCAP bag.
 
-Like ``ros2 bag record``: raw subscriptions, one connection per topic with its full message
-definition. Log time is the message's header stamp (``log_time: stamp``, the lockstep default:
-sim time) or the receive time (``log_time: receive``). With ``expected_messages`` > 0 the
-recorder closes the bag and exits by itself once every topic in ``expected_topics`` has that
-many messages; SIGINT or SIGTERM close it at any time. A chunk is flushed to disk every
+Like ``ros2 bag record``: raw subscriptions (with each topic's QoS from the topic map), one
+connection per topic with its full message definition. ``roles`` picks the topics of the map to
+record. Log time is the message's header stamp (``log_time: stamp``, the lockstep default: sim
+time) or the receive time (``log_time: receive``). With ``expected_messages`` > 0 the recorder
+closes the bag and exits by itself once every topic of ``expected_roles`` has that many
+messages; with ``stop_after`` > 0, that many seconds after the first state (no plant); SIGINT
+or SIGTERM close it at any time. A chunk is flushed to disk every
 FLUSH_PERIOD seconds, so a killed recorder leaves a file that ``bag.recover`` can rebuild.
 ``metadata_json`` (an object) is stored in the bag's custom_data as ``quad_ftc_ros.<key>``, so
 a bag says what produced it.
@@ -28,8 +30,9 @@ from rosbags.typesys import get_typestore, Stores
 
 from quad_ftc_ros.bag.recover import SIDECAR
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.nodes.common import (CONTRACT_QOS, EXIT_OK, on_parameter_change, QuadNode,
+from quad_ftc_ros.nodes.common import (EXIT_FAILED, EXIT_OK, on_parameter_change, qos_profile, QuadNode,
                                        refuse_all, run_node)
+from quad_ftc_ros.topics import ROLE_TYPES
 
 # Types whose serialized form starts with a builtin_interfaces/Time (a Header or a Clock).
 STAMPED_TYPES = {'nav_msgs/msg/Odometry', 'geometry_msgs/msg/WrenchStamped',
@@ -68,15 +71,18 @@ def bag_qos(profile: QoSProfile) -> Qos:
 
 
 class RecorderNode(QuadNode):
-    """Records a list of topics to one MCAP bag."""
+    """Records the topics of some roles of its topic map to one MCAP bag."""
 
     def __init__(self) -> None:
         super().__init__('recorder')
         self.bag_path = self.declare_parameter('bag_path', '').value
-        topics = list(self.declare_parameter('topics', ['/quad/odom']).value)
-        types = list(self.declare_parameter('types', ['nav_msgs/msg/Odometry']).value)
+        roles = list(self.declare_parameter('roles', list(ROLE_TYPES)).value)
         self.expected = int(self.declare_parameter('expected_messages', 0).value)
-        expected_topics = list(self.declare_parameter('expected_topics', ['']).value)
+        expected_roles = list(self.declare_parameter('expected_roles', ['']).value)
+        self.stop_after = float(self.declare_parameter('stop_after', 0.0).value)
+        self.first_state_timeout = float(
+            self.declare_parameter('first_state_timeout', 0.0).value)
+        self.started_at = time.monotonic()
         log_time = self.declare_parameter('log_time', 'stamp').value
         compression = self.declare_parameter('compression', 'none').value
         metadata_json = self.declare_parameter('metadata_json', '{}').value
@@ -89,14 +95,17 @@ class RecorderNode(QuadNode):
             raise ConfigError(source, 'metadata_json', 'expected a JSON object')
         if not self.bag_path:
             raise ConfigError(source, 'bag_path', 'must name the bag folder to create')
-        if len(topics) != len(types):
-            raise ConfigError(source, 'types', f'{len(types)} types for {len(topics)} topics')
+        unknown = [r for r in roles + [e for e in expected_roles if e] if r not in ROLE_TYPES]
+        if unknown:
+            raise ConfigError(source, 'roles', f'unknown role {unknown[0]!r} (expected '
+                              f'{", ".join(ROLE_TYPES)})')
         if log_time not in ('stamp', 'receive'):
             raise ConfigError(source, 'log_time', f"must be 'stamp' or 'receive', got {log_time!r}")
         if compression not in ('none', 'zstd'):
             raise ConfigError(source, 'compression', f"must be 'none' or 'zstd', "
                               f'got {compression!r}')
-        classes = [message_class(t) for t in types]
+        specs = {role: self.topic_map[role] for role in roles}
+        classes = {role: message_class(spec.type) for role, spec in specs.items()}
         self.use_stamp = log_time == 'stamp'
         self.writer = Writer(self.bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
         if compression == 'zstd':
@@ -106,26 +115,45 @@ class RecorderNode(QuadNode):
             self.writer.set_custom_data(f'quad_ftc_ros.{key}', json.dumps(value, sort_keys=True))
         # If this process is killed, metadata.yaml is never written: keep what recovery needs.
         (Path(self.bag_path) / SIDECAR).write_text(json.dumps(metadata, sort_keys=True))
-        self.flush_timer = self.create_timer(FLUSH_PERIOD, self.flush_chunk,
-                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.flush_timer = self.create_timer(FLUSH_PERIOD, self.flush_chunk, clock=steady)
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self.received: dict[str, int] = {}
         self.written: dict[str, int] = {}
-        self.expected_topics = [t for t in expected_topics if t] or topics
+        self.expected_topics = [specs[r].name if r in specs else self.topic_map.name(r)
+                                for r in expected_roles if r] or [s.name for s in specs.values()]
+        self.first_input_at: float | None = None
         self.subscriptions_by_topic = {}
-        for topic, msgtype, cls in zip(topics, types, classes):
+        for role, spec in specs.items():
+            profile = qos_profile(spec.qos)
             connection = self.writer.add_connection(
-                topic, msgtype, typestore=typestore, offered_qos_profiles=[bag_qos(CONTRACT_QOS)])
-            stamped = msgtype in STAMPED_TYPES
-            self.received[topic] = self.written[topic] = 0
-            self.subscriptions_by_topic[topic] = self.create_subscription(
-                cls, topic, self._callback(topic, connection, stamped), CONTRACT_QOS, raw=True)
+                spec.name, spec.type, typestore=typestore, offered_qos_profiles=[bag_qos(profile)])
+            self.received[spec.name] = self.written[spec.name] = 0
+            self.subscriptions_by_topic[spec.name] = self.create_subscription(
+                classes[role], spec.name,
+                self._callback(spec.name, connection, spec.type in STAMPED_TYPES,
+                               role == 'state_in'),
+                profile, raw=True)
+        if self.stop_after > 0.0:
+            self.stop_timer = self.create_timer(0.05, self.check_stop_after, clock=steady)
         on_parameter_change(self, refuse_all('recorder'))
-        self.get_logger().info(f'recording {len(topics)} topics to {self.bag_path}')
+        self.get_logger().info(f'recording {len(specs)} topics to {self.bag_path}')
 
-    def _callback(self, topic: str, connection, stamped: bool):
+    def check_stop_after(self) -> None:
+        """Without a plant nothing ends the run: stop ``stop_after`` s after the first state."""
+        if self.first_input_at is not None and \
+                time.monotonic() - self.first_input_at >= self.stop_after:
+            self.finish(EXIT_OK, f'{self.stop_after:g} s recorded since the first state')
+        elif (self.first_input_at is None and self.first_state_timeout > 0.0
+              and time.monotonic() - self.started_at > self.first_state_timeout):
+            self.finish(EXIT_FAILED, f'no message on {self.topic_map.name("state_in")} within '
+                        f'{self.first_state_timeout:g} s: is the source publishing there?')
+
+    def _callback(self, topic: str, connection, stamped: bool, is_state: bool):
         def record(data: bytes) -> None:
             self.received[topic] += 1
+            if is_state and self.first_input_at is None:
+                self.first_input_at = time.monotonic()
             stamp = header_stamp_ns(data) if stamped and self.use_stamp else None
             self.writer.write(connection, stamp if stamp is not None else time.time_ns(), data)
             self.written[topic] += 1

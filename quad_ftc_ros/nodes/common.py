@@ -8,6 +8,7 @@ import sys
 import time
 from typing import Any, Callable, Sequence
 
+import numpy as np
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -23,6 +24,8 @@ from rclpy.signals import SignalHandlerOptions
 
 from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
 from quad_ftc_ros.core.model import STATE_NAMES
+from quad_ftc_ros.conversions import MessageError
+from quad_ftc_ros.topics import DEFAULT_MAP, load_topic_map, QosSpec
 from quad_ftc_ros.core.params import (CHANNELS, ChannelGains, controller_from_mapping,
                                       ControllerParams, from_mapping)
 
@@ -114,12 +117,45 @@ class OutputGate:
             handler(msg)
 
 
+def qos_profile(spec: QosSpec) -> QoSProfile:
+    """The rclpy QoS profile of a topic map's QosSpec."""
+    return QoSProfile(
+        reliability=(ReliabilityPolicy.RELIABLE if spec.reliability == 'reliable'
+                     else ReliabilityPolicy.BEST_EFFORT),
+        history=HistoryPolicy.KEEP_ALL if spec.history == 'keep_all' else HistoryPolicy.KEEP_LAST,
+        depth=spec.depth,
+        durability=(DurabilityPolicy.VOLATILE if spec.durability == 'volatile'
+                    else DurabilityPolicy.TRANSIENT_LOCAL))
+
+
 class QuadNode(Node):
-    """A node of the graph: it may finish on its own (``finish``) with an exit status."""
+    """A node of the graph: topics by role from its topic map; it may ``finish`` on its own."""
 
     def __init__(self, name: str, **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self.exit_status: int | None = None
+        self.rejected = 0      # input messages refused as unusable
+        self.topic_map = load_topic_map(self.declare_parameter('topic_map', DEFAULT_MAP).value)
+
+    def convert(self, convert: Callable[[Any], Any], msg: Any, topic: str) -> Any | None:
+        """``convert(msg)``, or None after a throttled warning naming topic and field."""
+        try:
+            return convert(msg)
+        except MessageError as exc:
+            self.rejected += 1
+            self.get_logger().warn(f'{topic} rejected: {exc}', throttle_duration_sec=1.0)
+            return None
+
+    def publisher(self, role: str, msg_type: Any):
+        """A publisher on the topic, with the QoS, that the map gives ``role``."""
+        spec = self.topic_map[role]
+        return self.create_publisher(msg_type, spec.name, qos_profile(spec.qos))
+
+    def subscription(self, role: str, msg_type: Any, callback: Callable[[Any], None], **kwargs):
+        """A subscription on the topic, with the QoS, that the map gives ``role``."""
+        spec = self.topic_map[role]
+        return self.create_subscription(msg_type, spec.name, callback, qos_profile(spec.qos),
+                                        **kwargs)
 
     def finish(self, status: int, message: str) -> None:
         """Ask the main loop to stop with ``status``; ``message`` is logged once."""
@@ -139,6 +175,51 @@ class QuadNode(Node):
             left = deadline - time.monotonic()
             if left <= 0.0 or not publisher.wait_for_all_acked(Duration(seconds=left)):
                 break
+
+
+class InputHealth:
+    """On the wall clock: input rate, age of the newest input and stamp-to-publish latency.
+
+    Logged every ``health_period`` seconds (parameter; 0 = off, the lockstep default, where
+    stamps are sim time and an age means nothing).
+    """
+
+    def __init__(self, node: Node, topic: str) -> None:
+        self.node, self.topic = node, topic
+        self.period = float(node.declare_parameter('health_period', 0.0).value)
+        self.count = 0
+        self.newest_stamp: int | None = None
+        self.last_arrival: float | None = None    # time.monotonic() of the newest input
+        self.latencies_ms: list[float] = []
+        if self.period > 0.0:
+            self.timer = node.create_timer(self.period, self.report,
+                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def received(self, stamp_ns: int) -> None:
+        """An input with this header stamp arrived."""
+        self.count += 1
+        self.newest_stamp = stamp_ns
+        self.last_arrival = time.monotonic()
+
+    def answered(self, stamp_ns: int) -> None:
+        """An output for the input of this stamp is being published now."""
+        if self.period > 0.0:
+            self.latencies_ms.append((time.time_ns() - stamp_ns) / 1e6)
+
+    def report(self) -> None:
+        """One health line, then start a new window."""
+        if self.newest_stamp is None:
+            self.node.get_logger().warn(f'health: no input on {self.topic} yet')
+            return
+        age = (time.time_ns() - self.newest_stamp) / 1e6
+        line = (f'health: {self.topic} {self.count / self.period:.1f} Hz, newest input '
+                f'{age:.1f} ms old')
+        if self.latencies_ms:
+            line += (f', stamp-to-publish latency median {np.median(self.latencies_ms):.2f} ms, '
+                     f'p99 {np.percentile(self.latencies_ms, 99):.2f} ms')
+        self.node.get_logger().info(line)
+        self.count = 0
+        self.latencies_ms = []
 
 
 def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None) -> int:
@@ -166,6 +247,7 @@ def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None)
         while not stop and node.exit_status is None:
             executor.spin_once(timeout_sec=0.05)
         status = node.exit_status if node.exit_status is not None else EXIT_OK
+        node.get_logger().info(f'cpu time {time.process_time():.2f} s')
         node.flush()
     except QuadFtcError as exc:
         print(f'[{_node_name(node)}] error: {exc}', file=sys.stderr, flush=True)

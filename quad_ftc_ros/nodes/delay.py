@@ -1,7 +1,11 @@
 """delay: divided state feedback, each state component of /quad/odom delayed by its own tau.
 
 Publishes /quad/odom_delayed with the stamp of the odometry it answers; the delays come from
-``delay.<state>`` parameters (Table I by default) and act on header stamps.
+``delay.<state>`` parameters (Table I by default) and act on header stamps: component i of the
+answer to a sample stamped t is the newest sample stamped <= t - tau_i. With a real source the
+stamps are its own, so the controller sees each component tau_i older than the newest
+measurement, plus whatever latency the source and the transport add (the health line says
+how much).
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ from quad_ftc_ros.core.delays import StateDelayLine, TABLE_I
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import as_float
-from quad_ftc_ros.nodes.common import (CONTRACT_QOS, on_parameter_change, OutputGate, QuadNode,
+from quad_ftc_ros.nodes.common import (InputHealth, on_parameter_change, OutputGate, QuadNode,
                                        run_node)
 
 
@@ -34,11 +38,11 @@ class DelayNode(QuadNode):
                               self.declare_parameter(f'delay.{name}', TABLE_I[name]).value)
                   for name in STATE_NAMES]
         self.line = StateDelayLine(delays)
-        self.rejected = 0
-        self.pub = self.create_publisher(Odometry, '/quad/odom_delayed', CONTRACT_QOS)
+        self.pub = self.publisher('state_delayed', Odometry)
         self.gate = OutputGate(self, {'state_delayed': self.pub})
-        self.sub = self.create_subscription(
-            Odometry, '/quad/odom', lambda msg: self.gate.submit(self.on_odom, msg), CONTRACT_QOS)
+        self.sub = self.subscription('state_in', Odometry,
+                                     lambda msg: self.gate.submit(self.on_odom, msg))
+        self.health = InputHealth(self, self.sub.topic_name)
         table = ', '.join(f'{n}={d:g}' for n, d in zip(STATE_NAMES, delays) if d)
         self.get_logger().info(f'delays [s]: {table or "none"}')
         on_parameter_change(self, self.change_delays)   # after the last declaration
@@ -56,20 +60,20 @@ class DelayNode(QuadNode):
 
     def on_odom(self, msg: Odometry) -> None:
         """Push the sample, release the delayed state at its stamp."""
-        try:
-            state = conversions.state_from_odometry(msg)
-        except conversions.MessageError as exc:
-            self.rejected += 1
-            self.get_logger().warn(f'/quad/odom rejected: {exc}', throttle_duration_sec=1.0)
+        state = self.convert(conversions.state_from_odometry, msg, self.sub.topic_name)
+        if state is None:
             return
         stamp = conversions.ns_from_time(msg.header.stamp)
+        self.health.received(stamp)
         try:
             self.line.push(stamp, state)
         except ValueError as exc:
-            self.get_logger().warn(f'/quad/odom rejected: {exc}', throttle_duration_sec=1.0)
+            self.get_logger().warn(f'{self.sub.topic_name} rejected: {exc}',
+                                   throttle_duration_sec=1.0)
             return
         delayed = conversions.odometry_from_state(self.line.release(stamp), stamp)
         delayed.header.frame_id, delayed.child_frame_id = msg.header.frame_id, msg.child_frame_id
+        self.health.answered(stamp)
         self.pub.publish(delayed)
 
 

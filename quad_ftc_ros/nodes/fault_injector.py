@@ -14,7 +14,7 @@ from quad_ftc_ros import conversions
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.faults import FaultSchedule
 from quad_ftc_ros.core.scenario import parse_faults
-from quad_ftc_ros.nodes.common import (CONTRACT_QOS, on_parameter_change, OutputGate, QuadNode,
+from quad_ftc_ros.nodes.common import (InputHealth, on_parameter_change, OutputGate, QuadNode,
                                        run_node)
 
 
@@ -37,13 +37,19 @@ class FaultInjectorNode(QuadNode):
         super().__init__('fault_injector')
         text = self.declare_parameter('faults', '[]').value
         self.schedule = schedule_from_text(text)
-        self.rejected = 0
-        self.pub = self.create_publisher(JointState, '/quad/thrust_applied', CONTRACT_QOS)
-        self.fault_pub = self.create_publisher(JointState, '/quad/fault_state', CONTRACT_QOS)
+        origin = self.declare_parameter('time_origin', 'zero').value
+        if origin not in ('zero', 'first'):
+            raise ConfigError('node fault_injector parameters', 'time_origin',
+                              f"must be 'zero' or 'first', got {origin!r}")
+        # Fault windows are in seconds from stamp 0 (sim time) or from the first command
+        # (the wall clock, whose stamps are since the epoch).
+        self.origin_ns: int | None = 0 if origin == 'zero' else None
+        self.pub = self.publisher('thrust_applied', JointState)
+        self.fault_pub = self.publisher('fault_state', JointState)
         self.gate = OutputGate(self, {'thrust_applied': self.pub, 'fault_state': self.fault_pub})
-        self.sub = self.create_subscription(
-            JointState, '/quad/thrust_cmd', lambda msg: self.gate.submit(self.on_command, msg),
-            CONTRACT_QOS)
+        self.sub = self.subscription('thrust_cmd', JointState,
+                                     lambda msg: self.gate.submit(self.on_command, msg))
+        self.health = InputHealth(self, self.sub.topic_name)
         self.get_logger().info(f'fault schedule: {text}')
         on_parameter_change(self, self.change_faults)   # after the last declaration
 
@@ -57,14 +63,15 @@ class FaultInjectorNode(QuadNode):
 
     def on_command(self, msg: JointState) -> None:
         """Apply Delta(t) at the command's stamp."""
-        try:
-            commanded = conversions.thrusts_from_joint_state(msg)
-        except conversions.MessageError as exc:
-            self.rejected += 1
-            self.get_logger().warn(f'/quad/thrust_cmd rejected: {exc}', throttle_duration_sec=1.0)
+        commanded = self.convert(conversions.thrusts_from_joint_state, msg, self.sub.topic_name)
+        if commanded is None:
             return
         stamp = conversions.ns_from_time(msg.header.stamp)
-        effectiveness = self.schedule.effectiveness(stamp)
+        self.health.received(stamp)
+        if self.origin_ns is None:
+            self.origin_ns = stamp
+        effectiveness = self.schedule.effectiveness(stamp - self.origin_ns)
+        self.health.answered(stamp)
         self.pub.publish(conversions.joint_state_from_thrusts(effectiveness * commanded, stamp))
         fault_state = conversions.joint_state_from_thrusts([0.0] * 4, stamp)
         fault_state.effort = []

@@ -18,7 +18,7 @@ from quad_ftc_ros import conversions
 from quad_ftc_ros.core.params import RotorParams, VehicleParams
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.timebase import ns_to_seconds, period_ns
-from quad_ftc_ros.nodes.common import (CONTRACT_QOS, declare_dataclass, declare_state_vector,
+from quad_ftc_ros.nodes.common import (declare_dataclass, declare_state_vector,
                                        EXIT_FAILED, EXIT_OK, on_parameter_change, OutputGate,
                                        QuadNode, refuse_all, run_node)
 
@@ -43,13 +43,11 @@ class PlantNode(QuadNode):
         self.step = 0
         self.thrusts = np.full(4, vehicle.hover_thrust)
         self.max_thrust = vehicle.max_thrust
-        self.rejected = 0
         self.clipped = 0
 
-        self.odom_pub = self.create_publisher(Odometry, '/quad/odom', CONTRACT_QOS)
-        self.clock_pub = self.create_publisher(Clock, '/clock', CONTRACT_QOS)
-        self.thrust_sub = self.create_subscription(JointState, '/quad/thrust_applied',
-                                                   self.on_thrust, CONTRACT_QOS)
+        self.odom_pub = self.publisher('state_in', Odometry)
+        self.clock_pub = self.publisher('clock', Clock)
+        self.thrust_sub = self.subscription('thrust_applied', JointState, self.on_thrust)
         self.gate = OutputGate(self, {'odom': self.odom_pub, 'clock': self.clock_pub})
         on_parameter_change(self, refuse_all('plant'))   # after the last declaration
         self.waiting_since = time.monotonic()
@@ -88,7 +86,7 @@ class PlantNode(QuadNode):
             return
         waited = time.monotonic() - self.waiting_since
         if waited > self.step_timeout:
-            self.finish(EXIT_FAILED, f'watchdog: no /quad/thrust_applied stamped '
+            self.finish(EXIT_FAILED, f'watchdog: no {self.thrust_sub.topic_name} stamped '
                         f'{ns_to_seconds(self.stamp_ns):.3f} s within {self.step_timeout:g} s')
 
     def missing_peers(self) -> str:
@@ -102,23 +100,21 @@ class PlantNode(QuadNode):
 
     def on_thrust(self, msg: JointState) -> None:
         """Take the applied thrusts; in lockstep, step when they are for the current t_k."""
-        try:
-            thrusts = conversions.thrusts_from_joint_state(msg)
-        except conversions.MessageError as exc:
-            self.rejected += 1
-            self.get_logger().warn(f'/quad/thrust_applied rejected: {exc}',
-                                   throttle_duration_sec=1.0)
+        thrusts = self.convert(conversions.thrusts_from_joint_state, msg,
+                               self.thrust_sub.topic_name)
+        if thrusts is None:
             return
         if np.any(thrusts < 0.0) or np.any(thrusts > self.max_thrust):
             self.clipped += 1
-            self.get_logger().warn(f'/quad/thrust_applied effort outside [0, {self.max_thrust:g}] '
-                                   f'N clipped ({self.clipped} so far)', throttle_duration_sec=1.0)
+            self.get_logger().warn(f'{self.thrust_sub.topic_name} effort outside '
+                                   f'[0, {self.max_thrust:g}] N clipped ({self.clipped} so far)',
+                                   throttle_duration_sec=1.0)
         if self.realtime:
             self.thrusts = thrusts
             return
         stamp = conversions.ns_from_time(msg.header.stamp)
         if not self.started or stamp != self.stamp_ns or self.exit_status is not None:
-            self.get_logger().warn(f'/quad/thrust_applied stamped {stamp} ns ignored: '
+            self.get_logger().warn(f'{self.thrust_sub.topic_name} stamped {stamp} ns ignored: '
                                    f'waiting for {self.stamp_ns} ns', throttle_duration_sec=1.0)
             return
         self.plant.step(thrusts, ns_to_seconds(self.period_ns))

@@ -25,7 +25,7 @@ from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.launch import PER_STEP_TOPICS
 from quad_ftc_ros.shm import fastdds_files, zombie_files
-from test.conftest import processes_on_domain, REPO, spin_until
+from test.conftest import processes_on_domain, REPO, spin_until, stop_process
 from test.unit.test_scenario import BAD as BAD_SCENARIOS, GOOD
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
@@ -172,9 +172,12 @@ def test_parameter_changes_at_run_time_are_checked(start_node, ros):
 class Run:
     """`quad-ftc run` in the background, its output lines time-stamped as they come."""
 
+    started: list['Run'] = []
+
     def __init__(self, *args: str) -> None:
         self.proc = subprocess.Popen(CLI + ['run', *args], stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True)
+        Run.started.append(self)
         self.lines: list[tuple[float, str]] = []
         self.threads = [threading.Thread(target=self._read, args=(s,), daemon=True)
                         for s in (self.proc.stdout, self.proc.stderr)]
@@ -217,6 +220,14 @@ class Run:
         for thread in self.threads:
             thread.join(timeout=5)
         return self.proc.returncode
+
+
+@pytest.fixture(autouse=True)
+def stop_leftover_runs():
+    """A test that fails half-way still stops its run (SIGINT, as Ctrl-C would)."""
+    yield
+    while Run.started:
+        stop_process(Run.started.pop().proc)
 
 
 def wait_for_progress(bag: Path, seconds: float = 2.0) -> None:

@@ -1,0 +1,18 @@
+# Topic map for an external odometry source: a motion-capture system (or a flight stack's
+# odometry bridge) publishing nav_msgs/Odometry on /mocap/odom with sensor-data QoS. Use it
+# without the plant, on the wall clock:  quad-ftc run SCENARIO --realtime --no-plant --topics mocap
+# Only state_in differs from sim.yaml; the graph's own topics keep their names.
+qos_profiles:
+  contract: {reliability: reliable, history: keep_all, depth: 1000, durability: volatile}
+  # Best effort, as sensors publish; 20 deep (200 ms at 100 Hz) so that a node busy for a moment
+  # (starting up, say) finds the samples still queued instead of overwritten.
+  sensor_data: {reliability: best_effort, history: keep_last, depth: 20, durability: volatile}
+topics:
+  clock:          {name: /clock, type: rosgraph_msgs/msg/Clock, qos: contract}
+  state_in:       {name: /mocap/odom, type: nav_msgs/msg/Odometry, qos: sensor_data}
+  state_delayed:  {name: /quad/odom_delayed, type: nav_msgs/msg/Odometry, qos: contract}
+  effort:         {name: /quad/control_effort, type: geometry_msgs/msg/WrenchStamped, qos: contract}
+  thrust_cmd:     {name: /quad/thrust_cmd, type: sensor_msgs/msg/JointState, qos: contract}
+  thrust_applied: {name: /quad/thrust_applied, type: sensor_msgs/msg/JointState, qos: contract}
+  fault_state:    {name: /quad/fault_state, type: sensor_msgs/msg/JointState, qos: contract}
+  reference:      {name: /quad/reference, type: geometry_msgs/msg/PoseStamped, qos: contract}
