@@ -1,4 +1,4 @@
-"""Topic maps (``msg_configs/topics/*.yaml``): which topic, type and QoS each role of the graph uses.
+"""Topic maps (``msg_configs/topics/*.yaml``): the topic, type and QoS of each role of the graph.
 
 Pure YAML and dataclasses, no rclpy: the nodes turn a QosSpec into a QoSProfile.
 """

@@ -19,7 +19,8 @@ _LEASE = DomainLease()
 os.environ['ROS_DOMAIN_ID'] = str(_LEASE.domain)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.pop('ROS_STATIC_PEERS', None)
-os.environ.setdefault('ROS_LOG_DIR', str(Path(os.environ.get('TMPDIR', '/tmp')) / 'quad_ftc_test_log'))
+os.environ.setdefault('ROS_LOG_DIR',
+                      str(Path(os.environ.get('TMPDIR', '/tmp')) / 'quad_ftc_test_log'))
 os.environ['PYTHONUNBUFFERED'] = '1'
 
 REPO = Path(__file__).resolve().parents[1]

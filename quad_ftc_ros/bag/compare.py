@@ -82,8 +82,9 @@ def compare_topic(topic: str, expected: TopicData | None, got: TopicData | None,
             row = int(rows[0])
             column = int(np.argmax(diff[row] > tolerance))
             names = FIELD_NAMES.get(key, [f'{key}[{j}]' for j in range(diff.shape[1])])
-            first = (row, column, names[column], float(values.reshape(len(values), -1)[row, column]),
-                     float(other.reshape(len(other), -1)[row, column]))
+            want = float(values.reshape(len(values), -1)[row, column])
+            have = float(other.reshape(len(other), -1)[row, column])
+            first = (row, column, names[column], want, have)
     if first is None:
         return TopicReport(topic, worst, None)
     row, _, field, want, have = first

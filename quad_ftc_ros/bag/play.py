@@ -22,7 +22,8 @@ def _messages(path: Path, topics: Sequence[str] | None):
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import get_typestore, Stores
 
-    with AnyReader([bag_folder(path)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with AnyReader([bag_folder(path)], default_typestore=typestore) as reader:
         known = {c.topic: c.msgtype for c in reader.connections}
         wanted = list(known) if not topics else list(topics)
         missing = [t for t in wanted if t not in known]

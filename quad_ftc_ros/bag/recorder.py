@@ -30,8 +30,8 @@ from rosbags.typesys import get_typestore, Stores
 
 from quad_ftc_ros.bag.recover import SIDECAR
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.nodes.common import (EXIT_FAILED, EXIT_OK, on_parameter_change, qos_profile, QuadNode,
-                                       refuse_all, run_node)
+from quad_ftc_ros.nodes.common import (EXIT_FAILED, EXIT_OK, on_parameter_change, qos_profile,
+                                       QuadNode, refuse_all, run_node)
 from quad_ftc_ros.topics import ROLE_TYPES
 
 # Types whose serialized form starts with a builtin_interfaces/Time (a Header or a Clock).
@@ -100,7 +100,8 @@ class RecorderNode(QuadNode):
             raise ConfigError(source, 'roles', f'unknown role {unknown[0]!r} (expected '
                               f'{", ".join(ROLE_TYPES)})')
         if log_time not in ('stamp', 'receive'):
-            raise ConfigError(source, 'log_time', f"must be 'stamp' or 'receive', got {log_time!r}")
+            raise ConfigError(source, 'log_time',
+                              f"must be 'stamp' or 'receive', got {log_time!r}")
         if compression not in ('none', 'zstd'):
             raise ConfigError(source, 'compression', f"must be 'none' or 'zstd', "
                               f'got {compression!r}')

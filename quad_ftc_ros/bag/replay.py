@@ -76,7 +76,8 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
     with tempfile.TemporaryDirectory(prefix=f'quad-ftc-replay-{node}-') as tmp:
         run_dir = Path(tmp)
         params = node_parameters(scenario, config, run_dir / 'unused', realtime=False)[node]
-        params['ros__parameters'].update(use_sim_time=False, min_subscribers=_min_subscribers(node))
+        params['ros__parameters'].update(use_sim_time=False,
+                                         min_subscribers=_min_subscribers(node))
         params_file = run_dir / 'params.yaml'
         write_params_file(params_file, {node: params})
         lease = DomainLease()

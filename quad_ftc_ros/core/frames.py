@@ -65,7 +65,7 @@ def body_rates_to_euler_rates(roll: float, pitch: float, body: np.ndarray) -> np
 
 
 def odometry_fields(state: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """REP 105 odometry of a 12-state vector: (position, quaternion xyzw, body velocity, body rates).
+    """REP 105 odometry of a 12-state vector: (position, quaternion xyzw, velocity, rates).
 
     Position and orientation in the world frame; velocity R^T (vx, vy, vz) and rates (p, q, r)
     in the body frame.

@@ -55,7 +55,8 @@ def load_yaml(path: Path) -> dict[str, Any]:
     if data is None:
         raise ConfigError(source, '', 'file is empty')
     if not isinstance(data, dict):
-        raise ConfigError(source, '', f'expected a mapping at top level, got {type(data).__name__}')
+        raise ConfigError(source, '', 'expected a mapping at top level, got '
+                          f'{type(data).__name__}')
     return data
 
 
@@ -201,7 +202,8 @@ class ControllerParams:
         return getattr(self, name)
 
 
-def controller_from_mapping(data: Any, source: str, prefix: str = 'controller') -> ControllerParams:
+def controller_from_mapping(data: Any, source: str,
+                            prefix: str = 'controller') -> ControllerParams:
     """Build ControllerParams from ``{x: {...}, ..., max_tilt: .., switching: ..}``."""
     if not isinstance(data, Mapping):
         raise ConfigError(source, prefix, f'expected a mapping, got {type(data).__name__}')

@@ -1,1 +1,1 @@
-"""One thin rclpy node per file: parameters, publishers and subscriptions, conversion, core call."""
+"""One thin rclpy node per file: parameters, topics, conversion, a call into the core."""

@@ -121,7 +121,8 @@ NODE_CASES = {
                                  'initial_state: expected 12 values'),
     'recorder: no bag path': ('recorder', [], 'bag_path: must name the bag folder'),
 }
-MODULES = {'delay': 'quad_ftc_ros.nodes.delay', 'smc_controller': 'quad_ftc_ros.nodes.smc_controller',
+MODULES = {'delay': 'quad_ftc_ros.nodes.delay',
+           'smc_controller': 'quad_ftc_ros.nodes.smc_controller',
            'fault_injector': 'quad_ftc_ros.nodes.fault_injector',
            'plant': 'quad_ftc_ros.nodes.plant', 'recorder': 'quad_ftc_ros.bag.recorder'}
 
@@ -322,7 +323,8 @@ def test_nan_and_malformed_messages_are_rejected_and_never_integrated(tmp_path):
     assert status == 1, run.text()
     assert re.search(r'expected 4000 messages per topic, got .*/quad/thrust_applied 40[1-4]\d',
                      run.text()), run.text()
-    logs = {name: (bag / 'run' / f'{name}.log').read_text() for name in ('plant', 'smc_controller')}
+    logs = {name: (bag / 'run' / f'{name}.log').read_text()
+            for name in ('plant', 'smc_controller')}
     assert '/quad/thrust_applied rejected: effort is not finite' in logs['plant']
     assert '40 commands rejected, 0 clipped' in logs['plant']     # NaN/inf and short ones
     assert ('/quad/odom_delayed rejected: pose.pose.position is not finite'

@@ -44,8 +44,9 @@ def test_attitude_setpoint_points_the_thrust_axis_at_the_demand(yaw):
     controller = SlidingModeController(CONFIG.vehicle, CONFIG.controller)
     output = controller.update(0.005, state, Reference(yaw=yaw))
     roll_d, pitch_d = output.attitude_setpoint
-    axis = np.array([np.cos(roll_d) * np.sin(pitch_d) * np.cos(yaw) + np.sin(roll_d) * np.sin(yaw),
-                     np.cos(roll_d) * np.sin(pitch_d) * np.sin(yaw) - np.sin(roll_d) * np.cos(yaw)])
+    cr, sr, sp = np.cos(roll_d), np.sin(roll_d), np.sin(pitch_d)
+    axis = np.array([cr * sp * np.cos(yaw) + sr * np.sin(yaw),
+                     cr * sp * np.sin(yaw) - sr * np.cos(yaw)])
     assert axis[0] > 0.0 and abs(axis[1]) < 1e-12
 
 
