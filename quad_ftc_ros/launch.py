@@ -82,19 +82,15 @@ class Interrupted(Exception):
     """SIGINT or SIGTERM reached the entry script."""
 
 
-def _as_dict(instance: Any) -> dict[str, Any]:
-    return {f.name: getattr(instance, f.name) for f in dataclasses.fields(instance)}
-
-
 def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
                     realtime: bool, compression: str = 'none',
                     step_timeout: float = DEFAULT_STEP_TIMEOUT, topic_map: str = DEFAULT_MAP,
                     no_plant: bool = False) -> dict[str, dict[str, Any]]:
     """The ``--params-file`` content of every node for a scenario."""
-    vehicle = _as_dict(config.vehicle)
+    vehicle = dataclasses.asdict(config.vehicle)
     common = {'use_sim_time': not realtime, 'topic_map': topic_map}
     wall = {'health_period': HEALTH_PERIOD if realtime else 0.0}
-    controller = {name: _as_dict(config.controller.channel(name)) for name in CHANNELS}
+    controller = {name: dataclasses.asdict(config.controller.channel(name)) for name in CHANNELS}
     controller.update(max_tilt=config.controller.max_tilt, switching=config.controller.switching)
     faults = [dataclasses.asdict(f) for f in scenario.faults]
     metadata = {'scenario': scenario_record(scenario), 'vehicle': vehicle,
@@ -105,7 +101,7 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
                  {'expected_messages': scenario.steps, 'expected_roles': per_step_roles(realtime)})
     params = {
         'plant': {
-            'topic_map': topic_map, 'vehicle': vehicle, 'rotor': _as_dict(config.rotor),
+            'topic_map': topic_map, 'vehicle': vehicle, 'rotor': dataclasses.asdict(config.rotor),
             'substeps': config.substeps, 'duration': scenario.duration,
             'control_rate': scenario.control_rate,
             'initial_state': [float(v) for v in scenario.initial_state], 'realtime': realtime,

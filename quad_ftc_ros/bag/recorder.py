@@ -29,7 +29,7 @@ from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import get_typestore, Stores
 
 from quad_ftc_ros.bag.recover import SIDECAR
-from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
 from quad_ftc_ros.nodes.common import (EXIT_FAILED, EXIT_OK, on_parameter_change, qos_profile,
                                        QuadNode, refuse_all, run_node)
 from quad_ftc_ros.topics import ROLE_TYPES
@@ -49,8 +49,8 @@ def message_class(msgtype: str):
         package, kind, name = msgtype.split('/')
         return getattr(importlib.import_module(f'{package}.{kind}'), name)
     except (ValueError, ImportError, AttributeError):
-        raise ConfigError('node recorder parameters', 'types',
-                          f'unknown message type {msgtype!r}') from None
+        raise QuadFtcError(f'message type {msgtype!r}: no such message in the installed '
+                           'ROS packages') from None
 
 
 def header_stamp_ns(data: bytes) -> int | None:

@@ -31,12 +31,6 @@ from quad_ftc_ros.core.params import (CHANNELS, ChannelGains, controller_from_ma
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
-# Nothing may be lost: reliable and KEEP_ALL, so a reader that falls behind (the recorder on a
-# busy machine) slows its writer down instead of having old samples overwritten.
-CONTRACT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL,
-                          depth=1000, durability=DurabilityPolicy.VOLATILE)
-
-
 def declare_dataclass(node: Node, prefix: str, defaults: Any) -> Any:
     """Declare one ROS parameter per field of the frozen dataclass ``defaults``.
 
@@ -126,6 +120,11 @@ def qos_profile(spec: QosSpec) -> QoSProfile:
         depth=spec.depth,
         durability=(DurabilityPolicy.VOLATILE if spec.durability == 'volatile'
                     else DurabilityPolicy.TRANSIENT_LOCAL))
+
+
+# Nothing may be lost: reliable and KEEP_ALL (the QosSpec defaults), so a reader that falls
+# behind (the recorder on a busy machine) slows its writer instead of losing old samples.
+CONTRACT_QOS = qos_profile(QosSpec())
 
 
 class QuadNode(Node):
@@ -306,13 +305,3 @@ def nested(flat: dict[str, Any], prefix: str) -> dict[str, Any]:
 def refuse_all(name: str) -> Callable[[dict[str, Any]], str]:
     """A handler for nodes whose parameters are fixed once they run."""
     return lambda changes: f'{", ".join(changes)}: the {name} parameters are fixed while it runs'
-
-
-def wait_until(predicate: Callable[[], bool], timeout: float, poll: float = 0.01) -> bool:
-    """Poll ``predicate`` until true or ``timeout`` seconds pass; return its last value."""
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(poll)
-    return True
