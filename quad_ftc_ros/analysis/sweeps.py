@@ -17,12 +17,12 @@ import dataclasses
 import math
 import os
 import sys
-from typing import Callable, Sequence
+from typing import Callable, Sequence, TypeVar
 
 import numpy as np
 
 from quad_ftc_ros.analysis.metrics import result_metrics
-from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.closed_loop import Result, simulate, simulate_batch
 from quad_ftc_ros.core.faults import Fault
 from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y, Z
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
@@ -33,11 +33,16 @@ ALTITUDE_LIMIT = 0.5          # [m]
 YAW_LIMIT = 0.5               # [rad]
 TILT_LIMIT_DEG = 45.0
 TILT_WEIGHT = 100.0           # weight of integral(roll^2 + pitch^2) in the delay-search cost
+# Vehicles per batch: past ~500 numpy's per-call cost is amortised, and the kept signals
+# (MEASURED_SIGNALS, 160 bytes per vehicle and step) stay ~300 MB per worker for 20 s runs.
+BATCH_SIZE = 512
+MEASURED_SIGNALS = ('state', 'effort', 'thrust_cmd')    # what result_tracks and result_cost read
+
+T = TypeVar('T')
 
 
-def tracks(scenario: Scenario, config: ModelConfig) -> bool:
-    """True when the run meets the tracking criterion of this module."""
-    result = simulate(scenario, config)
+def result_tracks(result: Result) -> bool:
+    """True when a run meets the tracking criterion of this module."""
     if not np.all(np.isfinite(result.state)):
         return False
     metrics = result_metrics(result)
@@ -46,6 +51,44 @@ def tracks(scenario: Scenario, config: ModelConfig) -> bool:
     return (horizontal and metrics.axes['z'].max_deviation < ALTITUDE_LIMIT
             and metrics.axes['yaw'].max_deviation < YAW_LIMIT
             and metrics.max_tilt_deg < TILT_LIMIT_DEG)
+
+
+def evaluate_many(measure: Callable[[Result], T], scenarios: Sequence[Scenario],
+                  config: ModelConfig, *, workers: int | None = None,
+                  label: str = 'sweep') -> list[T]:
+    """``measure`` of the run of every scenario, in order: batches in parallel processes.
+
+    Scenarios of equal duration and rate are stepped together (``simulate_batch``), split
+    evenly over the workers in batches of at most BATCH_SIZE; only the signals the measures
+    of this module read are kept. With the motor model on, runs go one by one.
+    """
+    workers = workers or os.cpu_count() or 1
+    groups: dict[tuple[int, int], list[int]] = {}
+    for index, scenario in enumerate(scenarios):
+        groups.setdefault((scenario.steps, scenario.period_ns), []).append(index)
+    jobs = []
+    for indices in groups.values():
+        size = min(BATCH_SIZE, -(-len(indices) // workers))
+        jobs += [indices[i:i + size] for i in range(0, len(indices), size)]
+    progress = Progress(len(scenarios), label)
+    values: list = [None] * len(scenarios)
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs) or 1)) as pool:
+        tasks = [(measure, [scenarios[i] for i in job], config) for job in jobs]
+        for job, measured in zip(jobs, pool.map(_measure_batch, tasks)):
+            for index, value in zip(job, measured):
+                values[index] = value
+            progress.advance(len(job))
+    return values
+
+
+def _measure_batch(task) -> list:
+    measure, scenarios, config = task
+    if config.rotor.enabled:
+        results = [simulate(scenario, config) for scenario in scenarios]
+    else:
+        with np.errstate(all='ignore'):      # a diverging run is judged, not reported
+            results = simulate_batch(scenarios, config, signals=MEASURED_SIGNALS)
+    return [measure(result) for result in results]
 
 
 def with_single_fault(scenario: Scenario, rotor: int, k: float) -> Scenario:
@@ -57,31 +100,25 @@ def with_single_fault(scenario: Scenario, rotor: int, k: float) -> Scenario:
     return dataclasses.replace(scenario, faults=(Fault(rotor=rotor, k=k, start=start),))
 
 
-def smallest_tracking_k(scenario: Scenario, rotor: int, ks: Sequence[float],
-                        config: ModelConfig) -> float:
-    """Walk ``ks`` downwards from healthy; return the last k that tracks (nan if none does)."""
-    last = math.nan
-    for k in sorted(ks, reverse=True):
-        if not tracks(with_single_fault(scenario, rotor, k), config):
-            break
-        last = k
-    return last
-
-
-def _envelope_cell(args) -> tuple[int, float]:
-    scenario, rotor, ks, config = args
-    return rotor, smallest_tracking_k(scenario, rotor, ks, config)
-
-
 def fault_envelope(scenario: Scenario, *, ks: Sequence[float],
                    config: ModelConfig | None = None, rotors: Sequence[int] = (1, 2, 3, 4),
                    workers: int | None = None) -> dict[int, float]:
-    """Smallest tracking k per rotor, rotors in parallel processes."""
+    """Smallest tracking k per rotor: walking ``ks`` down from healthy, the last k that tracks
+    before the first that does not (nan if none does). Every (rotor, k) runs in one batch."""
     config = load_model_config() if config is None else config
-    cells = [(scenario, rotor, list(ks), config) for rotor in rotors]
-    workers = workers or min(len(cells), os.cpu_count() or 1)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return dict(pool.map(_envelope_cell, cells))
+    ks = sorted((float(k) for k in ks), reverse=True)
+    cells = [(rotor, k) for rotor in rotors for k in ks]
+    flags = dict(zip(cells, evaluate_many(
+        result_tracks, [with_single_fault(scenario, rotor, k) for rotor, k in cells], config,
+        workers=workers, label='fault envelope')))
+    envelope = {}
+    for rotor in rotors:
+        envelope[rotor] = math.nan
+        for k in ks:
+            if not flags[rotor, k]:
+                break
+            envelope[rotor] = k
+    return envelope
 
 
 def physical_bound(config: ModelConfig) -> float:
@@ -103,18 +140,22 @@ def envelope_report(scenario_names: Sequence[str], *, step: float = 0.01,
     return '\n'.join(lines)
 
 
-def transient_cost(scenario: Scenario, config: ModelConfig) -> float:
+def result_cost(result: Result) -> float:
     """J of one run (module docstring); inf when the state leaves the finite numbers."""
-    result = simulate(scenario, config)
     if not np.all(np.isfinite(result.state)):
         return math.inf
     t, state = result.t, result.state
     dt = float(t[1] - t[0])
-    reference = scenario.reference
+    reference = result.scenario.reference
     itae = np.sum(t * (np.abs(reference.x - state[:, X]) + np.abs(reference.y - state[:, Y])
                        + np.abs(reference.z - state[:, Z])))
     tilt = np.sum(state[:, ROLL] ** 2 + state[:, PITCH] ** 2)
     return float((itae + TILT_WEIGHT * tilt) * dt)
+
+
+def transient_cost(scenario: Scenario, config: ModelConfig) -> float:
+    """J of the run of one scenario."""
+    return result_cost(simulate(scenario, config))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -124,12 +165,11 @@ class DelayCell:
     state: str
     delay: float
 
-
-def delay_cost(scenario: Scenario, config: ModelConfig, cell: DelayCell) -> float:
-    """transient_cost with one delay replaced (a picklable evaluator for the process pool)."""
-    delays = scenario.delays.copy()
-    delays[STATE_NAMES.index(cell.state)] = cell.delay
-    return transient_cost(dataclasses.replace(scenario, delays=delays), config)
+    def apply(self, scenario: Scenario) -> Scenario:
+        """The base scenario with this cell's delay."""
+        delays = scenario.delays.copy()
+        delays[STATE_NAMES.index(self.state)] = self.delay
+        return dataclasses.replace(scenario, delays=delays)
 
 
 class Progress:
@@ -139,8 +179,8 @@ class Progress:
         self.total, self.label, self.width, self.done = total, label, width, 0
         self.enabled = sys.stderr.isatty()
 
-    def advance(self) -> None:
-        self.done += 1
+    def advance(self, count: int = 1) -> None:
+        self.done += count
         if self.enabled:
             filled = self.width * self.done // self.total
             sys.stderr.write(f'\r{self.label} [{"#" * filled}{"." * (self.width - filled)}] '
@@ -148,24 +188,6 @@ class Progress:
             if self.done == self.total:
                 sys.stderr.write('\n')
             sys.stderr.flush()
-
-
-def _evaluate(args):
-    evaluator, scenario, config, cell = args
-    return cell, evaluator(scenario, config, cell)
-
-
-def run_cells(cells: Sequence[DelayCell], scenario: Scenario, config: ModelConfig, *,
-              evaluator: Callable[[Scenario, ModelConfig, DelayCell], float] = delay_cost,
-              workers: int | None = None, label: str = 'sweep') -> dict[DelayCell, float]:
-    """Evaluate every cell in parallel processes, with a progress bar."""
-    progress = Progress(len(cells), label)
-    costs = {}
-    with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
-        for cell, cost in pool.map(_evaluate, [(evaluator, scenario, config, c) for c in cells]):
-            costs[cell] = cost
-            progress.advance()
-    return costs
 
 
 @dataclasses.dataclass(frozen=True)
@@ -209,7 +231,7 @@ def delay_grid(state: str, period: float) -> np.ndarray:
 
 def delay_search(scenario: Scenario, *, states: Sequence[str] = STATE_NAMES,
                  config: ModelConfig | None = None,
-                 evaluator: Callable[[Scenario, ModelConfig, DelayCell], float] = delay_cost,
+                 cost: Callable[[Result], float] = result_cost,
                  grids: dict[str, np.ndarray] | None = None,
                  workers: int | None = None) -> list[DelayCurve]:
     """Vary one state's delay at a time around the base scenario; one curve per state."""
@@ -219,8 +241,8 @@ def delay_search(scenario: Scenario, *, states: Sequence[str] = STATE_NAMES,
     grids = grids or {state: np.union1d(delay_grid(state, period), [base[state]])
                       for state in states}
     cells = [DelayCell(state, float(d)) for state in states for d in grids[state]]
-    costs = run_cells(cells, scenario, config, evaluator=evaluator, workers=workers,
-                      label='delay search')
+    costs = dict(zip(cells, evaluate_many(cost, [cell.apply(scenario) for cell in cells],
+                                          config, workers=workers, label='delay search')))
     return [DelayCurve(state, np.array(grids[state], dtype=float),
                        np.array([costs[DelayCell(state, float(d))] for d in grids[state]]),
                        base[state])
@@ -231,10 +253,9 @@ def uniform_delay_curve(scenario: Scenario, delays: Sequence[float], *,
                         config: ModelConfig | None = None) -> DelayCurve:
     """The cost of the same delay on every state: plain sensory latency, no DSF."""
     config = load_model_config() if config is None else config
-    costs = []
-    for delay in delays:
-        uniform = dataclasses.replace(scenario, delays=np.full(len(STATE_NAMES), float(delay)))
-        costs.append(transient_cost(uniform, config))
+    uniform = [dataclasses.replace(scenario, delays=np.full(len(STATE_NAMES), float(delay)))
+               for delay in delays]
+    costs = evaluate_many(result_cost, uniform, config, label='uniform latency')
     return DelayCurve('all states', np.array(delays, dtype=float), np.array(costs), 0.0)
 
 

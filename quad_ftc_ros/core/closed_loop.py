@@ -1,6 +1,7 @@
 """The whole loop in one process: plant, delay line, FT-SMC and faults, step by step.
 
-It runs exactly the lockstep protocol of the ROS graph: at t_k the true state goes through the
+It runs exactly the lockstep protocol of the ROS graph, for one scenario (``simulate``) or many
+stepped together with numpy (``simulate_batch``): at t_k the true state goes through the
 delay line, the controller answers with thrusts, the fault schedule scales them, and the plant
 integrates [t_k, t_k+1] under that zero-order hold.
 """
@@ -9,16 +10,23 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
-from quad_ftc_ros.core.delays import StateDelayLine
+from quad_ftc_ros.core.delays import LockstepDelays
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
 from quad_ftc_ros.core.params import CHANNELS, load_model_config, ModelConfig
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.scenario import Scenario
-from quad_ftc_ros.core.smc import SlidingModeController
+from quad_ftc_ros.core.smc import Reference, SlidingModeController
 from quad_ftc_ros.core.timebase import NS_PER_S
+from quad_ftc_ros.core.xp import BATCH, SCALAR
+
+
+# Every recorded signal and its width per step.
+SIGNALS = {'state': STATE_SIZE, 'state_delayed': STATE_SIZE, 'effort': 4, 'thrust_cmd': 4,
+           'thrust_applied': 4, 'fault_k': 4, 'surfaces': len(CHANNELS)}
 
 
 @dataclasses.dataclass
@@ -62,31 +70,78 @@ class Result:
 def simulate(scenario: Scenario, config: ModelConfig | None = None) -> Result:
     """Run ``scenario`` in process and return every signal."""
     config = load_model_config() if config is None else config
-    steps, period = scenario.steps, scenario.period_ns
-    dt = period / NS_PER_S
-    plant = Plant(config.vehicle, config.rotor, substeps=config.substeps,
-                  initial_state=scenario.initial_state)
-    delay = StateDelayLine(scenario.delays)
-    controller = SlidingModeController(config.vehicle, config.controller)
-    schedule = scenario.fault_schedule()
     stamps = scenario.stamps_ns()
-    rows = {name: np.empty((steps, width)) for name, width in (
-        ('state', STATE_SIZE), ('state_delayed', STATE_SIZE), ('effort', 4),
-        ('thrust_cmd', 4), ('thrust_applied', 4), ('fault_k', 4), ('surfaces', len(CHANNELS)))}
-    for k, stamp in enumerate(stamps):
-        stamp = int(stamp)
-        rows['state'][k] = plant.state
-        delay.push(stamp, plant.state)
-        measured = delay.release(stamp)
-        output = controller.update(dt, measured, scenario.reference)
-        effectiveness = schedule.effectiveness(stamp)
+    rows, final_state = _run_loop(
+        SCALAR, config, scenario.period_ns, scenario.initial_state, scenario.delays,
+        scenario.reference, scenario.fault_schedule().effectiveness_table(stamps))
+    return Result(scenario=scenario, config=config, stamps_ns=stamps, final_state=final_state,
+                  **rows)
+
+
+def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = None, *,
+                   signals: Sequence[str] = SIGNALS) -> list[Result]:
+    """Run many scenarios stepped together with numpy: the same results as ``simulate`` each.
+
+    They may differ in initial state, reference, faults and delays; they must share the
+    duration and the control rate (one step advances every vehicle). Only ``signals`` are
+    recorded (the others are None in the results): all of them take 368 bytes per vehicle and
+    step, and recording is a third of the cost of a large batch. Each result's arrays are views
+    into the batch's.
+    """
+    config = load_model_config() if config is None else config
+    unknown = sorted(set(signals) - set(SIGNALS))
+    if unknown:
+        raise ValueError(f'batch: unknown signals {unknown}; known: {", ".join(SIGNALS)}')
+    if not scenarios:
+        return []
+    first = scenarios[0]
+    for scenario in scenarios[1:]:
+        if (scenario.steps, scenario.period_ns) != (first.steps, first.period_ns):
+            raise ValueError(
+                f'batch: scenario {scenario.name!r} has {scenario.steps} steps of '
+                f'{scenario.period_ns} ns, {first.name!r} {first.steps} of {first.period_ns} ns '
+                '(a batch shares duration and control rate)')
+    stamps = first.stamps_ns()
+    reference = Reference(*(np.array(values) for values in
+                            zip(*(s.reference.as_array() for s in scenarios))))
+    rows, final_state = _run_loop(
+        BATCH, config, first.period_ns,
+        np.stack([s.initial_state for s in scenarios], axis=-1),
+        np.stack([s.delays for s in scenarios], axis=-1), reference,
+        np.stack([s.fault_schedule().effectiveness_table(stamps) for s in scenarios], axis=-1),
+        signals)
+    return [Result(scenario=scenario, config=config, stamps_ns=stamps,
+                   final_state=final_state[:, b].copy(),
+                   **{name: None if values is None else values[..., b]
+                      for name, values in rows.items()})
+            for b, scenario in enumerate(scenarios)]
+
+
+def _run_loop(xp, config: ModelConfig, period_ns: int, initial_state: np.ndarray,
+              delays: np.ndarray, reference: Reference, fault_table: np.ndarray,
+              signals: Sequence[str] = SIGNALS) -> tuple[dict, np.ndarray]:
+    """The lockstep loop, for one vehicle (SCALAR) or a batch (BATCH, last axis B)."""
+    steps, dt = len(fault_table), period_ns / NS_PER_S
+    batch = initial_state.shape[1:]            # () or (B,)
+    plant = Plant(config.vehicle, config.rotor, substeps=config.substeps,
+                  initial_state=initial_state, xp=xp)
+    delay = LockstepDelays(delays, period_ns)
+    controller = SlidingModeController(config.vehicle, config.controller, xp)
+    # (N, width) or (N, width, B): a step writes one contiguous block; a signal not kept is
+    # written to a scratch row (row k * 0).
+    rows = {name: np.empty((steps if name in signals else 1, width) + batch)
+            for name, width in SIGNALS.items()}
+    keep = {name: int(name in signals) for name in SIGNALS}
+    for k in range(steps):
+        measured = delay.push_release(plant.state)
+        output = controller.update(dt, measured, reference)
+        effectiveness = fault_table[k]
         applied = effectiveness * output.thrusts
-        rows['state_delayed'][k] = measured
-        rows['effort'][k] = output.efforts
-        rows['thrust_cmd'][k] = output.thrusts
-        rows['thrust_applied'][k] = applied
-        rows['fault_k'][k] = effectiveness
-        rows['surfaces'][k] = output.surfaces
+        for name, value in (('state', plant.state), ('state_delayed', measured),
+                            ('effort', output.efforts), ('thrust_cmd', output.thrusts),
+                            ('thrust_applied', applied), ('fault_k', effectiveness),
+                            ('surfaces', output.surfaces)):
+            rows[name][k * keep[name]] = value
         plant.step(applied, dt)
-    return Result(scenario=scenario, config=config, stamps_ns=stamps,
-                  final_state=plant.state.copy(), **rows)
+    return ({name: values if keep[name] else None for name, values in rows.items()},
+            plant.state.copy())

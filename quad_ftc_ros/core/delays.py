@@ -79,3 +79,28 @@ class StateDelayLine:
             source = self._states[row] if row >= 0 else self._first
             out[component] = source[component]
         return out
+
+
+class LockstepDelays:
+    """The same delays on a lockstep stream: one sample per control period, stamps k x period.
+
+    Then "the latest sample at or before t_k - tau_i" is sample max(0, k - ceil(tau_i / T)),
+    so a ring of the last max-lag samples and one gather per step replace the search. Works on
+    one vehicle (delays and states (12,)) and on a batch (delays and states (12, B)).
+    """
+
+    def __init__(self, delays_s: np.ndarray, period_ns: int) -> None:
+        delays_s = np.asarray(delays_s, dtype=float)
+        delays_ns = np.vectorize(seconds_to_ns, otypes=[np.int64])(delays_s)
+        self.lags = -(-delays_ns // int(period_ns))            # ceil, in whole steps
+        self._ring = np.empty((int(self.lags.max()) + 1, delays_s.size))
+        self._offsets = np.arange(delays_s.size).reshape(delays_s.shape)
+        self._step = 0
+
+    def push_release(self, state: np.ndarray) -> np.ndarray:
+        """Add the sample of the next step and return the delayed state of that step."""
+        size, width = self._ring.shape
+        self._ring[self._step % size] = state.reshape(-1)
+        source = np.maximum(self._step - self.lags, 0) % size
+        self._step += 1
+        return self._ring.take(source * width + self._offsets)

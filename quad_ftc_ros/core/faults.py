@@ -41,6 +41,17 @@ class FaultSchedule:
                 k[fault.rotor - 1] = fault.k
         return k
 
+    def effectiveness_table(self, stamps_ns: np.ndarray) -> np.ndarray:
+        """Delta at every stamp at once: (N, 4), the rows of ``effectiveness``."""
+        stamps_ns = np.asarray(stamps_ns, dtype=np.int64)
+        k = np.ones((len(stamps_ns), ROTORS))
+        for fault in self.faults:
+            active = stamps_ns >= seconds_to_ns(fault.start)
+            if fault.end is not None:
+                active &= stamps_ns < seconds_to_ns(fault.end)
+            k[active, fault.rotor - 1] = fault.k
+        return k
+
     def apply(self, stamp_ns: int, commanded: np.ndarray) -> np.ndarray:
         """Thrusts the rotors produce for the commanded ones at the stamp."""
         return self.effectiveness(stamp_ns) * np.asarray(commanded, dtype=float)

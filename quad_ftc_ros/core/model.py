@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from quad_ftc_ros.core.params import VehicleParams
+from quad_ftc_ros.core.xp import SCALAR
 
 STATE_NAMES = ('x', 'vx', 'y', 'vy', 'z', 'vz',
                'roll', 'roll_rate', 'pitch', 'pitch_rate', 'yaw', 'yaw_rate')
@@ -33,10 +32,11 @@ def allocation(thrusts: np.ndarray, vehicle: VehicleParams) -> np.ndarray:
     ])
 
 
-def residual_rotor_speed(thrusts: np.ndarray, vehicle: VehicleParams) -> float:
+def residual_rotor_speed(thrusts, vehicle: VehicleParams, xp=SCALAR):
     """Signed residual speed Omega_bar = Omega2 + Omega4 - Omega1 - Omega3 [rad/s]."""
-    speeds = np.sqrt(np.maximum(thrusts, 0.0) / vehicle.thrust_coeff)
-    return float(speeds[1] + speeds[3] - speeds[0] - speeds[2])
+    w1, w2, w3, w4 = (xp.sqrt(xp.maximum(f, 0.0) / vehicle.thrust_coeff)
+                      for f in xp.unstack(thrusts))
+    return w2 + w4 - w1 - w3
 
 
 def dynamics(t: float, state: np.ndarray, thrusts: np.ndarray, vehicle: VehicleParams,
@@ -50,15 +50,20 @@ def dynamics(t: float, state: np.ndarray, thrusts: np.ndarray, vehicle: VehicleP
     efforts = allocation(thrusts, vehicle)
     omega = (residual_rotor_speed(thrusts, vehicle)
              if rotor_speed_residual is None else rotor_speed_residual)
-    return np.array(held_input_derivative(vehicle, *efforts, omega)(state.tolist()))
+    accelerations = held_input_accelerations(vehicle, *efforts, omega)
+    _, vx, _, vy, _, vz, roll, droll, pitch, dpitch, yaw, dyaw = state.tolist()
+    ax, ay, az, ddroll, ddpitch, ddyaw = accelerations(roll, pitch, yaw, droll, dpitch, dyaw)
+    return np.array([vx, ax, vy, ay, vz, az, droll, ddroll, dpitch, ddpitch, dyaw, ddyaw])
 
 
-def held_input_derivative(vehicle: VehicleParams, u1: float, u2: float, u3: float, u4: float,
-                          omega: float):
-    """dx/dt as a function of the state alone, for efforts U1..U4 and Omega_bar held fixed.
+def held_input_accelerations(vehicle: VehicleParams, u1, u2, u3, u4, omega, xp=SCALAR):
+    """The dynamic rows of dx/dt for efforts U1..U4 and Omega_bar held fixed.
 
-    Plain floats instead of small numpy arrays: this is the integrator's inner loop.
+    Returns f(roll, pitch, yaw, roll_rate, pitch_rate, yaw_rate) -> (ddx, ddy, ddz, dd roll,
+    dd pitch, dd yaw); the other rows are kinematic (d position = velocity, d angle = rate).
+    Arguments are floats (SCALAR) or (B,) arrays (BATCH).
     """
+    cos, sin = xp.cos, xp.sin
     m, g = vehicle.mass, vehicle.gravity
     ix, iy, iz = vehicle.inertia_x, vehicle.inertia_y, vehicle.inertia_z
     roll_gyro = vehicle.rotor_inertia * omega / ix
@@ -69,33 +74,58 @@ def held_input_derivative(vehicle: VehicleParams, u1: float, u2: float, u3: floa
     thrust_accel = u1 / m
     kyz, kzx, kxy = (iy - iz) / ix, (iz - ix) / iy, (ix - iy) / iz
 
-    def derivative(s):
-        _, vx, _, vy, _, vz, roll, droll, pitch, dpitch, yaw, dyaw = s
-        cr, sr = math.cos(roll), math.sin(roll)
-        cp, sp = math.cos(pitch), math.sin(pitch)
-        cy, sy = math.cos(yaw), math.sin(yaw)
+    def accelerations(roll, pitch, yaw, droll, dpitch, dyaw):
+        cr, sr = cos(roll), sin(roll)
+        cp, sp = cos(pitch), sin(pitch)
+        cy, sy = cos(yaw), sin(yaw)
+        cr_sp = cr * sp
         return (
-            vx, thrust_accel * (cr * sp * cy + sr * sy),
-            vy, thrust_accel * (cr * sp * sy - sr * cy),
-            vz, thrust_accel * cr * cp - g,
-            droll, kyz * dpitch * dyaw - roll_gyro * dpitch + roll_torque,
-            dpitch, kzx * droll * dyaw + pitch_gyro * droll + pitch_torque,
-            dyaw, kxy * droll * dpitch + yaw_torque,
+            thrust_accel * (cr_sp * cy + sr * sy),
+            thrust_accel * (cr_sp * sy - sr * cy),
+            thrust_accel * cr * cp - g,
+            kyz * dpitch * dyaw - roll_gyro * dpitch + roll_torque,
+            kzx * droll * dyaw + pitch_gyro * droll + pitch_torque,
+            kxy * droll * dpitch + yaw_torque,
         )
-    return derivative
+    return accelerations
 
 
-def rk4_held(derivative, state: list[float], dt: float, steps: int) -> list[float]:
-    """``steps`` classical Runge-Kutta steps of a time-invariant dx/dt = derivative(x)."""
+def rk4_rigid_body(accelerations, state: list, dt: float, steps: int) -> list:
+    """``steps`` classical Runge-Kutta steps of the 12-state body under held inputs.
+
+    The arithmetic of textbook RK4 on the 12-vector, with the kinematic rows written out
+    (k of a position is the stage's velocity, k of an angle the stage's rate) instead of
+    computed: this is the simulation's inner loop. Components are floats or arrays alike.
+    """
+    x, vx, y, vy, z, vz, roll, droll, pitch, dpitch, yaw, dyaw = state
     half, sixth = dt / 2.0, dt / 6.0
     for _ in range(steps):
-        k1 = derivative(state)
-        k2 = derivative([x + half * d for x, d in zip(state, k1)])
-        k3 = derivative([x + half * d for x, d in zip(state, k2)])
-        k4 = derivative([x + dt * d for x, d in zip(state, k3)])
-        state = [x + sixth * (a + 2.0 * b + 2.0 * c + d)
-                 for x, a, b, c, d in zip(state, k1, k2, k3, k4)]
-    return state
+        ax1, ay1, az1, dp1, dq1, dr1 = accelerations(roll, pitch, yaw, droll, dpitch, dyaw)
+        vx2, vy2, vz2 = vx + half * ax1, vy + half * ay1, vz + half * az1
+        p2, q2, r2 = droll + half * dp1, dpitch + half * dq1, dyaw + half * dr1
+        ax2, ay2, az2, dp2, dq2, dr2 = accelerations(
+            roll + half * droll, pitch + half * dpitch, yaw + half * dyaw, p2, q2, r2)
+        vx3, vy3, vz3 = vx + half * ax2, vy + half * ay2, vz + half * az2
+        p3, q3, r3 = droll + half * dp2, dpitch + half * dq2, dyaw + half * dr2
+        ax3, ay3, az3, dp3, dq3, dr3 = accelerations(
+            roll + half * p2, pitch + half * q2, yaw + half * r2, p3, q3, r3)
+        vx4, vy4, vz4 = vx + dt * ax3, vy + dt * ay3, vz + dt * az3
+        p4, q4, r4 = droll + dt * dp3, dpitch + dt * dq3, dyaw + dt * dr3
+        ax4, ay4, az4, dp4, dq4, dr4 = accelerations(
+            roll + dt * p3, pitch + dt * q3, yaw + dt * r3, p4, q4, r4)
+        x = x + sixth * (vx + 2.0 * (vx2 + vx3) + vx4)
+        y = y + sixth * (vy + 2.0 * (vy2 + vy3) + vy4)
+        z = z + sixth * (vz + 2.0 * (vz2 + vz3) + vz4)
+        roll = roll + sixth * (droll + 2.0 * (p2 + p3) + p4)
+        pitch = pitch + sixth * (dpitch + 2.0 * (q2 + q3) + q4)
+        yaw = yaw + sixth * (dyaw + 2.0 * (r2 + r3) + r4)
+        vx = vx + sixth * (ax1 + 2.0 * (ax2 + ax3) + ax4)
+        vy = vy + sixth * (ay1 + 2.0 * (ay2 + ay3) + ay4)
+        vz = vz + sixth * (az1 + 2.0 * (az2 + az3) + az4)
+        droll = droll + sixth * (dp1 + 2.0 * (dp2 + dp3) + dp4)
+        dpitch = dpitch + sixth * (dq1 + 2.0 * (dq2 + dq3) + dq4)
+        dyaw = dyaw + sixth * (dr1 + 2.0 * (dr2 + dr3) + dr4)
+    return [x, vx, y, vy, z, vz, roll, droll, pitch, dpitch, yaw, dyaw]
 
 
 def rk4_step(func, t: float, state: np.ndarray, dt: float) -> np.ndarray:

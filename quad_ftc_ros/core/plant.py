@@ -4,22 +4,31 @@ from __future__ import annotations
 
 import numpy as np
 
-from quad_ftc_ros.core.model import (allocation, dynamics, held_input_derivative,
-                                     residual_rotor_speed, rk4_held, rk4_step, STATE_SIZE)
+from quad_ftc_ros.core.model import (allocation, dynamics, held_input_accelerations,
+                                     residual_rotor_speed, rk4_rigid_body, rk4_step,
+                                     STATE_SIZE)
 from quad_ftc_ros.core.params import RotorParams, VehicleParams
 from quad_ftc_ros.core.rotor import limit_thrusts, MotorModel
+from quad_ftc_ros.core.xp import SCALAR
 
 
 class Plant:
-    """Integrates the quadrotor over one control period under zero-order-hold thrusts."""
+    """Integrates the quadrotor over one control period under zero-order-hold thrusts.
+
+    With ``xp=BATCH`` it integrates B vehicles at once: the state is (12, B) and the thrusts
+    (4, B); the motor model is then not available.
+    """
 
     def __init__(self, vehicle: VehicleParams, rotor: RotorParams, *, substeps: int,
-                 initial_state: np.ndarray) -> None:
+                 initial_state: np.ndarray, xp=SCALAR) -> None:
         self.vehicle = vehicle
         self.substeps = substeps
+        self.xp = xp
         self.state = np.array(initial_state, dtype=float)
-        if self.state.shape != (STATE_SIZE,):
-            raise ValueError(f'initial state must have {STATE_SIZE} entries')
+        if self.state.shape[0] != STATE_SIZE or self.state.ndim != (1 if xp is SCALAR else 2):
+            raise ValueError(f'initial state must have {STATE_SIZE} entries per vehicle')
+        if rotor.enabled and xp is not SCALAR:
+            raise ValueError('the motor model runs one vehicle at a time (rotor.enabled)')
         self.motors = MotorModel(rotor, vehicle) if rotor.enabled else None
 
     def step(self, thrusts: np.ndarray, period: float) -> np.ndarray:
@@ -27,10 +36,12 @@ class Plant:
         held = limit_thrusts(np.asarray(thrusts, dtype=float), self.vehicle)
         dt = period / self.substeps
         if self.motors is None:
-            derivative = held_input_derivative(
-                self.vehicle, *allocation(held, self.vehicle).tolist(),
-                residual_rotor_speed(held, self.vehicle))
-            self.state = np.array(rk4_held(derivative, self.state.tolist(), dt, self.substeps))
+            xp = self.xp
+            accelerations = held_input_accelerations(
+                self.vehicle, *xp.unstack(allocation(held, self.vehicle)),
+                residual_rotor_speed(held, self.vehicle, xp), xp)
+            self.state = xp.stack(rk4_rigid_body(accelerations, xp.unstack(self.state), dt,
+                                                 self.substeps))
             return self.state
         voltage = self.motors.voltage(held)
         joint = np.concatenate([self.state, self.motors.speeds])

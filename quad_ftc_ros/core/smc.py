@@ -25,6 +25,7 @@ from quad_ftc_ros.core.mixer import mix, MixResult
 from quad_ftc_ros.core.model import (PITCH, PITCH_RATE, residual_rotor_speed, ROLL, ROLL_RATE,
                                      VX, VY, VZ, X, Y, YAW, YAW_RATE, Z)
 from quad_ftc_ros.core.params import CHANNELS, ChannelGains, ControllerParams, VehicleParams
+from quad_ftc_ros.core.xp import SCALAR
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,53 +61,59 @@ class ControlOutput:
         return self.mix.thrusts
 
 
-def sign(value: float) -> float:
+def sign(value, xp=SCALAR):
     """Eq. 10: sign with sign(0) = 0."""
-    return (value > 0.0) - (value < 0.0)
+    return xp.sign(value)
 
 
-def sat(value: float) -> float:
+def sat(value, xp=SCALAR):
     """Eq. 11 with the argument already divided by rho: value clipped to [-1, 1]."""
-    return min(1.0, max(-1.0, value))
+    return xp.clip(value, -1.0, 1.0)
 
 
 class _Channel:
     """One integral sliding surface and its anti-windup integral."""
 
-    def __init__(self, gains: ChannelGains, switching: str) -> None:
+    def __init__(self, gains: ChannelGains, switching: str, xp) -> None:
+        self.xp = xp
         self.gains = gains
-        self.reach = sat if switching == 'sat' else sign
+        self.switching = switching
         self.integral = 0.0
 
-    def update(self, error: float, error_rate: float, dt: float) -> tuple[float, float]:
+    def update(self, error, error_rate, dt: float) -> tuple:
         """Return (S, v) where v = lam de + ki e + K sat(S/rho) is the demanded acceleration."""
-        g = self.gains
+        g, xp = self.gains, self.xp
         surface = error_rate + g.lam * error + g.ki * self.integral
-        if abs(surface) < g.boundary:
-            self.integral = min(g.integral_limit,
-                                max(-g.integral_limit, self.integral + error * dt))
-        demand = g.lam * error_rate + g.ki * error + g.switch_gain * self.reach(
-            surface / g.boundary)
+        self.integral = xp.where(
+            xp.abs(surface) < g.boundary,
+            xp.clip(self.integral + error * dt, -g.integral_limit, g.integral_limit),
+            self.integral)
+        reach = (sat if self.switching == 'sat' else sign)(surface / g.boundary, xp)
+        demand = g.lam * error_rate + g.ki * error + g.switch_gain * reach
         return surface, demand
 
 
 class SlidingModeController:
-    """update(dt, x_measured, reference) -> ControlOutput, with U mapped to thrusts (eq. 13)."""
+    """update(dt, x_measured, reference) -> ControlOutput, with U mapped to thrusts (eq. 13).
 
-    def __init__(self, vehicle: VehicleParams, params: ControllerParams) -> None:
+    With ``xp=BATCH`` one controller runs B vehicles: the state is (12, B), the reference holds
+    (B,) arrays or floats, and every output gains a last axis of B.
+    """
+
+    def __init__(self, vehicle: VehicleParams, params: ControllerParams, xp=SCALAR) -> None:
         self.vehicle = vehicle
         self.params = params
-        self.channels = {name: _Channel(params.channel(name), params.switching)
+        self.xp = xp
+        self.channels = {name: _Channel(params.channel(name), params.switching, xp)
                          for name in CHANNELS}
-        hover = np.full(4, vehicle.hover_thrust)
-        self.last_thrusts = hover   # for the gyroscopic term, Omega_i = sqrt(F_i / b)
+        self.last_thrusts = np.full(4, vehicle.hover_thrust)   # Omega_i = sqrt(F_i / b)
 
     def retune(self, params: ControllerParams) -> None:
         """New gains from the next update on; the integrals carry over."""
         self.params = params
         for name, channel in self.channels.items():
             channel.gains = params.channel(name)
-            channel.reach = sat if params.switching == 'sat' else sign
+            channel.switching = params.switching
 
     def reset(self) -> None:
         """Forget integrals and the last command."""
@@ -116,52 +123,48 @@ class SlidingModeController:
 
     def update(self, dt: float, state: np.ndarray, reference: Reference) -> ControlOutput:
         """One control step from the measured (possibly delayed) state."""
-        v, p = self.vehicle, self.params
+        v, p, xp = self.vehicle, self.params, self.xp
         ch = self.channels
-        state = state.tolist()
+        state = xp.unstack(state)
         roll, pitch, yaw = state[ROLL], state[PITCH], state[YAW]
         droll, dpitch, dyaw = state[ROLL_RATE], state[PITCH_RATE], state[YAW_RATE]
-        s = np.empty(len(CHANNELS))
 
         # Altitude, eq. 9 corrected: U1 = m/(c_roll c_pitch) [g + lam de + K sat + ki e].
-        s[2], accel_z = ch['z'].update(reference.z - state[Z], -state[VZ], dt)
-        tilt_cos = max(math.cos(roll) * math.cos(pitch), math.cos(p.max_tilt))
-        u1 = v.mass * (v.gravity + accel_z) / tilt_cos
-        u1 = min(4.0 * v.max_thrust, max(0.0, u1))
+        s_z, accel_z = ch['z'].update(reference.z - state[Z], -state[VZ], dt)
+        tilt_cos = xp.maximum(xp.cos(roll) * xp.cos(pitch), math.cos(p.max_tilt))
+        u1 = xp.clip(v.mass * (v.gravity + accel_z) / tilt_cos, 0.0, 4.0 * v.max_thrust)
 
         # Position, eq. 12: U_x, U_y are the required horizontal components of the thrust axis.
-        s[0], accel_x = ch['x'].update(reference.x - state[X], -state[VX], dt)
-        s[1], accel_y = ch['y'].update(reference.y - state[Y], -state[VY], dt)
-        thrust = max(u1, 1e-9)
+        s_x, accel_x = ch['x'].update(reference.x - state[X], -state[VX], dt)
+        s_y, accel_y = ch['y'].update(reference.y - state[Y], -state[VY], dt)
+        thrust = xp.maximum(u1, 1e-9)
         ux, uy = v.mass * accel_x / thrust, v.mass * accel_y / thrust
-        norm = math.hypot(ux, uy)
         limit = math.sin(p.max_tilt)
-        if norm > limit:
-            ux, uy = ux * limit / norm, uy * limit / norm
-        cy, sy = math.cos(yaw), math.sin(yaw)
-        roll_d = math.asin(_unit_clip(ux * sy - uy * cy))
-        pitch_d = math.asin(_unit_clip((ux * cy + uy * sy) / math.cos(roll_d)))
+        norm = xp.hypot(ux, uy)
+        over = norm > limit
+        norm = xp.maximum(norm, limit)
+        ux, uy = xp.where(over, ux * limit / norm, ux), xp.where(over, uy * limit / norm, uy)
+        cy, sy = xp.cos(yaw), xp.sin(yaw)
+        roll_d = xp.asin(xp.clip(ux * sy - uy * cy, -1.0, 1.0))
+        pitch_d = xp.asin(xp.clip((ux * cy + uy * sy) / xp.cos(roll_d), -1.0, 1.0))
 
         # Attitude, eq. 12 corrected: cancel the cross-coupling, impose dS = -K sat(S/rho).
-        omega = residual_rotor_speed(self.last_thrusts, v)
+        omega = residual_rotor_speed(self.last_thrusts, v, xp)
         ix, iy, iz, jr = v.inertia_x, v.inertia_y, v.inertia_z, v.rotor_inertia
-        s[3], accel_roll = ch['roll'].update(roll_d - roll, -droll, dt)
-        s[4], accel_pitch = ch['pitch'].update(pitch_d - pitch, -dpitch, dt)
-        s[5], accel_yaw = ch['yaw'].update(_wrap(reference.yaw - yaw), -dyaw, dt)
+        s_roll, accel_roll = ch['roll'].update(roll_d - roll, -droll, dt)
+        s_pitch, accel_pitch = ch['pitch'].update(pitch_d - pitch, -dpitch, dt)
+        s_yaw, accel_yaw = ch['yaw'].update(_wrap(reference.yaw - yaw), -dyaw, dt)
         u2 = (-(iy - iz) * dpitch * dyaw + jr * omega * dpitch + ix * accel_roll) / v.arm_length
         u3 = (-(iz - ix) * droll * dyaw - jr * omega * droll + iy * accel_pitch) / v.arm_length
         u4 = -(ix - iy) * droll * dpitch + iz * accel_yaw
 
-        efforts = np.array([u1, u2, u3, u4])
-        mixed = mix(efforts, v)
+        efforts = xp.stack([u1, u2, u3, u4])
+        mixed = mix(efforts, v, xp)
         self.last_thrusts = mixed.thrusts
-        return ControlOutput(efforts, mixed, s, np.array([roll_d, pitch_d]))
+        surfaces = xp.stack([s_x, s_y, s_z, s_roll, s_pitch, s_yaw])   # CHANNELS order
+        return ControlOutput(efforts, mixed, surfaces, xp.stack([roll_d, pitch_d]))
 
 
 def _wrap(angle: float) -> float:
     """Angle wrapped to [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def _unit_clip(value: float) -> float:
-    return min(1.0, max(-1.0, value))

@@ -10,26 +10,28 @@ import pytest
 
 from quad_ftc_ros.analysis.sweeps import (delay_search, fault_envelope, physical_bound,
                                           transient_cost)
+from quad_ftc_ros.core.model import STATE_NAMES, X
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 
 CONFIG = load_model_config()
 
 
-def synthetic_cost(scenario, config, cell) -> float:
-    """A bowl with its bottom at 20 ms for roll and 0 for everything else."""
-    target = 0.02 if cell.state == 'roll' else 0.0
-    return 1.0 + (cell.delay - target) ** 2
+def synthetic_cost(result) -> float:
+    """A bowl in the delays each run had, its bottom at 20 ms for roll and 0 for x."""
+    delays = result.scenario.delays
+    return 1.0 + (delays[STATE_NAMES.index('roll')] - 0.02) ** 2 + delays[X] ** 2
 
 
 def test_delay_search_finds_a_known_optimum():
     grid = np.arange(0, 11) * 0.005
-    curves = delay_search(load_scenario('paper_fig4_dsf'), states=['roll', 'x'],
-                          evaluator=synthetic_cost, grids={'roll': grid, 'x': grid}, workers=2)
+    scenario = dataclasses.replace(load_scenario('paper_fig4_dsf'), duration=1.0)
+    curves = delay_search(scenario, states=['roll', 'x'], cost=synthetic_cost,
+                          grids={'roll': grid, 'x': grid}, workers=2)
     roll, x = curves
     assert roll.optimum == pytest.approx(0.02) and roll.shape == 'improves, then deteriorates'
     assert x.optimum == 0.0 and x.shape == 'deteriorates from zero'
-    assert roll.cost_at(0.02) == 1.0
+    assert roll.cost_at(0.02) == pytest.approx(1.0 + 0.25 ** 2)   # x stays at Table I
 
 
 def test_transient_cost_is_worse_for_a_large_uniform_delay():

@@ -1,0 +1,92 @@
+"""Many scenarios stepped together with numpy give what each gives alone."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from numpy.testing import assert_allclose
+import pytest
+
+from quad_ftc_ros.core.closed_loop import SIGNALS, simulate, simulate_batch
+from quad_ftc_ros.core.delays import LockstepDelays, StateDelayLine, TABLE_I, delay_vector
+from quad_ftc_ros.core.faults import Fault
+from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.plant import Plant
+from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.smc import Reference
+from quad_ftc_ros.core.xp import BATCH
+
+CONFIG = load_model_config()
+
+
+def varied_scenarios(duration: float) -> list:
+    """The bundled scenarios and variants differing in every per-vehicle input."""
+    names = ('nominal', 'paper_fig4_ftsmc', 'paper_fig4_dsf', 'delayed_inferior')
+    bundled = [dataclasses.replace(load_scenario(n), duration=duration) for n in names]
+    base = bundled[2]
+    tilted = base.initial_state.copy()
+    tilted[[6, 8, 10]] = (0.1, -0.05, 0.3)
+    return bundled + [
+        dataclasses.replace(base, name='two faults', faults=(
+            Fault(rotor=2, k=0.7, start=0.5, end=1.5), Fault(rotor=4, k=0.8, start=1.0))),
+        dataclasses.replace(base, name='deep fault', faults=(Fault(rotor=3, k=0.64, start=0.2),)),
+        dataclasses.replace(base, name='other reference',
+                            reference=Reference(x=-3.0, y=2.0, z=1.0, yaw=0.5)),
+        dataclasses.replace(base, name='tilted start', initial_state=tilted),
+        dataclasses.replace(base, name='odd delays', delays=np.linspace(0.0, 0.0123, 12)),
+    ]
+
+
+def test_a_batch_equals_each_run_alone():
+    scenarios = varied_scenarios(duration=3.0)
+    batch = simulate_batch(scenarios, CONFIG)
+    assert len(batch) == len(scenarios)
+    for scenario, together in zip(scenarios, batch):
+        alone = simulate(scenario, CONFIG)
+        assert together.scenario is scenario
+        np.testing.assert_array_equal(together.stamps_ns, alone.stamps_ns)
+        for name in (*SIGNALS, 'final_state'):
+            assert_allclose(getattr(together, name), getattr(alone, name), rtol=0, atol=1e-9,
+                            err_msg=f'{scenario.name}: {name}')
+    # the variants really differ from one another
+    finals = np.array([r.final_state for r in batch])
+    assert len(np.unique(finals.round(6), axis=0)) == len(scenarios)
+
+
+def test_a_batch_keeps_only_the_signals_asked_for():
+    scenarios = varied_scenarios(duration=0.5)[:3]
+    results = simulate_batch(scenarios, CONFIG, signals=('state', 'effort'))
+    full = simulate_batch(scenarios, CONFIG)
+    for lean, complete in zip(results, full):
+        assert lean.thrust_cmd is None and lean.surfaces is None
+        np.testing.assert_array_equal(lean.state, complete.state)
+        np.testing.assert_array_equal(lean.effort, complete.effort)
+
+
+def test_a_batch_refuses_mixed_durations_and_unknown_signals():
+    nominal = load_scenario('nominal')
+    short = dataclasses.replace(nominal, name='short', duration=1.0)
+    with pytest.raises(ValueError, match="'short' has 200 steps"):
+        simulate_batch([nominal, short], CONFIG)
+    with pytest.raises(ValueError, match='unknown signals'):
+        simulate_batch([nominal], CONFIG, signals=('state', 'altitude'))
+    assert simulate_batch([], CONFIG) == []
+
+
+def test_the_motor_model_runs_one_vehicle_at_a_time():
+    motors = dataclasses.replace(CONFIG.rotor, enabled=True)
+    with pytest.raises(ValueError, match='one vehicle at a time'):
+        Plant(CONFIG.vehicle, motors, substeps=5, initial_state=np.zeros((12, 3)), xp=BATCH)
+
+
+def test_lockstep_delays_equal_the_stamp_search():
+    period = 5_000_000
+    delays = delay_vector(TABLE_I)
+    delays[3] = 0.0123                      # not a whole number of periods
+    search, lockstep = StateDelayLine(delays), LockstepDelays(delays, period)
+    rng = np.random.default_rng(7)
+    for k in range(150):
+        state = rng.normal(size=12)
+        search.push(k * period, state)
+        np.testing.assert_array_equal(lockstep.push_release(state), search.release(k * period))
