@@ -33,9 +33,10 @@ ALTITUDE_LIMIT = 0.5          # [m]
 YAW_LIMIT = 0.5               # [rad]
 TILT_LIMIT_DEG = 45.0
 TILT_WEIGHT = 100.0           # weight of integral(roll^2 + pitch^2) in the delay-search cost
-# Vehicles per batch: past ~500 numpy's per-call cost is amortised, and the kept signals
-# (MEASURED_SIGNALS, 160 bytes per vehicle and step) stay ~300 MB per worker for 20 s runs.
-BATCH_SIZE = 512
+# Vehicles per batch: past ~1000 numpy's per-call cost is amortised (bench_core.py), and the
+# kept signals (MEASURED_SIGNALS, 160 bytes per vehicle and step) stay ~650 MB per worker for
+# 20 s runs at 200 Hz.
+BATCH_SIZE = 1024
 MEASURED_SIGNALS = ('state', 'effort', 'thrust_cmd')    # what result_tracks and result_cost read
 
 T = TypeVar('T')
@@ -60,7 +61,8 @@ def evaluate_many(measure: Callable[[Result], T], scenarios: Sequence[Scenario],
 
     Scenarios of equal duration and rate are stepped together (``simulate_batch``), split
     evenly over the workers in batches of at most BATCH_SIZE; only the signals the measures
-    of this module read are kept. With the motor model on, runs go one by one.
+    of this module read are kept (MEASURED_SIGNALS). With the motor model on, runs go one by
+    one.
     """
     workers = workers or os.cpu_count() or 1
     groups: dict[tuple[int, int], list[int]] = {}

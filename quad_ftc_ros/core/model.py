@@ -34,9 +34,10 @@ def allocation(thrusts: np.ndarray, vehicle: VehicleParams) -> np.ndarray:
 
 def residual_rotor_speed(thrusts, vehicle: VehicleParams, xp=SCALAR):
     """Signed residual speed Omega_bar = Omega2 + Omega4 - Omega1 - Omega3 [rad/s]."""
-    w1, w2, w3, w4 = (xp.sqrt(xp.maximum(f, 0.0) / vehicle.thrust_coeff)
-                      for f in xp.unstack(thrusts))
-    return w2 + w4 - w1 - w3
+    f1, f2, f3, f4 = xp.unstack(thrusts)
+    sqrt, maximum, b = xp.sqrt, xp.maximum, vehicle.thrust_coeff
+    return (sqrt(maximum(f2, 0.0) / b) + sqrt(maximum(f4, 0.0) / b)
+            - sqrt(maximum(f1, 0.0) / b) - sqrt(maximum(f3, 0.0) / b))
 
 
 def dynamics(t: float, state: np.ndarray, thrusts: np.ndarray, vehicle: VehicleParams,
