@@ -1,9 +1,10 @@
 """The graph against the bare-DDS limit, measured in one run on this machine.
 
-- bare DDS: four processes passing the graph's message types in a ring (Odometry -> Odometry ->
+Each figure twice: separate processes, and composed (everything in one process, one executor).
+- bare DDS: four nodes passing the graph's message types in a ring (Odometry -> Odometry ->
   WrenchStamped + JointState -> JointState -> back), same QoS and executor as the nodes;
-- the graph: `quad-ftc run paper_fig4_dsf` (lockstep, 200 Hz, recorder on): steps per second of
-  the loop, real-time factor, CPU time per node;
+- the graph: `quad-ftc run paper_fig4_dsf [--composed]` (lockstep, 200 Hz, recorder on): steps
+  per second of the loop, real-time factor, CPU time per process;
 - the ratio graph steps/s / ring loops/s: what our code and the recorder cost on top of DDS.
 
 Run: python benchmarks/bench_graph.py   (prints figures; asserts nothing)
@@ -21,31 +22,31 @@ import time
 
 LOOPS = 4000
 RING = ('a', 'b', 'c', 'd')
+MODES = ('separate', 'composed')
 
 
-def ring_node(role: str, loops: int) -> None:
-    """One process of the ring; 'a' starts each loop and reports loops per second."""
+def ring_member(role: str, loops: int, done: list):
+    """Node ``role`` of the ring; 'a' counts finished loops in ``done`` and starts the next.
+
+    Returns (node, publisher that starts a loop or None)."""
     import rclpy
     from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry
-    from rclpy.experimental.events_executor import EventsExecutor
     from sensor_msgs.msg import JointState
 
     from quad_ftc_ros.nodes.common import CONTRACT_QOS
 
-    rclpy.init()
     node = rclpy.create_node(f'ring_{role}')
-    done = []
     if role == 'a':
         out = node.create_publisher(Odometry, '/ring/ab', CONTRACT_QOS)
-        start = []
 
         def back(msg):
             done.append(1)
             if len(done) < loops:
                 out.publish(Odometry())
         node.create_subscription(JointState, '/ring/da', back, CONTRACT_QOS)
-    elif role == 'b':
+        return node, out
+    if role == 'b':
         out = node.create_publisher(Odometry, '/ring/bc', CONTRACT_QOS)
         node.create_subscription(Odometry, '/ring/ab', lambda m: out.publish(Odometry()),
                                  CONTRACT_QOS)
@@ -62,17 +63,33 @@ def ring_node(role: str, loops: int) -> None:
         node.create_subscription(JointState, '/ring/cd',
                                  lambda m: out.publish(JointState(effort=list(m.effort))),
                                  CONTRACT_QOS)
+    return node, None
+
+
+def ring_process(roles: str, loops: int) -> None:
+    """The ring members ``roles`` (e.g. 'a' or 'abcd') in this process on one EventsExecutor;
+    with 'a', time ``loops`` loops and print loops per second."""
+    import rclpy
+    from rclpy.experimental.events_executor import EventsExecutor
+
+    rclpy.init()
+    done: list = []
+    members = [ring_member(role, loops, done) for role in roles]
     executor = EventsExecutor()
-    executor.add_node(node)
-    if role == 'a':
+    for node, _ in members:
+        executor.add_node(node)
+    if 'a' in roles:
+        node, start = members[roles.index('a')]
         deadline = time.monotonic() + 30
-        while out.get_subscription_count() == 0 or node.count_publishers('/ring/da') == 0:
+        while start.get_subscription_count() == 0 or node.count_publishers('/ring/da') == 0:
             executor.spin_once(timeout_sec=0.01)
             if time.monotonic() > deadline:
                 raise SystemExit('ring did not match')
-        time.sleep(1.0)                      # every process matched and idle
+        end = time.monotonic() + 1.0         # every member matched and idle
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
         begin = time.perf_counter()
-        out.publish(Odometry())
+        start.publish(start.msg_type())
         while len(done) < loops:
             executor.spin_once(timeout_sec=1.0)
         wall = time.perf_counter() - begin
@@ -81,16 +98,19 @@ def ring_node(role: str, loops: int) -> None:
         end = time.monotonic() + 120
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.1)
-    node.destroy_node()
+    for node, _ in members:
+        node.destroy_node()
     rclpy.try_shutdown()
 
 
-def measure_ring(env: dict) -> float:
-    """Loops per second of the four-process ring."""
-    others = [subprocess.Popen([sys.executable, __file__, '--ring', role, str(LOOPS)], env=env)
-              for role in RING[1:]]
+def measure_ring(env: dict, *, composed: bool) -> float:
+    """Loops per second of the ring: four processes, or four nodes in one."""
+    others = [] if composed else [
+        subprocess.Popen([sys.executable, __file__, '--ring', role, str(LOOPS)], env=env)
+        for role in RING[1:]]
     try:
-        done = subprocess.run([sys.executable, __file__, '--ring', 'a', str(LOOPS)], env=env,
+        done = subprocess.run([sys.executable, __file__, '--ring',
+                               ''.join(RING) if composed else 'a', str(LOOPS)], env=env,
                               capture_output=True, text=True, timeout=300)
     finally:
         for proc in others:
@@ -102,17 +122,18 @@ def measure_ring(env: dict) -> float:
     return float(match.group(1))
 
 
-def measure_graph() -> tuple[float, float, float, dict[str, float]]:
-    """(loop steps/s, loop real-time factor, whole-run real-time factor, CPU s per node)."""
+def measure_graph(*, composed: bool) -> tuple[float, float, float, dict[str, float]]:
+    """(loop steps/s, loop real-time factor, whole-run real-time factor, CPU s per process)."""
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / 'bag'
         start = time.perf_counter()
         done = subprocess.run([sys.executable, '-m', 'quad_ftc_ros.cli', 'run', 'paper_fig4_dsf',
-                               '--bag', str(bag)], capture_output=True, text=True, timeout=600)
+                               '--bag', str(bag), *(['--composed'] if composed else [])],
+                              capture_output=True, text=True, timeout=600)
         total = time.perf_counter() - start
         if done.returncode != 0:
             raise SystemExit(f'graph run failed: {done.stderr.strip()[-500:]}')
-        plant = (bag / 'run' / 'plant.log').read_text()
+        plant = (bag / 'run' / ('composed.log' if composed else 'plant.log')).read_text()
         loop = float(re.search(r'simulated in ([\d.]+) s wall', plant).group(1))
         cpu = {}
         for log in sorted((bag / 'run').glob('*.log')):
@@ -128,18 +149,26 @@ def main() -> None:
     lease = DomainLease()
     env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain),
            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
-    ring = measure_ring(env)
+    rings = {mode: measure_ring(env, composed=mode == 'composed') for mode in MODES}
     lease.release()
-    steps, loop_rtf, run_rtf, cpu = measure_graph()
-    print(f'bare DDS ring (4 processes, EventsExecutor): {ring:8.1f} loops/s')
-    print(f'graph, paper_fig4_dsf, recorder on:          {steps:8.1f} steps/s')
-    print(f'ratio graph / ring:                          {steps / ring:8.2f}')
-    print(f'real-time factor, loop / whole run:          {loop_rtf:8.2f} / {run_rtf:.2f}')
-    print('CPU time per node [s]: ' + ', '.join(f'{n} {c:.2f}' for n, c in cpu.items()))
+    graphs = {mode: measure_graph(composed=mode == 'composed') for mode in MODES}
+    print(f'{"":<34} {"separate processes":>19} {"composed":>10}')
+    print(f'{"bare DDS ring [loops/s]":<34} {rings["separate"]:>19.1f} {rings["composed"]:>10.1f}')
+    print(f'{"graph, recorder on [steps/s]":<34} {graphs["separate"][0]:>19.1f} '
+          f'{graphs["composed"][0]:>10.1f}')
+    print(f'{"ratio graph / ring":<34} {graphs["separate"][0] / rings["separate"]:>19.2f} '
+          f'{graphs["composed"][0] / rings["composed"]:>10.2f}')
+    print(f'{"real-time factor, loop":<34} {graphs["separate"][1]:>19.2f} '
+          f'{graphs["composed"][1]:>10.2f}')
+    print(f'{"real-time factor, whole command":<34} {graphs["separate"][2]:>19.2f} '
+          f'{graphs["composed"][2]:>10.2f}')
+    for mode in MODES:
+        print(f'CPU time per process, {mode} [s]: '
+              + ', '.join(f'{n} {c:.2f}' for n, c in graphs[mode][3].items()))
 
 
 if __name__ == '__main__':
     if len(sys.argv) > 1 and sys.argv[1] == '--ring':
-        ring_node(sys.argv[2], int(sys.argv[3]))
+        ring_process(sys.argv[2], int(sys.argv[3]))
     else:
         main()

@@ -46,7 +46,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     return run_graph(args.scenario, bag=args.bag, realtime=args.realtime, plot=args.plot,
                      compression=args.compression, step_timeout=args.step_timeout,
-                     topics=args.topics, no_plant=args.no_plant, domain=args.domain)
+                     topics=args.topics, no_plant=args.no_plant, domain=args.domain,
+                     composed=args.composed)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -235,6 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
                           '(needs --realtime)')
     run.add_argument('--domain', type=int, help='use this ROS_DOMAIN_ID instead of a private one '
                      '(to meet an outside source)')
+    run.add_argument('--composed', action='store_true',
+                     help='every node in one process on one executor (same topics, same bag; '
+                          'much faster)')
     run.set_defaults(func=cmd_run)
 
     sweep = commands.add_parser('sweep', help='parameter sweeps with the in-process loop')

@@ -38,6 +38,7 @@ NODES = {
     'smc_controller': 'quad_ftc_ros.nodes.smc_controller',
     'plant': 'quad_ftc_ros.nodes.plant',
 }
+COMPOSED = 'composed'         # the one process of --composed
 # Roles with one message per control step (every recorded role but the reference).
 PER_STEP_ROLES = ['clock', 'state_in', 'state_delayed', 'effort', 'thrust_cmd', 'thrust_applied',
                   'fault_state']
@@ -233,11 +234,12 @@ def last_lines(path: Path, count: int = 5) -> list[str]:
 
 
 class Graph:
-    """The processes of one run, supervised."""
+    """The processes of one run, supervised: one per node, or one for all (``composed``)."""
 
     def __init__(self, params_file: Path, run_dir: Path, env: dict[str, str],
-                 nodes: list[str]) -> None:
+                 nodes: list[str], *, composed: bool = False) -> None:
         self.params_file, self.run_dir, self.env, self.nodes = params_file, run_dir, env, nodes
+        self.composed = composed
         self.processes: dict[str, subprocess.Popen] = {}
 
     def log_path(self, name: str) -> Path:
@@ -245,12 +247,13 @@ class Graph:
         return self.run_dir / f'{name}.log'
 
     def start(self) -> None:
-        """Start every node as its own process, in its own session (Ctrl-C is ours to pass)."""
-        for name in self.nodes:
-            module = NODES[name]
+        """Start the processes, each in its own session (Ctrl-C is ours to pass)."""
+        commands = ({COMPOSED: ['quad_ftc_ros.composed', *self.nodes]} if self.composed else
+                    {name: [NODES[name]] for name in self.nodes})
+        for name, module_and_args in commands.items():
             with open(self.log_path(name), 'w') as log:
                 self.processes[name] = subprocess.Popen(
-                    [sys.executable, '-m', module, '--ros-args', '--params-file',
+                    [sys.executable, '-m', *module_and_args, '--ros-args', '--params-file',
                      str(self.params_file)],
                     stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                     env=self.env, start_new_session=True)
@@ -284,11 +287,12 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
               plot: bool = False, config: ModelConfig | None = None,
               compression: str = 'none', step_timeout: float = DEFAULT_STEP_TIMEOUT,
               topics: str = DEFAULT_MAP, no_plant: bool = False,
-              domain: int | None = None) -> int:
+              domain: int | None = None, composed: bool = False) -> int:
     """Run a scenario through the ROS 2 graph; return the exit status (0, 1, 2 or 130).
 
     ``no_plant`` (wall clock only) leaves the state to an outside source on the map's
     ``state_in`` topic and records for the scenario's duration from its first message.
+    ``composed`` hosts every node in one process on one executor instead of one each.
     """
     scenario = load_scenario(scenario_name)
     config = load_model_config() if config is None else config
@@ -311,7 +315,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     lease = DomainLease() if domain is None else FixedDomain(domain)
     nodes = [name for name in NODES if not (no_plant and name == 'plant')]
     graph = Graph(params_file, run_dir, ros_environment(lease.domain, run_dir / 'ros_log'),
-                  nodes)
+                  nodes, composed=composed)
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
     def interrupt(signum, frame):
@@ -322,6 +326,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     status = EXIT_OK
     wall_start = time.monotonic()
     mode = 'lockstep' if not realtime else 'real time, no plant' if no_plant else 'real time'
+    mode += ', composed (one process)' if composed else ''
     print(f'{scenario.name}: {scenario.steps} steps at {scenario.control_rate:g} Hz, {mode}, '
           f'ROS_DOMAIN_ID={lease.domain}', flush=True)
     if no_plant:
@@ -329,7 +334,9 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
               'from its first message', flush=True)
     try:
         graph.start()
-        status = _supervise(graph, ('recorder',) if no_plant else ('plant', 'recorder'))
+        finishers = ((COMPOSED,) if composed else
+                     ('recorder',) if no_plant else ('plant', 'recorder'))
+        status = _supervise(graph, finishers)
     except Interrupted:
         print('interrupted: stopping the graph and closing the bag', file=sys.stderr)
         status = EXIT_INTERRUPTED

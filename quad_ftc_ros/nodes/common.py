@@ -227,6 +227,16 @@ def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None)
     SIGINT and SIGTERM end the loop between callbacks, so the node can still flush what it
     published; bad parameters end it with one line and exit status 2.
     """
+    return run_nodes([factory], args)
+
+
+def run_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] | None = None,
+              *, finishers: Sequence[str] | None = None) -> int:
+    """``run_node`` for several nodes in one process, on one executor (composed mode).
+
+    Spins until every node named in ``finishers`` (default: all) has finished, any node
+    failed, or a signal came; the status is the first failure's, else 0.
+    """
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except RCLError as exc:      # e.g. a --params-file rcl cannot parse
@@ -235,36 +245,49 @@ def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None)
     stop = []
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda number, frame: stop.append(number))
-    node = None
+    nodes: list[QuadNode] = []
     status = EXIT_OK
     try:
-        node = factory()
+        for factory in factories:
+            nodes.append(factory())
+        waited = [n for n in nodes if finishers is None or n.get_name() in finishers]
         # EventsExecutor.spin() busy-loops and ignores signals in this rclpy build;
         # spin_once with a timeout works, idles cheaply and lets the stop flag be seen.
         executor = EventsExecutor()
-        executor.add_node(node)
-        while not stop and node.exit_status is None:
+        for node in nodes:
+            executor.add_node(node)
+        while not stop and not _failed(nodes) and any(n.exit_status is None for n in waited):
             executor.spin_once(timeout_sec=0.05)
-        status = node.exit_status if node.exit_status is not None else EXIT_OK
-        node.get_logger().info(f'cpu time {time.process_time():.2f} s')
-        node.flush()
+        status = _failed(nodes) or EXIT_OK
+        nodes[-1].get_logger().info(f'cpu time {time.process_time():.2f} s'
+                                    + (' (all nodes of this process)' if len(nodes) > 1 else ''))
+        for node in nodes:
+            node.flush()
     except QuadFtcError as exc:
-        print(f'[{_node_name(node)}] error: {exc}', file=sys.stderr, flush=True)
+        print(f'[{_node_name(nodes, factories)}] error: {exc}', file=sys.stderr, flush=True)
         status = EXIT_BAD_INPUT
     except ParameterException as exc:     # a parameter of the wrong type
-        print(f'[{_node_name(node)}] error: parameter {exc}', file=sys.stderr, flush=True)
+        print(f'[{_node_name(nodes, factories)}] error: parameter {exc}', file=sys.stderr,
+              flush=True)
         status = EXIT_BAD_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
     return status
 
 
-def _node_name(node: Node | None) -> str:
-    return node.get_name() if node is not None else _program()
+def _failed(nodes: Sequence[QuadNode]) -> int | None:
+    """The exit status of the first node that failed, if any."""
+    return next((n.exit_status for n in nodes if n.exit_status not in (None, EXIT_OK)), None)
+
+
+def _node_name(nodes: Sequence[QuadNode], factories: Sequence[Callable]) -> str:
+    """Who reports an error: the node of a one-node process once built, else the program
+    (a parameter error names its node itself)."""
+    return nodes[0].get_name() if len(nodes) == len(factories) == 1 else _program()
 
 
 def _program() -> str:

@@ -1,0 +1,65 @@
+"""Composed mode: the same nodes in one process record the same bag as one process each."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+
+from quad_ftc_ros.bag.reader import bag_folder, read_bag
+from quad_ftc_ros.launch import PER_STEP_TOPICS
+
+SCENARIO = '''\
+name: composed_check
+duration: 2.0
+control_rate: 200.0
+reference: {x: 1.0, y: -1.0, z: 0.5, yaw: 0.2}
+faults:
+  - {rotor: 3, k: 0.7, start: 0.5}
+delays: table1
+'''
+
+
+def recorded(bag) -> dict[str, list[tuple[int, bytes]]]:
+    """Every message of the bag as (log time, serialized bytes), by topic."""
+    out: dict[str, list[tuple[int, bytes]]] = {}
+    with AnyReader([bag_folder(bag)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as bag:
+        for connection, log_ns, raw in bag.messages():
+            out.setdefault(connection.topic, []).append((log_ns, bytes(raw)))
+    return out
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', 'quad_ftc_ros.cli', 'run', *args],
+                          capture_output=True, text=True, timeout=180)
+
+
+def test_composed_and_separate_processes_record_identical_bags(tmp_path):
+    scenario = tmp_path / 'composed_check.yaml'
+    scenario.write_text(SCENARIO)
+    separate, composed = tmp_path / 'separate', tmp_path / 'composed'
+    first = run(str(scenario), '--bag', str(separate))
+    assert first.returncode == 0, first.stderr
+    second = run(str(scenario), '--bag', str(composed), '--composed')
+    assert second.returncode == 0, second.stderr
+    assert 'composed (one process)' in second.stdout
+    assert sorted(p.name for p in (composed / 'run').glob('*.log')) == ['composed.log']
+
+    expected, got = recorded(separate), recorded(composed)
+    assert set(PER_STEP_TOPICS) <= set(expected)
+    assert sorted(got) == sorted(expected)
+    for topic in expected:
+        assert len(got[topic]) == len(expected[topic]), topic
+        for index, (want, have) in enumerate(zip(expected[topic], got[topic])):
+            assert have == want, f'{topic} message {index} differs'
+    assert read_bag(composed).recorded_counts() == read_bag(separate).recorded_counts()
+
+
+def test_composed_refuses_an_unknown_node():
+    done = subprocess.run([sys.executable, '-m', 'quad_ftc_ros.composed', 'plant', 'autopilot'],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.strip() == ("[composed] error: nodes ['autopilot']: choose from "
+                                   'recorder, delay, fault_injector, smc_controller, plant')
