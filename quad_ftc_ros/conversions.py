@@ -2,6 +2,10 @@
 
 Odometry: pose in ``world`` (ENU), orientation the quaternion of R = Rz(yaw) Ry(pitch) Rx(roll);
 twist in ``base_link`` (FLU): linear = R^T (vx, vy, vz), angular = body rates (p, q, r).
+
+The message builders take ``out=``, a message of their own making to fill again: a publisher
+that keeps one saves building the nested message every step (rclpy serializes on publish, so
+the object is free again right after).
 """
 
 from __future__ import annotations
@@ -36,30 +40,37 @@ def time_from_ns(stamp_ns: int) -> Time:
     return Time(sec=sec, nanosec=nanosec)
 
 
+def _set_stamp(stamp: Time, stamp_ns: int) -> None:
+    stamp.sec, stamp.nanosec = divmod(int(stamp_ns), NS_PER_S)
+
+
 def ns_from_time(stamp: Time) -> int:
     """Integer nanoseconds of a builtin_interfaces/Time."""
     return stamp.sec * NS_PER_S + stamp.nanosec
 
 
-def clock_message(stamp_ns: int) -> Clock:
+def clock_message(stamp_ns: int, out: Clock | None = None) -> Clock:
     """rosgraph_msgs/Clock at the stamp."""
-    return Clock(clock=time_from_ns(stamp_ns))
-
-
-def odometry_from_state(state: np.ndarray, stamp_ns: int) -> Odometry:
-    """nav_msgs/Odometry of a 12-state vector (paper order)."""
-    msg = Odometry()
-    msg.header.stamp = time_from_ns(stamp_ns)
-    msg.header.frame_id = WORLD_FRAME
-    msg.child_frame_id = BODY_FRAME
-    position, quat, velocity, rates = odometry_fields(state)
-    pose, twist = msg.pose.pose, msg.twist.twist
-    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
-    q = pose.orientation
-    q.x, q.y, q.z, q.w = (float(v) for v in quat)
-    twist.linear.x, twist.linear.y, twist.linear.z = (float(v) for v in velocity)
-    twist.angular.x, twist.angular.y, twist.angular.z = (float(v) for v in rates)
+    msg = Clock() if out is None else out
+    _set_stamp(msg.clock, stamp_ns)
     return msg
+
+
+def odometry_from_state(state: np.ndarray, stamp_ns: int,
+                        out: Odometry | None = None) -> Odometry:
+    """nav_msgs/Odometry of a 12-state vector (paper order)."""
+    if out is None:
+        out = Odometry(child_frame_id=BODY_FRAME)
+        out.header.frame_id = WORLD_FRAME
+    _set_stamp(out.header.stamp, stamp_ns)
+    position, quat, velocity, rates = odometry_fields(state)
+    pose, twist = out.pose.pose, out.twist.twist
+    pose.position.x, pose.position.y, pose.position.z = position
+    q = pose.orientation
+    q.x, q.y, q.z, q.w = quat
+    twist.linear.x, twist.linear.y, twist.linear.z = velocity
+    twist.angular.x, twist.angular.y, twist.angular.z = rates
+    return out
 
 
 def state_from_odometry(msg: Odometry) -> np.ndarray:
@@ -81,14 +92,26 @@ def state_from_odometry(msg: Odometry) -> np.ndarray:
     return odometry_message_state(msg)
 
 
-def joint_state_from_thrusts(thrusts: Sequence[float], stamp_ns: int) -> JointState:
+def joint_state_from_thrusts(thrusts: Sequence[float], stamp_ns: int,
+                             out: JointState | None = None) -> JointState:
     """sensor_msgs/JointState with effort = F1..F4 [N] for rotor_1..rotor_4."""
-    msg = JointState()
-    msg.header.stamp = time_from_ns(stamp_ns)
-    msg.header.frame_id = BODY_FRAME
-    msg.name = list(ROTOR_NAMES)
-    msg.effort = [float(f) for f in thrusts]
-    return msg
+    if out is None:
+        out = JointState(name=list(ROTOR_NAMES))
+        out.header.frame_id = BODY_FRAME
+    _set_stamp(out.header.stamp, stamp_ns)
+    out.effort = [float(f) for f in thrusts]
+    return out
+
+
+def fault_state_message(effectiveness: Sequence[float], stamp_ns: int,
+                        out: JointState | None = None) -> JointState:
+    """sensor_msgs/JointState with position = k_1..k_4 (Delta's diagonal) for rotor_1..4."""
+    if out is None:
+        out = JointState(name=list(ROTOR_NAMES))
+        out.header.frame_id = BODY_FRAME
+    _set_stamp(out.header.stamp, stamp_ns)
+    out.position = [float(k) for k in effectiveness]
+    return out
 
 
 def thrusts_from_joint_state(msg: JointState) -> np.ndarray:
@@ -106,18 +129,19 @@ def thrusts_from_joint_state(msg: JointState) -> np.ndarray:
     return thrusts
 
 
-def wrench_from_efforts(efforts: Sequence[float], arm_length: float,
-                        stamp_ns: int) -> WrenchStamped:
+def wrench_from_efforts(efforts: Sequence[float], arm_length: float, stamp_ns: int,
+                        out: WrenchStamped | None = None) -> WrenchStamped:
     """WrenchStamped: force.z = U1 [N]; torque = (l U2, l U3, U4) [N m] in base_link."""
     u1, u2, u3, u4 = (float(u) for u in efforts)
-    msg = WrenchStamped()
-    msg.header.stamp = time_from_ns(stamp_ns)
-    msg.header.frame_id = BODY_FRAME
-    msg.wrench.force.z = u1
-    msg.wrench.torque.x = arm_length * u2
-    msg.wrench.torque.y = arm_length * u3
-    msg.wrench.torque.z = u4
-    return msg
+    if out is None:
+        out = WrenchStamped()
+        out.header.frame_id = BODY_FRAME
+    _set_stamp(out.header.stamp, stamp_ns)
+    out.wrench.force.z = u1
+    out.wrench.torque.x = arm_length * u2
+    out.wrench.torque.y = arm_length * u3
+    out.wrench.torque.z = u4
+    return out
 
 
 def reference_from_pose(msg: PoseStamped) -> Reference:

@@ -39,6 +39,7 @@ class DelayNode(QuadNode):
                   for name in STATE_NAMES]
         self.line = StateDelayLine(delays)
         self.pub = self.publisher('state_delayed', Odometry)
+        self.delayed_msg = Odometry()             # filled again every step
         self.gate = OutputGate(self, {'state_delayed': self.pub})
         self.sub = self.subscription('state_in', Odometry,
                                      lambda msg: self.gate.submit(self.on_odom, msg))
@@ -71,7 +72,8 @@ class DelayNode(QuadNode):
             self.get_logger().warn(f'{self.sub.topic_name} rejected: {exc}',
                                    throttle_duration_sec=1.0)
             return
-        delayed = conversions.odometry_from_state(self.line.release(stamp), stamp)
+        delayed = conversions.odometry_from_state(self.line.release(stamp), stamp,
+                                                  out=self.delayed_msg)
         delayed.header.frame_id, delayed.child_frame_id = msg.header.frame_id, msg.child_frame_id
         self.health.answered(stamp)
         self.pub.publish(delayed)

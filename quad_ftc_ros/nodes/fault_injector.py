@@ -46,6 +46,9 @@ class FaultInjectorNode(QuadNode):
         self.origin_ns: int | None = 0 if origin == 'zero' else None
         self.pub = self.publisher('thrust_applied', JointState)
         self.fault_pub = self.publisher('fault_state', JointState)
+        # One message per publisher, filled again every step.
+        self.applied_msg = conversions.joint_state_from_thrusts([0.0] * 4, 0)
+        self.fault_msg = conversions.fault_state_message([1.0] * 4, 0)
         self.gate = OutputGate(self, {'thrust_applied': self.pub, 'fault_state': self.fault_pub})
         self.sub = self.subscription('thrust_cmd', JointState,
                                      lambda msg: self.gate.submit(self.on_command, msg))
@@ -72,11 +75,10 @@ class FaultInjectorNode(QuadNode):
             self.origin_ns = stamp
         effectiveness = self.schedule.effectiveness(stamp - self.origin_ns)
         self.health.answered(stamp)
-        self.pub.publish(conversions.joint_state_from_thrusts(effectiveness * commanded, stamp))
-        fault_state = conversions.joint_state_from_thrusts([0.0] * 4, stamp)
-        fault_state.effort = []
-        fault_state.position = [float(k) for k in effectiveness]
-        self.fault_pub.publish(fault_state)
+        self.pub.publish(conversions.joint_state_from_thrusts(
+            effectiveness * commanded, stamp, out=self.applied_msg))
+        self.fault_pub.publish(conversions.fault_state_message(effectiveness, stamp,
+                                                               out=self.fault_msg))
 
 
 def main(args=None) -> int:

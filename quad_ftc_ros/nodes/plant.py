@@ -47,6 +47,8 @@ class PlantNode(QuadNode):
 
         self.odom_pub = self.publisher('state_in', Odometry)
         self.clock_pub = self.publisher('clock', Clock)
+        # One message per publisher, filled again every step.
+        self.odom_msg, self.clock_msg = conversions.odometry_from_state(initial, 0), Clock()
         self.thrust_sub = self.subscription('thrust_applied', JointState, self.on_thrust)
         self.gate = OutputGate(self, {'odom': self.odom_pub, 'clock': self.clock_pub})
         on_parameter_change(self, refuse_all('plant'))   # after the last declaration
@@ -69,8 +71,9 @@ class PlantNode(QuadNode):
     def publish_state(self, stamp_ns: int) -> None:
         """Publish /clock then /quad/odom for the current state."""
         if not self.realtime:
-            self.clock_pub.publish(conversions.clock_message(stamp_ns))
-        self.odom_pub.publish(conversions.odometry_from_state(self.plant.state, stamp_ns))
+            self.clock_pub.publish(conversions.clock_message(stamp_ns, out=self.clock_msg))
+        self.odom_pub.publish(conversions.odometry_from_state(self.plant.state, stamp_ns,
+                                                              out=self.odom_msg))
         self.waiting_since = time.monotonic()
 
     def on_watchdog(self) -> None:

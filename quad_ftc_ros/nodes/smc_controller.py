@@ -58,6 +58,9 @@ class SmcControllerNode(QuadNode):
         self.last_stamp: int | None = None
         self.effort_pub = self.publisher('effort', WrenchStamped)
         self.thrust_pub = self.publisher('thrust_cmd', JointState)
+        # One message per publisher, filled again every step.
+        self.effort_msg = conversions.wrench_from_efforts([0.0] * 4, 0.0, 0)
+        self.thrust_msg = conversions.joint_state_from_thrusts([0.0] * 4, 0)
         self.gate = OutputGate(self, {'effort': self.effort_pub, 'thrust_cmd': self.thrust_pub})
         self.odom_sub = self.subscription('state_delayed', Odometry,
                                           lambda msg: self.gate.submit(self.on_odom, msg))
@@ -96,9 +99,7 @@ class SmcControllerNode(QuadNode):
                 f'{self.fallback[0]:.3f} N per rotor until it comes back')
         stamp = self.get_clock().now().nanoseconds
         efforts = allocation(self.fallback, self.vehicle)
-        self.effort_pub.publish(conversions.wrench_from_efforts(
-            efforts, self.vehicle.arm_length, stamp))
-        self.thrust_pub.publish(conversions.joint_state_from_thrusts(self.fallback, stamp))
+        self.publish_command(efforts, self.fallback, stamp)
 
     def on_reference(self, msg: PoseStamped) -> None:
         """A new setpoint from the topic replaces the parameters'."""
@@ -130,9 +131,14 @@ class SmcControllerNode(QuadNode):
                                     'non-finite value', throttle_duration_sec=1.0)
             return
         self.health.answered(stamp)
+        self.publish_command(output.efforts, output.thrusts, stamp)
+
+    def publish_command(self, efforts, thrusts, stamp: int) -> None:
+        """U1..U4 on the effort topic and F1..F4 on the thrust command topic."""
         self.effort_pub.publish(conversions.wrench_from_efforts(
-            output.efforts, self.vehicle.arm_length, stamp))
-        self.thrust_pub.publish(conversions.joint_state_from_thrusts(output.thrusts, stamp))
+            efforts, self.vehicle.arm_length, stamp, out=self.effort_msg))
+        self.thrust_pub.publish(conversions.joint_state_from_thrusts(thrusts, stamp,
+                                                                     out=self.thrust_msg))
 
 
 def main(args=None) -> int:
