@@ -21,6 +21,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
 from quad_ftc_ros.core.model import STATE_NAMES
@@ -133,6 +134,7 @@ class QuadNode(Node):
     def __init__(self, name: str, **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self.exit_status: int | None = None
+        self.on_finish: Callable[[], None] = lambda: None   # set by run_nodes
         self.rejected = 0      # input messages refused as unusable
         self.topic_map = load_topic_map(self.declare_parameter('topic_map', DEFAULT_MAP).value)
 
@@ -162,6 +164,7 @@ class QuadNode(Node):
             log = self.get_logger().info if status == EXIT_OK else self.get_logger().error
             log(message)
             self.exit_status = status
+            self.on_finish()
 
     def flush(self, timeout: float = 2.0) -> None:
         """Wait (``timeout`` in all) until every reliable message published is acknowledged.
@@ -251,13 +254,21 @@ def run_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] |
         for factory in factories:
             nodes.append(factory())
         waited = [n for n in nodes if finishers is None or n.get_name() in finishers]
+        done = Future()
+
+        def check_done() -> None:
+            if _failed(nodes) or all(n.exit_status is not None for n in waited):
+                done.set_result(True)
+        for node in nodes:
+            node.on_finish = check_done
         # EventsExecutor.spin() busy-loops and ignores signals in this rclpy build;
-        # spin_once with a timeout works, idles cheaply and lets the stop flag be seen.
+        # spin_until_future_complete with a timeout works, idles cheaply, runs the events in
+        # C++ without a Python loop per message, and returns to let the stop flag be seen.
         executor = EventsExecutor()
         for node in nodes:
             executor.add_node(node)
-        while not stop and not _failed(nodes) and any(n.exit_status is None for n in waited):
-            executor.spin_once(timeout_sec=0.05)
+        while not stop and not done.done():
+            executor.spin_until_future_complete(done, timeout_sec=0.05)
         status = _failed(nodes) or EXIT_OK
         nodes[-1].get_logger().info(f'cpu time {time.process_time():.2f} s'
                                     + (' (all nodes of this process)' if len(nodes) > 1 else ''))
