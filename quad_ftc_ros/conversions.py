@@ -10,6 +10,7 @@ the object is free again right after).
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Sequence
 
@@ -21,7 +22,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from quad_ftc_ros.core.frames import (euler_to_quaternion, odometry_fields,
-                                      odometry_message_state, quaternion_to_euler, vector3)
+                                      quaternion_to_euler, state_from_odometry_fields)
 from quad_ftc_ros.core.smc import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S
 
@@ -76,20 +77,17 @@ def odometry_from_state(state: np.ndarray, stamp_ns: int,
 def state_from_odometry(msg: Odometry) -> np.ndarray:
     """12-state vector (paper order) of a nav_msgs/Odometry; raises MessageError if unusable."""
     pose, twist = msg.pose.pose, msg.twist.twist
-    q = pose.orientation
-    fields = {
-        'pose.pose.position': vector3(pose.position),
-        'pose.pose.orientation': (q.x, q.y, q.z, q.w),
-        'twist.twist.linear': vector3(twist.linear),
-        'twist.twist.angular': vector3(twist.angular),
-    }
-    for field, numbers in fields.items():
-        if not all(math.isfinite(v) for v in numbers):
-            raise MessageError(f'{field} is not finite')
-    norm = math.sqrt(sum(v * v for v in fields['pose.pose.orientation']))
+    p, q, v, w = pose.position, pose.orientation, twist.linear, twist.angular
+    fields = {'pose.pose.position': (p.x, p.y, p.z),
+              'pose.pose.orientation': (q.x, q.y, q.z, q.w),
+              'twist.twist.linear': (v.x, v.y, v.z), 'twist.twist.angular': (w.x, w.y, w.z)}
+    if not all(map(math.isfinite, itertools.chain(*fields.values()))):
+        bad = next(f for f, numbers in fields.items() if not all(map(math.isfinite, numbers)))
+        raise MessageError(f'{bad} is not finite')
+    norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
     if not 0.5 < norm < 1.5:
         raise MessageError(f'pose.pose.orientation is not a unit quaternion (norm {norm:.3g})')
-    return odometry_message_state(msg)
+    return state_from_odometry_fields(*fields.values())
 
 
 def joint_state_from_thrusts(thrusts: Sequence[float], stamp_ns: int,
