@@ -18,6 +18,8 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
+from rosbags.serde import SerdeError
+from rosbags.typesys import get_typestore, Stores
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -29,6 +31,7 @@ from quad_ftc_ros.core.timebase import NS_PER_S
 WORLD_FRAME = 'world'
 BODY_FRAME = 'base_link'
 ROTOR_NAMES = ['rotor_1', 'rotor_2', 'rotor_3', 'rotor_4']
+_TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 
 class MessageError(ValueError):
@@ -72,6 +75,15 @@ def odometry_from_state(state: np.ndarray, stamp_ns: int,
     twist.linear.x, twist.linear.y, twist.linear.z = velocity
     twist.angular.x, twist.angular.y, twist.angular.z = rates
     return out
+
+
+def odometry_from_cdr(data: bytes):
+    """The Odometry of a raw subscription's bytes, as rosbags' message object (same fields as
+    rclpy's; its deserializer is ~3x faster for this nested type); MessageError if unusable."""
+    try:
+        return _TYPESTORE.deserialize_cdr(data, 'nav_msgs/msg/Odometry')
+    except SerdeError as exc:
+        raise MessageError(f'not a serialized nav_msgs/msg/Odometry: {exc}') from None
 
 
 def state_from_odometry(msg: Odometry) -> np.ndarray:

@@ -42,7 +42,7 @@ class DelayNode(QuadNode):
         self.delayed_msg = Odometry()             # filled again every step
         self.gate = OutputGate(self, {'state_delayed': self.pub})
         self.sub = self.subscription('state_in', Odometry,
-                                     lambda msg: self.gate.submit(self.on_odom, msg))
+                                     lambda data: self.gate.submit(self.on_odom, data), raw=True)
         self.health = InputHealth(self, self.sub.topic_name)
         table = ', '.join(f'{n}={d:g}' for n, d in zip(STATE_NAMES, delays) if d)
         self.get_logger().info(f'delays [s]: {table or "none"}')
@@ -59,9 +59,11 @@ class DelayNode(QuadNode):
         self.line.set_delays([delays[name] for name in STATE_NAMES])
         return None
 
-    def on_odom(self, msg: Odometry) -> None:
+    def on_odom(self, data: bytes) -> None:
         """Push the sample, release the delayed state at its stamp."""
-        state = self.convert(conversions.state_from_odometry, msg, self.sub.topic_name)
+        msg = self.convert(conversions.odometry_from_cdr, data, self.sub.topic_name)
+        state = (None if msg is None else
+                 self.convert(conversions.state_from_odometry, msg, self.sub.topic_name))
         if state is None:
             return
         stamp = conversions.ns_from_time(msg.header.stamp)

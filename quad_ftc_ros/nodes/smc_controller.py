@@ -63,7 +63,8 @@ class SmcControllerNode(QuadNode):
         self.thrust_msg = conversions.joint_state_from_thrusts([0.0] * 4, 0)
         self.gate = OutputGate(self, {'effort': self.effort_pub, 'thrust_cmd': self.thrust_pub})
         self.odom_sub = self.subscription('state_delayed', Odometry,
-                                          lambda msg: self.gate.submit(self.on_odom, msg))
+                                          lambda data: self.gate.submit(self.on_odom, data),
+                                          raw=True)
         self.reference_sub = self.subscription('reference', PoseStamped, self.on_reference)
         self.health = InputHealth(self, self.odom_sub.topic_name)
         if self.stale_after > 0.0:
@@ -108,9 +109,11 @@ class SmcControllerNode(QuadNode):
         if reference is not None:
             self.reference = reference
 
-    def on_odom(self, msg: Odometry) -> None:
+    def on_odom(self, data: bytes) -> None:
         """One control step for the measured state of this stamp."""
-        state = self.convert(conversions.state_from_odometry, msg, self.odom_sub.topic_name)
+        topic = self.odom_sub.topic_name
+        msg = self.convert(conversions.odometry_from_cdr, data, topic)
+        state = None if msg is None else self.convert(conversions.state_from_odometry, msg, topic)
         if state is None:
             return
         stamp = conversions.ns_from_time(msg.header.stamp)
