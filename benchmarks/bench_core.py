@@ -16,7 +16,8 @@ import time
 
 import numpy as np
 
-from quad_ftc_ros.analysis.sweeps import BATCH_SIZE, evaluate_many, MEASURED_SIGNALS, result_cost
+from quad_ftc_ros.analysis.sweeps import (BATCH_SIZE, COST_SIGNALS, evaluate_many, result_cost,
+                                          TRACKS_SIGNALS)
 from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
@@ -59,7 +60,7 @@ def single_run(scenario, config) -> None:
 def batch_sizes(scenario, config) -> None:
     short = dataclasses.replace(scenario, duration=BATCH_DURATION)
     print(f'\n2. one batch in one process, {BATCH_DURATION:g} s each, signals kept: all / '
-          f'{"+".join(MEASURED_SIGNALS)} (the sweeps\')')
+          f'{"+".join(TRACKS_SIGNALS)} (the fault envelope\'s)')
     print(f'{"batch size":>10} {"sim-s/s all":>12} {"sim-s/s lean":>13} '
           f'{"us per vehicle-step":>20}')
     for size in (1, 16, 64, 256, 1024, 2048):
@@ -67,7 +68,7 @@ def batch_sizes(scenario, config) -> None:
         repeats = 2 if size <= 256 else 1
         full = best_wall_time(lambda: simulate_batch(scenarios, config), repeats)
         lean = best_wall_time(
-            lambda: simulate_batch(scenarios, config, signals=MEASURED_SIGNALS), repeats)
+            lambda: simulate_batch(scenarios, config, signals=TRACKS_SIGNALS), repeats)
         simulated = size * BATCH_DURATION
         print(f'{size:>10} {simulated / full:>12.0f} {simulated / lean:>13.0f} '
               f'{lean / (size * short.steps) * 1e6:>20.2f}')
@@ -78,11 +79,12 @@ def sweep(scenario, config) -> None:
     scenarios = varied(short, SWEEP_RUNS)
     workers = os.cpu_count() or 1
     start = time.perf_counter()
-    costs = evaluate_many(result_cost, scenarios, config, workers=workers)
+    costs = evaluate_many(result_cost, scenarios, config, signals=COST_SIGNALS,
+                          workers=workers)
     wall = time.perf_counter() - start
     simulated = SWEEP_RUNS * BATCH_DURATION
     print(f'\n3. sweep: {SWEEP_RUNS} runs of {BATCH_DURATION:g} s in {workers} processes '
-          f'(batches of up to {BATCH_SIZE}), cost J of each')
+          f'(batches of up to {BATCH_SIZE}), cost J of each (as the delay search)')
     print(f'   {simulated:.0f} simulated s in {wall:.2f} s wall = {simulated / wall:.0f} '
           f'simulated s per wall s in total; {np.isfinite(costs).sum()} finite costs')
 

@@ -34,10 +34,11 @@ YAW_LIMIT = 0.5               # [rad]
 TILT_LIMIT_DEG = 45.0
 TILT_WEIGHT = 100.0           # weight of integral(roll^2 + pitch^2) in the delay-search cost
 # Vehicles per batch: past ~1000 numpy's per-call cost is amortised (bench_core.py), and the
-# kept signals (MEASURED_SIGNALS, 160 bytes per vehicle and step) stay ~650 MB per worker for
-# 20 s runs at 200 Hz.
+# kept signals (at most TRACKS_SIGNALS, 160 bytes per vehicle and step) stay ~650 MB per
+# worker for 20 s runs at 200 Hz.
 BATCH_SIZE = 1024
-MEASURED_SIGNALS = ('state', 'effort', 'thrust_cmd')    # what result_tracks and result_cost read
+TRACKS_SIGNALS = ('state', 'effort', 'thrust_cmd')      # what result_tracks reads
+COST_SIGNALS = ('state',)                               # what result_cost reads
 
 T = TypeVar('T')
 
@@ -55,14 +56,13 @@ def result_tracks(result: Result) -> bool:
 
 
 def evaluate_many(measure: Callable[[Result], T], scenarios: Sequence[Scenario],
-                  config: ModelConfig, *, workers: int | None = None,
+                  config: ModelConfig, *, signals: Sequence[str], workers: int | None = None,
                   label: str = 'sweep') -> list[T]:
     """``measure`` of the run of every scenario, in order: batches in parallel processes.
 
     Scenarios of equal duration and rate are stepped together (``simulate_batch``), split
-    evenly over the workers in batches of at most BATCH_SIZE; only the signals the measures
-    of this module read are kept (MEASURED_SIGNALS). With the motor model on, runs go one by
-    one.
+    evenly over the workers in batches of at most BATCH_SIZE; only ``signals``, those
+    ``measure`` reads, are kept. With the motor model on, runs go one by one.
     """
     workers = workers or os.cpu_count() or 1
     groups: dict[tuple[int, int], list[int]] = {}
@@ -75,7 +75,7 @@ def evaluate_many(measure: Callable[[Result], T], scenarios: Sequence[Scenario],
     progress = Progress(len(scenarios), label)
     values: list = [None] * len(scenarios)
     with ProcessPoolExecutor(max_workers=min(workers, len(jobs) or 1)) as pool:
-        tasks = [(measure, [scenarios[i] for i in job], config) for job in jobs]
+        tasks = [(measure, [scenarios[i] for i in job], config, signals) for job in jobs]
         for job, measured in zip(jobs, pool.map(_measure_batch, tasks)):
             for index, value in zip(job, measured):
                 values[index] = value
@@ -84,12 +84,12 @@ def evaluate_many(measure: Callable[[Result], T], scenarios: Sequence[Scenario],
 
 
 def _measure_batch(task) -> list:
-    measure, scenarios, config = task
+    measure, scenarios, config, signals = task
     if config.rotor.enabled:
         results = [simulate(scenario, config) for scenario in scenarios]
     else:
         with np.errstate(all='ignore'):      # a diverging run is judged, not reported
-            results = simulate_batch(scenarios, config, signals=MEASURED_SIGNALS)
+            results = simulate_batch(scenarios, config, signals=signals)
     return [measure(result) for result in results]
 
 
@@ -112,7 +112,7 @@ def fault_envelope(scenario: Scenario, *, ks: Sequence[float],
     cells = [(rotor, k) for rotor in rotors for k in ks]
     flags = dict(zip(cells, evaluate_many(
         result_tracks, [with_single_fault(scenario, rotor, k) for rotor, k in cells], config,
-        workers=workers, label='fault envelope')))
+        signals=TRACKS_SIGNALS, workers=workers, label='fault envelope')))
     envelope = {}
     for rotor in rotors:
         envelope[rotor] = math.nan
@@ -234,9 +234,12 @@ def delay_grid(state: str, period: float) -> np.ndarray:
 def delay_search(scenario: Scenario, *, states: Sequence[str] = STATE_NAMES,
                  config: ModelConfig | None = None,
                  cost: Callable[[Result], float] = result_cost,
+                 signals: Sequence[str] = COST_SIGNALS,
                  grids: dict[str, np.ndarray] | None = None,
                  workers: int | None = None) -> list[DelayCurve]:
-    """Vary one state's delay at a time around the base scenario; one curve per state."""
+    """Vary one state's delay at a time around the base scenario; one curve per state.
+
+    ``cost`` scores a run; ``signals`` are those it reads."""
     config = load_model_config() if config is None else config
     period = 1.0 / scenario.control_rate
     base = {state: float(scenario.delays[STATE_NAMES.index(state)]) for state in states}
@@ -244,7 +247,8 @@ def delay_search(scenario: Scenario, *, states: Sequence[str] = STATE_NAMES,
                       for state in states}
     cells = [DelayCell(state, float(d)) for state in states for d in grids[state]]
     costs = dict(zip(cells, evaluate_many(cost, [cell.apply(scenario) for cell in cells],
-                                          config, workers=workers, label='delay search')))
+                                          config, signals=signals, workers=workers,
+                                          label='delay search')))
     return [DelayCurve(state, np.array(grids[state], dtype=float),
                        np.array([costs[DelayCell(state, float(d))] for d in grids[state]]),
                        base[state])
@@ -257,7 +261,8 @@ def uniform_delay_curve(scenario: Scenario, delays: Sequence[float], *,
     config = load_model_config() if config is None else config
     uniform = [dataclasses.replace(scenario, delays=np.full(len(STATE_NAMES), float(delay)))
                for delay in delays]
-    costs = evaluate_many(result_cost, uniform, config, label='uniform latency')
+    costs = evaluate_many(result_cost, uniform, config, signals=COST_SIGNALS,
+                          label='uniform latency')
     return DelayCurve('all states', np.array(delays, dtype=float), np.array(costs), 0.0)
 
 

@@ -85,22 +85,33 @@ class LockstepDelays:
     """The same delays on a lockstep stream: one sample per control period, stamps k x period.
 
     Then "the latest sample at or before t_k - tau_i" is sample max(0, k - ceil(tau_i / T)),
-    so a ring of the last max-lag samples and one gather per step replace the search. Works on
-    one vehicle (delays and states (12,)) and on a batch (delays and states (12, B)).
+    so a window of the last max-lag samples and one gather per step replace the search. Works
+    on one vehicle (delays and states (12,)) and on a batch (delays and states (12, B)).
     """
 
     def __init__(self, delays_s: np.ndarray, period_ns: int) -> None:
         delays_s = np.asarray(delays_s, dtype=float)
         delays_ns = np.vectorize(seconds_to_ns, otypes=[np.int64])(delays_s)
         self.lags = -(-delays_ns // int(period_ns))            # ceil, in whole steps
-        self._ring = np.empty((int(self.lags.max()) + 1, delays_s.size))
-        self._offsets = np.arange(delays_s.size).reshape(delays_s.shape)
-        self._step = 0
+        self._keep = int(self.lags.max())
+        # Samples in rows of a flat window; once full, its last `keep` rows move to the front.
+        self._window = np.empty((self._keep + 256, delays_s.size))
+        width = delays_s.size
+        offsets = np.arange(width).reshape(delays_s.shape)
+        self._lagged = offsets - self.lags * width               # flat index of row 0, lagged
+        self._offsets = offsets
+        self._row = 0                                            # row of the next sample
 
     def push_release(self, state: np.ndarray) -> np.ndarray:
         """Add the sample of the next step and return the delayed state of that step."""
-        size, width = self._ring.shape
-        self._ring[self._step % size] = state.reshape(-1)
-        source = np.maximum(self._step - self.lags, 0) % size
-        self._step += 1
-        return self._ring.take(source * width + self._offsets)
+        if self._row == len(self._window):
+            self._window[:self._keep] = self._window[self._row - self._keep:self._row]
+            self._row = self._keep
+        self._window[self._row] = state.reshape(-1)
+        width = self._window.shape[1]
+        if self._row >= self._keep:
+            index = self._lagged + self._row * width
+        else:              # the first max-lag steps: what is older than the first sample is it
+            index = np.maximum(self._row - self.lags, 0) * width + self._offsets
+        self._row += 1
+        return self._window.take(index)

@@ -26,6 +26,11 @@ def _sign(value):
     return float((value > 0.0) - (value < 0.0))
 
 
+def _array_clip(value, low, high):
+    # np.clip's Python layers cost more than the two ufuncs for (B,) arrays.
+    return np.minimum(np.maximum(value, low), high)
+
+
 SCALAR = types.SimpleNamespace(
     name='scalar', cos=math.cos, sin=math.sin, asin=math.asin, sqrt=math.sqrt,
     hypot=math.hypot, minimum=min, maximum=max, abs=abs, clip=_clip, sign=_sign,
@@ -36,7 +41,7 @@ SCALAR = types.SimpleNamespace(
 
 BATCH = types.SimpleNamespace(
     name='batch', cos=np.cos, sin=np.sin, asin=np.arcsin, sqrt=np.sqrt,
-    hypot=np.hypot, minimum=np.minimum, maximum=np.maximum, abs=np.abs, clip=np.clip,
+    hypot=np.hypot, minimum=np.minimum, maximum=np.maximum, abs=np.abs, clip=_array_clip,
     sign=np.sign, where=np.where, all=np.all,
     unstack=list,   # (n, B) -> n rows of (B,)
     stack=np.array,

@@ -86,7 +86,7 @@ def test_lockstep_delays_equal_the_stamp_search():
     delays[3] = 0.0123                      # not a whole number of periods
     search, lockstep = StateDelayLine(delays), LockstepDelays(delays, period)
     rng = np.random.default_rng(7)
-    for k in range(150):
+    for k in range(800):                    # past the window's first wrap-around (326 rows)
         state = rng.normal(size=12)
         search.push(k * period, state)
         np.testing.assert_array_equal(lockstep.push_release(state), search.release(k * period))
