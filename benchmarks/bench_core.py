@@ -24,7 +24,7 @@ from quad_ftc_ros.core.scenario import load_scenario
 
 REPEATS = 3
 BATCH_DURATION = 5.0          # [s] simulated per vehicle in parts 2 and 3 (cost is linear in it)
-SWEEP_RUNS = 4 * BATCH_SIZE     # two full batches per core on 2 cores
+SWEEP_RUNS = BATCH_SIZE * (os.cpu_count() or 1)     # one full batch per core
 
 
 def best_wall_time(run, repeats: int = REPEATS) -> float:

@@ -33,10 +33,10 @@ ALTITUDE_LIMIT = 0.5          # [m]
 YAW_LIMIT = 0.5               # [rad]
 TILT_LIMIT_DEG = 45.0
 TILT_WEIGHT = 100.0           # weight of integral(roll^2 + pitch^2) in the delay-search cost
-# Vehicles per batch: past ~1000 numpy's per-call cost is amortised (bench_core.py), and the
-# kept signals (at most TRACKS_SIGNALS, 160 bytes per vehicle and step) stay ~650 MB per
-# worker for 20 s runs at 200 Hz.
-BATCH_SIZE = 1024
+# Vehicles per batch: by ~2000 numpy's per-call cost is amortised (bench_core.py), and the
+# kept signals (at most TRACKS_SIGNALS, 160 bytes per vehicle and step) stay within ~1.3 GB
+# per worker for 20 s runs at 200 Hz.
+BATCH_SIZE = 2048
 TRACKS_SIGNALS = ('state', 'effort', 'thrust_cmd')      # what result_tracks reads
 COST_SIGNALS = ('state',)                               # what result_cost reads
 

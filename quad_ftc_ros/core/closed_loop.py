@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
 from quad_ftc_ros.core.delays import LockstepDelays
+from quad_ftc_ros.core.faults import FaultBatch
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
 from quad_ftc_ros.core.params import CHANNELS, load_model_config, ModelConfig
 from quad_ftc_ros.core.plant import Plant
@@ -71,9 +72,10 @@ def simulate(scenario: Scenario, config: ModelConfig | None = None) -> Result:
     """Run ``scenario`` in process and return every signal."""
     config = load_model_config() if config is None else config
     stamps = scenario.stamps_ns()
+    table = scenario.fault_schedule().effectiveness_table(stamps)
     rows, final_state = _run_loop(
-        SCALAR, config, scenario.period_ns, scenario.initial_state, scenario.delays,
-        scenario.reference, scenario.fault_schedule().effectiveness_table(stamps))
+        SCALAR, config, scenario.period_ns, scenario.steps, scenario.initial_state,
+        scenario.delays, scenario.reference, table.__getitem__)
     return Result(scenario=scenario, config=config, stamps_ns=stamps, final_state=final_state,
                   **rows)
 
@@ -104,12 +106,12 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
     stamps = first.stamps_ns()
     reference = Reference(*(np.array(values) for values in
                             zip(*(s.reference.as_array() for s in scenarios))))
+    faults = FaultBatch([s.fault_schedule() for s in scenarios])
     rows, final_state = _run_loop(
-        BATCH, config, first.period_ns,
+        BATCH, config, first.period_ns, first.steps,
         np.stack([s.initial_state for s in scenarios], axis=-1),
         np.stack([s.delays for s in scenarios], axis=-1), reference,
-        np.stack([s.fault_schedule().effectiveness_table(stamps) for s in scenarios], axis=-1),
-        signals)
+        lambda k: faults.effectiveness(int(stamps[k])), signals)
     return [Result(scenario=scenario, config=config, stamps_ns=stamps,
                    final_state=final_state[:, b].copy(),
                    **{name: None if values is None else values[..., b]
@@ -117,11 +119,13 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
             for b, scenario in enumerate(scenarios)]
 
 
-def _run_loop(xp, config: ModelConfig, period_ns: int, initial_state: np.ndarray,
-              delays: np.ndarray, reference: Reference, fault_table: np.ndarray,
+def _run_loop(xp, config: ModelConfig, period_ns: int, steps: int, initial_state: np.ndarray,
+              delays: np.ndarray, reference: Reference,
+              effectiveness_at: Callable[[int], np.ndarray],
               signals: Sequence[str] = SIGNALS) -> tuple[dict, np.ndarray]:
-    """The lockstep loop, for one vehicle (SCALAR) or a batch (BATCH, last axis B)."""
-    steps, dt = len(fault_table), period_ns / NS_PER_S
+    """The lockstep loop, for one vehicle (SCALAR) or a batch (BATCH, last axis B);
+    ``effectiveness_at(k)`` is Delta at step k, (4,) or (4, B)."""
+    dt = period_ns / NS_PER_S
     batch = initial_state.shape[1:]            # () or (B,)
     plant = Plant(config.vehicle, config.rotor, substeps=config.substeps,
                   initial_state=initial_state, xp=xp)
@@ -135,7 +139,7 @@ def _run_loop(xp, config: ModelConfig, period_ns: int, initial_state: np.ndarray
     for k in range(steps):
         measured = delay.push_release(plant.state)
         output = controller.update(dt, measured, reference)
-        effectiveness = fault_table[k]
+        effectiveness = effectiveness_at(k)
         applied = effectiveness * output.thrusts
         for name, value in (('state', plant.state), ('state_delayed', measured),
                             ('effort', output.efforts), ('thrust_cmd', output.thrusts),

@@ -55,3 +55,35 @@ class FaultSchedule:
     def apply(self, stamp_ns: int, commanded: np.ndarray) -> np.ndarray:
         """Thrusts the rotors produce for the commanded ones at the stamp."""
         return self.effectiveness(stamp_ns) * np.asarray(commanded, dtype=float)
+
+
+class FaultBatch:
+    """Delta(t) of B schedules at once, (4, B) per stamp, from their faults as arrays.
+
+    Computed per stamp rather than tabulated: a table of a large batch would take as much
+    memory as the recorded state.
+    """
+
+    def __init__(self, schedules: Sequence[FaultSchedule]) -> None:
+        count = max((len(s.faults) for s in schedules), default=0)
+        shape = (count, len(schedules))
+        never = np.iinfo(np.int64).max
+        self.rotor = np.zeros(shape, dtype=np.intp)
+        self.k = np.ones(shape)
+        self.start_ns = np.full(shape, never, dtype=np.int64)   # padding: never active
+        self.end_ns = np.full(shape, never, dtype=np.int64)
+        for b, schedule in enumerate(schedules):
+            for i, fault in enumerate(schedule.faults):
+                self.rotor[i, b], self.k[i, b] = fault.rotor - 1, fault.k
+                self.start_ns[i, b] = seconds_to_ns(fault.start)
+                if fault.end is not None:
+                    self.end_ns[i, b] = seconds_to_ns(fault.end)
+        self.columns = np.arange(len(schedules))
+
+    def effectiveness(self, stamp_ns: int) -> np.ndarray:
+        """(4, B): k of every rotor of every schedule at the stamp; later-listed faults win."""
+        k = np.ones((ROTORS, len(self.columns)))
+        for rotor, value, start, end in zip(self.rotor, self.k, self.start_ns, self.end_ns):
+            active = (start <= stamp_ns) & (stamp_ns < end)
+            k[rotor, self.columns] = np.where(active, value, k[rotor, self.columns])
+        return k
