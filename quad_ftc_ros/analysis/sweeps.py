@@ -144,15 +144,18 @@ def envelope_report(scenario_names: Sequence[str], *, step: float = 0.01,
 
 def result_cost(result: Result) -> float:
     """J of one run (module docstring); inf when the state leaves the finite numbers."""
-    if not np.all(np.isfinite(result.state)):
-        return math.inf
-    t, state = result.t, result.state
+    # One gather of the columns J reads (a batch's results are strided views). A state that
+    # leaves the finite numbers takes these columns with it within a step, hence the final
+    # state's check covers the last step.
+    x, y, z, roll, pitch = result.state[:, [X, Y, Z, ROLL, PITCH]].T
+    t, reference = result.t, result.scenario.reference
     dt = float(t[1] - t[0])
-    reference = result.scenario.reference
-    itae = np.sum(t * (np.abs(reference.x - state[:, X]) + np.abs(reference.y - state[:, Y])
-                       + np.abs(reference.z - state[:, Z])))
-    tilt = np.sum(state[:, ROLL] ** 2 + state[:, PITCH] ** 2)
-    return float((itae + TILT_WEIGHT * tilt) * dt)
+    itae = np.sum(t * (np.abs(reference.x - x) + np.abs(reference.y - y)
+                       + np.abs(reference.z - z)))
+    tilt = np.sum(roll ** 2 + pitch ** 2)
+    cost = float((itae + TILT_WEIGHT * tilt) * dt)
+    finite = math.isfinite(cost) and bool(np.all(np.isfinite(result.final_state)))
+    return cost if finite else math.inf
 
 
 def transient_cost(scenario: Scenario, config: ModelConfig) -> float:
