@@ -12,7 +12,8 @@ HERE = Path(__file__).parent
 def config_files():
     """msg_configs/ as it is, under share/quad_ftc_ros/msg_configs/."""
     entries = {}
-    for path in sorted((HERE / 'msg_configs').rglob('*.yaml')):
+    files = [*(HERE / 'msg_configs').rglob('*.yaml'), *(HERE / 'msg_configs').rglob('*.xml')]
+    for path in sorted(files):
         folder = Path('share', PACKAGE, path.parent.relative_to(HERE))
         entries.setdefault(str(folder), []).append(str(path.relative_to(HERE)))
     return list(entries.items())

@@ -7,6 +7,9 @@ Each figure twice: separate processes, and composed (everything in one process, 
   per second of the loop, real-time factor, CPU time per process;
 - the ratio graph steps/s / ring loops/s: what our code and the recorder cost on top of DDS.
 
+Every figure is the median of ROUNDS interleaved rounds (this machine's speed drifts by
+~10 % over a minute); each ratio pairs the ring and the graph of one round.
+
 Run: python benchmarks/bench_graph.py   (prints figures; asserts nothing)
 """
 
@@ -15,6 +18,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -23,10 +27,12 @@ import time
 LOOPS = 4000
 RING = ('a', 'b', 'c', 'd')
 MODES = ('separate', 'composed')
+ROUNDS = 3
 
 
-def ring_member(role: str, loops: int, done: list):
-    """Node ``role`` of the ring; 'a' counts finished loops in ``done`` and starts the next.
+def ring_member(role: str, loops: int, done: list, finished):
+    """Node ``role`` of the ring; 'a' counts finished loops in ``done`` and starts the next,
+    and completes the future ``finished`` after the last.
 
     Returns (node, publisher that starts a loop or None)."""
     import rclpy
@@ -44,6 +50,8 @@ def ring_member(role: str, loops: int, done: list):
             done.append(1)
             if len(done) < loops:
                 out.publish(Odometry())
+            else:
+                finished.set_result(True)
         node.create_subscription(JointState, '/ring/da', back, CONTRACT_QOS)
         return node, out
     if role == 'b':
@@ -67,14 +75,16 @@ def ring_member(role: str, loops: int, done: list):
 
 
 def ring_process(roles: str, loops: int) -> None:
-    """The ring members ``roles`` (e.g. 'a' or 'abcd') in this process on one EventsExecutor;
-    with 'a', time ``loops`` loops and print loops per second."""
+    """The ring members ``roles`` (e.g. 'a' or 'abcd') in this process on one EventsExecutor,
+    spun as the nodes spin it; with 'a', time ``loops`` loops and print loops per second."""
     import rclpy
     from rclpy.experimental.events_executor import EventsExecutor
+    from rclpy.task import Future
 
     rclpy.init()
     done: list = []
-    members = [ring_member(role, loops, done) for role in roles]
+    finished = Future()
+    members = [ring_member(role, loops, done, finished) for role in roles]
     executor = EventsExecutor()
     for node, _ in members:
         executor.add_node(node)
@@ -90,14 +100,14 @@ def ring_process(roles: str, loops: int) -> None:
             executor.spin_once(timeout_sec=0.05)
         begin = time.perf_counter()
         start.publish(start.msg_type())
-        while len(done) < loops:
-            executor.spin_once(timeout_sec=1.0)
+        while not finished.done():
+            executor.spin_until_future_complete(finished, timeout_sec=0.05)
         wall = time.perf_counter() - begin
-        print(f'RING {loops / wall:.1f}', flush=True)
+        print(f'RING {len(done) / wall:.1f}', flush=True)
     else:
         end = time.monotonic() + 120
         while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.1)
+            executor.spin_until_future_complete(finished, timeout_sec=0.1)
     for node, _ in members:
         node.destroy_node()
     rclpy.try_shutdown()
@@ -144,27 +154,46 @@ def measure_graph(*, composed: bool) -> tuple[float, float, float, dict[str, flo
 
 
 def main() -> None:
-    from quad_ftc_ros.launch import DomainLease
+    from quad_ftc_ros.launch import DomainLease, ros_environment
 
-    lease = DomainLease()
-    env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain),
-           'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
-    rings = {mode: measure_ring(env, composed=mode == 'composed') for mode in MODES}
-    lease.release()
-    graphs = {mode: measure_graph(composed=mode == 'composed') for mode in MODES}
-    print(f'{"":<34} {"separate processes":>19} {"composed":>10}')
-    print(f'{"bare DDS ring [loops/s]":<34} {rings["separate"]:>19.1f} {rings["composed"]:>10.1f}')
-    print(f'{"graph, recorder on [steps/s]":<34} {graphs["separate"][0]:>19.1f} '
-          f'{graphs["composed"][0]:>10.1f}')
-    print(f'{"ratio graph / ring":<34} {graphs["separate"][0] / rings["separate"]:>19.2f} '
-          f'{graphs["composed"][0] / rings["composed"]:>10.2f}')
-    print(f'{"real-time factor, loop":<34} {graphs["separate"][1]:>19.2f} '
-          f'{graphs["composed"][1]:>10.2f}')
-    print(f'{"real-time factor, whole command":<34} {graphs["separate"][2]:>19.2f} '
-          f'{graphs["composed"][2]:>10.2f}')
+    samples: dict[str, list] = {f'{kind} {mode}': [] for kind in ('ring', 'graph')
+                                for mode in MODES}
+    with tempfile.TemporaryDirectory() as logs:
+        for _ in range(ROUNDS):               # interleaved, so that drifts hit both alike
+            for mode in MODES:
+                lease = DomainLease()
+                try:
+                    env = ros_environment(lease.domain, Path(logs))
+                    samples[f'ring {mode}'].append(measure_ring(env, composed=mode == 'composed'))
+                finally:
+                    lease.release()
+                samples[f'graph {mode}'].append(measure_graph(composed=mode == 'composed'))
+    ring = {mode: statistics.median(samples[f'ring {mode}']) for mode in MODES}
+    graph = {mode: [statistics.median(run[i] for run in samples[f'graph {mode}'])
+                    for i in range(3)] for mode in MODES}
+    print(f'median of {ROUNDS} interleaved rounds (range in brackets)')
+    print(f'{"":<34} {"separate processes":>24} {"composed":>24}')
+
+    def row(label: str, values: dict[str, tuple[float, list[float]]], digits: int) -> None:
+        cells = [f'{v:.{digits}f} [{min(r):.{digits}f}-{max(r):.{digits}f}]'
+                 for v, r in (values[m] for m in MODES)]
+        print(f'{label:<34} {cells[0]:>24} {cells[1]:>24}')
+
+    row('bare DDS ring [loops/s]', {m: (ring[m], samples[f'ring {m}']) for m in MODES}, 0)
+    row('graph, recorder on [steps/s]',
+        {m: (graph[m][0], [r[0] for r in samples[f'graph {m}']]) for m in MODES}, 0)
+    ratios = {m: [g[0] / r for g, r in zip(samples[f'graph {m}'], samples[f'ring {m}'])]
+              for m in MODES}
+    row('ratio graph / ring (same round)', {m: (statistics.median(ratios[m]), ratios[m])
+                                            for m in MODES}, 2)
+    row('real-time factor, loop',
+        {m: (graph[m][1], [r[1] for r in samples[f'graph {m}']]) for m in MODES}, 2)
+    row('real-time factor, whole command',
+        {m: (graph[m][2], [r[2] for r in samples[f'graph {m}']]) for m in MODES}, 2)
     for mode in MODES:
-        print(f'CPU time per process, {mode} [s]: '
-              + ', '.join(f'{n} {c:.2f}' for n, c in graphs[mode][3].items()))
+        cpu = samples[f'graph {mode}'][-1][3]
+        print(f'CPU time per process, {mode}, last round [s]: '
+              + ', '.join(f'{n} {c:.2f}' for n, c in cpu.items()))
 
 
 if __name__ == '__main__':

@@ -22,7 +22,7 @@ import yaml
 from quad_ftc_ros.bag.recover import needs_recovery, recover_bag
 from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import CHANNELS, load_model_config, ModelConfig
+from quad_ftc_ros.core.params import CHANNELS, config_dir, load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 from quad_ftc_ros.shm import clean_zombie_segments
 from quad_ftc_ros.topics import (DEFAULT_MAP, load_topic_map, resolve_topic_map, ROLE_TYPES,
@@ -216,11 +216,15 @@ class FixedDomain:
 
 
 def ros_environment(domain: int, log_dir: Path) -> dict[str, str]:
-    """Environment of every process of a run: DDS on loopback, a private domain."""
+    """Environment of every process of a run: DDS on loopback, a private domain, and our Fast
+    DDS defaults (msg_configs/fastdds.xml) unless the caller names a profiles file."""
     env = dict(os.environ)
     env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                ROS_LOG_DIR=str(log_dir), PYTHONUNBUFFERED='1', RCUTILS_COLORIZED_OUTPUT='0')
     env.pop('ROS_STATIC_PEERS', None)
+    profiles = config_dir() / 'fastdds.xml'
+    if profiles.is_file():
+        env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(profiles))
     return env
 
 
@@ -421,12 +425,12 @@ def _keep_run_files(run_dir: Path, bag: Path) -> None:
 def _summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
                topics: list[str]) -> int:
     """Check the bag holds one message per topic per step, then print the metrics from it."""
-    from quad_ftc_ros.analysis.metrics import bag_metrics
-    from quad_ftc_ros.bag.reader import read_bag
+    from quad_ftc_ros.analysis.metrics import bag_metrics, METRIC_TOPICS
+    from quad_ftc_ros.bag.reader import message_counts, read_bag
     from quad_ftc_ros.cli import print_metrics
 
-    data = read_bag(bag)
-    counts = data.counts()
+    counts = message_counts(bag)
+    data = read_bag(bag, topics=list(METRIC_TOPICS))     # decode only what the metrics use
     recorded = data.recorded_counts() or {}
     wrong = {t: counts.get(t, 0) for t in topics if counts.get(t, 0) != scenario.steps}
     if wrong:

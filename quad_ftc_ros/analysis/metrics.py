@@ -106,6 +106,10 @@ def bag_efforts(wrench: np.ndarray, arm_length: float) -> np.ndarray:
                             wrench[:, 5]])
 
 
+# The topics bag_metrics reads.
+METRIC_TOPICS = ('/quad/odom', '/quad/control_effort', '/quad/thrust_cmd')
+
+
 def bag_metrics(bag, config) -> RunMetrics:
     """Figures of a recorded run; vehicle and reference come from the bag's own metadata."""
     import json
@@ -114,9 +118,8 @@ def bag_metrics(bag, config) -> RunMetrics:
         'arm_length': config.vehicle.arm_length, 'max_thrust': config.vehicle.max_thrust}
     scenario = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null'))
     reference = (scenario or {}).get('reference', {})
-    odom = bag['/quad/odom']
+    odom, wrench, thrust_cmd = (bag[topic] for topic in METRIC_TOPICS)
     return run_metrics((odom.stamp_ns - odom.stamp_ns[0]) / 1e9, odom.values['state'],
                        np.array([reference.get(k, 0.0) for k in ('x', 'y', 'z', 'yaw')]),
-                       bag_efforts(bag['/quad/control_effort'].values['wrench'],
-                                   vehicle['arm_length']),
-                       bag['/quad/thrust_cmd'].values['effort'], vehicle['max_thrust'])
+                       bag_efforts(wrench.values['wrench'], vehicle['arm_length']),
+                       thrust_cmd.values['effort'], vehicle['max_thrust'])

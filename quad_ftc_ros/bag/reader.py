@@ -131,6 +131,19 @@ def bag_metadata(folder: Path) -> dict:
         raise BagError(f'{folder}: metadata.yaml is not rosbag2 metadata') from None
 
 
+def message_counts(path: Path) -> dict[str, int]:
+    """Messages per topic from the bag's own index (nothing decoded)."""
+    folder = bag_folder(path)
+    try:
+        with Reader(folder) as reader:
+            counts: dict[str, int] = {}
+            for connection in reader.connections:
+                counts[connection.topic] = counts.get(connection.topic, 0) + connection.msgcount
+            return counts
+    except Exception as exc:  # rosbags raises several types for a damaged bag
+        raise BagError(f'{folder}: cannot read bag ({type(exc).__name__}: {exc})') from None
+
+
 def describe(path: Path) -> str:
     """A summary like ``ros2 bag info``: storage, duration, topics with types and counts."""
     folder = bag_folder(path)
