@@ -25,6 +25,7 @@ from quad_ftc_ros.core.scenario import load_scenario
 REPEATS = 3
 BATCH_DURATION = 5.0          # [s] simulated per vehicle in parts 2 and 3 (cost is linear in it)
 SWEEP_RUNS = BATCH_SIZE * (os.cpu_count() or 1)     # one full batch per core
+SWEEP_REPEATS = 3
 
 
 def best_wall_time(run, repeats: int = REPEATS) -> float:
@@ -50,6 +51,7 @@ def single_run(scenario, config) -> None:
     print(f'1. one run of {scenario.name}: control {scenario.control_rate:g} Hz, '
           f'RK4 {rk4_rate:g} Hz ({config.substeps} substeps), best of {REPEATS}')
     print(f'{"simulated [s]":>14} {"wall [s]":>10} {"real-time factor":>17} {"us per step":>12}')
+    simulate(dataclasses.replace(scenario, duration=1.0), config)      # warm-up
     for duration in (5.0, 10.0, 20.0, 40.0, 80.0):
         run = dataclasses.replace(scenario, duration=duration)
         wall = best_wall_time(lambda: simulate(run, config))
@@ -78,15 +80,20 @@ def sweep(scenario, config) -> None:
     short = dataclasses.replace(scenario, duration=BATCH_DURATION)
     scenarios = varied(short, SWEEP_RUNS)
     workers = os.cpu_count() or 1
-    start = time.perf_counter()
-    costs = evaluate_many(result_cost, scenarios, config, signals=COST_SIGNALS,
-                          workers=workers)
-    wall = time.perf_counter() - start
     simulated = SWEEP_RUNS * BATCH_DURATION
     print(f'\n3. sweep: {SWEEP_RUNS} runs of {BATCH_DURATION:g} s in {workers} processes '
-          f'(batches of up to {BATCH_SIZE}), cost J of each (as the delay search)')
-    print(f'   {simulated:.0f} simulated s in {wall:.2f} s wall = {simulated / wall:.0f} '
-          f'simulated s per wall s in total; {np.isfinite(costs).sum()} finite costs')
+          f'(batches of up to {BATCH_SIZE}), cost J of each (as the delay search), '
+          f'{SWEEP_REPEATS} times')
+    rates = []
+    for _ in range(SWEEP_REPEATS):
+        start = time.perf_counter()
+        costs = evaluate_many(result_cost, scenarios, config, signals=COST_SIGNALS,
+                              workers=workers)
+        wall = time.perf_counter() - start
+        rates.append(simulated / wall)
+        print(f'   {simulated:.0f} simulated s in {wall:.2f} s wall = {simulated / wall:.0f} '
+              f'simulated s per wall s in total; {np.isfinite(costs).sum()} finite costs')
+    print(f'   median {np.median(rates):.0f} simulated s per wall s')
 
 
 def main() -> None:

@@ -9,6 +9,7 @@ integrates [t_k, t_k+1] under that zero-order hold.
 from __future__ import annotations
 
 import dataclasses
+import mmap
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -119,6 +120,17 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
             for b, scenario in enumerate(scenarios)]
 
 
+def _signal_array(shape: tuple[int, ...]) -> np.ndarray:
+    """An empty float array; a large one in memory mapped up front (MAP_POPULATE), since
+    faulting in a batch's hundreds of MB page by page costs ~10 % of its run."""
+    nbytes = int(np.prod(shape)) * 8
+    populate = getattr(mmap, 'MAP_POPULATE', None)
+    if populate is None or nbytes < 1 << 24:
+        return np.empty(shape)
+    memory = mmap.mmap(-1, nbytes, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS | populate)
+    return np.frombuffer(memory, dtype=float).reshape(shape)
+
+
 def _run_loop(xp, config: ModelConfig, period_ns: int, steps: int, initial_state: np.ndarray,
               delays: np.ndarray, reference: Reference,
               effectiveness_at: Callable[[int], np.ndarray],
@@ -133,7 +145,7 @@ def _run_loop(xp, config: ModelConfig, period_ns: int, steps: int, initial_state
     controller = SlidingModeController(config.vehicle, config.controller, xp)
     # (N, width) or (N, width, B): a step writes one contiguous block; a signal not kept is
     # written to a scratch row (row k * 0).
-    rows = {name: np.empty((steps if name in signals else 1, width) + batch)
+    rows = {name: _signal_array((steps if name in signals else 1, width) + batch)
             for name, width in SIGNALS.items()}
     keep = {name: int(name in signals) for name in SIGNALS}
     for k in range(steps):
