@@ -128,7 +128,8 @@ def cmd_regress(args: argparse.Namespace) -> int:
         golden = directory / scenario
         if not (golden / 'metadata.yaml').is_file():
             raise QuadFtcError(f'{golden}: no golden bag (record one with quad-ftc bless)')
-        reports = compare_with_golden(scenario, golden, tolerance=args.tolerance)
+        reports = compare_with_golden(scenario, golden, tolerance=args.tolerance,
+                                      composed=args.composed)
         line = verdict(scenario, reports)
         failed |= line.startswith('FAIL')
         print(line, flush=True)
@@ -271,6 +272,8 @@ def build_parser() -> argparse.ArgumentParser:
     regress.add_argument('--golden', type=Path, help='golden bag folder (default: bags/golden)')
     regress.add_argument('--tolerance', type=float, default=DEFAULT_TOLERANCE,
                          help='absolute tolerance on every value')
+    regress.add_argument('--composed', action='store_true',
+                         help='run the graph in one process (same bags, ~3x faster)')
     regress.set_defaults(func=cmd_regress)
 
     bless_cmd = commands.add_parser('bless', help='re-record golden bags and print what changed')

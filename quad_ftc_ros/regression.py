@@ -27,22 +27,25 @@ def golden_dir() -> Path:
     return checkout if checkout.is_dir() else Path('bags') / 'golden'
 
 
-def record(scenario: str, bag: Path, config: ModelConfig | None = None) -> None:
+def record(scenario: str, bag: Path, config: ModelConfig | None = None, *,
+           composed: bool = False) -> None:
     """Record a scenario through the graph; on failure, show what the run printed."""
     captured = io.StringIO()
     with contextlib.redirect_stdout(captured):
-        status = run_graph(scenario, bag=bag, config=config, compression=GOLDEN_COMPRESSION)
+        status = run_graph(scenario, bag=bag, config=config, compression=GOLDEN_COMPRESSION,
+                           composed=composed)
     if status != EXIT_OK:
         sys.stdout.write(captured.getvalue())
         raise RuntimeError(f'{scenario}: the graph run failed (status {status})')
 
 
 def compare_with_golden(scenario: str, golden: Path, config: ModelConfig | None = None,
-                        tolerance: float = DEFAULT_TOLERANCE) -> list[TopicReport]:
+                        tolerance: float = DEFAULT_TOLERANCE, *,
+                        composed: bool = False) -> list[TopicReport]:
     """Rerun ``scenario`` through the graph and compare every per-step topic with ``golden``."""
     with tempfile.TemporaryDirectory(prefix=f'quad-ftc-regress-{scenario}-') as tmp:
         bag = Path(tmp) / scenario
-        record(scenario, bag, config)
+        record(scenario, bag, config, composed=composed)
         return compare_recordings(read_bag(golden).topics, read_bag(bag).topics,
                                   PER_STEP_TOPICS, tolerance)
 

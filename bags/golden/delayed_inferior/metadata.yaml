@@ -9,6 +9,7 @@ rosbag2_bagfile_information:
       {"received": 4000, "written": 4000}, "/quad/reference": {"received": 0, "written":
       0}, "/quad/thrust_applied": {"received": 4000, "written": 4000}, "/quad/thrust_cmd":
       {"received": 4000, "written": 4000}}'
+    quad_ftc_ros.no_plant: 'false'
     quad_ftc_ros.realtime: 'false'
     quad_ftc_ros.scenario: '{"control_rate": 200.0, "delays": {"pitch": 0.09, "pitch_rate":
       0.01, "roll": 0.09, "roll_rate": 0.01, "vx": 0.02, "vy": 0.02, "vz": 0.02, "x":

@@ -1,5 +1,6 @@
 plant:
   ros__parameters:
+    topic_map: /work/main/msg_configs/topics/sim.yaml
     vehicle:
       mass: 0.65
       arm_length: 0.23
@@ -36,9 +37,12 @@ plant:
     min_subscribers:
       odom: 2
       clock: 1
+    step_timeout: 5.0
 delay:
   ros__parameters:
     use_sim_time: true
+    topic_map: /work/main/msg_configs/topics/sim.yaml
+    health_period: 0.0
     delay:
       x: 0.25
       vx: 0.01
@@ -57,13 +61,18 @@ delay:
 fault_injector:
   ros__parameters:
     use_sim_time: true
+    topic_map: /work/main/msg_configs/topics/sim.yaml
+    health_period: 0.0
     faults: '[{"rotor": 1, "k": 0.75, "start": 2.0, "end": null}]'
+    time_origin: zero
     min_subscribers:
       thrust_applied: 2
       fault_state: 1
 smc_controller:
   ros__parameters:
     use_sim_time: true
+    topic_map: /work/main/msg_configs/topics/sim.yaml
+    health_period: 0.0
     vehicle:
       mass: 0.65
       arm_length: 0.23
@@ -120,40 +129,33 @@ smc_controller:
       z: 0.0
       yaw: 0.0
     control_rate: 200.0
+    stale_after: 0.0
     min_subscribers:
       effort: 1
       thrust_cmd: 2
 recorder:
   ros__parameters:
     use_sim_time: true
-    bag_path: /tmp/quad-ftc-bless-paper_fig4_dsf-0sox0804/paper_fig4_dsf
-    topics:
-    - /clock
-    - /quad/odom
-    - /quad/odom_delayed
-    - /quad/control_effort
-    - /quad/thrust_cmd
-    - /quad/thrust_applied
-    - /quad/fault_state
-    - /quad/reference
-    types:
-    - rosgraph_msgs/msg/Clock
-    - nav_msgs/msg/Odometry
-    - nav_msgs/msg/Odometry
-    - geometry_msgs/msg/WrenchStamped
-    - sensor_msgs/msg/JointState
-    - sensor_msgs/msg/JointState
-    - sensor_msgs/msg/JointState
-    - geometry_msgs/msg/PoseStamped
+    topic_map: /work/main/msg_configs/topics/sim.yaml
+    bag_path: /tmp/quad-ftc-bless-paper_fig4_dsf-ln8wwa1c/paper_fig4_dsf
+    roles:
+    - clock
+    - state_in
+    - state_delayed
+    - effort
+    - thrust_cmd
+    - thrust_applied
+    - fault_state
+    - reference
     expected_messages: 4000
-    expected_topics:
-    - /clock
-    - /quad/odom
-    - /quad/odom_delayed
-    - /quad/control_effort
-    - /quad/thrust_cmd
-    - /quad/thrust_applied
-    - /quad/fault_state
+    expected_roles:
+    - clock
+    - state_in
+    - state_delayed
+    - effort
+    - thrust_cmd
+    - thrust_applied
+    - fault_state
     log_time: stamp
     metadata_json: '{"scenario": {"name": "paper_fig4_dsf", "duration": 20.0, "control_rate":
       200.0, "initial_state": {"x": 0.0, "vx": 0.0, "y": 0.0, "vy": 0.0, "z": 0.0,
@@ -165,5 +167,6 @@ recorder:
       0.0}, "source": "/work/main/msg_configs/scenarios/paper_fig4_dsf.yaml"}, "vehicle":
       {"mass": 0.65, "arm_length": 0.23, "inertia_x": 0.0075, "inertia_y": 0.0075,
       "inertia_z": 0.013, "rotor_inertia": 6e-05, "thrust_coeff": 3.13e-05, "drag_coeff":
-      7.5e-07, "gravity": 9.81, "max_thrust": 2.54}, "realtime": false}'
+      7.5e-07, "gravity": 9.81, "max_thrust": 2.54}, "realtime": false, "no_plant":
+      false}'
     compression: zstd
