@@ -10,6 +10,7 @@ the object is free again right after).
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from typing import Sequence
@@ -31,7 +32,12 @@ from quad_ftc_ros.core.timebase import NS_PER_S
 WORLD_FRAME = 'world'
 BODY_FRAME = 'base_link'
 ROTOR_NAMES = ['rotor_1', 'rotor_2', 'rotor_3', 'rotor_4']
-_TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+@functools.cache
+def _typestore():
+    # Built on first use: nodes that never decode raw bytes skip its ~0.1 s import.
+    return get_typestore(Stores.ROS2_JAZZY)
 
 
 class MessageError(ValueError):
@@ -81,7 +87,7 @@ def odometry_from_cdr(data: bytes):
     """The Odometry of a raw subscription's bytes, as rosbags' message object (same fields as
     rclpy's; its deserializer is ~3x faster for this nested type); MessageError if unusable."""
     try:
-        return _TYPESTORE.deserialize_cdr(data, 'nav_msgs/msg/Odometry')
+        return _typestore().deserialize_cdr(data, 'nav_msgs/msg/Odometry')
     except SerdeError as exc:
         raise MessageError(f'not a serialized nav_msgs/msg/Odometry: {exc}') from None
 
