@@ -257,7 +257,8 @@ def run_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] |
         done = Future()
 
         def check_done() -> None:
-            if _failed(nodes) or all(n.exit_status is not None for n in waited):
+            if not done.done() and (_failed(nodes) or
+                                    all(n.exit_status is not None for n in waited)):
                 done.set_result(True)
         for node in nodes:
             node.on_finish = check_done
