@@ -135,6 +135,7 @@ class QuadNode(Node):
         super().__init__(name, **kwargs)
         self.exit_status: int | None = None
         self.on_finish: Callable[[], None] = lambda: None   # set by run_nodes
+        self.at_exit: list[Callable[[], None]] = []         # run by run_nodes before flushing
         self.rejected = 0      # input messages refused as unusable
         self.topic_map = load_topic_map(self.declare_parameter('topic_map', DEFAULT_MAP).value)
 
@@ -183,12 +184,14 @@ class InputHealth:
     """On the wall clock: input rate, age of the newest input and stamp-to-publish latency.
 
     Logged every ``health_period`` seconds (parameter; 0 = off, the lockstep default, where
-    stamps are sim time and an age means nothing).
+    stamps are sim time and an age means nothing), and once more for the last window when the
+    node stops, so that a run shorter than the period reports too.
     """
 
-    def __init__(self, node: Node, topic: str) -> None:
+    def __init__(self, node: QuadNode, topic: str) -> None:
         self.node, self.topic = node, topic
         self.period = float(node.declare_parameter('health_period', 0.0).value)
+        self.window_start = time.monotonic()
         self.count = 0
         self.newest_stamp: int | None = None
         self.last_arrival: float | None = None    # time.monotonic() of the newest input
@@ -196,6 +199,7 @@ class InputHealth:
         if self.period > 0.0:
             self.timer = node.create_timer(self.period, self.report,
                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+            node.at_exit.append(self.report)
 
     def received(self, stamp_ns: int) -> None:
         """An input with this header stamp arrived."""
@@ -214,12 +218,14 @@ class InputHealth:
             self.node.get_logger().warn(f'health: no input on {self.topic} yet')
             return
         age = (time.time_ns() - self.newest_stamp) / 1e6
-        line = (f'health: {self.topic} {self.count / self.period:.1f} Hz, newest input '
+        window = max(time.monotonic() - self.window_start, 1e-9)
+        line = (f'health: {self.topic} {self.count / window:.1f} Hz, newest input '
                 f'{age:.1f} ms old')
         if self.latencies_ms:
             line += (f', stamp-to-publish latency median {np.median(self.latencies_ms):.2f} ms, '
                      f'p99 {np.percentile(self.latencies_ms, 99):.2f} ms')
         self.node.get_logger().info(line)
+        self.window_start = time.monotonic()
         self.count = 0
         self.latencies_ms = []
 
@@ -274,6 +280,8 @@ def run_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] |
         nodes[-1].get_logger().info(f'cpu time {time.process_time():.2f} s'
                                     + (' (all nodes of this process)' if len(nodes) > 1 else ''))
         for node in nodes:
+            for last_words in node.at_exit:
+                last_words()
             node.flush()
     except QuadFtcError as exc:
         print(f'[{_node_name(nodes, factories)}] error: {exc}', file=sys.stderr, flush=True)
