@@ -266,11 +266,16 @@ def run_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] |
             if not done.done() and (_failed(nodes) or
                                     all(n.exit_status is not None for n in waited)):
                 done.set_result(True)
+        def check_stop() -> None:
+            if stop and not done.done():
+                done.set_result(True)
         for node in nodes:
             node.on_finish = check_done
         # EventsExecutor.spin() busy-loops and ignores signals in this rclpy build;
-        # spin_until_future_complete with a timeout works, idles cheaply, runs the events in
-        # C++ without a Python loop per message, and returns to let the stop flag be seen.
+        # spin_until_future_complete idles cheaply and runs the events in C++ without a Python
+        # loop per message, but returns on its timeout only when idle: a busy loop sees a
+        # signal through this timer.
+        nodes[0].create_timer(0.05, check_stop, clock=Clock(clock_type=ClockType.STEADY_TIME))
         executor = EventsExecutor()
         for node in nodes:
             executor.add_node(node)

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
+import time
 
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
 
-from quad_ftc_ros.bag.reader import bag_folder, read_bag
+from quad_ftc_ros.bag.reader import bag_folder, describe, read_bag
 from quad_ftc_ros.launch import PER_STEP_TOPICS
+from test.conftest import processes_on_domain
+from test.integration.test_launch import domain_of, start_run
 
 SCENARIO = '''\
 name: composed_check
@@ -63,3 +67,26 @@ def test_composed_refuses_an_unknown_node():
     assert done.returncode == 2
     assert done.stderr.strip() == ("[composed] error: nodes ['autopilot']: choose from "
                                    'recorder, delay, fault_injector, smc_controller, plant')
+
+
+def test_sigint_to_a_composed_run_closes_the_bag_and_leaves_no_process(tmp_path):
+    scenario = tmp_path / 'long.yaml'
+    scenario.write_text(SCENARIO.replace('duration: 2.0', 'duration: 120.0'))
+    bag = tmp_path / 'interrupted'
+    proc = start_run(str(scenario), '--bag', str(bag), '--composed')
+    domain = domain_of(proc)
+    deadline = time.monotonic() + 60
+    while not list(bag.glob('*.mcap')):
+        assert time.monotonic() < deadline, 'the recorder never created the bag'
+        time.sleep(0.1)
+    time.sleep(1.0)                          # well inside the ~12 s the run would take
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    data = read_bag(bag)
+    assert 0 < len(data['/quad/odom']) < 24000
+    counts = data.recorded_counts()
+    assert counts and all(c['received'] == c['written'] for c in counts.values()), counts
+    assert 'Complete:     no' in describe(bag)
+    time.sleep(0.5)
+    assert processes_on_domain(domain) == []
