@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
-from typing import Sequence
+from typing import Any, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -24,8 +24,9 @@ from rosbags.typesys import get_typestore, Stores
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from quad_ftc_ros.core.frames import (euler_to_quaternion, odometry_fields,
-                                      quaternion_to_euler, state_from_odometry_fields)
+from quad_ftc_ros.core.frames import (euler_to_quaternion, ODOMETRY_FIELDS, odometry_fields,
+                                      odometry_message_fields, quaternion_to_euler,
+                                      state_from_odometry_fields)
 from quad_ftc_ros.core.smc import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S
 
@@ -83,38 +84,42 @@ def odometry_from_state(state: np.ndarray, stamp_ns: int,
     return out
 
 
-def odometry_from_cdr(data: bytes):
-    """The Odometry of a raw subscription's bytes, as rosbags' message object (same fields as
-    rclpy's; its deserializer is ~3x faster for this nested type); MessageError if unusable."""
+def odometry_and_state_from_cdr(data: bytes) -> tuple[Any, np.ndarray]:
+    """(message, 12-state vector) of a raw subscription's Odometry bytes; MessageError if
+    unusable. The message is rosbags' object (same fields as rclpy's; its deserializer is ~3x
+    faster for this nested type)."""
     try:
-        return _typestore().deserialize_cdr(data, 'nav_msgs/msg/Odometry')
+        msg = _typestore().deserialize_cdr(data, 'nav_msgs/msg/Odometry')
     except SerdeError as exc:
         raise MessageError(f'not a serialized nav_msgs/msg/Odometry: {exc}') from None
+    return msg, state_from_odometry(msg)
 
 
 def state_from_odometry(msg: Odometry) -> np.ndarray:
     """12-state vector (paper order) of a nav_msgs/Odometry; raises MessageError if unusable."""
-    pose, twist = msg.pose.pose, msg.twist.twist
-    p, q, v, w = pose.position, pose.orientation, twist.linear, twist.angular
-    fields = {'pose.pose.position': (p.x, p.y, p.z),
-              'pose.pose.orientation': (q.x, q.y, q.z, q.w),
-              'twist.twist.linear': (v.x, v.y, v.z), 'twist.twist.angular': (w.x, w.y, w.z)}
+    fields = dict(zip(ODOMETRY_FIELDS, odometry_message_fields(msg)))
     if not all(map(math.isfinite, itertools.chain(*fields.values()))):
         bad = next(f for f, numbers in fields.items() if not all(map(math.isfinite, numbers)))
         raise MessageError(f'{bad} is not finite')
-    norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
+    norm = math.sqrt(sum(c * c for c in fields['pose.pose.orientation']))
     if not 0.5 < norm < 1.5:
         raise MessageError(f'pose.pose.orientation is not a unit quaternion (norm {norm:.3g})')
     return state_from_odometry_fields(*fields.values())
 
 
-def joint_state_from_thrusts(thrusts: Sequence[float], stamp_ns: int,
-                             out: JointState | None = None) -> JointState:
-    """sensor_msgs/JointState with effort = F1..F4 [N] for rotor_1..rotor_4."""
+def _rotor_joint_state(stamp_ns: int, out: JointState | None) -> JointState:
+    """``out``, or a new JointState for rotor_1..rotor_4 in base_link, stamped."""
     if out is None:
         out = JointState(name=list(ROTOR_NAMES))
         out.header.frame_id = BODY_FRAME
     _set_stamp(out.header.stamp, stamp_ns)
+    return out
+
+
+def joint_state_from_thrusts(thrusts: Sequence[float], stamp_ns: int,
+                             out: JointState | None = None) -> JointState:
+    """sensor_msgs/JointState with effort = F1..F4 [N] for rotor_1..rotor_4."""
+    out = _rotor_joint_state(stamp_ns, out)
     out.effort = [float(f) for f in thrusts]
     return out
 
@@ -122,10 +127,7 @@ def joint_state_from_thrusts(thrusts: Sequence[float], stamp_ns: int,
 def fault_state_message(effectiveness: Sequence[float], stamp_ns: int,
                         out: JointState | None = None) -> JointState:
     """sensor_msgs/JointState with position = k_1..k_4 (Delta's diagonal) for rotor_1..4."""
-    if out is None:
-        out = JointState(name=list(ROTOR_NAMES))
-        out.header.frame_id = BODY_FRAME
-    _set_stamp(out.header.stamp, stamp_ns)
+    out = _rotor_joint_state(stamp_ns, out)
     out.position = [float(k) for k in effectiveness]
     return out
 

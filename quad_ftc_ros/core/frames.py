@@ -103,9 +103,20 @@ def vector3(msg) -> Vector3:
     return msg.x, msg.y, msg.z
 
 
-def odometry_message_state(msg) -> np.ndarray:
-    """12-state vector of an Odometry message object (rclpy's or rosbags'), unchecked."""
+# The Odometry fields the state comes from, in odometry_message_fields' order.
+ODOMETRY_FIELDS = ('pose.pose.position', 'pose.pose.orientation', 'twist.twist.linear',
+                   'twist.twist.angular')
+
+
+def odometry_message_fields(msg) -> tuple[Vector3, tuple[float, ...], Vector3, Vector3]:
+    """(position, quaternion xyzw, velocity, rates) of an Odometry message object (rclpy's or
+    rosbags')."""
     pose, twist = msg.pose.pose, msg.twist.twist
     q = pose.orientation
-    return state_from_odometry_fields(vector3(pose.position), (q.x, q.y, q.z, q.w),
-                                      vector3(twist.linear), vector3(twist.angular))
+    return (vector3(pose.position), (q.x, q.y, q.z, q.w), vector3(twist.linear),
+            vector3(twist.angular))
+
+
+def odometry_message_state(msg) -> np.ndarray:
+    """12-state vector of an Odometry message object (rclpy's or rosbags'), unchecked."""
+    return state_from_odometry_fields(*odometry_message_fields(msg))

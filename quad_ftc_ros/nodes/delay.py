@@ -61,11 +61,11 @@ class DelayNode(QuadNode):
 
     def on_odom(self, data: bytes) -> None:
         """Push the sample, release the delayed state at its stamp."""
-        msg = self.convert(conversions.odometry_from_cdr, data, self.sub.topic_name)
-        state = (None if msg is None else
-                 self.convert(conversions.state_from_odometry, msg, self.sub.topic_name))
-        if state is None:
+        decoded = self.convert(conversions.odometry_and_state_from_cdr, data,
+                               self.sub.topic_name)
+        if decoded is None:
             return
+        msg, state = decoded
         stamp = conversions.ns_from_time(msg.header.stamp)
         self.health.received(stamp)
         try:

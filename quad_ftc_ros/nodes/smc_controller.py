@@ -111,11 +111,11 @@ class SmcControllerNode(QuadNode):
 
     def on_odom(self, data: bytes) -> None:
         """One control step for the measured state of this stamp."""
-        topic = self.odom_sub.topic_name
-        msg = self.convert(conversions.odometry_from_cdr, data, topic)
-        state = None if msg is None else self.convert(conversions.state_from_odometry, msg, topic)
-        if state is None:
+        decoded = self.convert(conversions.odometry_and_state_from_cdr, data,
+                               self.odom_sub.topic_name)
+        if decoded is None:
             return
+        msg, state = decoded
         stamp = conversions.ns_from_time(msg.header.stamp)
         self.health.received(stamp)
         if self.stale:
