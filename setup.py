@@ -1,12 +1,41 @@
-"""ament_python packaging: colcon and pip install the same nodes, configs and executables."""
+"""ament_python packaging: colcon and pip install the same nodes, configs and executables.
 
+The nodes, their modules and executables come from the graph declaration
+(quad_ftc_ros/graph.py), read here before anything is installed.
+"""
+
+import importlib.util
 from pathlib import Path
+import sys
 
 from setuptools import find_packages, setup
 
-PACKAGE = 'quad_ftc_ros'
-NODES = ('plant', 'delay', 'fault_injector', 'smc_controller', 'recorder')
 HERE = Path(__file__).parent
+_spec = importlib.util.spec_from_file_location('_graph', HERE / 'quad_ftc_ros' / 'graph.py')
+graph = sys.modules['_graph'] = importlib.util.module_from_spec(_spec)   # dataclasses ask
+_spec.loader.exec_module(graph)
+PACKAGE = graph.PACKAGE
+SHIM = """#!/bin/sh
+# ros2 run {package} {exe}: start the node with the Python of this install prefix.
+prefix=$(cd "$(dirname "$0")/../.." && pwd)
+python="$prefix/bin/python3"
+[ -x "$python" ] || python=python3
+exec "$python" -m {module} "$@"
+"""
+
+
+def ros2_run_shims():
+    """lib/<pkg>/<exe> for a pip install (pip puts console scripts in bin/, ros2 run looks in
+    lib/<pkg>/): one small shell script per node, written into build/ from the graph."""
+    folder = HERE / 'build' / 'ros2_run'
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for spec in graph.NODES:
+        path = folder / spec.name
+        path.write_text(SHIM.format(package=PACKAGE, exe=spec.name, module=spec.module))
+        path.chmod(0o755)
+        paths.append(str(path.relative_to(HERE)))
+    return paths
 
 
 def config_files():
@@ -26,8 +55,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
-        # pip puts console scripts in bin/; these shims give `ros2 run` its lib/<pkg>/<exe>.
-        (f'lib/{PACKAGE}', [f'resource/ros2_run/{node}' for node in NODES]),
+        (f'lib/{PACKAGE}', ros2_run_shims()),
         *config_files(),
     ],
     python_requires='>=3.10',
@@ -55,11 +83,7 @@ setup(
     entry_points={
         'console_scripts': [
             'quad-ftc = quad_ftc_ros.cli:main',
-            'plant = quad_ftc_ros.nodes.plant:main',
-            'delay = quad_ftc_ros.nodes.delay:main',
-            'fault_injector = quad_ftc_ros.nodes.fault_injector:main',
-            'smc_controller = quad_ftc_ros.nodes.smc_controller:main',
-            'recorder = quad_ftc_ros.bag.recorder:main',
+            *graph.console_scripts(),
         ],
     },
 )

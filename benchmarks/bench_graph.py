@@ -40,7 +40,7 @@ def ring_member(role: str, loops: int, done: list, finished):
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import JointState
 
-    from quad_ftc_ros.nodes.common import CONTRACT_QOS
+    from quad_ftc_ros.nodes.qos import CONTRACT_QOS
 
     node = rclpy.create_node(f'ring_{role}')
     if role == 'a':
@@ -154,7 +154,7 @@ def measure_graph(*, composed: bool) -> tuple[float, float, float, dict[str, flo
 
 
 def main() -> None:
-    from quad_ftc_ros.launch import DomainLease, ros_environment
+    from quad_ftc_ros.domains import DomainLease, ros_environment
 
     samples: dict[str, list] = {f'{kind} {mode}': [] for kind in ('ring', 'graph')
                                 for mode in MODES}

@@ -17,3 +17,7 @@ rotor:
   motor_inertia: 6.0e-5     # J   [kg m^2], rotor and motor
   torque_constant: 4.3e-3   # k_m [N m/A]
   resistance: 0.67          # R   [Ohm]
+
+# The plant's integrator: RK4 steps per control period (5: 1 kHz at 200 Hz control).
+integration:
+  substeps: 5

@@ -7,19 +7,16 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from quad_ftc_ros import graph
+from quad_ftc_ros.analysis.sweeps import ENVELOPE_STEP
 from quad_ftc_ros.bag.compare import DEFAULT_TOLERANCE
 from quad_ftc_ros.core.errors import QuadFtcError
+from quad_ftc_ros.params_files import DEFAULT_STEP_TIMEOUT
+from quad_ftc_ros.status import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
+from quad_ftc_ros.topics import DEFAULT_MAP
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-
-
-def print_metrics(title: str, metrics) -> None:
-    """Print a RunMetrics as an aligned two-column table."""
-    rows = metrics.rows()
-    width = max(len(label) for label, _ in rows)
-    print(title)
-    for label, value in rows:
-        print(f'  {label:<{width}}  {value}')
+FIG4_PAIR = ['paper_fig4_ftsmc', 'paper_fig4_dsf']
+PAPER_SCENARIOS = ['nominal', 'paper_fig4_ftsmc', 'delayed_inferior', 'paper_fig4_dsf']
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -27,13 +24,14 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from quad_ftc_ros.analysis.metrics import result_metrics
     from quad_ftc_ros.core.closed_loop import simulate
     from quad_ftc_ros.core.scenario import load_scenario
+    from quad_ftc_ros.summary import print_metrics
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, controller=args.controller)
     if args.out is not None and args.out.suffix != '.npz':
         raise QuadFtcError(f'--out {args.out}: expected a .npz file name')
     result = simulate(scenario)
     print_metrics(f'{scenario.name}: {scenario.steps} steps, {scenario.duration:g} s simulated '
-                  f'(in process)', result_metrics(result))
+                  f'(in process, {scenario.controller.name})', result_metrics(result))
     if args.out is not None:
         result.save(args.out)
         print(f'arrays written to {args.out}')
@@ -47,7 +45,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     return run_graph(args.scenario, bag=args.bag, realtime=args.realtime, plot=args.plot,
                      compression=args.compression, step_timeout=args.step_timeout,
                      topics=args.topics, no_plant=args.no_plant, domain=args.domain,
-                     composed=args.composed)
+                     composed=args.composed, controller=args.controller)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -99,7 +97,11 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """Metrics of several bags side by side."""
+    """Metrics of several bags side by side, or of control laws on the same scenarios."""
+    if args.laws:
+        return _compare_laws(args)
+    if not args.bags:
+        raise QuadFtcError('compare: give bags, or --laws to compare control laws')
     from quad_ftc_ros.analysis.figures import bag_label
     from quad_ftc_ros.analysis.metrics import bag_metrics
     from quad_ftc_ros.bag.reader import read_bag
@@ -115,6 +117,25 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for key in tables[0]:
         print(f'{key:<{width}}  ' + '  '.join(f'{t.get(key, "-"):>{c}}'
                                                for t, c in zip(tables, columns)))
+    return EXIT_OK
+
+
+def _compare_laws(args: argparse.Namespace) -> int:
+    """The scenarios flown by each law (in process), and each law's fault envelope."""
+    from quad_ftc_ros.analysis import comparison
+    from quad_ftc_ros.analysis.sweeps import physical_bound
+    from quad_ftc_ros.core.params import load_model_config
+
+    runs = comparison.compare_laws(args.laws, args.scenarios)
+    print(comparison.format_table(comparison.COMPARISON_HEADER,
+                                  comparison.comparison_rows(runs)))
+    if args.envelope:
+        config = load_model_config()
+        envelopes = comparison.envelopes_by_law(args.laws, config=config)
+        print(f'\nfault envelope on {comparison.ENVELOPE_SCENARIO}: smallest tracking k')
+        print(comparison.format_table(
+            ['law', 'rotor 1', 'rotor 2', 'rotor 3', 'rotor 4', 'physical bound'],
+            comparison.envelope_rows(envelopes, physical_bound(config))))
     return EXIT_OK
 
 
@@ -209,6 +230,10 @@ def cmd_sweep_faults(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+CONTROLLER_HELP = ('control law instead of the scenario\'s: ftsmc, lqr, aftsmc or an installed '
+                   'plug-in (its default parameters)')
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``quad-ftc``."""
     parser = argparse.ArgumentParser(
@@ -218,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim = commands.add_parser('sim', help='simulate a scenario in process (no ROS)')
     sim.add_argument('scenario', help='bundled scenario name or path to a scenario YAML file')
     sim.add_argument('--out', type=Path, help='save every signal to this .npz file')
+    sim.add_argument('--controller', metavar='LAW', help=CONTROLLER_HELP)
     sim.set_defaults(func=cmd_sim)
 
     run = commands.add_parser('run', help='run a scenario through the ROS 2 graph, record a bag')
@@ -228,9 +254,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--plot', action='store_true', help='write figures of the bag')
     run.add_argument('--compression', choices=('none', 'zstd'), default='none',
                      help='MCAP chunk compression of the bag')
-    run.add_argument('--step-timeout', type=float, default=5.0, metavar='S',
+    run.add_argument('--controller', metavar='LAW', help=CONTROLLER_HELP)
+    run.add_argument('--step-timeout', type=float, default=DEFAULT_STEP_TIMEOUT, metavar='S',
                      help='lockstep watchdog: end the run when a step waits longer [s]')
-    run.add_argument('--topics', default='sim', metavar='MAP',
+    run.add_argument('--topics', default=DEFAULT_MAP, metavar='MAP',
                      help='topic map: bundled name (sim, mocap) or path')
     run.add_argument('--no-plant', action='store_true',
                      help='no simulated plant: the state comes from the map\'s state_in topic '
@@ -251,9 +278,9 @@ def build_parser() -> argparse.ArgumentParser:
     delays.add_argument('--out', type=Path, default=Path('figures'), help='folder for the PNG')
     delays.set_defaults(func=cmd_sweep_delays)
     faults = sweeps.add_parser('faults', help='smallest LOE k per rotor that still tracks')
-    faults.add_argument('scenarios', nargs='*', default=['paper_fig4_ftsmc', 'paper_fig4_dsf'],
+    faults.add_argument('scenarios', nargs='*', default=FIG4_PAIR,
                         help='scenarios whose fault is replaced (default: the Fig. 4 pair)')
-    faults.add_argument('--step', type=float, default=0.01, help='k grid spacing')
+    faults.add_argument('--step', type=float, default=ENVELOPE_STEP, help='k grid spacing')
     faults.set_defaults(func=cmd_sweep_faults)
 
     plot = commands.add_parser('plot', help='PNG figures of bags (Fig. 4, Fig. 5, thrusts, '
@@ -262,8 +289,16 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument('--out', type=Path, default=Path('figures'), help='folder for the PNGs')
     plot.set_defaults(func=cmd_plot)
 
-    compare = commands.add_parser('compare', help='metrics of bags side by side')
-    compare.add_argument('bags', nargs='+', type=Path, help='rosbag2 folders')
+    compare = commands.add_parser('compare', help='metrics of bags side by side, or of '
+                                  'control laws (--laws)')
+    compare.add_argument('bags', nargs='*', type=Path, help='rosbag2 folders')
+    compare.add_argument('--laws', nargs='+', metavar='LAW',
+                         help='compare these laws in process instead (e.g. ftsmc lqr aftsmc)')
+    compare.add_argument('--scenarios', nargs='+', default=[*PAPER_SCENARIOS, 'hover_fault'],
+                         help='scenarios each law flies (default: the paper\'s four and '
+                              'hover_fault)')
+    compare.add_argument('--envelope', action='store_true',
+                         help='also the fault envelope of each law (about a minute)')
     compare.set_defaults(func=cmd_compare)
 
     regress = commands.add_parser('regress', help='rerun golden scenarios through the graph '
@@ -286,7 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
                                  'compare its outputs')
     replay.add_argument('bag', type=Path, help='rosbag2 folder with the inputs')
     replay.add_argument('--node', required=True,
-                        choices=('plant', 'delay', 'fault_injector', 'smc_controller'))
+                        choices=graph.REPLAYABLE)
     replay.add_argument('--against', type=Path, help='bag with the expected outputs '
                         '(default: the same bag)')
     replay.add_argument('--tolerance', type=float, default=DEFAULT_TOLERANCE,
@@ -329,7 +364,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'quad-ftc: error: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == '__main__':

@@ -5,40 +5,38 @@ go, and with them most of the messaging cost. Usage:
 
     python -m quad_ftc_ros.composed NODE... --ros-args --params-file FILE
 
-NODE is any of recorder, delay, fault_injector, smc_controller, plant (built in that order).
-The process ends when the plant and the recorder (those of them it hosts) have finished.
+NODE is any node of the graph (quad_ftc_ros.graph), built in the graph's start order. The
+process ends when the nodes that finish a run (those of them it hosts) have finished.
 """
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 from rclpy.utilities import remove_ros_args
 
-from quad_ftc_ros.bag.recorder import RecorderNode
-from quad_ftc_ros.nodes.common import EXIT_BAD_INPUT, run_nodes
-from quad_ftc_ros.nodes.delay import DelayNode
-from quad_ftc_ros.nodes.fault_injector import FaultInjectorNode
-from quad_ftc_ros.nodes.plant import PlantNode
-from quad_ftc_ros.nodes.smc_controller import SmcControllerNode
+from quad_ftc_ros import graph
+from quad_ftc_ros.nodes.main import run_nodes
+from quad_ftc_ros.status import EXIT_BAD_INPUT
 
-NODE_CLASSES = {'recorder': RecorderNode, 'delay': DelayNode,
-                'fault_injector': FaultInjectorNode, 'smc_controller': SmcControllerNode,
-                'plant': PlantNode}
-FINISHERS = ('plant', 'recorder')
+
+def node_class(spec: graph.NodeSpec):
+    """The node class a graph entry names."""
+    return getattr(importlib.import_module(spec.module), spec.node_class)
 
 
 def main(args: list[str] | None = None) -> int:
     argv = sys.argv if args is None else args
     names = remove_ros_args(argv)[1:]
-    unknown = [name for name in names if name not in NODE_CLASSES]
+    unknown = [name for name in names if name not in graph.BY_NAME]
     if unknown or not names:
         print(f'[composed] error: nodes {unknown or "none"}: choose from '
-              f'{", ".join(NODE_CLASSES)}', file=sys.stderr, flush=True)
+              f'{", ".join(graph.BY_NAME)}', file=sys.stderr, flush=True)
         return EXIT_BAD_INPUT
-    ordered = [name for name in NODE_CLASSES if name in names]
-    return run_nodes([NODE_CLASSES[name] for name in ordered], argv,
-                     finishers=[name for name in FINISHERS if name in ordered])
+    ordered = [spec for spec in graph.NODES if spec.name in names]
+    return run_nodes([node_class(spec) for spec in ordered], argv,
+                     finishers=[spec.name for spec in ordered if spec.finishes])
 
 
 if __name__ == '__main__':

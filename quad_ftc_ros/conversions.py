@@ -11,8 +11,10 @@ the object is free again right after).
 from __future__ import annotations
 
 import functools
+import importlib
 import itertools
 import math
+import struct
 from typing import Any, Sequence
 
 from builtin_interfaces.msg import Time
@@ -25,14 +27,21 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from quad_ftc_ros.core.frames import (euler_to_quaternion, ODOMETRY_FIELDS, odometry_fields,
-                                      odometry_message_fields, quaternion_to_euler,
-                                      state_from_odometry_fields)
-from quad_ftc_ros.core.smc import Reference
+                                      odometry_message_fields, odometry_message_state,
+                                      quaternion_to_euler, state_from_odometry_fields)
+from quad_ftc_ros.core.errors import QuadFtcError
+from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S
 
 WORLD_FRAME = 'world'
 BODY_FRAME = 'base_link'
 ROTOR_NAMES = ['rotor_1', 'rotor_2', 'rotor_3', 'rotor_4']
+# Types whose serialized form starts with a builtin_interfaces/Time (a Header or a Clock).
+STAMPED_TYPES = {'nav_msgs/msg/Odometry', 'geometry_msgs/msg/WrenchStamped',
+                 'sensor_msgs/msg/JointState', 'geometry_msgs/msg/PoseStamped',
+                 'rosgraph_msgs/msg/Clock'}
+CDR_LITTLE_ENDIAN = b'\x00\x01'
+CDR_STAMP = struct.Struct('<iI')
 
 
 @functools.cache
@@ -58,6 +67,55 @@ def _set_stamp(stamp: Time, stamp_ns: int) -> None:
 def ns_from_time(stamp: Time) -> int:
     """Integer nanoseconds of a builtin_interfaces/Time."""
     return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def header_stamp_ns(data: bytes) -> int | None:
+    """Stamp of a serialized stamped message (CDR little endian), without deserializing it."""
+    if len(data) < 12 or data[:2] != CDR_LITTLE_ENDIAN:
+        return None
+    sec, nanosec = CDR_STAMP.unpack_from(data, 4)
+    return sec * NS_PER_S + nanosec
+
+
+def stamp_of(msg: Any) -> int | None:
+    """Header (or Clock) stamp of a message object [ns] (rclpy's or rosbags'), None if none."""
+    header = getattr(msg, 'header', None)
+    stamp = header.stamp if header is not None else getattr(msg, 'clock', None)
+    return None if stamp is None else ns_from_time(stamp)
+
+
+def message_class(msgtype: str):
+    """The rclpy message class of a ``pkg/msg/Name`` type."""
+    try:
+        package, kind, name = msgtype.split('/')
+        return getattr(importlib.import_module(f'{package}.{kind}'), name)
+    except (ValueError, ImportError, AttributeError):
+        raise QuadFtcError(f'message type {msgtype!r}: no such message in the installed '
+                           'ROS packages') from None
+
+
+def values_of(msgtype: str, msg: Any) -> dict[str, np.ndarray]:
+    """The arrays of one message (rclpy's or rosbags' objects alike), as bags are read:
+    Odometry 'state' (12, paper order), JointState 'effort' and 'position', WrenchStamped
+    'wrench' (force xyz, torque xyz), PoseStamped 'pose' (position xyz, quaternion xyzw)."""
+    if msgtype == 'nav_msgs/msg/Odometry':
+        return {'state': odometry_message_state(msg)}
+    if msgtype == 'sensor_msgs/msg/JointState':
+        return {'effort': np.asarray(msg.effort, dtype=float),
+                'position': np.asarray(msg.position, dtype=float)}
+    if msgtype == 'geometry_msgs/msg/WrenchStamped':
+        f, t = msg.wrench.force, msg.wrench.torque
+        return {'wrench': np.array([f.x, f.y, f.z, t.x, t.y, t.z])}
+    if msgtype == 'geometry_msgs/msg/PoseStamped':
+        p, q = msg.pose.position, msg.pose.orientation
+        return {'pose': np.array([p.x, p.y, p.z, q.x, q.y, q.z, q.w])}
+    return {}
+
+
+def efforts_from_wrench_rows(wrench: np.ndarray, arm_length: float) -> np.ndarray:
+    """U1..U4 from rows of ``values_of``'s 'wrench' (the inverse of wrench_from_efforts)."""
+    return np.column_stack([wrench[:, 2], wrench[:, 3] / arm_length, wrench[:, 4] / arm_length,
+                            wrench[:, 5]])
 
 
 def clock_message(stamp_ns: int, out: Clock | None = None) -> Clock:

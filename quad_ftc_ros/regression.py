@@ -15,9 +15,13 @@ from quad_ftc_ros.bag.compare import (compare_recordings, DEFAULT_TOLERANCE, fir
 from quad_ftc_ros.bag.reader import read_bag
 from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.launch import EXIT_OK, PER_STEP_TOPICS, run_graph
+from quad_ftc_ros.launch import run_graph
+from quad_ftc_ros.status import EXIT_OK
+from quad_ftc_ros.topics import PER_STEP_TOPICS
 
-GOLDEN_SCENARIOS = ('nominal', 'paper_fig4_ftsmc', 'delayed_inferior', 'paper_fig4_dsf')
+# The paper's four scenarios under ftsmc, then one scenario of each other built-in law.
+PAPER_SCENARIOS = ('nominal', 'paper_fig4_ftsmc', 'delayed_inferior', 'paper_fig4_dsf')
+GOLDEN_SCENARIOS = (*PAPER_SCENARIOS, 'paper_fig4_lqr', 'paper_fig4_aftsmc')
 GOLDEN_COMPRESSION = 'zstd'
 
 

@@ -11,18 +11,8 @@ from typing import Any, Mapping
 
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.params import config_dir, load_yaml
+from quad_ftc_ros.graph import per_step_roles, ROLE_TYPES
 
-# role -> the message type its publisher and subscribers are written for
-ROLE_TYPES = {
-    'clock': 'rosgraph_msgs/msg/Clock',
-    'state_in': 'nav_msgs/msg/Odometry',
-    'state_delayed': 'nav_msgs/msg/Odometry',
-    'effort': 'geometry_msgs/msg/WrenchStamped',
-    'thrust_cmd': 'sensor_msgs/msg/JointState',
-    'thrust_applied': 'sensor_msgs/msg/JointState',
-    'fault_state': 'sensor_msgs/msg/JointState',
-    'reference': 'geometry_msgs/msg/PoseStamped',
-}
 QOS_CHOICES = {'reliability': ('reliable', 'best_effort'), 'history': ('keep_all', 'keep_last'),
                'durability': ('volatile', 'transient_local')}
 DEFAULT_MAP = 'sim'
@@ -140,3 +130,14 @@ def parse_topic_map(data: Mapping[str, Any], source: str) -> TopicMap:
     if missing:
         raise ConfigError(source, f'topics.{missing[0]}', 'missing role')
     return TopicMap(topics, source)
+
+
+DEFAULT_TOPICS = load_topic_map(DEFAULT_MAP)
+
+
+def per_step_topics(realtime: bool = False, topics: TopicMap = DEFAULT_TOPICS) -> list[str]:
+    """Topic names with one message per control step (on the wall clock there is no /clock)."""
+    return [topics.name(role) for role in per_step_roles(realtime=realtime)]
+
+
+PER_STEP_TOPICS = per_step_topics()

@@ -12,7 +12,8 @@ from typing import Any, Callable
 
 import pytest
 
-from quad_ftc_ros.launch import DomainLease, processes_on_domain, write_params_file  # noqa: F401
+from quad_ftc_ros.domains import DomainLease, processes_on_domain  # noqa: F401
+from quad_ftc_ros.params_files import write_params_file  # noqa: F401
 
 # Set before anything creates a DDS participant: this process and every child stay private.
 _LEASE = DomainLease()

@@ -12,9 +12,9 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
-from quad_ftc_ros.analysis.metrics import bag_efforts  # noqa: E402
+from quad_ftc_ros.conversions import efforts_from_wrench_rows  # noqa: E402
 from quad_ftc_ros.bag.reader import BagData, read_bag  # noqa: E402
-from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y  # noqa: E402
+from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y, Z  # noqa: E402
 
 STATE_UNITS = {'x': 'm', 'y': 'm', 'z': 'm', 'vx': 'm/s', 'vy': 'm/s', 'vz': 'm/s',
                'roll': 'rad', 'pitch': 'rad', 'yaw': 'rad', 'roll_rate': 'rad/s',
@@ -54,16 +54,27 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+FIG4_PANELS = [(ROLL, '(a) roll angle', 'roll [rad]'), (PITCH, '(b) pitch angle', 'pitch [rad]'),
+               (X, '(c) x displacement', 'x [m]'), (Y, '(d) y displacement', 'y [m]')]
+FAULT_PANELS = [(Z, '(a) altitude', 'z [m]'), (ROLL, '(b) roll angle', 'roll [rad]'),
+                (PITCH, '(c) pitch angle', 'pitch [rad]'), (X, '(d) x displacement', 'x [m]')]
+
+
 def figure_4(bags: Sequence[BagData], path: Path) -> Path:
     """Fig. 4 layout: (a) roll, (b) pitch, (c) x, (d) y over time, one line per bag."""
-    fig, axes = _grid('Fig. 4: FT-SMC with and without DSF')
-    panels = [(ROLL, '(a) roll angle', 'roll [rad]'), (PITCH, '(b) pitch angle', 'pitch [rad]'),
-              (X, '(c) x displacement', 'x [m]'), (Y, '(d) y displacement', 'y [m]')]
-    for ax, (index, title, ylabel) in zip(axes, panels):
-        for bag in bags:
-            odom = bag['/quad/odom']
-            ax.plot(_time(odom), odom.values['state'][:, index], label=bag_label(bag))
-        ax.set_title(title)
+    series = [(bag_label(bag), _time(bag['/quad/odom']), bag['/quad/odom'].values['state'])
+              for bag in bags]
+    return figure_states(series, path, 'Fig. 4: FT-SMC with and without DSF')
+
+
+def figure_states(series: Sequence[tuple[str, np.ndarray, np.ndarray]], path: Path,
+                  title: str, panels=FIG4_PANELS) -> Path:
+    """Four state panels over time, one line per (label, t, state) series."""
+    fig, axes = _grid(title)
+    for ax, (index, panel_title, ylabel) in zip(axes, panels):
+        for label, t, state in series:
+            ax.plot(t, state[:, index], label=label)
+        ax.set_title(panel_title)
         ax.set_ylabel(ylabel)
     for ax in axes[2:]:
         ax.set_xlabel('time [s]')
@@ -77,7 +88,7 @@ def figure_5(bags: Sequence[BagData], path: Path) -> Path:
     units = ['U1 [N]', 'U2 [N]', 'U3 [N]', 'U4 [N m]']
     for bag in bags:
         topic = bag['/quad/control_effort']
-        efforts = bag_efforts(topic.values['wrench'], _arm_length(bag))
+        efforts = efforts_from_wrench_rows(topic.values['wrench'], _arm_length(bag))
         for i, ax in enumerate(axes):
             ax.plot(_time(topic), efforts[:, i], label=bag_label(bag))
     for i, ax in enumerate(axes):

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from quad_ftc_ros.conversions import efforts_from_wrench_rows
 from quad_ftc_ros.core.model import PITCH, ROLL, X, Y, YAW, Z
 
 AXES = {'x': X, 'y': Y, 'z': Z, 'yaw': YAW}
@@ -100,12 +101,6 @@ def result_metrics(result) -> RunMetrics:
                        result.effort, result.thrust_cmd, result.config.vehicle.max_thrust)
 
 
-def bag_efforts(wrench: np.ndarray, arm_length: float) -> np.ndarray:
-    """U1..U4 from /quad/control_effort rows (force xyz, torque xyz): U2 = tau_x / l, ..."""
-    return np.column_stack([wrench[:, 2], wrench[:, 3] / arm_length, wrench[:, 4] / arm_length,
-                            wrench[:, 5]])
-
-
 # The topics bag_metrics reads.
 METRIC_TOPICS = ('/quad/odom', '/quad/control_effort', '/quad/thrust_cmd')
 
@@ -121,5 +116,5 @@ def bag_metrics(bag, config) -> RunMetrics:
     odom, wrench, thrust_cmd = (bag[topic] for topic in METRIC_TOPICS)
     return run_metrics((odom.stamp_ns - odom.stamp_ns[0]) / 1e9, odom.values['state'],
                        np.array([reference.get(k, 0.0) for k in ('x', 'y', 'z', 'yaw')]),
-                       bag_efforts(wrench.values['wrench'], vehicle['arm_length']),
+                       efforts_from_wrench_rows(wrench.values['wrench'], vehicle['arm_length']),
                        thrust_cmd.values['effort'], vehicle['max_thrust'])

@@ -19,16 +19,16 @@ import numpy as np
 
 from quad_ftc_ros.analysis import figures
 from quad_ftc_ros.analysis.metrics import bag_metrics, RunMetrics
+from quad_ftc_ros.analysis.reproduce_laws import laws_section
 from quad_ftc_ros.analysis.sweeps import (DELAY_TABLE_HEADER, delay_search, delay_search_table,
-                                          fault_envelope, physical_bound, transient_cost,
+                                          fault_envelope, k_grid, physical_bound, transient_cost,
                                           uniform_delay_curve)
 from quad_ftc_ros.bag.reader import read_bag
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.regression import GOLDEN_SCENARIOS, record
+from quad_ftc_ros.regression import PAPER_SCENARIOS, record
 
 UNIFORM_DELAYS = [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.1]
-ENVELOPE_STEP = 0.01
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -120,7 +120,7 @@ def reproduce(out: Path, bags_root: Path) -> Path:
     stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
     bag_dir = bags_root / f'reproduce-{stamp}'
     bags = {}
-    for name in GOLDEN_SCENARIOS:
+    for name in PAPER_SCENARIOS:
         print(f'recording {name} through the graph', flush=True)
         record(name, bag_dir / name, config)
         bags[name] = read_bag(bag_dir / name)
@@ -146,17 +146,18 @@ def reproduce(out: Path, bags_root: Path) -> Path:
     uniform_png = figures.figure_uniform_delay(uniform, figures_dir / 'uniform_delay.png')
 
     print('fault envelopes (in process)', flush=True)
-    ks = np.round(np.arange(1.0, -ENVELOPE_STEP / 2, -ENVELOPE_STEP), 6)
+    ks = k_grid()
     envelopes = {name: fault_envelope(load_scenario(name), ks=ks, config=config)
                  for name in ('paper_fig4_ftsmc', 'paper_fig4_dsf')}
     bound = physical_bound(config)
 
+    laws = laws_section(figures_dir, out, config, envelopes['paper_fig4_ftsmc'], bound)
     minutes = (time.monotonic() - started) / 60
     text = _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, minutes, {
         'fig4': fig4, 'fig4_all': fig4_all, 'fig5': fig5, 'thrusts': thrusts,
         'delayed': delayed, 'search': search_png, 'uniform': uniform_png})
     path = out / 'REPRODUCTION.md'
-    path.write_text(text)
+    path.write_text(text + '\n' + laws + '\n')
     return path
 
 
@@ -222,7 +223,7 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         'e(t - tau) = e(t) - tau de/dt + ..., so S = de + lam e(t - tau) ~ (1 - lam tau) de + '
         'lam e: the delay lowers the damping of the position surfaces of a controller tuned '
         'on the safe side, which speeds the response. The same could be had by retuning '
-        'lam and K; the gains here are ours (`msg_configs/controller.yaml`), since the paper '
+        'lam and K; the gains here are ours (`msg_configs/controllers/ftsmc.yaml`), since the paper '
         'gives none.')
 
     search_rows = delay_search_table(curves)
@@ -238,7 +239,7 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         'and the fault envelope with the in-process loop, draws every figure below from those '
         'bags and sweeps, and writes this page. The numbers are this run\'s; the verdicts are '
         f'computed from them. Bags of this run: `{bag_dir}` (not kept in git).',
-        'Vehicle OS4 (`msg_configs/vehicle.yaml`), gains `msg_configs/controller.yaml`, '
+        'Vehicle OS4 (`msg_configs/vehicle.yaml`), gains `msg_configs/controllers/ftsmc.yaml`, '
         'control 200 Hz, RK4 at 1 kHz. The fault of the Fig. 4 scenarios: rotor 1 (front) at '
         'k = 0.75 from t = 2 s. Cost of a transient: J = ITAE_x + ITAE_y + ITAE_z + 100 '
         'integral(roll^2 + pitch^2) dt (`quad_ftc_ros/analysis/sweeps.py`).',

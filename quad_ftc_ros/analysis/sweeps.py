@@ -1,9 +1,9 @@
 """Parameter sweeps with the in-process loop: the Table I delay search and the fault envelope.
 
 "Tracks" (the criterion of the envelope): over the whole run the state stays finite, x and y
-end within 0.05 m of the reference and settle in their 2 % band before the run ends, the
-altitude never leaves the reference by more than 0.5 m, the yaw never by more than 0.5 rad, and
-the tilt stays below 45 deg.
+end within 0.05 m of the reference and (where they step) settle in their 2 % band before the
+run ends, the altitude never leaves the reference by more than 0.5 m, the yaw never by more
+than 0.5 rad, and the tilt stays below 45 deg.
 
 The delay search scores a run by the transient cost
 J = ITAE_x + ITAE_y + ITAE_z + 100 * integral(roll^2 + pitch^2) dt   [m s^2 + rad^2 s],
@@ -22,7 +22,9 @@ from typing import Callable, Sequence, TypeVar
 import numpy as np
 
 from quad_ftc_ros.analysis.metrics import result_metrics
-from quad_ftc_ros.core.closed_loop import Result, simulate, simulate_batch
+from quad_ftc_ros.core.closed_loop import batch_key, Result, simulate, simulate_batch
+from quad_ftc_ros.core.controllers.base import law_attribute
+from quad_ftc_ros.core.controllers.registry import law_factory
 from quad_ftc_ros.core.faults import Fault
 from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y, Z
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
@@ -33,6 +35,7 @@ ALTITUDE_LIMIT = 0.5          # [m]
 YAW_LIMIT = 0.5               # [rad]
 TILT_LIMIT_DEG = 45.0
 TILT_WEIGHT = 100.0           # weight of integral(roll^2 + pitch^2) in the delay-search cost
+ENVELOPE_STEP = 0.01          # spacing of the k grid of the fault envelope
 # Vehicles per batch: by ~2000 numpy's per-call cost is amortised (bench_core.py), and the
 # kept signals (at most TRACKS_SIGNALS, 160 bytes per vehicle and step) stay within ~1.3 GB
 # per worker for 20 s runs at 200 Hz.
@@ -48,8 +51,10 @@ def result_tracks(result: Result) -> bool:
     if not np.all(np.isfinite(result.state)):
         return False
     metrics = result_metrics(result)
+    # An axis without a step (a hover) has no settling time to meet.
     horizontal = all(metrics.axes[a].final_error < FINAL_ERROR_LIMIT
-                     and math.isfinite(metrics.axes[a].settling_time) for a in ('x', 'y'))
+                     and (metrics.axes[a].step == 0.0
+                          or math.isfinite(metrics.axes[a].settling_time)) for a in ('x', 'y'))
     return (horizontal and metrics.axes['z'].max_deviation < ALTITUDE_LIMIT
             and metrics.axes['yaw'].max_deviation < YAW_LIMIT
             and metrics.max_tilt_deg < TILT_LIMIT_DEG)
@@ -60,14 +65,15 @@ def evaluate_many(measure: Callable[[Result], T], scenarios: Sequence[Scenario],
                   label: str = 'sweep') -> list[T]:
     """``measure`` of the run of every scenario, in order: batches in parallel processes.
 
-    Scenarios of equal duration and rate are stepped together (``simulate_batch``), split
-    evenly over the workers in batches of at most BATCH_SIZE; only ``signals``, those
-    ``measure`` reads, are kept. With the motor model on, runs go one by one.
+    Scenarios of equal duration, rate and controller are stepped together
+    (``simulate_batch``), split evenly over the workers in batches of at most BATCH_SIZE; only
+    ``signals``, those ``measure`` reads, are kept. With the motor model on, or a law that
+    does not run batches (a plug-in may not), runs go one by one.
     """
     workers = workers or os.cpu_count() or 1
-    groups: dict[tuple[int, int], list[int]] = {}
+    groups: dict[tuple, list[int]] = {}
     for index, scenario in enumerate(scenarios):
-        groups.setdefault((scenario.steps, scenario.period_ns), []).append(index)
+        groups.setdefault(batch_key(scenario), []).append(index)
     jobs = []
     for indices in groups.values():
         size = min(BATCH_SIZE, -(-len(indices) // workers))
@@ -85,12 +91,29 @@ def evaluate_many(measure: Callable[[Result], T], scenarios: Sequence[Scenario],
 
 def _measure_batch(task) -> list:
     measure, scenarios, config, signals = task
-    if config.rotor.enabled:
-        results = [simulate(scenario, config) for scenario in scenarios]
+    batchable = law_attribute(law_factory(scenarios[0].controller.name), 'supports_batch')
+    if config.rotor.enabled or not batchable:
+        results = [_simulate_judged(scenario, config) for scenario in scenarios]
     else:
         with np.errstate(all='ignore'):      # a diverging run is judged, not reported
             results = simulate_batch(scenarios, config, signals=signals)
     return [measure(result) for result in results]
+
+
+def _simulate_judged(scenario: Scenario, config: ModelConfig) -> Result:
+    """``simulate``, where a run whose state leaves the finite numbers (math on floats then
+    raises) is given as a run that diverged at once: every signal nan."""
+    try:
+        with np.errstate(all='ignore'):
+            return simulate(scenario, config)
+    except (ArithmeticError, ValueError):
+        steps = scenario.steps
+        nan = np.full((steps, 12), np.nan)
+        four = np.full((steps, 4), np.nan)
+        return Result(scenario=scenario, config=config, stamps_ns=scenario.stamps_ns(),
+                      state=nan, state_delayed=nan, effort=four, thrust_cmd=four,
+                      thrust_applied=four, fault_k=four, telemetry={},
+                      final_state=np.full(12, np.nan))
 
 
 def with_single_fault(scenario: Scenario, rotor: int, k: float) -> Scenario:
@@ -128,11 +151,16 @@ def physical_bound(config: ModelConfig) -> float:
     return config.vehicle.hover_thrust / config.vehicle.max_thrust
 
 
-def envelope_report(scenario_names: Sequence[str], *, step: float = 0.01,
+def k_grid(step: float = ENVELOPE_STEP) -> np.ndarray:
+    """The effectiveness values of the fault envelope: 1 down to 0 in ``step``."""
+    return np.round(np.arange(1.0, -step / 2, -step), 6)
+
+
+def envelope_report(scenario_names: Sequence[str], *, step: float = ENVELOPE_STEP,
                     config: ModelConfig | None = None) -> str:
     """The fault envelope of each scenario against the physical bound, as text."""
     config = load_model_config() if config is None else config
-    ks = np.round(np.arange(1.0, -step / 2, -step), 6)
+    ks = k_grid(step)
     bound = physical_bound(config)
     lines = [f'physical bound: k >= (m g / 4) / F_max = {bound:.3f}',
              f'{"scenario":<20} ' + ' '.join(f'rotor {r:<4}' for r in (1, 2, 3, 4))]

@@ -48,8 +48,8 @@ def play_bag(path: Path, *, rate: float = 1.0, topics: Sequence[str] | None = No
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     import rclpy
 
-    from quad_ftc_ros.bag.recorder import message_class
-    from quad_ftc_ros.nodes.common import CONTRACT_QOS
+    from quad_ftc_ros.conversions import message_class
+    from quad_ftc_ros.nodes.qos import CONTRACT_QOS
 
     rclpy.init()
     node = rclpy.create_node('quad_ftc_play')

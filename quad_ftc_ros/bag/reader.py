@@ -12,10 +12,10 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
 
+from quad_ftc_ros.conversions import stamp_of, values_of
 from quad_ftc_ros.core.errors import QuadFtcError
-from quad_ftc_ros.core.frames import odometry_message_state
+from quad_ftc_ros.core.timebase import NS_PER_S
 
-NS = 1_000_000_000
 
 
 class BagError(QuadFtcError):
@@ -58,27 +58,6 @@ class BagData:
         return self.topics[topic]
 
 
-def _values(msgtype: str, msg) -> dict[str, np.ndarray]:
-    if msgtype == 'nav_msgs/msg/Odometry':
-        return {'state': odometry_message_state(msg)}
-    if msgtype == 'sensor_msgs/msg/JointState':
-        return {'effort': np.asarray(msg.effort, dtype=float),
-                'position': np.asarray(msg.position, dtype=float)}
-    if msgtype == 'geometry_msgs/msg/WrenchStamped':
-        f, t = msg.wrench.force, msg.wrench.torque
-        return {'wrench': np.array([f.x, f.y, f.z, t.x, t.y, t.z])}
-    if msgtype == 'geometry_msgs/msg/PoseStamped':
-        p, q = msg.pose.position, msg.pose.orientation
-        return {'pose': np.array([p.x, p.y, p.z, q.x, q.y, q.z, q.w])}
-    return {}
-
-
-def _stamp(msg, log_ns: int | None) -> int | None:
-    header = getattr(msg, 'header', None)
-    stamp = header.stamp if header is not None else getattr(msg, 'clock', None)
-    return stamp.sec * NS + stamp.nanosec if stamp is not None else log_ns
-
-
 def bag_folder(path: Path) -> Path:
     """The rosbag2 folder of a path given as the folder or as its .mcap file."""
     path = Path(path)
@@ -104,8 +83,9 @@ def read_bag(path: Path, topics: list[str] | None = None) -> BagData:
                 msg = reader.deserialize(raw, connection.msgtype)
                 entry = rows[connection.topic]
                 entry['log'].append(log_ns)
-                entry['stamp'].append(_stamp(msg, log_ns))
-                for key, value in _values(connection.msgtype, msg).items():
+                stamp = stamp_of(msg)
+                entry['stamp'].append(log_ns if stamp is None else stamp)
+                for key, value in values_of(connection.msgtype, msg).items():
                     entry['values'].setdefault(key, []).append(value)
     except QuadFtcError:
         raise
@@ -157,9 +137,9 @@ def describe(path: Path) -> str:
         lines = [f'Bag:          {folder}',
                  f'Storage:      {metadata.get("storage_identifier", "?")}',
                  f'Files:        {", ".join(metadata.get("relative_file_paths", []))}',
-                 f'Duration:     {reader.duration / NS:.3f} s',
-                 f'Start:        {reader.start_time / NS:.3f} s',
-                 f'End:          {reader.end_time / NS:.3f} s',
+                 f'Duration:     {reader.duration / NS_PER_S:.3f} s',
+                 f'Start:        {reader.start_time / NS_PER_S:.3f} s',
+                 f'End:          {reader.end_time / NS_PER_S:.3f} s',
                  f'Messages:     {reader.message_count}',
                  'Topics:']
         width = max((len(c.topic) for c in reader.connections), default=0)
@@ -188,13 +168,3 @@ def raw_messages(path: Path, topics: list[str]) -> dict[str, tuple[str, list[byt
         for connection, _, raw in reader.messages(connections=connections):
             out[connection.topic][1].append(bytes(raw))
     return out
-
-
-def values_of(msgtype: str, msg) -> dict[str, np.ndarray]:
-    """The arrays this module keeps of one message (rclpy's or rosbags' objects alike)."""
-    return _values(msgtype, msg)
-
-
-def stamp_of(msg) -> int | None:
-    """Header (or Clock) stamp of a message object [ns], None when it has none."""
-    return _stamp(msg, None)

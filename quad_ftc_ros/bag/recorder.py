@@ -14,10 +14,8 @@ a bag says what produced it.
 
 from __future__ import annotations
 
-import importlib
 import json
 from pathlib import Path
-import struct
 import time
 
 from rclpy.clock import Clock, ClockType
@@ -28,37 +26,18 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import get_typestore, Stores
 
+from quad_ftc_ros import graph
 from quad_ftc_ros.bag.recover import SIDECAR
-from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
-from quad_ftc_ros.nodes.common import (EXIT_FAILED, EXIT_OK, on_parameter_change, qos_profile,
-                                       QuadNode, refuse_all, run_node)
-from quad_ftc_ros.topics import ROLE_TYPES
+from quad_ftc_ros.conversions import header_stamp_ns, message_class, STAMPED_TYPES
+from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.graph import ROLE_TYPES
+from quad_ftc_ros.nodes.base import QuadNode
+from quad_ftc_ros.nodes.main import run_node
+from quad_ftc_ros.nodes.parameters import on_parameter_change, refuse_all
+from quad_ftc_ros.nodes.qos import qos_profile
+from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK
 
-# Types whose serialized form starts with a builtin_interfaces/Time (a Header or a Clock).
-STAMPED_TYPES = {'nav_msgs/msg/Odometry', 'geometry_msgs/msg/WrenchStamped',
-                 'sensor_msgs/msg/JointState', 'geometry_msgs/msg/PoseStamped',
-                 'rosgraph_msgs/msg/Clock'}
-CDR_LITTLE_ENDIAN = b'\x00\x01'
 FLUSH_PERIOD = 0.5   # [s] wall time between chunk flushes: the most a SIGKILL can lose
-STAMP = struct.Struct('<iI')
-
-
-def message_class(msgtype: str):
-    """The rclpy message class of a ``pkg/msg/Name`` type."""
-    try:
-        package, kind, name = msgtype.split('/')
-        return getattr(importlib.import_module(f'{package}.{kind}'), name)
-    except (ValueError, ImportError, AttributeError):
-        raise QuadFtcError(f'message type {msgtype!r}: no such message in the installed '
-                           'ROS packages') from None
-
-
-def header_stamp_ns(data: bytes) -> int | None:
-    """Stamp of a serialized stamped message (CDR little endian), without deserializing it."""
-    if len(data) < 12 or data[:2] != CDR_LITTLE_ENDIAN:
-        return None
-    sec, nanosec = STAMP.unpack_from(data, 4)
-    return sec * 1_000_000_000 + nanosec
 
 
 def bag_qos(profile: QoSProfile) -> Qos:
@@ -76,7 +55,7 @@ class RecorderNode(QuadNode):
     def __init__(self) -> None:
         super().__init__('recorder')
         self.bag_path = self.declare_parameter('bag_path', '').value
-        roles = list(self.declare_parameter('roles', list(ROLE_TYPES)).value)
+        roles = list(self.declare_parameter('roles', list(graph.node(graph.RECORDER).inputs)).value)
         self.expected = int(self.declare_parameter('expected_messages', 0).value)
         expected_roles = list(self.declare_parameter('expected_roles', ['']).value)
         self.stop_after = float(self.declare_parameter('stop_after', 0.0).value)

@@ -17,24 +17,18 @@ import time
 import numpy as np
 
 from quad_ftc_ros.bag.compare import compare_recordings, DEFAULT_TOLERANCE, TopicReport
-from quad_ftc_ros.bag.reader import BagData, raw_messages, read_bag, stamp_of, TopicData, values_of
-from quad_ftc_ros.bag.recorder import message_class
+from quad_ftc_ros import graph
+from quad_ftc_ros.bag.reader import BagData, raw_messages, read_bag, TopicData
+from quad_ftc_ros.conversions import message_class, stamp_of, values_of
+from quad_ftc_ros.core.controllers.host import preflight
 from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import parse_scenario, Scenario
-from quad_ftc_ros.launch import (DomainLease, last_lines, NODES, node_parameters, RECORDED,
-                                 ros_environment, write_params_file)
+from quad_ftc_ros.domains import DomainLease, ros_environment
+from quad_ftc_ros.params_files import node_parameters, write_params_file
+from quad_ftc_ros.processes import exit_report, ProcessGroup
+from quad_ftc_ros.topics import DEFAULT_TOPICS
 
-# node -> (inputs it takes, outputs it answers each step with)
-NODE_IO = {
-    'delay': (['/quad/odom'], ['/quad/odom_delayed']),
-    'smc_controller': (['/quad/odom_delayed'], ['/quad/control_effort', '/quad/thrust_cmd']),
-    'fault_injector': (['/quad/thrust_cmd'], ['/quad/thrust_applied', '/quad/fault_state']),
-    'plant': (['/quad/thrust_applied'], ['/quad/odom', '/clock']),
-}
-OUTPUT_KEYS = {'/quad/odom_delayed': 'state_delayed', '/quad/control_effort': 'effort',
-               '/quad/thrust_cmd': 'thrust_cmd', '/quad/thrust_applied': 'thrust_applied',
-               '/quad/fault_state': 'fault_state', '/quad/odom': 'odom', '/clock': 'clock'}
 STEP_TIMEOUT = 10.0     # [s] for one answer of the node
 MATCH_TIMEOUT = 30.0    # [s] for the node to start and match
 
@@ -52,59 +46,55 @@ def scenario_from_bag(bag: BagData) -> Scenario:
     return parse_scenario(record, f'{bag.path} metadata')
 
 
-def _min_subscribers(node: str) -> dict[str, int]:
-    """Each output of the node waits for the replay's one subscriber."""
-    names = {'delay': ['state_delayed'], 'smc_controller': ['effort', 'thrust_cmd'],
-             'fault_injector': ['thrust_applied', 'fault_state'], 'plant': ['odom', 'clock']}
-    return {name: 1 for name in names[node]}
+def node_io(node: str, active: bool = False) -> tuple[list[str], list[str]]:
+    """(topics the node reads, topics it answers each step with), from the graph declaration
+    and the default topic map; ``active``: the controller hosts an active law."""
+    spec = graph.node(node)
+    inputs = [DEFAULT_TOPICS.name(role) for role in spec.reads(active=active)
+              if role in graph.per_step_roles()]
+    return inputs, [DEFAULT_TOPICS.name(role) for role in spec.outputs]
 
 
 def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
                 against: Path | None = None,
                 tolerance: float = DEFAULT_TOLERANCE) -> list[TopicReport]:
     """Feed ``node`` the inputs recorded in ``bag_path``; compare its outputs with ``against``."""
-    if node not in NODE_IO:
-        raise ReplayError(f'--node {node}: not a node of the graph (one of {", ".join(NODE_IO)})')
-    inputs, outputs = NODE_IO[node]
+    if node not in graph.REPLAYABLE:
+        raise ReplayError(f'--node {node}: not a node of the graph (one of '
+                          f'{", ".join(graph.REPLAYABLE)})')
     bag = read_bag(bag_path)
     expected = bag if against is None else read_bag(against)
     scenario = scenario_from_bag(bag)
-    recorded = raw_messages(bag_path, inputs + ['/quad/reference'])
+    active = preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
+                       state=scenario.initial_state, reference=scenario.reference).active
+    inputs, outputs = node_io(node, active)
+    reference = DEFAULT_TOPICS.name('reference')
+    recorded = raw_messages(bag_path, inputs + [reference])
     missing = [t for t in inputs if t not in recorded or not recorded[t][1]]
     if missing:
         raise ReplayError(f'{bag_path}: no {", ".join(missing)} to replay into {node}')
     with tempfile.TemporaryDirectory(prefix=f'quad-ftc-replay-{node}-') as tmp:
         run_dir = Path(tmp)
-        params = node_parameters(scenario, config, run_dir / 'unused', realtime=False)[node]
-        params['ros__parameters'].update(use_sim_time=False,
-                                         min_subscribers=_min_subscribers(node))
+        # The node's outputs wait for one subscriber each: the replay's.
+        params = node_parameters(scenario, config, run_dir / 'unused', realtime=False,
+                                 nodes=[graph.RECORDER])
         params_file = run_dir / 'params.yaml'
-        write_params_file(params_file, {node: params})
+        write_params_file(params_file, {node: params[node]})
         lease = DomainLease()
         env = ros_environment(lease.domain, run_dir / 'ros_log')
-        log_path = run_dir / f'{node}.log'
+        group = ProcessGroup(params_file, run_dir, env, [node])
         try:
-            with open(log_path, 'w') as log:
-                proc = subprocess.Popen(
-                    [sys.executable, '-m', NODES[node], '--ros-args', '--params-file',
-                     str(params_file)], stdout=log, stderr=subprocess.STDOUT,
-                    stdin=subprocess.DEVNULL, env=env, start_new_session=True)
+            group.start()
             try:
-                got = _drive(node, proc, log_path, recorded, inputs, outputs, env, lease.domain)
+                got = _drive(node, group, recorded, inputs, outputs, env)
             finally:
-                if proc.poll() is None:
-                    proc.send_signal(2)
-                    try:
-                        proc.wait(timeout=5)
-                    except subprocess.TimeoutExpired:
-                        proc.kill()
-                        proc.wait()
+                group.stop()
         finally:
             lease.release()
     return compare_recordings(expected.topics, got, outputs, tolerance)
 
 
-def _drive(node, proc, log_path, recorded, inputs, outputs, env, domain) -> dict[str, TopicData]:
+def _drive(node, group, recorded, inputs, outputs, env) -> dict[str, TopicData]:
     """Run the lockstep exchange from a helper process on the node's domain."""
     request = {'node': node, 'inputs': inputs, 'outputs': outputs,
                'recorded': {t: [m, [b.hex() for b in msgs]] for t, (m, msgs) in recorded.items()},
@@ -116,11 +106,11 @@ def _drive(node, proc, log_path, recorded, inputs, outputs, env, domain) -> dict
                                str(result_file)], env=env, stdin=subprocess.DEVNULL,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     while driver.poll() is None:
-        if proc.poll() not in (None, 0):     # the plant exits 0 after its last step
+        code = group.exited().get(node)
+        if code not in (None, 0):     # the plant exits 0 after its last step
             driver.kill()
-            lines = last_lines(log_path)
-            raise ReplayError(f'node {node} exited (status {proc.returncode}) during the replay: '
-                              f'{lines[-1] if lines else "no log output"}')
+            headline, _ = exit_report(group, node, code)
+            raise ReplayError(f'{headline} (during the replay)')
         time.sleep(0.05)
     output = driver.stdout.read().strip()
     Path(handle.name).unlink(missing_ok=True)
@@ -135,7 +125,7 @@ def _drive(node, proc, log_path, recorded, inputs, outputs, env, domain) -> dict
 
 
 def _output_type(topic: str) -> str:
-    return dict(RECORDED)[topic]
+    return next(spec.type for spec in DEFAULT_TOPICS.topics.values() if spec.name == topic)
 
 
 def _run_driver(request_file: str, result_file: str) -> int:
@@ -143,7 +133,7 @@ def _run_driver(request_file: str, result_file: str) -> int:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
-    from quad_ftc_ros.nodes.common import CONTRACT_QOS
+    from quad_ftc_ros.nodes.qos import CONTRACT_QOS
 
     request = json.loads(Path(request_file).read_text())
     node_name, inputs, outputs = request['node'], request['inputs'], request['outputs']
@@ -176,7 +166,7 @@ def _run_driver(request_file: str, result_file: str) -> int:
     references = recorded.get('/quad/reference', (None, []))[1]
     for reference in references:
         publishers['/quad/reference'].publish(reference)
-    answers_first = node_name == 'plant'     # the plant speaks first at every step
+    answers_first = node_name == graph.PLANT     # the plant speaks first at every step
     for k in range(steps):
         if answers_first:
             spin_until(lambda: all(len(received[t]) > k for t in outputs), STEP_TIMEOUT,

@@ -1,9 +1,10 @@
-"""The whole loop in one process: plant, delay line, FT-SMC and faults, step by step.
+"""The whole loop in one process: plant, delay line, control law and faults, step by step.
 
 It runs exactly the lockstep protocol of the ROS graph, for one scenario (``simulate``) or many
 stepped together with numpy (``simulate_batch``): at t_k the true state goes through the
-delay line, the controller answers with thrusts, the fault schedule scales them, and the plant
-integrates [t_k, t_k+1] under that zero-order hold.
+delay line, the scenario's control law answers through the mixer with thrusts (an active law
+given the fault state of t_(k-d)), the fault schedule scales them, and the plant integrates
+[t_k, t_k+1] under that zero-order hold.
 """
 
 from __future__ import annotations
@@ -15,20 +16,23 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from quad_ftc_ros.core.controllers.host import ControllerHost, LawError
+from quad_ftc_ros.core.controllers.registry import ControllerSpec
 from quad_ftc_ros.core.delays import LockstepDelays
 from quad_ftc_ros.core.faults import FaultBatch
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
-from quad_ftc_ros.core.params import CHANNELS, load_model_config, ModelConfig
+from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.plant import Plant
+from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import Scenario
-from quad_ftc_ros.core.smc import Reference, SlidingModeController
 from quad_ftc_ros.core.timebase import NS_PER_S
 from quad_ftc_ros.core.xp import BATCH, SCALAR
 
 
-# Every recorded signal and its width per step.
+# Every recorded signal and its width per step; 'telemetry' stands for the law's own signals.
 SIGNALS = {'state': STATE_SIZE, 'state_delayed': STATE_SIZE, 'effort': 4, 'thrust_cmd': 4,
-           'thrust_applied': 4, 'fault_k': 4, 'surfaces': len(CHANNELS)}
+           'thrust_applied': 4, 'fault_k': 4}
+ALL_SIGNALS = (*SIGNALS, 'telemetry')
 
 
 @dataclasses.dataclass
@@ -44,7 +48,7 @@ class Result:
     thrust_cmd: np.ndarray      # (N, 4) F1..F4 commanded (mixer output) [N]
     thrust_applied: np.ndarray  # (N, 4) k_i F_i reaching the rotors [N]
     fault_k: np.ndarray         # (N, 4) Delta(t_k)
-    surfaces: np.ndarray        # (N, 6) S per channel, CHANNELS order
+    telemetry: dict             # the law's signals by name, (N, width) each (ftsmc: surfaces)
     final_state: np.ndarray     # (12,) state at t_N = duration
 
     @property
@@ -58,9 +62,9 @@ class Result:
             't': self.t, 'stamp_ns': self.stamps_ns, 'state': self.state,
             'state_delayed': self.state_delayed, 'effort': self.effort,
             'thrust_cmd': self.thrust_cmd, 'thrust_applied': self.thrust_applied,
-            'fault_k': self.fault_k, 'surfaces': self.surfaces,
+            'fault_k': self.fault_k, **self.telemetry,
             'final_state': self.final_state, 'state_names': np.array(STATE_NAMES),
-            'surface_names': np.array(CHANNELS),
+            'controller': np.array(self.scenario.controller.name),
             'reference': self.scenario.reference.as_array(),
         }
 
@@ -69,55 +73,76 @@ class Result:
         np.savez_compressed(path, **self.arrays())
 
 
-def simulate(scenario: Scenario, config: ModelConfig | None = None) -> Result:
-    """Run ``scenario`` in process and return every signal."""
+def simulate(scenario: Scenario, config: ModelConfig | None = None, *,
+             law_errors: str = 'raise') -> Result:
+    """Run ``scenario`` in process and return every signal.
+
+    ``law_errors``: 'raise' (a LawError ends the run) or 'fallback' (that step commands the
+    fallback, as the controller node does, and the run goes on).
+    """
     config = load_model_config() if config is None else config
+    if law_errors not in ('raise', 'fallback'):
+        raise ValueError(f"law_errors must be 'raise' or 'fallback', got {law_errors!r}")
     stamps = scenario.stamps_ns()
     table = scenario.fault_schedule().effectiveness_table(stamps)
     rows, final_state = _run_loop(
-        SCALAR, config, scenario.period_ns, scenario.steps, scenario.initial_state,
-        scenario.delays, scenario.reference, table.__getitem__)
+        SCALAR, config, scenario.controller, scenario.control_rate, scenario.steps,
+        scenario.initial_state, scenario.delays, scenario.reference, table.__getitem__,
+        fallback=law_errors == 'fallback')
     return Result(scenario=scenario, config=config, stamps_ns=stamps, final_state=final_state,
                   **rows)
 
 
 def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = None, *,
-                   signals: Sequence[str] = SIGNALS) -> list[Result]:
+                   signals: Sequence[str] = ALL_SIGNALS) -> list[Result]:
     """Run many scenarios stepped together with numpy: the same results as ``simulate`` each.
 
     They may differ in initial state, reference, faults and delays; they must share the
-    duration and the control rate (one step advances every vehicle). Only ``signals`` are
-    recorded (the others are None in the results): all of them take 368 bytes per vehicle and
-    step, and recording is a third of the cost of a large batch. Each result's arrays are views
-    into the batch's.
+    duration, the control rate (one step advances every vehicle) and the controller (one law
+    instance steps them all, so the law must support batches). Only ``signals`` are recorded
+    (the others are None in the results): all of them take 368 bytes per vehicle and step, and
+    recording is a third of the cost of a large batch. Each result's arrays are views into the
+    batch's.
     """
     config = load_model_config() if config is None else config
-    unknown = sorted(set(signals) - set(SIGNALS))
+    unknown = sorted(set(signals) - set(ALL_SIGNALS))
     if unknown:
-        raise ValueError(f'batch: unknown signals {unknown}; known: {", ".join(SIGNALS)}')
+        raise ValueError(f'batch: unknown signals {unknown}; known: {", ".join(ALL_SIGNALS)}')
     if not scenarios:
         return []
     first = scenarios[0]
     for scenario in scenarios[1:]:
-        if (scenario.steps, scenario.period_ns) != (first.steps, first.period_ns):
+        if batch_key(scenario) != batch_key(first):
             raise ValueError(
                 f'batch: scenario {scenario.name!r} has {scenario.steps} steps of '
-                f'{scenario.period_ns} ns, {first.name!r} {first.steps} of {first.period_ns} ns '
-                '(a batch shares duration and control rate)')
+                f'{scenario.period_ns} ns under {scenario.controller.name}, {first.name!r} '
+                f'{first.steps} of {first.period_ns} ns under {first.controller.name} '
+                '(a batch shares duration, control rate and controller)')
     stamps = first.stamps_ns()
     reference = Reference(*(np.array(values) for values in
                             zip(*(s.reference.as_array() for s in scenarios))))
     faults = FaultBatch([s.fault_schedule() for s in scenarios])
     rows, final_state = _run_loop(
-        BATCH, config, first.period_ns, first.steps,
+        BATCH, config, first.controller, first.control_rate, first.steps,
         np.stack([s.initial_state for s in scenarios], axis=-1),
         np.stack([s.delays for s in scenarios], axis=-1), reference,
         lambda k: faults.effectiveness(int(stamps[k])), signals)
     return [Result(scenario=scenario, config=config, stamps_ns=stamps,
                    final_state=final_state[:, b].copy(),
-                   **{name: None if values is None else values[..., b]
-                      for name, values in rows.items()})
+                   **{name: _column(values, b) for name, values in rows.items()})
             for b, scenario in enumerate(scenarios)]
+
+
+def batch_key(scenario: Scenario) -> tuple[int, int, ControllerSpec]:
+    """Scenarios with equal keys can be stepped together in one batch."""
+    return scenario.steps, scenario.period_ns, scenario.controller
+
+
+def _column(values, b: int):
+    """Vehicle b of a batch signal (a dict of them for the telemetry)."""
+    if isinstance(values, dict):
+        return {name: array[..., b] for name, array in values.items()}
+    return None if values is None else values[..., b]
 
 
 def _signal_array(shape: tuple[int, ...]) -> np.ndarray:
@@ -131,33 +156,53 @@ def _signal_array(shape: tuple[int, ...]) -> np.ndarray:
     return np.frombuffer(memory, dtype=float).reshape(shape)
 
 
-def _run_loop(xp, config: ModelConfig, period_ns: int, steps: int, initial_state: np.ndarray,
-              delays: np.ndarray, reference: Reference,
+def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate: float,
+              steps: int, initial_state: np.ndarray, delays: np.ndarray, reference: Reference,
               effectiveness_at: Callable[[int], np.ndarray],
-              signals: Sequence[str] = SIGNALS) -> tuple[dict, np.ndarray]:
+              signals: Sequence[str] = ALL_SIGNALS, *,
+              fallback: bool = False) -> tuple[dict, np.ndarray]:
     """The lockstep loop, for one vehicle (SCALAR) or a batch (BATCH, last axis B);
-    ``effectiveness_at(k)`` is Delta at step k, (4,) or (4, B)."""
-    dt = period_ns / NS_PER_S
+    ``effectiveness_at(k)`` is Delta at step k, (4,) or (4, B); ``fallback``: a step whose
+    law fails commands the host's fallback instead of raising."""
+    host = ControllerHost(controller, config.vehicle, control_rate=control_rate, xp=xp)
+    period = host.period_ns
+    dt = period / NS_PER_S
     batch = initial_state.shape[1:]            # () or (B,)
     plant = Plant(config.vehicle, config.rotor, substeps=config.substeps,
                   initial_state=initial_state, xp=xp)
-    delay = LockstepDelays(delays, period_ns)
-    controller = SlidingModeController(config.vehicle, config.controller, xp)
+    delay = LockstepDelays(delays, period)
+    widths = dict(SIGNALS, **{f'telemetry.{name}': width
+                              for name, width in host.telemetry.items()})
+    kept = set(signals) | ({f'telemetry.{name}' for name in host.telemetry}
+                           if 'telemetry' in signals else set())
     # (N, width) or (N, width, B): a step writes one contiguous block; a signal not kept is
     # written to a scratch row (row k * 0).
-    rows = {name: _signal_array((steps if name in signals else 1, width) + batch)
-            for name, width in SIGNALS.items()}
-    keep = {name: int(name in signals) for name in SIGNALS}
+    rows = {name: _signal_array((steps if name in kept else 1, width) + batch)
+            for name, width in widths.items()}
+    keep = {name: int(name in kept) for name in widths}
+    lag = host.fault_lag_steps if host.active else None
+    healthy = np.ones((4,) + batch)
     for k in range(steps):
         measured = delay.push_release(plant.state)
-        output = controller.update(dt, measured, reference)
+        reported = None if lag is None else healthy if k < lag else effectiveness_at(k - lag)
+        try:
+            output = host.step(k * period, measured, reference, reported)
+        except LawError:
+            if not fallback:
+                raise
+            output = host.fallback()
         effectiveness = effectiveness_at(k)
         applied = effectiveness * output.thrusts
         for name, value in (('state', plant.state), ('state_delayed', measured),
                             ('effort', output.efforts), ('thrust_cmd', output.thrusts),
-                            ('thrust_applied', applied), ('fault_k', effectiveness),
-                            ('surfaces', output.surfaces)):
+                            ('thrust_applied', applied), ('fault_k', effectiveness)):
             rows[name][k * keep[name]] = value
+        for name, value in output.telemetry.items():     # none on a fallback step
+            rows[f'telemetry.{name}'][k * keep[f'telemetry.{name}']] = value
         plant.step(applied, dt)
-    return ({name: values if keep[name] else None for name, values in rows.items()},
-            plant.state.copy())
+    kept_rows = {name: values if keep[name] else None for name, values in rows.items()
+                 if name in SIGNALS}
+    kept_rows['telemetry'] = {name.removeprefix('telemetry.'): values
+                              for name, values in rows.items()
+                              if name.startswith('telemetry.') and keep[name]}
+    return kept_rows, plant.state.copy()

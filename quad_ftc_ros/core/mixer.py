@@ -19,6 +19,7 @@ import functools
 
 import numpy as np
 
+from quad_ftc_ros.core.model import allocation
 from quad_ftc_ros.core.params import VehicleParams
 from quad_ftc_ros.core.xp import SCALAR
 
@@ -32,14 +33,15 @@ class MixResult:
     """
 
     thrusts: np.ndarray      # F1..F4 [N], always within [0, F_max]
-    yaw_scale: float         # 1 = full U4 kept
+    yaw_scale: float         # U4 used / U4 asked: 1 = U4 kept (with unequal rotor limits it
+                             # may exceed 1, when more yaw keeps U1..U3)
     attitude_scale: float    # 1 = full U2, U3 kept
     thrust_shift: float      # U1 actually used minus U1 asked [N]
 
     @property
     def saturated(self):
         """True when any part of U had to give way (per vehicle in a batch)."""
-        return (self.yaw_scale < 1.0) | (self.attitude_scale < 1.0) | (self.thrust_shift != 0.0)
+        return (self.yaw_scale != 1.0) | (self.attitude_scale < 1.0) | (self.thrust_shift != 0.0)
 
 
 def mixing_matrix(vehicle: VehicleParams) -> np.ndarray:
@@ -64,9 +66,79 @@ def _largest_feasible_scale(base: list, part: list, upper: float, xp):
     return xp.maximum(0.0, scale)
 
 
-def mix(efforts, vehicle: VehicleParams, xp=SCALAR) -> MixResult:
-    """Rotor thrusts for the efforts U1..U4 under the saturation policy of this module."""
-    upper = vehicle.max_thrust
+def mix(efforts, vehicle: VehicleParams, xp=SCALAR, *, effectiveness=None,
+        stuck=None) -> MixResult:
+    """Rotor thrusts for the efforts U1..U4 under the saturation policy of this module.
+
+    ``effectiveness`` (an active law's estimate k_hat, floored above 0 by the law) makes the
+    mixer allocate the thrust each rotor will produce, k_hat_i F_i within [0, k_hat_i F_max],
+    and command F_i = produced / k_hat_i. ``stuck`` (nan where not stuck) gives rotors whose
+    thrust is known whatever is commanded: their part of U is taken out first and the others
+    allocate the rest. A healthy estimate (every k_hat 1, nothing stuck) mixes as the passive
+    law does, bit for bit.
+    """
+    if effectiveness is None and stuck is None:
+        return _allocate(efforts, vehicle, vehicle.max_thrust, xp)
+    k_hat = [1.0] * 4 if effectiveness is None else xp.unstack(effectiveness)
+    healthy = functools.reduce(lambda a, b: a & b, [k == 1.0 for k in k_hat])
+    if stuck is not None:
+        free = [s != s for s in xp.unstack(stuck)]                          # nan: not stuck
+        known = [xp.where(f, 0.0, s) for f, s in zip(free, xp.unstack(stuck))]
+        healthy = functools.reduce(lambda a, b: a & b, free, healthy)
+        k_hat = [xp.where(f, k, 0.0) for f, k in zip(free, k_hat)]
+        taken = xp.unstack(allocation(known, vehicle))
+        remaining = xp.stack([u - a for u, a in zip(xp.unstack(efforts), taken)])
+    else:
+        remaining = efforts
+    if xp.all(healthy):
+        return _allocate(efforts, vehicle, vehicle.max_thrust, xp)
+    produced = _allocate_within(remaining, vehicle, [k * vehicle.max_thrust for k in k_hat], xp)
+    thrusts = xp.stack([xp.where(k > 0.0, g / xp.maximum(k, 1e-12), 0.0)
+                        for g, k in zip(xp.unstack(produced.thrusts), k_hat)])
+    if xp is SCALAR:
+        return dataclasses.replace(produced, thrusts=thrusts)
+    passive = _allocate(efforts, vehicle, vehicle.max_thrust, xp)     # per vehicle of a batch
+    return MixResult(xp.where(healthy, passive.thrusts, thrusts),
+                     *(xp.where(healthy, getattr(passive, name), getattr(produced, name))
+                       for name in ('yaw_scale', 'attitude_scale', 'thrust_shift')))
+
+
+def _allocate_within(efforts, vehicle: VehicleParams, upper: list, xp) -> MixResult:
+    """Thrusts within [0, upper_i], rotor by rotor, by the priority of this module.
+
+    Rotors 1 and 3 carry the pitch pair and turn one way, 2 and 4 the roll pair and the other,
+    so a thrust set is G = attitude + c + sigma t, with c the collective per rotor, t the yaw
+    part and sigma = (-1, 1, -1, 1). Roll and pitch are scaled only as far as a pair's spread
+    must fit its rotors' limits; then c is chosen as close to U1/4 as those limits allow, and
+    t as close to the yaw demand as c leaves room for: yaw gives way first, then U1.
+    """
+    u1, u2, u3, u4 = xp.unstack(efforts)
+    attitude = [-0.5 * u3, -0.5 * u2, 0.5 * u3, 0.5 * u2]
+    yaw_part = vehicle.thrust_coeff / (4.0 * vehicle.drag_coeff) * u4
+
+    def pair_scale(i: int, j: int):
+        """Largest scale with (a_j - a_i) s <= upper_j."""
+        spread = attitude[j] - attitude[i]
+        return xp.where(spread > upper[j], upper[j] / xp.where(spread > 0.0, spread, 1.0), 1.0)
+
+    attitude_scale = xp.maximum(0.0, functools.reduce(xp.minimum, [
+        pair_scale(i, j) for i, j in ((0, 2), (2, 0), (1, 3), (3, 1))]))
+    a = [value * attitude_scale for value in attitude]
+    # c + t must fit rotors 2 and 4, c - t rotors 1 and 3.
+    plus_low, plus_high = xp.maximum(-a[1], -a[3]), xp.minimum(upper[1] - a[1], upper[3] - a[3])
+    minus_low, minus_high = (xp.maximum(-a[0], -a[2]),
+                             xp.minimum(upper[0] - a[0], upper[2] - a[2]))
+    collective = xp.clip(u1 / 4.0, (plus_low + minus_low) / 2.0, (plus_high + minus_high) / 2.0)
+    yaw = xp.clip(yaw_part, xp.maximum(plus_low - collective, collective - minus_high),
+                  xp.minimum(plus_high - collective, collective - minus_low))
+    thrusts = [xp.clip(a_i + collective + sign * yaw, 0.0, u_i)
+               for a_i, sign, u_i in zip(a, (-1.0, 1.0, -1.0, 1.0), upper)]
+    yaw_scale = xp.where(yaw_part == 0.0, 1.0, yaw / xp.where(yaw_part == 0.0, 1.0, yaw_part))
+    return MixResult(xp.stack(thrusts), yaw_scale, attitude_scale, 4.0 * collective - u1)
+
+
+def _allocate(efforts, vehicle: VehicleParams, upper: float, xp) -> MixResult:
+    """Thrusts within [0, upper] on every rotor for U1..U4, by the policy of this module."""
     u1, u2, u3, u4 = xp.unstack(efforts)
     # The columns of mixing_matrix(), written out: this runs once per control step.
     attitude = [-0.5 * u3, -0.5 * u2, 0.5 * u3, 0.5 * u2]

@@ -73,7 +73,8 @@ def as_float(value: Any, source: str, key: str) -> float:
 def from_mapping(cls: type[T], data: Any, source: str, prefix: str) -> T:
     """Build the frozen dataclass ``cls`` from a mapping, refusing unknown keys and bad types.
 
-    Keys missing from ``data`` keep the dataclass defaults; ``validate()`` is called at the end.
+    Keys missing from ``data`` keep the dataclass defaults; a field whose default is itself a
+    dataclass takes a nested mapping; ``validate()`` is called at the end (nested ones first).
     """
     if data is None:
         data = {}
@@ -85,23 +86,49 @@ def from_mapping(cls: type[T], data: Any, source: str, prefix: str) -> T:
         dotted = f'{prefix}.{key}' if prefix else str(key)
         if key not in fields:
             raise ConfigError(source, dotted, f'unknown key (expected one of {", ".join(fields)})')
-        default = fields[key].default
-        if isinstance(default, bool):
-            if not isinstance(value, bool):
-                raise ConfigError(source, dotted, f'expected true or false, got {value!r}')
-            values[key] = value
-        elif isinstance(default, int):
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ConfigError(source, dotted, f'expected an integer, got {value!r}')
-            values[key] = value
-        else:
-            values[key] = as_float(value, source, dotted)
+        values[key] = _field_value(field_default(fields[key]), value, source, dotted)
     instance = cls(**values)
     problem = instance.validate()
     if problem:
         key, reason = problem
         raise ConfigError(source, f'{prefix}.{key}' if prefix else key, reason)
     return instance
+
+
+def field_default(field: dataclasses.Field) -> Any:
+    """The default of a dataclass field (from its default or its default factory)."""
+    if field.default is not dataclasses.MISSING:
+        return field.default
+    return field.default_factory()      # type: ignore[misc]
+
+
+def _field_value(default: Any, value: Any, source: str, dotted: str) -> Any:
+    if dataclasses.is_dataclass(default):
+        return from_mapping(type(default), value, source, dotted)
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(source, dotted, f'expected true or false, got {value!r}')
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(source, dotted, f'expected an integer, got {value!r}')
+        return value
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(source, dotted, f'expected a string, got {value!r}')
+        return value
+    return as_float(value, source, dotted)
+
+
+def merged(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` with ``override`` laid over it, nested mappings merged key by key."""
+    out = dict(base)
+    for key, value in override.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = merged(out[key], value)
+        else:
+            out[key] = value
+    return out
 
 
 def _positive(instance: Any, names: tuple[str, ...]) -> tuple[str, str] | None:
@@ -152,114 +179,30 @@ class RotorParams:
 
 
 @dataclasses.dataclass(frozen=True)
-class ChannelGains:
-    """Gains of one integral sliding surface S = de + lam*e + ki*int(e) (eq. 7).
-
-    ``switch_gain`` is K of K*sat(S/rho); ``boundary`` is rho, in the units of S. The integral
-    only runs while |S| < rho and is clamped to +-``integral_limit`` (anti-windup).
-    """
-
-    lam: float = 1.0             # lambda [1/s]
-    ki: float = 0.0              # integral gain [1/s^2]
-    switch_gain: float = 1.0     # K [unit/s^2]
-    boundary: float = 1.0        # rho [unit/s]
-    integral_limit: float = 1.0  # [unit s]
-
-    def validate(self) -> tuple[str, str] | None:
-        """Return (key, reason) of the first invalid field, or None."""
-        for name in ('lam', 'ki', 'switch_gain', 'integral_limit'):
-            if getattr(self, name) < 0.0:
-                return name, f'must be >= 0, got {getattr(self, name)!r}'
-        return _positive(self, ('boundary',))
-
-
-CHANNELS = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
-
-
-@dataclasses.dataclass(frozen=True)
-class ControllerParams:
-    """FT-SMC configuration: one ChannelGains per channel plus the attitude-setpoint limits."""
-
-    x: ChannelGains = ChannelGains()
-    y: ChannelGains = ChannelGains()
-    z: ChannelGains = ChannelGains()
-    roll: ChannelGains = ChannelGains()
-    pitch: ChannelGains = ChannelGains()
-    yaw: ChannelGains = ChannelGains()
-    max_tilt: float = 0.4363     # [rad] limit on the commanded tilt (25 deg)
-    switching: str = 'sat'       # 'sat' (boundary layer, eq. 11) or 'sign' (eq. 10)
-
-    def validate(self) -> tuple[str, str] | None:
-        """Return (key, reason) of the first invalid field, or None."""
-        if not 0.0 < self.max_tilt < math.pi / 2:
-            return 'max_tilt', f'must be in (0, pi/2) rad, got {self.max_tilt!r}'
-        if self.switching not in ('sat', 'sign'):
-            return 'switching', f"must be 'sat' or 'sign', got {self.switching!r}"
-        return None
-
-    def channel(self, name: str) -> ChannelGains:
-        """Return the gains of channel ``name`` (one of CHANNELS)."""
-        return getattr(self, name)
-
-
-def controller_from_mapping(data: Any, source: str,
-                            prefix: str = 'controller') -> ControllerParams:
-    """Build ControllerParams from ``{x: {...}, ..., max_tilt: .., switching: ..}``."""
-    if not isinstance(data, Mapping):
-        raise ConfigError(source, prefix, f'expected a mapping, got {type(data).__name__}')
-    values: dict[str, Any] = {}
-    for key, value in data.items():
-        dotted = f'{prefix}.{key}'
-        if key in CHANNELS:
-            values[key] = from_mapping(ChannelGains, value, source, dotted)
-        elif key == 'max_tilt':
-            values[key] = as_float(value, source, dotted)
-        elif key == 'switching':
-            values[key] = value
-        else:
-            raise ConfigError(source, dotted, 'unknown key (expected a channel '
-                              f'{", ".join(CHANNELS)}, max_tilt or switching)')
-    missing = [name for name in CHANNELS if name not in values]
-    if missing:
-        raise ConfigError(source, f'{prefix}.{missing[0]}', 'missing channel gains')
-    params = ControllerParams(**values)
-    problem = params.validate()
-    if problem:
-        raise ConfigError(source, f'{prefix}.{problem[0]}', problem[1])
-    return params
-
-
-@dataclasses.dataclass(frozen=True)
 class ModelConfig:
-    """Everything physical and every gain: what a run needs besides its scenario."""
+    """Everything physical: what a run needs besides its scenario (which picks the law)."""
 
     vehicle: VehicleParams
     rotor: RotorParams
-    controller: ControllerParams
     substeps: int = 5   # RK4 steps per control period
 
 
 def load_model_config(directory: Path | None = None) -> ModelConfig:
-    """Load ``vehicle.yaml`` and ``controller.yaml`` from ``directory`` (default: bundled)."""
+    """Load ``vehicle.yaml`` from ``directory`` (default: bundled)."""
     directory = config_dir() if directory is None else Path(directory)
     vehicle_file = directory / 'vehicle.yaml'
     vehicle_data = load_yaml(vehicle_file)
     source = str(vehicle_file)
-    _refuse_unknown(vehicle_data, ('vehicle', 'rotor'), source)
+    _refuse_unknown(vehicle_data, ('vehicle', 'rotor', 'integration'), source)
     vehicle = from_mapping(VehicleParams, vehicle_data.get('vehicle'), source, 'vehicle')
     rotor = from_mapping(RotorParams, vehicle_data.get('rotor'), source, 'rotor')
-    controller_file = directory / 'controller.yaml'
-    controller_data = load_yaml(controller_file)
-    source = str(controller_file)
-    _refuse_unknown(controller_data, ('controller', 'integration'), source)
-    controller = controller_from_mapping(controller_data.get('controller'), source)
-    integration = controller_data.get('integration') or {}
+    integration = vehicle_data.get('integration') or {}
     _refuse_unknown(integration, ('substeps',), source, 'integration')
     substeps = integration.get('substeps', 5)
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ConfigError(source, 'integration.substeps', f'expected an integer >= 1, '
                           f'got {substeps!r}')
-    return ModelConfig(vehicle, rotor, controller, substeps)
+    return ModelConfig(vehicle, rotor, substeps)
 
 
 def _refuse_unknown(data: Mapping[str, Any], allowed: tuple[str, ...], source: str,

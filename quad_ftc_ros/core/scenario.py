@@ -9,16 +9,17 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from quad_ftc_ros.core.controllers.registry import ControllerSpec, parse_controller
 from quad_ftc_ros.core.delays import delay_vector, NO_DELAY, TABLE_I
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.faults import Fault, FaultSchedule
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
 from quad_ftc_ros.core.params import as_float, config_dir, load_yaml
-from quad_ftc_ros.core.smc import Reference
+from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 
 KEYS = ('name', 'description', 'duration', 'control_rate', 'initial_state', 'reference',
-        'faults', 'delays')
+        'faults', 'delays', 'controller')
 REQUIRED = ('name', 'duration')
 FAULT_KEYS = ('rotor', 'k', 'start', 'end')
 REFERENCE_KEYS = ('x', 'y', 'z', 'yaw')
@@ -36,6 +37,7 @@ class Scenario:
     reference: Reference
     faults: tuple[Fault, ...]
     delays: np.ndarray               # [s] per state, paper order
+    controller: ControllerSpec       # the law and its parameters (default: ftsmc)
     description: str = ''
     source: str = ''
 
@@ -61,6 +63,22 @@ class Scenario:
         """Delays by state name [s]."""
         return {name: float(d) for name, d in zip(STATE_NAMES, self.delays)}
 
+    def with_controller(self, controller: ControllerSpec) -> 'Scenario':
+        """The same scenario flown by another law."""
+        return dataclasses.replace(self, controller=controller)
+
+    def record(self) -> dict[str, Any]:
+        """As plain data in the scenario syntax, stored in bags so that a bag describes itself;
+        ``parse_scenario`` reads it back to the same scenario."""
+        return {
+            'name': self.name, 'duration': self.duration, 'control_rate': self.control_rate,
+            'initial_state': dict(zip(STATE_NAMES, map(float, self.initial_state))),
+            'reference': dataclasses.asdict(self.reference),
+            'faults': [dataclasses.asdict(f) for f in self.faults],
+            'delays': self.delay_table(), 'controller': self.controller.record(),
+            'source': self.source,
+        }
+
 
 def bundled_scenarios() -> list[str]:
     """Names of the scenarios shipped in ``msg_configs/scenarios``."""
@@ -80,10 +98,14 @@ def resolve_scenario_path(name_or_path: str) -> Path:
     return bundled
 
 
-def load_scenario(name_or_path: str) -> Scenario:
-    """Load and validate a scenario given by bundled name or path."""
+def load_scenario(name_or_path: str, *, controller: str | None = None) -> Scenario:
+    """Load and validate a scenario given by bundled name or path; ``controller`` names a law
+    that replaces the scenario's (with that law's default parameters)."""
     path = resolve_scenario_path(name_or_path)
-    return parse_scenario(load_yaml(path), str(path))
+    scenario = parse_scenario(load_yaml(path), str(path))
+    if controller is not None:
+        scenario = scenario.with_controller(parse_controller(controller, '--controller'))
+    return scenario
 
 
 def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
@@ -116,8 +138,9 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
     reference = _reference(data.get('reference', {}), source)
     faults = _faults(data.get('faults', []), source)
     delays = _delays(data.get('delays', 'none'), rate, source)
+    controller = parse_controller(data.get('controller'), source)
     return Scenario(name=name, duration=duration, control_rate=rate, initial_state=initial,
-                    reference=reference, faults=faults, delays=delays,
+                    reference=reference, faults=faults, delays=delays, controller=controller,
                     description=description.strip(), source=source)
 
 

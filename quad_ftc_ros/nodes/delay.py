@@ -17,8 +17,11 @@ from quad_ftc_ros.core.delays import StateDelayLine, TABLE_I
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import as_float
-from quad_ftc_ros.nodes.common import (InputHealth, on_parameter_change, OutputGate, QuadNode,
-                                       run_node)
+from quad_ftc_ros.nodes.base import QuadNode
+from quad_ftc_ros.nodes.gate import OutputGate
+from quad_ftc_ros.nodes.health import InputHealth
+from quad_ftc_ros.nodes.main import run_node
+from quad_ftc_ros.nodes.parameters import on_parameter_change
 
 
 def delay_value(name: str, value) -> float:

@@ -14,8 +14,11 @@ from quad_ftc_ros import conversions
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.faults import FaultSchedule
 from quad_ftc_ros.core.scenario import parse_faults
-from quad_ftc_ros.nodes.common import (InputHealth, on_parameter_change, OutputGate, QuadNode,
-                                       run_node)
+from quad_ftc_ros.nodes.base import QuadNode
+from quad_ftc_ros.nodes.gate import OutputGate
+from quad_ftc_ros.nodes.health import InputHealth
+from quad_ftc_ros.nodes.main import run_node
+from quad_ftc_ros.nodes.parameters import on_parameter_change
 
 
 def schedule_from_text(text) -> FaultSchedule:

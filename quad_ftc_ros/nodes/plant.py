@@ -18,9 +18,12 @@ from quad_ftc_ros import conversions
 from quad_ftc_ros.core.params import RotorParams, VehicleParams
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.timebase import ns_to_seconds, period_ns
-from quad_ftc_ros.nodes.common import (declare_dataclass, declare_state_vector,
-                                       EXIT_FAILED, EXIT_OK, on_parameter_change, OutputGate,
-                                       QuadNode, refuse_all, run_node)
+from quad_ftc_ros.nodes.base import QuadNode
+from quad_ftc_ros.nodes.gate import OutputGate
+from quad_ftc_ros.nodes.main import run_node
+from quad_ftc_ros.nodes.parameters import (declare_dataclass, declare_state_vector,
+                                           on_parameter_change, refuse_all)
+from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK
 
 
 class PlantNode(QuadNode):
@@ -50,7 +53,7 @@ class PlantNode(QuadNode):
         # One message per publisher, filled again every step.
         self.odom_msg, self.clock_msg = conversions.odometry_from_state(initial, 0), Clock()
         self.thrust_sub = self.subscription('thrust_applied', JointState, self.on_thrust)
-        self.gate = OutputGate(self, {'odom': self.odom_pub, 'clock': self.clock_pub})
+        self.gate = OutputGate(self, {'state_in': self.odom_pub, 'clock': self.clock_pub})
         on_parameter_change(self, refuse_all('plant'))   # after the last declaration
         self.waiting_since = time.monotonic()
         self.started = False
@@ -95,7 +98,7 @@ class PlantNode(QuadNode):
     def missing_peers(self) -> str:
         """What the lockstep start still waits for, in words."""
         missing = [f'{self.odom_pub.topic_name} has {self.odom_pub.get_subscription_count()} '
-                   f'of {self.gate.required["odom"][1]} subscribers'
+                   f'of {self.gate.required["state_in"][1]} subscribers'
                    if not self.gate.is_open() else '']
         if self.thrust_sub.get_publisher_count() == 0:
             missing.append(f'{self.thrust_sub.topic_name} has no publisher')

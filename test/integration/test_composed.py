@@ -11,7 +11,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
 
 from quad_ftc_ros.bag.reader import bag_folder, describe, read_bag
-from quad_ftc_ros.launch import PER_STEP_TOPICS
+from quad_ftc_ros.topics import PER_STEP_TOPICS
 from test.conftest import processes_on_domain
 from test.integration.test_launch import domain_of, start_run
 

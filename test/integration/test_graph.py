@@ -10,11 +10,11 @@ from mcap_ros2.decoder import DecoderFactory
 from numpy.testing import assert_allclose, assert_array_equal
 import pytest
 
-from quad_ftc_ros.analysis.metrics import bag_efforts
+from quad_ftc_ros.conversions import efforts_from_wrench_rows
 from quad_ftc_ros.bag.reader import read_bag
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.launch import PER_STEP_TOPICS
+from quad_ftc_ros.topics import PER_STEP_TOPICS
 
 SCENARIO = 'paper_fig4_dsf'
 
@@ -80,6 +80,6 @@ def test_graph_and_library_agree_to_1e9(dsf_bag):
     assert_allclose(dsf_bag['/quad/thrust_applied'].values['effort'], result.thrust_applied,
                     rtol=0, atol=1e-9)
     assert_allclose(dsf_bag['/quad/fault_state'].values['position'], result.fault_k, atol=0)
-    efforts = bag_efforts(dsf_bag['/quad/control_effort'].values['wrench'],
+    efforts = efforts_from_wrench_rows(dsf_bag['/quad/control_effort'].values['wrench'],
                           result.config.vehicle.arm_length)
     assert_allclose(efforts, result.effort, rtol=0, atol=1e-9)

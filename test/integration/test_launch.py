@@ -13,7 +13,7 @@ from mcap_ros2.decoder import DecoderFactory
 import pytest
 
 from quad_ftc_ros.bag.reader import describe, read_bag
-from quad_ftc_ros.launch import PER_STEP_TOPICS
+from quad_ftc_ros.topics import PER_STEP_TOPICS
 from test.conftest import processes_on_domain
 
 SHORT = '''\

@@ -18,10 +18,11 @@ from quad_ftc_ros.core.delays import delay_vector, TABLE_I
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.plant import Plant
-from quad_ftc_ros.core.smc import Reference, SlidingModeController
-from quad_ftc_ros.launch import node_parameters
+from quad_ftc_ros.core.controllers.host import ControllerHost
+from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.params_files import node_parameters
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.nodes.common import CONTRACT_QOS
+from quad_ftc_ros.nodes.qos import CONTRACT_QOS
 from test.conftest import spin_until
 
 PERIOD = 5_000_000
@@ -107,14 +108,14 @@ def test_controller_alone_remapped_to_a_sensor_topic(start_node, probe):
     scenario = load_scenario('paper_fig4_ftsmc')
     params = node_parameters(scenario, CONFIG, 'unused', realtime=False)
     controller_params = params['smc_controller']['ros__parameters']
-    controller_params.update(use_sim_time=False, min_subscribers={'effort': 0, 'thrust_cmd': 0})
+    controller_params.update(min_subscribers={'effort': 0, 'thrust_cmd': 0})
     start_node('quad_ftc_ros.nodes.smc_controller', controller_params,
                ros_args=['-r', '/quad/odom_delayed:=/sensor/odom'])
     test = probe(Odometry, '/sensor/odom', JointState, '/quad/thrust_cmd')
     test.wait_matched()
     setpoint = test.node.create_publisher(PoseStamped, '/quad/reference', CONTRACT_QOS)
     assert spin_until(test.executor, lambda: setpoint.get_subscription_count() > 0, 20.0)
-    reference = SlidingModeController(CONFIG.vehicle, CONFIG.controller)
+    reference = ControllerHost(scenario.controller, CONFIG.vehicle, control_rate=200.0)
     target = scenario.reference
     for k in range(30):
         if k == 15:      # a new setpoint on the topic replaces the parameters'
@@ -124,7 +125,7 @@ def test_controller_alone_remapped_to_a_sensor_topic(start_node, probe):
         state = sample_state(k)
         out = test.exchange(conversions.odometry_from_state(state, k * PERIOD), k + 1)
         measured = conversions.state_from_odometry(conversions.odometry_from_state(state, 0))
-        expected = reference.update(PERIOD / 1e9, measured, target).thrusts
+        expected = reference.step(k * PERIOD, measured, target).thrusts
         assert conversions.ns_from_time(out.header.stamp) == k * PERIOD
         assert_allclose(out.effort, expected, rtol=0, atol=1e-12, err_msg=f'step {k}')
 
@@ -133,7 +134,7 @@ def test_plant_alone_steps_only_on_the_command_of_its_stamp(start_node, probe, r
     steps = 12
     start_node('quad_ftc_ros.nodes.plant', {'duration': steps * PERIOD / 1e9,
                                             'step_timeout': 30.0,
-                                            'min_subscribers': {'odom': 1, 'clock': 1}})
+                                            'min_subscribers': {'state_in': 1, 'clock': 1}})
     test = probe(JointState, '/quad/thrust_applied', Odometry, '/quad/odom')
     clocks = []
     test.node.create_subscription(Clock, '/clock', clocks.append, CONTRACT_QOS)

@@ -20,10 +20,11 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
+from quad_ftc_ros import graph
 from quad_ftc_ros.bag.reader import describe, read_bag
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.launch import PER_STEP_TOPICS
+from quad_ftc_ros.topics import PER_STEP_TOPICS
 from quad_ftc_ros.shm import fastdds_files, zombie_files
 from test.conftest import processes_on_domain, REPO, spin_until, stop_process
 from test.unit.test_scenario import BAD as BAD_SCENARIOS, GOOD
@@ -49,14 +50,15 @@ FILE_CASES = {
     'vehicle: text for a number': config_case('vehicle.yaml', 'max_thrust: 2.54',
                                               'max_thrust: lots'),
     'vehicle: bool for a flag': config_case('vehicle.yaml', 'enabled: false', 'enabled: 3'),
-    'controller: unknown channel': config_case('controller.yaml', '  yaw:', '  yawn:'),
-    'controller: zero boundary': config_case('controller.yaml', 'boundary: 2.0', 'boundary: 0'),
-    'controller: negative gain': config_case('controller.yaml', 'lam: 4.0', 'lam: -4.0'),
-    'controller: bad switching': config_case('controller.yaml', 'switching: sat',
-                                             'switching: tanh'),
-    'controller: tilt beyond 90 deg': config_case('controller.yaml', 'max_tilt: 0.4363',
-                                                  'max_tilt: 2.0'),
-    'controller: zero substeps': config_case('controller.yaml', 'substeps: 5', 'substeps: 0'),
+    'vehicle: zero substeps': config_case('vehicle.yaml', 'substeps: 5', 'substeps: 0'),
+    'ftsmc: unknown channel': config_case('controllers/ftsmc.yaml', 'yaw:', 'yawn:'),
+    'ftsmc: zero boundary': config_case('controllers/ftsmc.yaml', 'boundary: 2.0',
+                                        'boundary: 0'),
+    'ftsmc: negative gain': config_case('controllers/ftsmc.yaml', 'lam: 4.0', 'lam: -4.0'),
+    'ftsmc: bad switching': config_case('controllers/ftsmc.yaml', 'switching: sat',
+                                        'switching: tanh'),
+    'ftsmc: tilt beyond 90 deg': config_case('controllers/ftsmc.yaml', 'max_tilt: 0.4363',
+                                             'max_tilt: 2.0'),
 }
 
 
@@ -109,8 +111,13 @@ def test_bad_command_line_exits_2(tmp_path, args, message):
 NODE_CASES = {
     'delay: negative delay': ('delay', ['-p', 'delay.x:=-0.1'], 'delay.x: must be >= 0 s'),
     'delay: text for a delay': ('delay', ['-p', 'delay.x:=abc'], "'delay.x'"),
-    'controller: zero boundary': ('smc_controller', ['-p', 'controller.z.boundary:=0.0'],
-                                  'controller.z.boundary: must be > 0'),
+    'controller: zero boundary': ('smc_controller', ['-p', 'ftsmc.z.boundary:=0.0'],
+                                  'ftsmc.z.boundary: must be > 0'),
+    'controller: unknown law': ('smc_controller', ['-p', 'controller:=pid'],
+                                "controller: 'pid': unknown controller (known: ftsmc, lqr"),
+    'controller: bad lqr weight': ('smc_controller', ['-p', 'controller:=lqr',
+                                                      '-p', 'lqr.r.u1:=0.0'],
+                                   'lqr.r.u1: must be > 0'),
     'controller: negative mass': ('smc_controller', ['-p', 'vehicle.mass:=-1.0'],
                                   'vehicle.mass: must be > 0'),
     'fault_injector: rotor 9': ('fault_injector', ['-p', 'faults:="[{rotor: 9, k: 0.5}]"'],
@@ -121,10 +128,7 @@ NODE_CASES = {
                                  'initial_state: expected 12 values'),
     'recorder: no bag path': ('recorder', [], 'bag_path: must name the bag folder'),
 }
-MODULES = {'delay': 'quad_ftc_ros.nodes.delay',
-           'smc_controller': 'quad_ftc_ros.nodes.smc_controller',
-           'fault_injector': 'quad_ftc_ros.nodes.fault_injector',
-           'plant': 'quad_ftc_ros.nodes.plant', 'recorder': 'quad_ftc_ros.bag.recorder'}
+MODULES = {spec.name: spec.module for spec in graph.NODES}
 
 
 @pytest.mark.parametrize('case', sorted(NODE_CASES))
@@ -155,8 +159,9 @@ def test_parameter_changes_at_run_time_are_checked(start_node, ros):
         return future.result().results[0]
 
     try:
-        refused = set_on('smc_controller', 'controller.z.boundary', -1.0)
-        assert not refused.successful and 'controller.z.boundary: must be > 0' in refused.reason
+        refused = set_on('smc_controller', 'ftsmc.z.boundary', -1.0)
+        assert not refused.successful and 'ftsmc.z.boundary: must be > 0' in refused.reason
+        assert set_on('smc_controller', 'ftsmc.z.lam', 2.5).successful
         fixed = set_on('smc_controller', 'vehicle.mass', 1.0)
         assert not fixed.successful and 'fixed while the node runs' in fixed.reason
         assert set_on('smc_controller', 'reference.x', 5.0).successful
@@ -284,7 +289,7 @@ import math, sys, time
 import rclpy
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
-from quad_ftc_ros.nodes.common import CONTRACT_QOS
+from quad_ftc_ros.nodes.qos import CONTRACT_QOS
 rclpy.init()
 node = rclpy.create_node('rogue')
 thrust = node.create_publisher(JointState, '/quad/thrust_applied', CONTRACT_QOS)
@@ -374,7 +379,7 @@ def test_info_and_recover_on_a_bag_whose_recorder_was_killed(tmp_path, start_nod
     publisher = subprocess.Popen([sys.executable, '-c', '''
 import time, rclpy
 from nav_msgs.msg import Odometry
-from quad_ftc_ros.nodes.common import CONTRACT_QOS
+from quad_ftc_ros.nodes.qos import CONTRACT_QOS
 rclpy.init(); node = rclpy.create_node('feeder')
 pub = node.create_publisher(Odometry, '/quad/odom', CONTRACT_QOS)
 while pub.get_subscription_count() == 0: time.sleep(0.02)

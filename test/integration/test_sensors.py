@@ -17,7 +17,8 @@ from quad_ftc_ros.core.delays import TABLE_I
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.timebase import seconds_to_ns
-from quad_ftc_ros.launch import DomainLease, STALE_AFTER
+from quad_ftc_ros.domains import DomainLease
+from quad_ftc_ros.params_files import STALE_AFTER
 from quad_ftc_ros.regression import golden_dir
 from quad_ftc_ros.topics import load_topic_map, parse_topic_map
 from quad_ftc_ros.core.errors import ConfigError

@@ -15,9 +15,10 @@ import pytest
 
 from quad_ftc_ros.bag.compare import first_divergence
 from quad_ftc_ros.bag.reader import describe, read_bag
-from quad_ftc_ros.bag.replay import NODE_IO, replay_node
+from quad_ftc_ros import graph
+from quad_ftc_ros.bag.replay import node_io, replay_node
 from quad_ftc_ros.core.params import load_model_config
-from quad_ftc_ros.launch import PER_STEP_TOPICS
+from quad_ftc_ros.topics import PER_STEP_TOPICS
 from quad_ftc_ros.regression import compare_with_golden, GOLDEN_SCENARIOS, golden_dir
 from test.conftest import REPO
 
@@ -64,11 +65,14 @@ def test_whole_graph_reproduces_its_golden_bag(scenario):
     assert [r.topic for r in reports] == PER_STEP_TOPICS
 
 
-@pytest.mark.parametrize('node', sorted(NODE_IO))
-def test_each_node_replays_its_golden_inputs_into_its_golden_outputs(node):
-    reports = replay_node(GOLDEN / 'paper_fig4_dsf', node, load_model_config())
+@pytest.mark.parametrize('node, golden', [
+    *((node, 'paper_fig4_dsf') for node in graph.REPLAYABLE),
+    # the controller node hosting each other built-in law (aftsmc reads the fault state too)
+    (graph.CONTROLLER, 'paper_fig4_lqr'), (graph.CONTROLLER, 'paper_fig4_aftsmc')])
+def test_each_node_replays_its_golden_inputs_into_its_golden_outputs(node, golden):
+    reports = replay_node(GOLDEN / golden, node, load_model_config())
     assert first_divergence(reports) is None, first_divergence(reports)
-    assert [r.topic for r in reports] == NODE_IO[node][1]
+    assert [r.topic for r in reports] == node_io(node)[1]
 
 
 def test_regression_catches_a_one_percent_mass_change_and_names_the_topic(heavier_config):

@@ -11,10 +11,11 @@ import pytest
 from quad_ftc_ros.core.closed_loop import SIGNALS, simulate, simulate_batch
 from quad_ftc_ros.core.delays import LockstepDelays, StateDelayLine, TABLE_I, delay_vector
 from quad_ftc_ros.core.faults import Fault
+from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.core.smc import Reference
+from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.xp import BATCH
 
 CONFIG = load_model_config()
@@ -38,8 +39,10 @@ def varied_scenarios(duration: float) -> list:
     ]
 
 
-def test_a_batch_equals_each_run_alone():
-    scenarios = varied_scenarios(duration=3.0)
+@pytest.mark.parametrize('law', ['ftsmc', 'lqr', 'aftsmc'])
+def test_a_batch_equals_each_run_alone(law):
+    controller = parse_controller(law, 'test')
+    scenarios = [s.with_controller(controller) for s in varied_scenarios(duration=3.0)]
     batch = simulate_batch(scenarios, CONFIG)
     assert len(batch) == len(scenarios)
     for scenario, together in zip(scenarios, batch):
@@ -49,6 +52,10 @@ def test_a_batch_equals_each_run_alone():
         for name in (*SIGNALS, 'final_state'):
             assert_allclose(getattr(together, name), getattr(alone, name), rtol=0, atol=1e-9,
                             err_msg=f'{scenario.name}: {name}')
+        assert together.telemetry.keys() == alone.telemetry.keys() != set()
+        for name, values in alone.telemetry.items():
+            assert_allclose(together.telemetry[name], values, rtol=0, atol=1e-9,
+                            err_msg=f'{scenario.name}: telemetry {name}')
     # the variants really differ from one another
     finals = np.array([r.final_state for r in batch])
     assert len(np.unique(finals.round(6), axis=0)) == len(scenarios)
@@ -59,7 +66,7 @@ def test_a_batch_keeps_only_the_signals_asked_for():
     results = simulate_batch(scenarios, CONFIG, signals=('state', 'effort'))
     full = simulate_batch(scenarios, CONFIG)
     for lean, complete in zip(results, full):
-        assert lean.thrust_cmd is None and lean.surfaces is None
+        assert lean.thrust_cmd is None and lean.telemetry == {}
         np.testing.assert_array_equal(lean.state, complete.state)
         np.testing.assert_array_equal(lean.effort, complete.effort)
 
@@ -69,6 +76,9 @@ def test_a_batch_refuses_mixed_durations_and_unknown_signals():
     short = dataclasses.replace(nominal, name='short', duration=1.0)
     with pytest.raises(ValueError, match="'short' has 200 steps"):
         simulate_batch([nominal, short], CONFIG)
+    lqr = nominal.with_controller(parse_controller('lqr', 'test'))
+    with pytest.raises(ValueError, match='under lqr.*shares duration, control rate and controller'):
+        simulate_batch([nominal, lqr], CONFIG)
     with pytest.raises(ValueError, match='unknown signals'):
         simulate_batch([nominal], CONFIG, signals=('state', 'altitude'))
     assert simulate_batch([], CONFIG) == []

@@ -65,3 +65,49 @@ def test_thrusts_always_within_limits(u1):
         efforts = np.concatenate([[u1], rng.normal(0.0, 2.0, 3)])
         thrusts = mix(efforts, small).thrusts
         assert thrusts.min() >= 0.0 and thrusts.max() <= small.max_thrust
+
+
+# --- allocation with an active law's estimate ----------------------------------------------
+
+def test_with_an_estimate_the_produced_thrusts_give_u_exactly():
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        k_hat = rng.uniform(0.3, 1.0, 4)
+        produced = rng.uniform(0.0, 1.0, 4) * k_hat * VEHICLE.max_thrust
+        efforts = allocation(produced, VEHICLE)
+        result = mix(efforts, VEHICLE, effectiveness=k_hat)
+        assert not result.saturated
+        assert np.all((result.thrusts >= 0.0) & (result.thrusts <= VEHICLE.max_thrust + 1e-12))
+        assert_allclose(allocation(k_hat * result.thrusts, VEHICLE), efforts, atol=1e-10)
+
+
+def test_with_an_estimate_saturation_keeps_each_rotor_within_what_it_can_give():
+    k_hat = np.array([0.5, 1.0, 1.0, 1.0])
+    hover = VEHICLE.mass * VEHICLE.gravity
+    efforts = np.array([hover, 0.0, 0.2, 0.02])     # asks rotor 1 beyond k_hat F_max
+    result = mix(efforts, VEHICLE, effectiveness=k_hat)
+    assert result.saturated and result.yaw_scale != 1.0     # yaw gives way first
+    assert np.all((result.thrusts >= 0.0) & (result.thrusts <= VEHICLE.max_thrust + 1e-12))
+    produced = allocation(k_hat * result.thrusts, VEHICLE)
+    assert_allclose(produced[:3], efforts[:3], atol=1e-9)  # thrust and attitude kept
+
+
+def test_equal_estimates_of_one_give_the_passive_mix_bit_for_bit():
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        efforts = rng.normal([6.4, 0.0, 0.0, 0.0], [4.0, 2.0, 2.0, 0.1])
+        passive = mix(efforts, VEHICLE)
+        assert np.array_equal(mix(efforts, VEHICLE, effectiveness=np.ones(4)).thrusts,
+                              passive.thrusts)
+
+
+def test_a_stuck_rotor_is_a_known_term_and_the_others_allocate_the_rest():
+    stuck = np.array([np.nan, 1.2, np.nan, np.nan])      # rotor 2 gives 1.2 N, whatever
+    hover = VEHICLE.mass * VEHICLE.gravity
+    efforts = np.array([hover, 0.05, -0.1, 0.0])
+    result = mix(efforts, VEHICLE, stuck=stuck)
+    produced = result.thrusts.copy()
+    produced[1] = 1.2
+    got = allocation(produced, VEHICLE)
+    assert_allclose(got[:3], efforts[:3], atol=1e-9)        # yaw is what gives way
+    assert result.thrusts[1] == 0.0

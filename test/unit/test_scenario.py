@@ -66,6 +66,16 @@ BAD = [
     ('end before start', GOOD.replace('end: null', 'end: 0.2'), 'faults[0].end', 'after start'),
     ('unknown delay preset', GOOD.replace('delays: table1', 'delays: tableII'), 'delays',
      'expected'),
+    ('unknown controller', GOOD + 'controller: pid\n', 'controller',
+     "'pid': unknown controller .known: ftsmc, lqr, aftsmc"),
+    ('unknown law parameter', GOOD + 'controller: {name: lqr, params: {q: {w: 1.0}}}\n',
+     'controller.params.q.w', r'unknown key .*\(law lqr\)'),
+    ('ill-typed law parameter', GOOD + 'controller: {name: ftsmc, params: {switching: 3}}\n',
+     'controller.params.switching', r'expected a string, got 3 \(law ftsmc\)'),
+    ('bad law parameter', GOOD + 'controller: {name: aftsmc, params: {detection_delay: 0}}\n',
+     'controller.params.detection_delay', r'must be > 0 s'),
+    ('unknown controller key', GOOD + 'controller: {name: lqr, gains: {}}\n',
+     'controller.gains', 'unknown key'),
 ]
 
 
@@ -100,7 +110,6 @@ def test_vehicle_parameters_come_from_yaml(tmp_path):
     config = load_model_config()
     assert config.vehicle.drag_coeff == 7.5e-7 and config.vehicle.mass == 0.65
     bundled = Path(__file__).resolve().parents[2] / 'msg_configs'
-    (tmp_path / 'controller.yaml').write_text((bundled / 'controller.yaml').read_text())
     (tmp_path / 'vehicle.yaml').write_text(
         (bundled / 'vehicle.yaml').read_text().replace('mass: 0.65', 'mass: -1'))
     with pytest.raises(ConfigError, match=r'vehicle.mass: must be > 0'):

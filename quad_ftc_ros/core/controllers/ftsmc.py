@@ -1,4 +1,4 @@
-"""Fault-tolerant sliding mode controller (eq. 7-12 as PAPER_NOTES resolves them).
+"""ftsmc: the paper's fault-tolerant sliding mode controller (eq. 7-12 as PAPER_NOTES resolves them).
 
 Each channel c in (x, y, z, roll, pitch, yaw) has the integral sliding surface
 S_c = de_c + lam_c e_c + ki_c int(e_c), e = reference - measured, and the reaching law
@@ -11,7 +11,8 @@ delays out of the feed-forward.
 
 Anti-windup: a channel's integral runs only while |S| < rho (inside the boundary layer) and is
 clamped to +-integral_limit, so a 10 m step, during which |S| is large, winds nothing up.
-The controller is passive: it is never told of a fault.
+The controller is passive: it is never told of a fault. The mixer (eq. 13) is the host's; the
+last thrusts it commanded give the rotor speeds of the gyroscopic term.
 """
 
 from __future__ import annotations
@@ -21,44 +22,68 @@ import math
 
 import numpy as np
 
-from quad_ftc_ros.core.mixer import mix, MixResult
+from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
 from quad_ftc_ros.core.model import (PITCH, PITCH_RATE, residual_rotor_speed, ROLL, ROLL_RATE,
                                      VX, VY, VZ, X, Y, YAW, YAW_RATE, Z)
-from quad_ftc_ros.core.params import CHANNELS, ChannelGains, ControllerParams, VehicleParams
+from quad_ftc_ros.core.params import VehicleParams
+from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.core.xp import SCALAR
 
+CHANNELS = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
+
 
 @dataclasses.dataclass(frozen=True)
-class Reference:
-    """Setpoint: position [m] in the world frame and yaw [rad]."""
+class ChannelGains:
+    """Gains of one integral sliding surface S = de + lam*e + ki*int(e) (eq. 7).
 
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-    yaw: float = 0.0
+    ``switch_gain`` is K of K*sat(S/rho); ``boundary`` is rho, in the units of S. The integral
+    only runs while |S| < rho and is clamped to +-``integral_limit`` (anti-windup).
+    """
+
+    lam: float = 1.0             # lambda [1/s]
+    ki: float = 0.0              # integral gain [1/s^2]
+    switch_gain: float = 1.0     # K [unit/s^2]
+    boundary: float = 1.0        # rho [unit/s]
+    integral_limit: float = 1.0  # [unit s]
 
     def validate(self) -> tuple[str, str] | None:
-        """Every value is acceptable once finite (checked on loading)."""
+        """Return (key, reason) of the first invalid field, or None."""
+        for name in ('lam', 'ki', 'switch_gain', 'integral_limit'):
+            if getattr(self, name) < 0.0:
+                return name, f'must be >= 0, got {getattr(self, name)!r}'
+        if not self.boundary > 0.0:
+            return 'boundary', f'must be > 0, got {self.boundary!r}'
         return None
-
-    def as_array(self) -> np.ndarray:
-        """(x, y, z, yaw)."""
-        return np.array([self.x, self.y, self.z, self.yaw])
 
 
 @dataclasses.dataclass(frozen=True)
-class ControlOutput:
-    """What one controller update produced."""
+class FtSmcParams:
+    """FT-SMC configuration: one ChannelGains per channel plus the attitude-setpoint limits.
 
-    efforts: np.ndarray    # U1 [N], U2 [N], U3 [N], U4 [N m] as asked (before the mixer)
-    mix: MixResult         # thrusts F1..F4 [N] and how the mixer honoured U
-    surfaces: np.ndarray   # S for CHANNELS, in their order
-    attitude_setpoint: np.ndarray  # roll_d, pitch_d [rad]
+    Defaults: ``msg_configs/controllers/ftsmc.yaml``.
+    """
 
-    @property
-    def thrusts(self) -> np.ndarray:
-        """Commanded rotor thrusts F1..F4 [N]."""
-        return self.mix.thrusts
+    x: ChannelGains = ChannelGains()
+    y: ChannelGains = ChannelGains()
+    z: ChannelGains = ChannelGains()
+    roll: ChannelGains = ChannelGains()
+    pitch: ChannelGains = ChannelGains()
+    yaw: ChannelGains = ChannelGains()
+    max_tilt: float = 0.4363     # [rad] limit on the commanded tilt (25 deg)
+    switching: str = 'sat'       # 'sat' (boundary layer, eq. 11) or 'sign' (eq. 10)
+
+    def validate(self) -> tuple[str, str] | None:
+        """Return (key, reason) of the first invalid field, or None."""
+        if not 0.0 < self.max_tilt < math.pi / 2:
+            return 'max_tilt', f'must be in (0, pi/2) rad, got {self.max_tilt!r}'
+        if self.switching not in ('sat', 'sign'):
+            return 'switching', f"must be 'sat' or 'sign', got {self.switching!r}"
+        return None
+
+    def channel(self, name: str) -> ChannelGains:
+        """Return the gains of channel ``name`` (one of CHANNELS)."""
+        return getattr(self, name)
 
 
 def sign(value, xp=SCALAR):
@@ -93,22 +118,28 @@ class _Channel:
         return surface, demand
 
 
-class SlidingModeController:
-    """update(dt, x_measured, reference) -> ControlOutput, with U mapped to thrusts (eq. 13).
+class FtSmc:
+    """The FT-SMC as a control law (``core.controllers.base``): U1..U4 from the feedback.
 
     With ``xp=BATCH`` one controller runs B vehicles: the state is (12, B), the reference holds
     (B,) arrays or floats, and every output gains a last axis of B.
     """
 
-    def __init__(self, vehicle: VehicleParams, params: ControllerParams, xp=SCALAR) -> None:
+    Params = FtSmcParams
+    telemetry = {'surfaces': len(CHANNELS), 'attitude_setpoint': 2}
+    supports_batch = True
+
+    def __init__(self, vehicle: VehicleParams, params: FtSmcParams, *, control_rate: float,
+                 xp=SCALAR) -> None:
         self.vehicle = vehicle
         self.params = params
         self.xp = xp
+        self.period_ns = period_ns(control_rate)
         self.channels = {name: _Channel(params.channel(name), params.switching, xp)
                          for name in CHANNELS}
-        self.last_thrusts = np.full(4, vehicle.hover_thrust)   # Omega_i = sqrt(F_i / b)
+        self.last_stamp: int | None = None
 
-    def retune(self, params: ControllerParams) -> None:
+    def retune(self, params: FtSmcParams) -> None:
         """New gains from the next update on; the integrals carry over."""
         self.params = params
         for name, channel in self.channels.items():
@@ -116,13 +147,18 @@ class SlidingModeController:
             channel.switching = params.switching
 
     def reset(self) -> None:
-        """Forget integrals and the last command."""
+        """Forget the integrals and the last stamp."""
         for channel in self.channels.values():
             channel.integral = 0.0
-        self.last_thrusts = np.full(4, self.vehicle.hover_thrust)
+        self.last_stamp = None
 
-    def update(self, dt: float, state: np.ndarray, reference: Reference) -> ControlOutput:
+    def update(self, stamp_ns: int, state, reference: Reference,
+               inputs: LawInputs) -> LawOutput:
         """One control step from the measured (possibly delayed) state."""
+        # dt from integer stamps, so that lockstep steps are exactly one period.
+        elapsed = self.period_ns if self.last_stamp is None else stamp_ns - self.last_stamp
+        self.last_stamp = stamp_ns
+        dt = elapsed / NS_PER_S
         v, p, xp = self.vehicle, self.params, self.xp
         ch = self.channels
         state = xp.unstack(state)
@@ -149,7 +185,7 @@ class SlidingModeController:
         pitch_d = xp.asin(xp.clip((ux * cy + uy * sy) / xp.cos(roll_d), -1.0, 1.0))
 
         # Attitude, eq. 12 corrected: cancel the cross-coupling, impose dS = -K sat(S/rho).
-        omega = residual_rotor_speed(self.last_thrusts, v, xp)
+        omega = residual_rotor_speed(inputs.last_thrusts, v, xp)
         ix, iy, iz, jr = v.inertia_x, v.inertia_y, v.inertia_z, v.rotor_inertia
         s_roll, accel_roll = ch['roll'].update(roll_d - roll, -droll, dt)
         s_pitch, accel_pitch = ch['pitch'].update(pitch_d - pitch, -dpitch, dt)
@@ -158,11 +194,9 @@ class SlidingModeController:
         u3 = (-(iz - ix) * droll * dyaw - jr * omega * droll + iy * accel_pitch) / v.arm_length
         u4 = -(ix - iy) * droll * dpitch + iz * accel_yaw
 
-        efforts = xp.stack([u1, u2, u3, u4])
-        mixed = mix(efforts, v, xp)
-        self.last_thrusts = mixed.thrusts
         surfaces = xp.stack([s_x, s_y, s_z, s_roll, s_pitch, s_yaw])   # CHANNELS order
-        return ControlOutput(efforts, mixed, surfaces, xp.stack([roll_d, pitch_d]))
+        return LawOutput(xp.stack([u1, u2, u3, u4]), {
+            'surfaces': surfaces, 'attitude_setpoint': xp.stack([roll_d, pitch_d])})
 
 
 def _wrap(angle: float) -> float:

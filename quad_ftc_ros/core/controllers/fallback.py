@@ -1,0 +1,52 @@
+"""What a controller commands when its input goes stale or its law fails: the fallback policy.
+
+On the wall clock a controller does not extrapolate old feedback. When the newest input is
+older than ``stale_after`` seconds, or the law raises or returns a non-finite value, it
+commands equal thrust ``thrust`` x m g / 4 on every rotor (no torque, a slow descent; a
+vehicle's own failsafe takes over from there) until usable input comes back.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+
+@dataclasses.dataclass(frozen=True)
+class FallbackParams:
+    """When input counts as stale, and what to command then."""
+
+    stale_after: float = 0.0   # [s] wall clock; 0: never (lockstep, where stamps are sim time)
+    thrust: float = 0.9        # fraction of the hover thrust m g / 4, per rotor
+
+    def validate(self) -> tuple[str, str] | None:
+        """Return (key, reason) of the first invalid field, or None."""
+        if not (self.stale_after >= 0.0 and math.isfinite(self.stale_after)):
+            return 'stale_after', f'must be >= 0 s, got {self.stale_after!r}'
+        if not self.thrust >= 0.0:
+            return 'thrust', f'must be >= 0, got {self.thrust!r}'
+        return None
+
+
+class StaleInput:
+    """Tracks the newest input's arrival and says when the fallback starts and ends."""
+
+    def __init__(self, params: FallbackParams) -> None:
+        self.params = params
+        self.last_arrival: float | None = None    # [s] monotonic
+        self.stale = False
+        self.started = False                      # the last check began a stale period
+
+    def arrived(self, now: float) -> bool:
+        """An input arrived at ``now``; True when this ends a stale period."""
+        self.last_arrival = now
+        ended, self.stale = self.stale, False
+        return ended
+
+    def check(self, now: float) -> bool:
+        """True while the fallback should be commanded (never before the first input)."""
+        was = self.stale
+        self.stale = (self.params.stale_after > 0.0 and self.last_arrival is not None
+                      and now - self.last_arrival > self.params.stale_after)
+        self.started = self.stale and not was
+        return self.stale

@@ -1,0 +1,93 @@
+"""The ``--params-file`` of every node of a run, composed from the scenario and the vehicle."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from quad_ftc_ros import graph
+from quad_ftc_ros.core.params import ModelConfig
+from quad_ftc_ros.core.scenario import Scenario
+from quad_ftc_ros.topics import DEFAULT_MAP
+
+DEFAULT_STEP_TIMEOUT = 5.0   # [s] the lockstep watchdog: longest wait for one step's command
+STALE_AFTER = 0.1            # [s] on the wall clock, older input makes the controller fall back
+HEALTH_PERIOD = 5.0          # [s] on the wall clock, between the nodes' health lines
+FIRST_STATE_TIMEOUT = 30.0   # [s] without a plant, how long to wait for the source
+
+
+class _NoAliasDumper(yaml.SafeDumper):
+    """rcl's parameter parser refuses YAML anchors and aliases."""
+
+    def ignore_aliases(self, data: Any) -> bool:
+        return True
+
+
+def write_params_file(path: Path, params: dict[str, Any]) -> None:
+    """Write a ``--params-file`` that rcl accepts."""
+    path.write_text(yaml.dump(params, Dumper=_NoAliasDumper, sort_keys=False))
+
+
+def run_nodes(*, no_plant: bool = False) -> list[str]:
+    """The nodes of a run, in start order."""
+    return [spec.name for spec in graph.NODES if not (no_plant and spec.name == graph.PLANT)]
+
+
+def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
+                    realtime: bool, compression: str = 'none',
+                    step_timeout: float = DEFAULT_STEP_TIMEOUT, topic_map: str = DEFAULT_MAP,
+                    no_plant: bool = False, active_law: bool = False,
+                    nodes: list[str] | None = None) -> dict[str, dict[str, Any]]:
+    """The ``--params-file`` content of every node for a scenario.
+
+    Every node acts on the header stamps of its inputs, so none runs on sim time (DESIGN,
+    Time). Each output waits for the subscribers that ``nodes`` (default: the run's) have on
+    it; ``active_law`` says the controller also reads the fault state.
+    """
+    nodes = run_nodes(no_plant=no_plant) if nodes is None else nodes
+    vehicle = dataclasses.asdict(config.vehicle)
+    common = {'topic_map': topic_map}
+    wall = {'health_period': HEALTH_PERIOD if realtime else 0.0}
+    faults = [dataclasses.asdict(f) for f in scenario.faults]
+    law = scenario.controller
+    metadata = {'scenario': scenario.record(), 'vehicle': vehicle,
+                'realtime': realtime, 'no_plant': no_plant}
+    # Without the plant the source's rate is not ours: record for the scenario's duration.
+    recording = ({'stop_after': scenario.duration, 'expected_messages': 0,
+                  'first_state_timeout': FIRST_STATE_TIMEOUT} if no_plant else
+                 {'expected_messages': scenario.steps,
+                  'expected_roles': graph.per_step_roles(realtime=realtime)})
+    params = {
+        'plant': {
+            'topic_map': topic_map, 'vehicle': vehicle, 'rotor': dataclasses.asdict(config.rotor),
+            'substeps': config.substeps, 'duration': scenario.duration,
+            'control_rate': scenario.control_rate,
+            'initial_state': [float(v) for v in scenario.initial_state], 'realtime': realtime,
+            'step_timeout': step_timeout,
+        },
+        'delay': {**common, **wall, 'delay': scenario.delay_table()},
+        'fault_injector': {**common, **wall, 'faults': json.dumps(faults),
+                           'time_origin': 'first' if realtime else 'zero'},
+        'smc_controller': {
+            **common, **wall, 'vehicle': vehicle, 'controller': law.name,
+            law.name: dataclasses.asdict(law.params),
+            'reference': dataclasses.asdict(scenario.reference),
+            'control_rate': scenario.control_rate,
+            'fallback': {'stale_after': STALE_AFTER if realtime else 0.0},
+            'wait_for_fault_state': not realtime,
+        },
+        'recorder': {
+            **common, 'bag_path': str(bag), 'roles': list(graph.node(graph.RECORDER).inputs),
+            **recording, 'log_time': 'receive' if realtime else 'stamp',
+            'metadata_json': json.dumps(metadata), 'compression': compression,
+        },
+    }
+    for name, values in params.items():
+        waits = graph.min_subscribers(name, nodes, active=active_law)
+        if waits:
+            values['min_subscribers'] = waits
+    return {node: {'ros__parameters': values} for node, values in params.items()}

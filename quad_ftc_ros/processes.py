@@ -1,0 +1,107 @@
+"""The processes of a run, supervised: started in their own sessions, watched, stopped."""
+
+from __future__ import annotations
+
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from quad_ftc_ros import graph
+from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK
+
+COMPOSED = 'composed'         # the one process of --composed
+STOP_GRACE = 5.0             # [s] a node has to exit after SIGINT before it is killed
+RECORDER_GRACE = 10.0        # [s] the other finishers have after the first finished
+
+
+def last_lines(path: Path, count: int = 5) -> list[str]:
+    """The last non-empty lines of a log file."""
+    try:
+        lines = path.read_text(errors='replace').splitlines()
+    except OSError:
+        return []
+    return [line for line in lines if line.strip()][-count:]
+
+
+class ProcessGroup:
+    """The processes of one run: one per node, or one for all (``composed``)."""
+
+    def __init__(self, params_file: Path, run_dir: Path, env: dict[str, str],
+                 nodes: list[str], *, composed: bool = False) -> None:
+        self.params_file, self.run_dir, self.env, self.nodes = params_file, run_dir, env, nodes
+        self.composed = composed
+        self.processes: dict[str, subprocess.Popen] = {}
+
+    def log_path(self, name: str) -> Path:
+        """Where a node's stdout and stderr go."""
+        return self.run_dir / f'{name}.log'
+
+    def start(self) -> None:
+        """Start the processes, each in its own session (Ctrl-C is ours to pass)."""
+        commands = ({COMPOSED: ['quad_ftc_ros.composed', *self.nodes]} if self.composed else
+                    {name: [graph.node(name).module] for name in self.nodes})
+        for name, module_and_args in commands.items():
+            with open(self.log_path(name), 'w') as log:
+                self.processes[name] = subprocess.Popen(
+                    [sys.executable, '-m', *module_and_args, '--ros-args', '--params-file',
+                     str(self.params_file)],
+                    stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                    env=self.env, start_new_session=True)
+
+    def exited(self) -> dict[str, int]:
+        """Nodes that have exited, with their status."""
+        return {name: proc.returncode for name, proc in self.processes.items()
+                if proc.poll() is not None}
+
+    def stop(self) -> None:
+        """SIGINT every node still running, then SIGKILL what outlives the grace."""
+        for proc in self.processes.values():
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + STOP_GRACE
+        for proc in self.processes.values():
+            try:
+                proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+def exit_report(group: ProcessGroup, name: str, code: int) -> tuple[str, list[str]]:
+    """(headline, the other last log lines) of a node that exited with ``code``."""
+    lines = last_lines(group.log_path(name))
+    errors = [line for line in lines if '[ERROR]' in line or ' error: ' in line]
+    headline = errors[-1] if errors else lines[-1] if lines else 'no log output'
+    reason = 'exited' if code >= 0 else f'was killed by signal {-code}'
+    return (f'node {name} {reason} (status {code}): {headline}',
+            [line for line in lines if line != headline])
+
+
+def supervise(group: ProcessGroup, finishers: tuple[str, ...]) -> int:
+    """Wait for the finishers (plant, recorder) to end; any other exit is a failure."""
+    first_done_at = None
+    while True:
+        exited = group.exited()
+        for name, code in exited.items():
+            if name in finishers and code == 0:
+                continue
+            headline, lines = exit_report(group, name, code)
+            print(headline, file=sys.stderr)
+            for line in lines:
+                print(f'  {name}: {line}', file=sys.stderr)
+            return EXIT_FAILED
+        done = [name for name in finishers if name in exited]
+        if len(done) == len(finishers):
+            return EXIT_OK
+        if done and first_done_at is None:
+            first_done_at = time.monotonic()
+        if first_done_at is not None and time.monotonic() - first_done_at > RECORDER_GRACE:
+            waiting = next(name for name in finishers if name not in done)
+            print(f'{waiting} did not finish within {RECORDER_GRACE:g} s of '
+                  f'{done[0]}', file=sys.stderr)
+            return EXIT_FAILED
+        time.sleep(0.02)
+
+

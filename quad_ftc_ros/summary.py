@@ -1,0 +1,102 @@
+"""What a run says when it ends: the bag checked against the step count, its metrics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+import shutil
+import sys
+
+from quad_ftc_ros.bag.recover import needs_recovery, recover_bag
+from quad_ftc_ros.core.errors import QuadFtcError
+from quad_ftc_ros.core.params import ModelConfig
+from quad_ftc_ros.core.scenario import Scenario
+from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK
+from quad_ftc_ros.topics import TopicMap
+
+WALL_CLOCK_SANITY_MS = 60_000  # a stamp-to-arrival latency beyond this means sim-time stamps
+
+
+def print_metrics(title: str, metrics) -> None:
+    """Print a RunMetrics as an aligned two-column table."""
+    rows = metrics.rows()
+    width = max(len(label) for label, _ in rows)
+    print(title)
+    for label, value in rows:
+        print(f'  {label:<{width}}  {value}')
+
+
+def recover_if_needed(bag: Path) -> None:
+    """Rebuild the bag of a recorder that died before closing it."""
+    if needs_recovery(bag):
+        try:
+            counts = recover_bag(bag)
+        except QuadFtcError as exc:
+            print(f'bag could not be recovered: {exc}', file=sys.stderr)
+            return
+        print(f'recorder did not close the bag: recovered {sum(counts.values())} messages '
+              'written before it died (marked incomplete)', file=sys.stderr)
+
+
+def keep_run_files(run_dir: Path, bag: Path) -> None:
+    """Move the parameters and logs of the run into the bag folder, beside the .mcap."""
+    if bag.is_dir():
+        target = bag / 'run'
+        shutil.copytree(run_dir, target, dirs_exist_ok=True)
+    shutil.rmtree(run_dir, ignore_errors=True)
+
+
+def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
+               topics: list[str]) -> int:
+    """Check the bag holds one message per topic per step, then print the metrics from it."""
+    from quad_ftc_ros.analysis.metrics import bag_metrics, METRIC_TOPICS
+    from quad_ftc_ros.bag.reader import message_counts, read_bag
+
+    counts = message_counts(bag)
+    data = read_bag(bag, topics=list(METRIC_TOPICS))     # decode only what the metrics use
+    recorded = data.recorded_counts() or {}
+    wrong = {t: counts.get(t, 0) for t in topics if counts.get(t, 0) != scenario.steps}
+    if wrong:
+        print(f'bag {bag}: expected {scenario.steps} messages per topic, got '
+              + ', '.join(f'{t} {n}' for t, n in wrong.items()), file=sys.stderr)
+        return EXIT_FAILED
+    lost = {t: c for t, c in recorded.items() if t in topics
+            and not c['received'] == c['written'] == scenario.steps}
+    if lost or not recorded:
+        print(f'bag {bag}: the recorder received/wrote '
+              + (', '.join(f'{t} {c["received"]}/{c["written"]}' for t, c in lost.items())
+                 or 'nothing it reported') + f', expected {scenario.steps} each',
+              file=sys.stderr)
+        return EXIT_FAILED
+    print_metrics(f'{scenario.name}: {scenario.duration:g} s simulated in {wall:.1f} s wall '
+                  f'(real-time factor {scenario.duration / wall:.1f}), from the bag',
+                  bag_metrics(data, config))
+    print(f'bag: {bag} ({sum(counts.values())} messages, {scenario.steps} per topic)')
+    return EXIT_OK
+
+
+def summarize_wall(bag: Path, topic_map: TopicMap) -> int:
+    """Without a plant: what arrived, how regularly, and how old each command's state was."""
+    import numpy as np
+
+    from quad_ftc_ros.bag.reader import read_bag
+
+    data = read_bag(bag)
+    source, commands = data[topic_map.name('state_in')], data[topic_map.name('thrust_cmd')]
+    print(f'bag: {bag} ({sum(data.counts().values())} messages)')
+    for topic, count in data.counts().items():
+        print(f'  {topic:<24} {count}')
+    if len(source) < 2 or len(commands) == 0:
+        print(f'no state arrived on {topic_map.name("state_in")}', file=sys.stderr)
+        return EXIT_FAILED
+    gaps = np.diff(source.log_ns) / 1e6
+    print(f'source {topic_map.name("state_in")}: {1e3 / gaps.mean():.1f} Hz, inter-arrival '
+          f'jitter (std) {gaps.std():.3f} ms, largest gap {gaps.max():.1f} ms')
+    answered = np.isin(commands.stamp_ns, source.stamp_ns)
+    latency = (commands.log_ns[answered] - commands.stamp_ns[answered]) / 1e6
+    if np.median(np.abs(latency)) > WALL_CLOCK_SANITY_MS:
+        print(f'{int(answered.sum())} commands answered states whose stamps are not wall-clock '
+              'time (a played bag?): no latency to measure')
+    else:
+        print(f'state stamp -> command at the recorder: median {np.median(latency):.2f} ms, '
+              f'p99 {np.percentile(latency, 99):.2f} ms ({int(answered.sum())} commands)')
+    return EXIT_OK

@@ -1,0 +1,228 @@
+"""Every law in the real graph: the built-ins and a plug-in installed from its own package, the
+same numbers as in process, replayable, and a broken law named in one line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+from numpy.testing import assert_allclose
+import pytest
+from rclpy.executors import SingleThreadedExecutor
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+
+from quad_ftc_ros import conversions
+from quad_ftc_ros.analysis.sweeps import fault_envelope
+from quad_ftc_ros.bag.compare import first_divergence
+from quad_ftc_ros.bag.reader import read_bag
+from quad_ftc_ros.bag.replay import replay_node
+from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.controllers.host import ControllerHost
+from quad_ftc_ros.core.controllers.registry import parse_controller
+from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.nodes.qos import CONTRACT_QOS
+from test.conftest import REPO, spin_until
+
+CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
+CONFIG = load_model_config()
+SCENARIO = textwrap.dedent('''\
+    name: law_check
+    duration: 2.0
+    reference: {x: 1.0, y: -1.0, z: 0.5, yaw: 0.2}
+    faults:
+      - {rotor: 3, k: 0.7, start: 0.5}
+    delays: table1
+    ''')
+BAD_LAWS = textwrap.dedent('''\
+    """Laws that go wrong, for the tests of quad_ftc_ros."""
+    import dataclasses
+    import numpy as np
+
+
+    @dataclasses.dataclass(frozen=True)
+    class Params:
+        after: float = 0.5     # [s] when late_nan starts to return nan
+
+        def validate(self):
+            return None
+
+
+    class Hover:
+        Params = Params
+
+        def __init__(self, vehicle, params, *, control_rate, xp=None):
+            self.vehicle, self.params = vehicle, params
+
+        def reset(self):
+            pass
+
+        def update(self, stamp_ns, state, reference, inputs):
+            return np.array([self.vehicle.mass * self.vehicle.gravity, 0.0, 0.0, 0.0])
+
+
+    class LateNan(Hover):
+        def update(self, stamp_ns, state, reference, inputs):
+            late = stamp_ns >= self.params.after * 1e9
+            return super().update(stamp_ns, state, reference, inputs) * (np.nan if late else 1)
+
+
+    class Raising(Hover):
+        def update(self, stamp_ns, state, reference, inputs):
+            raise KeyError('gain table')
+    ''')
+
+
+def cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(CLI + list(args), capture_output=True, text=True, timeout=300)
+
+
+def pip(*args: str) -> None:
+    done = subprocess.run([sys.executable, '-m', 'pip', *args, '--quiet'],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+
+
+@pytest.fixture(scope='module')
+def plugin_laws(tmp_path_factory):
+    """The README's worked example and a package of broken laws, pip-installed into this
+    venv (not editable: as a user would install them) for the tests of this module."""
+    folder = tmp_path_factory.mktemp('plugins')
+    example = folder / 'quad_ftc_hover_law'
+    shutil.copytree(REPO / 'examples' / 'quad_ftc_hover_law', example)
+    bad = folder / 'bad_laws'
+    (bad / 'bad_laws').mkdir(parents=True)
+    (bad / 'bad_laws' / '__init__.py').write_text(BAD_LAWS)
+    (bad / 'pyproject.toml').write_text(textwrap.dedent('''\
+        [build-system]
+        requires = ["setuptools>=64"]
+        build-backend = "setuptools.build_meta"
+        [project]
+        name = "quad-ftc-test-bad-laws"
+        version = "0.0.1"
+        [project.entry-points."quad_ftc_ros.controllers"]
+        late_nan = "bad_laws:LateNan"
+        raising = "bad_laws:Raising"
+        '''))
+    pip('install', '--no-deps', str(example), str(bad))
+    yield
+    pip('uninstall', '-y', 'quad-ftc-hover-law', 'quad-ftc-test-bad-laws')
+
+
+@pytest.fixture
+def scenario_file(tmp_path) -> Path:
+    path = tmp_path / 'law_check.yaml'
+    path.write_text(SCENARIO)
+    return path
+
+
+def assert_graph_equals_library(bag: Path, scenario_file: Path, law: str) -> None:
+    data = read_bag(bag)
+    result = simulate(load_scenario(str(scenario_file), controller=law), CONFIG)
+    assert len(data['/quad/odom']) == 400
+    assert_allclose(data['/quad/odom'].values['state'], result.state, rtol=0, atol=1e-9)
+    assert_allclose(data['/quad/thrust_cmd'].values['effort'], result.thrust_cmd, rtol=0,
+                    atol=1e-9)
+    assert_allclose(data['/quad/thrust_applied'].values['effort'], result.thrust_applied,
+                    rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize('law', ['lqr', 'aftsmc'])
+def test_a_built_in_law_in_the_graph_equals_the_library(tmp_path, scenario_file, law):
+    bag = tmp_path / 'bag'
+    done = cli('run', str(scenario_file), '--controller', law, '--bag', str(bag))
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert f'{law}, lockstep' in done.stdout
+    assert f'control law: {law}' in (bag / 'run' / 'smc_controller.log').read_text()
+    assert_graph_equals_library(bag, scenario_file, law)
+
+
+def test_a_plugin_law_runs_by_name_in_process_in_the_graph_and_replays(
+        plugin_laws, tmp_path, scenario_file):
+    sim = cli('sim', str(scenario_file), '--controller', 'cascaded_pd')
+    assert sim.returncode == 0 and 'cascaded_pd' in sim.stdout, sim.stderr
+    separate, composed = tmp_path / 'separate', tmp_path / 'composed'
+    for bag, extra in ((separate, []), (composed, ['--composed'])):
+        done = cli('run', str(scenario_file), '--controller', 'cascaded_pd', '--bag', str(bag),
+                   *extra)
+        assert done.returncode == 0, done.stdout + done.stderr
+        assert_graph_equals_library(bag, scenario_file, 'cascaded_pd')
+    reports = replay_node(separate, 'smc_controller', CONFIG)
+    assert first_divergence(reports) is None, first_divergence(reports)
+    # and in a sweep (a plug-in that does not run batches goes run by run)
+    scenario = load_scenario(str(scenario_file), controller='cascaded_pd')
+    envelope = fault_envelope(scenario, ks=[1.0, 0.9], rotors=(1,), workers=1)
+    assert set(envelope) == {1}
+
+
+def test_a_plugin_that_raises_is_refused_before_the_graph_starts(plugin_laws, tmp_path,
+                                                                 scenario_file):
+    for command in (['sim'], ['run', '--bag', str(tmp_path / 'bag')]):
+        done = cli(*command[:1], str(scenario_file), *command[1:], '--controller', 'raising')
+        assert done.returncode == 2, done.stdout + done.stderr
+        lines = done.stderr.strip().splitlines()
+        assert lines == ["quad-ftc: error: controller 'raising' at 0.000 s: update raised "
+                         "KeyError: 'gain table'"], done.stderr
+        assert 'ROS_DOMAIN_ID' not in done.stdout
+    assert not (tmp_path / 'bag').exists()
+
+
+def test_a_law_that_fails_at_run_time_gets_the_fallback_and_a_named_error(
+        plugin_laws, tmp_path, scenario_file):
+    bag = tmp_path / 'bag'
+    done = cli('run', str(scenario_file), '--controller', 'late_nan', '--bag', str(bag))
+    assert done.returncode == 0, done.stdout + done.stderr
+    log = (bag / 'run' / 'smc_controller.log').read_text()
+    assert ("controller 'late_nan' at 0.500 s: non-finite efforts [nan, nan, nan, nan] for a "
+            'finite state; publishing the fallback thrust') in log
+    commands = read_bag(bag)['/quad/thrust_cmd']
+    late = commands.stamp_ns >= 500_000_000
+    assert late.sum() == 300                      # every step answered, none lost
+    assert_allclose(commands.values['effort'][late], 0.9 * CONFIG.vehicle.hover_thrust)
+    assert_allclose(commands.values['effort'][~late], CONFIG.vehicle.hover_thrust)
+    # the in-process loop flies the same fallback
+    result = simulate(load_scenario(str(scenario_file), controller='late_nan'), CONFIG,
+                      law_errors='fallback')
+    assert_allclose(read_bag(bag)['/quad/odom'].values['state'], result.state, atol=1e-9)
+
+
+def test_an_active_law_waits_for_the_fault_state_of_its_stamp(start_node, ros):
+    """aftsmc alone: the odometry of t_k is answered only once /quad/fault_state of t_(k-1)
+    has come, and with that state."""
+    period = 5_000_000
+    start_node('quad_ftc_ros.nodes.smc_controller',
+               {'controller': 'aftsmc', 'min_subscribers': {'effort': 0, 'thrust_cmd': 0}})
+    node = ros.create_node('fault_probe')
+    odom = node.create_publisher(Odometry, '/quad/odom_delayed', CONTRACT_QOS)
+    faults = node.create_publisher(JointState, '/quad/fault_state', CONTRACT_QOS)
+    received = []
+    node.create_subscription(JointState, '/quad/thrust_cmd', received.append, CONTRACT_QOS)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        assert spin_until(executor, lambda: odom.get_subscription_count() > 0
+                          and faults.get_subscription_count() > 0, 20.0)
+        state = np.zeros(12)
+        state[4] = -0.05
+        odom.publish(conversions.odometry_from_state(state, 0))
+        assert spin_until(executor, lambda: len(received) == 1, 10.0)   # t_0: nothing to wait
+        odom.publish(conversions.odometry_from_state(state, period))
+        assert not spin_until(executor, lambda: len(received) == 2, 1.0)  # waits for t_0's
+        k = [0.6, 1.0, 1.0, 1.0]
+        faults.publish(conversions.fault_state_message(k, 0))
+        assert spin_until(executor, lambda: len(received) == 2, 10.0)
+        host = ControllerHost(parse_controller('aftsmc', 'test'), CONFIG.vehicle,
+                              control_rate=200.0)
+        reference = load_scenario('nominal').reference.__class__()
+        host.step(0, state, reference, np.ones(4))
+        expected = host.step(period, state, reference, np.array(k)).thrusts
+        assert_allclose(received[1].effort, expected, rtol=0, atol=1e-12)
+        assert conversions.ns_from_time(received[1].header.stamp) == period
+    finally:
+        executor.shutdown()
+        node.destroy_node()
