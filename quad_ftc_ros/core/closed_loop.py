@@ -180,6 +180,8 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     rows = {name: _signal_array((steps if name in kept else 1, width) + batch)
             for name, width in widths.items()}
     keep = {name: int(name in kept) for name in widths}
+    telemetry_rows = {name: (rows[f'telemetry.{name}'], keep[f'telemetry.{name}'])
+                      for name in host.telemetry}
     lag = host.fault_lag_steps if host.active else None
     healthy = np.ones((4,) + batch)
     for k in range(steps):
@@ -198,7 +200,8 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                             ('thrust_applied', applied), ('fault_k', effectiveness)):
             rows[name][k * keep[name]] = value
         for name, value in output.telemetry.items():     # none on a fallback step
-            rows[f'telemetry.{name}'][k * keep[f'telemetry.{name}']] = value
+            row, kept_row = telemetry_rows[name]
+            row[k * kept_row] = value
         plant.step(applied, dt)
     kept_rows = {name: values if keep[name] else None for name, values in rows.items()
                  if name in SIGNALS}

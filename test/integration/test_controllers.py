@@ -174,6 +174,10 @@ def test_a_plugin_that_raises_is_refused_before_the_graph_starts(plugin_laws, tm
 
 def test_a_law_that_fails_at_run_time_gets_the_fallback_and_a_named_error(
         plugin_laws, tmp_path, scenario_file):
+    # No fault: these laws hold no attitude, and a fault would tumble the vehicle.
+    scenario_file.write_text(SCENARIO.replace('faults:\n  - {rotor: 3, k: 0.7, start: 0.5}\n',
+                                              'faults: []\n'))
+    assert 'faults: []' in scenario_file.read_text()
     bag = tmp_path / 'bag'
     done = cli('run', str(scenario_file), '--controller', 'late_nan', '--bag', str(bag))
     assert done.returncode == 0, done.stdout + done.stderr

@@ -84,7 +84,7 @@ class ActiveFtSmc(FtSmc):
         horizon = stamp_ns - self.delay_ns
         while len(self.history) > 1 and self.history[1][0] <= horizon:
             self.history.popleft()
-        return dataclasses.replace(out, effectiveness=xp.stack(estimate), stuck=inputs.stuck)
+        return out._replace(effectiveness=xp.stack(estimate), stuck=inputs.stuck)
 
     def _restore(self, onset_ns: int, changed) -> None:
         """Integrals back to their values after the last step at or before ``onset_ns`` (the

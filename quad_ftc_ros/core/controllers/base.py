@@ -16,14 +16,16 @@ Optional attributes a law may define (``ControlLaw`` lists them with their defau
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any, Mapping, Protocol, runtime_checkable
+import types
+from typing import Any, Mapping, NamedTuple, Protocol, runtime_checkable
 
 from quad_ftc_ros.core.reference import Reference
 
+NO_TELEMETRY: Mapping[str, Any] = types.MappingProxyType({})
 
-@dataclasses.dataclass(frozen=True)
-class LawInputs:
+
+# NamedTuples rather than dataclasses: one of each is made every control step.
+class LawInputs(NamedTuple):
     """What the host knows besides the state and the reference at one step."""
 
     last_thrusts: Any          # F1..F4 [N] the mixer commanded at the previous step
@@ -31,12 +33,11 @@ class LawInputs:
     stuck: Any = None          # reported stuck thrusts [N], nan where not stuck; active only
 
 
-@dataclasses.dataclass(frozen=True)
-class LawOutput:
+class LawOutput(NamedTuple):
     """One update of a law."""
 
     efforts: Any                                  # U1 [N], U2 [N], U3 [N], U4 [N m]
-    telemetry: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    telemetry: Mapping[str, Any] = NO_TELEMETRY   # the law's own signals, by name
     effectiveness: Any = None   # k_hat per rotor for the mixer (active laws), None: healthy
     stuck: Any = None           # known stuck thrusts [N] for the mixer, nan where not stuck
 

@@ -7,9 +7,8 @@ done with its efforts (the mixer, eq. 13, with an active law's estimate) cannot 
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -29,8 +28,7 @@ class LawError(QuadFtcError):
     """A law raised, or gave a value that cannot be used, at run time."""
 
 
-@dataclasses.dataclass(frozen=True)
-class ControlStep:
+class ControlStep(NamedTuple):
     """What one step of the host produced."""
 
     efforts: Any             # U1..U4 the law asked for
@@ -118,15 +116,17 @@ class ControllerHost:
         gives non-finite efforts honestly; a plug-in that returns NaN for a finite state is
         wrong)."""
         try:
-            efforts = np.asarray(out.efforts, dtype=float)
-        except (TypeError, ValueError):
-            efforts = None
-        if efforts is None or efforts.shape != (4,):
+            u1, u2, u3, u4 = out.efforts
+            finite = math.isfinite(u1 + u2 + u3 + u4)   # nan and inf reach the sum
+        except (TypeError, ValueError):       # not 4 numbers
+            finite = None
+        if finite is None:
             raise LawError(f'controller {self.spec.name!r} at {stamp_ns / NS_PER_S:.3f} s: '
                            f'efforts must be 4 numbers (U1..U4), got {out.efforts!r}')
-        if not all(map(math.isfinite, efforts)) and np.all(np.isfinite(state)):
+        if not finite and np.all(np.isfinite(state)):
             raise LawError(f'controller {self.spec.name!r} at {stamp_ns / NS_PER_S:.3f} s: '
-                           f'non-finite efforts {efforts.tolist()} for a finite state')
+                           f'non-finite efforts {[float(u) for u in out.efforts]} for a '
+                           'finite state')
 
 
 def preflight(spec: ControllerSpec, vehicle: VehicleParams, *, control_rate: float, state,
