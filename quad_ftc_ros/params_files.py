@@ -46,7 +46,8 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
 
     Every node acts on the header stamps of its inputs, so none runs on sim time (DESIGN,
     Time). Each output waits for the subscribers that ``nodes`` (default: the run's) have on
-    it; ``active_law`` says the controller also reads the fault state.
+    it; ``active_law`` says the controller also reads the fault state. A node of the graph
+    not named below gets the topic map and its subscriber counts.
     """
     nodes = run_nodes(no_plant=no_plant) if nodes is None else nodes
     vehicle = dataclasses.asdict(config.vehicle)
@@ -86,8 +87,11 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
             'metadata_json': json.dumps(metadata), 'compression': compression,
         },
     }
-    for name, values in params.items():
-        waits = graph.min_subscribers(name, nodes, active=active_law)
+    out = {}
+    for spec in graph.NODES:     # a node with no parameters of its own gets the common ones
+        values = params.get(spec.name, dict(common))
+        waits = graph.min_subscribers(spec.name, nodes, active=active_law)
         if waits:
             values['min_subscribers'] = waits
-    return {node: {'ros__parameters': values} for node, values in params.items()}
+        out[spec.name] = {'ros__parameters': values}
+    return out

@@ -39,45 +39,6 @@ SCENARIO = textwrap.dedent('''\
       - {rotor: 3, k: 0.7, start: 0.5}
     delays: table1
     ''')
-BAD_LAWS = textwrap.dedent('''\
-    """Laws that go wrong, for the tests of quad_ftc_ros."""
-    import dataclasses
-    import numpy as np
-
-
-    @dataclasses.dataclass(frozen=True)
-    class Params:
-        after: float = 0.5     # [s] when late_nan starts to return nan
-
-        def validate(self):
-            return None
-
-
-    class Hover:
-        Params = Params
-
-        def __init__(self, vehicle, params, *, control_rate, xp=None):
-            self.vehicle, self.params = vehicle, params
-
-        def reset(self):
-            pass
-
-        def update(self, stamp_ns, state, reference, inputs):
-            return np.array([self.vehicle.mass * self.vehicle.gravity, 0.0, 0.0, 0.0])
-
-
-    class LateNan(Hover):
-        def update(self, stamp_ns, state, reference, inputs):
-            late = stamp_ns >= self.params.after * 1e9
-            return super().update(stamp_ns, state, reference, inputs) * (np.nan if late else 1)
-
-
-    class Raising(Hover):
-        def update(self, stamp_ns, state, reference, inputs):
-            raise KeyError('gain table')
-    ''')
-
-
 def cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(CLI + list(args), capture_output=True, text=True, timeout=300)
 
@@ -90,28 +51,18 @@ def pip(*args: str) -> None:
 
 @pytest.fixture(scope='module')
 def plugin_laws(tmp_path_factory):
-    """The README's worked example and a package of broken laws, pip-installed into this
-    venv (not editable: as a user would install them) for the tests of this module."""
+    """The README's worked example and a package of broken laws (test/plugins), copied out of
+    the repository and pip-installed into this venv (not editable: as a user would install
+    them) for the tests of this module."""
     folder = tmp_path_factory.mktemp('plugins')
-    example = folder / 'quad_ftc_hover_law'
-    shutil.copytree(REPO / 'examples' / 'quad_ftc_hover_law', example)
-    bad = folder / 'bad_laws'
-    (bad / 'bad_laws').mkdir(parents=True)
-    (bad / 'bad_laws' / '__init__.py').write_text(BAD_LAWS)
-    (bad / 'pyproject.toml').write_text(textwrap.dedent('''\
-        [build-system]
-        requires = ["setuptools>=64"]
-        build-backend = "setuptools.build_meta"
-        [project]
-        name = "quad-ftc-test-bad-laws"
-        version = "0.0.1"
-        [project.entry-points."quad_ftc_ros.controllers"]
-        late_nan = "bad_laws:LateNan"
-        raising = "bad_laws:Raising"
-        '''))
-    pip('install', '--no-deps', str(example), str(bad))
+    packages = [REPO / 'examples' / 'quad_ftc_hover_law',
+                REPO / 'test' / 'plugins' / 'quad_ftc_test_laws']
+    copies = [shutil.copytree(package, folder / package.name,
+                              ignore=shutil.ignore_patterns('__pycache__', '*.egg-info', 'build'))
+              for package in packages]
+    pip('install', '--no-deps', *map(str, copies))
     yield
-    pip('uninstall', '-y', 'quad-ftc-hover-law', 'quad-ftc-test-bad-laws')
+    pip('uninstall', '-y', 'quad-ftc-hover-law', 'quad-ftc-test-laws')
 
 
 @pytest.fixture

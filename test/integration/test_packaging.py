@@ -11,9 +11,10 @@ import sysconfig
 
 import pytest
 
+from quad_ftc_ros import graph
 from test.conftest import REPO
 
-NODES = ('plant', 'delay', 'fault_injector', 'smc_controller', 'recorder')
+NODES = [spec.name for spec in graph.NODES]
 
 
 @pytest.fixture(scope='module')

@@ -18,57 +18,12 @@ from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
 
 CONFIG = load_model_config()
-HERE = 'test.unit.test_controllers'
-
-
-@dataclasses.dataclass(frozen=True)
-class NoParams:
-    gain: float = 1.0
-
-    def validate(self):
-        return None
-
-
-class HoverLaw:
-    """Hover thrust, nothing else; returns a bare array of efforts."""
-
-    Params = NoParams
-
-    def __init__(self, vehicle, params, *, control_rate, xp):
-        self.vehicle = vehicle
-
-    def reset(self):
-        pass
-
-    def update(self, stamp_ns, state, reference, inputs):
-        return np.array([self.vehicle.mass * self.vehicle.gravity, 0.0, 0.0, 0.0])
-
-
-class LateNan(HoverLaw):
-    def update(self, stamp_ns, state, reference, inputs):
-        return super().update(stamp_ns, state, reference, inputs) * (
-            np.nan if stamp_ns >= 10_000_000 else 1.0)
-
-
-class Raising(HoverLaw):
-    def update(self, stamp_ns, state, reference, inputs):
-        raise ZeroDivisionError('division by zero')
-
-
-class BrokenFactory(HoverLaw):
-    def __init__(self, vehicle, params, *, control_rate, xp):
-        raise RuntimeError('no licence file')
-
-
-class TwoEfforts(HoverLaw):
-    def update(self, stamp_ns, state, reference, inputs):
-        return [1.0, 2.0]
-
-
-PLUGINS = {'hover': f'{HERE}:HoverLaw', 'late_nan': f'{HERE}:LateNan',
-           'raising': f'{HERE}:Raising', 'broken': f'{HERE}:BrokenFactory',
-           'two_efforts': f'{HERE}:TwoEfforts', 'missing': 'no_such_module:Law',
-           'ftsmc': f'{HERE}:HoverLaw'}
+LAWS = 'test.plugins.quad_ftc_test_laws.quad_ftc_test_laws'
+# The test plug-in package's entry points (its pyproject.toml), and two more: a module that
+# does not exist, and a plug-in that tries to take a built-in's name.
+PLUGINS = {'hover': f'{LAWS}:Hover', 'late_nan': f'{LAWS}:LateNan', 'raising': f'{LAWS}:Raising',
+           'broken': f'{LAWS}:BrokenFactory', 'two_efforts': f'{LAWS}:TwoEfforts',
+           'missing': 'no_such_module:Law', 'ftsmc': f'{LAWS}:Hover'}
 
 
 @pytest.fixture
@@ -95,7 +50,7 @@ def test_a_plugin_runs_by_name_and_a_built_in_name_cannot_be_taken(plugins):
     result = simulate(scenario_with('hover'), CONFIG)
     assert np.allclose(result.effort[:, 0], CONFIG.vehicle.mass * CONFIG.vehicle.gravity)
     assert 'hover' in known_laws() and known_laws().count('ftsmc') == 1
-    assert registry.law_factory('ftsmc') is not HoverLaw
+    assert registry.law_factory('ftsmc').__name__ == 'FtSmc'
 
 
 def test_an_unknown_law_lists_the_known_ones(plugins):
@@ -108,7 +63,7 @@ def test_an_unknown_law_lists_the_known_ones(plugins):
 @pytest.mark.parametrize('law, error, message', [
     ('missing', ConfigError, r"'missing': cannot load no_such_module:Law \(ModuleNotFound"),
     ('broken', ConfigError, r'broken: its factory raised RuntimeError: no licence file'),
-    ('raising', LawError, r"controller 'raising' at 0.000 s: update raised ZeroDivisionError"),
+    ('raising', LawError, r"controller 'raising' at 0.000 s: update raised KeyError"),
     ('two_efforts', LawError, r"'two_efforts' at 0.000 s: efforts must be 4 numbers"),
 ])
 def test_a_broken_plugin_is_refused_before_a_run_naming_the_law(plugins, law, error, message):
@@ -120,8 +75,8 @@ def test_a_broken_plugin_is_refused_before_a_run_naming_the_law(plugins, law, er
 
 
 def test_a_law_that_turns_nan_at_run_time_is_named_with_the_time(plugins):
-    with pytest.raises(LawError, match=r"'late_nan' at 0.010 s: non-finite efforts"):
-        simulate(scenario_with('late_nan'), CONFIG)
+    with pytest.raises(LawError, match=r"'late_nan' at 0.500 s: non-finite efforts"):
+        simulate(scenario_with('late_nan', duration=1.0), CONFIG)
 
 
 def test_a_diverged_state_is_judged_not_reported():
@@ -138,8 +93,8 @@ def test_a_law_without_batch_support_is_refused_for_a_batch(plugins):
 
 
 def test_the_loop_can_fly_the_fallback_as_the_node_does(plugins):
-    result = simulate(scenario_with('late_nan'), CONFIG, law_errors='fallback')
-    late = result.stamps_ns >= 10_000_000
+    result = simulate(scenario_with('late_nan', duration=1.0), CONFIG, law_errors='fallback')
+    late = result.stamps_ns >= 500_000_000
     np.testing.assert_allclose(result.thrust_cmd[late], 0.9 * CONFIG.vehicle.hover_thrust)
     np.testing.assert_allclose(result.thrust_cmd[~late], CONFIG.vehicle.hover_thrust)
 

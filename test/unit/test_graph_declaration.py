@@ -50,6 +50,8 @@ def test_a_node_added_to_the_declaration_is_waited_for(monkeypatch):
     assert params['plant']['ros__parameters']['min_subscribers']['state_in'] == 3
     waits = params['fault_injector']['ros__parameters']['min_subscribers']
     assert waits['thrust_applied'] == 3
+    assert params['observer']['ros__parameters'] == {'topic_map': 'sim'}   # no outputs
+    assert 'observer' in run_nodes()
 
 
 def test_the_recorder_records_every_role_of_the_map():

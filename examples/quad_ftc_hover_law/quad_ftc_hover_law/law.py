@@ -15,25 +15,33 @@ import numpy as np
 
 
 @dataclasses.dataclass(frozen=True)
-class CascadedPdParams:
-    """Gains [1/s^2, 1/s] of each loop and the tilt limit [rad]."""
+class Loop:
+    """One PD loop: demand = kp * error - kd * rate."""
 
-    kp_xy: float = 0.8
-    kd_xy: float = 1.4
-    kp_z: float = 4.0
-    kd_z: float = 3.0
-    kp_att: float = 60.0
-    kd_att: float = 12.0
-    kp_yaw: float = 8.0
-    kd_yaw: float = 4.0
-    max_tilt: float = 0.4
+    kp: float = 1.0     # [1/s^2]
+    kd: float = 1.0     # [1/s]
 
     def validate(self) -> tuple[str, str] | None:
         """(key, reason) of the first bad value, or None: quad_ftc_ros reports it in one line."""
-        for field in dataclasses.fields(self):
-            if not getattr(self, field.name) > 0.0:
-                return field.name, f'must be > 0, got {getattr(self, field.name)!r}'
-        return None
+        if not self.kp > 0.0:
+            return 'kp', f'must be > 0, got {self.kp!r}'
+        return None if self.kd > 0.0 else ('kd', f'must be > 0, got {self.kd!r}')
+
+
+@dataclasses.dataclass(frozen=True)
+class CascadedPdParams:
+    """The gains of each loop (nested: ``{xy: {kp: 0.8}}`` in a scenario, ``cascaded_pd.xy.kp``
+    as a ROS parameter) and the tilt limit [rad]."""
+
+    xy: Loop = Loop(kp=0.8, kd=1.4)
+    z: Loop = Loop(kp=4.0, kd=3.0)
+    attitude: Loop = Loop(kp=60.0, kd=12.0)
+    yaw: Loop = Loop(kp=8.0, kd=4.0)
+    max_tilt: float = 0.4
+
+    def validate(self) -> tuple[str, str] | None:
+        """The nested loops validate themselves; the tilt limit is checked here."""
+        return None if 0.0 < self.max_tilt < 1.5 else ('max_tilt', 'must be in (0, 1.5) rad')
 
 
 class CascadedPd:
@@ -51,9 +59,9 @@ class CascadedPd:
         """U1 [N], U2 [N], U3 [N], U4 [N m] for the (maybe delayed) 12-state feedback."""
         v, p = self.vehicle, self.params
         x, vx, y, vy, z, vz, roll, droll, pitch, dpitch, yaw, dyaw = map(float, state)
-        ax = p.kp_xy * (reference.x - x) - p.kd_xy * vx      # wanted accelerations [m/s^2]
-        ay = p.kp_xy * (reference.y - y) - p.kd_xy * vy
-        az = p.kp_z * (reference.z - z) - p.kd_z * vz
+        ax = p.xy.kp * (reference.x - x) - p.xy.kd * vx      # wanted accelerations [m/s^2]
+        ay = p.xy.kp * (reference.y - y) - p.xy.kd * vy
+        az = p.z.kp * (reference.z - z) - p.z.kd * vz
         cy, sy = math.cos(yaw), math.sin(yaw)
         pitch_d = (ax * cy + ay * sy) / v.gravity            # small-angle inversion of eq. 1
         roll_d = (ax * sy - ay * cy) / v.gravity
@@ -61,8 +69,9 @@ class CascadedPd:
         if tilt > p.max_tilt:
             roll_d, pitch_d = roll_d * p.max_tilt / tilt, pitch_d * p.max_tilt / tilt
         u1 = v.mass * (v.gravity + az) / max(math.cos(roll) * math.cos(pitch), 0.5)
-        u2 = v.inertia_x / v.arm_length * (p.kp_att * (roll_d - roll) - p.kd_att * droll)
-        u3 = v.inertia_y / v.arm_length * (p.kp_att * (pitch_d - pitch) - p.kd_att * dpitch)
+        att = p.attitude
+        u2 = v.inertia_x / v.arm_length * (att.kp * (roll_d - roll) - att.kd * droll)
+        u3 = v.inertia_y / v.arm_length * (att.kp * (pitch_d - pitch) - att.kd * dpitch)
         yaw_error = (reference.yaw - yaw + math.pi) % (2.0 * math.pi) - math.pi
-        u4 = v.inertia_z * (p.kp_yaw * yaw_error - p.kd_yaw * dyaw)
+        u4 = v.inertia_z * (p.yaw.kp * yaw_error - p.yaw.kd * dyaw)
         return np.array([u1, u2, u3, u4])     # or a LawOutput, to add telemetry

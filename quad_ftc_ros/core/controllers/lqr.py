@@ -37,39 +37,29 @@ from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.xp import SCALAR
 
 
-@dataclasses.dataclass(frozen=True)
-class StateWeights:
-    """Diagonal of Q: weight of each state's squared error (Bryson: 1 / acceptable error^2)."""
+def _weights_validate(self) -> tuple[str, str] | None:
+    """Return (key, reason) of the first negative weight, or None."""
+    for field in dataclasses.fields(self):
+        if not getattr(self, field.name) >= 0.0:
+            return field.name, f'must be >= 0, got {getattr(self, field.name)!r}'
+    return None
 
-    x: float = 0.25
-    vx: float = 0.25
-    y: float = 0.25
-    vy: float = 0.25
-    z: float = 100.0
-    vz: float = 4.0
-    roll: float = 25.0
-    roll_rate: float = 1.0
-    pitch: float = 25.0
-    pitch_rate: float = 1.0
-    yaw: float = 100.0
-    yaw_rate: float = 1.0
 
-    def validate(self) -> tuple[str, str] | None:
-        """Return (key, reason) of the first invalid field, or None."""
-        for field in dataclasses.fields(self):
-            if not getattr(self, field.name) >= 0.0:
-                return field.name, f'must be >= 0, got {getattr(self, field.name)!r}'
-        return None
+# Diagonal of Q, one field per state (names as in scenario files): the weight of its squared
+# error, Bryson's 1 / acceptable error^2. The tuned values are in lqr.yaml.
+StateWeights = dataclasses.make_dataclass(
+    'StateWeights', [(name, float, 1.0) for name in STATE_NAMES], frozen=True,
+    namespace={'validate': _weights_validate, '__module__': __name__})
 
 
 @dataclasses.dataclass(frozen=True)
 class EffortWeights:
     """Diagonal of R: weight of each effort's square (1 / acceptable effort^2)."""
 
-    u1: float = 0.25     # [1/N^2]
+    u1: float = 1.0      # [1/N^2]
     u2: float = 1.0      # [1/N^2]
     u3: float = 1.0      # [1/N^2]
-    u4: float = 400.0    # [1/(N m)^2]
+    u4: float = 1.0      # [1/(N m)^2]
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""
@@ -83,7 +73,7 @@ class EffortWeights:
 class LqrParams:
     """LQR weights and the tilt limit. Defaults: ``msg_configs/controllers/lqr.yaml``."""
 
-    q: StateWeights = StateWeights()
+    q: StateWeights = StateWeights()   # type: ignore[valid-type]
     r: EffortWeights = EffortWeights()
     max_tilt: float = 0.4363     # [rad] limit on the commanded tilt (25 deg)
 

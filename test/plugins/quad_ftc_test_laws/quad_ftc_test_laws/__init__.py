@@ -1,0 +1,53 @@
+"""Control laws that go wrong in every way a plug-in can, for the tests of quad_ftc_ros."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class Params:
+    after: float = 0.5      # [s] when late_nan starts to return nan
+
+    def validate(self):
+        return None
+
+
+class Hover:
+    """Hover thrust and no torque: returns the bare efforts, no LawOutput."""
+
+    Params = Params
+
+    def __init__(self, vehicle, params, *, control_rate, xp=None):
+        self.vehicle, self.params = vehicle, params
+
+    def reset(self):
+        pass
+
+    def update(self, stamp_ns, state, reference, inputs):
+        return np.array([self.vehicle.mass * self.vehicle.gravity, 0.0, 0.0, 0.0])
+
+
+class LateNan(Hover):
+    """Hover until ``after`` seconds, nan from then on."""
+
+    def update(self, stamp_ns, state, reference, inputs):
+        late = stamp_ns >= self.params.after * 1e9
+        return super().update(stamp_ns, state, reference, inputs) * (np.nan if late else 1.0)
+
+
+class Raising(Hover):
+    def update(self, stamp_ns, state, reference, inputs):
+        raise KeyError('gain table')
+
+
+class BrokenFactory(Hover):
+    def __init__(self, vehicle, params, *, control_rate, xp=None):
+        raise RuntimeError('no licence file')
+
+
+class TwoEfforts(Hover):
+    def update(self, stamp_ns, state, reference, inputs):
+        return [1.0, 2.0]
