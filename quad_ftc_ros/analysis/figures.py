@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 
 from quad_ftc_ros.conversions import efforts_from_wrench_rows  # noqa: E402
 from quad_ftc_ros.bag.reader import BagData, read_bag  # noqa: E402
+from quad_ftc_ros.core.controllers.registry import DEFAULT_LAW  # noqa: E402
 from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y, Z  # noqa: E402
 
 STATE_UNITS = {'x': 'm', 'y': 'm', 'z': 'm', 'vx': 'm/s', 'vy': 'm/s', 'vz': 'm/s',
@@ -22,9 +23,13 @@ STATE_UNITS = {'x': 'm', 'y': 'm', 'z': 'm', 'vx': 'm/s', 'vy': 'm/s', 'vz': 'm/
 
 
 def bag_label(bag: BagData) -> str:
-    """The scenario name stored in the bag, else the folder name."""
+    """The scenario name stored in the bag (with its law, unless the default), else the
+    folder name."""
     scenario = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null'))
-    return scenario['name'] if scenario else bag.path.name
+    if not scenario:
+        return bag.path.name
+    law = (scenario.get('controller') or {}).get('name', DEFAULT_LAW)
+    return scenario['name'] if law == DEFAULT_LAW else f'{scenario["name"]} ({law})'
 
 
 def _time(topic) -> np.ndarray:

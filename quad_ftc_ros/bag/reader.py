@@ -13,6 +13,7 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
 
 from quad_ftc_ros.conversions import stamp_of, values_of
+from quad_ftc_ros.core.controllers.registry import DEFAULT_LAW
 from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.timebase import NS_PER_S
 
@@ -151,7 +152,11 @@ def describe(path: Path) -> str:
             complete = json.loads(custom['quad_ftc_ros.complete'])
             lines.append(f'Complete:     {"yes" if complete else "no"}')
         if 'quad_ftc_ros.scenario' in custom:
-            lines.append(f'Scenario:     {json.loads(custom["quad_ftc_ros.scenario"])["name"]}')
+            scenario = json.loads(custom['quad_ftc_ros.scenario'])
+            lines.append(f'Scenario:     {scenario["name"]}')
+            # bags recorded before the controller seam were all flown by the default law
+            law = (scenario.get('controller') or {}).get('name', DEFAULT_LAW)
+            lines.append(f'Controller:   {law}')
     finally:
         reader.close()
     return '\n'.join(lines)

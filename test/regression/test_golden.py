@@ -18,6 +18,7 @@ from quad_ftc_ros.bag.reader import describe, read_bag
 from quad_ftc_ros import graph
 from quad_ftc_ros.bag.replay import node_io, replay_node
 from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.topics import PER_STEP_TOPICS
 from quad_ftc_ros.regression import compare_with_golden, GOLDEN_SCENARIOS, golden_dir
 from test.conftest import REPO
@@ -45,7 +46,9 @@ def test_every_paper_scenario_has_a_golden_bag():
     assert GOLDEN == REPO / 'bags' / 'golden'
     for scenario in GOLDEN_SCENARIOS:
         assert (GOLDEN / scenario / 'metadata.yaml').is_file(), scenario
-        assert 'Complete:     yes' in describe(GOLDEN / scenario)
+        info = describe(GOLDEN / scenario)
+        assert 'Complete:     yes' in info
+        assert f'Controller:   {load_scenario(scenario).controller.name}\n' in info + '\n'
 
 
 @pytest.mark.parametrize('scenario', GOLDEN_SCENARIOS)
