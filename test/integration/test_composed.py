@@ -10,6 +10,7 @@ import time
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
 
+from quad_ftc_ros import graph
 from quad_ftc_ros.bag.reader import bag_folder, describe, read_bag
 from quad_ftc_ros.topics import PER_STEP_TOPICS
 from test.conftest import processes_on_domain
@@ -66,7 +67,8 @@ def test_composed_refuses_an_unknown_node():
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert done.stderr.strip() == ("[composed] error: nodes ['autopilot']: choose from "
-                                   'recorder, delay, fault_injector, smc_controller, plant')
+                                   + ', '.join(spec.name for spec in graph.NODES))
+    assert 'recorder, delay, fault_injector, smc_controller, plant' in done.stderr
 
 
 def test_sigint_to_a_composed_run_closes_the_bag_and_leaves_no_process(tmp_path):
