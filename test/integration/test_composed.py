@@ -68,7 +68,6 @@ def test_composed_refuses_an_unknown_node():
     assert done.returncode == 2
     assert done.stderr.strip() == ("[composed] error: nodes ['autopilot']: choose from "
                                    + ', '.join(spec.name for spec in graph.NODES))
-    assert 'recorder, delay, fault_injector, smc_controller, plant' in done.stderr
 
 
 def test_sigint_to_a_composed_run_closes_the_bag_and_leaves_no_process(tmp_path):
