@@ -75,7 +75,9 @@ setup(
         'mcap-ros2-support',
         'matplotlib',
     ],
-    extras_require={'test': ['pytest']},
+    # colcon and its ROS extensions: the tests build a workspace with them.
+    extras_require={'test': ['pytest', 'colcon-core', 'colcon-ros', 'colcon-python-setup-py',
+                             'colcon-bash', 'ros-jazzy-ament-package']},
     zip_safe=True,
     maintainer='quad_ftc_ros maintainers',
     description='Fault-tolerant SMC of a quadrotor with delayed feedback, as a ROS 2 graph',
