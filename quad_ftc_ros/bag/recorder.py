@@ -33,7 +33,7 @@ from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.graph import ROLE_TYPES
 from quad_ftc_ros.nodes.base import QuadNode
 from quad_ftc_ros.nodes.main import run_node
-from quad_ftc_ros.nodes.parameters import on_parameter_change, refuse_all
+from quad_ftc_ros.nodes.parameters import declare, on_parameter_change, refuse_all
 from quad_ftc_ros.nodes.qos import qos_profile
 from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK
 
@@ -54,17 +54,30 @@ class RecorderNode(QuadNode):
 
     def __init__(self) -> None:
         super().__init__('recorder')
-        self.bag_path = self.declare_parameter('bag_path', '').value
-        roles = list(self.declare_parameter('roles', list(graph.node(graph.RECORDER).inputs)).value)
-        self.expected = int(self.declare_parameter('expected_messages', 0).value)
-        expected_roles = list(self.declare_parameter('expected_roles', ['']).value)
-        self.stop_after = float(self.declare_parameter('stop_after', 0.0).value)
-        self.first_state_timeout = float(
-            self.declare_parameter('first_state_timeout', 0.0).value)
+        # Every recorder parameter is fixed once the bag is open: read-only for ros2 param set.
+        self.bag_path = declare(self, 'bag_path', '', 'rosbag2 folder to create (must not '
+                                'exist)', read_only=True)
+        roles = list(declare(self, 'roles', list(graph.node(graph.RECORDER).inputs),
+                             'topic roles of the map to record', read_only=True))
+        self.expected = int(declare(self, 'expected_messages', 0, 'close the bag once every '
+                                    'expected role has this many messages (0: never)', low=0,
+                                    read_only=True))
+        expected_roles = list(declare(self, 'expected_roles', [''], 'roles counted for '
+                                      'expected_messages (empty: all recorded)',
+                                      read_only=True))
+        self.stop_after = float(declare(self, 'stop_after', 0.0, 'close the bag this long '
+                                        'after the first state (no plant); 0 = off [s]',
+                                        low=0.0, read_only=True))
+        self.first_state_timeout = float(declare(
+            self, 'first_state_timeout', 0.0, 'give up when no state came within this; 0 = '
+            'wait [s]', low=0.0, read_only=True))
         self.started_at = time.monotonic()
-        log_time = self.declare_parameter('log_time', 'stamp').value
-        compression = self.declare_parameter('compression', 'none').value
-        metadata_json = self.declare_parameter('metadata_json', '{}').value
+        log_time = declare(self, 'log_time', 'stamp', "log time of each message: 'stamp' (its "
+                           "header stamp) or 'receive' (wall clock)", read_only=True)
+        compression = declare(self, 'compression', 'none', "MCAP chunk compression: 'none' or "
+                              "'zstd'", read_only=True)
+        metadata_json = declare(self, 'metadata_json', '{}', 'a JSON object stored in the bag '
+                                'as custom data quad_ftc_ros.<key>', read_only=True)
         source = 'node recorder parameters'
         try:
             metadata = json.loads(metadata_json)

@@ -70,6 +70,19 @@ def as_float(value: Any, source: str, key: str) -> float:
     return number
 
 
+def param(default: Any, doc: str, *, low: float | None = None,
+          high: float | None = None) -> Any:
+    """A dataclass field with its description (unit included) and the range of its values:
+    read by ``describe_field`` for ROS parameter descriptors (``ros2 param describe``)."""
+    return dataclasses.field(default=default, metadata={'doc': doc, 'low': low, 'high': high})
+
+
+def describe_field(field: dataclasses.Field) -> tuple[str, float | None, float | None]:
+    """(description, low, high) of a field made with ``param`` (the field name otherwise)."""
+    meta = field.metadata
+    return meta.get('doc', field.name), meta.get('low'), meta.get('high')
+
+
 def from_mapping(cls: type[T], data: Any, source: str, prefix: str) -> T:
     """Build the frozen dataclass ``cls`` from a mapping, refusing unknown keys and bad types.
 
@@ -143,16 +156,17 @@ def _positive(instance: Any, names: tuple[str, ...]) -> tuple[str, str] | None:
 class VehicleParams:
     """Rigid-body and rotor constants of the quadrotor (PAPER_NOTES, OS4 defaults)."""
 
-    mass: float = 0.65            # m [kg]
-    arm_length: float = 0.23      # l [m]
-    inertia_x: float = 7.5e-3     # Ix [kg m^2]
-    inertia_y: float = 7.5e-3     # Iy [kg m^2]
-    inertia_z: float = 1.3e-2     # Iz [kg m^2]
-    rotor_inertia: float = 6.0e-5  # Jr [kg m^2]
-    thrust_coeff: float = 3.13e-5  # b [N s^2]
-    drag_coeff: float = 7.5e-7    # d [N m s^2]
-    gravity: float = 9.81         # g [m/s^2]
-    max_thrust: float = 2.54      # F_max [N] per rotor
+    mass: float = param(0.65, 'mass m [kg]', low=0.0)
+    arm_length: float = param(0.23, 'arm length l, centre to rotor axis [m]', low=0.0)
+    inertia_x: float = param(7.5e-3, 'roll inertia Ix [kg m^2]', low=0.0)
+    inertia_y: float = param(7.5e-3, 'pitch inertia Iy [kg m^2]', low=0.0)
+    inertia_z: float = param(1.3e-2, 'yaw inertia Iz [kg m^2]', low=0.0)
+    rotor_inertia: float = param(6.0e-5, 'rotor inertia Jr, gyroscopic term [kg m^2]', low=0.0)
+    thrust_coeff: float = param(3.13e-5, 'thrust coefficient b, F = b Omega^2 [N s^2]', low=0.0)
+    drag_coeff: float = param(7.5e-7, 'drag coefficient d, torque = d Omega^2 [N m s^2]',
+                              low=0.0)
+    gravity: float = param(9.81, 'gravity g [m/s^2]', low=0.0)
+    max_thrust: float = param(2.54, 'largest thrust of one rotor F_max [N]', low=0.0)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""
@@ -168,10 +182,10 @@ class VehicleParams:
 class RotorParams:
     """First-order DC-motor model of each rotor (eq. 4); ``enabled`` false means ideal rotors."""
 
-    enabled: bool = False
-    motor_inertia: float = 6.0e-5    # J [kg m^2]
-    torque_constant: float = 4.3e-3  # k_m [N m/A]
-    resistance: float = 0.67         # R [Ohm]
+    enabled: bool = param(False, 'DC-motor model of each rotor (eq. 4); false: ideal rotors')
+    motor_inertia: float = param(6.0e-5, 'rotor and motor inertia J [kg m^2]', low=0.0)
+    torque_constant: float = param(4.3e-3, 'motor torque constant k_m [N m/A]', low=0.0)
+    resistance: float = param(0.67, 'motor resistance R [Ohm]', low=0.0)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""

@@ -6,6 +6,8 @@ import dataclasses
 
 import numpy as np
 
+from quad_ftc_ros.core.params import param
+
 
 @dataclasses.dataclass(frozen=True)
 class Reference:
@@ -14,10 +16,10 @@ class Reference:
     In a batch each field may be a (B,) array, one setpoint per vehicle.
     """
 
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-    yaw: float = 0.0
+    x: float = param(0.0, 'setpoint x in world (ENU) [m]')
+    y: float = param(0.0, 'setpoint y in world (ENU) [m]')
+    z: float = param(0.0, 'setpoint z in world (ENU), up [m]')
+    yaw: float = param(0.0, 'setpoint yaw about z [rad]')
 
     def validate(self) -> tuple[str, str] | None:
         """Every value is acceptable once finite (checked on loading)."""

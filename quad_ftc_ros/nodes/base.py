@@ -9,6 +9,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 
 from quad_ftc_ros.conversions import MessageError
+from quad_ftc_ros.nodes.parameters import declare
 from quad_ftc_ros.nodes.qos import qos_profile
 from quad_ftc_ros.status import EXIT_OK
 from quad_ftc_ros.topics import DEFAULT_MAP, load_topic_map
@@ -23,7 +24,9 @@ class QuadNode(Node):
         self.on_finish: Callable[[], None] = lambda: None   # set by run_nodes
         self.at_exit: list[Callable[[], None]] = []         # run by run_nodes before flushing
         self.rejected = 0      # input messages refused as unusable
-        self.topic_map = load_topic_map(self.declare_parameter('topic_map', DEFAULT_MAP).value)
+        self.topic_map = load_topic_map(declare(
+            self, 'topic_map', DEFAULT_MAP, 'topic map: a bundled name (sim, mocap) or the path '
+            'of a YAML file giving each role its topic, type and QoS', read_only=True))
 
     def convert(self, convert: Callable[[Any], Any], msg: Any, topic: str) -> Any | None:
         """``convert(msg)``, or None after a throttled warning naming topic and field."""

@@ -21,7 +21,7 @@ from quad_ftc_ros.nodes.base import QuadNode
 from quad_ftc_ros.nodes.gate import OutputGate
 from quad_ftc_ros.nodes.health import InputHealth
 from quad_ftc_ros.nodes.main import run_node
-from quad_ftc_ros.nodes.parameters import on_parameter_change
+from quad_ftc_ros.nodes.parameters import declare, on_parameter_change
 
 
 def delay_value(name: str, value) -> float:
@@ -37,9 +37,9 @@ class DelayNode(QuadNode):
 
     def __init__(self) -> None:
         super().__init__('delay')
-        delays = [delay_value(f'delay.{name}',
-                              self.declare_parameter(f'delay.{name}', TABLE_I[name]).value)
-                  for name in STATE_NAMES]
+        delays = [delay_value(f'delay.{name}', declare(
+            self, f'delay.{name}', TABLE_I[name], f'delay tau of {name} in the feedback [s]',
+            low=0.0)) for name in STATE_NAMES]
         self.line = StateDelayLine(delays)
         self.pub = self.publisher('state_delayed', Odometry)
         self.delayed_msg = Odometry()             # filled again every step

@@ -18,7 +18,7 @@ from quad_ftc_ros.nodes.base import QuadNode
 from quad_ftc_ros.nodes.gate import OutputGate
 from quad_ftc_ros.nodes.health import InputHealth
 from quad_ftc_ros.nodes.main import run_node
-from quad_ftc_ros.nodes.parameters import on_parameter_change
+from quad_ftc_ros.nodes.parameters import declare, on_parameter_change
 
 
 def schedule_from_text(text) -> FaultSchedule:
@@ -38,9 +38,12 @@ class FaultInjectorNode(QuadNode):
 
     def __init__(self) -> None:
         super().__init__('fault_injector')
-        text = self.declare_parameter('faults', '[]').value
+        text = declare(self, 'faults', '[]', 'fault schedule: a YAML list in the scenario '
+                       'syntax, e.g. [{rotor: 1, k: 0.75, start: 2.0, end: null}] (s, 1)')
         self.schedule = schedule_from_text(text)
-        origin = self.declare_parameter('time_origin', 'zero').value
+        origin = declare(self, 'time_origin', 'zero', "what fault times count from: 'zero' "
+                         "(sim time, stamp 0) or 'first' (the first command, wall clock)",
+                         read_only=True)
         if origin not in ('zero', 'first'):
             raise ConfigError('node fault_injector parameters', 'time_origin',
                               f"must be 'zero' or 'first', got {origin!r}")

@@ -7,6 +7,8 @@ from typing import Any, Callable
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from quad_ftc_ros.nodes.parameters import declare
+
 
 class OutputGate:
     """Holds a node's work until each of its publishers has its expected subscribers.
@@ -19,7 +21,10 @@ class OutputGate:
     def __init__(self, node: Node, publishers: dict[str, Any]) -> None:
         self.node = node
         self.required = {
-            name: (publisher, node.declare_parameter(f'min_subscribers.{name}', 0).value)
+            name: (publisher, declare(node, f'min_subscribers.{name}', 0,
+                                      f'subscribers the {name} output waits for before the node '
+                                      'acts (0: none; set by the entry script)', low=0,
+                                      read_only=True))
             for name, publisher in publishers.items()}
         self.open = False
         self.pending: list[tuple[Callable[[Any], None], Any]] = []

@@ -8,6 +8,7 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 
 from quad_ftc_ros.nodes.base import QuadNode
+from quad_ftc_ros.nodes.parameters import declare
 
 
 class InputHealth:
@@ -20,7 +21,9 @@ class InputHealth:
 
     def __init__(self, node: QuadNode, topic: str) -> None:
         self.node, self.topic = node, topic
-        self.period = float(node.declare_parameter('health_period', 0.0).value)
+        self.period = float(declare(node, 'health_period', 0.0, 'wall clock: seconds between '
+                                    'health lines (input rate, age, latency); 0 = off [s]',
+                                    low=0.0, read_only=True))
         self.window_start = time.monotonic()
         self.count = 0
         self.newest_stamp: int | None = None

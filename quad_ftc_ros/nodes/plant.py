@@ -21,7 +21,7 @@ from quad_ftc_ros.core.timebase import ns_to_seconds, period_ns
 from quad_ftc_ros.nodes.base import QuadNode
 from quad_ftc_ros.nodes.gate import OutputGate
 from quad_ftc_ros.nodes.main import run_node
-from quad_ftc_ros.nodes.parameters import (declare_dataclass, declare_state_vector,
+from quad_ftc_ros.nodes.parameters import (declare, declare_dataclass, declare_state_vector,
                                            on_parameter_change, refuse_all)
 from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK
 
@@ -31,15 +31,25 @@ class PlantNode(QuadNode):
 
     def __init__(self) -> None:
         super().__init__('plant')
-        vehicle = declare_dataclass(self, 'vehicle', VehicleParams())
-        rotor = declare_dataclass(self, 'rotor', RotorParams())
-        substeps = self.declare_parameter('substeps', 5).value
-        self.duration = float(self.declare_parameter('duration', 20.0).value)
-        rate = float(self.declare_parameter('control_rate', 200.0).value)
-        self.realtime = bool(self.declare_parameter('realtime', False).value)
-        self.step_timeout = float(self.declare_parameter('step_timeout', 5.0).value)
-        self.startup_timeout = float(self.declare_parameter('startup_timeout', 30.0).value)
-        initial = declare_state_vector(self, 'initial_state', np.zeros(12))
+        # The simulated vehicle is fixed once the node runs: read-only for ros2 param set.
+        vehicle = declare_dataclass(self, 'vehicle', VehicleParams(), read_only=True)
+        rotor = declare_dataclass(self, 'rotor', RotorParams(), read_only=True)
+        substeps = declare(self, 'substeps', 5, 'RK4 steps per control period', low=1,
+                           read_only=True)
+        self.duration = float(declare(self, 'duration', 20.0, 'simulated time of the run [s]',
+                                      low=0.0, read_only=True))
+        rate = float(declare(self, 'control_rate', 200.0, 'control rate: one state per period '
+                             '[Hz]', low=0.0, read_only=True))
+        self.realtime = bool(declare(self, 'realtime', False, 'integrate on a wall-clock timer '
+                                     'instead of lockstep', read_only=True))
+        self.step_timeout = float(declare(
+            self, 'step_timeout', 5.0, 'lockstep watchdog: longest wait for one step\'s '
+            'applied thrust [s]', low=0.0, read_only=True))
+        self.startup_timeout = float(declare(
+            self, 'startup_timeout', 30.0, 'longest wait for the loop to close at start [s]',
+            low=0.0, read_only=True))
+        initial = declare_state_vector(self, 'initial_state', np.zeros(12), 'initial state, the '
+                                       'paper\'s 12 states in order (SI units)', read_only=True)
         self.plant = Plant(vehicle, rotor, substeps=substeps, initial_state=np.array(initial))
         self.period_ns = period_ns(rate)
         self.steps = int(round(self.duration * rate))

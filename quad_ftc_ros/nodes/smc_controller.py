@@ -39,8 +39,8 @@ from quad_ftc_ros.nodes.base import QuadNode
 from quad_ftc_ros.nodes.gate import OutputGate
 from quad_ftc_ros.nodes.health import InputHealth
 from quad_ftc_ros.nodes.main import run_node
-from quad_ftc_ros.nodes.parameters import (declare_dataclass, declared_values, nested,
-                                           on_parameter_change)
+from quad_ftc_ros.nodes.parameters import (declare, declare_dataclass, declared_values,
+                                           nested, on_parameter_change)
 
 SOURCE = 'node smc_controller parameters'
 
@@ -50,13 +50,18 @@ class ControllerNode(QuadNode):
 
     def __init__(self) -> None:
         super().__init__('smc_controller')
-        self.vehicle = declare_dataclass(self, 'vehicle', VehicleParams())
-        self.law_name = self.declare_parameter('controller', DEFAULT_LAW).value
+        self.vehicle = declare_dataclass(self, 'vehicle', VehicleParams(), read_only=True)
+        self.law_name = declare(self, 'controller', DEFAULT_LAW, 'the control law: ftsmc, lqr, '
+                                'aftsmc or an installed plug-in; its parameters are <law>.*',
+                                read_only=True)
         spec = self.declare_law(self.law_name)
         self.reference = declare_dataclass(self, 'reference', Reference())
-        rate = float(self.declare_parameter('control_rate', 200.0).value)
-        fallback = declare_dataclass(self, 'fallback', FallbackParams())
-        self.wait_for_fault = bool(self.declare_parameter('wait_for_fault_state', True).value)
+        rate = float(declare(self, 'control_rate', 200.0, 'control rate [Hz]', low=0.0,
+                             read_only=True))
+        fallback = declare_dataclass(self, 'fallback', FallbackParams(), read_only=True)
+        self.wait_for_fault = bool(declare(
+            self, 'wait_for_fault_state', True, 'lockstep: an active law answers the odometry '
+            'of t only once the fault state of t - detection_delay has come', read_only=True))
         self.stale_input = StaleInput(fallback)
         try:
             self.host = ControllerHost(spec, self.vehicle, control_rate=rate, fallback=fallback)

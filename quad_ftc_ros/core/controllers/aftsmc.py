@@ -18,7 +18,7 @@ import functools
 
 from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
 from quad_ftc_ros.core.controllers.ftsmc import FtSmc, FtSmcParams
-from quad_ftc_ros.core.params import VehicleParams
+from quad_ftc_ros.core.params import param, VehicleParams
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import seconds_to_ns
 from quad_ftc_ros.core.xp import SCALAR
@@ -29,8 +29,10 @@ class ActiveFtSmcParams(FtSmcParams):
     """The FT-SMC's gains plus what the active law adds. Defaults: ftsmc.yaml, then
     aftsmc.yaml."""
 
-    detection_delay: float = 0.005    # [s] the fault is known this late (>= one period)
-    min_effectiveness: float = 0.1    # floor of k_hat
+    detection_delay: float = param(0.005, 'the fault state is known this late, at least one '
+                                   'control period [s]', low=0.0)
+    min_effectiveness: float = param(0.1, 'floor of the effectiveness estimate k_hat [1]',
+                                     low=0.0, high=1.0)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""

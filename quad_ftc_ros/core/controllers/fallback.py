@@ -11,13 +11,17 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from quad_ftc_ros.core.params import param
+
 
 @dataclasses.dataclass(frozen=True)
 class FallbackParams:
     """When input counts as stale, and what to command then."""
 
-    stale_after: float = 0.0   # [s] wall clock; 0: never (lockstep, where stamps are sim time)
-    thrust: float = 0.9        # fraction of the hover thrust m g / 4, per rotor
+    stale_after: float = param(0.0, 'wall clock: input older than this is stale and the '
+                               'fallback is commanded; 0 = never (lockstep) [s]', low=0.0)
+    thrust: float = param(0.9, 'fallback thrust per rotor, as a fraction of the hover thrust '
+                          'm g / 4 [1]', low=0.0)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""

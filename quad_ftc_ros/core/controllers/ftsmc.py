@@ -25,7 +25,7 @@ import numpy as np
 from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
 from quad_ftc_ros.core.model import (PITCH, PITCH_RATE, residual_rotor_speed, ROLL, ROLL_RATE,
                                      VX, VY, VZ, X, Y, YAW, YAW_RATE, Z)
-from quad_ftc_ros.core.params import VehicleParams
+from quad_ftc_ros.core.params import param, VehicleParams
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.core.xp import SCALAR
@@ -41,11 +41,11 @@ class ChannelGains:
     only runs while |S| < rho and is clamped to +-``integral_limit`` (anti-windup).
     """
 
-    lam: float = 1.0             # lambda [1/s]
-    ki: float = 0.0              # integral gain [1/s^2]
-    switch_gain: float = 1.0     # K [unit/s^2]
-    boundary: float = 1.0        # rho [unit/s]
-    integral_limit: float = 1.0  # [unit s]
+    lam: float = param(1.0, 'surface slope lambda [1/s]', low=0.0)
+    ki: float = param(0.0, 'integral gain k_i [1/s^2]', low=0.0)
+    switch_gain: float = param(1.0, 'reaching gain K [m/s^2 or rad/s^2]', low=0.0)
+    boundary: float = param(1.0, 'boundary layer rho, > 0 [m/s or rad/s]', low=0.0)
+    integral_limit: float = param(1.0, 'clamp of the integral of e [m s or rad s]', low=0.0)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""
@@ -70,8 +70,10 @@ class FtSmcParams:
     roll: ChannelGains = ChannelGains()
     pitch: ChannelGains = ChannelGains()
     yaw: ChannelGains = ChannelGains()
-    max_tilt: float = 0.4363     # [rad] limit on the commanded tilt (25 deg)
-    switching: str = 'sat'       # 'sat' (boundary layer, eq. 11) or 'sign' (eq. 10)
+    max_tilt: float = param(0.4363, 'limit on the commanded tilt [rad]', low=0.0,
+                            high=math.pi / 2)
+    switching: str = param('sat', "reaching law: 'sat' (boundary layer, eq. 11) or 'sign' "
+                           '(eq. 10)')
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""

@@ -32,7 +32,7 @@ from scipy.linalg import solve_continuous_are
 from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
 from quad_ftc_ros.core.model import (PITCH, PITCH_RATE, ROLL, ROLL_RATE, STATE_NAMES,
                                      STATE_SIZE, VX, VY, VZ, X, Y, YAW, YAW_RATE, Z)
-from quad_ftc_ros.core.params import VehicleParams
+from quad_ftc_ros.core.params import param, VehicleParams
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.xp import SCALAR
 
@@ -48,7 +48,8 @@ def _weights_validate(self) -> tuple[str, str] | None:
 # Diagonal of Q, one field per state (names as in scenario files): the weight of its squared
 # error, Bryson's 1 / acceptable error^2. The tuned values are in lqr.yaml.
 StateWeights = dataclasses.make_dataclass(
-    'StateWeights', [(name, float, 1.0) for name in STATE_NAMES], frozen=True,
+    'StateWeights', [(name, float, param(1.0, f'Q weight of {name} [1/unit^2]', low=0.0))
+                     for name in STATE_NAMES], frozen=True,
     namespace={'validate': _weights_validate, '__module__': __name__})
 
 
@@ -56,10 +57,10 @@ StateWeights = dataclasses.make_dataclass(
 class EffortWeights:
     """Diagonal of R: weight of each effort's square (1 / acceptable effort^2)."""
 
-    u1: float = 1.0      # [1/N^2]
-    u2: float = 1.0      # [1/N^2]
-    u3: float = 1.0      # [1/N^2]
-    u4: float = 1.0      # [1/(N m)^2]
+    u1: float = param(1.0, 'R weight of U1, > 0 [1/N^2]', low=0.0)
+    u2: float = param(1.0, 'R weight of U2, > 0 [1/N^2]', low=0.0)
+    u3: float = param(1.0, 'R weight of U3, > 0 [1/N^2]', low=0.0)
+    u4: float = param(1.0, 'R weight of U4, > 0 [1/(N m)^2]', low=0.0)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""
@@ -75,7 +76,8 @@ class LqrParams:
 
     q: StateWeights = StateWeights()   # type: ignore[valid-type]
     r: EffortWeights = EffortWeights()
-    max_tilt: float = 0.4363     # [rad] limit on the commanded tilt (25 deg)
+    max_tilt: float = param(0.4363, 'limit on the commanded tilt [rad]', low=0.0,
+                            high=math.pi / 2)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""
