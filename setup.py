@@ -39,9 +39,11 @@ def ros2_run_shims():
 
 
 def config_files():
-    """msg_configs/ as it is, under share/quad_ftc_ros/msg_configs/."""
+    """msg_configs/ as it is (YAML, the Fast DDS XML, the Foxglove layout), under
+    share/quad_ftc_ros/msg_configs/."""
     entries = {}
-    files = [*(HERE / 'msg_configs').rglob('*.yaml'), *(HERE / 'msg_configs').rglob('*.xml')]
+    files = [path for pattern in ('*.yaml', '*.xml', '*.json')
+             for path in (HERE / 'msg_configs').rglob(pattern)]
     for path in sorted(files):
         folder = Path('share', PACKAGE, path.parent.relative_to(HERE))
         entries.setdefault(str(folder), []).append(str(path.relative_to(HERE)))
@@ -66,6 +68,7 @@ setup(
         'ros-jazzy-sensor-msgs',
         'ros-jazzy-std-msgs',
         'ros-jazzy-rosgraph-msgs',
+        'ros-jazzy-visualization-msgs',
         'ros-jazzy-ament-index-python',
         'numpy',
         'scipy',

@@ -11,7 +11,7 @@ from quad_ftc_ros import graph
 from quad_ftc_ros.analysis.sweeps import ENVELOPE_STEP
 from quad_ftc_ros.bag.compare import DEFAULT_TOLERANCE
 from quad_ftc_ros.core.errors import QuadFtcError
-from quad_ftc_ros.params_files import DEFAULT_STEP_TIMEOUT
+from quad_ftc_ros.params_files import DEFAULT_STEP_TIMEOUT, MARKERS_EVERY
 from quad_ftc_ros.status import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
 from quad_ftc_ros.topics import DEFAULT_MAP
 
@@ -45,7 +45,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     return run_graph(args.scenario, bag=args.bag, realtime=args.realtime, plot=args.plot,
                      compression=args.compression, step_timeout=args.step_timeout,
                      topics=args.topics, no_plant=args.no_plant, domain=args.domain,
-                     composed=args.composed, controller=args.controller)
+                     composed=args.composed, controller=args.controller,
+                     markers_every=args.markers_every)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -255,6 +256,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--compression', choices=('none', 'zstd'), default='none',
                      help='MCAP chunk compression of the bag')
     run.add_argument('--controller', metavar='LAW', help=CONTROLLER_HELP)
+    run.add_argument('--markers-every', type=int, default=MARKERS_EVERY, metavar='N',
+                     help='the plant publishes /quad/markers (3D view) every N-th step; 0: '
+                          f'never (default {MARKERS_EVERY}: 20 Hz at 200 Hz)')
     run.add_argument('--step-timeout', type=float, default=DEFAULT_STEP_TIMEOUT, metavar='S',
                      help='lockstep watchdog: end the run when a step waits longer [s]')
     run.add_argument('--topics', default=DEFAULT_MAP, metavar='MAP',

@@ -18,13 +18,15 @@ import struct
 from typing import Any, Sequence
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from geometry_msgs.msg import Point, PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rosbags.serde import SerdeError
 from rosbags.typesys import get_typestore, Stores
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
 
 from quad_ftc_ros.core.frames import (euler_to_quaternion, ODOMETRY_FIELDS, odometry_fields,
                                       odometry_message_fields, odometry_message_state,
@@ -37,11 +39,13 @@ WORLD_FRAME = 'world'
 BODY_FRAME = 'base_link'
 ROTOR_NAMES = ['rotor_1', 'rotor_2', 'rotor_3', 'rotor_4']
 # Types whose serialized form starts with a builtin_interfaces/Time (a Header or a Clock).
+MARKERS_TYPE = 'visualization_msgs/msg/MarkerArray'
 STAMPED_TYPES = {'nav_msgs/msg/Odometry', 'geometry_msgs/msg/WrenchStamped',
                  'sensor_msgs/msg/JointState', 'geometry_msgs/msg/PoseStamped',
-                 'rosgraph_msgs/msg/Clock'}
+                 'rosgraph_msgs/msg/Clock', MARKERS_TYPE}
 CDR_LITTLE_ENDIAN = b'\x00\x01'
 CDR_STAMP = struct.Struct('<iI')
+DOUBLE, FLOAT = struct.Struct('<d'), struct.Struct('<f')
 
 
 @functools.cache
@@ -69,11 +73,13 @@ def ns_from_time(stamp: Time) -> int:
     return stamp.sec * NS_PER_S + stamp.nanosec
 
 
-def header_stamp_ns(data: bytes) -> int | None:
-    """Stamp of a serialized stamped message (CDR little endian), without deserializing it."""
-    if len(data) < 12 or data[:2] != CDR_LITTLE_ENDIAN:
+def header_stamp_ns(data: bytes, msgtype: str = '') -> int | None:
+    """Stamp of a serialized stamped message (CDR little endian), without deserializing it; a
+    MarkerArray's is its first marker's (after the array's length)."""
+    offset = 8 if msgtype == MARKERS_TYPE else 4
+    if len(data) < offset + 8 or data[:2] != CDR_LITTLE_ENDIAN:
         return None
-    sec, nanosec = CDR_STAMP.unpack_from(data, 4)
+    sec, nanosec = CDR_STAMP.unpack_from(data, offset)
     return sec * NS_PER_S + nanosec
 
 
@@ -218,6 +224,137 @@ def wrench_from_efforts(efforts: Sequence[float], arm_length: float, stamp_ns: i
     out.wrench.torque.y = arm_length * u3
     out.wrench.torque.z = u4
     return out
+
+
+# The vehicle as markers in ``world`` (Foxglove's 3D panel, RViz): body, arms, rotors coloured
+# by the thrust they produce (blue at 0, red at F_max), and the reference.
+MARKER_NAMESPACE = 'quad'
+BODY, ARMS, ROTORS, REFERENCE = range(4)
+BODY_SIZE = (0.12, 0.12, 0.05)     # [m]
+ROTOR_DIAMETER = 0.12              # [m]
+
+
+def _rotor_offsets(arm_length: float) -> list[tuple[float, float, float]]:
+    """Rotor centres in base_link (FLU): 1 front, 2 right, 3 rear, 4 left."""
+    return [(arm_length, 0.0, 0.0), (0.0, -arm_length, 0.0), (-arm_length, 0.0, 0.0),
+            (0.0, arm_length, 0.0)]
+
+
+def _marker(kind: int, marker_id: int, scale, rgba) -> Marker:
+    msg = Marker(ns=MARKER_NAMESPACE, id=marker_id, type=kind, action=Marker.ADD)
+    msg.header.frame_id = WORLD_FRAME
+    msg.scale.x, msg.scale.y, msg.scale.z = scale
+    msg.color = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+    return msg
+
+
+def markers_message(arm_length: float) -> MarkerArray:
+    """The vehicle's MarkerArray with its fixed parts; ``markers_from_state`` fills it."""
+    offsets = _rotor_offsets(arm_length)
+    body = _marker(Marker.CUBE, BODY, BODY_SIZE, (0.2, 0.2, 0.2, 1.0))
+    arms = _marker(Marker.LINE_LIST, ARMS, (0.015, 0.0, 0.0), (0.5, 0.5, 0.5, 1.0))
+    arms.points = [Point(x=x, y=y, z=z) for x, y, z in (offsets[0], offsets[2], offsets[1],
+                                                        offsets[3])]
+    rotors = _marker(Marker.SPHERE_LIST, ROTORS, (ROTOR_DIAMETER,) * 3, (1.0, 1.0, 1.0, 1.0))
+    rotors.points = [Point(x=x, y=y, z=z) for x, y, z in offsets]
+    rotors.colors = [ColorRGBA(a=1.0) for _ in offsets]
+    reference = _marker(Marker.SPHERE, REFERENCE, (0.2, 0.2, 0.2), (0.1, 0.8, 0.1, 0.5))
+    return MarkerArray(markers=[body, arms, rotors, reference])
+
+
+def markers_from_state(state: Sequence[float], thrusts: Sequence[float], max_thrust: float,
+                       reference: Reference, stamp_ns: int, out: MarkerArray) -> MarkerArray:
+    """``out`` (from ``markers_message``) for the vehicle at ``state`` producing ``thrusts``
+    [N]: body, arms and rotors at the vehicle's pose, the reference at its position."""
+    position, quat, _, _ = odometry_fields(state)
+    body, arms, rotors, target = out.markers
+    for marker in out.markers:
+        _set_stamp(marker.header.stamp, stamp_ns)
+    for marker in (body, arms, rotors):
+        pose = marker.pose
+        pose.position.x, pose.position.y, pose.position.z = position
+        q = pose.orientation
+        q.x, q.y, q.z, q.w = quat
+    for color, thrust in zip(rotors.colors, thrusts):
+        share = min(max(float(thrust) / max_thrust, 0.0), 1.0)
+        color.r, color.g, color.b = share, 0.2, 1.0 - share
+    target.pose.position.x, target.pose.position.y = reference.x, reference.y
+    target.pose.position.z = reference.z
+    qx, qy, qz, qw = euler_to_quaternion(0.0, 0.0, reference.yaw)
+    q = target.pose.orientation
+    q.x, q.y, q.z, q.w = float(qx), float(qy), float(qz), float(qw)
+    return out
+
+
+class MarkersCdr:
+    """``markers_from_state`` as CDR bytes, for a publisher's ``publish`` (raw), written in a
+    few microseconds instead of rclpy's ~80 us serialization of the nested MarkerArray.
+
+    The message is serialized once with a distinct sentinel in every field that moves (stamps,
+    poses, rotor colours, the reference); each sentinel's byte offset is found once, and every
+    call writes the new values there. The result deserializes to ``markers_from_state``'s
+    message (tested).
+    """
+
+    def __init__(self, arm_length: float) -> None:
+        from rclpy.serialization import serialize_message
+
+        msg = markers_message(arm_length)
+        sentinels: list[tuple[str, object]] = []
+        counter = iter(range(1, 1000))
+
+        def mark(kind: str) -> float | int:
+            value = 12345.0 + next(counter) / 128.0 if kind != 'stamp' else \
+                0x5EC00000 + next(counter)
+            sentinels.append((kind, value))
+            return value
+
+        for marker in msg.markers:
+            marker.header.stamp.sec = mark('stamp')
+        for marker in msg.markers:
+            pose = marker.pose
+            pose.position.x, pose.position.y, pose.position.z = (mark('d') for _ in range(3))
+            q = pose.orientation
+            q.x, q.y, q.z, q.w = (mark('d') for _ in range(4))
+        for color in msg.markers[ROTORS].colors:
+            color.r, color.g, color.b = (mark('f') for _ in range(3))
+        template = serialize_message(msg)
+        self.offsets = []
+        for kind, value in sentinels:
+            packed = (struct.pack('<i', value) if kind == 'stamp' else
+                      struct.pack('<d' if kind == 'd' else '<f', value))
+            offset = template.find(packed)
+            if offset < 0 or template.find(packed, offset + 1) >= 0:
+                raise RuntimeError(f'markers: sentinel {value} not unique in the CDR template')
+            self.offsets.append(offset)
+        self.template = template
+        count = len(msg.markers)
+        self.stamps = self.offsets[:count]
+        self.poses = [self.offsets[count + 7 * i:count + 7 * (i + 1)] for i in range(count)]
+        self.colors = [self.offsets[count + 7 * count + 3 * i:count + 7 * count + 3 * (i + 1)]
+                       for i in range(4)]
+
+    def fill(self, state: Sequence[float], thrusts: Sequence[float], max_thrust: float,
+             reference: Reference, stamp_ns: int) -> bytes:
+        """The serialized MarkerArray of ``markers_from_state`` with the same arguments."""
+        data = bytearray(self.template)
+        sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
+        for offset in self.stamps:
+            CDR_STAMP.pack_into(data, offset, sec, nanosec)
+        position, quat, _, _ = odometry_fields(state)
+        vehicle = (*position, *quat)
+        for offsets in self.poses[:REFERENCE]:
+            for offset, value in zip(offsets, vehicle):
+                DOUBLE.pack_into(data, offset, value)
+        yaw_quat = euler_to_quaternion(0.0, 0.0, reference.yaw)
+        for offset, value in zip(self.poses[REFERENCE],
+                                 (reference.x, reference.y, reference.z, *yaw_quat)):
+            DOUBLE.pack_into(data, offset, float(value))
+        for offsets, thrust in zip(self.colors, thrusts):
+            share = min(max(float(thrust) / max_thrust, 0.0), 1.0)
+            for offset, value in zip(offsets, (share, 0.2, 1.0 - share)):
+                FLOAT.pack_into(data, offset, value)
+        return bytes(data)
 
 
 def reference_from_pose(msg: PoseStamped) -> Reference:

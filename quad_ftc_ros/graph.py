@@ -24,6 +24,7 @@ ROLE_TYPES = {
     'thrust_applied': 'sensor_msgs/msg/JointState',
     'fault_state': 'sensor_msgs/msg/JointState',
     'reference': 'geometry_msgs/msg/PoseStamped',
+    'markers': 'visualization_msgs/msg/MarkerArray',
 }
 
 
@@ -39,6 +40,7 @@ class NodeSpec:
     active_inputs: tuple[str, ...] = ()   # roles it also reads when the law is active
     finishes: bool = False          # the run ends when this node has finished
     realtime_outputs: tuple[str, ...] | None = None   # outputs on the wall clock, if fewer
+    decimated_outputs: tuple[str, ...] = ()   # published every N-th step (N in the bag)
 
     def reads(self, *, active: bool = False) -> tuple[str, ...]:
         """The roles it subscribes to."""
@@ -63,8 +65,8 @@ NODES = (
              inputs=('state_delayed', 'reference'), outputs=('effort', 'thrust_cmd'),
              active_inputs=('fault_state',)),
     NodeSpec('plant', 'quad_ftc_ros.nodes.plant', 'PlantNode',
-             inputs=('thrust_applied',), outputs=('clock', 'state_in'), finishes=True,
-             realtime_outputs=('state_in',)),
+             inputs=('thrust_applied', 'reference'), outputs=('clock', 'state_in'),
+             finishes=True, realtime_outputs=('state_in',), decimated_outputs=('markers',)),
 )
 BY_NAME = {node.name: node for node in NODES}
 RECORDER = 'recorder'
@@ -111,7 +113,8 @@ def min_subscribers(name: str, nodes: Iterable[str], *, active: bool = False) ->
     """The ``min_subscribers.<role>`` parameters of node ``name`` in a run of ``nodes``: each
     of its outputs waits until every reader of that run is matched."""
     counts = subscriber_counts(nodes, active=active)
-    return {role: counts[role] for role in node(name).outputs}
+    spec = node(name)
+    return {role: counts[role] for role in spec.outputs + spec.decimated_outputs}
 
 
 def console_scripts() -> list[str]:

@@ -15,8 +15,8 @@ from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 from quad_ftc_ros.domains import DomainLease, FixedDomain, ros_environment
-from quad_ftc_ros.params_files import (DEFAULT_STEP_TIMEOUT, node_parameters, run_nodes,
-                                       write_params_file)
+from quad_ftc_ros.params_files import (DEFAULT_STEP_TIMEOUT, MARKERS_EVERY, node_parameters,
+                                       run_nodes, write_params_file)
 from quad_ftc_ros.processes import COMPOSED, ProcessGroup, supervise
 from quad_ftc_ros.shm import clean_zombie_segments
 from quad_ftc_ros.status import EXIT_INTERRUPTED, EXIT_OK
@@ -38,18 +38,21 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
               compression: str = 'none', step_timeout: float = DEFAULT_STEP_TIMEOUT,
               topics: str = DEFAULT_MAP, no_plant: bool = False,
               domain: int | None = None, composed: bool = False,
-              controller: str | None = None) -> int:
+              controller: str | None = None, markers_every: int = MARKERS_EVERY) -> int:
     """Run a scenario through the ROS 2 graph; return the exit status (0, 1, 2 or 130).
 
     ``no_plant`` (wall clock only) leaves the state to an outside source on the map's
     ``state_in`` topic and records for the scenario's duration from its first message.
     ``composed`` hosts every node in one process on one executor instead of one each.
-    ``controller`` names a law that replaces the scenario's.
+    ``controller`` names a law that replaces the scenario's; the plant publishes its markers
+    every ``markers_every``-th step (0: never).
     """
     scenario = load_scenario(scenario_name, controller=controller)
     config = load_model_config() if config is None else config
     if not step_timeout > 0.0:
         raise QuadFtcError(f'--step-timeout {step_timeout}: must be > 0 s')
+    if markers_every < 0:
+        raise QuadFtcError(f'--markers-every {markers_every}: must be >= 0 (0: no markers)')
     if no_plant and not realtime:
         raise QuadFtcError('--no-plant needs --realtime: without the plant nothing steps the '
                            'lockstep clock')
@@ -66,7 +69,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     write_params_file(params_file, node_parameters(
         scenario, config, bag.resolve(), realtime=realtime, compression=compression,
         step_timeout=step_timeout, topic_map=str(topic_map_path), no_plant=no_plant,
-        active_law=host.active))
+        active_law=host.active, markers_every=markers_every))
     lease = DomainLease() if domain is None else FixedDomain(domain)
     nodes = run_nodes(no_plant=no_plant)
     group = ProcessGroup(params_file, run_dir, ros_environment(lease.domain, run_dir / 'ros_log'),
@@ -113,7 +116,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     if status == EXIT_OK and no_plant:
         status = summarize_wall(bag, topic_map)
     elif status == EXIT_OK:
-        status = summarize(bag, scenario, config, wall, per_step_topics(realtime, topic_map))
+        status = summarize(bag, scenario, config, wall, per_step_topics(realtime, topic_map),
+                           {topic_map.name('markers'): markers_every})
     elif (bag / 'metadata.yaml').is_file():
         print(f'bag (partial): {bag}')
     if status == EXIT_OK and plot:

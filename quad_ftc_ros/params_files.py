@@ -18,6 +18,7 @@ DEFAULT_STEP_TIMEOUT = 5.0   # [s] the lockstep watchdog: longest wait for one s
 STALE_AFTER = 0.1            # [s] on the wall clock, older input makes the controller fall back
 HEALTH_PERIOD = 5.0          # [s] on the wall clock, between the nodes' health lines
 FIRST_STATE_TIMEOUT = 30.0   # [s] without a plant, how long to wait for the source
+MARKERS_EVERY = 10           # the plant's markers every N-th step: 20 Hz at 200 Hz
 
 
 class _NoAliasDumper(yaml.SafeDumper):
@@ -41,7 +42,8 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
                     realtime: bool, compression: str = 'none',
                     step_timeout: float = DEFAULT_STEP_TIMEOUT, topic_map: str = DEFAULT_MAP,
                     no_plant: bool = False, active_law: bool = False,
-                    nodes: list[str] | None = None) -> dict[str, dict[str, Any]]:
+                    nodes: list[str] | None = None,
+                    markers_every: int = MARKERS_EVERY) -> dict[str, dict[str, Any]]:
     """The ``--params-file`` content of every node for a scenario.
 
     Every node acts on the header stamps of its inputs, so none runs on sim time (DESIGN,
@@ -56,7 +58,8 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
     faults = [dataclasses.asdict(f) for f in scenario.faults]
     law = scenario.controller
     metadata = {'scenario': scenario.record(), 'vehicle': vehicle,
-                'realtime': realtime, 'no_plant': no_plant}
+                'realtime': realtime, 'no_plant': no_plant,
+                'markers_every': 0 if no_plant else markers_every}
     # Without the plant the source's rate is not ours: record for the scenario's duration.
     recording = ({'stop_after': scenario.duration, 'expected_messages': 0,
                   'first_state_timeout': FIRST_STATE_TIMEOUT} if no_plant else
@@ -68,7 +71,8 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
             'substeps': config.substeps, 'duration': scenario.duration,
             'control_rate': scenario.control_rate,
             'initial_state': [float(v) for v in scenario.initial_state], 'realtime': realtime,
-            'step_timeout': step_timeout,
+            'step_timeout': step_timeout, 'markers_every': markers_every,
+            'reference': dataclasses.asdict(scenario.reference),
         },
         'delay': {**common, **wall, 'delay': scenario.delay_table()},
         'fault_injector': {**common, **wall, 'faults': json.dumps(faults),

@@ -46,8 +46,9 @@ def keep_run_files(run_dir: Path, bag: Path) -> None:
 
 
 def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
-               topics: list[str]) -> int:
-    """Check the bag holds one message per topic per step, then print the metrics from it."""
+               topics: list[str], decimated: dict[str, int] | None = None) -> int:
+    """Check the bag holds one message per topic per step (and one per N steps on each
+    ``decimated`` topic -> N), then print the metrics from it."""
     from quad_ftc_ros.analysis.metrics import bag_metrics, METRIC_TOPICS
     from quad_ftc_ros.bag.reader import message_counts, read_bag
 
@@ -58,6 +59,12 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     if wrong:
         print(f'bag {bag}: expected {scenario.steps} messages per topic, got '
               + ', '.join(f'{t} {n}' for t, n in wrong.items()), file=sys.stderr)
+        return EXIT_FAILED
+    sparse = {t: -(-scenario.steps // every) for t, every in (decimated or {}).items() if every}
+    short = {t: counts.get(t, 0) for t, n in sparse.items() if counts.get(t, 0) != n}
+    if short:
+        print(f'bag {bag}: expected ' + ', '.join(f'{sparse[t]} messages on {t}, got {n}'
+                                               for t, n in short.items()), file=sys.stderr)
         return EXIT_FAILED
     lost = {t: c for t, c in recorded.items() if t in topics
             and not c['received'] == c['written'] == scenario.steps}
@@ -70,7 +77,9 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     print_metrics(f'{scenario.name}: {scenario.duration:g} s simulated in {wall:.1f} s wall '
                   f'(real-time factor {scenario.duration / wall:.1f}), from the bag',
                   bag_metrics(data, config))
-    print(f'bag: {bag} ({sum(counts.values())} messages, {scenario.steps} per topic)')
+    print(f'bag: {bag} ({sum(counts.values())} messages: {scenario.steps} on each of the '
+          f'{len(topics)} per-step topics'
+          + ''.join(f', {n} on {t}' for t, n in sparse.items()) + ')')
     return EXIT_OK
 
 

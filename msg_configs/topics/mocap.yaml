@@ -16,3 +16,4 @@ topics:
   thrust_applied: {name: /quad/thrust_applied, type: sensor_msgs/msg/JointState, qos: contract}
   fault_state:    {name: /quad/fault_state, type: sensor_msgs/msg/JointState, qos: contract}
   reference:      {name: /quad/reference, type: geometry_msgs/msg/PoseStamped, qos: contract}
+  markers:        {name: /quad/markers, type: visualization_msgs/msg/MarkerArray, qos: contract}

@@ -124,8 +124,7 @@ class RecorderNode(QuadNode):
             self.received[spec.name] = self.written[spec.name] = 0
             self.subscriptions_by_topic[spec.name] = self.create_subscription(
                 classes[role], spec.name,
-                self._callback(spec.name, connection, spec.type in STAMPED_TYPES,
-                               role == 'state_in'),
+                self._callback(spec.name, connection, spec.type, role == 'state_in'),
                 profile, raw=True)
         if self.stop_after > 0.0:
             self.stop_timer = self.create_timer(0.05, self.check_stop_after, clock=steady)
@@ -142,12 +141,14 @@ class RecorderNode(QuadNode):
             self.finish(EXIT_FAILED, f'no message on {self.topic_map.name("state_in")} within '
                         f'{self.first_state_timeout:g} s: is the source publishing there?')
 
-    def _callback(self, topic: str, connection, stamped: bool, is_state: bool):
+    def _callback(self, topic: str, connection, msgtype: str, is_state: bool):
+        stamped = msgtype in STAMPED_TYPES and self.use_stamp
+
         def record(data: bytes) -> None:
             self.received[topic] += 1
             if is_state and self.first_input_at is None:
                 self.first_input_at = time.monotonic()
-            stamp = header_stamp_ns(data) if stamped and self.use_stamp else None
+            stamp = header_stamp_ns(data, msgtype) if stamped else None
             self.writer.write(connection, stamp if stamp is not None else time.time_ns(), data)
             self.written[topic] += 1
             if self.expected and self.written[topic] == self.expected and self._complete():

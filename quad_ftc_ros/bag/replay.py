@@ -75,11 +75,12 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
         raise ReplayError(f'{bag_path}: no {", ".join(missing)} to replay into {node}')
     with tempfile.TemporaryDirectory(prefix=f'quad-ftc-replay-{node}-') as tmp:
         run_dir = Path(tmp)
-        # The node's outputs wait for one subscriber each: the replay's.
-        params = node_parameters(scenario, config, run_dir / 'unused', realtime=False,
-                                 nodes=[graph.RECORDER])
+        params = node_parameters(scenario, config, run_dir / 'unused', realtime=False)[node]
+        # Its per-step outputs wait for one subscriber each: the replay's.
+        params['ros__parameters']['min_subscribers'] = {
+            role: 1 for role in graph.node(node).outputs}
         params_file = run_dir / 'params.yaml'
-        write_params_file(params_file, {node: params[node]})
+        write_params_file(params_file, {node: params})
         lease = DomainLease()
         env = ros_environment(lease.domain, run_dir / 'ros_log')
         group = ProcessGroup(params_file, run_dir, env, [node])

@@ -3,20 +3,27 @@
 Lockstep (default): publish the state of t_k, wait for /quad/thrust_applied stamped t_k,
 integrate [t_k, t_k+1], repeat; a missing command ends the run after ``step_timeout``.
 Real time (``realtime: true``): integrate on a wall-clock timer with the latest applied thrust.
+Every ``markers_every``-th step it also publishes /quad/markers (visualization_msgs/MarkerArray
+in ``world``, stamped t_k): the vehicle at t_k with its rotors coloured by the thrust they
+produce over [t_k, t_k+1], and the reference (the ``reference.*`` parameters, or the newest
+/quad/reference), for Foxglove's 3D panel.
 """
 
 from __future__ import annotations
 
 import time
 
-import numpy as np
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
+import numpy as np
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
 
 from quad_ftc_ros import conversions
 from quad_ftc_ros.core.params import RotorParams, VehicleParams
 from quad_ftc_ros.core.plant import Plant
+from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import ns_to_seconds, period_ns
 from quad_ftc_ros.nodes.base import QuadNode
 from quad_ftc_ros.nodes.gate import OutputGate
@@ -50,6 +57,10 @@ class PlantNode(QuadNode):
             low=0.0, read_only=True))
         initial = declare_state_vector(self, 'initial_state', np.zeros(12), 'initial state, the '
                                        'paper\'s 12 states in order (SI units)', read_only=True)
+        self.markers_every = int(declare(
+            self, 'markers_every', 10, 'publish the vehicle markers every N-th step (0: never)',
+            low=0, read_only=True))
+        self.reference = declare_dataclass(self, 'reference', Reference(), read_only=True)
         self.plant = Plant(vehicle, rotor, substeps=substeps, initial_state=np.array(initial))
         self.period_ns = period_ns(rate)
         self.steps = int(round(self.duration * rate))
@@ -60,10 +71,14 @@ class PlantNode(QuadNode):
 
         self.odom_pub = self.publisher('state_in', Odometry)
         self.clock_pub = self.publisher('clock', Clock)
+        self.markers_pub = self.publisher('markers', MarkerArray)
         # One message per publisher, filled again every step.
         self.odom_msg, self.clock_msg = conversions.odometry_from_state(initial, 0), Clock()
+        self.markers_cdr = conversions.MarkersCdr(vehicle.arm_length)
         self.thrust_sub = self.subscription('thrust_applied', JointState, self.on_thrust)
-        self.gate = OutputGate(self, {'state_in': self.odom_pub, 'clock': self.clock_pub})
+        self.reference_sub = self.subscription('reference', PoseStamped, self.on_reference)
+        self.gate = OutputGate(self, {'state_in': self.odom_pub, 'clock': self.clock_pub,
+                                      'markers': self.markers_pub})
         on_parameter_change(self, refuse_all('plant'))   # after the last declaration
         self.waiting_since = time.monotonic()
         self.started = False
@@ -114,6 +129,19 @@ class PlantNode(QuadNode):
             missing.append(f'{self.thrust_sub.topic_name} has no publisher')
         return '; '.join(m for m in missing if m)
 
+    def publish_markers(self, stamp_ns: int, thrusts: np.ndarray) -> None:
+        """The vehicle markers, every ``markers_every``-th step."""
+        if self.markers_every and self.step % self.markers_every == 0:
+            self.markers_pub.publish(self.markers_cdr.fill(
+                self.plant.state, thrusts, self.max_thrust, self.reference, stamp_ns))
+
+    def on_reference(self, msg: PoseStamped) -> None:
+        """A new setpoint for the reference marker."""
+        reference = self.convert(conversions.reference_from_pose, msg,
+                                 self.reference_sub.topic_name)
+        if reference is not None:
+            self.reference = reference
+
     def on_thrust(self, msg: JointState) -> None:
         """Take the applied thrusts; in lockstep, step when they are for the current t_k."""
         thrusts = self.convert(conversions.thrusts_from_joint_state, msg,
@@ -133,6 +161,7 @@ class PlantNode(QuadNode):
             self.get_logger().warn(f'{self.thrust_sub.topic_name} stamped {stamp} ns ignored: '
                                    f'waiting for {self.stamp_ns} ns', throttle_duration_sec=1.0)
             return
+        self.publish_markers(stamp, thrusts)
         self.plant.step(thrusts, ns_to_seconds(self.period_ns))
         self.step += 1
         if self.step >= self.steps:
@@ -150,7 +179,9 @@ class PlantNode(QuadNode):
         if self.step >= self.steps:
             self.report_done()
             return
-        self.publish_state(self.get_clock().now().nanoseconds)
+        stamp = self.get_clock().now().nanoseconds
+        self.publish_state(stamp)
+        self.publish_markers(stamp, self.thrusts)
         self.plant.step(self.thrusts, ns_to_seconds(self.period_ns))
         self.step += 1
 

@@ -83,3 +83,29 @@ def test_graph_and_library_agree_to_1e9(dsf_bag):
     efforts = efforts_from_wrench_rows(dsf_bag['/quad/control_effort'].values['wrench'],
                           result.config.vehicle.arm_length)
     assert_allclose(efforts, result.effort, rtol=0, atol=1e-9)
+
+
+def test_the_vehicle_markers_are_recorded_every_tenth_step_and_decode(dsf_run, dsf_bag):
+    """/quad/markers (a decimated topic, N in the bag's metadata), read by the independent
+    mcap reader: the vehicle at the step's state, rotors coloured by the applied thrust."""
+    bag, _ = dsf_run
+    every = int(dsf_bag.custom_data['quad_ftc_ros.markers_every'])
+    assert every == 10
+    result = simulate(load_scenario(SCENARIO))
+    vehicle = result.config.vehicle
+    seen = 0
+    with open(next(bag.glob('*.mcap')), 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for schema, _, message, decoded in reader.iter_decoded_messages(topics=['/quad/markers']):
+            assert schema.name == 'visualization_msgs/msg/MarkerArray'
+            body, arms, rotors, reference = decoded.markers
+            stamp = body.header.stamp.sec * 10**9 + body.header.stamp.nanosec
+            assert message.log_time == stamp and stamp % (every * 5_000_000) == 0
+            k = stamp // 5_000_000
+            assert body.header.frame_id == 'world'
+            assert abs(body.pose.position.x - result.state[k, 0]) < 1e-9
+            share = result.thrust_applied[k] / vehicle.max_thrust
+            assert_allclose([c.r for c in rotors.colors], share, atol=1e-6)
+            assert (reference.pose.position.x, reference.pose.position.y) == (10.0, 10.0)
+            seen += 1
+    assert seen == 400 == len(dsf_bag['/quad/markers'])

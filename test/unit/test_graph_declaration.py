@@ -32,7 +32,7 @@ def test_per_step_topics_follow_the_loop():
 
 def test_each_output_waits_for_every_reader_of_the_run():
     nodes = run_nodes()
-    assert graph.min_subscribers('plant', nodes) == {'clock': 1, 'state_in': 2}
+    assert graph.min_subscribers('plant', nodes) == {'clock': 1, 'state_in': 2, 'markers': 1}
     assert graph.min_subscribers('fault_injector', nodes) == {'thrust_applied': 2,
                                                               'fault_state': 1}
     assert graph.min_subscribers('fault_injector', nodes, active=True)['fault_state'] == 2
@@ -68,3 +68,4 @@ def test_console_scripts_name_every_node():
 def test_node_specs_are_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         graph.NODES[0].name = 'x'
+

@@ -1,0 +1,38 @@
+"""The vehicle markers for 3D views: the bytes the plant publishes are the MarkerArray."""
+
+from __future__ import annotations
+
+import numpy as np
+from rclpy.serialization import deserialize_message, serialize_message
+from visualization_msgs.msg import MarkerArray
+
+from quad_ftc_ros import conversions
+from quad_ftc_ros.core.reference import Reference
+
+
+def test_the_markers_bytes_are_the_markers_message():
+    cdr = conversions.MarkersCdr(0.23)
+    rng = np.random.default_rng(2)
+    for k in range(20):
+        state = rng.normal(scale=0.5, size=12)
+        thrusts = rng.uniform(-0.5, 3.0, 4)             # outside [0, F_max] too
+        reference = Reference(*rng.normal(size=4))
+        stamp = int(rng.integers(0, 2**60))            # within the int32 seconds of a stamp
+        raw = cdr.fill(state, thrusts, 2.54, reference, stamp)
+        message = conversions.markers_from_state(state, thrusts, 2.54, reference, stamp,
+                                                 conversions.markers_message(0.23))
+        wire = deserialize_message(serialize_message(message), MarkerArray)
+        assert deserialize_message(raw, MarkerArray) == wire, k
+        assert conversions.header_stamp_ns(raw, conversions.MARKERS_TYPE) == stamp
+
+
+def test_rotors_are_coloured_by_their_share_of_f_max_and_sit_on_the_arms():
+    message = conversions.markers_from_state(np.zeros(12), [0.0, 2.54, 1.27, 5.0], 2.54,
+                                             Reference(x=1.0), 0, conversions.markers_message(0.23))
+    body, arms, rotors, reference = message.markers
+    assert [m.header.frame_id for m in message.markers] == ['world'] * 4
+    assert [(c.r, c.b) for c in rotors.colors] == [(0.0, 1.0), (1.0, 0.0), (0.5, 0.5),
+                                                   (1.0, 0.0)]
+    assert [(p.x, p.y) for p in rotors.points] == [(0.23, 0.0), (0.0, -0.23), (-0.23, 0.0),
+                                                   (0.0, 0.23)]
+    assert len(arms.points) == 4 and reference.pose.position.x == 1.0
