@@ -318,7 +318,13 @@ class MarkersCdr:
             q.x, q.y, q.z, q.w = (mark('d') for _ in range(4))
         for color in msg.markers[ROTORS].colors:
             color.r, color.g, color.b = (mark('f') for _ in range(3))
-        template = serialize_message(msg)
+        # rclpy leaves its alignment padding as it finds it in memory, so the bytes would differ
+        # from process to process; rosbags' serializer writes zeros there.
+        store = _typestore()
+        template = store.serialize_cdr(store.deserialize_cdr(serialize_message(msg),
+                                                             MARKERS_TYPE), MARKERS_TYPE)
+        # and DDS pads a payload to 4 bytes between processes, not within one: pad it here.
+        template = bytes(template) + bytes(-len(template) % 4)
         self.offsets = []
         for kind, value in sentinels:
             packed = (struct.pack('<i', value) if kind == 'stamp' else
