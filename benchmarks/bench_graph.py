@@ -132,25 +132,42 @@ def measure_ring(env: dict, *, composed: bool) -> float:
     return float(match.group(1))
 
 
-def measure_graph(*, composed: bool) -> tuple[float, float, float, dict[str, float]]:
-    """(loop steps/s, loop real-time factor, whole-run real-time factor, CPU s per process)."""
+LOG_LINE = re.compile(r'^\[\w+\] \[(\d+\.\d+)\] \[(\w+)\]: (.*)$', re.MULTILINE)
+PHASES = ('start: the command, processes, imports, nodes built',
+          'discovery and readiness gates', 'the lockstep loop',
+          "recorder: the last messages, bag closed", 'stop, flush, checks, summary')
+
+
+def phases(logs: list[str], start: float, end: float, loop: float) -> list[float]:
+    """Wall seconds of each of PHASES, from the nodes' log lines (epoch stamps)."""
+    lines = [(float(t), node, text) for log in logs for t, node, text in LOG_LINE.findall(log)]
+    built = max(min(t for t, n, _ in lines if n == node) for node in {n for _, n, _ in lines})
+    loop_end = next(t for t, n, text in lines if n == 'plant' and text.startswith('done:'))
+    closed = next(t for t, n, text in lines if n == 'recorder' and text.startswith('bag closed'))
+    return [built - start, loop_end - loop - built, loop, closed - loop_end, end - closed]
+
+
+def measure_graph(*, composed: bool) -> tuple[float, float, float, dict[str, float], list]:
+    """(loop steps/s, loop real-time factor, whole-run real-time factor, CPU s per process,
+    seconds per phase)."""
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / 'bag'
-        start = time.perf_counter()
+        start, epoch = time.perf_counter(), time.time()
         done = subprocess.run([sys.executable, '-m', 'quad_ftc_ros.cli', 'run', 'paper_fig4_dsf',
                                '--bag', str(bag), *(['--composed'] if composed else [])],
                               capture_output=True, text=True, timeout=600)
-        total = time.perf_counter() - start
+        total, end = time.perf_counter() - start, time.time()
         if done.returncode != 0:
             raise SystemExit(f'graph run failed: {done.stderr.strip()[-500:]}')
         plant = (bag / 'run' / ('composed.log' if composed else 'plant.log')).read_text()
         loop = float(re.search(r'simulated in ([\d.]+) s wall', plant).group(1))
-        cpu = {}
+        cpu, logs = {}, []
         for log in sorted((bag / 'run').glob('*.log')):
-            match = re.search(r'cpu time ([\d.]+) s', log.read_text())
+            logs.append(log.read_text())
+            match = re.search(r'cpu time ([\d.]+) s', logs[-1])
             if match:
                 cpu[log.stem] = float(match.group(1))
-    return 4000 / loop, 20.0 / loop, 20.0 / total, cpu
+    return 4000 / loop, 20.0 / loop, 20.0 / total, cpu, phases(logs, epoch, end, loop)
 
 
 def main() -> None:
@@ -190,6 +207,13 @@ def main() -> None:
         {m: (graph[m][1], [r[1] for r in samples[f'graph {m}']]) for m in MODES}, 2)
     row('real-time factor, whole command',
         {m: (graph[m][2], [r[2] for r in samples[f'graph {m}']]) for m in MODES}, 2)
+    whole = {m: [r[2] / r[1] for r in samples[f'graph {m}']] for m in MODES}
+    row('ratio whole command / loop (RTF)', {m: (statistics.median(whole[m]), whole[m])
+                                             for m in MODES}, 2)
+    print('where the wall time of a run goes (median of the rounds) [s]:')
+    for index, label in enumerate(PHASES):
+        row(f'  {label}', {m: (statistics.median(r[4][index] for r in samples[f'graph {m}']),
+                               [r[4][index] for r in samples[f'graph {m}']]) for m in MODES}, 2)
     for mode in MODES:
         cpu = samples[f'graph {mode}'][-1][3]
         print(f'CPU time per process, {mode}, last round [s]: '

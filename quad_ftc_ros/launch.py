@@ -91,11 +91,22 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     if no_plant:
         print(f'waiting for {topic_map.name("state_in")}; recording {scenario.duration:g} s '
               'from its first message', flush=True)
+    deferred: QuadFtcError | None = None
+    summarized = False
     try:
         group.start()
         finishers = ((COMPOSED,) if composed else
                      tuple(name for name in nodes if graph.node(name).finishes))
         status = supervise(group, finishers)
+        wall = time.monotonic() - wall_start
+        if status == EXIT_OK:      # the bag is closed: check it while the other nodes stop
+            summarized = True
+            try:
+                status = (summarize_wall(bag, topic_map) if no_plant else summarize(
+                    bag, scenario, config, wall, per_step_topics(realtime, topic_map),
+                    {topic_map.name('markers'): markers_every}))
+            except QuadFtcError as exc:     # reported once everything is cleaned up
+                deferred = exc
     except Interrupted:
         print('interrupted: stopping the graph and closing the bag', file=sys.stderr)
         status = EXIT_INTERRUPTED
@@ -106,19 +117,15 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
             lease.release()
-    wall = time.monotonic() - wall_start
     recover_if_needed(bag)
     removed = clean_zombie_segments()
     if removed:
         print(f'removed {len(removed)} shared-memory files left by killed processes',
               file=sys.stderr)
     keep_run_files(run_dir, bag)
-    if status == EXIT_OK and no_plant:
-        status = summarize_wall(bag, topic_map)
-    elif status == EXIT_OK:
-        status = summarize(bag, scenario, config, wall, per_step_topics(realtime, topic_map),
-                           {topic_map.name('markers'): markers_every})
-    elif (bag / 'metadata.yaml').is_file():
+    if deferred is not None:
+        raise deferred
+    if not summarized and (bag / 'metadata.yaml').is_file():
         print(f'bag (partial): {bag}')
     if status == EXIT_OK and plot:
         from quad_ftc_ros.analysis.figures import plot_bags

@@ -55,11 +55,15 @@ class ProcessGroup:
         return {name: proc.returncode for name, proc in self.processes.items()
                 if proc.poll() is not None}
 
+    def interrupt(self, names=None) -> None:
+        """SIGINT the processes (of ``names``, default all) that are still running."""
+        for name, proc in self.processes.items():
+            if (names is None or name in names) and proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+
     def stop(self) -> None:
         """SIGINT every node still running, then SIGKILL what outlives the grace."""
-        for proc in self.processes.values():
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
+        self.interrupt()
         deadline = time.monotonic() + STOP_GRACE
         for proc in self.processes.values():
             try:
@@ -80,13 +84,18 @@ def exit_report(group: ProcessGroup, name: str, code: int) -> tuple[str, list[st
 
 
 def supervise(group: ProcessGroup, finishers: tuple[str, ...]) -> int:
-    """Wait for the finishers (plant, recorder) to end; any other exit is a failure."""
+    """Wait for the finishers (plant, recorder) to end; any other exit is a failure.
+
+    Once the first finisher is done the others have nothing left to do: they are asked to stop
+    then (each flushes what it published before it exits), so that their shutdown overlaps
+    the recorder's closing of the bag.
+    """
     first_done_at = None
     while True:
         exited = group.exited()
         for name, code in exited.items():
-            if name in finishers and code == 0:
-                continue
+            if code == 0 and (name in finishers or first_done_at is not None):
+                continue         # done, or stopped because the run was
             headline, lines = exit_report(group, name, code)
             print(headline, file=sys.stderr)
             for line in lines:
@@ -97,6 +106,7 @@ def supervise(group: ProcessGroup, finishers: tuple[str, ...]) -> int:
             return EXIT_OK
         if done and first_done_at is None:
             first_done_at = time.monotonic()
+            group.interrupt([name for name in group.processes if name not in finishers])
         if first_done_at is not None and time.monotonic() - first_done_at > RECORDER_GRACE:
             waiting = next(name for name in finishers if name not in done)
             print(f'{waiting} did not finish within {RECORDER_GRACE:g} s of '

@@ -75,19 +75,14 @@ def read_bag(path: Path, topics: list[str] | None = None) -> BagData:
     typestore = get_typestore(Stores.ROS2_JAZZY)
     rows: dict[str, dict] = {}
     try:
-        with AnyReader([folder], default_typestore=typestore) as reader:
-            connections = [c for c in reader.connections if topics is None or c.topic in topics]
-            for connection in connections:
-                rows.setdefault(connection.topic, {'msgtype': connection.msgtype, 'log': [],
-                                                   'stamp': [], 'values': {}})
-            for connection, log_ns, raw in reader.messages(connections=connections):
-                msg = reader.deserialize(raw, connection.msgtype)
-                entry = rows[connection.topic]
-                entry['log'].append(log_ns)
-                stamp = stamp_of(msg)
-                entry['stamp'].append(log_ns if stamp is None else stamp)
-                for key, value in values_of(connection.msgtype, msg).items():
-                    entry['values'].setdefault(key, []).append(value)
+        with _Known(folder, typestore) as reader:
+            known = all(c.msgtype in typestore.types for c in reader.connections)
+            if known:
+                _collect(reader, topics, rows)
+        if not known:
+            # Types other than Jazzy's: AnyReader registers every definition the bag stores.
+            with AnyReader([folder], default_typestore=typestore) as reader:
+                _collect(reader, topics, rows)
     except QuadFtcError:
         raise
     except Exception as exc:  # rosbags raises several types for a damaged bag
@@ -103,26 +98,54 @@ def read_bag(path: Path, topics: list[str] | None = None) -> BagData:
     return BagData(folder, data, dict(bag_metadata(folder).get('custom_data') or {}))
 
 
+def _collect(reader, topics: list[str] | None, rows: dict[str, dict]) -> None:
+    """Every message of ``topics`` (default all) as log time, stamp and values, by topic."""
+    connections = [c for c in reader.connections if topics is None or c.topic in topics]
+    for connection in connections:
+        rows.setdefault(connection.topic, {'msgtype': connection.msgtype, 'log': [],
+                                           'stamp': [], 'values': {}})
+    for connection, log_ns, raw in reader.messages(connections=connections):
+        msg = reader.deserialize(raw, connection.msgtype)
+        entry = rows[connection.topic]
+        entry['log'].append(log_ns)
+        stamp = stamp_of(msg)
+        entry['stamp'].append(log_ns if stamp is None else stamp)
+        for key, value in values_of(connection.msgtype, msg).items():
+            entry['values'].setdefault(key, []).append(value)
+
+
+class _Known(Reader):
+    """rosbags' rosbag2 Reader with AnyReader's ``deserialize``, for bags of known types."""
+
+    def __init__(self, folder: Path, typestore) -> None:
+        super().__init__(folder)
+        self._typestore = typestore
+
+    def deserialize(self, raw: bytes, msgtype: str):
+        return self._typestore.deserialize_cdr(raw, msgtype)
+
+
 def bag_metadata(folder: Path) -> dict:
     """The ``rosbag2_bagfile_information`` mapping of a bag's metadata.yaml."""
     try:
-        info = yaml.safe_load((Path(folder) / 'metadata.yaml').read_text())
+        # libyaml's loader where pyyaml has it: metadata.yaml holds every topic's QoS text
+        info = yaml.load((Path(folder) / 'metadata.yaml').read_text(),
+                         Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader))
         return dict(info['rosbag2_bagfile_information'])
     except (OSError, yaml.YAMLError, KeyError, TypeError):
         raise BagError(f'{folder}: metadata.yaml is not rosbag2 metadata') from None
 
 
 def message_counts(path: Path) -> dict[str, int]:
-    """Messages per topic from the bag's own index (nothing decoded)."""
-    folder = bag_folder(path)
-    try:
-        with Reader(folder) as reader:
-            counts: dict[str, int] = {}
-            for connection in reader.connections:
-                counts[connection.topic] = counts.get(connection.topic, 0) + connection.msgcount
-            return counts
-    except Exception as exc:  # rosbags raises several types for a damaged bag
-        raise BagError(f'{folder}: cannot read bag ({type(exc).__name__}: {exc})') from None
+    """Messages per topic as the bag's metadata.yaml counts them (nothing decoded)."""
+    counts: dict[str, int] = {}
+    for entry in bag_metadata(bag_folder(path)).get('topics_with_message_count') or []:
+        try:
+            topic = entry['topic_metadata']['name']
+            counts[topic] = counts.get(topic, 0) + int(entry['message_count'])
+        except (KeyError, TypeError, ValueError):
+            raise BagError(f'{path}: metadata.yaml has a malformed topic count') from None
+    return counts
 
 
 def describe(path: Path) -> str:
