@@ -15,7 +15,7 @@ from sensor_msgs.msg import JointState
 
 from quad_ftc_ros import conversions
 from quad_ftc_ros.core.delays import delay_vector, TABLE_I
-from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
+from quad_ftc_ros.core.model import STATE_SIZE
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.controllers.host import ControllerHost

@@ -20,8 +20,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
-
 from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
 from quad_ftc_ros.core.model import (PITCH, PITCH_RATE, residual_rotor_speed, ROLL, ROLL_RATE,
                                      VX, VY, VZ, X, Y, YAW, YAW_RATE, Z)
