@@ -223,7 +223,8 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         'e(t - tau) = e(t) - tau de/dt + ..., so S = de + lam e(t - tau) ~ (1 - lam tau) de + '
         'lam e: the delay lowers the damping of the position surfaces of a controller tuned '
         'on the safe side, which speeds the response. The same could be had by retuning '
-        'lam and K; the gains here are ours (`msg_configs/controllers/ftsmc.yaml`), since the paper '
+        'lam and K; the gains here are ours (`msg_configs/controllers/ftsmc.yaml`), since the '
+        'paper '
         'gives none.')
 
     search_rows = delay_search_table(curves)

@@ -76,6 +76,8 @@ def _verdict(by: dict[tuple[str, str], LawRun], envelopes, bound: float) -> str:
                      for n in faulty)
     transient = (dip(hover_a) < dip(hover_p) and hover_a.recovery_time < hover_p.recovery_time
                  and hover_a.attitude_peak_deg < hover_p.attitude_peak_deg)
+    winner = ('the active law wins the fault transient' if transient else
+              'no clear win on the fault transient')
     envelope_words = (
         f'widens it on rotor(s) {", ".join(map(str, wider))}' if wider and not narrower else
         f'narrows it on rotor(s) {", ".join(map(str, narrower))}' if narrower and not wider else
@@ -84,8 +86,7 @@ def _verdict(by: dict[tuple[str, str], LawRun], envelopes, bound: float) -> str:
     lqr_healthy, ftsmc_healthy = by['lqr', 'nominal'], by['ftsmc', 'nominal']
     lqr_dsf, lqr_inferior = by['lqr', 'paper_fig4_dsf'], by['lqr', 'delayed_inferior']
     return '\n\n'.join([
-        f'**Active against passive: '
-        f'{"the active law wins the fault transient" if transient else "no clear win on the fault transient"}; '
+        f'**Active against passive: {winner}; '
         f'the envelope moves by at most {shift:.2f} in k.** '
         f'At hover, rotor 1 at k = 0.7: altitude dip {dip(hover_a):.3f} m against '
         f'{dip(hover_p):.3f} m, attitude peak {hover_a.attitude_peak_deg:.2f} deg against '

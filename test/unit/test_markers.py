@@ -28,7 +28,8 @@ def test_the_markers_bytes_are_the_markers_message():
 
 def test_rotors_are_coloured_by_their_share_of_f_max_and_sit_on_the_arms():
     message = conversions.markers_from_state(np.zeros(12), [0.0, 2.54, 1.27, 5.0], 2.54,
-                                             Reference(x=1.0), 0, conversions.markers_message(0.23))
+                                             Reference(x=1.0), 0,
+                                             conversions.markers_message(0.23))
     body, arms, rotors, reference = message.markers
     assert [m.header.frame_id for m in message.markers] == ['world'] * 4
     assert [(c.r, c.b) for c in rotors.colors] == [(0.0, 1.0), (1.0, 0.0), (0.5, 0.5),
