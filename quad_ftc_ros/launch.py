@@ -10,6 +10,7 @@ import tempfile
 import time
 
 from quad_ftc_ros import graph
+from quad_ftc_ros.bag.folder import check_bag_folder, estimate_bag_bytes
 from quad_ftc_ros.core.controllers.host import preflight
 from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
@@ -59,9 +60,10 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     topic_map_path = resolve_topic_map(topics).resolve()
     topic_map = load_topic_map(str(topic_map_path))
     bag = default_bag_path(scenario) if bag is None else Path(bag)
-    if bag.exists():
-        raise QuadFtcError(f'--bag {bag}: already exists; choose a new folder')
-    bag.parent.mkdir(parents=True, exist_ok=True)
+    check_bag_folder(bag, estimate_bag_bytes(
+        scenario.steps, graph.per_step_roles(realtime=realtime),
+        {} if no_plant else {role: markers_every for role in graph.node(graph.PLANT)
+                             .decimated_outputs}, compression))
     host = preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
                      state=scenario.initial_state, reference=scenario.reference)
     run_dir = Path(tempfile.mkdtemp(prefix=f'quad-ftc-{scenario.name}-'))

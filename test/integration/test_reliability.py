@@ -398,3 +398,55 @@ pub.wait_for_all_acked(); print('fed', flush=True)
     assert done.returncode == 0, done.stderr
     assert len(read_bag(bag)['/quad/odom']) == 300         # everything up to the last flush
     assert 'Complete:     no' in describe(bag)
+
+
+# --- the bag folder, before any node starts ------------------------------------------------
+
+@pytest.fixture
+def small_tmpfs(tmp_path):
+    """A 512 KiB tmpfs (and a read-only one) mounted for the test; skipped where mounting is
+    not allowed."""
+    mounted = []
+
+    def mount(name: str, *options: str) -> Path:
+        point = tmp_path / name
+        point.mkdir()
+        done = subprocess.run(['mount', '-t', 'tmpfs', '-o', ','.join(options), 'tmpfs',
+                               str(point)], capture_output=True, text=True)
+        if done.returncode != 0:
+            pytest.skip(f'cannot mount a tmpfs here: {done.stderr.strip()}')
+        mounted.append(point)
+        return point
+
+    yield mount
+    for point in mounted:
+        subprocess.run(['umount', str(point)], check=False)
+
+
+@pytest.mark.parametrize('case', ['parent is a file', 'under /proc', 'read-only', 'too small'])
+def test_a_bag_folder_that_cannot_hold_the_run_is_refused_before_any_node(
+        tmp_path, small_tmpfs, case):
+    scenario = tmp_path / 'scenario.yaml'
+    scenario.write_text(GOOD.replace('duration: 1.0', 'duration: 2.0'))
+    if case == 'parent is a file':
+        (tmp_path / 'a_file').write_text('x')
+        bag, expected = tmp_path / 'a_file' / 'bag', f'{tmp_path / "a_file"} is a file'
+    elif case == 'under /proc':
+        bag, expected = Path('/proc/quad_ftc_bag'), 'cannot write in /proc'
+    elif case == 'read-only':
+        folder = small_tmpfs('ro', 'ro', 'size=64k')
+        bag, expected = folder / 'bag', f'cannot write in {folder} (Read-only file system)'
+    else:
+        folder = small_tmpfs('small', 'size=512k')
+        bag, expected = folder / 'bag', 'has 0.52 MB free, the run records about 0.96 MB'
+    done = subprocess.run(CLI + ['run', str(scenario), '--bag', str(bag)], capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2, done.stdout + done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and expected in lines[0], done.stderr
+    assert 'ROS_DOMAIN_ID' not in done.stdout and not bag.exists()
+    if case == 'too small':       # a quarter of it fits: the same run compressed goes ahead
+        zstd = subprocess.run(CLI + ['run', str(scenario), '--bag', str(bag),
+                                     '--compression', 'zstd'],
+                              capture_output=True, text=True, timeout=120)
+        assert zstd.returncode == 0, zstd.stdout + zstd.stderr
