@@ -196,6 +196,16 @@ def fault_state_message(effectiveness: Sequence[float], stamp_ns: int,
     return out
 
 
+def effectiveness_from_fault_state(msg: JointState) -> tuple[int, np.ndarray]:
+    """(stamp [ns], k_1..k_4) of a fault_state_message; raises MessageError if unusable."""
+    if len(msg.position) != 4:
+        raise MessageError(f'position has {len(msg.position)} entries, expected 4')
+    k = np.array(msg.position, dtype=float)
+    if not np.all(np.isfinite(k)):
+        raise MessageError('position is not finite')
+    return ns_from_time(msg.header.stamp), k
+
+
 def thrusts_from_joint_state(msg: JointState) -> np.ndarray:
     """F1..F4 [N] of a JointState in rotor order; raises MessageError if unusable."""
     if len(msg.effort) != 4:

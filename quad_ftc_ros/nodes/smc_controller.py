@@ -81,7 +81,7 @@ class ControllerNode(QuadNode):
         # An active law's fault reports: (stamp, k) in arrival order, and odometry held back
         # until the report it needs has come.
         self.faults: deque[tuple[int, np.ndarray]] = deque()
-        self.held: deque[tuple[object, np.ndarray, int]] = deque()
+        self.held: deque[tuple[np.ndarray, int]] = deque()
         if self.host.active:
             self.fault_sub = self.subscription('fault_state', JointState, self.on_fault_state)
         self.health = InputHealth(self, self.odom_sub.topic_name)
@@ -151,13 +151,11 @@ class ControllerNode(QuadNode):
 
     def on_fault_state(self, msg: JointState) -> None:
         """A fault report (Delta's diagonal in ``position``); held odometry may now go."""
-        if len(msg.position) != 4 or not np.all(np.isfinite(msg.position)):
-            self.rejected += 1
-            self.get_logger().warn(f'{self.fault_sub.topic_name} rejected: position must be '
-                                   '4 finite numbers', throttle_duration_sec=1.0)
+        report = self.convert(conversions.effectiveness_from_fault_state, msg,
+                              self.fault_sub.topic_name)
+        if report is None:
             return
-        self.faults.append((conversions.ns_from_time(msg.header.stamp),
-                            np.array(msg.position, dtype=float)))
+        self.faults.append(report)
         while self.held and self.control(*self.held[0]):
             self.held.popleft()
 
@@ -177,8 +175,8 @@ class ControllerNode(QuadNode):
                                    f'not after {self.last_stamp} ns', throttle_duration_sec=1.0)
             return
         self.last_stamp = stamp
-        if self.held or not self.control(msg, state, stamp):
-            self.held.append((msg, state, stamp))
+        if self.held or not self.control(state, stamp):
+            self.held.append((state, stamp))
 
     def fault_report(self, stamp: int) -> tuple[bool, np.ndarray | None]:
         """(ready, k): the fault state an active law is given at ``stamp``."""
@@ -193,7 +191,7 @@ class ControllerNode(QuadNode):
             return False, None      # lockstep: the report of that stamp is still coming
         return True, self.faults[0][1] if known else np.ones(4)
 
-    def control(self, msg, state: np.ndarray, stamp: int) -> bool:
+    def control(self, state: np.ndarray, stamp: int) -> bool:
         """Answer the odometry of ``stamp``; False when its fault report has not come yet."""
         ready, fault_k = self.fault_report(stamp)
         if not ready:
