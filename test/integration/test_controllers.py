@@ -3,6 +3,7 @@ same numbers as in process, replayable, and a broken law named in one line."""
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 import shutil
 import subprocess
@@ -22,6 +23,7 @@ from quad_ftc_ros.bag.compare import first_divergence
 from quad_ftc_ros.bag.reader import read_bag
 from quad_ftc_ros.bag.replay import replay_node
 from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.controllers import registry
 from quad_ftc_ros.core.controllers.host import ControllerHost
 from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.params import load_model_config
@@ -61,8 +63,17 @@ def plugin_laws(tmp_path_factory):
                               ignore=shutil.ignore_patterns('__pycache__', '*.egg-info', 'build'))
               for package in packages]
     pip('install', '--no-deps', *map(str, copies))
+    forget_installed_laws()
     yield
     pip('uninstall', '-y', 'quad-ftc-hover-law', 'quad-ftc-test-laws')
+    forget_installed_laws()
+
+
+def forget_installed_laws() -> None:
+    """This test process looked up the installed laws before (they are cached per process)."""
+    importlib.invalidate_caches()
+    registry.plugins.cache_clear()
+    registry.law_factory.cache_clear()
 
 
 @pytest.fixture
