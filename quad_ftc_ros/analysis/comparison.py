@@ -48,12 +48,17 @@ def flown_by(scenario: Scenario, law: str) -> Scenario:
     return scenario.with_controller(parse_controller(law, f'law {law}'))
 
 
+def _fault_onset(scenario: Scenario) -> float | None:
+    """When the first fault starts [s], None without a fault."""
+    return min((f.start for f in scenario.faults), default=None)
+
+
 def recovery_time(result: Result, band: float = RECOVERY_BAND) -> float:
     """Seconds from the first fault's start until x, y, z stay within ``band`` of the
     reference (inf if they never do, nan without a fault)."""
-    if not result.scenario.faults:
+    onset = _fault_onset(result.scenario)
+    if onset is None:
         return math.nan
-    onset = min(f.start for f in result.scenario.faults)
     reference = result.scenario.reference
     error = np.abs(result.state[:, [X, Y, Z]] - [reference.x, reference.y, reference.z])
     outside = np.nonzero(np.any(error > band, axis=1) & (result.t >= onset))[0]
@@ -65,9 +70,10 @@ def recovery_time(result: Result, band: float = RECOVERY_BAND) -> float:
 
 
 def _attitude_peak(result: Result) -> float:
-    if not result.scenario.faults:
+    onset = _fault_onset(result.scenario)
+    if onset is None:
         return math.nan
-    after = result.t >= min(f.start for f in result.scenario.faults)
+    after = result.t >= onset
     return float(np.degrees(np.abs(result.state[after][:, [ROLL, PITCH]]).max()))
 
 

@@ -13,13 +13,12 @@ import os
 from pathlib import Path
 import shutil
 import time
-from typing import Sequence
 
 import numpy as np
 
 from quad_ftc_ros.analysis import figures
 from quad_ftc_ros.analysis.metrics import bag_metrics, RunMetrics
-from quad_ftc_ros.analysis.reproduce_laws import laws_section
+from quad_ftc_ros.analysis.reproduce_laws import laws_section, markdown_table
 from quad_ftc_ros.analysis.sweeps import (DELAY_TABLE_HEADER, delay_search, delay_search_table,
                                           fault_envelope, k_grid, physical_bound, transient_cost,
                                           uniform_delay_curve)
@@ -29,12 +28,6 @@ from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.regression import PAPER_SCENARIOS, record
 
 UNIFORM_DELAYS = [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.1]
-
-
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
-    lines += ['| ' + ' | '.join(row) + ' |' for row in rows]
-    return '\n'.join(lines)
 
 
 def _metrics_rows(metrics: dict[str, RunMetrics], costs: dict[str, float]) -> list[list[str]]:
@@ -250,7 +243,7 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         '3. *The Table I delays improve the transient over the undelayed FT-SMC (Fig. 4, 5).* '
         + claim3,
         '## Metrics of the four paper scenarios (from their bags)',
-        _table(METRICS_HEADER, _metrics_rows(metrics, costs)),
+        markdown_table(METRICS_HEADER, _metrics_rows(metrics, costs)),
         '## Fig. 4: FT-SMC against FT-SMC + DSF',
         f'![Fig. 4]({rel["fig4"]})',
         f'All four scenarios: ![Fig. 4, all]({rel["fig4_all"]})',
@@ -262,11 +255,11 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         '## The Table I search',
         'One state\'s delay varied over whole control periods, every other state at its Table I '
         'delay, on `paper_fig4_dsf` (the fault included).',
-        _table(DELAY_TABLE_HEADER, search_rows),
+        markdown_table(DELAY_TABLE_HEADER, search_rows),
         f'![delay search]({rel["search"]})',
         _search_summary(curves),
         '## The same delay on every state',
-        _table(['delay on every state [ms]', 'J'], uniform_rows),
+        markdown_table(['delay on every state [ms]', 'J'], uniform_rows),
         f'![uniform delay]({rel["uniform"]})',
         '## Fault envelope',
         'The smallest k (step 0.01) at which a single weak rotor still tracks the {10 m, 10 m} '
@@ -274,7 +267,7 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         'within 0.05 m and settle, altitude within 0.5 m, yaw within 0.5 rad, tilt below '
         '45 deg. Physical bound: at hover each rotor must give m g / 4, so k >= (m g / 4) / '
         'F_max.',
-        _table(['scenario', 'rotor 1', 'rotor 2', 'rotor 3', 'rotor 4', 'physical bound'],
+        markdown_table(['scenario', 'rotor 1', 'rotor 2', 'rotor 3', 'rotor 4', 'physical bound'],
                envelope_rows),
         _envelope_summary(envelopes),
     ]

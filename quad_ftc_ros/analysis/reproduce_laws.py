@@ -16,7 +16,8 @@ SCENARIOS = (*PAPER_SCENARIOS, comparison.HOVER_FAULT)
 OVERLAYS = ('paper_fig4_dsf', 'paper_fig4_ftsmc')
 
 
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """A Markdown table of ``header`` and ``rows``."""
     lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
     return '\n'.join(lines + ['| ' + ' | '.join(row) + ' |' for row in rows])
 
@@ -48,11 +49,11 @@ def laws_section(figures_dir: Path, out: Path, config: ModelConfig,
         'Attitude peak: max |roll|, |pitch| after the fault starts (the Fig. 4 scenarios '
         'include the step\'s own tilt). Recovery: from the fault until x, y and z stay within '
         f'{comparison.RECOVERY_BAND * 100:g} cm of the reference.',
-        _table(comparison.COMPARISON_HEADER, comparison.comparison_rows(runs)),
+        markdown_table(comparison.COMPARISON_HEADER, comparison.comparison_rows(runs)),
         *links,
         'Fault envelope per law (smallest k per rotor that still tracks, as above, on '
         '`paper_fig4_ftsmc`):',
-        _table(['law', 'rotor 1', 'rotor 2', 'rotor 3', 'rotor 4', 'physical bound'],
+        markdown_table(['law', 'rotor 1', 'rotor 2', 'rotor 3', 'rotor 4', 'physical bound'],
                comparison.envelope_rows(envelopes, bound)),
         _verdict(by, envelopes, bound),
     ])

@@ -205,7 +205,5 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
         plant.step(applied, dt)
     kept_rows = {name: values if keep[name] else None for name, values in rows.items()
                  if name in SIGNALS}
-    kept_rows['telemetry'] = {name.removeprefix('telemetry.'): values
-                              for name, values in rows.items()
-                              if name.startswith('telemetry.') and keep[name]}
+    kept_rows['telemetry'] = {name: row for name, (row, kept) in telemetry_rows.items() if kept}
     return kept_rows, plant.state.copy()
