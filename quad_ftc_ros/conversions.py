@@ -189,21 +189,41 @@ def joint_state_from_thrusts(thrusts: Sequence[float], stamp_ns: int,
 
 
 def fault_state_message(effectiveness: Sequence[float], stamp_ns: int,
-                        out: JointState | None = None) -> JointState:
-    """sensor_msgs/JointState with position = k_1..k_4 (Delta's diagonal) for rotor_1..4."""
+                        out: JointState | None = None, stuck=None) -> JointState:
+    """sensor_msgs/JointState for rotor_1..4: position = k_1..k_4 (Delta's diagonal, 0 for a
+    stuck rotor); effort = the stuck thrusts [N], nan where not stuck, or empty when no rotor
+    is stuck (as every fault state was before stuck rotors existed)."""
     out = _rotor_joint_state(stamp_ns, out)
     out.position = [float(k) for k in effectiveness]
+    out.effort = [] if stuck is None else [float(f) for f in stuck]
     return out
 
 
-def effectiveness_from_fault_state(msg: JointState) -> tuple[int, np.ndarray]:
-    """(stamp [ns], k_1..k_4) of a fault_state_message; raises MessageError if unusable."""
+def fault_state_from_message(msg: JointState) -> tuple[int, np.ndarray, np.ndarray | None]:
+    """(stamp [ns], k_1..k_4, stuck thrusts or None) of a fault_state_message; raises
+    MessageError if unusable."""
     if len(msg.position) != 4:
         raise MessageError(f'position has {len(msg.position)} entries, expected 4')
     k = np.array(msg.position, dtype=float)
     if not np.all(np.isfinite(k)):
         raise MessageError('position is not finite')
-    return ns_from_time(msg.header.stamp), k
+    if len(msg.effort) not in (0, 4):
+        raise MessageError(f'effort has {len(msg.effort)} entries, expected 0 or 4')
+    stuck = np.array(msg.effort, dtype=float) if len(msg.effort) else None
+    if stuck is not None and (np.any(np.isinf(stuck)) or np.any(stuck < 0.0)):
+        raise MessageError('effort (stuck thrusts) must be >= 0 N or nan')
+    return ns_from_time(msg.header.stamp), k, stuck
+
+
+def wrench_from_force(force: Sequence[float], stamp_ns: int,
+                      out: WrenchStamped | None = None) -> WrenchStamped:
+    """WrenchStamped in world: force = the disturbance [N], torque zero."""
+    if out is None:
+        out = WrenchStamped()
+        out.header.frame_id = WORLD_FRAME
+    _set_stamp(out.header.stamp, stamp_ns)
+    out.wrench.force.x, out.wrench.force.y, out.wrench.force.z = (float(f) for f in force)
+    return out
 
 
 def thrusts_from_joint_state(msg: JointState) -> np.ndarray:

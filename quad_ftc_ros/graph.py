@@ -25,6 +25,7 @@ ROLE_TYPES = {
     'fault_state': 'sensor_msgs/msg/JointState',
     'reference': 'geometry_msgs/msg/PoseStamped',
     'markers': 'visualization_msgs/msg/MarkerArray',
+    'disturbance': 'geometry_msgs/msg/WrenchStamped',
 }
 
 
@@ -41,16 +42,17 @@ class NodeSpec:
     finishes: bool = False          # the run ends when this node has finished
     realtime_outputs: tuple[str, ...] | None = None   # outputs on the wall clock, if fewer
     decimated_outputs: tuple[str, ...] = ()   # published every N-th step (N in the bag)
+    optional_outputs: tuple[str, ...] = ()    # per step, in the runs that enable them
 
     def reads(self, *, active: bool = False) -> tuple[str, ...]:
         """The roles it subscribes to."""
         return self.inputs + (self.active_inputs if active else ())
 
-    def writes(self, *, realtime: bool = False) -> tuple[str, ...]:
-        """The roles it publishes every step."""
-        if realtime and self.realtime_outputs is not None:
-            return self.realtime_outputs
-        return self.outputs
+    def writes(self, *, realtime: bool = False, optional: Iterable[str] = ()) -> tuple[str, ...]:
+        """The roles it publishes every step; ``optional``: the optional roles the run enables."""
+        written = (self.realtime_outputs if realtime and self.realtime_outputs is not None
+                   else self.outputs)
+        return written + tuple(role for role in self.optional_outputs if role in optional)
 
 
 # Start order: the recorder first (it must hear everything), the plant last (it starts the loop).
@@ -66,7 +68,8 @@ NODES = (
              active_inputs=('fault_state',)),
     NodeSpec('plant', 'quad_ftc_ros.nodes.plant', 'PlantNode',
              inputs=('thrust_applied', 'reference'), outputs=('clock', 'state_in'),
-             finishes=True, realtime_outputs=('state_in',), decimated_outputs=('markers',)),
+             finishes=True, realtime_outputs=('state_in',), decimated_outputs=('markers',),
+             optional_outputs=('disturbance',)),
 )
 BY_NAME = {node.name: node for node in NODES}
 RECORDER = 'recorder'
@@ -83,16 +86,17 @@ def node(name: str) -> NodeSpec:
     return BY_NAME[name]
 
 
-def per_step_roles(*, realtime: bool = False) -> list[str]:
+def per_step_roles(*, realtime: bool = False, optional: Iterable[str] = ()) -> list[str]:
     """Roles with one message per control step, in the loop's order: the plant's outputs, then
-    those of the node that reads them, and so on round the loop."""
+    those of the node that reads them, and so on round the loop; ``optional`` names the
+    optional outputs the run enables (the disturbance)."""
     order: list[str] = []
     visited: set[str] = set()
     frontier = [BY_NAME[PLANT]]
     while frontier:
         spec = frontier.pop(0)
         visited.add(spec.name)
-        written = spec.writes(realtime=realtime)
+        written = spec.writes(realtime=realtime, optional=optional)
         order += [role for role in written if role not in order]
         frontier += [other for other in NODES if other.name not in visited
                      and other.name != RECORDER and other not in frontier
@@ -109,12 +113,15 @@ def subscriber_counts(nodes: Iterable[str], *, active: bool = False) -> dict[str
     return counts
 
 
-def min_subscribers(name: str, nodes: Iterable[str], *, active: bool = False) -> dict[str, int]:
+def min_subscribers(name: str, nodes: Iterable[str], *, active: bool = False,
+                    optional: Iterable[str] = ()) -> dict[str, int]:
     """The ``min_subscribers.<role>`` parameters of node ``name`` in a run of ``nodes``: each
-    of its outputs waits until every reader of that run is matched."""
+    of its outputs (the ``optional`` ones the run enables included) waits until every reader
+    of that run is matched."""
     counts = subscriber_counts(nodes, active=active)
     spec = node(name)
-    return {role: counts[role] for role in spec.outputs + spec.decimated_outputs}
+    enabled = tuple(role for role in spec.optional_outputs if role in optional)
+    return {role: counts[role] for role in spec.outputs + spec.decimated_outputs + enabled}
 
 
 def console_scripts() -> list[str]:

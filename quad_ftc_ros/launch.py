@@ -17,7 +17,7 @@ from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 from quad_ftc_ros.domains import DomainLease, FixedDomain, ros_environment
 from quad_ftc_ros.params_files import (DEFAULT_STEP_TIMEOUT, MARKERS_EVERY, node_parameters,
-                                       run_nodes, write_params_file)
+                                       run_nodes, world_roles, write_params_file)
 from quad_ftc_ros.processes import COMPOSED, ProcessGroup, supervise
 from quad_ftc_ros.shm import clean_zombie_segments
 from quad_ftc_ros.status import EXIT_INTERRUPTED, EXIT_OK
@@ -61,7 +61,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     topic_map = load_topic_map(str(topic_map_path))
     bag = default_bag_path(scenario) if bag is None else Path(bag)
     check_bag_folder(bag, estimate_bag_bytes(
-        scenario.steps, graph.per_step_roles(realtime=realtime),
+        scenario.steps, graph.per_step_roles(realtime=realtime, optional=world_roles(scenario)),
         {} if no_plant else {role: markers_every for role in graph.node(graph.PLANT)
                              .decimated_outputs}, compression))
     host = preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
@@ -105,7 +105,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
             summarized = True
             try:
                 status = (summarize_wall(bag, topic_map) if no_plant else summarize(
-                    bag, scenario, config, wall, per_step_topics(realtime, topic_map),
+                    bag, scenario, config, wall,
+                    per_step_topics(realtime, topic_map, world_roles(scenario)),
                     {topic_map.name('markers'): markers_every}))
             except QuadFtcError as exc:     # reported once everything is cleaned up
                 deferred = exc

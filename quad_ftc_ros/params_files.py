@@ -38,6 +38,11 @@ def run_nodes(*, no_plant: bool = False) -> list[str]:
     return [spec.name for spec in graph.NODES if not (no_plant and spec.name == graph.PLANT)]
 
 
+def world_roles(scenario: Scenario) -> tuple[str, ...]:
+    """The optional roles of the graph that ``scenario`` enables."""
+    return ('disturbance',) if scenario.disturbance.enabled else ()
+
+
 def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
                     realtime: bool, compression: str = 'none',
                     step_timeout: float = DEFAULT_STEP_TIMEOUT, topic_map: str = DEFAULT_MAP,
@@ -52,30 +57,36 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
     not named below gets the topic map and its subscriber counts.
     """
     nodes = run_nodes(no_plant=no_plant) if nodes is None else nodes
-    vehicle = dataclasses.asdict(config.vehicle)
+    vehicle = dataclasses.asdict(config.vehicle)       # nominal: what the controller knows
+    optional = world_roles(scenario)
+    record = scenario.record()
     common = {'topic_map': topic_map}
     wall = {'health_period': HEALTH_PERIOD if realtime else 0.0}
-    faults = [dataclasses.asdict(f) for f in scenario.faults]
     law = scenario.controller
-    metadata = {'scenario': scenario.record(), 'vehicle': vehicle,
+    metadata = {'scenario': record, 'vehicle': vehicle,
                 'realtime': realtime, 'no_plant': no_plant,
                 'markers_every': 0 if no_plant else markers_every}
     # Without the plant the source's rate is not ours: record for the scenario's duration.
     recording = ({'stop_after': scenario.duration, 'expected_messages': 0,
                   'first_state_timeout': FIRST_STATE_TIMEOUT} if no_plant else
                  {'expected_messages': scenario.steps,
-                  'expected_roles': graph.per_step_roles(realtime=realtime)})
+                  'expected_roles': graph.per_step_roles(realtime=realtime, optional=optional)})
     params = {
         'plant': {
-            'topic_map': topic_map, 'vehicle': vehicle, 'rotor': dataclasses.asdict(config.rotor),
+            'topic_map': topic_map,
+            'vehicle': dataclasses.asdict(scenario.plant_vehicle(config.vehicle)),
+            'rotor': dataclasses.asdict(config.rotor),
             'substeps': config.substeps, 'duration': scenario.duration,
             'control_rate': scenario.control_rate,
             'initial_state': [float(v) for v in scenario.initial_state], 'realtime': realtime,
             'step_timeout': step_timeout, 'markers_every': markers_every,
             'reference': dataclasses.asdict(scenario.reference),
+            'disturbance': json.dumps(record.get('disturbance', {})),
+            'seed': scenario.run_seed,
         },
-        'delay': {**common, **wall, 'delay': scenario.delay_table()},
-        'fault_injector': {**common, **wall, 'faults': json.dumps(faults),
+        'delay': {**common, **wall, 'delay': scenario.delay_table(),
+                  'sensors': json.dumps(record.get('sensors', {})), 'seed': scenario.run_seed},
+        'fault_injector': {**common, **wall, 'faults': json.dumps(record['faults']),
                            'time_origin': 'first' if realtime else 'zero'},
         'smc_controller': {
             **common, **wall, 'vehicle': vehicle, 'controller': law.name,
@@ -94,7 +105,7 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
     out = {}
     for spec in graph.NODES:     # a node with no parameters of its own gets the common ones
         values = params.get(spec.name, dict(common))
-        waits = graph.min_subscribers(spec.name, nodes, active=active_law)
+        waits = graph.min_subscribers(spec.name, nodes, active=active_law, optional=optional)
         if waits:
             values['min_subscribers'] = waits
         out[spec.name] = {'ros__parameters': values}

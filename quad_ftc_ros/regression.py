@@ -17,7 +17,8 @@ from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.launch import run_graph
 from quad_ftc_ros.status import EXIT_OK
-from quad_ftc_ros.topics import PER_STEP_TOPICS
+from quad_ftc_ros.params_files import world_roles
+from quad_ftc_ros.topics import per_step_topics
 
 # The paper's four scenarios under ftsmc, then one scenario of each other built-in law.
 PAPER_SCENARIOS = ('nominal', 'paper_fig4_ftsmc', 'delayed_inferior', 'paper_fig4_dsf')
@@ -51,7 +52,12 @@ def compare_with_golden(scenario: str, golden: Path, config: ModelConfig | None 
         bag = Path(tmp) / scenario
         record(scenario, bag, config, composed=composed)
         return compare_recordings(read_bag(golden).topics, read_bag(bag).topics,
-                                  PER_STEP_TOPICS, tolerance)
+                                  scenario_topics(scenario), tolerance)
+
+
+def scenario_topics(scenario: str) -> list[str]:
+    """The per-step topics of a run of ``scenario``, its optional ones included."""
+    return per_step_topics(optional=world_roles(load_scenario(scenario)))
 
 
 def verdict(name: str, reports: Sequence[TopicReport]) -> str:
@@ -76,7 +82,7 @@ def bless(scenarios: Sequence[str], directory: Path, config: ModelConfig | None 
                 log.unlink()
             if (target / 'metadata.yaml').is_file():
                 reports = compare_recordings(read_bag(target).topics, read_bag(fresh).topics,
-                                             PER_STEP_TOPICS, 0.0)
+                                             scenario_topics(scenario), 0.0)
                 print(f'{target.name}: changes against the previous golden bag')
                 for report in reports:
                     print(f'  {report.topic:<22} max abs diff {report.max_abs_diff:.3g}')

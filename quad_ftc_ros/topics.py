@@ -135,9 +135,11 @@ def parse_topic_map(data: Mapping[str, Any], source: str) -> TopicMap:
 DEFAULT_TOPICS = load_topic_map(DEFAULT_MAP)
 
 
-def per_step_topics(realtime: bool = False, topics: TopicMap = DEFAULT_TOPICS) -> list[str]:
-    """Topic names with one message per control step (on the wall clock there is no /clock)."""
-    return [topics.name(role) for role in per_step_roles(realtime=realtime)]
+def per_step_topics(realtime: bool = False, topics: TopicMap = DEFAULT_TOPICS,
+                    optional: tuple[str, ...] = ()) -> list[str]:
+    """Topic names with one message per control step (on the wall clock there is no /clock);
+    ``optional``: the optional roles the run enables (the disturbance)."""
+    return [topics.name(role) for role in per_step_roles(realtime=realtime, optional=optional)]
 
 
 PER_STEP_TOPICS = per_step_topics()

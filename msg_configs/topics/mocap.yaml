@@ -17,3 +17,4 @@ topics:
   fault_state:    {name: /quad/fault_state, type: sensor_msgs/msg/JointState, qos: contract}
   reference:      {name: /quad/reference, type: geometry_msgs/msg/PoseStamped, qos: contract}
   markers:        {name: /quad/markers, type: visualization_msgs/msg/MarkerArray, qos: contract}
+  disturbance:    {name: /quad/disturbance, type: geometry_msgs/msg/WrenchStamped, qos: contract}

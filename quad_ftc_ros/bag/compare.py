@@ -75,7 +75,7 @@ def compare_topic(topic: str, expected: TopicData | None, got: TopicData | None,
                 'missing' if other is None else f'shape {other.shape}'))
         if values.size == 0:
             continue
-        diff = np.abs(values - other).reshape(len(values), -1)
+        diff = _differences(values, other).reshape(len(values), -1)
         worst = max(worst, float(diff.max()))
         rows = np.nonzero(diff.max(axis=1) > tolerance)[0]
         if len(rows) and (first is None or rows[0] < first[0]):
@@ -90,6 +90,14 @@ def compare_topic(topic: str, expected: TopicData | None, got: TopicData | None,
     row, _, field, want, have = first
     return TopicReport(topic, worst, Divergence(topic, field, int(expected.stamp_ns[row]),
                                                 f'{want:.9g}', f'{have:.9g}'))
+
+
+def _differences(expected: np.ndarray, got: np.ndarray) -> np.ndarray:
+    """|expected - got|, 0 where both are nan (a stuck thrust's "not stuck"), inf where one is."""
+    with np.errstate(invalid='ignore'):
+        diff = np.abs(expected - got)
+    one_nan = np.isnan(expected) != np.isnan(got)
+    return np.where(one_nan, np.inf, np.where(np.isnan(diff), 0.0, diff))
 
 
 def first_divergence(reports: Sequence[TopicReport]) -> Divergence | None:

@@ -25,7 +25,7 @@ from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import parse_scenario, Scenario
 from quad_ftc_ros.domains import DomainLease, ros_environment
-from quad_ftc_ros.params_files import node_parameters, write_params_file
+from quad_ftc_ros.params_files import node_parameters, world_roles, write_params_file
 from quad_ftc_ros.processes import exit_report, ProcessGroup
 from quad_ftc_ros.topics import DEFAULT_TOPICS
 
@@ -46,13 +46,15 @@ def scenario_from_bag(bag: BagData) -> Scenario:
     return parse_scenario(record, f'{bag.path} metadata')
 
 
-def node_io(node: str, active: bool = False) -> tuple[list[str], list[str]]:
+def node_io(node: str, active: bool = False,
+            optional: tuple[str, ...] = ()) -> tuple[list[str], list[str]]:
     """(topics the node reads, topics it answers each step with), from the graph declaration
-    and the default topic map; ``active``: the controller hosts an active law."""
+    and the default topic map; ``active``: the controller hosts an active law; ``optional``:
+    the optional roles the scenario enables."""
     spec = graph.node(node)
     inputs = [DEFAULT_TOPICS.name(role) for role in spec.reads(active=active)
               if role in graph.per_step_roles()]
-    return inputs, [DEFAULT_TOPICS.name(role) for role in spec.outputs]
+    return inputs, [DEFAULT_TOPICS.name(role) for role in spec.writes(optional=optional)]
 
 
 def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
@@ -67,7 +69,7 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
     scenario = scenario_from_bag(bag)
     active = preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
                        state=scenario.initial_state, reference=scenario.reference).active
-    inputs, outputs = node_io(node, active)
+    inputs, outputs = node_io(node, active, world_roles(scenario))
     reference = DEFAULT_TOPICS.name('reference')
     recorded = raw_messages(bag_path, inputs + [reference])
     missing = [t for t in inputs if t not in recorded or not recorded[t][1]]
@@ -78,7 +80,7 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
         params = node_parameters(scenario, config, run_dir / 'unused', realtime=False)[node]
         # Its per-step outputs wait for one subscriber each: the replay's.
         params['ros__parameters']['min_subscribers'] = {
-            role: 1 for role in graph.node(node).outputs}
+            role: 1 for role in graph.node(node).writes(optional=world_roles(scenario))}
         params_file = run_dir / 'params.yaml'
         write_params_file(params_file, {node: params})
         lease = DomainLease()

@@ -2,9 +2,10 @@
 
 It runs exactly the lockstep protocol of the ROS graph, for one scenario (``simulate``) or many
 stepped together with numpy (``simulate_batch``): at t_k the true state goes through the
-delay line, the scenario's control law answers through the mixer with thrusts (an active law
-given the fault state of t_(k-d)), the fault schedule scales them, and the plant integrates
-[t_k, t_k+1] under that zero-order hold.
+sensor model and the delay line, the scenario's control law answers through the mixer with
+thrusts (an active law given the fault state of t_(k-d)), the faults act on them, and the
+plant (the scenario's true vehicle) integrates [t_k, t_k+1] under that zero-order hold and the
+disturbance force of the step.
 """
 
 from __future__ import annotations
@@ -19,20 +20,37 @@ import numpy as np
 from quad_ftc_ros.core.controllers.host import ControllerHost, LawError
 from quad_ftc_ros.core.controllers.registry import ControllerSpec
 from quad_ftc_ros.core.delays import LockstepDelays
-from quad_ftc_ros.core.faults import FaultBatch
+from quad_ftc_ros.core.disturbance import Wind
+from quad_ftc_ros.core.faults import FaultBatch, FaultState
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
-from quad_ftc_ros.core.params import load_model_config, ModelConfig
+from quad_ftc_ros.core.params import load_model_config, ModelConfig, VehicleParams
 from quad_ftc_ros.core.plant import Plant
+from quad_ftc_ros.core.randomness import BatchDraws, StepDraws
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import Scenario
+from quad_ftc_ros.core.sensors import Sensors
 from quad_ftc_ros.core.timebase import NS_PER_S
 from quad_ftc_ros.core.xp import BATCH, SCALAR
 
 
 # Every recorded signal and its width per step; 'telemetry' stands for the law's own signals.
+# 'fault_stuck' and 'disturbance' exist in runs with a stuck rotor or a disturbance.
 SIGNALS = {'state': STATE_SIZE, 'state_delayed': STATE_SIZE, 'effort': 4, 'thrust_cmd': 4,
-           'thrust_applied': 4, 'fault_k': 4}
+           'thrust_applied': 4, 'fault_k': 4, 'fault_stuck': 4, 'disturbance': 3}
 ALL_SIGNALS = (*SIGNALS, 'telemetry')
+
+
+@dataclasses.dataclass
+class World:
+    """What the loop does not design but meets: the faults, the sensors, the wind and the true
+    vehicle, for one vehicle or a batch."""
+
+    faults_at: Callable[[int], FaultState]   # the fault state of step k
+    plant_vehicle: VehicleParams             # fields floats, or (B,) arrays where they differ
+    sensors: Sensors | None = None
+    wind: Wind | None = None
+    draws: Callable[[int], np.ndarray] | None = None   # the random draws of step k
+    stuck: bool = False                      # some rotor is stuck at some step
 
 
 @dataclasses.dataclass
@@ -50,6 +68,8 @@ class Result:
     fault_k: np.ndarray         # (N, 4) Delta(t_k)
     telemetry: dict             # the law's signals by name, (N, width) each (ftsmc: surfaces)
     final_state: np.ndarray     # (12,) state at t_N = duration
+    fault_stuck: np.ndarray | None = None   # (N, 4) stuck thrusts [N], nan where not stuck
+    disturbance: np.ndarray | None = None   # (N, 3) force in world over [t_k, t_k+1] [N]
 
     @property
     def t(self) -> np.ndarray:
@@ -57,12 +77,19 @@ class Result:
         return self.stamps_ns / NS_PER_S
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The arrays under the names ``--out`` saves them with."""
+        """The arrays under the names ``--out`` saves them with; ``disturbance`` (N x 6: force
+        x y z, then the zero torque, as on /quad/disturbance) and ``fault_stuck`` when set."""
+        optional = {}
+        if self.disturbance is not None:
+            optional['disturbance'] = np.hstack([self.disturbance,
+                                                 np.zeros_like(self.disturbance)])
+        if self.fault_stuck is not None:
+            optional['fault_stuck'] = self.fault_stuck
         return {
             't': self.t, 'stamp_ns': self.stamps_ns, 'state': self.state,
             'state_delayed': self.state_delayed, 'effort': self.effort,
             'thrust_cmd': self.thrust_cmd, 'thrust_applied': self.thrust_applied,
-            'fault_k': self.fault_k, **self.telemetry,
+            'fault_k': self.fault_k, **optional, **self.telemetry,
             'final_state': self.final_state, 'state_names': np.array(STATE_NAMES),
             'controller': np.array(self.scenario.controller.name),
             'reference': self.scenario.reference.as_array(),
@@ -84,10 +111,22 @@ def simulate(scenario: Scenario, config: ModelConfig | None = None, *,
     if law_errors not in ('raise', 'fallback'):
         raise ValueError(f"law_errors must be 'raise' or 'fallback', got {law_errors!r}")
     stamps = scenario.stamps_ns()
-    table = scenario.fault_schedule().effectiveness_table(stamps)
+    schedule = scenario.fault_schedule()
+    table = schedule.table(stamps)
+    if table.stuck is None:
+        faults_at = lambda k: FaultState(table.k[k], None)   # noqa: E731
+    else:
+        faults_at = lambda k: FaultState(table.k[k], table.stuck[k])   # noqa: E731
+    period_s = scenario.period_ns / NS_PER_S
+    world = World(
+        faults_at, scenario.plant_vehicle(config.vehicle),
+        sensors=Sensors.of(scenario.sensors) if scenario.sensors.enabled else None,
+        wind=Wind.of(scenario.disturbance, period_s) if scenario.disturbance.enabled else None,
+        draws=StepDraws(scenario.run_seed) if scenario.random else None,
+        stuck=schedule.has_stuck)
     rows, final_state = _run_loop(
         SCALAR, config, scenario.controller, scenario.control_rate, scenario.steps,
-        scenario.initial_state, scenario.delays, scenario.reference, table.__getitem__,
+        scenario.initial_state, scenario.delays, scenario.reference, world,
         fallback=law_errors == 'fallback')
     return Result(scenario=scenario, config=config, stamps_ns=stamps, final_state=final_state,
                   **rows)
@@ -97,9 +136,10 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
                    signals: Sequence[str] = ALL_SIGNALS) -> list[Result]:
     """Run many scenarios stepped together with numpy: the same results as ``simulate`` each.
 
-    They may differ in initial state, reference, faults and delays; they must share the
-    duration, the control rate (one step advances every vehicle) and the controller (one law
-    instance steps them all, so the law must support batches). Only ``signals`` are recorded
+    They may differ in initial state, reference, faults, delays, sensors, disturbance, seed
+    and plant; they must share the duration, the control rate (one step advances every
+    vehicle) and the controller (one law instance steps them all, so the law must support
+    batches). Only ``signals`` are recorded
     (the others are None in the results): all of them take 368 bytes per vehicle and step, and
     recording is a third of the cost of a large batch. Each result's arrays are views into the
     batch's.
@@ -122,15 +162,41 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
     reference = Reference(*(np.array(values) for values in
                             zip(*(s.reference.as_array() for s in scenarios))))
     faults = FaultBatch([s.fault_schedule() for s in scenarios])
+    period_s = first.period_ns / NS_PER_S
+    random = any(s.random for s in scenarios)
+    world = World(
+        lambda k: faults.state(int(stamps[k])),
+        batch_vehicle([s.plant_vehicle(config.vehicle) for s in scenarios]),
+        sensors=(Sensors.batch([s.sensors for s in scenarios])
+                 if any(s.sensors.enabled for s in scenarios) else None),
+        wind=(Wind.batch([s.disturbance for s in scenarios], period_s)
+              if any(s.disturbance.enabled for s in scenarios) else None),
+        draws=BatchDraws([s.run_seed if s.random else None for s in scenarios])
+        if random else None, stuck=faults.has_stuck)
     rows, final_state = _run_loop(
         BATCH, config, first.controller, first.control_rate, first.steps,
         np.stack([s.initial_state for s in scenarios], axis=-1),
-        np.stack([s.delays for s in scenarios], axis=-1), reference,
-        lambda k: faults.effectiveness(int(stamps[k])), signals)
-    return [Result(scenario=scenario, config=config, stamps_ns=stamps,
-                   final_state=final_state[:, b].copy(),
-                   **{name: _column(values, b) for name, values in rows.items()})
-            for b, scenario in enumerate(scenarios)]
+        np.stack([s.delays for s in scenarios], axis=-1), reference, world, signals)
+    results = []
+    for b, scenario in enumerate(scenarios):
+        columns = {name: _column(values, b) for name, values in rows.items()}
+        if not scenario.disturbance.enabled:
+            columns['disturbance'] = None
+        if not scenario.fault_schedule().has_stuck:
+            columns['fault_stuck'] = None
+        results.append(Result(scenario=scenario, config=config, stamps_ns=stamps,
+                              final_state=final_state[:, b].copy(), **columns))
+    return results
+
+
+def batch_vehicle(vehicles: Sequence[VehicleParams]) -> VehicleParams:
+    """One VehicleParams for a batch: a field shared by all stays a float, one that differs
+    becomes a (B,) array (the plant's arithmetic broadcasts over the batch)."""
+    fields = {}
+    for field in dataclasses.fields(VehicleParams):
+        values = [getattr(v, field.name) for v in vehicles]
+        fields[field.name] = values[0] if len(set(values)) == 1 else np.array(values)
+    return VehicleParams(**fields)
 
 
 def batch_key(scenario: Scenario) -> tuple[int, int, ControllerSpec]:
@@ -158,23 +224,25 @@ def _signal_array(shape: tuple[int, ...]) -> np.ndarray:
 
 def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate: float,
               steps: int, initial_state: np.ndarray, delays: np.ndarray, reference: Reference,
-              effectiveness_at: Callable[[int], np.ndarray],
-              signals: Sequence[str] = ALL_SIGNALS, *,
+              world: World, signals: Sequence[str] = ALL_SIGNALS, *,
               fallback: bool = False) -> tuple[dict, np.ndarray]:
-    """The lockstep loop, for one vehicle (SCALAR) or a batch (BATCH, last axis B);
-    ``effectiveness_at(k)`` is Delta at step k, (4,) or (4, B); ``fallback``: a step whose
-    law fails commands the host's fallback instead of raising."""
+    """The lockstep loop, for one vehicle (SCALAR) or a batch (BATCH, last axis B); the
+    controller is built on the nominal vehicle of ``config``, the plant is the world's;
+    ``fallback``: a step whose law fails commands the host's fallback instead of raising."""
     host = ControllerHost(controller, config.vehicle, control_rate=control_rate, xp=xp)
     period = host.period_ns
     dt = period / NS_PER_S
     batch = initial_state.shape[1:]            # () or (B,)
-    plant = Plant(config.vehicle, config.rotor, substeps=config.substeps,
+    plant = Plant(world.plant_vehicle, config.rotor, substeps=config.substeps,
                   initial_state=initial_state, xp=xp)
     delay = LockstepDelays(delays, period)
+    sensors, wind, draws = world.sensors, world.wind, world.draws
     widths = dict(SIGNALS, **{f'telemetry.{name}': width
                               for name, width in host.telemetry.items()})
-    kept = set(signals) | ({f'telemetry.{name}' for name in host.telemetry}
-                           if 'telemetry' in signals else set())
+    absent = {'fault_stuck'} - ({'fault_stuck'} if world.stuck else set())
+    absent |= set() if wind is not None else {'disturbance'}
+    kept = set(signals) - absent | ({f'telemetry.{name}' for name in host.telemetry}
+                                    if 'telemetry' in signals else set())
     # (N, width) or (N, width, B): a step writes one contiguous block; a signal not kept is
     # written to a scratch row (row k * 0).
     rows = {name: _signal_array((steps if name in kept else 1, width) + batch)
@@ -183,26 +251,36 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     telemetry_rows = {name: (rows[f'telemetry.{name}'], keep[f'telemetry.{name}'])
                       for name in host.telemetry}
     lag = host.fault_lag_steps if host.active else None
-    healthy = np.ones((4,) + batch)
+    healthy = FaultState(np.ones((4,) + batch), None)
+    force = None
     for k in range(steps):
-        measured = delay.push_release(plant.state)
-        reported = None if lag is None else healthy if k < lag else effectiveness_at(k - lag)
+        step_draws = None if draws is None else draws(k)
+        sample = plant.state if sensors is None else sensors.measure(step_draws, plant.state)
+        measured = delay.push_release(sample)
+        reported = (None if lag is None else healthy if k < lag
+                    else world.faults_at(k - lag))
         try:
-            output = host.step(k * period, measured, reference, reported)
+            output = host.step(k * period, measured, reference,
+                               *(() if reported is None else reported))
         except LawError:
             if not fallback:
                 raise
             output = host.fallback()
-        effectiveness = effectiveness_at(k)
-        applied = effectiveness * output.thrusts
+        fault = world.faults_at(k)
+        applied = fault.apply(output.thrusts)
+        if wind is not None:
+            force = wind.force(step_draws)
+            rows['disturbance'][k * keep['disturbance']] = force
+        if fault.stuck is not None:
+            rows['fault_stuck'][k * keep['fault_stuck']] = fault.stuck
         for name, value in (('state', plant.state), ('state_delayed', measured),
                             ('effort', output.efforts), ('thrust_cmd', output.thrusts),
-                            ('thrust_applied', applied), ('fault_k', effectiveness)):
+                            ('thrust_applied', applied), ('fault_k', fault.k)):
             rows[name][k * keep[name]] = value
         for name, value in output.telemetry.items():     # none on a fallback step
             row, kept_row = telemetry_rows[name]
             row[k * kept_row] = value
-        plant.step(applied, dt)
+        plant.step(applied, dt, force)
     kept_rows = {name: values if keep[name] else None for name, values in rows.items()
                  if name in SIGNALS}
     kept_rows['telemetry'] = {name: row for name, (row, kept) in telemetry_rows.items() if kept}

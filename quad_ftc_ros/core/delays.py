@@ -50,6 +50,11 @@ class StateDelayLine:
         self.delays_ns = np.array([seconds_to_ns(d) for d in delays_s], dtype=np.int64)
         self._max_delay_ns = int(self.delays_ns.max())
 
+    @property
+    def newest_stamp(self) -> int | None:
+        """Stamp of the last sample pushed [ns], None before the first."""
+        return self._stamps[-1] if self._stamps else None
+
     def push(self, stamp_ns: int, state: np.ndarray) -> None:
         """Add a sample; stamps must not go backwards."""
         if self._stamps and stamp_ns < self._stamps[-1]:

@@ -41,28 +41,31 @@ def residual_rotor_speed(thrusts, vehicle: VehicleParams, xp=SCALAR):
 
 
 def dynamics(t: float, state: np.ndarray, thrusts: np.ndarray, vehicle: VehicleParams,
-             rotor_speed_residual: float | None = None) -> np.ndarray:
+             rotor_speed_residual: float | None = None, force=None) -> np.ndarray:
     """f(t, x, F) -> dx/dt of the rigid body under rotor thrusts F (time-invariant; t unused).
 
     ``rotor_speed_residual`` overrides Omega_bar (used by the rotor model, whose speeds are
-    states); by default it follows from the thrusts, Omega_i = sqrt(F_i / b).
+    states); by default it follows from the thrusts, Omega_i = sqrt(F_i / b). ``force``: an
+    external force in ``world`` [N] (the disturbance), adding F/m to the accelerations.
     """
     del t
     efforts = allocation(thrusts, vehicle)
     omega = (residual_rotor_speed(thrusts, vehicle)
              if rotor_speed_residual is None else rotor_speed_residual)
-    accelerations = held_input_accelerations(vehicle, *efforts, omega)
+    accelerations = held_input_accelerations(vehicle, *efforts, omega, force=force)
     _, vx, _, vy, _, vz, roll, droll, pitch, dpitch, yaw, dyaw = state.tolist()
     ax, ay, az, ddroll, ddpitch, ddyaw = accelerations(roll, pitch, yaw, droll, dpitch, dyaw)
     return np.array([vx, ax, vy, ay, vz, az, droll, ddroll, dpitch, ddpitch, dyaw, ddyaw])
 
 
-def held_input_accelerations(vehicle: VehicleParams, u1, u2, u3, u4, omega, xp=SCALAR):
-    """The dynamic rows of dx/dt for efforts U1..U4 and Omega_bar held fixed.
+def held_input_accelerations(vehicle: VehicleParams, u1, u2, u3, u4, omega, xp=SCALAR, *,
+                             force=None):
+    """The dynamic rows of dx/dt for efforts U1..U4, Omega_bar and the external force held.
 
     Returns f(roll, pitch, yaw, roll_rate, pitch_rate, yaw_rate) -> (ddx, ddy, ddz, dd roll,
     dd pitch, dd yaw); the other rows are kinematic (d position = velocity, d angle = rate).
-    Arguments are floats (SCALAR) or (B,) arrays (BATCH).
+    Arguments are floats (SCALAR) or (B,) arrays (BATCH); ``force`` (3 of them, world frame
+    [N]) adds F/m to ddx, ddy, ddz, and None leaves the undisturbed arithmetic as it was.
     """
     cos, sin = xp.cos, xp.sin
     m, g = vehicle.mass, vehicle.gravity
@@ -88,7 +91,14 @@ def held_input_accelerations(vehicle: VehicleParams, u1, u2, u3, u4, omega, xp=S
             kzx * droll * dyaw + pitch_gyro * droll + pitch_torque,
             kxy * droll * dpitch + yaw_torque,
         )
-    return accelerations
+    if force is None:
+        return accelerations
+    fx, fy, fz = (f / m for f in force)
+
+    def disturbed(roll, pitch, yaw, droll, dpitch, dyaw):
+        ax, ay, az, *angular = accelerations(roll, pitch, yaw, droll, dpitch, dyaw)
+        return (ax + fx, ay + fy, az + fz, *angular)
+    return disturbed
 
 
 def rk4_rigid_body(accelerations, state: list, dt: float, steps: int) -> list:

@@ -31,30 +31,34 @@ class Plant:
             raise ValueError('the motor model runs one vehicle at a time (rotor.enabled)')
         self.motors = MotorModel(rotor, vehicle) if rotor.enabled else None
 
-    def step(self, thrusts: np.ndarray, period: float) -> np.ndarray:
-        """Advance by ``period`` seconds with the applied thrusts held; return the new state."""
+    def step(self, thrusts: np.ndarray, period: float, force=None) -> np.ndarray:
+        """Advance by ``period`` seconds with the applied thrusts and the external force
+        (``world`` [N], (3,) or (3, B); None: no force) held; return the new state."""
         held = limit_thrusts(np.asarray(thrusts, dtype=float), self.vehicle)
         dt = period / self.substeps
         if self.motors is None:
             xp = self.xp
             accelerations = held_input_accelerations(
                 self.vehicle, *xp.unstack(allocation(held, self.vehicle)),
-                residual_rotor_speed(held, self.vehicle, xp), xp)
+                residual_rotor_speed(held, self.vehicle, xp), xp,
+                force=None if force is None else xp.unstack(force))
             self.state = xp.stack(rk4_rigid_body(accelerations, xp.unstack(self.state), dt,
                                                  self.substeps))
             return self.state
         voltage = self.motors.voltage(held)
         joint = np.concatenate([self.state, self.motors.speeds])
         for _ in range(self.substeps):
-            joint = rk4_step(lambda t, s: self._with_motors(t, s, voltage), 0.0, joint, dt)
+            joint = rk4_step(lambda t, s: self._with_motors(t, s, voltage, force), 0.0, joint,
+                             dt)
         self.state, self.motors.speeds = joint[:STATE_SIZE], joint[STATE_SIZE:]
         return self.state
 
-    def _with_motors(self, t: float, joint: np.ndarray, voltage: np.ndarray) -> np.ndarray:
+    def _with_motors(self, t: float, joint: np.ndarray, voltage: np.ndarray,
+                     force) -> np.ndarray:
         speeds = joint[STATE_SIZE:]
         residual = float(speeds[1] + speeds[3] - speeds[0] - speeds[2])
         body = dynamics(t, joint[:STATE_SIZE], self.motors.thrusts(speeds), self.vehicle,
-                        rotor_speed_residual=residual)
+                        rotor_speed_residual=residual, force=force)
         return np.concatenate([body, self.motors.speed_derivative(speeds, voltage)])
 
     def produced_thrusts(self, applied: np.ndarray) -> np.ndarray:

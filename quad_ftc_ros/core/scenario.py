@@ -11,18 +11,25 @@ import numpy as np
 
 from quad_ftc_ros.core.controllers.registry import ControllerSpec, parse_controller
 from quad_ftc_ros.core.delays import delay_vector, NO_DELAY, TABLE_I
+from quad_ftc_ros.core.disturbance import Disturbance
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.core.faults import Fault, FaultSchedule
+from quad_ftc_ros.core.faults import Fault, FaultSchedule, KINDS
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
-from quad_ftc_ros.core.params import as_float, config_dir, load_yaml
+from quad_ftc_ros.core.params import as_float, config_dir, load_model_config, load_yaml, \
+    VehicleParams
+from quad_ftc_ros.core.randomness import MAX_SEED
 from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.core.sensors import SensorModel
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 
-KEYS = ('name', 'description', 'duration', 'control_rate', 'initial_state', 'reference',
-        'faults', 'delays', 'controller')
+KEYS = ('name', 'description', 'duration', 'control_rate', 'seed', 'initial_state',
+        'reference', 'controller', 'faults', 'delays', 'sensors', 'disturbance', 'plant')
 REQUIRED = ('name', 'duration')
-FAULT_KEYS = ('rotor', 'k', 'start', 'end')
+# The keys of each fault kind, beyond rotor, kind, start and end.
+FAULT_KIND_KEYS = {'loe': ('k',), 'stuck': ('thrust',), 'ramp': ('k', 'ramp'),
+                   'intermittent': ('k', 'period', 'duty')}
 REFERENCE_KEYS = ('x', 'y', 'z', 'yaw')
+PLANT_KEYS = tuple(f.name for f in dataclasses.fields(VehicleParams))
 DEFAULT_RATE = 200.0   # [Hz]
 
 
@@ -40,6 +47,25 @@ class Scenario:
     controller: ControllerSpec       # the law and its parameters (default: ftsmc)
     description: str = ''
     source: str = ''
+    seed: int | None = None          # None: not given (0 when a random process needs one)
+    sensors: SensorModel = SensorModel()
+    disturbance: Disturbance = Disturbance()
+    plant: tuple[tuple[str, float], ...] = ()   # vehicle parameters of the plant only
+
+    @property
+    def run_seed(self) -> int:
+        """The seed of every random process of the run."""
+        return 0 if self.seed is None else self.seed
+
+    @property
+    def random(self) -> bool:
+        """True when some process of the run draws random numbers."""
+        return (bool(np.any(self.sensors.noise)) or self.sensors.dropout > 0.0
+                or any(self.disturbance.gust_std))
+
+    def plant_vehicle(self, nominal: VehicleParams) -> VehicleParams:
+        """The vehicle the plant simulates: the nominal one with ``plant`` overrides."""
+        return dataclasses.replace(nominal, **dict(self.plant)) if self.plant else nominal
 
     @property
     def period_ns(self) -> int:
@@ -69,15 +95,28 @@ class Scenario:
 
     def record(self) -> dict[str, Any]:
         """As plain data in the scenario syntax, stored in bags so that a bag describes itself;
-        ``parse_scenario`` reads it back to the same scenario."""
-        return {
+        ``parse_scenario`` reads it back to the same scenario. The v2 keys appear when set,
+        the seed whenever it was given or a random process uses it."""
+        out = {
             'name': self.name, 'duration': self.duration, 'control_rate': self.control_rate,
             'initial_state': dict(zip(STATE_NAMES, map(float, self.initial_state))),
             'reference': dataclasses.asdict(self.reference),
-            'faults': [dataclasses.asdict(f) for f in self.faults],
+            'faults': [f.record() for f in self.faults],
             'delays': self.delay_table(), 'controller': self.controller.record(),
             'source': self.source,
         }
+        if self.seed is not None or self.random:
+            out['seed'] = self.run_seed
+        if self.sensors.enabled:
+            out['sensors'] = {
+                'noise': {n: float(v) for n, v in zip(STATE_NAMES, self.sensors.noise) if v},
+                'bias': {n: float(v) for n, v in zip(STATE_NAMES, self.sensors.bias) if v},
+                'dropout': self.sensors.dropout}
+        if self.disturbance.enabled:
+            out['disturbance'] = self.disturbance.record()
+        if self.plant:
+            out['plant'] = dict(self.plant)
+        return out
 
 
 def bundled_scenarios() -> list[str]:
@@ -136,12 +175,17 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
                           f'control periods at {rate!r} Hz')
     initial = _initial_state(data.get('initial_state', {}), source)
     reference = _reference(data.get('reference', {}), source)
-    faults = _faults(data.get('faults', []), source)
+    plant = _plant(data.get('plant'), source)
+    max_thrust = dataclasses.replace(load_model_config().vehicle, **dict(plant)).max_thrust
+    faults = _faults(data.get('faults', []), source, max_thrust)
     delays = _delays(data.get('delays', 'none'), rate, source)
     controller = parse_controller(data.get('controller'), source)
     return Scenario(name=name, duration=duration, control_rate=rate, initial_state=initial,
                     reference=reference, faults=faults, delays=delays, controller=controller,
-                    description=description.strip(), source=source)
+                    description=description.strip(), source=source,
+                    seed=_seed(data.get('seed'), source),
+                    sensors=_sensors(data.get('sensors'), source),
+                    disturbance=_disturbance(data.get('disturbance'), source), plant=plant)
 
 
 def _whole(value: float) -> bool:
@@ -178,50 +222,160 @@ def _reference(value: Any, source: str) -> Reference:
     return Reference(**values)
 
 
-def parse_faults(value: Any, source: str) -> FaultSchedule:
-    """A fault list in scenario syntax as a FaultSchedule (for nodes that take it as text)."""
-    return FaultSchedule(_faults(value, source))
+def parse_faults(value: Any, source: str, max_thrust: float | None = None) -> FaultSchedule:
+    """A fault list in scenario syntax as a FaultSchedule (for nodes that take it as text);
+    stuck thrusts are checked against ``max_thrust`` (default: the bundled vehicle's)."""
+    if max_thrust is None:
+        max_thrust = load_model_config().vehicle.max_thrust
+    return FaultSchedule(_faults(value, source, max_thrust))
 
 
-def _faults(value: Any, source: str) -> tuple[Fault, ...]:
+def _faults(value: Any, source: str, max_thrust: float) -> tuple[Fault, ...]:
     if value is None:
         return ()
     if not isinstance(value, list):
         raise ConfigError(source, 'faults', f'expected a list, got {type(value).__name__}')
     faults = []
     for index, item in enumerate(value):
-        where = f'faults[{index}]'
-        if not isinstance(item, Mapping):
-            raise ConfigError(source, where, f'expected a mapping, got {type(item).__name__}')
-        for key in item:
-            if key not in FAULT_KEYS:
-                raise ConfigError(source, f'{where}.{key}', 'unknown key (expected '
-                                  f'{", ".join(FAULT_KEYS)})')
-        for key in ('rotor', 'k'):
-            if key not in item:
-                raise ConfigError(source, f'{where}.{key}', 'missing required key')
-        rotor = item['rotor']
-        if isinstance(rotor, bool) or not isinstance(rotor, int) or not 1 <= rotor <= 4:
-            raise ConfigError(source, f'{where}.rotor', f'must be an integer 1..4, got {rotor!r}')
-        k = as_float(item['k'], source, f'{where}.k')
-        if not 0.0 <= k <= 1.0:
-            raise ConfigError(source, f'{where}.k', f'must be within [0, 1], got {k!r}')
-        start = as_float(item.get('start', 0.0), source, f'{where}.start')
-        if start < 0.0:
-            raise ConfigError(source, f'{where}.start', f'must be >= 0 s, got {start!r}')
-        end = item.get('end')
-        if end is not None:
-            end = as_float(end, source, f'{where}.end')
-            if end <= start:
-                raise ConfigError(source, f'{where}.end', f'must be after start ({start!r} s), '
-                                  f'got {end!r}')
-        fault = Fault(rotor=rotor, k=k, start=start, end=end)
+        fault = _fault(item, source, f'faults[{index}]', max_thrust)
         for other_index, other in enumerate(faults):
-            if other.rotor == rotor and _overlap(other, fault):
-                raise ConfigError(source, where, f'overlaps faults[{other_index}] on rotor '
-                                  f'{rotor}; give one window per time span')
+            if other.rotor == fault.rotor and _overlap(other, fault):
+                raise ConfigError(source, f'faults[{index}]', f'overlaps faults[{other_index}] '
+                                  f'on rotor {fault.rotor}; give one window per time span')
         faults.append(fault)
     return tuple(faults)
+
+
+def _fault(item: Any, source: str, where: str, max_thrust: float) -> Fault:
+    if not isinstance(item, Mapping):
+        raise ConfigError(source, where, f'expected a mapping, got {type(item).__name__}')
+    kind = item.get('kind', 'loe')
+    if kind not in KINDS:
+        raise ConfigError(source, f'{where}.kind', f'unknown fault kind {kind!r} (expected '
+                          f'{", ".join(KINDS)})')
+    own = FAULT_KIND_KEYS[kind]
+    allowed = ('rotor', 'kind', *own, 'start', 'end')
+    for key in item:
+        if key not in allowed:
+            raise ConfigError(source, f'{where}.{key}', f'unknown key for a {kind} fault '
+                              f'(expected {", ".join(allowed)})')
+    for key in ('rotor', *own):
+        if key not in item:
+            raise ConfigError(source, f'{where}.{key}', f'missing required key of a {kind} '
+                              'fault')
+    rotor = item['rotor']
+    if isinstance(rotor, bool) or not isinstance(rotor, int) or not 1 <= rotor <= 4:
+        raise ConfigError(source, f'{where}.rotor', f'must be an integer 1..4, got {rotor!r}')
+    values = {key: as_float(item[key], source, f'{where}.{key}') for key in own}
+    ranges = {'k': (0.0, 1.0, '[0, 1]'), 'thrust': (0.0, max_thrust, f'[0, {max_thrust:g}] N '
+                                                                     '(F_max of the plant)')}
+    for key, (low, high, text) in ranges.items():
+        if key in values and not low <= values[key] <= high:
+            raise ConfigError(source, f'{where}.{key}', f'must be within {text}, '
+                              f'got {values[key]!r}')
+    for key in ('ramp', 'period'):
+        if key in values and not values[key] > 0.0:
+            raise ConfigError(source, f'{where}.{key}', f'must be > 0 s, got {values[key]!r}')
+    if 'duty' in values and not 0.0 < values['duty'] <= 1.0:
+        raise ConfigError(source, f'{where}.duty', f'must be within (0, 1], '
+                          f'got {values["duty"]!r}')
+    start = as_float(item.get('start', 0.0), source, f'{where}.start')
+    if start < 0.0:
+        raise ConfigError(source, f'{where}.start', f'must be >= 0 s, got {start!r}')
+    end = item.get('end')
+    if end is not None:
+        end = as_float(end, source, f'{where}.end')
+        if end <= start:
+            raise ConfigError(source, f'{where}.end', f'must be after start ({start!r} s), '
+                              f'got {end!r}')
+    return Fault(rotor=rotor, start=start, end=end, kind=kind, **values)
+
+
+def _seed(value: Any, source: str) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_SEED:
+        raise ConfigError(source, 'seed', f'must be an integer in [0, 2^63 - 1], got {value!r}')
+    return value
+
+
+def _per_state(value: Any, source: str, key: str, *, low: float | None) -> np.ndarray:
+    values = np.zeros(STATE_SIZE)
+    for name, item in _mapping(value, source, key).items():
+        if name not in STATE_NAMES:
+            raise ConfigError(source, f'{key}.{name}', 'unknown state (expected one of '
+                              f'{", ".join(STATE_NAMES)})')
+        number = as_float(item, source, f'{key}.{name}')
+        if low is not None and number < low:
+            raise ConfigError(source, f'{key}.{name}', f'must be >= {low:g}, got {number!r}')
+        values[STATE_NAMES.index(name)] = number
+    return values
+
+
+def parse_sensors(value: Any, source: str) -> SensorModel:
+    """The ``sensors`` key in scenario syntax (also the delay node's parameter)."""
+    return _sensors(value, source)
+
+
+def parse_disturbance(value: Any, source: str) -> Disturbance:
+    """The ``disturbance`` key in scenario syntax (also the plant node's parameter)."""
+    return _disturbance(value, source)
+
+
+def _sensors(value: Any, source: str) -> SensorModel:
+    data = _mapping(value, source, 'sensors')
+    for key in data:
+        if key not in ('noise', 'bias', 'dropout'):
+            raise ConfigError(source, f'sensors.{key}', 'unknown key (expected noise, bias, '
+                              'dropout)')
+    dropout = as_float(data.get('dropout', 0.0), source, 'sensors.dropout')
+    if not 0.0 <= dropout < 1.0:
+        raise ConfigError(source, 'sensors.dropout', f'a probability must be within [0, 1), '
+                          f'got {dropout!r}')
+    return SensorModel(noise=_per_state(data.get('noise'), source, 'sensors.noise', low=0.0),
+                       bias=_per_state(data.get('bias'), source, 'sensors.bias', low=None),
+                       dropout=dropout)
+
+
+def _axes(value: Any, source: str, key: str, *, low: float | None) -> tuple[float, ...]:
+    if not isinstance(value, list) or len(value) != 3:
+        raise ConfigError(source, key, f'expected [x, y, z] in the world frame, got {value!r}')
+    numbers = tuple(as_float(item, source, f'{key}[{i}]') for i, item in enumerate(value))
+    for i, number in enumerate(numbers):
+        if low is not None and number < low:
+            raise ConfigError(source, f'{key}[{i}]', f'must be >= {low:g}, got {number!r}')
+    return numbers
+
+
+def _disturbance(value: Any, source: str) -> Disturbance:
+    data = _mapping(value, source, 'disturbance')
+    for key in data:
+        if key not in ('force', 'gust'):
+            raise ConfigError(source, f'disturbance.{key}', 'unknown key (expected force, gust)')
+    force = _axes(data.get('force', [0.0, 0.0, 0.0]), source, 'disturbance.force', low=None)
+    gust = _mapping(data.get('gust'), source, 'disturbance.gust')
+    for key in gust:
+        if key not in ('std', 'tau'):
+            raise ConfigError(source, f'disturbance.gust.{key}', 'unknown key (expected std, '
+                              'tau)')
+    std = _axes(gust.get('std', [0.0, 0.0, 0.0]), source, 'disturbance.gust.std', low=0.0)
+    tau = as_float(gust.get('tau', 1.0), source, 'disturbance.gust.tau')
+    if not tau > 0.0:
+        raise ConfigError(source, 'disturbance.gust.tau', f'must be > 0 s, got {tau!r}')
+    return Disturbance(force=force, gust_std=std, tau=tau)
+
+
+def _plant(value: Any, source: str) -> tuple[tuple[str, float], ...]:
+    overrides = []
+    for key, item in _mapping(value, source, 'plant').items():
+        if key not in PLANT_KEYS:
+            raise ConfigError(source, f'plant.{key}', f'unknown vehicle parameter (expected '
+                              f'{", ".join(PLANT_KEYS)})')
+        number = as_float(item, source, f'plant.{key}')
+        if not number > 0.0:
+            raise ConfigError(source, f'plant.{key}', f'must be > 0, got {number!r}')
+        overrides.append((key, number))
+    return tuple(overrides)
 
 
 def _overlap(a: Fault, b: Fault) -> bool:

@@ -1,36 +1,24 @@
-"""fault_injector: loss of effectiveness, /quad/thrust_applied = Delta(t) x /quad/thrust_cmd.
+"""fault_injector: rotor faults, /quad/thrust_applied = what the rotors make of /quad/thrust_cmd.
 
-The schedule is the ``faults`` parameter, a YAML list in the scenario syntax, e.g.
-``"[{rotor: 1, k: 0.75, start: 2.0, end: null}]"``; Delta(t) is also published on
-/quad/fault_state (JointState, same stamp, ``position`` = k_1..k_4) for plots and monitoring.
+The schedule is the ``faults`` parameter, a YAML list in the scenario syntax (every fault kind:
+loe, stuck, ramp, intermittent), e.g. ``"[{rotor: 1, k: 0.75, start: 2.0, end: null}]"``; the
+fault state is also published on /quad/fault_state (JointState, same stamp, ``position`` =
+k_1..k_4, ``effort`` = stuck thrusts when a rotor is stuck) for active laws, plots and
+monitoring.
 """
 
 from __future__ import annotations
 
 from sensor_msgs.msg import JointState
-import yaml
 
 from quad_ftc_ros import conversions
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.core.faults import FaultSchedule
 from quad_ftc_ros.core.scenario import parse_faults
 from quad_ftc_ros.nodes.base import QuadNode
 from quad_ftc_ros.nodes.gate import OutputGate
 from quad_ftc_ros.nodes.health import InputHealth
 from quad_ftc_ros.nodes.main import run_node
-from quad_ftc_ros.nodes.parameters import declare, on_parameter_change
-
-
-def schedule_from_text(text) -> FaultSchedule:
-    """The ``faults`` parameter (YAML text) as a FaultSchedule, or a ConfigError."""
-    source = 'node fault_injector parameters'
-    if not isinstance(text, str):
-        raise ConfigError(source, 'faults', f'expected YAML text, got {text!r}')
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError:
-        raise ConfigError(source, 'faults', 'not valid YAML') from None
-    return parse_faults(data, source)
+from quad_ftc_ros.nodes.parameters import declare, on_parameter_change, yaml_parameter
 
 
 class FaultInjectorNode(QuadNode):
@@ -40,7 +28,7 @@ class FaultInjectorNode(QuadNode):
         super().__init__('fault_injector')
         text = declare(self, 'faults', '[]', 'fault schedule: a YAML list in the scenario '
                        'syntax, e.g. [{rotor: 1, k: 0.75, start: 2.0, end: null}] (s, 1)')
-        self.schedule = schedule_from_text(text)
+        self.schedule = yaml_parameter(self, 'faults', text, parse_faults)
         origin = declare(self, 'time_origin', 'zero', "what fault times count from: 'zero' "
                          "(sim time, stamp 0) or 'first' (the first command, wall clock)",
                          read_only=True)
@@ -66,12 +54,12 @@ class FaultInjectorNode(QuadNode):
         """A new ``faults`` schedule at run time, checked like a scenario's."""
         if set(changes) != {'faults'}:
             return f'{", ".join(changes)}: only faults can change while the node runs'
-        self.schedule = schedule_from_text(changes['faults'])
+        self.schedule = yaml_parameter(self, 'faults', changes['faults'], parse_faults)
         self.get_logger().info(f'fault schedule: {changes["faults"]}')
         return None
 
     def on_command(self, msg: JointState) -> None:
-        """Apply Delta(t) at the command's stamp."""
+        """Apply the fault state of the command's stamp."""
         commanded = self.convert(conversions.thrusts_from_joint_state, msg, self.sub.topic_name)
         if commanded is None:
             return
@@ -79,12 +67,12 @@ class FaultInjectorNode(QuadNode):
         self.health.received(stamp)
         if self.origin_ns is None:
             self.origin_ns = stamp
-        effectiveness = self.schedule.effectiveness(stamp - self.origin_ns)
+        fault = self.schedule.state(stamp - self.origin_ns)
         self.health.answered(stamp)
         self.pub.publish(conversions.joint_state_from_thrusts(
-            effectiveness * commanded, stamp, out=self.applied_msg))
-        self.fault_pub.publish(conversions.fault_state_message(effectiveness, stamp,
-                                                               out=self.fault_msg))
+            fault.apply(commanded), stamp, out=self.applied_msg))
+        self.fault_pub.publish(conversions.fault_state_message(
+            fault.k, stamp, out=self.fault_msg, stuck=fault.stuck))
 
 
 def main(args=None) -> int:

@@ -12,6 +12,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+import yaml
 
 from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
 from quad_ftc_ros.core.model import STATE_NAMES
@@ -124,3 +125,16 @@ def nested(flat: dict[str, Any], prefix: str) -> dict[str, Any]:
 def refuse_all(name: str) -> Callable[[dict[str, Any]], str]:
     """A handler for nodes whose parameters are fixed once they run."""
     return lambda changes: f'{", ".join(changes)}: the {name} parameters are fixed while it runs'
+
+
+def yaml_parameter(node: Node, name: str, text, parse):
+    """A parameter holding YAML text in the scenario syntax, parsed by ``parse``; ConfigError
+    naming the node and parameter when it is not valid."""
+    source = f'node {node.get_name()} parameters'
+    if not isinstance(text, str):
+        raise ConfigError(source, name, f'expected YAML text, got {text!r}')
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError:
+        raise ConfigError(source, name, 'not valid YAML') from None
+    return parse(data, source)

@@ -7,13 +7,17 @@ Every ``markers_every``-th step it also publishes /quad/markers (visualization_m
 in ``world``, stamped t_k): the vehicle at t_k with its rotors coloured by the thrust they
 produce over [t_k, t_k+1], and the reference (the ``reference.*`` parameters, or the newest
 /quad/reference), for Foxglove's 3D panel.
+
+With a ``disturbance`` (YAML text in the scenario syntax: constant force and gusts in world) the
+force of each step, drawn from step k of ``seed`` as in the in-process loop, acts over
+[t_k, t_k+1] and is published on /quad/disturbance stamped t_k.
 """
 
 from __future__ import annotations
 
 import time
 
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rosgraph_msgs.msg import Clock
@@ -21,15 +25,18 @@ from sensor_msgs.msg import JointState
 from visualization_msgs.msg import MarkerArray
 
 from quad_ftc_ros import conversions
+from quad_ftc_ros.core.disturbance import Wind
 from quad_ftc_ros.core.params import RotorParams, VehicleParams
 from quad_ftc_ros.core.plant import Plant
+from quad_ftc_ros.core.randomness import MAX_SEED, StepDraws
+from quad_ftc_ros.core.scenario import parse_disturbance
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import ns_to_seconds, period_ns
 from quad_ftc_ros.nodes.base import QuadNode
 from quad_ftc_ros.nodes.gate import OutputGate
 from quad_ftc_ros.nodes.main import run_node
 from quad_ftc_ros.nodes.parameters import (declare, declare_dataclass, declare_state_vector,
-                                           on_parameter_change, refuse_all)
+                                           on_parameter_change, refuse_all, yaml_parameter)
 from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK
 
 
@@ -61,8 +68,17 @@ class PlantNode(QuadNode):
             self, 'markers_every', 10, 'publish the vehicle markers every N-th step (0: never)',
             low=0, read_only=True))
         self.reference = declare_dataclass(self, 'reference', Reference(), read_only=True)
+        disturbance = yaml_parameter(self, 'disturbance', declare(
+            self, 'disturbance', '{}', 'external force in world, YAML in the scenario syntax: '
+            '{force: [fx, fy, fz], gust: {std: [sx, sy, sz], tau: T}} (N, s)', read_only=True),
+            parse_disturbance)
+        seed = declare(self, 'seed', 0, 'seed of the gusts', low=0, high=MAX_SEED,
+                       read_only=True)
         self.plant = Plant(vehicle, rotor, substeps=substeps, initial_state=np.array(initial))
         self.period_ns = period_ns(rate)
+        self.wind = (Wind.of(disturbance, ns_to_seconds(self.period_ns))
+                     if disturbance.enabled else None)
+        self.draws = StepDraws(seed)
         self.steps = int(round(self.duration * rate))
         self.step = 0
         self.thrusts = np.full(4, vehicle.hover_thrust)
@@ -72,13 +88,17 @@ class PlantNode(QuadNode):
         self.odom_pub = self.publisher('state_in', Odometry)
         self.clock_pub = self.publisher('clock', Clock)
         self.markers_pub = self.publisher('markers', MarkerArray)
+        outputs = {'state_in': self.odom_pub, 'clock': self.clock_pub, 'markers': self.markers_pub}
+        if self.wind is not None:
+            outputs['disturbance'] = self.disturbance_pub = self.publisher('disturbance',
+                                                                           WrenchStamped)
         # One message per publisher, filled again every step.
         self.odom_msg, self.clock_msg = conversions.odometry_from_state(initial, 0), Clock()
+        self.disturbance_msg = conversions.wrench_from_force((0.0, 0.0, 0.0), 0)
         self.markers_cdr = conversions.MarkersCdr(vehicle.arm_length)
         self.thrust_sub = self.subscription('thrust_applied', JointState, self.on_thrust)
         self.reference_sub = self.subscription('reference', PoseStamped, self.on_reference)
-        self.gate = OutputGate(self, {'state_in': self.odom_pub, 'clock': self.clock_pub,
-                                      'markers': self.markers_pub})
+        self.gate = OutputGate(self, outputs)
         on_parameter_change(self, refuse_all('plant'))   # after the last declaration
         self.waiting_since = time.monotonic()
         self.started = False
@@ -162,8 +182,7 @@ class PlantNode(QuadNode):
                                    f'waiting for {self.stamp_ns} ns', throttle_duration_sec=1.0)
             return
         self.publish_markers(stamp, thrusts)
-        self.plant.step(thrusts, ns_to_seconds(self.period_ns))
-        self.step += 1
+        self.integrate(stamp, thrusts)
         if self.step >= self.steps:
             self.report_done()
             return
@@ -182,7 +201,16 @@ class PlantNode(QuadNode):
         stamp = self.get_clock().now().nanoseconds
         self.publish_state(stamp)
         self.publish_markers(stamp, self.thrusts)
-        self.plant.step(self.thrusts, ns_to_seconds(self.period_ns))
+        self.integrate(stamp, self.thrusts)
+
+    def integrate(self, stamp_ns: int, thrusts: np.ndarray) -> None:
+        """One period under the thrusts and this step's disturbance (published, stamped)."""
+        force = None
+        if self.wind is not None:
+            force = self.wind.force(self.draws(self.step))
+            self.disturbance_pub.publish(conversions.wrench_from_force(
+                force, stamp_ns, out=self.disturbance_msg))
+        self.plant.step(thrusts, ns_to_seconds(self.period_ns), force)
         self.step += 1
 
     def report_done(self) -> None:

@@ -150,8 +150,9 @@ class ControllerNode(QuadNode):
             self.reference = reference
 
     def on_fault_state(self, msg: JointState) -> None:
-        """A fault report (Delta's diagonal in ``position``); held odometry may now go."""
-        report = self.convert(conversions.effectiveness_from_fault_state, msg,
+        """A fault report (Delta's diagonal in ``position``, stuck thrusts in ``effort``); held
+        odometry may now go."""
+        report = self.convert(conversions.fault_state_from_message, msg,
                               self.fault_sub.topic_name)
         if report is None:
             return
@@ -178,26 +179,27 @@ class ControllerNode(QuadNode):
         if self.held or not self.control(state, stamp):
             self.held.append((state, stamp))
 
-    def fault_report(self, stamp: int) -> tuple[bool, np.ndarray | None]:
-        """(ready, k): the fault state an active law is given at ``stamp``."""
+    def fault_report(self, stamp: int) -> tuple[bool, tuple]:
+        """(ready, (k, stuck)): the fault state an active law is given at ``stamp`` (an empty
+        tuple for a passive law)."""
         if not self.host.active:
-            return True, None
+            return True, ()
         wanted = stamp - self.host.detection_delay_ns
         while len(self.faults) > 1 and self.faults[1][0] <= wanted:
             self.faults.popleft()
         known = self.faults and self.faults[0][0] <= wanted
         newest = self.faults[-1][0] if self.faults else None
         if self.wait_for_fault and wanted >= 0 and (newest is None or newest < wanted):
-            return False, None      # lockstep: the report of that stamp is still coming
-        return True, self.faults[0][1] if known else np.ones(4)
+            return False, ()        # lockstep: the report of that stamp is still coming
+        return True, self.faults[0][1:] if known else (np.ones(4), None)
 
     def control(self, state: np.ndarray, stamp: int) -> bool:
         """Answer the odometry of ``stamp``; False when its fault report has not come yet."""
-        ready, fault_k = self.fault_report(stamp)
+        ready, fault = self.fault_report(stamp)
         if not ready:
             return False
         try:
-            output = self.host.step(stamp, state, self.reference, fault_k)
+            output = self.host.step(stamp, state, self.reference, *fault)
         except LawError as exc:
             self.get_logger().error(f'{exc}; publishing the fallback thrust',
                                     throttle_duration_sec=1.0)

@@ -10,11 +10,13 @@ import pytest
 
 from quad_ftc_ros.core.closed_loop import SIGNALS, simulate, simulate_batch
 from quad_ftc_ros.core.delays import LockstepDelays, StateDelayLine, TABLE_I, delay_vector
+from quad_ftc_ros.core.disturbance import Disturbance
 from quad_ftc_ros.core.faults import Fault
 from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.sensors import SensorModel
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.xp import BATCH
 
@@ -36,6 +38,28 @@ def varied_scenarios(duration: float) -> list:
                             reference=Reference(x=-3.0, y=2.0, z=1.0, yaw=0.5)),
         dataclasses.replace(base, name='tilted start', initial_state=tilted),
         dataclasses.replace(base, name='odd delays', delays=np.linspace(0.0, 0.0123, 12)),
+        *world_scenarios(base),
+    ]
+
+
+def world_scenarios(base) -> list:
+    """Variants in every v2 key: fault kinds, sensors, wind, seed and plant."""
+    def replaced(name, **changes):
+        return dataclasses.replace(base, name=name, **changes)
+    noise = np.zeros(12)
+    noise[[0, 2, 4, 6]] = (0.02, 0.02, 0.01, 0.003)
+    return [
+        replaced('stuck and ramp', faults=(
+            Fault(rotor=2, kind='stuck', thrust=1.4, start=0.5, end=2.0),
+            Fault(rotor=3, kind='ramp', k=0.6, ramp=1.0, start=0.3))),
+        replaced('intermittent', faults=(
+            Fault(rotor=1, kind='intermittent', k=0.3, period=0.4, duty=0.25, start=0.2),)),
+        replaced('noisy', seed=3, sensors=SensorModel(noise=noise, bias=noise / 2,
+                                                      dropout=0.05)),
+        replaced('noisy, other seed', seed=4, sensors=SensorModel(noise=noise, dropout=0.05)),
+        replaced('gusty', seed=5, disturbance=Disturbance(force=(0.3, -0.1, 0.0),
+                                                          gust_std=(0.2, 0.2, 0.05), tau=0.5)),
+        replaced('heavier plant', plant=(('mass', 0.72), ('inertia_z', 0.015))),
     ]
 
 
@@ -50,6 +74,9 @@ def test_a_batch_equals_each_run_alone(law):
         assert together.scenario is scenario
         np.testing.assert_array_equal(together.stamps_ns, alone.stamps_ns)
         for name in (*SIGNALS, 'final_state'):
+            if getattr(alone, name) is None:     # a signal of the v2 world not in this run
+                assert getattr(together, name) is None, f'{scenario.name}: {name}'
+                continue
             assert_allclose(getattr(together, name), getattr(alone, name), rtol=0, atol=1e-9,
                             err_msg=f'{scenario.name}: {name}')
         assert together.telemetry.keys() == alone.telemetry.keys() != set()

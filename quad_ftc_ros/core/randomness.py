@@ -1,0 +1,72 @@
+"""Counter-based random draws: the numbers of control step k are a pure function of (seed, k).
+
+Every step owns 16 uniforms of the Philox stream keyed by the seed (4 Philox blocks of 4
+words): 12 for the sensor noise of the states, 1 for the dropout, 3 for the gusts. Any node
+can draw step k alone (``StepDraws``), the in-process loop draws them in chunks, a batch per
+vehicle (``BatchDraws``): the same numbers each time, so graph, library and replay agree.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from scipy.special import ndtri
+
+SLOTS = 16
+NOISE = slice(0, 12)        # one standard normal per state, paper order
+DROPOUT = 12                # one uniform: the sample is lost when it is below the probability
+GUST = slice(13, 16)        # one standard normal per world axis
+_BLOCKS = SLOTS // 4        # Philox counter increments per step
+_STREAM = 0x71756164        # second key word: the streams of this project
+_CHUNK = 256                # steps drawn at once by the sequential readers
+_HALF_ULP = 2.0 ** -54      # moves [0, 1) into (0, 1), where the normal quantile is finite
+
+MAX_SEED = 2 ** 63 - 1      # seeds are ROS int64 parameters
+
+
+def uniforms(seed: int, first_step: int, steps: int) -> np.ndarray:
+    """(steps, 16) uniforms in (0, 1) of steps first_step, first_step + 1, ..."""
+    generator = np.random.Generator(np.random.Philox(
+        key=[int(seed), _STREAM], counter=[int(first_step) * _BLOCKS, 0, 0, 0]))
+    return generator.random((steps, SLOTS)) + _HALF_ULP
+
+
+def normals(values: np.ndarray) -> np.ndarray:
+    """Standard normals from uniforms in (0, 1), one each (inverse CDF: no rejection, so the
+    number of uniforms per step is fixed)."""
+    return ndtri(values)
+
+
+class StepDraws:
+    """The draws of one seed, step by step; a step's row is (16,)."""
+
+    def __init__(self, seed: int) -> None:
+        self.seed = int(seed)
+        self._first = -1
+        self._rows = np.empty((0, SLOTS))
+
+    def __call__(self, step: int) -> np.ndarray:
+        if not self._first <= step < self._first + len(self._rows):
+            self._first = step
+            self._rows = uniforms(self.seed, step, _CHUNK)
+        return self._rows[step - self._first]
+
+
+class BatchDraws:
+    """The draws of B seeds at once; a step's row is (16, B) (columns of unseeded vehicles,
+    ``None`` seeds, are never drawn and read 0.5)."""
+
+    def __init__(self, seeds: Sequence[int | None]) -> None:
+        self.seeds = list(seeds)
+        self._first = -1
+        self._rows = np.empty((0, SLOTS, len(self.seeds)))
+
+    def __call__(self, step: int) -> np.ndarray:
+        if not self._first <= step < self._first + len(self._rows):
+            self._first = step
+            self._rows = np.full((_CHUNK, SLOTS, len(self.seeds)), 0.5)
+            for b, seed in enumerate(self.seeds):
+                if seed is not None:
+                    self._rows[:, :, b] = uniforms(seed, step, _CHUNK)
+        return self._rows[step - self._first]
