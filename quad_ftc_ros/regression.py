@@ -20,9 +20,10 @@ from quad_ftc_ros.status import EXIT_OK
 from quad_ftc_ros.params_files import world_roles
 from quad_ftc_ros.topics import per_step_topics
 
-# The paper's four scenarios under ftsmc, then one scenario of each other built-in law.
+# The paper's four scenarios under ftsmc, one scenario of each other built-in law, and the
+# Fig. 4 task in the v2 world (every v2 scenario key).
 PAPER_SCENARIOS = ('nominal', 'paper_fig4_ftsmc', 'delayed_inferior', 'paper_fig4_dsf')
-GOLDEN_SCENARIOS = (*PAPER_SCENARIOS, 'paper_fig4_lqr', 'paper_fig4_aftsmc')
+GOLDEN_SCENARIOS = (*PAPER_SCENARIOS, 'paper_fig4_lqr', 'paper_fig4_aftsmc', 'fig4_real_world')
 GOLDEN_COMPRESSION = 'zstd'
 
 

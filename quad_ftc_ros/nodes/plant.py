@@ -79,6 +79,7 @@ class PlantNode(QuadNode):
         self.wind = (Wind.of(disturbance, ns_to_seconds(self.period_ns))
                      if disturbance.enabled else None)
         self.draws = StepDraws(seed)
+        self.force = None                         # of the current step; None: no disturbance
         self.steps = int(round(self.duration * rate))
         self.step = 0
         self.thrusts = np.full(4, vehicle.hover_thrust)
@@ -117,11 +118,16 @@ class PlantNode(QuadNode):
         return self.step * self.period_ns
 
     def publish_state(self, stamp_ns: int) -> None:
-        """Publish /clock then /quad/odom for the current state."""
+        """Publish /clock, then /quad/odom for the current state, then the disturbance that
+        will act over this step (it is known ahead: a held force)."""
         if not self.realtime:
             self.clock_pub.publish(conversions.clock_message(stamp_ns, out=self.clock_msg))
         self.odom_pub.publish(conversions.odometry_from_state(self.plant.state, stamp_ns,
                                                               out=self.odom_msg))
+        if self.wind is not None:
+            self.force = self.wind.force(self.draws(self.step))
+            self.disturbance_pub.publish(conversions.wrench_from_force(
+                self.force, stamp_ns, out=self.disturbance_msg))
         self.waiting_since = time.monotonic()
 
     def on_watchdog(self) -> None:
@@ -182,7 +188,7 @@ class PlantNode(QuadNode):
                                    f'waiting for {self.stamp_ns} ns', throttle_duration_sec=1.0)
             return
         self.publish_markers(stamp, thrusts)
-        self.integrate(stamp, thrusts)
+        self.integrate(thrusts)
         if self.step >= self.steps:
             self.report_done()
             return
@@ -201,16 +207,11 @@ class PlantNode(QuadNode):
         stamp = self.get_clock().now().nanoseconds
         self.publish_state(stamp)
         self.publish_markers(stamp, self.thrusts)
-        self.integrate(stamp, self.thrusts)
+        self.integrate(self.thrusts)
 
-    def integrate(self, stamp_ns: int, thrusts: np.ndarray) -> None:
-        """One period under the thrusts and this step's disturbance (published, stamped)."""
-        force = None
-        if self.wind is not None:
-            force = self.wind.force(self.draws(self.step))
-            self.disturbance_pub.publish(conversions.wrench_from_force(
-                force, stamp_ns, out=self.disturbance_msg))
-        self.plant.step(thrusts, ns_to_seconds(self.period_ns), force)
+    def integrate(self, thrusts: np.ndarray) -> None:
+        """One period under the thrusts and this step's disturbance force."""
+        self.plant.step(thrusts, ns_to_seconds(self.period_ns), self.force)
         self.step += 1
 
     def report_done(self) -> None:

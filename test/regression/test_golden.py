@@ -19,8 +19,9 @@ from quad_ftc_ros import graph
 from quad_ftc_ros.bag.replay import node_io, replay_node
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.topics import PER_STEP_TOPICS
-from quad_ftc_ros.regression import compare_with_golden, GOLDEN_SCENARIOS, golden_dir
+from quad_ftc_ros.params_files import world_roles
+from quad_ftc_ros.regression import (compare_with_golden, GOLDEN_SCENARIOS, golden_dir,
+                                     scenario_topics)
 from test.conftest import REPO
 
 GOLDEN = golden_dir()
@@ -58,24 +59,28 @@ def test_goldens_are_read_by_the_mcap_reader(scenario):
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, message, decoded in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
-    assert {t: counts.get(t) for t in PER_STEP_TOPICS} == {t: 4000 for t in PER_STEP_TOPICS}
+    topics = scenario_topics(scenario)
+    assert {t: counts.get(t) for t in topics} == {t: 4000 for t in topics}
 
 
 @pytest.mark.parametrize('scenario', GOLDEN_SCENARIOS)
 def test_whole_graph_reproduces_its_golden_bag(scenario):
     reports = compare_with_golden(scenario, GOLDEN / scenario)
     assert first_divergence(reports) is None, first_divergence(reports)
-    assert [r.topic for r in reports] == PER_STEP_TOPICS
+    assert [r.topic for r in reports] == scenario_topics(scenario)
 
 
 @pytest.mark.parametrize('node, golden', [
     *((node, 'paper_fig4_dsf') for node in graph.REPLAYABLE),
     # the controller node hosting each other built-in law (aftsmc reads the fault state too)
-    (graph.CONTROLLER, 'paper_fig4_lqr'), (graph.CONTROLLER, 'paper_fig4_aftsmc')])
+    (graph.CONTROLLER, 'paper_fig4_lqr'), (graph.CONTROLLER, 'paper_fig4_aftsmc'),
+    # the v2 world: the sensor model in the delay node, the fault kinds, the wind in the plant
+    *((node, 'fig4_real_world') for node in graph.REPLAYABLE)])
 def test_each_node_replays_its_golden_inputs_into_its_golden_outputs(node, golden):
     reports = replay_node(GOLDEN / golden, node, load_model_config())
     assert first_divergence(reports) is None, first_divergence(reports)
-    assert [r.topic for r in reports] == node_io(node)[1]
+    assert [r.topic for r in reports] == node_io(node, optional=world_roles(
+        load_scenario(golden)))[1]
 
 
 def test_regression_catches_a_one_percent_mass_change_and_names_the_topic(heavier_config):
