@@ -257,12 +257,12 @@ def _fault(item: Any, source: str, where: str, max_thrust: float) -> Fault:
     allowed = ('rotor', 'kind', *own, 'start', 'end')
     for key in item:
         if key not in allowed:
-            raise ConfigError(source, f'{where}.{key}', f'unknown key for a {kind} fault '
+            raise ConfigError(source, f'{where}.{key}', f'unknown key for kind {kind} '
                               f'(expected {", ".join(allowed)})')
     for key in ('rotor', *own):
         if key not in item:
-            raise ConfigError(source, f'{where}.{key}', f'missing required key of a {kind} '
-                              'fault')
+            raise ConfigError(source, f'{where}.{key}', f'missing required key (kind {kind} '
+                              f'needs rotor, {", ".join(own)})')
     rotor = item['rotor']
     if isinstance(rotor, bool) or not isinstance(rotor, int) or not 1 <= rotor <= 4:
         raise ConfigError(source, f'{where}.rotor', f'must be an integer 1..4, got {rotor!r}')
