@@ -199,3 +199,58 @@ def figure_uniform_delay(curve, path: Path) -> Path:
     ax.set_xlabel('delay on every state [ms]')
     ax.set_ylabel('J (log scale)')
     return _save(fig, path)
+
+
+def figure_tracking_maps(maps: Sequence[tuple[str, np.ndarray]], rows: Sequence[float],
+                         columns: Sequence[float], path: Path, *, row_label: str,
+                         column_label: str) -> Path:
+    """Side-by-side maps of True (tracks) / False over a grid, one per (title, (R, C) bools)."""
+    fig, axes = plt.subplots(1, len(maps), figsize=(5.5 * len(maps), 4.5), squeeze=False)
+    for ax, (title, tracks) in zip(axes[0], maps):
+        ax.imshow(np.asarray(tracks, dtype=float), origin='lower', cmap='RdYlGn', vmin=0,
+                  vmax=1, aspect='auto')
+        ax.set_xticks(range(len(columns)), [f'{c:+g}' for c in columns])
+        ax.set_yticks(range(len(rows)), [f'{r:+g}' for r in rows])
+        ax.set_xlabel(column_label)
+        ax.set_ylabel(row_label)
+        ax.set_title(title)
+        ax.grid(False)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def figure_curves(x: Sequence[float], curves: dict[str, Sequence[float]], path: Path, *,
+                  title: str, xlabel: str, ylabel: str) -> Path:
+    """One line per named curve over ``x``."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for label, values in curves.items():
+        ax.plot(x, values, marker='o', label=label)
+    ax.set_title(title)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend()
+    return _save(fig, path)
+
+
+def figure_rotor_fault(series: Sequence[tuple[str, object]], rotor: int, path: Path,
+                       title: str) -> Path:
+    """A rotor fault in process results: the rotor's commanded and applied thrust, and the
+    position, one pair of lines per (label, Result)."""
+    fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    fig.suptitle(title)
+    for label, result in series:
+        line, = axes[0].plot(result.t, result.thrust_cmd[:, rotor - 1], alpha=0.6,
+                             label=f'{label}: commanded')
+        axes[0].plot(result.t, result.thrust_applied[:, rotor - 1], color=line.get_color(),
+                     linestyle='--', label=f'{label}: applied')
+        for index, name, style in ((X, 'x', '-'), (Y, 'y', ':'), (Z, 'z', '-.')):
+            axes[1].plot(result.t, result.state[:, index], color=line.get_color(),
+                         linestyle=style, label=f'{label}: {name}')
+    axes[0].set_ylabel(f'rotor {rotor} thrust [N]')
+    axes[1].set_ylabel('position [m]')
+    axes[1].set_xlabel('time [s]')
+    for ax in axes:
+        ax.legend(fontsize=7, ncol=2)
+    return _save(fig, path)

@@ -55,9 +55,10 @@ class Wind:
                    np.array([d.gust_std for d in disturbances]).T,
                    np.array([d.tau for d in disturbances]), period_s)
 
-    def force(self, draws: np.ndarray) -> np.ndarray:
-        """The force of the next step, from that step's draws ((16,) or (16, B))."""
-        noise = normals(draws[GUST])
+    def force(self, draws: np.ndarray | None) -> np.ndarray:
+        """The force of the next step, from that step's draws ((16,) or (16, B); None for a
+        run that draws nothing, whose wind has no gusts)."""
+        noise = 0.0 if draws is None else normals(draws[GUST])
         if self.gust is None:
             self.gust = self.std * noise
         else:
