@@ -309,3 +309,13 @@ def test_every_state_name_is_a_sensor_key():
     scenario = parse_scenario({'name': 'n', 'duration': 1.0, 'sensors': {'noise': noise}}, 't')
     assert_array_equal(scenario.sensors.noise, np.full(12, 0.001))
     assert scenario.random and scenario.record()['seed'] == 0
+
+
+def test_the_sweeps_batch_the_v2_world_and_judge_it_as_each_run_alone():
+    from quad_ftc_ros.analysis.sweeps import evaluate_many, result_tracks, TRACKS_SIGNALS
+    base = dataclasses.replace(load_scenario('fig4_real_world'), duration=8.0)
+    variants = [dataclasses.replace(base, seed=seed, plant=(('mass', mass),))
+                for seed, mass in ((1, 0.65), (2, 0.75), (3, 0.95), (4, 1.2))]
+    together = evaluate_many(result_tracks, variants, CONFIG, signals=TRACKS_SIGNALS, workers=1)
+    alone = [result_tracks(simulate(s)) for s in variants]
+    assert together == alone and True in alone and False in alone
