@@ -77,6 +77,9 @@ setup(
         'mcap',
         'mcap-ros2-support',
         'matplotlib',
+        # campaigns: the `dask scheduler` / `dask worker` commands come with them
+        'dask[distributed]',
+        'pyarrow',
     ],
     # colcon and its ROS extensions: the tests build a workspace with them.
     extras_require={'test': ['pytest', 'colcon-core', 'colcon-ros', 'colcon-python-setup-py',

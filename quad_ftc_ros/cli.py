@@ -231,6 +231,52 @@ def cmd_sweep_faults(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_campaign(args: argparse.Namespace) -> int:
+    """A campaign on Dask (or one of its runs as a scenario, or its figures)."""
+    import yaml
+
+    from quad_ftc_ros.analysis.comparison import format_table
+    from quad_ftc_ros.campaign import engine
+    from quad_ftc_ros.campaign.spec import load_campaign
+    from quad_ftc_ros.core.params import load_model_config
+
+    campaign = load_campaign(args.file)
+    out = args.out or Path('bags') / 'campaigns' / campaign.name
+    if args.scenario is not None:
+        run = next((r for r in campaign.runs() if r.run_id == args.scenario), None)
+        if run is None:
+            raise QuadFtcError(f'--scenario {args.scenario}: no such run in {campaign.source} '
+                               f'(run ids {campaign.runs()[0].run_id} .. '
+                               f'{campaign.runs()[-1].run_id})')
+        campaign.scenario(run)                       # refused here if it does not validate
+        print(yaml.safe_dump(run.record, sort_keys=False), end='')
+        return EXIT_OK
+    if not args.plot_only:
+        if args.workers is not None and args.workers < 1:
+            raise QuadFtcError(f'--workers {args.workers}: must be >= 1')
+        print(f'campaign {campaign.name}: {campaign.size} runs ({len(campaign.grid)} grid keys, '
+              f'{campaign.draws} draws per cell) -> {engine.results_dir(out)}', flush=True)
+        done = engine.run_campaign(campaign, out, load_model_config(), scheduler=args.scheduler,
+                                   workers=args.workers, resume=args.resume, chunk=args.chunk)
+        if done['computed']:
+            print(f'{done["computed"]} runs on {done["workers"]} workers in {done["wall"]:.1f} s '
+                  f'({done["computed"] / done["wall"]:.1f} runs/s, '
+                  f'{done["simulated"] / done["wall"]:.0f} simulated s per s)'
+                  + (f'; {done["skipped"]} already there' if done['skipped'] else ''))
+        else:
+            print(f'nothing to do: all {done["runs"]} runs are in {engine.results_dir(out)}')
+    table = engine.read_results(out)
+    print(format_table(['key', 'value', 'runs', 'tracks', 'median J'],
+                       engine.summary_table(campaign, table)))
+    if args.plot or args.plot_only:
+        from quad_ftc_ros.campaign.plot import plot_campaign
+
+        for path in plot_campaign(campaign, table, out / 'figures', metric=args.metric,
+                                  axes=args.axes):
+            print(f'figure: {path}')
+    return EXIT_OK
+
+
 CONTROLLER_HELP = ('control law instead of the scenario\'s: ftsmc, lqr, aftsmc or an installed '
                    'plug-in (its default parameters)')
 
@@ -352,6 +398,31 @@ def build_parser() -> argparse.ArgumentParser:
                       help='first wait until every topic has N subscribers (default 1)')
     play.add_argument('--domain', type=int, help='ROS_DOMAIN_ID to publish on')
     play.set_defaults(func=cmd_play)
+
+    campaign = commands.add_parser(
+        'campaign', help='grids and random draws over scenario keys, on Dask (a local cluster, '
+        'or a scheduler by address); results in a Parquet dataset')
+    campaign.add_argument('file', help='campaign YAML, or a bundled name (msg_configs/campaigns)')
+    campaign.add_argument('--scheduler', help='address of a running `dask scheduler`, e.g. '
+                          'tcp://127.0.0.1:8786 (default: a LocalCluster on this machine)')
+    campaign.add_argument('--workers', type=int, help='LocalCluster worker processes '
+                          '(default: one per core)')
+    campaign.add_argument('--out', type=Path, help='results folder (default: '
+                          'bags/campaigns/NAME)')
+    campaign.add_argument('--resume', action='store_true', help='compute only the runs missing '
+                          'from --out')
+    campaign.add_argument('--chunk', type=int, help='runs per task (default: two tasks per '
+                          'worker, 16..512)')
+    campaign.add_argument('--scenario', metavar='RUN_ID', help='print that run as a scenario '
+                          'file (for quad-ftc sim or run) and exit')
+    campaign.add_argument('--plot', action='store_true', help='figures after the run')
+    campaign.add_argument('--plot-only', action='store_true', help='figures of the results '
+                          'already in --out, no run')
+    campaign.add_argument('--metric', default='tracks', help='heat-map metric: tracks (the '
+                          'tracking fraction) or a result column, e.g. J')
+    campaign.add_argument('--axes', nargs=2, metavar='KEY', help='the two varied keys of the '
+                          'heat map (default: the first two)')
+    campaign.set_defaults(func=cmd_campaign)
 
     recover = commands.add_parser('recover', help='rebuild a bag whose recorder was killed')
     recover.add_argument('bag', type=Path, help='rosbag2 folder without metadata.yaml')

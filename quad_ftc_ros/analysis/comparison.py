@@ -69,7 +69,8 @@ def recovery_time(result: Result, band: float = RECOVERY_BAND) -> float:
     return float(result.t[outside[-1] + 1] - onset)
 
 
-def _attitude_peak(result: Result) -> float:
+def attitude_peak(result: Result) -> float:
+    """max |roll|, |pitch| after the first fault starts [deg] (nan without a fault)."""
     onset = _fault_onset(result.scenario)
     if onset is None:
         return math.nan
@@ -80,7 +81,7 @@ def _attitude_peak(result: Result) -> float:
 def _law_run(result: Result) -> LawRun:
     return LawRun(result.scenario.controller.name, result.scenario.name, result,
                   result_metrics(result), result_cost(result), result_tracks(result),
-                  _attitude_peak(result), recovery_time(result))
+                  attitude_peak(result), recovery_time(result))
 
 
 def compare_laws(laws: Sequence[str], scenario_names: Sequence[str],

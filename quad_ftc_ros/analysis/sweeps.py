@@ -12,20 +12,18 @@ with ITAE = integral(t |e| dt); a run that does not stay finite scores inf.
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 import dataclasses
 import math
 import os
-import sys
 from typing import Callable, Sequence, TypeVar
 
 import numpy as np
 
 from quad_ftc_ros.analysis.metrics import result_metrics
+from quad_ftc_ros.campaign.spec import Campaign
 from quad_ftc_ros.core.closed_loop import batch_key, Result, simulate, simulate_batch
 from quad_ftc_ros.core.controllers.base import law_attribute
 from quad_ftc_ros.core.controllers.registry import law_factory
-from quad_ftc_ros.core.faults import Fault
 from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y, Z
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
@@ -63,41 +61,54 @@ def result_tracks(result: Result) -> bool:
 def evaluate_many(measure: Callable[[Result], T], scenarios: Sequence[Scenario],
                   config: ModelConfig, *, signals: Sequence[str], workers: int | None = None,
                   label: str = 'sweep') -> list[T]:
-    """``measure`` of the run of every scenario, in order: batches in parallel processes.
+    """``measure`` of the run of every scenario, in order, on the campaign engine: chunks of
+    runs stepped together (``measure_runs``) on the Dask workers of this machine.
 
-    Scenarios of equal duration, rate and controller are stepped together
-    (``simulate_batch``), split evenly over the workers in batches of at most BATCH_SIZE; only
-    ``signals``, those ``measure`` reads, are kept. With the motor model on, or a law that
-    does not run batches (a plug-in may not), runs go one by one.
+    Scenarios are split evenly over the workers in chunks of at most BATCH_SIZE; only
+    ``signals``, those ``measure`` reads, are kept. ``workers=1`` runs the chunks here.
     """
+    from quad_ftc_ros.campaign.engine import map_in_order
+
     workers = workers or os.cpu_count() or 1
-    groups: dict[tuple, list[int]] = {}
-    for index, scenario in enumerate(scenarios):
-        groups.setdefault(batch_key(scenario), []).append(index)
-    jobs = []
-    for indices in groups.values():
-        size = min(BATCH_SIZE, -(-len(indices) // workers))
-        jobs += [indices[i:i + size] for i in range(0, len(indices), size)]
-    progress = Progress(len(scenarios), label)
+    size = max(1, min(BATCH_SIZE, -(-len(scenarios) // workers)))
+    chunks = [list(range(i, min(i + size, len(scenarios))))
+              for i in range(0, len(scenarios), size)]
+    tasks = [(measure, [scenarios[i] for i in chunk], config, tuple(signals))
+             for chunk in chunks]
     values: list = [None] * len(scenarios)
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs) or 1)) as pool:
-        tasks = [(measure, [scenarios[i] for i in job], config, signals) for job in jobs]
-        for job, measured in zip(jobs, pool.map(_measure_batch, tasks)):
-            for index, value in zip(job, measured):
-                values[index] = value
-            progress.advance(len(job))
+    for chunk, measured in zip(chunks, map_in_order(_measure_task, tasks, workers=workers,
+                                                    label=label,
+                                                    sizes=[len(c) for c in chunks])):
+        for index, value in zip(chunk, measured):
+            values[index] = value
     return values
 
 
-def _measure_batch(task) -> list:
+def _measure_task(task) -> list:
     measure, scenarios, config, signals = task
-    batchable = law_attribute(law_factory(scenarios[0].controller.name), 'supports_batch')
-    if config.rotor.enabled or not batchable:
-        results = [_simulate_judged(scenario, config) for scenario in scenarios]
-    else:
-        with np.errstate(all='ignore'):      # a diverging run is judged, not reported
-            results = simulate_batch(scenarios, config, signals=signals)
-    return [measure(result) for result in results]
+    return measure_runs(measure, scenarios, config, signals=signals)
+
+
+def measure_runs(measure: Callable[[Result], T], scenarios: Sequence[Scenario],
+                 config: ModelConfig, *, signals: Sequence[str]) -> list[T]:
+    """``measure`` of every run, in order, in this process: scenarios of equal duration, rate
+    and controller stepped together (``simulate_batch``); with the motor model on, or a law
+    that does not run batches (a plug-in may not), one by one."""
+    groups: dict[tuple, list[int]] = {}
+    for index, scenario in enumerate(scenarios):
+        groups.setdefault(batch_key(scenario), []).append(index)
+    values: list = [None] * len(scenarios)
+    for indices in groups.values():
+        group = [scenarios[i] for i in indices]
+        batchable = law_attribute(law_factory(group[0].controller.name), 'supports_batch')
+        if config.rotor.enabled or not batchable:
+            results = [_simulate_judged(scenario, config) for scenario in group]
+        else:
+            with np.errstate(all='ignore'):      # a diverging run is judged, not reported
+                results = simulate_batch(group, config, signals=signals)
+        for index, result in zip(indices, results):
+            values[index] = measure(result)
+    return values
 
 
 def _simulate_judged(scenario: Scenario, config: ModelConfig) -> Result:
@@ -116,26 +127,25 @@ def _simulate_judged(scenario: Scenario, config: ModelConfig) -> Result:
                       final_state=np.full(12, np.nan))
 
 
-def with_single_fault(scenario: Scenario, rotor: int, k: float) -> Scenario:
-    """The scenario with its faults replaced by one on ``rotor`` at effectiveness ``k``.
-
-    The fault starts when the scenario's first fault starts (t = 0 if it has none).
-    """
-    start = scenario.faults[0].start if scenario.faults else 0.0
-    return dataclasses.replace(scenario, faults=(Fault(rotor=rotor, k=k, start=start),))
+def _first_fault_start(scenario: Scenario) -> float:
+    return scenario.faults[0].start if scenario.faults else 0.0
 
 
 def fault_envelope(scenario: Scenario, *, ks: Sequence[float],
                    config: ModelConfig | None = None, rotors: Sequence[int] = (1, 2, 3, 4),
                    workers: int | None = None) -> dict[int, float]:
     """Smallest tracking k per rotor: walking ``ks`` down from healthy, the last k that tracks
-    before the first that does not (nan if none does). Every (rotor, k) runs in one batch."""
+    before the first that does not (nan if none does). A campaign: one loss-of-effectiveness
+    fault (starting when the scenario's first does), its rotor and k on a grid."""
     config = load_model_config() if config is None else config
     ks = sorted((float(k) for k in ks), reverse=True)
-    cells = [(rotor, k) for rotor in rotors for k in ks]
-    flags = dict(zip(cells, evaluate_many(
-        result_tracks, [with_single_fault(scenario, rotor, k) for rotor, k in cells], config,
-        signals=TRACKS_SIGNALS, workers=workers, label='fault envelope')))
+    campaign = Campaign.of_scenario('fault envelope', scenario, fixed={'faults': [
+        {'rotor': 1, 'k': 1.0, 'start': _first_fault_start(scenario), 'end': None}]},
+        grid={'faults.0.rotor': list(rotors), 'faults.0.k': ks})
+    cells = [(rotor, k) for rotor in rotors for k in ks]       # the campaign's run order
+    flags = dict(zip(cells, evaluate_many(result_tracks, campaign.scenarios(), config,
+                                          signals=TRACKS_SIGNALS, workers=workers,
+                                          label='fault envelope')))
     envelope = {}
     for rotor in rotors:
         envelope[rotor] = math.nan
@@ -192,38 +202,6 @@ def transient_cost(scenario: Scenario, config: ModelConfig) -> float:
 
 
 @dataclasses.dataclass(frozen=True)
-class DelayCell:
-    """One run of the delay search: ``state``'s delay set to ``delay``, the rest as the base."""
-
-    state: str
-    delay: float
-
-    def apply(self, scenario: Scenario) -> Scenario:
-        """The base scenario with this cell's delay."""
-        delays = scenario.delays.copy()
-        delays[STATE_NAMES.index(self.state)] = self.delay
-        return dataclasses.replace(scenario, delays=delays)
-
-
-class Progress:
-    """A one-line progress bar on stderr."""
-
-    def __init__(self, total: int, label: str, *, width: int = 30) -> None:
-        self.total, self.label, self.width, self.done = total, label, width, 0
-        self.enabled = sys.stderr.isatty()
-
-    def advance(self, count: int = 1) -> None:
-        self.done += count
-        if self.enabled:
-            filled = self.width * self.done // self.total
-            sys.stderr.write(f'\r{self.label} [{"#" * filled}{"." * (self.width - filled)}] '
-                             f'{self.done}/{self.total}')
-            if self.done == self.total:
-                sys.stderr.write('\n')
-            sys.stderr.flush()
-
-
-@dataclasses.dataclass(frozen=True)
 class DelayCurve:
     """The cost of one state's delay over a grid, the others held at the base scenario's."""
 
@@ -276,12 +254,15 @@ def delay_search(scenario: Scenario, *, states: Sequence[str] = STATE_NAMES,
     base = {state: float(scenario.delays[STATE_NAMES.index(state)]) for state in states}
     grids = grids or {state: np.union1d(delay_grid(state, period), [base[state]])
                       for state in states}
-    cells = [DelayCell(state, float(d)) for state in states for d in grids[state]]
-    costs = dict(zip(cells, evaluate_many(cost, [cell.apply(scenario) for cell in cells],
-                                          config, signals=signals, workers=workers,
-                                          label='delay search')))
+    # One campaign per state (its delay on a grid), run together.
+    cells = [(state, float(d)) for state in states for d in grids[state]]
+    runs = [run for state in states for run in Campaign.of_scenario(
+        f'delay search {state}', scenario,
+        grid={f'delays.{state}': [float(d) for d in grids[state]]}).scenarios()]
+    costs = dict(zip(cells, evaluate_many(cost, runs, config, signals=signals,
+                                          workers=workers, label='delay search')))
     return [DelayCurve(state, np.array(grids[state], dtype=float),
-                       np.array([costs[DelayCell(state, float(d))] for d in grids[state]]),
+                       np.array([costs[state, float(d)] for d in grids[state]]),
                        base[state])
             for state in states]
 
@@ -290,9 +271,9 @@ def uniform_delay_curve(scenario: Scenario, delays: Sequence[float], *,
                         config: ModelConfig | None = None) -> DelayCurve:
     """The cost of the same delay on every state: plain sensory latency, no DSF."""
     config = load_model_config() if config is None else config
-    uniform = [dataclasses.replace(scenario, delays=np.full(len(STATE_NAMES), float(delay)))
-               for delay in delays]
-    costs = evaluate_many(result_cost, uniform, config, signals=COST_SIGNALS,
+    campaign = Campaign.of_scenario('uniform latency', scenario, grid={'delays': [
+        {state: float(delay) for state in STATE_NAMES} for delay in delays]})
+    costs = evaluate_many(result_cost, campaign.scenarios(), config, signals=COST_SIGNALS,
                           label='uniform latency')
     return DelayCurve('all states', np.array(delays, dtype=float), np.array(costs), 0.0)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from pathlib import Path
 from typing import Any, Mapping
@@ -176,7 +177,8 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
     initial = _initial_state(data.get('initial_state', {}), source)
     reference = _reference(data.get('reference', {}), source)
     plant = _plant(data.get('plant'), source)
-    max_thrust = dataclasses.replace(load_model_config().vehicle, **dict(plant)).max_thrust
+    max_thrust = dataclasses.replace(_nominal_vehicle(str(config_dir())),
+                                     **dict(plant)).max_thrust
     faults = _faults(data.get('faults', []), source, max_thrust)
     delays = _delays(data.get('delays', 'none'), rate, source)
     controller = parse_controller(data.get('controller'), source)
@@ -186,6 +188,13 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
                     seed=_seed(data.get('seed'), source),
                     sensors=_sensors(data.get('sensors'), source),
                     disturbance=_disturbance(data.get('disturbance'), source), plant=plant)
+
+
+@functools.lru_cache(maxsize=4)
+def _nominal_vehicle(directory: str) -> VehicleParams:
+    """The vehicle of ``vehicle.yaml`` in ``directory`` (read once per process: campaigns
+    parse thousands of scenarios)."""
+    return load_model_config(Path(directory)).vehicle
 
 
 def _whole(value: float) -> bool:
@@ -226,7 +235,7 @@ def parse_faults(value: Any, source: str, max_thrust: float | None = None) -> Fa
     """A fault list in scenario syntax as a FaultSchedule (for nodes that take it as text);
     stuck thrusts are checked against ``max_thrust`` (default: the bundled vehicle's)."""
     if max_thrust is None:
-        max_thrust = load_model_config().vehicle.max_thrust
+        max_thrust = _nominal_vehicle(str(config_dir())).max_thrust
     return FaultSchedule(_faults(value, source, max_thrust))
 
 

@@ -1,0 +1,1 @@
+"""Campaigns: grids and Monte-Carlo draws over any scenario key, run on Dask."""
