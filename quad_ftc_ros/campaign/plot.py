@@ -22,6 +22,8 @@ def heat_map(columns: dict[str, list], rows_key: str, columns_key: str, metric: 
              path: Path, title: str) -> Path:
     """``metric`` ('tracks': the fraction that tracks; else its median) over two keys."""
     plt = _plt()
+    columns = {**columns, rows_key: _binned(columns[rows_key]),
+               columns_key: _binned(columns[columns_key])}
     row_values = sorted(dict.fromkeys(columns[rows_key]), key=_order)
     column_values = sorted(dict.fromkeys(columns[columns_key]), key=_order)
     grid = np.full((len(row_values), len(column_values)), np.nan)
@@ -68,6 +70,10 @@ def distributions(columns: dict[str, list], group_key: str | None, path: Path,
         values = np.array(columns[metric], dtype=float)
         finite = values[np.isfinite(values)]
         bins = np.histogram_bin_edges(finite, bins=20) if finite.size else 10
+        spread = finite.size and finite.min() > 0 and finite.max() / finite.min() > 100
+        if spread:         # a few diverged runs would squash the rest into one bin
+            bins = np.geomspace(finite.min(), finite.max(), 30)
+            ax.set_xscale('log')
         for group in groups:
             mask = (np.ones(len(values), dtype=bool) if group is None else
                     np.array([v == group for v in columns[group_key]]))
@@ -109,6 +115,18 @@ def plot_campaign(campaign, table, out_dir: Path, *, metric: str = 'tracks',
         paths.append(distributions(columns, group, out_dir / f'{campaign.name}_distributions.png',
                                    f'{campaign.name}: over {campaign.draws} random draws'))
     return paths
+
+
+def _binned(values: list, most: int = 12, bins: int = 10) -> list:
+    """Numbers with more than ``most`` distinct values (random draws) as the centres of
+    ``bins`` equal bins; other values as they are."""
+    numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+    if not numeric or len(set(values)) <= most:
+        return list(values)
+    edges = np.linspace(min(values), max(values), bins + 1)
+    index = np.clip(np.searchsorted(edges, values, side='right') - 1, 0, bins - 1)
+    centres = (edges[:-1] + edges[1:]) / 2
+    return [float(f'{centres[i]:.3g}') for i in index]
 
 
 def _order(value):
