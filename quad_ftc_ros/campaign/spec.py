@@ -272,26 +272,23 @@ def _base_record(campaign: Campaign) -> dict:
 
 
 def _check_paths(campaign: Campaign) -> None:
-    """Every dotted path resolves in the base and its values give valid scenarios: the first
-    value of each key (set, grid, and one draw of each random key), each alone."""
+    """Every dotted path resolves in the base, and its values give valid scenarios, each
+    alone: the set values, every grid value, and of each random key every choice, both ends
+    of a range, the mean of a normal (a normal's tail is checked with its run)."""
     base = _base_record(campaign)
-    samples = {**campaign.fixed, **{path: values[0] for path, values in campaign.grid.items()}}
-    probe = dataclasses.replace(campaign, draws=1)
-    samples.update({path: values[0] for path, values in probe._draws().items()})
-    for path, value in samples.items():
-        section = ('set' if path in campaign.fixed else 'grid' if path in campaign.grid
-                   else 'random.vary')
-        record = copy.deepcopy(base)
-        try:
-            _assign(record, path, value, base['control_rate'])
-        except KeyError as exc:
-            raise ConfigError(campaign.source, f'{section}.{path}', exc.args[0]) from None
-        parse_scenario(record, f'{campaign.source} {section}.{path} = {value!r}')
-    for path, values in campaign.grid.items():     # every grid value, each alone
-        for value in values[1:]:
+    probes = [('set', path, [value]) for path, value in campaign.fixed.items()]
+    probes += [('grid', path, values) for path, values in campaign.grid.items()]
+    for path, spec in campaign.vary.items():
+        (kind, args), = spec.items()
+        probes.append(('random.vary', path, args[:1] if kind == 'normal' else args))
+    for section, path, values in probes:
+        for value in values:
             record = copy.deepcopy(base)
-            _assign(record, path, value, base['control_rate'])
-            parse_scenario(record, f'{campaign.source} grid.{path} = {value!r}')
+            try:
+                _assign(record, path, value, base['control_rate'])
+            except KeyError as exc:
+                raise ConfigError(campaign.source, f'{section}.{path}', exc.args[0]) from None
+            parse_scenario(record, f'{campaign.source} {section}.{path} = {value!r}')
 
 
 # Mappings a path may create where the base has none (they are optional scenario keys).
