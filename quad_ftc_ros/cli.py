@@ -89,11 +89,23 @@ def cmd_recover(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    """Figures of one or more bags."""
-    from quad_ftc_ros.analysis.figures import plot_bags
+    """Figures of one or more bags, or of a campaign's results folder."""
+    from quad_ftc_ros.campaign import engine
 
-    for path in plot_bags(args.bags, args.out):
-        print(f'figure: {path}')
+    campaigns = [path for path in args.bags if (path / engine.IDENTITY).is_file()]
+    for folder in campaigns:
+        from quad_ftc_ros.campaign.plot import plot_campaign
+        from quad_ftc_ros.campaign.spec import load_campaign
+
+        campaign = load_campaign(engine.campaign_source(folder))
+        for path in plot_campaign(campaign, engine.read_results(folder), folder / 'figures'):
+            print(f'figure: {path}')
+    bags = [path for path in args.bags if path not in campaigns]
+    if bags:
+        from quad_ftc_ros.analysis.figures import plot_bags
+
+        for path in plot_bags(bags, args.out):
+            print(f'figure: {path}')
     return EXIT_OK
 
 
@@ -334,8 +346,9 @@ def build_parser() -> argparse.ArgumentParser:
     faults.set_defaults(func=cmd_sweep_faults)
 
     plot = commands.add_parser('plot', help='PNG figures of bags (Fig. 4, Fig. 5, thrusts, '
-                               'delays)')
-    plot.add_argument('bags', nargs='+', type=Path, help='rosbag2 folders')
+                               'delays) or of campaign results folders')
+    plot.add_argument('bags', nargs='+', type=Path, help='rosbag2 folders, or campaign --out '
+                      'folders (figures into their figures/)')
     plot.add_argument('--out', type=Path, default=Path('figures'), help='folder for the PNGs')
     plot.set_defaults(func=cmd_plot)
 

@@ -20,6 +20,7 @@ import numpy as np
 from quad_ftc_ros.analysis import figures
 from quad_ftc_ros.analysis.metrics import bag_metrics, RunMetrics
 from quad_ftc_ros.analysis.reproduce_laws import laws_section, markdown_table
+from quad_ftc_ros.analysis.reproduce_campaigns import campaigns_section
 from quad_ftc_ros.analysis.reproduce_world import world_section
 from quad_ftc_ros.analysis.sweeps import (DELAY_TABLE_HEADER, delay_search, delay_search_table,
                                           fault_envelope, k_grid, physical_bound, transient_cost,
@@ -148,12 +149,13 @@ def reproduce(out: Path, bags_root: Path) -> Path:
 
     laws = laws_section(figures_dir, out, config, envelopes['paper_fig4_ftsmc'], bound)
     world = world_section(figures_dir, out, config)
+    campaigns = campaigns_section(figures_dir, out, bag_dir / 'campaigns', config)
     minutes = (time.monotonic() - started) / 60
     text = _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, minutes, {
         'fig4': fig4, 'fig4_all': fig4_all, 'fig5': fig5, 'thrusts': thrusts,
         'delayed': delayed, 'search': search_png, 'uniform': uniform_png})
     path = out / 'REPRODUCTION.md'
-    path.write_text(text + '\n' + laws + '\n\n' + world + '\n')
+    path.write_text('\n\n'.join([text, laws, world, campaigns]) + '\n')
     return path
 
 
@@ -234,8 +236,8 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         f'{os.cpu_count()} cores): it '
         'records the four paper scenarios through the ROS 2 graph, repeats the Table I search, '
         'the fault envelope, the control-law comparison and the v2-world studies with the '
-        'in-process loop, draws every figure below from those bags and sweeps, and writes '
-        'this page. The numbers are this run\'s; the verdicts are '
+        'in-process loop, runs the bundled campaigns on Dask, draws every figure below from '
+        'those bags, sweeps and campaigns, and writes this page. The numbers are this run\'s; the verdicts are '
         f'computed from them. Bags of this run: `{bag_dir}` (not kept in git).',
         'Vehicle OS4 (`msg_configs/vehicle.yaml`), gains `msg_configs/controllers/ftsmc.yaml`, '
         'control 200 Hz, RK4 at 1 kHz. The fault of the Fig. 4 scenarios: rotor 1 (front) at '

@@ -69,6 +69,15 @@ def evaluate_chunk(task: tuple[list[tuple[str, Any]], ModelConfig]) -> list[dict
     return [{'run_id': run_id, **row} for (run_id, _), row in zip(runs, rows)]
 
 
+def prepare_worker() -> None:
+    """Import what a task needs, once per worker before the first task (a fresh worker
+    otherwise spends its first task's first second importing)."""
+    import importlib
+
+    for module in ('quad_ftc_ros.analysis.comparison', 'quad_ftc_ros.analysis.sweeps'):
+        importlib.import_module(module)
+
+
 def chunk_size(runs: int, workers: int) -> int:
     """Runs per task: two tasks per worker, within [MIN_CHUNK, MAX_CHUNK]."""
     return int(min(MAX_CHUNK, max(MIN_CHUNK, math.ceil(runs / (2 * max(workers, 1))))))
@@ -134,6 +143,7 @@ def _local_client(workers: int):
 
         context = dask_client(workers=workers)
         client = context.__enter__()
+        client.run(prepare_worker)
         _LOCAL[workers] = (context, client)
         atexit.register(lambda: context.__exit__(None, None, None))
     return _LOCAL[workers][1]
@@ -243,6 +253,15 @@ def _column_value(value: Any, arrow_type) -> Any:
     return value
 
 
+def campaign_source(out: Path) -> str:
+    """The campaign file that wrote a results folder (its campaign.json)."""
+    identity = Path(out) / IDENTITY
+    try:
+        return json.loads(identity.read_text())['source']
+    except (OSError, ValueError, KeyError):
+        raise QuadFtcError(f'{out}: {identity} does not name the campaign file') from None
+
+
 def claim_output(campaign: Campaign, out: Path, *, resume: bool) -> None:
     """Refuse an output folder of another campaign, or one with results without --resume;
     else mark it as this campaign's."""
@@ -283,7 +302,6 @@ def run_campaign(campaign: Campaign, out: Path, config: ModelConfig, *,
     done = done_run_ids(out)
     todo = [run for run in runs if run.run_id not in done]
     scenarios = {run.run_id: campaign.scenario(run) for run in todo}   # every run validated
-    started = time.monotonic()
     summary = {'runs': len(runs), 'skipped': len(runs) - len(todo), 'computed': 0,
                'workers': 0, 'wall': 0.0, 'simulated': 0.0}
     if not todo:
@@ -295,6 +313,8 @@ def run_campaign(campaign: Campaign, out: Path, config: ModelConfig, *,
         size = chunk or chunk_size(len(todo), count)
         chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
         progress = Progress(len(todo), f'campaign {campaign.name}')
+        client.run(prepare_worker)
+        started = time.monotonic()         # the workers are ready: from the first task on
         for finished, rows in _iter_rows(client, chunks, scenarios, config):
             _write_part(folder, schema, finished, rows)
             progress.advance(len(finished))
