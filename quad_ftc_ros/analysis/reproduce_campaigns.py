@@ -70,10 +70,13 @@ def _survivability(figures_dir: Path, results_root: Path, config: ModelConfig):
             'from 1).')
     table = markdown_table(['law', *(f'delays x {sv:g}' for sv in scales)], rows)
     at_table = {name: lowest[name][1.0] for name in laws}
-    best = min(at_table, key=lambda name: at_table[name])
-    headline = ('**Where each law stops tracking, at the Table I delays:** '
-                + ', '.join(f'`{name}` below k = {at_table[name]:.2f}' for name in laws)
-                + f'; `{best}` holds the weakest rotor. Without delay: '
+    weakest = min(at_table.values())
+    best = [f'`{name}`' for name in laws if at_table[name] == weakest]
+    headline = ('**Where each law stops tracking, at the Table I delays:** every rotor tracks '
+                'down to k = ' + ', '.join(f'{at_table[name]:.2f} under `{name}`'
+                                            for name in laws)
+                + f'; {" and ".join(best)} hold{"s" * (len(best) == 1)} the weakest rotor '
+                f'(k = {weakest:.2f}, the grid\'s step there is 0.02). Without delay: '
                 + ', '.join(f'`{name}` {lowest[name][0.0]:.2f}' for name in laws)
                 + '; at twice Table I: '
                 + ', '.join(f'`{name}` {lowest[name][2.0]:.2f}' for name in laws) + '.')

@@ -125,8 +125,9 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
         with client:
             yield client
         return
+    # Its HTTP endpoints on a free loopback port: parallel campaigns do not contend for 8787.
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                           processes=True, host='127.0.0.1', dashboard_address=None,
+                           processes=True, host='127.0.0.1', dashboard_address='127.0.0.1:0',
                            silence_logs=logging.ERROR)
     with cluster, Client(cluster, set_as_default=False) as client:
         yield client
@@ -308,7 +309,8 @@ def run_campaign(campaign: Campaign, out: Path, config: ModelConfig, *,
         return summary
     schema = _schema(campaign, runs)
     folder = results_dir(out)
-    with dask_client(scheduler, workers) as client:
+    with (dask_client(scheduler) if scheduler is not None else
+          contextlib.nullcontext(_local_client(workers or os.cpu_count() or 1))) as client:
         count = max(1, len(client.scheduler_info().get('workers', {})) or (workers or 1))
         size = chunk or chunk_size(len(todo), count)
         chunks = [todo[i:i + size] for i in range(0, len(todo), size)]

@@ -146,6 +146,10 @@ def test_a_local_campaign_equals_each_run_alone_and_round_trips_its_scenarios(
                 assert got[run_id][key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
         sim = cli('sim', str(scenario_file))
         assert sim.returncode == 0 and 'settling' in sim.stdout, sim.stderr
+    plotted = cli('plot', str(out))
+    assert plotted.returncode == 0, plotted.stderr
+    assert (out / 'figures' / 'small_tracks_map.png').stat().st_size > 10_000
+    assert (out / 'figures' / 'small_distributions.png').stat().st_size > 10_000
     again = cli('campaign', str(path), '--out', str(out))
     assert again.returncode == 2 and 'pass --resume' in again.stderr
     resumed = cli('campaign', str(path), '--out', str(out), '--resume')
