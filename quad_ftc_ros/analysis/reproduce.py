@@ -237,7 +237,8 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         'records the four paper scenarios through the ROS 2 graph, repeats the Table I search, '
         'the fault envelope, the control-law comparison and the v2-world studies with the '
         'in-process loop, runs the bundled campaigns on Dask, draws every figure below from '
-        'those bags, sweeps and campaigns, and writes this page. The numbers are this run\'s; the verdicts are '
+        'those bags, sweeps and campaigns, and writes this page. The numbers are this '
+        'run\'s; the verdicts are '
         f'computed from them. Bags of this run: `{bag_dir}` (not kept in git).',
         'Vehicle OS4 (`msg_configs/vehicle.yaml`), gains `msg_configs/controllers/ftsmc.yaml`, '
         'control 200 Hz, RK4 at 1 kHz. The fault of the Fig. 4 scenarios: rotor 1 (front) at '

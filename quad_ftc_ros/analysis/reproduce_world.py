@@ -148,7 +148,8 @@ def _robustness(figures_dir: Path, config: ModelConfig) -> tuple[str, Path]:
         return 'the whole grid' if tuple(found) == (grid[0], grid[-1]) else 'a band'
     text = (
         f'**Holds over {span(healthy_inertia, INERTIA_ERRORS)} of inertia errors and '
-        f'{span(healthy_mass, MASS_ERRORS)} of mass errors (healthy).** The plant\'s mass and its three '
+        f'{span(healthy_mass, MASS_ERRORS)} of mass errors (healthy).** The plant\'s mass '
+        'and its three '
         f'inertias (scaled together) off the nominal model the controller is built on, on '
         f'the 10 m step. Healthy, FT-SMC tracks for mass errors from {healthy_mass[0]:+g} % to '
         f'{healthy_mass[1]:+g} % and inertia errors from {healthy_inertia[0]:+g} % to '

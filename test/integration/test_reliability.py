@@ -450,3 +450,54 @@ def test_a_bag_folder_that_cannot_hold_the_run_is_refused_before_any_node(
                                      '--compression', 'zstd'],
                               capture_output=True, text=True, timeout=120)
         assert zstd.returncode == 0, zstd.stdout + zstd.stderr
+
+
+# --- parallel runs ---------------------------------------------------------------------------
+
+PARALLEL_CAMPAIGN = '''\
+name: alongside
+base: {base}
+grid:
+  faults.0.k: [1.0, 0.8, 0.7]
+  faults.0.rotor: [1, 2]
+'''
+
+
+def test_four_runs_and_a_campaign_at_once_give_the_bags_of_single_runs(tmp_path):
+    from quad_ftc_ros.bag.compare import compare_recordings, first_divergence
+    from quad_ftc_ros.campaign.engine import results_dir
+    import pyarrow.parquet as pq
+
+    scenarios = []
+    for i in range(4):        # four different runs: other references, faults and delays
+        path = tmp_path / f'run{i}.yaml'
+        path.write_text(SHORT.format(duration=2.0).replace('x: 1.0', f'x: {1.0 + i}')
+                        .replace('rotor: 1', f'rotor: {i + 1}'))
+        scenarios.append(path)
+    alone = []
+    for i, path in enumerate(scenarios):
+        bag = tmp_path / f'alone{i}'
+        run = Run(str(path), '--bag', str(bag))
+        assert run.wait() == 0, run.text()
+        alone.append(read_bag(bag))
+    before = fastdds_files()
+    campaign = tmp_path / 'alongside.yaml'
+    campaign.write_text(PARALLEL_CAMPAIGN.format(base=scenarios[0]))
+    sweep = subprocess.Popen(CLI + ['campaign', str(campaign), '--out', str(tmp_path / 'c'),
+                                    '--workers', '1'], stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
+    runs = [Run(str(path), '--bag', str(tmp_path / f'together{i}'))
+            for i, path in enumerate(scenarios)]
+    assert len({run.domain for run in runs}) == 4               # no domain collision
+    for i, run in enumerate(runs):
+        assert run.wait(timeout=300) == 0, run.text()
+        together = read_bag(tmp_path / f'together{i}')
+        reports = compare_recordings(alone[i].topics, together.topics, PER_STEP_TOPICS, 0.0)
+        assert first_divergence(reports) is None, (i, first_divergence(reports))
+        assert max(r.max_abs_diff for r in reports) == 0.0
+    output, _ = sweep.communicate(timeout=300)
+    assert sweep.returncode == 0, output
+    assert len(pq.read_table(results_dir(tmp_path / 'c')).column('run_id')) == 6
+    time.sleep(0.5)
+    assert all(processes_on_domain(run.domain) == [] for run in runs)
+    assert fastdds_files() - before == set()                    # no shared-memory leftovers
