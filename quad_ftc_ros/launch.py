@@ -34,6 +34,30 @@ def default_bag_path(scenario: Scenario) -> Path:
     return Path('bags') / f'{scenario.name}-{stamp}'
 
 
+def check_for_strangers(domain: int, topic_map, *, no_plant: bool) -> None:
+    """On a domain the user chose: refuse (one line) when another node publishes one of the
+    run's topics or has one of its node names; without a plant, warn instead (the source's
+    publisher on the state topic is expected, and so is anyone's reference)."""
+    from quad_ftc_ros.strangers import find_strangers
+
+    with tempfile.TemporaryDirectory(prefix='quad-ftc-probe-') as logs:
+        found = find_strangers(
+            ros_environment(domain, Path(logs)),
+            [topic_map.name(role) for role in graph.ROLE_TYPES],
+            run_nodes(no_plant=no_plant),
+            expected_publishers=[topic_map.name('reference')]
+            + ([topic_map.name('state_in')] if no_plant else []))
+    if not found:
+        return
+    if no_plant:
+        for sentence in found:
+            print(f'warning: --domain {domain}: {sentence}', file=sys.stderr)
+        return
+    more = f' (and {len(found) - 1} more)' if len(found) > 1 else ''
+    raise QuadFtcError(f'--domain {domain}: {found[0]}{more}; their messages would mix with '
+                       "the run's: stop them or choose another --domain")
+
+
 def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = False,
               plot: bool = False, config: ModelConfig | None = None,
               compression: str = 'none', step_timeout: float = DEFAULT_STEP_TIMEOUT,
@@ -66,6 +90,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
                              .decimated_outputs}, compression))
     host = preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
                      state=scenario.initial_state, reference=scenario.reference)
+    if domain is not None:
+        check_for_strangers(FixedDomain(domain).domain, topic_map, no_plant=no_plant)
     run_dir = Path(tempfile.mkdtemp(prefix=f'quad-ftc-{scenario.name}-'))
     params_file = run_dir / 'params.yaml'
     write_params_file(params_file, node_parameters(

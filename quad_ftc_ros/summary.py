@@ -31,17 +31,26 @@ def recover_if_needed(bag: Path) -> None:
         try:
             counts = recover_bag(bag)
         except QuadFtcError as exc:
-            print(f'bag could not be recovered: {exc}', file=sys.stderr)
+            print(f'bag not recovered: {exc}', file=sys.stderr)
             return
         print(f'recorder did not close the bag: recovered {sum(counts.values())} messages '
               'written before it died (marked incomplete)', file=sys.stderr)
 
 
 def keep_run_files(run_dir: Path, bag: Path) -> None:
-    """Move the parameters and logs of the run into the bag folder, beside the .mcap."""
+    """Move the parameters and logs of the run into the bag folder, beside the .mcap; where
+    they do not fit (a full disk), leave them where they are and say so."""
     if bag.is_dir():
         target = bag / 'run'
-        shutil.copytree(run_dir, target, dirs_exist_ok=True)
+        try:
+            shutil.copytree(run_dir, target, dirs_exist_ok=True)
+        except OSError as exc:         # shutil.Error (one of OSError) lists each file's
+            reason = (exc.args[0][0][2] if isinstance(exc, shutil.Error) and exc.args[0]
+                      else exc.strerror)
+            shutil.rmtree(target, ignore_errors=True)
+            print(f'run logs kept in {run_dir} (not copied into {bag}: {reason})',
+                  file=sys.stderr)
+            return
     shutil.rmtree(run_dir, ignore_errors=True)
 
 

@@ -27,6 +27,16 @@ os.environ['PYTHONUNBUFFERED'] = '1'
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.fixture(scope='module', autouse=True)
+def no_idle_cluster():
+    """A module that ran sweeps leaves no Dask LocalCluster idling into the next one (its
+    worker processes would share the cores with the wall-clock tests)."""
+    yield
+    from quad_ftc_ros.campaign.engine import close_local_clusters
+
+    close_local_clusters()
+
+
 @pytest.fixture(scope='session')
 def ros():
     """rclpy initialised once for the test process (on the private domain)."""

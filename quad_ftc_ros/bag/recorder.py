@@ -14,6 +14,7 @@ a bag says what produced it.
 
 from __future__ import annotations
 
+import errno
 import json
 from pathlib import Path
 import time
@@ -116,6 +117,7 @@ class RecorderNode(QuadNode):
         self.expected_topics = [specs[r].name if r in specs else self.topic_map.name(r)
                                 for r in expected_roles if r] or [s.name for s in specs.values()]
         self.first_input_at: float | None = None
+        self.write_error: str | None = None       # once set, nothing more is written
         self.subscriptions_by_topic = {}
         for role, spec in specs.items():
             profile = qos_profile(spec.qos)
@@ -148,8 +150,15 @@ class RecorderNode(QuadNode):
             self.received[topic] += 1
             if is_state and self.first_input_at is None:
                 self.first_input_at = time.monotonic()
+            if self.write_error is not None:
+                return
             stamp = header_stamp_ns(data, msgtype) if stamped else None
-            self.writer.write(connection, stamp if stamp is not None else time.time_ns(), data)
+            try:
+                self.writer.write(connection, stamp if stamp is not None else time.time_ns(),
+                                  data)
+            except OSError as exc:
+                self.write_failed(exc)
+                return
             self.written[topic] += 1
             if self.expected and self.written[topic] == self.expected and self._complete():
                 self.finish(EXIT_OK, f'all {len(self.expected_topics)} topics have '
@@ -159,9 +168,25 @@ class RecorderNode(QuadNode):
     def flush_chunk(self) -> None:
         """Write the pending MCAP chunk to disk, so that a killed recorder loses little."""
         storage = self.writer.storage
-        if storage is not None and storage.chunk.msgs:
-            storage.close_chunk()
-            storage.bio.flush()
+        if storage is not None and storage.chunk.msgs and self.write_error is None:
+            try:
+                storage.close_chunk()
+                storage.bio.flush()
+            except OSError as exc:
+                self.write_failed(exc)
+
+    def write_failed(self, exc: OSError) -> None:
+        """The bag's disk refused a write (full, most often): stop recording, say where and
+        how much was written; the chunks already flushed stay readable."""
+        mcap = next(Path(self.bag_path).glob('*.mcap'), None)
+        size = mcap.stat().st_size / 1e6 if mcap is not None else 0.0
+        messages = sum(self.written.values())
+        what = ('disk full' if exc.errno in (errno.ENOSPC, errno.EDQUOT)
+                else f'cannot write ({exc.strerror})')
+        self.write_error = what
+        self.finish(EXIT_FAILED, f'{what} in {Path(self.bag_path).parent}: {size:.1f} MB of '
+                    f'the bag written ({messages} messages), then no more; the bag is '
+                    'incomplete')
 
     def _complete(self) -> bool:
         return all(self.written.get(t, 0) >= self.expected for t in self.expected_topics)
@@ -172,8 +197,14 @@ class RecorderNode(QuadNode):
                   for topic in self.received}
         self.writer.set_custom_data('quad_ftc_ros.counts', json.dumps(counts, sort_keys=True))
         self.writer.set_custom_data('quad_ftc_ros.complete', json.dumps(
-            bool(self.expected) and self._complete()))
-        self.writer.close()
+            bool(self.expected) and self._complete() and self.write_error is None))
+        try:
+            self.writer.close()
+        except OSError as exc:     # no room for the last chunk, the index or metadata.yaml
+            self.writer.storage = None
+            self.get_logger().warn(f'bag not closed ({exc.strerror}): its flushed chunks are '
+                                   f'readable; quad-ftc recover {self.bag_path} rebuilds it')
+            return
         self.get_logger().info('bag closed: ' + ', '.join(
             f'{topic} {count["written"]}' for topic, count in counts.items()))
 

@@ -41,27 +41,9 @@ def _complete_records(path: Path):
             return
 
 
-def recover_bag(folder: Path) -> dict[str, int]:
-    """Rebuild ``folder`` from its truncated .mcap; return the messages recovered per topic."""
-    folder = Path(folder)
-    source = folder / f'{folder.name}.mcap'
-    if not source.is_file():
-        raise BagError(f'{folder}: no {source.name} to recover')
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    messages: list[Message] = []
-    for record in _complete_records(source):
-        if isinstance(record, Schema):
-            schemas[record.id] = record
-        elif isinstance(record, Channel):
-            channels[record.id] = record
-        elif isinstance(record, Message):
-            messages.append(record)
-    if not channels:
-        raise BagError(f'{folder}: nothing recoverable in {source.name} (no complete chunk)')
-    sidecar = folder / SIDECAR
-    metadata = json.loads(sidecar.read_text()) if sidecar.is_file() else {}
-    counts = {channel.topic: 0 for channel in channels.values()}
+def _rebuild(folder: Path, source: Path, schemas, channels, messages, metadata,
+             counts: dict[str, int]) -> None:
+    """Write the complete records into a new bag beside ``folder``, then swap it in."""
     typestore = get_typestore(Stores.ROS2_JAZZY)
     with tempfile.TemporaryDirectory(dir=folder.parent) as tmp:
         rebuilt = Path(tmp) / folder.name
@@ -83,4 +65,34 @@ def recover_bag(folder: Path) -> dict[str, int]:
         source.rename(folder / f'{source.name}.partial')
         shutil.move(str(rebuilt / source.name), str(source))
         shutil.move(str(rebuilt / 'metadata.yaml'), str(folder / 'metadata.yaml'))
+
+
+def recover_bag(folder: Path) -> dict[str, int]:
+    """Rebuild ``folder`` from its truncated .mcap; return the messages recovered per topic."""
+    folder = Path(folder)
+    source = folder / f'{folder.name}.mcap'
+    if not source.is_file():
+        raise BagError(f'{folder}: no {source.name} to recover')
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    messages: list[Message] = []
+    for record in _complete_records(source):
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+        elif isinstance(record, Message):
+            messages.append(record)
+    if not channels:
+        raise BagError(f'{folder}: nothing recoverable in {source.name} (no complete chunk)')
+    sidecar = folder / SIDECAR
+    metadata = json.loads(sidecar.read_text()) if sidecar.is_file() else {}
+    counts = {channel.topic: 0 for channel in channels.values()}
+    try:
+        _rebuild(folder, source, schemas, channels, messages, metadata, counts)
+    except OSError as exc:     # a full disk: the rebuilt copy needs as much room as the bag
+        raise BagError(f'{folder}: cannot rebuild it here ({exc.strerror}; it needs about '
+                       f'{source.stat().st_size / 1e6:.1f} MB free beside it); the partial '
+                       f'{source.name} is untouched: free space, then quad-ftc recover '
+                       f'{folder}') from None
     return counts

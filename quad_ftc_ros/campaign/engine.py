@@ -146,8 +146,15 @@ def _local_client(workers: int):
         client = context.__enter__()
         client.run(prepare_worker)
         _LOCAL[workers] = (context, client)
-        atexit.register(lambda: context.__exit__(None, None, None))
+        atexit.register(close_local_clusters)
     return _LOCAL[workers][1]
+
+
+def close_local_clusters() -> None:
+    """Stop this process's LocalClusters (they otherwise live until the process exits)."""
+    while _LOCAL:
+        _, (context, _client) = _LOCAL.popitem()
+        context.__exit__(None, None, None)
 
 
 def map_in_order(function: Callable[[Any], Any], tasks: Sequence[Any], *, workers: int,

@@ -501,3 +501,104 @@ def test_four_runs_and_a_campaign_at_once_give_the_bags_of_single_runs(tmp_path)
     time.sleep(0.5)
     assert all(processes_on_domain(run.domain) == [] for run in runs)
     assert fastdds_files() - before == set()                    # no shared-memory leftovers
+
+
+# --- a disk that fills up during the run -----------------------------------------------------
+
+def fill(folder: Path, leave: int = 64 * 1024) -> Path:
+    """Fill the file system of ``folder`` up to ``leave`` bytes free."""
+    filler = folder / 'filler'
+    with open(filler, 'wb') as stream:
+        block = b'\0' * (1 << 20)
+        while shutil.disk_usage(folder).free > leave + len(block):
+            stream.write(block)
+            stream.flush()
+        rest = shutil.disk_usage(folder).free - leave
+        if rest > 0:
+            stream.write(b'\0' * rest)
+    return filler
+
+
+def test_a_disk_that_fills_during_the_run_stops_it_cleanly_and_keeps_what_was_flushed(
+        tmp_path, small_tmpfs):
+    folder = small_tmpfs('disk', 'size=48m')
+    scenario = tmp_path / 'long.yaml'
+    scenario.write_text(SHORT.format(duration=60.0))
+    bag = folder / 'bag'
+    run = Run(str(scenario), '--bag', str(bag))
+    wait_for_progress(bag, seconds=3.0)
+    fill(folder)
+    status = run.wait(timeout=120)
+    text = run.text()
+    assert status == 1, text
+    assert 'Traceback' not in text
+    errors = [line for _, line in run.lines if 'disk full' in line or 'not recovered' in line
+              or 'run logs kept' in line]
+    headline = next(line for line in text.splitlines() if line.startswith('node recorder'))
+    assert f'disk full in {folder}' in headline and 'MB of the bag written' in headline, text
+    stderr_lines = [line for line in text.splitlines() if line.strip()]
+    assert len(stderr_lines) <= 20, text
+    # recovery needs room it does not have: it says so and leaves the partial file
+    assert any('bag not recovered' in line and f'quad-ftc recover {bag}' in line
+               for line in errors), text
+    mcap = bag / 'bag.mcap'
+    assert mcap.is_file() and mcap.stat().st_size > 500_000
+    kept = next(line for line in errors if 'run logs kept in' in line)
+    assert 'No space left on device' in kept, kept
+    run_dir = Path(kept.split('run logs kept in ')[1].split(' ')[0])
+    assert (run_dir / 'recorder.log').is_file()
+    # with room again, `quad-ftc recover` rebuilds it from the chunks that were flushed
+    (folder / 'filler').unlink()
+    recovered = subprocess.run(CLI + ['recover', str(bag)], capture_output=True, text=True,
+                               timeout=60)
+    assert recovered.returncode == 0, recovered.stdout + recovered.stderr
+    data = read_bag(bag)
+    assert 200 < len(data['/quad/odom']) < 12000
+    assert 'Complete:     no' in describe(bag)
+    assert processes_on_domain(run.domain) == []
+    shutil.rmtree(run_dir, ignore_errors=True)
+
+
+# --- strangers on a shared domain ------------------------------------------------------------
+
+def test_strangers_on_a_chosen_domain_are_refused_before_the_run_or_warned_without_a_plant(
+        tmp_path, ros):
+    from sensor_msgs.msg import JointState
+
+    domain = int(os.environ['ROS_DOMAIN_ID'])       # this test process's private domain
+    intruder = ros.create_node('intruder')
+    intruder.create_publisher(JointState, '/quad/thrust_applied', 10)
+    namesake = ros.create_node('plant')
+    scenario = tmp_path / 'short.yaml'
+    scenario.write_text(SHORT.format(duration=1.0))
+    try:
+        done = subprocess.run(CLI + ['run', str(scenario), '--domain', str(domain), '--bag',
+                                     str(tmp_path / 'bag')], capture_output=True, text=True,
+                              timeout=60)
+        assert done.returncode == 2, done.stdout + done.stderr
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1, done.stderr
+        assert (f'--domain {domain}: a node named /plant is already on domain {domain} '
+                '(and 1 more)') in lines[0]
+        assert not (tmp_path / 'bag').exists() and 'ROS_DOMAIN_ID' not in done.stdout
+        namesake.destroy_node()
+        namesake = None
+        done = subprocess.run(CLI + ['run', str(scenario), '--domain', str(domain), '--bag',
+                                     str(tmp_path / 'bag')], capture_output=True, text=True,
+                              timeout=60)
+        assert done.returncode == 2
+        assert (f'/quad/thrust_applied already has a publisher on domain {domain}: node '
+                '/intruder') in done.stderr
+        # without a plant (a real vehicle's run) the same is a warning, and the run goes on
+        source = Run(str(scenario), '--realtime', '--no-plant', '--domain', str(domain),
+                     '--bag', str(tmp_path / 'live'))
+        deadline = time.monotonic() + 30
+        while source.when('waiting for') is None:
+            assert time.monotonic() < deadline and source.proc.poll() is None, source.text()
+            time.sleep(0.1)
+        assert source.when(f'warning: --domain {domain}: /quad/thrust_applied already has a '
+                           'publisher') is not None, source.text()
+    finally:
+        intruder.destroy_node()
+        if namesake is not None:
+            namesake.destroy_node()
