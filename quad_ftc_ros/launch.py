@@ -125,7 +125,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
         group.start()
         finishers = ((COMPOSED,) if composed else
                      tuple(name for name in nodes if graph.node(name).finishes))
-        status = supervise(group, finishers)
+        status = supervise(group, finishers, stop_others=not realtime)
         wall = time.monotonic() - wall_start
         if status == EXIT_OK:      # the bag is closed: check it while the other nodes stop
             summarized = True

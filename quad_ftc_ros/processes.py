@@ -83,12 +83,15 @@ def exit_report(group: ProcessGroup, name: str, code: int) -> tuple[str, list[st
             [line for line in lines if line != headline])
 
 
-def supervise(group: ProcessGroup, finishers: tuple[str, ...]) -> int:
+def supervise(group: ProcessGroup, finishers: tuple[str, ...], *,
+              stop_others: bool = True) -> int:
     """Wait for the finishers (plant, recorder) to end; any other exit is a failure.
 
-    Once the first finisher is done the others have nothing left to do: they are asked to stop
-    then (each flushes what it published before it exits), so that their shutdown overlaps
-    the recorder's closing of the bag.
+    In lockstep, once the first finisher is done the others have nothing left to do: with
+    ``stop_others`` they are asked to stop then (each flushes what it published before it
+    exits), so that their shutdown overlaps the recorder's closing of the bag. On the wall
+    clock the plant's last state may still be on its way round the loop when the plant ends:
+    there (``stop_others`` false) the others run until the recorder has everything.
     """
     first_done_at = None
     while True:
@@ -106,7 +109,8 @@ def supervise(group: ProcessGroup, finishers: tuple[str, ...]) -> int:
             return EXIT_OK
         if done and first_done_at is None:
             first_done_at = time.monotonic()
-            group.interrupt([name for name in group.processes if name not in finishers])
+            if stop_others:
+                group.interrupt([name for name in group.processes if name not in finishers])
         if first_done_at is not None and time.monotonic() - first_done_at > RECORDER_GRACE:
             waiting = next(name for name in finishers if name not in done)
             print(f'{waiting} did not finish within {RECORDER_GRACE:g} s of '

@@ -39,15 +39,15 @@ def _in_use(shm: Path) -> set[str]:
     return used
 
 
-def zombie_files(shm: Path = SHM) -> list[Path]:
-    """Fast DDS files in ``shm`` that no live process uses."""
+def zombie_files(shm: Path = SHM, *, min_age: float = MIN_AGE) -> list[Path]:
+    """Fast DDS files in ``shm``, at least ``min_age`` s old, that no live process uses."""
     if not shm.is_dir():
         return []
     now = time.time()
     candidates = []
     for path in shm.iterdir():
         try:
-            old = now - path.stat().st_mtime >= MIN_AGE
+            old = now - path.stat().st_mtime >= min_age
         except OSError:
             continue
         if MARK in path.name and old:
@@ -67,9 +67,21 @@ def zombie_files(shm: Path = SHM) -> list[Path]:
 
 
 def clean_zombie_segments(shm: Path = SHM) -> list[str]:
-    """Remove every Fast DDS file nobody uses; return the names removed."""
+    """Remove every Fast DDS file nobody uses; return the names removed.
+
+    A segment that peers wrote into until a killed process's run stopped is young when the
+    run ends: where an unused file is younger than MIN_AGE, wait until it is of age (at most
+    MIN_AGE) and look again, so that it is not left behind."""
+    removed = _remove(zombie_files(shm))
+    if zombie_files(shm, min_age=0.0):         # unused, but too young to be sure yet
+        time.sleep(MIN_AGE)
+        removed += _remove(zombie_files(shm))
+    return removed
+
+
+def _remove(paths: list[Path]) -> list[str]:
     removed = []
-    for path in zombie_files(shm):
+    for path in paths:
         try:
             path.unlink()
             removed.append(path.name)

@@ -602,3 +602,40 @@ def test_strangers_on_a_chosen_domain_are_refused_before_the_run_or_warned_witho
         intruder.destroy_node()
         if namesake is not None:
             namesake.destroy_node()
+
+
+# --- a long run ------------------------------------------------------------------------------
+
+def test_ten_simulated_minutes_keep_every_process_memory_flat(tmp_path):
+    import psutil
+
+    from quad_ftc_ros.bag.reader import message_counts
+
+    scenario = tmp_path / 'ten_minutes.yaml'
+    scenario.write_text(SHORT.format(duration=600.0))
+    bag = tmp_path / 'bag'
+    run = Run(str(scenario), '--bag', str(bag), '--composed', '--compression', 'zstd',
+              '--markers-every', '0')
+    entry = psutil.Process(run.proc.pid)
+    samples: list[tuple[float, dict[int, float]]] = []
+    started = time.monotonic()
+    # While the loop runs: once the bag is closed the entry script reads it for the summary.
+    while run.proc.poll() is None and not (bag / 'metadata.yaml').exists():
+        rss = {}
+        for member in [entry, *entry.children(recursive=True)]:
+            try:
+                rss[member.pid] = member.memory_info().rss / 2**20
+            except psutil.Error:
+                continue
+        samples.append((time.monotonic() - started, rss))
+        time.sleep(0.5)
+    total = time.monotonic() - started
+    assert run.wait() == 0, run.text()
+    # after the first simulated minute (a tenth of the loop), no process grows by 10 MB
+    baseline = next(s for s in samples if s[0] >= total / 10)
+    for pid, start_rss in baseline[1].items():
+        later = [s[1][pid] for s in samples if s[0] >= baseline[0] and pid in s[1]]
+        assert max(later) - start_rss < 10.0, (pid, start_rss, max(later))
+    assert len(baseline[1]) >= 2                # the entry script and the composed process
+    counts = message_counts(bag)
+    assert all(counts[t] == 120_000 for t in PER_STEP_TOPICS), counts
