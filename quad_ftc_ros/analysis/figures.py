@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
+import tempfile
 from typing import Sequence
 
-import matplotlib
+# matplotlib keeps its font cache under the user's home unless told otherwise: ours stays in
+# the temporary folder (nothing of ours in $HOME unless a user sets MPLCONFIGDIR).
+os.environ.setdefault('MPLCONFIGDIR', str(Path(tempfile.gettempdir()) / 'quad_ftc_ros' /
+                                          'matplotlib'))
+import matplotlib  # noqa: E402
 
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)

@@ -639,3 +639,28 @@ def test_ten_simulated_minutes_keep_every_process_memory_flat(tmp_path):
     assert len(baseline[1]) >= 2                # the entry script and the composed process
     counts = message_counts(bag)
     assert all(counts[t] == 120_000 for t in PER_STEP_TOPICS), counts
+
+
+# --- logs and the user's home ------------------------------------------------------------------
+
+def test_runs_sims_plots_and_campaigns_write_nothing_to_the_home_folder(tmp_path):
+    home = tmp_path / 'home'
+    home.mkdir()
+    env = {key: value for key, value in os.environ.items()
+           if not key.startswith(('XDG_', 'MPLCONFIGDIR', 'ROS_LOG_DIR'))}
+    env['HOME'] = str(home)
+    scenario = tmp_path / 'short.yaml'
+    scenario.write_text(SHORT.format(duration=1.0))
+    campaign = tmp_path / 'tiny.yaml'
+    campaign.write_text(f'name: tiny\nbase: {scenario}\ngrid: {{faults.0.k: [1.0, 0.8]}}\n')
+    bag = tmp_path / 'bag'
+    for command in (['run', str(scenario), '--bag', str(bag)],
+                    ['sim', str(scenario), '--out', str(tmp_path / 'run.npz')],
+                    ['plot', str(bag), '--out', str(tmp_path / 'figures')],
+                    ['campaign', str(campaign), '--out', str(tmp_path / 'c'), '--workers', '1',
+                     '--plot']):
+        done = subprocess.run(CLI + command, capture_output=True, text=True, timeout=180,
+                              env=env, cwd=tmp_path)
+        assert done.returncode == 0, (command, done.stdout + done.stderr)
+    assert sorted(p.relative_to(home).as_posix() for p in home.rglob('*')) == []
+    assert list((bag / 'run' / 'ros_log').iterdir())          # the ROS logs are in the bag
