@@ -15,7 +15,6 @@ Run: python benchmarks/bench_graph.py   (prints figures; asserts nothing)
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 import re
 import statistics

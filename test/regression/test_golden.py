@@ -4,7 +4,6 @@ changed parameter is caught and located."""
 from __future__ import annotations
 
 import os
-from pathlib import Path
 import shutil
 import subprocess
 import sys
