@@ -22,6 +22,9 @@ from quad_ftc_ros.core.model import ROTORS
 from quad_ftc_ros.core.timebase import seconds_to_ns
 
 KINDS = ('loe', 'stuck', 'ramp', 'intermittent')
+# The keys of each kind in scenario syntax, beyond rotor, kind, start and end.
+KIND_KEYS = {'loe': ('k',), 'stuck': ('thrust',), 'ramp': ('k', 'ramp'),
+             'intermittent': ('k', 'period', 'duty')}
 _KIND_CODE = {kind: code for code, kind in enumerate(KINDS)}
 _NEVER = np.iinfo(np.int64).max
 
@@ -42,14 +45,9 @@ class Fault:
 
     def record(self) -> dict[str, Any]:
         """In scenario syntax, with only the keys of its kind (an loe fault as before v2)."""
-        out = {'rotor': self.rotor, 'k': self.k, 'start': self.start, 'end': self.end}
-        if self.kind == 'loe':
-            return out
-        keys = {'stuck': ('thrust',), 'ramp': ('ramp',), 'intermittent': ('period', 'duty')}
-        if self.kind == 'stuck':
-            del out['k']
-        return {**out, 'kind': self.kind,
-                **{key: getattr(self, key) for key in keys[self.kind]}}
+        out = {'rotor': self.rotor, **{key: getattr(self, key) for key in KIND_KEYS[self.kind]},
+               'start': self.start, 'end': self.end}
+        return out if self.kind == 'loe' else {**out, 'kind': self.kind}
 
 
 class FaultState(NamedTuple):

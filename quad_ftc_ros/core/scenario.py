@@ -14,7 +14,7 @@ from quad_ftc_ros.core.controllers.registry import ControllerSpec, parse_control
 from quad_ftc_ros.core.delays import delay_vector, NO_DELAY, TABLE_I
 from quad_ftc_ros.core.disturbance import Disturbance
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.core.faults import Fault, FaultSchedule, KINDS
+from quad_ftc_ros.core.faults import Fault, FaultSchedule, KIND_KEYS, KINDS
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
 from quad_ftc_ros.core.params import as_float, config_dir, load_model_config, load_yaml, \
     VehicleParams
@@ -26,9 +26,6 @@ from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 KEYS = ('name', 'description', 'duration', 'control_rate', 'seed', 'initial_state',
         'reference', 'controller', 'faults', 'delays', 'sensors', 'disturbance', 'plant')
 REQUIRED = ('name', 'duration')
-# The keys of each fault kind, beyond rotor, kind, start and end.
-FAULT_KIND_KEYS = {'loe': ('k',), 'stuck': ('thrust',), 'ramp': ('k', 'ramp'),
-                   'intermittent': ('k', 'period', 'duty')}
 REFERENCE_KEYS = ('x', 'y', 'z', 'yaw')
 PLANT_KEYS = tuple(f.name for f in dataclasses.fields(VehicleParams))
 DEFAULT_RATE = 200.0   # [Hz]
@@ -262,7 +259,7 @@ def _fault(item: Any, source: str, where: str, max_thrust: float) -> Fault:
     if kind not in KINDS:
         raise ConfigError(source, f'{where}.kind', f'unknown fault kind {kind!r} (expected '
                           f'{", ".join(KINDS)})')
-    own = FAULT_KIND_KEYS[kind]
+    own = KIND_KEYS[kind]
     allowed = ('rotor', 'kind', *own, 'start', 'end')
     for key in item:
         if key not in allowed:
