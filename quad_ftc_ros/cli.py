@@ -255,11 +255,11 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     campaign = load_campaign(args.file)
     out = args.out or Path('bags') / 'campaigns' / campaign.name
     if args.scenario is not None:
-        run = next((r for r in campaign.runs() if r.run_id == args.scenario), None)
+        runs = campaign.runs()
+        run = next((r for r in runs if r.run_id == args.scenario), None)
         if run is None:
             raise QuadFtcError(f'--scenario {args.scenario}: no such run in {campaign.source} '
-                               f'(run ids {campaign.runs()[0].run_id} .. '
-                               f'{campaign.runs()[-1].run_id})')
+                               f'(run ids {runs[0].run_id} .. {runs[-1].run_id})')
         campaign.scenario(run)                       # refused here if it does not validate
         print(yaml.safe_dump(run.record, sort_keys=False), end='')
         return EXIT_OK

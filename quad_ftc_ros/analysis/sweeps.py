@@ -127,10 +127,6 @@ def _simulate_judged(scenario: Scenario, config: ModelConfig) -> Result:
                       final_state=np.full(12, np.nan))
 
 
-def _first_fault_start(scenario: Scenario) -> float:
-    return scenario.faults[0].start if scenario.faults else 0.0
-
-
 def fault_envelope(scenario: Scenario, *, ks: Sequence[float],
                    config: ModelConfig | None = None, rotors: Sequence[int] = (1, 2, 3, 4),
                    workers: int | None = None) -> dict[int, float]:
@@ -139,8 +135,9 @@ def fault_envelope(scenario: Scenario, *, ks: Sequence[float],
     fault (starting when the scenario's first does), its rotor and k on a grid."""
     config = load_model_config() if config is None else config
     ks = sorted((float(k) for k in ks), reverse=True)
+    start = scenario.faults[0].start if scenario.faults else 0.0
     campaign = Campaign.of_scenario('fault envelope', scenario, fixed={'faults': [
-        {'rotor': 1, 'k': 1.0, 'start': _first_fault_start(scenario), 'end': None}]},
+        {'rotor': 1, 'k': 1.0, 'start': start, 'end': None}]},
         grid={'faults.0.rotor': list(rotors), 'faults.0.k': ks})
     cells = [(rotor, k) for rotor in rotors for k in ks]       # the campaign's run order
     flags = dict(zip(cells, evaluate_many(result_tracks, campaign.scenarios(), config,

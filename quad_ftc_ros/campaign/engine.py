@@ -168,30 +168,23 @@ def map_in_order(function: Callable[[Any], Any], tasks: Sequence[Any], *, worker
             results.append(function(task))
             progress.advance(size)
         return results
-    from distributed import as_completed
-
-    client = _local_client(workers)
-    futures = client.map(function, tasks, pure=False)
-    index = {future.key: i for i, future in enumerate(futures)}
     results: list = [None] * len(tasks)
-    for future in as_completed(futures, loop=client.loop):
-        i = index[future.key]
-        results[i] = future.result()
+    for i, result in _as_finished(_local_client(workers), function, tasks):
+        results[i] = result
         progress.advance(sizes[i])
     return results
 
 
-def _iter_rows(client, chunks: list[list[Run]], scenarios: dict[str, Any],
-               config: ModelConfig) -> Iterator[tuple[list[Run], list[dict]]]:
-    """(chunk, its rows) as each task finishes."""
+def _as_finished(client, function: Callable[[Any], Any],
+                 tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+    """(index of the task, ``function(task)``) for every task, as each finishes on the
+    client's workers."""
     from distributed import as_completed
 
-    tasks = [([(run.run_id, scenarios[run.run_id]) for run in chunk], config)
-             for chunk in chunks]
-    futures = client.map(evaluate_chunk, tasks, pure=False)
-    by_key = {future.key: chunk for future, chunk in zip(futures, chunks)}
+    futures = client.map(function, tasks, pure=False)
+    index = {future.key: i for i, future in enumerate(futures)}
     for future in as_completed(futures, loop=client.loop):
-        yield by_key[future.key], future.result()
+        yield index[future.key], future.result()
 
 
 def results_dir(out: Path) -> Path:
@@ -318,15 +311,17 @@ def run_campaign(campaign: Campaign, out: Path, config: ModelConfig, *,
     folder = results_dir(out)
     with (dask_client(scheduler) if scheduler is not None else
           contextlib.nullcontext(_local_client(workers or os.cpu_count() or 1))) as client:
-        count = max(1, len(client.scheduler_info().get('workers', {})) or (workers or 1))
+        count = len(client.scheduler_info()['workers']) or 1
         size = chunk or chunk_size(len(todo), count)
         chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
+        tasks = [([(run.run_id, scenarios[run.run_id]) for run in chunk], config)
+                 for chunk in chunks]
         progress = Progress(len(todo), f'campaign {campaign.name}')
         client.run(prepare_worker)
         started = time.monotonic()         # the workers are ready: from the first task on
-        for finished, rows in _iter_rows(client, chunks, scenarios, config):
-            _write_part(folder, schema, finished, rows)
-            progress.advance(len(finished))
+        for i, rows in _as_finished(client, evaluate_chunk, tasks):
+            _write_part(folder, schema, chunks[i], rows)
+            progress.advance(len(chunks[i]))
     wall = time.monotonic() - started
     summary.update(computed=len(todo), workers=count, wall=wall,
                    simulated=sum(scenarios[run.run_id].duration for run in todo))

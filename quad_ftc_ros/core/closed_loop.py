@@ -113,10 +113,9 @@ def simulate(scenario: Scenario, config: ModelConfig | None = None, *,
     stamps = scenario.stamps_ns()
     schedule = scenario.fault_schedule()
     table = schedule.table(stamps)
-    if table.stuck is None:
-        faults_at = lambda k: FaultState(table.k[k], None)   # noqa: E731
-    else:
-        faults_at = lambda k: FaultState(table.k[k], table.stuck[k])   # noqa: E731
+
+    def faults_at(k: int) -> FaultState:
+        return FaultState(table.k[k], None if table.stuck is None else table.stuck[k])
     period_s = scenario.period_ns / NS_PER_S
     world = World(
         faults_at, scenario.plant_vehicle(config.vehicle),
@@ -161,7 +160,8 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
     stamps = first.stamps_ns()
     reference = Reference(*(np.array(values) for values in
                             zip(*(s.reference.as_array() for s in scenarios))))
-    faults = FaultBatch([s.fault_schedule() for s in scenarios])
+    schedules = [s.fault_schedule() for s in scenarios]
+    faults = FaultBatch(schedules)
     period_s = first.period_ns / NS_PER_S
     random = any(s.random for s in scenarios)
     world = World(
@@ -178,11 +178,11 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
         np.stack([s.initial_state for s in scenarios], axis=-1),
         np.stack([s.delays for s in scenarios], axis=-1), reference, world, signals)
     results = []
-    for b, scenario in enumerate(scenarios):
+    for b, (scenario, schedule) in enumerate(zip(scenarios, schedules)):
         columns = {name: _column(values, b) for name, values in rows.items()}
         if not scenario.disturbance.enabled:
             columns['disturbance'] = None
-        if not scenario.fault_schedule().has_stuck:
+        if not schedule.has_stuck:
             columns['fault_stuck'] = None
         results.append(Result(scenario=scenario, config=config, stamps_ns=stamps,
                               final_state=final_state[:, b].copy(), **columns))
