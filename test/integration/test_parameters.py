@@ -4,7 +4,6 @@ rclpy service clients (the ros2 command line itself is not on PyPI)."""
 from __future__ import annotations
 
 import math
-import os
 import signal
 import subprocess
 import sys
@@ -15,6 +14,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
 from quad_ftc_ros import graph
+from quad_ftc_ros.domains import DomainLease
 from test.conftest import spin_until, stop_process
 
 SCENARIO = 'name: long\nduration: 120.0\nreference: {x: 1.0}\ndelays: table1\n'
@@ -23,21 +23,29 @@ RCLPY_OWN = {'use_sim_time', 'start_type_description_service'}   # declared by r
 
 @pytest.fixture
 def running_graph(tmp_path):
-    """`quad-ftc run` on this test's own ROS domain, so its nodes answer our clients."""
+    """`quad-ftc run` on a domain of its own (no node of this test process is there, so the
+    run's check for strangers on a chosen --domain finds none); returns it and the domain."""
     scenario = tmp_path / 'long.yaml'
     scenario.write_text(SCENARIO)
+    lease = DomainLease()
     proc = subprocess.Popen([sys.executable, '-m', 'quad_ftc_ros.cli', 'run', str(scenario),
-                             '--bag', str(tmp_path / 'bag'), '--domain',
-                             os.environ['ROS_DOMAIN_ID']],
+                             '--bag', str(tmp_path / 'bag'), '--domain', str(lease.domain)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    yield proc
+    yield proc, lease.domain
     stop_process(proc)
+    lease.release()
 
 
 @pytest.fixture
-def clients(ros, running_graph):
-    node = ros.create_node('param_cli')
-    executor = SingleThreadedExecutor()
+def clients(running_graph):
+    """Parameter clients on the run's domain: a context of their own, as `ros2 param` is."""
+    import rclpy
+
+    _, domain = running_graph
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node('param_cli', context=context)
+    executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     made = {spec.name: AsyncParameterClient(node, spec.name) for spec in graph.NODES}
 
@@ -50,6 +58,7 @@ def clients(ros, running_graph):
     yield made, call
     executor.shutdown()
     node.destroy_node()
+    context.try_shutdown()
 
 
 def test_every_parameter_is_described_and_the_cli_rules_hold(clients):
@@ -94,6 +103,7 @@ def test_the_run_survives_the_calls_and_stops_on_sigint(clients, running_graph):
     made, call = clients
     assert call(made['delay'].set_parameters([Parameter('delay.y', value=0.4)])).results[0] \
         .successful
-    running_graph.send_signal(signal.SIGINT)
-    output, _ = running_graph.communicate(timeout=60)
-    assert running_graph.returncode == 130, output
+    proc, _ = running_graph
+    proc.send_signal(signal.SIGINT)
+    output, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, output
