@@ -14,7 +14,9 @@ from typing import Sequence
 
 from quad_ftc_ros.core.errors import QuadFtcError
 
-DISCOVERY_WAIT = 1.5       # [s] for the probe to hear the domain's participants
+# [s] for the probe to hear the domain's participants: one that is up answers a newcomer
+# at once most of the time, but only its own announcement (every 3 s) never fails to come
+DISCOVERY_WAIT = 3.5
 PROBE_NAME = 'quad_ftc_probe'
 
 

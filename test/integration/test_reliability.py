@@ -244,6 +244,16 @@ def wait_for_progress(bag: Path, seconds: float = 2.0) -> None:
     time.sleep(seconds)
 
 
+def wait_for_bytes(bag: Path, size: int) -> int:
+    """Until the bag's MCAP file holds ``size`` bytes (a slow machine may take a while to start
+    the loop after the recorder created it); returns the size then."""
+    deadline = time.monotonic() + 60
+    while (written := sum(path.stat().st_size for path in bag.glob('*.mcap'))) < size:
+        assert time.monotonic() < deadline, f'the bag never reached {size} bytes'
+        time.sleep(0.05)
+    return written
+
+
 def assert_clean(run: Run, bag: Path, *, complete: bool) -> None:
     """Both readers open the bag, info says whether it is complete, nothing is left behind."""
     data = read_bag(bag)
@@ -526,7 +536,7 @@ def test_a_disk_that_fills_during_the_run_stops_it_cleanly_and_keeps_what_was_fl
     scenario.write_text(SHORT.format(duration=60.0))
     bag = folder / 'bag'
     run = Run(str(scenario), '--bag', str(bag))
-    wait_for_progress(bag, seconds=3.0)
+    flushed = wait_for_bytes(bag, 1_000_000)        # the loop runs, chunks are on the disk
     fill(folder)
     status = run.wait(timeout=120)
     text = run.text()
@@ -542,7 +552,7 @@ def test_a_disk_that_fills_during_the_run_stops_it_cleanly_and_keeps_what_was_fl
     assert any('bag not recovered' in line and f'quad-ftc recover {bag}' in line
                for line in errors), text
     mcap = bag / 'bag.mcap'
-    assert mcap.is_file() and mcap.stat().st_size > 500_000
+    assert mcap.is_file() and mcap.stat().st_size >= flushed
     kept = next(line for line in errors if 'run logs kept in' in line)
     assert 'No space left on device' in kept, kept
     run_dir = Path(kept.split('run logs kept in ')[1].split(' ')[0])
