@@ -449,7 +449,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return args.func(args)
     except QuadFtcError as exc:
-        print(f'quad-ftc: error: {exc}', file=sys.stderr)
+        print(f'quad-ftc {args.command}: error: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED

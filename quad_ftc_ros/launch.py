@@ -5,7 +5,6 @@ from __future__ import annotations
 import datetime
 from pathlib import Path
 import signal
-import sys
 import tempfile
 import time
 
@@ -20,7 +19,7 @@ from quad_ftc_ros.params_files import (DEFAULT_STEP_TIMEOUT, MARKERS_EVERY, node
                                        run_nodes, world_roles, write_params_file)
 from quad_ftc_ros.processes import COMPOSED, ProcessGroup, supervise
 from quad_ftc_ros.shm import clean_zombie_segments
-from quad_ftc_ros.status import EXIT_INTERRUPTED, EXIT_OK
+from quad_ftc_ros.status import EXIT_INTERRUPTED, EXIT_OK, run_notice
 from quad_ftc_ros.summary import keep_run_files, recover_if_needed, summarize, summarize_wall
 from quad_ftc_ros.topics import DEFAULT_MAP, load_topic_map, per_step_topics, resolve_topic_map
 
@@ -51,7 +50,7 @@ def check_for_strangers(domain: int, topic_map, *, no_plant: bool) -> None:
         return
     if no_plant:
         for sentence in found:
-            print(f'warning: --domain {domain}: {sentence}', file=sys.stderr)
+            run_notice(f'warning: --domain {domain}: {sentence}')
         return
     more = f' (and {len(found) - 1} more)' if len(found) > 1 else ''
     raise QuadFtcError(f'--domain {domain}: {found[0]}{more}; their messages would mix with '
@@ -137,7 +136,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
             except QuadFtcError as exc:     # reported once everything is cleaned up
                 deferred = exc
     except Interrupted:
-        print('interrupted: stopping the graph and closing the bag', file=sys.stderr)
+        run_notice('interrupted: stopping the graph and closing the bag')
         status = EXIT_INTERRUPTED
     finally:
         try:
@@ -149,8 +148,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     recover_if_needed(bag)
     removed = clean_zombie_segments()
     if removed:
-        print(f'removed {len(removed)} shared-memory files left by killed processes',
-              file=sys.stderr)
+        run_notice(f'removed {len(removed)} shared-memory files left by killed processes')
     keep_run_files(run_dir, bag)
     if deferred is not None:
         raise deferred

@@ -9,7 +9,7 @@ import sys
 import time
 
 from quad_ftc_ros import graph
-from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK
+from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK, run_notice
 
 COMPOSED = 'composed'         # the one process of --composed
 STOP_GRACE = 5.0             # [s] a node has to exit after SIGINT before it is killed
@@ -100,7 +100,7 @@ def supervise(group: ProcessGroup, finishers: tuple[str, ...], *,
             if code == 0 and (name in finishers or first_done_at is not None):
                 continue         # done, or stopped because the run was
             headline, lines = exit_report(group, name, code)
-            print(headline, file=sys.stderr)
+            run_notice(headline)
             for line in lines:
                 print(f'  {name}: {line}', file=sys.stderr)
             return EXIT_FAILED
@@ -113,8 +113,8 @@ def supervise(group: ProcessGroup, finishers: tuple[str, ...], *,
                 group.interrupt([name for name in group.processes if name not in finishers])
         if first_done_at is not None and time.monotonic() - first_done_at > RECORDER_GRACE:
             waiting = next(name for name in finishers if name not in done)
-            print(f'{waiting} did not finish within {RECORDER_GRACE:g} s of '
-                  f'{done[0]}', file=sys.stderr)
+            run_notice(f'node {waiting} did not finish within {RECORDER_GRACE:g} s of '
+                       f'node {done[0]}')
             return EXIT_FAILED
         time.sleep(0.02)
 

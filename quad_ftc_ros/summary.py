@@ -4,13 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 import shutil
-import sys
 
 from quad_ftc_ros.bag.recover import needs_recovery, recover_bag
 from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import Scenario
-from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK
+from quad_ftc_ros.status import EXIT_FAILED, EXIT_OK, run_notice
 from quad_ftc_ros.topics import TopicMap
 
 WALL_CLOCK_SANITY_MS = 60_000  # a stamp-to-arrival latency beyond this means sim-time stamps
@@ -31,10 +30,10 @@ def recover_if_needed(bag: Path) -> None:
         try:
             counts = recover_bag(bag)
         except QuadFtcError as exc:
-            print(f'bag not recovered: {exc}', file=sys.stderr)
+            run_notice(f'bag not recovered: {exc}')
             return
-        print(f'recorder did not close the bag: recovered {sum(counts.values())} messages '
-              'written before it died (marked incomplete)', file=sys.stderr)
+        run_notice(f'node recorder did not close the bag {bag}: recovered '
+                   f'{sum(counts.values())} messages written before it died (marked incomplete)')
 
 
 def keep_run_files(run_dir: Path, bag: Path) -> None:
@@ -48,8 +47,7 @@ def keep_run_files(run_dir: Path, bag: Path) -> None:
             reason = (exc.args[0][0][2] if isinstance(exc, shutil.Error) and exc.args[0]
                       else exc.strerror)
             shutil.rmtree(target, ignore_errors=True)
-            print(f'run logs kept in {run_dir} (not copied into {bag}: {reason})',
-                  file=sys.stderr)
+            run_notice(f'run logs kept in {run_dir} (not copied into {bag}: {reason})')
             return
     shutil.rmtree(run_dir, ignore_errors=True)
 
@@ -66,22 +64,22 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     recorded = data.recorded_counts() or {}
     wrong = {t: counts.get(t, 0) for t in topics if counts.get(t, 0) != scenario.steps}
     if wrong:
-        print(f'bag {bag}: expected {scenario.steps} messages per topic, got '
-              + ', '.join(f'{t} {n}' for t, n in wrong.items()), file=sys.stderr)
+        run_notice(f'bag {bag}: expected {scenario.steps} messages per topic, got '
+                   + ', '.join(f'{t} {n}' for t, n in wrong.items()))
         return EXIT_FAILED
     sparse = {t: -(-scenario.steps // every) for t, every in (decimated or {}).items() if every}
     short = {t: counts.get(t, 0) for t, n in sparse.items() if counts.get(t, 0) != n}
     if short:
-        print(f'bag {bag}: expected ' + ', '.join(f'{sparse[t]} messages on {t}, got {n}'
-                                               for t, n in short.items()), file=sys.stderr)
+        run_notice(f'bag {bag}: expected ' + ', '.join(f'{sparse[t]} messages on {t}, got {n}'
+                                                    for t, n in short.items()))
         return EXIT_FAILED
     lost = {t: c for t, c in recorded.items() if t in topics
             and not c['received'] == c['written'] == scenario.steps}
     if lost or not recorded:
-        print(f'bag {bag}: the recorder received/wrote '
-              + (', '.join(f'{t} {c["received"]}/{c["written"]}' for t, c in lost.items())
-                 or 'nothing it reported') + f', expected {scenario.steps} each',
-              file=sys.stderr)
+        run_notice(f'bag {bag}: node recorder received/wrote '
+                   + (', '.join(f'{t} {c["received"]}/{c["written"]}'
+                                for t, c in lost.items()) or 'nothing it reported')
+                   + f', expected {scenario.steps} each')
         return EXIT_FAILED
     print_metrics(f'{scenario.name}: {scenario.duration:g} s simulated in {wall:.1f} s wall '
                   f'(real-time factor {scenario.duration / wall:.1f}), from the bag',
@@ -104,7 +102,7 @@ def summarize_wall(bag: Path, topic_map: TopicMap) -> int:
     for topic, count in data.counts().items():
         print(f'  {topic:<24} {count}')
     if len(source) < 2 or len(commands) == 0:
-        print(f'no state arrived on {topic_map.name("state_in")}', file=sys.stderr)
+        run_notice(f'bag {bag}: no state arrived on {topic_map.name("state_in")}')
         return EXIT_FAILED
     gaps = np.diff(source.log_ns) / 1e6
     print(f'source {topic_map.name("state_in")}: {1e3 / gaps.mean():.1f} Hz, inter-arrival '

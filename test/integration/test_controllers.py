@@ -128,8 +128,8 @@ def test_a_plugin_that_raises_is_refused_before_the_graph_starts(plugin_laws, tm
         done = cli(*command[:1], str(scenario_file), *command[1:], '--controller', 'raising')
         assert done.returncode == 2, done.stdout + done.stderr
         lines = done.stderr.strip().splitlines()
-        assert lines == ["quad-ftc: error: controller 'raising' at 0.000 s: update raised "
-                         "KeyError: 'gain table'"], done.stderr
+        assert lines == [f"quad-ftc {command[0]}: error: controller 'raising' at 0.000 s: "
+                         "update raised KeyError: 'gain table'"], done.stderr
         assert 'ROS_DOMAIN_ID' not in done.stdout
     assert not (tmp_path / 'bag').exists()
 

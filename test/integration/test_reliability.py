@@ -24,6 +24,7 @@ from quad_ftc_ros import graph
 from quad_ftc_ros.bag.reader import describe, read_bag
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.processes import COMPOSED
 from quad_ftc_ros.topics import PER_STEP_TOPICS
 from quad_ftc_ros.shm import fastdds_files, zombie_files
 from test.conftest import processes_on_domain, REPO, spin_until, stop_process
@@ -84,7 +85,7 @@ def test_bad_file_exits_2_with_one_line_and_starts_no_node(tmp_path, case):
                           capture_output=True, text=True, timeout=60, env=env)
     assert done.returncode == 2, done.stdout + done.stderr
     lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith('quad-ftc: error: '), done.stderr
+    assert len(lines) == 1 and lines[0].startswith('quad-ftc run: error: '), done.stderr
     assert expected in lines[0]
     assert 'ROS_DOMAIN_ID' not in done.stdout and not (tmp_path / 'bag').exists()
 
@@ -185,8 +186,9 @@ class Run:
                                      stderr=subprocess.PIPE, text=True)
         Run.started.append(self)
         self.lines: list[tuple[float, str]] = []
-        self.threads = [threading.Thread(target=self._read, args=(s,), daemon=True)
-                        for s in (self.proc.stdout, self.proc.stderr)]
+        self.errors: list[str] = []          # stderr's lines alone
+        self.threads = [threading.Thread(target=self._read, args=(s, into), daemon=True)
+                        for s, into in ((self.proc.stdout, None), (self.proc.stderr, self.errors))]
         for thread in self.threads:
             thread.start()
         deadline = time.monotonic() + 30
@@ -194,9 +196,11 @@ class Run:
             assert time.monotonic() < deadline and self.proc.poll() is None, self.text()
             time.sleep(0.05)
 
-    def _read(self, stream) -> None:
+    def _read(self, stream, into: list[str] | None) -> None:
         for line in stream:
             self.lines.append((time.monotonic(), line.rstrip()))
+            if into is not None:
+                into.append(line.rstrip())
 
     @property
     def domain(self) -> int | None:
@@ -254,8 +258,18 @@ def wait_for_bytes(bag: Path, size: int) -> int:
     return written
 
 
+def assert_named(run: Run) -> None:
+    """Every line the user reads on stderr says who speaks: the command, or (indented, the
+    last lines of a failed node's log) the node."""
+    nodes = '|'.join([*MODULES, COMPOSED])
+    for line in run.errors:
+        assert re.match(rf'quad-ftc run: |  ({nodes}): ', line), '\n'.join(run.errors)
+
+
 def assert_clean(run: Run, bag: Path, *, complete: bool) -> None:
-    """Both readers open the bag, info says whether it is complete, nothing is left behind."""
+    """Both readers open the bag, info says whether it is complete, nothing is left behind,
+    and every error line was named."""
+    assert_named(run)
     data = read_bag(bag)
     with open(next(bag.glob('*.mcap')), 'rb') as stream:
         decoded = sum(1 for _ in make_reader(
@@ -278,7 +292,7 @@ def test_kill_9_of_any_node_is_reported_within_2_s_with_a_readable_bag(tmp_path,
     noticed = run.when(f'node {node} was killed by signal 9')
     assert noticed is not None and noticed - killed_at < 2.0, run.text()
     if node == 'recorder':
-        assert 'recorder did not close the bag: recovered' in run.text(), run.text()
+        assert f'node recorder did not close the bag {bag}: recovered' in run.text(), run.text()
     assert_clean(run, bag, complete=False)
 
 
@@ -542,9 +556,10 @@ def test_a_disk_that_fills_during_the_run_stops_it_cleanly_and_keeps_what_was_fl
     text = run.text()
     assert status == 1, text
     assert 'Traceback' not in text
+    assert_named(run)
     errors = [line for _, line in run.lines if 'disk full' in line or 'not recovered' in line
               or 'run logs kept' in line]
-    headline = next(line for line in text.splitlines() if line.startswith('node recorder'))
+    headline = next(line for line in run.errors if line.startswith('quad-ftc run: node recorder'))
     assert f'disk full in {folder}' in headline and 'MB of the bag written' in headline, text
     stderr_lines = [line for line in text.splitlines() if line.strip()]
     assert len(stderr_lines) <= 20, text
