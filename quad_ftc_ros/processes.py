@@ -77,10 +77,13 @@ def exit_report(group: ProcessGroup, name: str, code: int) -> tuple[str, list[st
     """(headline, the other last log lines) of a node that exited with ``code``."""
     lines = last_lines(group.log_path(name))
     errors = [line for line in lines if '[ERROR]' in line or ' error: ' in line]
-    headline = errors[-1] if errors else lines[-1] if lines else 'no log output'
-    reason = 'exited' if code >= 0 else f'was killed by signal {-code}'
-    return (f'node {name} {reason} (status {code}): {headline}',
-            [line for line in lines if line != headline])
+    if code < 0:       # killed: its log ends wherever it was, with no word of why
+        headline = f'node {name} was killed by {signal.Signals(-code).name}'
+        return (headline + (f': {errors[-1]}' if errors else ' (no error in its log)'),
+                [line for line in lines if line not in errors[-1:]])
+    cause = errors[-1] if errors else lines[-1] if lines else 'no log output'
+    return (f'node {name} exited (status {code}): {cause}',
+            [line for line in lines if line != cause])
 
 
 def supervise(group: ProcessGroup, finishers: tuple[str, ...], *,

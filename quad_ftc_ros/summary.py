@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+import re
 import shutil
 
 from quad_ftc_ros.bag.recover import needs_recovery, recover_bag
@@ -43,9 +44,10 @@ def keep_run_files(run_dir: Path, bag: Path) -> None:
         target = bag / 'run'
         try:
             shutil.copytree(run_dir, target, dirs_exist_ok=True)
-        except OSError as exc:         # shutil.Error (one of OSError) lists each file's
-            reason = (exc.args[0][0][2] if isinstance(exc, shutil.Error) and exc.args[0]
-                      else exc.strerror)
+        except OSError as exc:    # shutil.Error (an OSError) lists each file's failure as
+            # str(OSError), '[Errno 28] No space left on device: paths': keep the reason
+            text = exc.args[0][0][2] if isinstance(exc, shutil.Error) and exc.args[0] else str(exc)
+            reason = re.sub(r'^\[Errno \d+\] ([^:]*).*', r'\1', text)
             shutil.rmtree(target, ignore_errors=True)
             run_notice(f'run logs kept in {run_dir} (not copied into {bag}: {reason})')
             return

@@ -118,6 +118,7 @@ class RecorderNode(QuadNode):
                                 for r in expected_roles if r] or [s.name for s in specs.values()]
         self.first_input_at: float | None = None
         self.write_error: str | None = None       # once set, nothing more is written
+        self.flushed = 0        # messages in the chunks on the disk at the last flush
         self.subscriptions_by_topic = {}
         for role, spec in specs.items():
             profile = qos_profile(spec.qos)
@@ -174,19 +175,20 @@ class RecorderNode(QuadNode):
                 storage.bio.flush()
             except OSError as exc:
                 self.write_failed(exc)
+                return
+            self.flushed = sum(self.written.values())
 
     def write_failed(self, exc: OSError) -> None:
         """The bag's disk refused a write (full, most often): stop recording, say where and
         how much was written; the chunks already flushed stay readable."""
         mcap = next(Path(self.bag_path).glob('*.mcap'), None)
         size = mcap.stat().st_size / 1e6 if mcap is not None else 0.0
-        messages = sum(self.written.values())
         what = ('disk full' if exc.errno in (errno.ENOSPC, errno.EDQUOT)
                 else f'cannot write ({exc.strerror})')
         self.write_error = what
         self.finish(EXIT_FAILED, f'{what} in {Path(self.bag_path).parent}: {size:.1f} MB of '
-                    f'the bag written ({messages} messages), then no more; the bag is '
-                    'incomplete')
+                    f'the bag on it ({self.flushed} messages in the chunks flushed), then no '
+                    'more; the bag is incomplete')
 
     def _complete(self) -> bool:
         return all(self.written.get(t, 0) >= self.expected for t in self.expected_topics)

@@ -141,10 +141,12 @@ class PlantNode(QuadNode):
                 self.finish(EXIT_FAILED, f'startup: {self.missing_peers()} after '
                             f'{self.startup_timeout:g} s')
             return
-        waited = time.monotonic() - self.waiting_since
-        if waited > self.step_timeout:
+        # The first step's answer may wait for the other nodes' readers to be discovered
+        # (each node holds its output until then): it has the startup's time.
+        limit = self.startup_timeout if self.step == 0 else self.step_timeout
+        if time.monotonic() - self.waiting_since > limit:
             self.finish(EXIT_FAILED, f'watchdog: no {self.thrust_sub.topic_name} stamped '
-                        f'{ns_to_seconds(self.stamp_ns):.3f} s within {self.step_timeout:g} s')
+                        f'{ns_to_seconds(self.stamp_ns):.3f} s within {limit:g} s')
 
     def missing_peers(self) -> str:
         """What the lockstep start still waits for, in words."""

@@ -156,3 +156,20 @@ def test_plant_alone_steps_only_on_the_command_of_its_stamp(start_node, probe, r
     assert [conversions.ns_from_time(c.clock) for c in clocks[:steps]] == [
         k * PERIOD for k in range(steps)]
     assert_array_equal(len(test.received), steps)
+
+
+def test_plant_gives_the_first_step_the_startup_time_and_later_steps_the_step_timeout(
+        start_node, probe):
+    node = start_node('quad_ftc_ros.nodes.plant', {
+        'duration': 1.0, 'step_timeout': 0.5, 'startup_timeout': 5.0,
+        'min_subscribers': {'state_in': 1, 'clock': 0}})
+    test = probe(JointState, '/quad/thrust_applied', Odometry, '/quad/odom')
+    test.wait_matched()
+    assert spin_until(test.executor, lambda: len(test.received) >= 1, 10.0)
+    # a first answer slower than step_timeout (a downstream reader still being discovered)
+    assert not spin_until(test.executor, lambda: node.proc.poll() is not None, 1.5)
+    thrusts = [1.6] * 4
+    test.exchange(conversions.joint_state_from_thrusts(thrusts, 0), 2)
+    assert spin_until(test.executor, lambda: node.proc.poll() is not None, 5.0)
+    assert node.proc.returncode == 1
+    assert 'watchdog: no /quad/thrust_applied stamped 0.005 s within 0.5 s' in node.output()

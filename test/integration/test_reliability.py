@@ -240,20 +240,13 @@ def stop_leftover_runs():
         stop_process(Run.started.pop().proc)
 
 
-def wait_for_progress(bag: Path, seconds: float = 2.0) -> None:
-    deadline = time.monotonic() + 60
-    while not list(bag.glob('*.mcap')):
-        assert time.monotonic() < deadline, 'the recorder never created the bag'
-        time.sleep(0.05)
-    time.sleep(seconds)
-
-
-def wait_for_bytes(bag: Path, size: int) -> int:
+def wait_for_bytes(run: Run, bag: Path, size: int) -> int:
     """Until the bag's MCAP file holds ``size`` bytes (a slow machine may take a while to start
     the loop after the recorder created it); returns the size then."""
     deadline = time.monotonic() + 60
     while (written := sum(path.stat().st_size for path in bag.glob('*.mcap'))) < size:
         assert time.monotonic() < deadline, f'the bag never reached {size} bytes'
+        assert run.proc.poll() is None, run.text()
         time.sleep(0.05)
     return written
 
@@ -285,11 +278,11 @@ def assert_clean(run: Run, bag: Path, *, complete: bool) -> None:
 def test_kill_9_of_any_node_is_reported_within_2_s_with_a_readable_bag(tmp_path, node):
     bag = tmp_path / 'bag'
     run = Run('paper_fig4_dsf', '--bag', str(bag))
-    wait_for_progress(bag)
+    wait_for_bytes(run, bag, 1_000_000)      # a tenth of the run is on the disk
     killed_at = time.monotonic()
     os.kill(run.pid_of(MODULES[node]), signal.SIGKILL)
     assert run.wait() == 1, run.text()
-    noticed = run.when(f'node {node} was killed by signal 9')
+    noticed = run.when(f'node {node} was killed by SIGKILL')
     assert noticed is not None and noticed - killed_at < 2.0, run.text()
     if node == 'recorder':
         assert f'node recorder did not close the bag {bag}: recovered' in run.text(), run.text()
@@ -300,7 +293,7 @@ def test_kill_9_of_any_node_is_reported_within_2_s_with_a_readable_bag(tmp_path,
 def test_sigint_and_sigterm_to_the_entry_script_close_the_bag(tmp_path, signum):
     bag = tmp_path / 'bag'
     run = Run('paper_fig4_dsf', '--bag', str(bag))
-    wait_for_progress(bag)
+    wait_for_bytes(run, bag, 1_000_000)      # a tenth of the run is on the disk
     run.proc.send_signal(signum)
     assert run.wait() == 130, run.text()
     assert_clean(run, bag, complete=False)
@@ -368,7 +361,7 @@ def test_nan_and_malformed_messages_are_rejected_and_never_integrated(tmp_path):
 def test_a_stalled_node_trips_the_watchdog_naming_the_topic(tmp_path):
     bag = tmp_path / 'bag'
     run = Run('paper_fig4_dsf', '--bag', str(bag), '--step-timeout', '1.0')
-    wait_for_progress(bag, 1.0)
+    wait_for_bytes(run, bag, 1_000_000)
     os.kill(run.pid_of(MODULES['smc_controller']), signal.SIGSTOP)
     assert run.wait() == 1, run.text()
     assert re.search(r'node plant exited \(status 1\): .*watchdog: no /quad/thrust_applied '
@@ -550,7 +543,7 @@ def test_a_disk_that_fills_during_the_run_stops_it_cleanly_and_keeps_what_was_fl
     scenario.write_text(SHORT.format(duration=60.0))
     bag = folder / 'bag'
     run = Run(str(scenario), '--bag', str(bag))
-    flushed = wait_for_bytes(bag, 1_000_000)        # the loop runs, chunks are on the disk
+    flushed = wait_for_bytes(run, bag, 1_000_000)    # the loop runs, chunks are on the disk
     fill(folder)
     status = run.wait(timeout=120)
     text = run.text()
@@ -560,7 +553,8 @@ def test_a_disk_that_fills_during_the_run_stops_it_cleanly_and_keeps_what_was_fl
     errors = [line for _, line in run.lines if 'disk full' in line or 'not recovered' in line
               or 'run logs kept' in line]
     headline = next(line for line in run.errors if line.startswith('quad-ftc run: node recorder'))
-    assert f'disk full in {folder}' in headline and 'MB of the bag written' in headline, text
+    assert f'disk full in {folder}' in headline and 'MB of the bag on it' in headline, text
+    on_disk = int(re.search(r'\((\d+) messages in the chunks flushed\)', headline).group(1))
     stderr_lines = [line for line in text.splitlines() if line.strip()]
     assert len(stderr_lines) <= 20, text
     # recovery needs room it does not have: it says so and leaves the partial file
@@ -569,7 +563,7 @@ def test_a_disk_that_fills_during_the_run_stops_it_cleanly_and_keeps_what_was_fl
     mcap = bag / 'bag.mcap'
     assert mcap.is_file() and mcap.stat().st_size >= flushed
     kept = next(line for line in errors if 'run logs kept in' in line)
-    assert 'No space left on device' in kept, kept
+    assert 'No space left on device)' in kept and 'Errno' not in kept, kept
     run_dir = Path(kept.split('run logs kept in ')[1].split(' ')[0])
     assert (run_dir / 'recorder.log').is_file()
     # with room again, `quad-ftc recover` rebuilds it from the chunks that were flushed
@@ -579,6 +573,7 @@ def test_a_disk_that_fills_during_the_run_stops_it_cleanly_and_keeps_what_was_fl
     assert recovered.returncode == 0, recovered.stdout + recovered.stderr
     data = read_bag(bag)
     assert 200 < len(data['/quad/odom']) < 12000
+    assert sum(data.counts().values()) >= on_disk > 0     # what the line said is all there
     assert 'Complete:     no' in describe(bag)
     assert processes_on_domain(run.domain) == []
     shutil.rmtree(run_dir, ignore_errors=True)
