@@ -2,7 +2,8 @@
 
 Lockstep (default): publish the state of t_k, wait for /quad/thrust_applied stamped t_k,
 integrate [t_k, t_k+1], repeat; a missing command ends the run after ``step_timeout``.
-Real time (``realtime: true``): integrate on a wall-clock timer with the latest applied thrust.
+Real time (``realtime: true``): integrate on a wall-clock timer with the latest applied thrust,
+from the first command that answers the first state (then every node of the loop is heard).
 Every ``markers_every``-th step it also publishes /quad/markers (visualization_msgs/MarkerArray
 in ``world``, stamped t_k): the vehicle at t_k with its rotors coloured by the thrust they
 produce over [t_k, t_k+1], and the reference (the ``reference.*`` parameters, or the newest
@@ -104,6 +105,8 @@ class PlantNode(QuadNode):
         self.waiting_since = time.monotonic()
         self.started = False
         self.wall_start = 0.0
+        self.first_stamp: int | None = None     # real time: the first state's, once sent
+        self.commands = 0                       # real time: commands taken since then
         if self.realtime:
             self.timer = self.create_timer(ns_to_seconds(self.period_ns), self.on_tick)
         else:
@@ -130,16 +133,23 @@ class PlantNode(QuadNode):
                 self.force, stamp_ns, out=self.disturbance_msg))
         self.waiting_since = time.monotonic()
 
+    def loop_is_closed(self) -> bool:
+        """Whether the readers listen and a command publisher is there; a loop never closed
+        ends the run after ``startup_timeout``."""
+        if self.gate.is_open() and self.thrust_sub.get_publisher_count() > 0:
+            return True
+        if time.monotonic() - self.waiting_since > self.startup_timeout:
+            self.finish(EXIT_FAILED, f'startup: {self.missing_peers()} after '
+                        f'{self.startup_timeout:g} s')
+        return False
+
     def on_watchdog(self) -> None:
-        """Lockstep: start once the readers listen; end the run if a command never comes."""
+        """Lockstep: start once the loop is closed; end the run if a command never comes."""
         if not self.started:
-            if self.gate.is_open() and self.thrust_sub.get_publisher_count() > 0:
+            if self.loop_is_closed():
                 self.started = True
                 self.wall_start = time.monotonic()
                 self.publish_state(self.stamp_ns)
-            elif time.monotonic() - self.waiting_since > self.startup_timeout:
-                self.finish(EXIT_FAILED, f'startup: {self.missing_peers()} after '
-                            f'{self.startup_timeout:g} s')
             return
         # The first step's answer may wait for the other nodes' readers to be discovered
         # (each node holds its output until then): it has the startup's time.
@@ -183,6 +193,7 @@ class PlantNode(QuadNode):
                                    throttle_duration_sec=1.0)
         if self.realtime:
             self.thrusts = thrusts
+            self.commands += 1
             return
         stamp = conversions.ns_from_time(msg.header.stamp)
         if not self.started or stamp != self.stamp_ns or self.exit_status is not None:
@@ -197,12 +208,25 @@ class PlantNode(QuadNode):
         self.publish_state(self.stamp_ns)
 
     def on_tick(self) -> None:
-        """Real time: one period with the latest applied thrust."""
+        """Real time: one period with the latest applied thrust. The first state waits for a
+        command (each node holds its output until its own readers are discovered, which can
+        take seconds: a clock started before would run the loop open, and end it before the
+        last node has heard it)."""
         if not self.started:
-            if not self.gate.is_open():
-                return
-            self.started = True
-            self.wall_start = time.monotonic()
+            if self.first_stamp is None and self.loop_is_closed():
+                self.first_stamp = self.get_clock().now().nanoseconds
+                self.commands = 0
+                self.publish_state(self.first_stamp)
+            elif self.first_stamp is not None and self.commands == 0:
+                if time.monotonic() - self.waiting_since > self.startup_timeout:
+                    self.finish(EXIT_FAILED, f'startup: no {self.thrust_sub.topic_name} '
+                                f'within {self.startup_timeout:g} s of the first state')
+            elif self.first_stamp is not None:
+                self.started = True
+                self.wall_start = time.monotonic()
+                self.publish_markers(self.first_stamp, self.thrusts)
+                self.integrate(self.thrusts)
+            return
         if self.step >= self.steps:
             self.report_done()
             return

@@ -173,3 +173,18 @@ def test_plant_gives_the_first_step_the_startup_time_and_later_steps_the_step_ti
     assert spin_until(test.executor, lambda: node.proc.poll() is not None, 5.0)
     assert node.proc.returncode == 1
     assert 'watchdog: no /quad/thrust_applied stamped 0.005 s within 0.5 s' in node.output()
+
+
+def test_real_time_plant_starts_its_clock_on_the_first_command(start_node, probe):
+    node = start_node('quad_ftc_ros.nodes.plant', {
+        'duration': 0.1, 'realtime': True, 'min_subscribers': {'state_in': 1}})
+    test = probe(JointState, '/quad/thrust_applied', Odometry, '/quad/odom')
+    test.wait_matched()
+    assert spin_until(test.executor, lambda: len(test.received) >= 1, 10.0)
+    # the loop has not answered: the first state stays the only one
+    assert not spin_until(test.executor, lambda: len(test.received) > 1, 1.0)
+    test.pub.publish(conversions.joint_state_from_thrusts([1.6] * 4, 0))
+    assert spin_until(test.executor, lambda: node.proc.poll() is not None, 10.0)
+    assert node.proc.returncode == 0, node.output()
+    spin_until(test.executor, lambda: len(test.received) >= 20, 2.0)
+    assert len(test.received) == 20                  # 0.1 s of 5 ms steps, the first included

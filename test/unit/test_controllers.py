@@ -101,7 +101,9 @@ def test_the_loop_can_fly_the_fallback_as_the_node_does(plugins):
 
 def test_stale_input_starts_the_fallback_after_the_limit_and_ends_with_input():
     watch = StaleInput(FallbackParams(stale_after=0.1, thrust=0.9))
-    assert not watch.check(5.0)                          # never before the first input
+    assert not watch.check(5.0)                          # never before the stream begins:
+    watch.arrived(6.0)
+    assert not watch.check(9.0)                          # one input is not a stream yet
     watch.arrived(10.0)
     assert not watch.check(10.1)
     assert watch.check(10.11) and watch.started

@@ -33,24 +33,31 @@ class FallbackParams:
 
 
 class StaleInput:
-    """Tracks the newest input's arrival and says when the fallback starts and ends."""
+    """Tracks the newest input's arrival and says when the fallback starts and ends.
+
+    Only a stream that has begun can stop: the watch starts at the second input. (A plant on
+    the wall clock sends its first state, then waits for the loop to answer it, which may take
+    seconds of discovery; that wait is not a lost stream.)
+    """
 
     def __init__(self, params: FallbackParams) -> None:
         self.params = params
         self.last_arrival: float | None = None    # [s] monotonic
+        self.arrivals = 0
         self.stale = False
         self.started = False                      # the last check began a stale period
 
     def arrived(self, now: float) -> bool:
         """An input arrived at ``now``; True when this ends a stale period."""
         self.last_arrival = now
+        self.arrivals += 1
         ended, self.stale = self.stale, False
         return ended
 
     def check(self, now: float) -> bool:
-        """True while the fallback should be commanded (never before the first input)."""
+        """True while the fallback should be commanded (never before the second input)."""
         was = self.stale
-        self.stale = (self.params.stale_after > 0.0 and self.last_arrival is not None
+        self.stale = (self.params.stale_after > 0.0 and self.arrivals >= 2
                       and now - self.last_arrival > self.params.stale_after)
         self.started = self.stale and not was
         return self.stale
