@@ -10,9 +10,9 @@ stamp <= t - detection_delay, and in lockstep (``wait_for_fault_state``) the nod
 odometry of t until that fault state has arrived, so the loop stays deterministic.
 
 Fallback (core.controllers.fallback): on the wall clock, when the newest odometry is older than
-``fallback.stale_after`` seconds (from the second odometry on), and whenever the law raises or gives a non-finite value, the
-node publishes equal thrust ``fallback.thrust`` x m g / 4 on every rotor and says why (the
-in-process loop does the same with ``law_errors='fallback'``).
+``fallback.stale_after`` seconds (from the second odometry on), and whenever the law raises or
+gives a non-finite value, the node publishes equal thrust ``fallback.thrust`` x m g / 4 on every
+rotor and says why (the in-process loop does the same with ``law_errors='fallback'``).
 """
 
 from __future__ import annotations
