@@ -3,7 +3,8 @@
 Lockstep (default): publish the state of t_k, wait for /quad/thrust_applied stamped t_k,
 integrate [t_k, t_k+1], repeat; a missing command ends the run after ``step_timeout``.
 Real time (``realtime: true``): integrate on a wall-clock timer with the latest applied thrust,
-from the first command that answers the first state (then every node of the loop is heard).
+from the first command that answers the first state (then every node of the loop is heard);
+the states are stamped on the period grid from the first state's wall-clock stamp.
 Every ``markers_every``-th step it also publishes /quad/markers (visualization_msgs/MarkerArray
 in ``world``, stamped t_k): the vehicle at t_k with its rotors coloured by the thrust they
 produce over [t_k, t_k+1], and the reference (the ``reference.*`` parameters, or the newest
@@ -230,7 +231,8 @@ class PlantNode(QuadNode):
         if self.step >= self.steps:
             self.report_done()
             return
-        stamp = self.get_clock().now().nanoseconds
+        # on the grid of the first stamp: a slow first answer shifts the run, not one step
+        stamp = self.first_stamp + self.step * self.period_ns
         self.publish_state(stamp)
         self.publish_markers(stamp, self.thrusts)
         self.integrate(self.thrusts)
