@@ -107,7 +107,7 @@ class PlantNode(QuadNode):
         self.started = False
         self.wall_start = 0.0
         self.first_stamp: int | None = None     # real time: the first state's, once sent
-        self.commands = 0                       # real time: commands taken since then
+        self.answered = False                   # real time: a command came since then
         if self.realtime:
             self.timer = self.create_timer(ns_to_seconds(self.period_ns), self.on_tick)
         else:
@@ -194,7 +194,7 @@ class PlantNode(QuadNode):
                                    throttle_duration_sec=1.0)
         if self.realtime:
             self.thrusts = thrusts
-            self.commands += 1
+            self.answered = True
             return
         stamp = conversions.ns_from_time(msg.header.stamp)
         if not self.started or stamp != self.stamp_ns or self.exit_status is not None:
@@ -214,15 +214,16 @@ class PlantNode(QuadNode):
         take seconds: a clock started before would run the loop open, and end it before the
         last node has heard it)."""
         if not self.started:
-            if self.first_stamp is None and self.loop_is_closed():
-                self.first_stamp = self.get_clock().now().nanoseconds
-                self.commands = 0
-                self.publish_state(self.first_stamp)
-            elif self.first_stamp is not None and self.commands == 0:
+            if self.first_stamp is None:
+                if self.loop_is_closed():
+                    self.first_stamp = self.get_clock().now().nanoseconds
+                    self.answered = False
+                    self.publish_state(self.first_stamp)
+            elif not self.answered:
                 if time.monotonic() - self.waiting_since > self.startup_timeout:
                     self.finish(EXIT_FAILED, f'startup: no {self.thrust_sub.topic_name} '
                                 f'within {self.startup_timeout:g} s of the first state')
-            elif self.first_stamp is not None:
+            else:
                 self.started = True
                 self.wall_start = time.monotonic()
                 self.publish_markers(self.first_stamp, self.thrusts)
