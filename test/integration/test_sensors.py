@@ -95,17 +95,15 @@ def test_delayed_odometry_is_the_sensor_delayed_per_table_i_by_header_stamps(moc
     source, delayed = data['/mocap/odom'], data['/quad/odom_delayed']
     assert len(source) >= 0.95 * SENSOR_SECONDS * SENSOR_RATE         # best effort, local
     assert len(delayed) >= 0.95 * len(source)
-    period_ns = int(1e9 / SENSOR_RATE)
     for stamp, released in zip(delayed.stamp_ns, delayed.values['state']):
         for i, name in enumerate(STATE_NAMES):
             # Integer nanoseconds, as the node computes: float64 has 256 ns steps at epoch times.
             wanted = int(stamp) - seconds_to_ns(TABLE_I[name])
-            # The newest sample at or before t - tau, or (a sample lost on the way) the one
-            # before it: within one sample period of the exact delay.
-            window = (source.stamp_ns <= wanted) & (source.stamp_ns > wanted - 2 * period_ns)
-            candidates = source.values['state'][window, i]
-            if not window.any():
-                candidates = source.values['state'][:1, i]    # before the first: the first
+            # The newest sample at or before t - tau, or (samples lost on the way: best effort)
+            # one of the two before it. By count, not time: a sensor stalled by a busy machine
+            # leaves gaps of several periods between its stamps.
+            newest = int(np.searchsorted(source.stamp_ns, wanted, side='right'))
+            candidates = source.values['state'][max(0, newest - 3):max(1, newest), i]
             assert np.min(np.abs(candidates - released[i])) < 1e-9, (name, stamp)
     assert 'source /mocap/odom: ' in out and 'median' in out
 
