@@ -105,6 +105,7 @@ class RecorderNode(QuadNode):
         if compression == 'zstd':
             self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self.writer.open()
+        self.at_exit.append(self.close)     # before the middleware's teardown, which may stall
         for key, value in metadata.items():
             self.writer.set_custom_data(f'quad_ftc_ros.{key}', json.dumps(value, sort_keys=True))
         # If this process is killed, metadata.yaml is never written: keep what recovery needs.
@@ -194,7 +195,9 @@ class RecorderNode(QuadNode):
         return all(self.written.get(t, 0) >= self.expected for t in self.expected_topics)
 
     def close(self) -> None:
-        """Close the bag, recording the per-topic counts in its metadata."""
+        """Close the bag, if still open, recording the per-topic counts in its metadata."""
+        if self.writer.storage is None:
+            return
         counts = {topic: {'received': self.received[topic], 'written': self.written[topic]}
                   for topic in self.received}
         self.writer.set_custom_data('quad_ftc_ros.counts', json.dumps(counts, sort_keys=True))
@@ -212,8 +215,7 @@ class RecorderNode(QuadNode):
 
     def destroy_node(self) -> None:
         """Close the bag whatever ended the node."""
-        if self.writer.storage is not None:
-            self.close()
+        self.close()
         super().destroy_node()
 
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
+import threading
 import time
 from typing import Callable, Sequence
 
@@ -19,6 +21,8 @@ from rclpy.task import Future
 from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.nodes.base import QuadNode
 from quad_ftc_ros.status import EXIT_BAD_INPUT, EXIT_OK
+
+TEARDOWN_LIMIT = 6.0     # [s] from the flush (at most 2 s) to the end of rclpy's shutdown
 
 
 def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None) -> int:
@@ -47,6 +51,7 @@ def run_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] |
         signal.signal(signum, lambda number, frame: stop.append(number))
     nodes: list[QuadNode] = []
     status = EXIT_OK
+    teardown = None
     try:
         for factory in factories:
             nodes.append(factory())
@@ -78,6 +83,8 @@ def run_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] |
         for node in nodes:
             for last_words in node.at_exit:
                 last_words()
+        teardown = TeardownWatch(_node_name(nodes, factories), status, TEARDOWN_LIMIT)
+        for node in nodes:
             node.flush()
     except QuadFtcError as exc:
         print(f'[{_node_name(nodes, factories)}] error: {exc}', file=sys.stderr, flush=True)
@@ -89,10 +96,44 @@ def run_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] |
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if teardown is None:     # a bad parameter, a signal while starting
+            teardown = TeardownWatch(_node_name(nodes, factories), status, TEARDOWN_LIMIT)
+        teardown.status = status
+        teardown.enter('destroy_node')
         for node in reversed(nodes):
             node.destroy_node()
+        teardown.enter('rclpy shutdown')
         rclpy.try_shutdown()
+        teardown.cancel()
     return status
+
+
+class TeardownWatch:
+    """Ends the process with its status if the middleware's teardown stalls past ``limit``.
+
+    By then the node has published, flushed and (the recorder) closed its bag: nothing is
+    lost, and a process left waiting on DDS would hold the whole run. A busy machine has
+    seen a finished node not exit in 10 s.
+    """
+
+    def __init__(self, who: str, status: int, limit: float) -> None:
+        self.who, self.status, self.limit = who, status, limit
+        self.stage, self.started = 'flush', time.monotonic()
+        self.timer = threading.Timer(limit, self._give_up)
+        self.timer.daemon = True
+        self.timer.start()
+
+    def enter(self, stage: str) -> None:
+        self.stage = stage
+
+    def cancel(self) -> None:
+        self.timer.cancel()
+
+    def _give_up(self) -> None:
+        print(f'[{self.who}] teardown stalled {self.limit:g} s (in {self.stage}): exiting '
+              f'with status {self.status} without it', file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(self.status)
 
 
 def _failed(nodes: Sequence[QuadNode]) -> int | None:

@@ -369,6 +369,31 @@ def test_a_stalled_node_trips_the_watchdog_naming_the_topic(tmp_path):
     assert_clean(run, bag, complete=False)
 
 
+# A node that finishes, then stalls in the middleware's teardown (as a busy machine once did).
+STALLED_TEARDOWN = '''
+import sys, time
+from quad_ftc_ros.nodes import main
+from quad_ftc_ros.nodes.base import QuadNode
+main.TEARDOWN_LIMIT = 1.0
+class Stalls(QuadNode):
+    def __init__(self):
+        super().__init__('stalls')
+        self.create_timer(0.1, lambda: self.finish({status}, 'done'))
+    def destroy_node(self):
+        time.sleep(120)
+sys.exit(main.run_node(Stalls))
+'''
+
+
+@pytest.mark.parametrize('status', [0, 1])
+def test_a_node_stalled_in_teardown_exits_with_its_status_naming_the_stage(status):
+    node = subprocess.run([sys.executable, '-c', STALLED_TEARDOWN.format(status=status)],
+                          capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert node.returncode == status, node.stderr
+    assert (f'[stalls] teardown stalled 1 s (in destroy_node): exiting with status {status} '
+            'without it') in node.stderr, node.stderr
+
+
 def test_soak_twenty_runs_lose_nothing_and_leave_nothing(tmp_path):
     scenario = tmp_path / 'short.yaml'
     scenario.write_text(SHORT.format(duration=1.0))
