@@ -23,6 +23,7 @@ from quad_ftc_ros.regression import golden_dir
 from quad_ftc_ros.topics import load_topic_map, parse_topic_map
 from quad_ftc_ros.core.errors import ConfigError
 from test.conftest import processes_on_domain, stop_process
+from test.integration.mocap_trajectory import trajectory
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
 SENSOR_RATE = 100.0        # [Hz]
@@ -95,15 +96,28 @@ def test_delayed_odometry_is_the_sensor_delayed_per_table_i_by_header_stamps(moc
     source, delayed = data['/mocap/odom'], data['/quad/odom_delayed']
     assert len(source) >= 0.95 * SENSOR_SECONDS * SENSOR_RATE         # best effort, local
     assert len(delayed) >= 0.95 * len(source)
+    # Which sample k each recorded one is (x = sin(k / 200) is increasing): the sensor's stream
+    # is best effort, so the recorder and the delay node may each miss a sample the other has.
+    samples = np.array([trajectory(k / SENSOR_RATE)
+                        for k in range(int(SENSOR_SECONDS * SENSOR_RATE))])
+    recorded_k = np.abs(source.values['state'][:, :1] - samples[:, 0]).argmin(axis=1)
+    assert_allclose(source.values['state'], samples[recorded_k], rtol=0, atol=1e-9)
+    assert np.all(np.diff(recorded_k) > 0)
     for stamp, released in zip(delayed.stamp_ns, delayed.values['state']):
         for i, name in enumerate(STATE_NAMES):
             # Integer nanoseconds, as the node computes: float64 has 256 ns steps at epoch times.
             wanted = int(stamp) - seconds_to_ns(TABLE_I[name])
-            # The newest sample at or before t - tau, or (samples lost on the way: best effort)
-            # one of the two before it. By count, not time: a sensor stalled by a busy machine
-            # leaves gaps of several periods between its stamps.
+            # The newest sample at or before t - tau: one between the newest recorded at or
+            # before it and the next recorded, or one of the two before (lost on the way to
+            # the delay node). By count, not time: a sensor stalled by a busy machine leaves
+            # gaps of several periods. Before the first sample, the node releases its first.
             newest = int(np.searchsorted(source.stamp_ns, wanted, side='right'))
-            candidates = source.values['state'][max(0, newest - 3):max(1, newest), i]
+            if newest == 0:
+                low, high = 0, recorded_k[0] + 2
+            else:
+                low = recorded_k[newest - 1] - 2
+                high = recorded_k[newest] - 1 if newest < len(source) else len(samples) - 1
+            candidates = samples[max(0, low):high + 1, i]
             assert np.min(np.abs(candidates - released[i])) < 1e-9, (name, stamp)
     assert 'source /mocap/odom: ' in out and 'median' in out
 
