@@ -109,3 +109,16 @@ def spin_until(executor, predicate: Callable[[], bool], timeout: float) -> bool:
             return False
         executor.spin_once(timeout_sec=0.02)
     return True
+
+
+def wait_for_bytes(proc: subprocess.Popen, bag: Path, size: int,
+                   output: Callable[[], str]) -> int:
+    """Until the bag's MCAP file holds ``size`` bytes (a slow machine may take seconds to start
+    the loop after the recorder created the file); the size then. ``output``: the run's text,
+    for the failure message if it ended first."""
+    deadline = time.monotonic() + 60
+    while (written := sum(path.stat().st_size for path in bag.glob('*.mcap'))) < size:
+        assert time.monotonic() < deadline, f'the bag never reached {size} bytes'
+        assert proc.poll() is None, output()
+        time.sleep(0.05)
+    return written

@@ -51,7 +51,7 @@ def run_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] |
         signal.signal(signum, lambda number, frame: stop.append(number))
     nodes: list[QuadNode] = []
     status = EXIT_OK
-    teardown = None
+    teardown = executor = None
     try:
         for factory in factories:
             nodes.append(factory())
@@ -99,6 +99,11 @@ def run_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] |
         if teardown is None:     # a bad parameter, a signal while starting
             teardown = TeardownWatch(_node_name(nodes, factories), status, TEARDOWN_LIMIT)
         teardown.status = status
+        if executor is not None:
+            # Before the nodes: it holds their entities in use while they stay registered.
+            teardown.enter('executor shutdown')
+            executor.shutdown(timeout_sec=TEARDOWN_LIMIT)
+            executor = None
         teardown.enter('destroy_node')
         for node in reversed(nodes):
             node.destroy_node()

@@ -14,7 +14,7 @@ import pytest
 
 from quad_ftc_ros.bag.reader import describe, read_bag
 from quad_ftc_ros.topics import PER_STEP_TOPICS
-from test.conftest import processes_on_domain
+from test.conftest import processes_on_domain, wait_for_bytes
 
 SHORT = '''\
 name: short
@@ -52,11 +52,8 @@ def test_sigint_mid_run_leaves_a_readable_bag_and_no_process(tmp_path):
     bag = tmp_path / 'interrupted'
     proc = start_run('paper_fig4_dsf', '--bag', str(bag))
     domain = domain_of(proc)
-    deadline = time.monotonic() + 60
-    while not (bag / 'metadata.yaml').exists() and not list(bag.glob('*.mcap')):
-        assert time.monotonic() < deadline, 'the recorder never created the bag'
-        time.sleep(0.1)
-    time.sleep(3.0)                          # well inside the 20 s scenario
+    # A tenth of the run on the disk: the loop runs, well inside the 20 s scenario.
+    wait_for_bytes(proc, bag, 1_000_000, lambda: ''.join(proc.communicate()))
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err

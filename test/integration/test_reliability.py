@@ -27,7 +27,8 @@ from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.processes import COMPOSED
 from quad_ftc_ros.topics import PER_STEP_TOPICS
 from quad_ftc_ros.shm import fastdds_files, zombie_files
-from test.conftest import processes_on_domain, REPO, spin_until, stop_process
+from test.conftest import (processes_on_domain, REPO, spin_until, stop_process,
+                           wait_for_bytes)
 from test.unit.test_scenario import BAD as BAD_SCENARIOS, GOOD
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
@@ -240,17 +241,6 @@ def stop_leftover_runs():
         stop_process(Run.started.pop().proc)
 
 
-def wait_for_bytes(run: Run, bag: Path, size: int) -> int:
-    """Until the bag's MCAP file holds ``size`` bytes (a slow machine may take a while to start
-    the loop after the recorder created it); returns the size then."""
-    deadline = time.monotonic() + 60
-    while (written := sum(path.stat().st_size for path in bag.glob('*.mcap'))) < size:
-        assert time.monotonic() < deadline, f'the bag never reached {size} bytes'
-        assert run.proc.poll() is None, run.text()
-        time.sleep(0.05)
-    return written
-
-
 def assert_named(run: Run) -> None:
     """Every line the user reads on stderr says who speaks: the command, or (indented, the
     last lines of a failed node's log) the node."""
@@ -278,7 +268,7 @@ def assert_clean(run: Run, bag: Path, *, complete: bool) -> None:
 def test_kill_9_of_any_node_is_reported_within_2_s_with_a_readable_bag(tmp_path, node):
     bag = tmp_path / 'bag'
     run = Run('paper_fig4_dsf', '--bag', str(bag))
-    wait_for_bytes(run, bag, 1_000_000)      # a tenth of the run is on the disk
+    wait_for_bytes(run.proc, bag, 1_000_000, run.text)      # a tenth of the run is on the disk
     killed_at = time.monotonic()
     os.kill(run.pid_of(MODULES[node]), signal.SIGKILL)
     assert run.wait() == 1, run.text()
@@ -293,7 +283,7 @@ def test_kill_9_of_any_node_is_reported_within_2_s_with_a_readable_bag(tmp_path,
 def test_sigint_and_sigterm_to_the_entry_script_close_the_bag(tmp_path, signum):
     bag = tmp_path / 'bag'
     run = Run('paper_fig4_dsf', '--bag', str(bag))
-    wait_for_bytes(run, bag, 1_000_000)      # a tenth of the run is on the disk
+    wait_for_bytes(run.proc, bag, 1_000_000, run.text)      # a tenth of the run is on the disk
     run.proc.send_signal(signum)
     assert run.wait() == 130, run.text()
     assert_clean(run, bag, complete=False)
@@ -361,7 +351,7 @@ def test_nan_and_malformed_messages_are_rejected_and_never_integrated(tmp_path):
 def test_a_stalled_node_trips_the_watchdog_naming_the_topic(tmp_path):
     bag = tmp_path / 'bag'
     run = Run('paper_fig4_dsf', '--bag', str(bag), '--step-timeout', '1.0')
-    wait_for_bytes(run, bag, 1_000_000)
+    wait_for_bytes(run.proc, bag, 1_000_000, run.text)
     os.kill(run.pid_of(MODULES['smc_controller']), signal.SIGSTOP)
     assert run.wait() == 1, run.text()
     assert re.search(r'node plant exited \(status 1\): .*watchdog: no /quad/thrust_applied '
@@ -568,7 +558,8 @@ def test_a_disk_that_fills_during_the_run_stops_it_cleanly_and_keeps_what_was_fl
     scenario.write_text(SHORT.format(duration=60.0))
     bag = folder / 'bag'
     run = Run(str(scenario), '--bag', str(bag))
-    flushed = wait_for_bytes(run, bag, 1_000_000)    # the loop runs, chunks are on the disk
+    # The loop runs and chunks are on the disk.
+    flushed = wait_for_bytes(run.proc, bag, 1_000_000, run.text)
     fill(folder)
     status = run.wait(timeout=120)
     text = run.text()
