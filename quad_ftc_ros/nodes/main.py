@@ -123,7 +123,7 @@ class TeardownWatch:
 
     def __init__(self, who: str, status: int, limit: float) -> None:
         self.who, self.status, self.limit = who, status, limit
-        self.stage, self.started = 'flush', time.monotonic()
+        self.stage = 'flush'
         self.timer = threading.Timer(limit, self._give_up)
         self.timer.daemon = True
         self.timer.start()
