@@ -50,10 +50,14 @@ from test.integration.mocap_trajectory import trajectory
 rclpy.init()
 node = rclpy.create_node('mocap')
 pub = node.create_publisher(Odometry, '/mocap/odom', qos_profile_sensor_data)
+# A real sensor is usually running first; this one waits for the graph (the delay node, the
+# controller, the fault injector and the recorder on each topic they read), then 1 s more.
 deadline = time.monotonic() + 30
-while pub.get_subscription_count() < 2 and time.monotonic() < deadline:
+while time.monotonic() < deadline and min(
+        node.count_subscribers(topic) for topic in
+        ('/mocap/odom', '/quad/odom_delayed', '/quad/thrust_cmd')) < 2:
     time.sleep(0.01)
-time.sleep(1.0)    # let the other nodes finish starting: a real sensor is usually running first
+time.sleep(1.0)
 start = time.monotonic()
 for k in range(int({SENSOR_SECONDS} * {SENSOR_RATE})):
     due = start + k / {SENSOR_RATE}
@@ -95,7 +99,8 @@ def test_delayed_odometry_is_the_sensor_delayed_per_table_i_by_header_stamps(moc
     data = read_bag(bag)
     source, delayed = data['/mocap/odom'], data['/quad/odom_delayed']
     assert len(source) >= 0.95 * SENSOR_SECONDS * SENSOR_RATE         # best effort, local
-    assert len(delayed) >= 0.95 * len(source)
+    lost = np.flatnonzero(~np.isin(source.stamp_ns, delayed.stamp_ns))
+    assert len(delayed) >= 0.95 * len(source), ('no answer to the samples', lost)
     # Which sample k each recorded one is (x = sin(k / 200) is increasing): the sensor's stream
     # is best effort, so the recorder and the delay node may each miss a sample the other has.
     samples = np.array([trajectory(k / SENSOR_RATE)
