@@ -1,7 +1,7 @@
 """ament_python packaging: colcon and pip install the same nodes, configs and executables.
 
 The nodes, their modules and executables come from the graph declaration
-(quad_ftc_ros/graph.py), read here before anything is installed.
+(quad_ftc_ros/ros/graph.py), read here before anything is installed.
 """
 
 import importlib.util
@@ -11,7 +11,8 @@ import sys
 from setuptools import find_packages, setup
 
 HERE = Path(__file__).parent
-_spec = importlib.util.spec_from_file_location('_graph', HERE / 'quad_ftc_ros' / 'graph.py')
+GRAPH = HERE / 'quad_ftc_ros' / 'ros' / 'graph.py'
+_spec = importlib.util.spec_from_file_location('_graph', GRAPH)
 graph = sys.modules['_graph'] = importlib.util.module_from_spec(_spec)   # dataclasses ask
 _spec.loader.exec_module(graph)
 PACKAGE = graph.PACKAGE

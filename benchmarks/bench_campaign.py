@@ -2,7 +2,7 @@
 
 Simulated seconds per wall second (sim-s/s) of the same runs (the bundled survivability
 campaign's grid at one law, 200 runs of 20 s) evaluated
-- bare: the batch core in this process (`evaluate_chunk`: simulate_batch and the rows), chunk
+- bare: the batch core in this process (`chunk_rows`: simulate_batch and the rows), chunk
   by chunk, one core;
 - campaign: `run_campaign` on a LocalCluster of 1 and of 2 workers (Parquet part per chunk),
   the chunks of the same size as the bare run's.
@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import statistics
 from pathlib import Path
+import statistics
 import tempfile
 import time
 
-from quad_ftc_ros.campaign import engine
-from quad_ftc_ros.campaign.spec import load_campaign
+from quad_ftc_ros.campaigns import engine
+from quad_ftc_ros.campaigns.spec import load_campaign
 from quad_ftc_ros.core.params import load_model_config
 
 ROUNDS = 5
@@ -48,7 +48,7 @@ def bare(campaign, config) -> float:
              for i in range(0, len(runs), CHUNK)]
     start = time.perf_counter()
     for task in tasks:
-        engine.evaluate_chunk(task)
+        engine.chunk_rows(task)
     return time.perf_counter() - start
 
 

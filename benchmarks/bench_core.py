@@ -4,7 +4,7 @@ Run: python benchmarks/bench_core.py   (prints figures; asserts nothing)
 
 1. one run of paper_fig4_dsf: real-time factor and its scaling with duration;
 2. one batch in this process: simulated seconds per wall second by batch size;
-3. a sweep as `quad-ftc sweep` runs it (evaluate_many: batches in every core, the cost J of
+3. a sweep as `quad-ftc sweep` runs it (evaluate_runs: batches in every core, the cost J of
    each run): simulated seconds per wall second in total.
 """
 
@@ -16,15 +16,15 @@ import time
 
 import numpy as np
 
-from quad_ftc_ros.analysis.sweeps import (BATCH_SIZE, COST_SIGNALS, evaluate_many, result_cost,
-                                          TRACKS_SIGNALS)
 from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.evaluation.criteria import COST_SIGNALS, TRACKS_SIGNALS, transient_cost
+from quad_ftc_ros.evaluation.executor import evaluate_runs, MAX_CHUNK
 
 REPEATS = 3
 BATCH_DURATION = 5.0          # [s] simulated per vehicle in parts 2 and 3 (cost is linear in it)
-SWEEP_RUNS = BATCH_SIZE * (os.cpu_count() or 1)     # one full batch per core
+SWEEP_RUNS = 2 * MAX_CHUNK * (os.cpu_count() or 1)     # two full chunks per core
 SWEEP_REPEATS = 3
 
 
@@ -82,12 +82,12 @@ def sweep(scenario, config) -> None:
     workers = os.cpu_count() or 1
     simulated = SWEEP_RUNS * BATCH_DURATION
     print(f'\n3. sweep: {SWEEP_RUNS} runs of {BATCH_DURATION:g} s in {workers} processes '
-          f'(batches of up to {BATCH_SIZE}), cost J of each (as the delay search), '
+          f'(batches of up to {MAX_CHUNK}), cost J of each (as the delay search), '
           f'{SWEEP_REPEATS} times')
     rates = []
     for _ in range(SWEEP_REPEATS):
         start = time.perf_counter()
-        costs = evaluate_many(result_cost, scenarios, config, signals=COST_SIGNALS,
+        costs = evaluate_runs(transient_cost, scenarios, config, signals=COST_SIGNALS,
                               workers=workers)
         wall = time.perf_counter() - start
         rates.append(simulated / wall)

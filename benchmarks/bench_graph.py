@@ -34,12 +34,12 @@ def ring_member(role: str, loops: int, done: list, finished):
     and completes the future ``finished`` after the last.
 
     Returns (node, publisher that starts a loop or None)."""
-    import rclpy
     from geometry_msgs.msg import WrenchStamped
     from nav_msgs.msg import Odometry
+    import rclpy
     from sensor_msgs.msg import JointState
 
-    from quad_ftc_ros.nodes.qos import CONTRACT_QOS
+    from quad_ftc_ros.ros.qos import CONTRACT_QOS
 
     node = rclpy.create_node(f'ring_{role}')
     if role == 'a':
@@ -170,7 +170,7 @@ def measure_graph(*, composed: bool) -> tuple[float, float, float, dict[str, flo
 
 
 def main() -> None:
-    from quad_ftc_ros.domains import DomainLease, ros_environment
+    from quad_ftc_ros.ros.run.domains import DomainLease, ros_environment
 
     samples: dict[str, list] = {f'{kind} {mode}': [] for kind in ('ring', 'graph')
                                 for mode in MODES}

@@ -3,28 +3,33 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+import sys
 from typing import Sequence
 
-from quad_ftc_ros import graph
-from quad_ftc_ros.analysis.sweeps import ENVELOPE_STEP
-from quad_ftc_ros.bag.compare import DEFAULT_TOLERANCE
-from quad_ftc_ros.core.errors import QuadFtcError
-from quad_ftc_ros.params_files import DEFAULT_STEP_TIMEOUT, MARKERS_EVERY
-from quad_ftc_ros.status import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
-from quad_ftc_ros.topics import DEFAULT_MAP
+from quad_ftc_ros.bags.diff import DEFAULT_TOLERANCE
+from quad_ftc_ros.campaigns.sweeps import ENVELOPE_STEP
+from quad_ftc_ros.core.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    QuadFtcError,
+)
+from quad_ftc_ros.core.scenario import PAPER_SCENARIOS
+from quad_ftc_ros.ros import graph
+from quad_ftc_ros.ros.run.params_files import DEFAULT_STEP_TIMEOUT, MARKERS_EVERY
+from quad_ftc_ros.ros.topics import DEFAULT_MAP
 
 FIG4_PAIR = ['paper_fig4_ftsmc', 'paper_fig4_dsf']
-PAPER_SCENARIOS = ['nominal', 'paper_fig4_ftsmc', 'delayed_inferior', 'paper_fig4_dsf']
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
     """Run a scenario in process, without ROS."""
-    from quad_ftc_ros.analysis.metrics import result_metrics
     from quad_ftc_ros.core.closed_loop import simulate
     from quad_ftc_ros.core.scenario import load_scenario
-    from quad_ftc_ros.summary import print_metrics
+    from quad_ftc_ros.evaluation.metrics import result_metrics
+    from quad_ftc_ros.reports.tables import print_metrics
 
     scenario = load_scenario(args.scenario, controller=args.controller)
     if args.out is not None and args.out.suffix != '.npz':
@@ -40,7 +45,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a scenario through the ROS 2 graph and record it."""
-    from quad_ftc_ros.launch import run_graph
+    from quad_ftc_ros.ros.run.launch import run_graph
 
     return run_graph(args.scenario, bag=args.bag, realtime=args.realtime, plot=args.plot,
                      compression=args.compression, step_timeout=args.step_timeout,
@@ -51,8 +56,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_info(args: argparse.Namespace) -> int:
     """Describe a bag like ``ros2 bag info``."""
-    from quad_ftc_ros.bag.reader import describe
-    from quad_ftc_ros.bag.recover import needs_recovery
+    from quad_ftc_ros.bags.reader import describe
+    from quad_ftc_ros.bags.recover import needs_recovery
 
     folder = args.bag.parent if args.bag.suffix == '.mcap' else args.bag
     if needs_recovery(folder):
@@ -67,7 +72,7 @@ def cmd_play(args: argparse.Namespace) -> int:
     """Publish a bag's messages with their recorded spacing."""
     import os
 
-    from quad_ftc_ros.bag.play import play_bag
+    from quad_ftc_ros.ros.run.play import play_bag
 
     if args.domain is not None:
         os.environ['ROS_DOMAIN_ID'] = str(args.domain)
@@ -78,7 +83,7 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 def cmd_recover(args: argparse.Namespace) -> int:
     """Rebuild a bag whose recorder died before closing it."""
-    from quad_ftc_ros.bag.recover import needs_recovery, recover_bag
+    from quad_ftc_ros.bags.recover import needs_recovery, recover_bag
 
     if not needs_recovery(args.bag):
         raise QuadFtcError(f'{args.bag}: nothing to recover (it has a metadata.yaml, or no .mcap)')
@@ -90,19 +95,19 @@ def cmd_recover(args: argparse.Namespace) -> int:
 
 def cmd_plot(args: argparse.Namespace) -> int:
     """Figures of one or more bags, or of a campaign's results folder."""
-    from quad_ftc_ros.campaign import engine
+    from quad_ftc_ros.campaigns import engine
 
     campaigns = [path for path in args.bags if (path / engine.IDENTITY).is_file()]
     for folder in campaigns:
-        from quad_ftc_ros.campaign.plot import plot_campaign
-        from quad_ftc_ros.campaign.spec import load_campaign
+        from quad_ftc_ros.campaigns.spec import load_campaign
+        from quad_ftc_ros.reports.campaign_figures import plot_campaign
 
         campaign = load_campaign(engine.campaign_source(folder))
         for path in plot_campaign(campaign, engine.read_results(folder), folder / 'figures'):
             print(f'figure: {path}')
     bags = [path for path in args.bags if path not in campaigns]
     if bags:
-        from quad_ftc_ros.analysis.figures import plot_bags
+        from quad_ftc_ros.reports.figures import plot_bags
 
         for path in plot_bags(bags, args.out):
             print(f'figure: {path}')
@@ -115,46 +120,46 @@ def cmd_compare(args: argparse.Namespace) -> int:
         return _compare_laws(args)
     if not args.bags:
         raise QuadFtcError('compare: give bags, or --laws to compare control laws')
-    from quad_ftc_ros.analysis.figures import bag_label
-    from quad_ftc_ros.analysis.metrics import bag_metrics
-    from quad_ftc_ros.bag.reader import read_bag
+    from quad_ftc_ros.bags.reader import read_bag
     from quad_ftc_ros.core.params import load_model_config
+    from quad_ftc_ros.evaluation.metrics import bag_metrics
+    from quad_ftc_ros.reports.figures import bag_label
+    from quad_ftc_ros.reports.tables import metrics_side_by_side
 
     config = load_model_config()
     bags = [read_bag(path) for path in args.bags]
-    tables = [dict(bag_metrics(bag, config).rows()) for bag in bags]
-    labels = [bag_label(bag) for bag in bags]
-    width = max(len(label) for label in tables[0])
-    columns = [max(len(label), 12) for label in labels]
-    print(f'{"":<{width}}  ' + '  '.join(f'{l:>{c}}' for l, c in zip(labels, columns)))
-    for key in tables[0]:
-        print(f'{key:<{width}}  ' + '  '.join(f'{t.get(key, "-"):>{c}}'
-                                               for t, c in zip(tables, columns)))
+    print(metrics_side_by_side([bag_label(bag) for bag in bags],
+                               [bag_metrics(bag, config) for bag in bags]))
     return EXIT_OK
 
 
 def _compare_laws(args: argparse.Namespace) -> int:
     """The scenarios flown by each law (in process), and each law's fault envelope."""
-    from quad_ftc_ros.analysis import comparison
-    from quad_ftc_ros.analysis.sweeps import physical_bound
+    from quad_ftc_ros.campaigns import laws
+    from quad_ftc_ros.campaigns.sweeps import physical_bound
     from quad_ftc_ros.core.params import load_model_config
+    from quad_ftc_ros.reports.tables import (
+        COMPARISON_HEADER,
+        comparison_rows,
+        ENVELOPE_HEADER,
+        envelope_rows,
+        render_table,
+    )
 
-    runs = comparison.compare_laws(args.laws, args.scenarios)
-    print(comparison.format_table(comparison.COMPARISON_HEADER,
-                                  comparison.comparison_rows(runs)))
+    runs = laws.fly_laws(args.laws, args.scenarios)
+    print(render_table(COMPARISON_HEADER, comparison_rows(runs)))
     if args.envelope:
         config = load_model_config()
-        envelopes = comparison.envelopes_by_law(args.laws, config=config)
-        print(f'\nfault envelope on {comparison.ENVELOPE_SCENARIO}: smallest tracking k')
-        print(comparison.format_table(
-            ['law', 'rotor 1', 'rotor 2', 'rotor 3', 'rotor 4', 'physical bound'],
-            comparison.envelope_rows(envelopes, physical_bound(config))))
+        envelopes = laws.envelopes_by_law(args.laws, config=config)
+        print(f'\nfault envelope on {laws.ENVELOPE_SCENARIO}: smallest tracking k')
+        print(render_table(['law', *ENVELOPE_HEADER],
+                           envelope_rows(envelopes, physical_bound(config))))
     return EXIT_OK
 
 
 def cmd_regress(args: argparse.Namespace) -> int:
     """Rerun golden scenarios through the graph and compare with their golden bags."""
-    from quad_ftc_ros.regression import compare_with_golden, verdict
+    from quad_ftc_ros.ros.run.golden import compare_with_golden, verdict
 
     directory = args.golden or _golden_dir()
     failed = False
@@ -172,7 +177,7 @@ def cmd_regress(args: argparse.Namespace) -> int:
 
 def cmd_bless(args: argparse.Namespace) -> int:
     """Re-record golden bags on purpose."""
-    from quad_ftc_ros.regression import bless, GOLDEN_SCENARIOS
+    from quad_ftc_ros.ros.run.golden import bless, GOLDEN_SCENARIOS
 
     bless(args.scenarios or GOLDEN_SCENARIOS, args.golden or _golden_dir())
     return EXIT_OK
@@ -180,9 +185,9 @@ def cmd_bless(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a bag's inputs into one real node and compare its outputs."""
-    from quad_ftc_ros.bag.compare import first_divergence
-    from quad_ftc_ros.bag.replay import replay_node
+    from quad_ftc_ros.bags.diff import first_divergence
     from quad_ftc_ros.core.params import load_model_config
+    from quad_ftc_ros.ros.run.replay import replay_node
 
     reports = replay_node(args.bag, args.node, load_model_config(), against=args.against,
                           tolerance=args.tolerance)
@@ -198,7 +203,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _golden_dir() -> Path:
-    from quad_ftc_ros.regression import golden_dir
+    from quad_ftc_ros.ros.run.golden import golden_dir
 
     return golden_dir()
 
@@ -209,19 +214,17 @@ def _golden_names(directory: Path) -> list[str]:
 
 def cmd_sweep_delays(args: argparse.Namespace) -> int:
     """The Table I search: one state's delay at a time, the others at the scenario's."""
-    from quad_ftc_ros.analysis.figures import figure_delay_search
-    from quad_ftc_ros.analysis.sweeps import DELAY_TABLE_HEADER, delay_search, delay_search_table
+    from quad_ftc_ros.campaigns.sweeps import delay_search
     from quad_ftc_ros.core.model import STATE_NAMES
     from quad_ftc_ros.core.scenario import load_scenario
+    from quad_ftc_ros.reports.figures import figure_delay_search
+    from quad_ftc_ros.reports.tables import DELAY_SEARCH_HEADER, delay_search_rows, render_table
 
     unknown = [s for s in args.states if s not in STATE_NAMES]
     if unknown:
         raise QuadFtcError(f'--states {unknown[0]}: not a state ({", ".join(STATE_NAMES)})')
     curves = delay_search(load_scenario(args.scenario), states=args.states or STATE_NAMES)
-    rows = [DELAY_TABLE_HEADER] + delay_search_table(curves)
-    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-    for row in rows:
-        print('  '.join(cell.ljust(width) for cell, width in zip(row, widths)))
+    print(render_table(DELAY_SEARCH_HEADER, delay_search_rows(curves)))
     args.out.mkdir(parents=True, exist_ok=True)
     print(f'figure: {figure_delay_search(curves, args.out / "delay_search.png")}')
     return EXIT_OK
@@ -229,7 +232,7 @@ def cmd_sweep_delays(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Regenerate docs/REPRODUCTION.md and its figures from fresh bags and sweeps."""
-    from quad_ftc_ros.analysis.reproduce import reproduce
+    from quad_ftc_ros.ros.run.reproduce import reproduce
 
     print(f'written {reproduce(args.out, args.bags)}')
     return EXIT_OK
@@ -237,9 +240,17 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_sweep_faults(args: argparse.Namespace) -> int:
     """Smallest tracking LOE per rotor, in process."""
-    from quad_ftc_ros.analysis.sweeps import envelope_report
+    from quad_ftc_ros.campaigns.sweeps import fault_envelope, k_grid, physical_bound
+    from quad_ftc_ros.core.params import load_model_config
+    from quad_ftc_ros.core.scenario import load_scenario
+    from quad_ftc_ros.reports.tables import ENVELOPE_HEADER, envelope_rows, render_table
 
-    print(envelope_report(args.scenarios, step=args.step))
+    config = load_model_config()
+    bound = physical_bound(config)
+    envelopes = {name: fault_envelope(load_scenario(name), ks=k_grid(args.step), config=config)
+                 for name in args.scenarios}
+    print(f'physical bound: k >= (m g / 4) / F_max = {bound:.3f}')
+    print(render_table(['scenario', *ENVELOPE_HEADER], envelope_rows(envelopes, bound)))
     return EXIT_OK
 
 
@@ -247,10 +258,10 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     """A campaign on Dask (or one of its runs as a scenario, or its figures)."""
     import yaml
 
-    from quad_ftc_ros.analysis.comparison import format_table
-    from quad_ftc_ros.campaign import engine
-    from quad_ftc_ros.campaign.spec import load_campaign
+    from quad_ftc_ros.campaigns import engine
+    from quad_ftc_ros.campaigns.spec import load_campaign
     from quad_ftc_ros.core.params import load_model_config
+    from quad_ftc_ros.reports.tables import CAMPAIGN_HEADER, campaign_rows, render_table
 
     campaign = load_campaign(args.file)
     out = args.out or Path('bags') / 'campaigns' / campaign.name
@@ -278,10 +289,9 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         else:
             print(f'nothing to do: all {done["runs"]} runs are in {engine.results_dir(out)}')
     table = engine.read_results(out)
-    print(format_table(['key', 'value', 'runs', 'tracks', 'median J'],
-                       engine.summary_table(campaign, table)))
+    print(render_table(CAMPAIGN_HEADER, campaign_rows(list(campaign.grid), table)))
     if args.plot or args.plot_only:
-        from quad_ftc_ros.campaign.plot import plot_campaign
+        from quad_ftc_ros.reports.campaign_figures import plot_campaign
 
         for path in plot_campaign(campaign, table, out / 'figures', metric=args.metric,
                                   axes=args.axes):
@@ -334,7 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep = commands.add_parser('sweep', help='parameter sweeps with the in-process loop')
     sweeps = sweep.add_subparsers(dest='sweep', required=True)
     delays = sweeps.add_parser('delays', help='repeat the Table I search (cost in '
-                               'quad_ftc_ros.analysis.sweeps)')
+                               'quad_ftc_ros.evaluation.criteria)')
     delays.add_argument('--scenario', default='paper_fig4_dsf', help='base scenario')
     delays.add_argument('--states', nargs='*', default=[], help='states to vary (default: all)')
     delays.add_argument('--out', type=Path, default=Path('figures'), help='folder for the PNG')

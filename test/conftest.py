@@ -12,8 +12,8 @@ from typing import Any, Callable
 
 import pytest
 
-from quad_ftc_ros.domains import DomainLease, processes_on_domain  # noqa: F401
-from quad_ftc_ros.params_files import write_params_file  # noqa: F401
+from quad_ftc_ros.ros.run.domains import DomainLease, processes_on_domain  # noqa: F401
+from quad_ftc_ros.ros.run.params_files import write_params_file  # noqa: F401
 
 # Set before anything creates a DDS participant: this process and every child stay private.
 _LEASE = DomainLease()
@@ -32,7 +32,7 @@ def no_idle_cluster():
     """A module that ran sweeps leaves no Dask LocalCluster idling into the next one (its
     worker processes would share the cores with the wall-clock tests)."""
     yield
-    from quad_ftc_ros.campaign.engine import close_local_clusters
+    from quad_ftc_ros.evaluation.executor import close_local_clusters
 
     close_local_clusters()
 

@@ -32,7 +32,6 @@ from quad_ftc_ros.core.sensors import Sensors
 from quad_ftc_ros.core.timebase import NS_PER_S
 from quad_ftc_ros.core.xp import BATCH, SCALAR
 
-
 # Every recorded signal and its width per step; 'telemetry' stands for the law's own signals.
 # 'fault_stuck' and 'disturbance' exist in runs with a stuck rotor or a disturbance.
 SIGNALS = {'state': STATE_SIZE, 'state_delayed': STATE_SIZE, 'effort': 4, 'thrust_cmd': 4,

@@ -1,6 +1,12 @@
-"""Exceptions raised by the core; each carries one line meant for the user."""
+"""Errors raised on purpose, each one line meant for the user, and the exit statuses that every
+command and node of the package ends with."""
 
 from __future__ import annotations
+
+EXIT_OK = 0             # done
+EXIT_FAILED = 1         # a node or a plug-in failed, or a check of the run did not pass
+EXIT_BAD_INPUT = 2      # a user mistake: a bad file, option or parameter; nothing was started
+EXIT_INTERRUPTED = 130  # SIGINT or SIGTERM
 
 
 class QuadFtcError(Exception):

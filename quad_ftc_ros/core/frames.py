@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 
-
 Vector3 = tuple[float, float, float]
 
 

@@ -39,6 +39,25 @@ def config_dir() -> Path:
                       'set QUAD_FTC_CONFIG_DIR')
 
 
+def bundled_names(kind: str) -> list[str]:
+    """Names of the bundled files of one kind (``msg_configs/<kind>/<name>.yaml``)."""
+    return sorted(p.stem for p in (config_dir() / kind).glob('*.yaml'))
+
+
+def resolve_config_file(name_or_path: str, kind: str, what: str) -> Path:
+    """The file a user names: a path as given when it exists or looks like one (a .yaml or
+    .yml suffix, or a folder in it); else the bundled ``msg_configs/<kind>/<name>.yaml``. A
+    name with no bundled file is refused with the bundled names (``what``: 'scenario', ...)."""
+    path = Path(name_or_path)
+    if path.suffix in ('.yaml', '.yml') or path.exists() or len(path.parts) > 1:
+        return path
+    bundled = config_dir() / kind / f'{name_or_path}.yaml'
+    if not bundled.is_file():
+        raise ConfigError(name_or_path, '', f'no such {what} file or bundled name '
+                          f'(bundled: {", ".join(bundled_names(kind))})')
+    return bundled
+
+
 def load_yaml(path: Path) -> dict[str, Any]:
     """Read a YAML mapping, with one-line errors for a missing, empty or malformed file."""
     source = str(path)

@@ -4,9 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from quad_ftc_ros.core.model import (allocation, dynamics, held_input_accelerations,
-                                     residual_rotor_speed, rk4_rigid_body, rk4_step,
-                                     STATE_SIZE)
+from quad_ftc_ros.core.model import (
+    allocation,
+    dynamics,
+    held_input_accelerations,
+    residual_rotor_speed,
+    rk4_rigid_body,
+    rk4_step,
+    STATE_SIZE,
+)
 from quad_ftc_ros.core.params import RotorParams, VehicleParams
 from quad_ftc_ros.core.rotor import limit_thrusts, MotorModel
 from quad_ftc_ros.core.xp import SCALAR

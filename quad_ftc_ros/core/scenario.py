@@ -16,8 +16,15 @@ from quad_ftc_ros.core.disturbance import Disturbance
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.faults import Fault, FaultSchedule, KIND_KEYS, KINDS
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
-from quad_ftc_ros.core.params import as_float, config_dir, load_model_config, load_yaml, \
-    VehicleParams
+from quad_ftc_ros.core.params import (
+    as_float,
+    bundled_names,
+    config_dir,
+    load_model_config,
+    load_yaml,
+    resolve_config_file,
+    VehicleParams,
+)
 from quad_ftc_ros.core.randomness import MAX_SEED
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.sensors import SensorModel
@@ -26,6 +33,9 @@ from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 KEYS = ('name', 'description', 'duration', 'control_rate', 'seed', 'initial_state',
         'reference', 'controller', 'faults', 'delays', 'sensors', 'disturbance', 'plant')
 REQUIRED = ('name', 'duration')
+# The paper's four scenarios: the step healthy, under the Fig. 4 fault without and with the
+# Table I delays, and with twice those delays.
+PAPER_SCENARIOS = ('nominal', 'paper_fig4_ftsmc', 'delayed_inferior', 'paper_fig4_dsf')
 REFERENCE_KEYS = ('x', 'y', 'z', 'yaw')
 PLANT_KEYS = tuple(f.name for f in dataclasses.fields(VehicleParams))
 DEFAULT_RATE = 200.0   # [Hz]
@@ -119,26 +129,13 @@ class Scenario:
 
 def bundled_scenarios() -> list[str]:
     """Names of the scenarios shipped in ``msg_configs/scenarios``."""
-    return sorted(p.stem for p in (config_dir() / 'scenarios').glob('*.yaml'))
-
-
-def resolve_scenario_path(name_or_path: str) -> Path:
-    """A path as given if it exists or looks like one; else the bundled scenario of that name."""
-    path = Path(name_or_path)
-    if path.suffix in ('.yaml', '.yml') or path.exists() or len(path.parts) > 1:
-        return path
-    bundled = config_dir() / 'scenarios' / f'{name_or_path}.yaml'
-    if not bundled.is_file():
-        known = ', '.join(bundled_scenarios())
-        raise ConfigError(name_or_path, '', f'no such scenario file or bundled name '
-                          f'(bundled: {known})')
-    return bundled
+    return bundled_names('scenarios')
 
 
 def load_scenario(name_or_path: str, *, controller: str | None = None) -> Scenario:
     """Load and validate a scenario given by bundled name or path; ``controller`` names a law
     that replaces the scenario's (with that law's default parameters)."""
-    path = resolve_scenario_path(name_or_path)
+    path = resolve_config_file(name_or_path, 'scenarios', 'scenario')
     scenario = parse_scenario(load_yaml(path), str(path))
     if controller is not None:
         scenario = scenario.with_controller(parse_controller(controller, '--controller'))

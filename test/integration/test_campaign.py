@@ -16,8 +16,8 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from quad_ftc_ros.campaign.engine import campaign_row, results_dir
-from quad_ftc_ros.campaign.spec import load_campaign
+from quad_ftc_ros.campaigns.engine import campaign_row, results_dir
+from quad_ftc_ros.campaigns.spec import load_campaign
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.scenario import load_scenario
 

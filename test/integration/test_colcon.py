@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from quad_ftc_ros import graph
+from quad_ftc_ros.ros import graph
 from test.conftest import REPO
 
 # What a clone into src/ holds that a build does not need (or must not see).

@@ -10,9 +10,9 @@ import time
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
 
-from quad_ftc_ros import graph
-from quad_ftc_ros.bag.reader import bag_folder, describe, read_bag
-from quad_ftc_ros.topics import PER_STEP_TOPICS
+from quad_ftc_ros.bags.reader import bag_folder, describe, read_bag
+from quad_ftc_ros.ros import graph
+from quad_ftc_ros.ros.topics import PER_STEP_TOPICS
 from test.conftest import processes_on_domain
 from test.integration.test_launch import domain_of, start_run
 
@@ -63,8 +63,8 @@ def test_composed_and_separate_processes_record_identical_bags(tmp_path):
 
 
 def test_composed_refuses_an_unknown_node():
-    done = subprocess.run([sys.executable, '-m', 'quad_ftc_ros.composed', 'plant', 'autopilot'],
-                          capture_output=True, text=True, timeout=60)
+    done = subprocess.run([sys.executable, '-m', 'quad_ftc_ros.ros.run.composed', 'plant',
+                           'autopilot'], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert done.stderr.strip() == ("[composed] error: nodes ['autopilot']: choose from "
                                    + ', '.join(spec.name for spec in graph.NODES))

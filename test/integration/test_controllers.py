@@ -10,25 +10,25 @@ import subprocess
 import sys
 import textwrap
 
+from nav_msgs.msg import Odometry
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 from rclpy.executors import SingleThreadedExecutor
-from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
-from quad_ftc_ros import conversions
-from quad_ftc_ros.analysis.sweeps import fault_envelope
-from quad_ftc_ros.bag.compare import first_divergence
-from quad_ftc_ros.bag.reader import read_bag
-from quad_ftc_ros.bag.replay import replay_node
+from quad_ftc_ros.bags.diff import first_divergence
+from quad_ftc_ros.bags.reader import read_bag
+from quad_ftc_ros.campaigns.sweeps import fault_envelope
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.controllers import registry
 from quad_ftc_ros.core.controllers.host import ControllerHost
 from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.nodes.qos import CONTRACT_QOS
+from quad_ftc_ros.ros import conversions
+from quad_ftc_ros.ros.qos import CONTRACT_QOS
+from quad_ftc_ros.ros.run.replay import replay_node
 from test.conftest import REPO, spin_until
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
@@ -161,7 +161,7 @@ def test_an_active_law_waits_for_the_fault_state_of_its_stamp(start_node, ros):
     """aftsmc alone: the odometry of t_k is answered only once /quad/fault_state of t_(k-1)
     has come, and with that state."""
     period = 5_000_000
-    start_node('quad_ftc_ros.nodes.smc_controller',
+    start_node('quad_ftc_ros.ros.nodes.smc_controller',
                {'controller': 'aftsmc', 'min_subscribers': {'effort': 0, 'thrust_cmd': 0}})
     node = ros.create_node('fault_probe')
     odom = node.create_publisher(Odometry, '/quad/odom_delayed', CONTRACT_QOS)

@@ -10,11 +10,11 @@ from mcap_ros2.decoder import DecoderFactory
 from numpy.testing import assert_allclose, assert_array_equal
 import pytest
 
-from quad_ftc_ros.conversions import efforts_from_wrench_rows
-from quad_ftc_ros.bag.reader import read_bag
+from quad_ftc_ros.bags.messages import efforts_from_wrench_rows
+from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.topics import PER_STEP_TOPICS
+from quad_ftc_ros.ros.topics import PER_STEP_TOPICS
 
 SCENARIO = 'paper_fig4_dsf'
 

@@ -12,8 +12,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
 
-from quad_ftc_ros.bag.reader import describe, read_bag
-from quad_ftc_ros.topics import PER_STEP_TOPICS
+from quad_ftc_ros.bags.reader import describe, read_bag
+from quad_ftc_ros.ros.topics import PER_STEP_TOPICS
 from test.conftest import processes_on_domain, wait_for_bytes
 
 SHORT = '''\

@@ -13,16 +13,16 @@ from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from quad_ftc_ros import conversions
+from quad_ftc_ros.core.controllers.host import ControllerHost
 from quad_ftc_ros.core.delays import delay_vector, TABLE_I
 from quad_ftc_ros.core.model import STATE_SIZE
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.plant import Plant
-from quad_ftc_ros.core.controllers.host import ControllerHost
 from quad_ftc_ros.core.reference import Reference
-from quad_ftc_ros.params_files import node_parameters
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.nodes.qos import CONTRACT_QOS
+from quad_ftc_ros.ros import conversions
+from quad_ftc_ros.ros.qos import CONTRACT_QOS
+from quad_ftc_ros.ros.run.params_files import node_parameters
 from test.conftest import spin_until
 
 PERIOD = 5_000_000
@@ -76,7 +76,7 @@ def sample_state(k: int) -> np.ndarray:
 
 
 def test_delay_node_releases_each_component_exactly_tau_late(start_node, probe):
-    node = start_node('quad_ftc_ros.nodes.delay', {'delay': TABLE_I})
+    node = start_node('quad_ftc_ros.ros.nodes.delay', {'delay': TABLE_I})
     test = probe(Odometry, '/quad/odom', Odometry, '/quad/odom_delayed')
     test.wait_matched()
     lags = np.round(delay_vector(TABLE_I) * 1e9 / PERIOD).astype(int)
@@ -91,7 +91,7 @@ def test_delay_node_releases_each_component_exactly_tau_late(start_node, probe):
 
 def test_fault_injector_scales_only_the_scheduled_rotor_from_its_step(start_node, probe):
     faults = [{'rotor': 3, 'k': 0.5, 'start': 0.1, 'end': 0.2}]
-    start_node('quad_ftc_ros.nodes.fault_injector', {'faults': json.dumps(faults)})
+    start_node('quad_ftc_ros.ros.nodes.fault_injector', {'faults': json.dumps(faults)})
     test = probe(JointState, '/quad/thrust_cmd', JointState, '/quad/thrust_applied')
     test.wait_matched()
     command = [1.0, 2.0, 3.0, 4.0]
@@ -109,7 +109,7 @@ def test_controller_alone_remapped_to_a_sensor_topic(start_node, probe):
     params = node_parameters(scenario, CONFIG, 'unused', realtime=False)
     controller_params = params['smc_controller']['ros__parameters']
     controller_params.update(min_subscribers={'effort': 0, 'thrust_cmd': 0})
-    start_node('quad_ftc_ros.nodes.smc_controller', controller_params,
+    start_node('quad_ftc_ros.ros.nodes.smc_controller', controller_params,
                ros_args=['-r', '/quad/odom_delayed:=/sensor/odom'])
     test = probe(Odometry, '/sensor/odom', JointState, '/quad/thrust_cmd')
     test.wait_matched()
@@ -132,7 +132,7 @@ def test_controller_alone_remapped_to_a_sensor_topic(start_node, probe):
 
 def test_plant_alone_steps_only_on_the_command_of_its_stamp(start_node, probe, ros):
     steps = 12
-    start_node('quad_ftc_ros.nodes.plant', {'duration': steps * PERIOD / 1e9,
+    start_node('quad_ftc_ros.ros.nodes.plant', {'duration': steps * PERIOD / 1e9,
                                             'step_timeout': 30.0,
                                             'min_subscribers': {'state_in': 1, 'clock': 1}})
     test = probe(JointState, '/quad/thrust_applied', Odometry, '/quad/odom')
@@ -160,7 +160,7 @@ def test_plant_alone_steps_only_on_the_command_of_its_stamp(start_node, probe, r
 
 def test_plant_gives_the_first_step_the_startup_time_and_later_steps_the_step_timeout(
         start_node, probe):
-    node = start_node('quad_ftc_ros.nodes.plant', {
+    node = start_node('quad_ftc_ros.ros.nodes.plant', {
         'duration': 1.0, 'step_timeout': 0.5, 'startup_timeout': 5.0,
         'min_subscribers': {'state_in': 1, 'clock': 0}})
     test = probe(JointState, '/quad/thrust_applied', Odometry, '/quad/odom')
@@ -176,7 +176,7 @@ def test_plant_gives_the_first_step_the_startup_time_and_later_steps_the_step_ti
 
 
 def test_real_time_plant_starts_its_clock_on_the_first_command(start_node, probe):
-    node = start_node('quad_ftc_ros.nodes.plant', {
+    node = start_node('quad_ftc_ros.ros.nodes.plant', {
         'duration': 0.1, 'realtime': True, 'min_subscribers': {'state_in': 1}})
     test = probe(JointState, '/quad/thrust_applied', Odometry, '/quad/odom')
     test.wait_matched()

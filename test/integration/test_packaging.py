@@ -11,7 +11,7 @@ import sysconfig
 
 import pytest
 
-from quad_ftc_ros import graph
+from quad_ftc_ros.ros import graph
 from test.conftest import REPO
 
 NODES = [spec.name for spec in graph.NODES]

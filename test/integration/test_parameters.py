@@ -13,8 +13,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from quad_ftc_ros import graph
-from quad_ftc_ros.domains import DomainLease
+from quad_ftc_ros.ros import graph
+from quad_ftc_ros.ros.run.domains import DomainLease
 from test.conftest import spin_until, stop_process
 
 SCENARIO = 'name: long\nduration: 120.0\nreference: {x: 1.0}\ndelays: table1\n'

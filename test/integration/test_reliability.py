@@ -20,16 +20,16 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from quad_ftc_ros import graph
-from quad_ftc_ros.bag.reader import describe, read_bag
+from quad_ftc_ros.bags.reader import describe, read_bag
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.processes import COMPOSED
-from quad_ftc_ros.topics import PER_STEP_TOPICS
-from quad_ftc_ros.shm import fastdds_files, zombie_files
-from test.conftest import (processes_on_domain, REPO, spin_until, stop_process,
-                           wait_for_bytes)
-from test.unit.test_scenario import BAD as BAD_SCENARIOS, GOOD
+from quad_ftc_ros.ros import graph
+from quad_ftc_ros.ros.run.processes import COMPOSED
+from quad_ftc_ros.ros.run.shm import fastdds_files, zombie_files
+from quad_ftc_ros.ros.topics import PER_STEP_TOPICS
+from test.conftest import processes_on_domain, REPO, spin_until, stop_process, wait_for_bytes
+from test.unit.test_scenario import BAD as BAD_SCENARIOS
+from test.unit.test_scenario import GOOD
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
 SHORT = ('name: short\nduration: {duration}\nreference: {{x: 1.0, y: -1.0}}\n'
@@ -296,7 +296,7 @@ import math, sys, time
 import rclpy
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
-from quad_ftc_ros.nodes.qos import CONTRACT_QOS
+from quad_ftc_ros.ros.qos import CONTRACT_QOS
 rclpy.init()
 node = rclpy.create_node('rogue')
 thrust = node.create_publisher(JointState, '/quad/thrust_applied', CONTRACT_QOS)
@@ -362,8 +362,8 @@ def test_a_stalled_node_trips_the_watchdog_naming_the_topic(tmp_path):
 # A node that finishes, then stalls in the middleware's teardown (as a busy machine once did).
 STALLED_TEARDOWN = '''
 import sys, time
-from quad_ftc_ros.nodes import main
-from quad_ftc_ros.nodes.base import QuadNode
+from quad_ftc_ros.ros.nodes import main
+from quad_ftc_ros.ros.nodes.base import QuadNode
 main.TEARDOWN_LIMIT = 1.0
 class Stalls(QuadNode):
     def __init__(self):
@@ -411,7 +411,7 @@ def test_info_and_recover_on_a_bag_whose_recorder_was_killed(tmp_path, start_nod
     publisher = subprocess.Popen([sys.executable, '-c', '''
 import time, rclpy
 from nav_msgs.msg import Odometry
-from quad_ftc_ros.nodes.qos import CONTRACT_QOS
+from quad_ftc_ros.ros.qos import CONTRACT_QOS
 rclpy.init(); node = rclpy.create_node('feeder')
 pub = node.create_publisher(Odometry, '/quad/odom', CONTRACT_QOS)
 while pub.get_subscription_count() == 0: time.sleep(0.02)
@@ -496,9 +496,10 @@ grid:
 
 
 def test_four_runs_and_a_campaign_at_once_give_the_bags_of_single_runs(tmp_path):
-    from quad_ftc_ros.bag.compare import compare_recordings, first_divergence
-    from quad_ftc_ros.campaign.engine import results_dir
     import pyarrow.parquet as pq
+
+    from quad_ftc_ros.bags.diff import diff_recordings, first_divergence
+    from quad_ftc_ros.campaigns.engine import results_dir
 
     scenarios = []
     for i in range(4):        # four different runs: other references, faults and delays
@@ -524,7 +525,7 @@ def test_four_runs_and_a_campaign_at_once_give_the_bags_of_single_runs(tmp_path)
     for i, run in enumerate(runs):
         assert run.wait(timeout=300) == 0, run.text()
         together = read_bag(tmp_path / f'together{i}')
-        reports = compare_recordings(alone[i].topics, together.topics, PER_STEP_TOPICS, 0.0)
+        reports = diff_recordings(alone[i].topics, together.topics, PER_STEP_TOPICS, 0.0)
         assert first_divergence(reports) is None, (i, first_divergence(reports))
         assert max(r.max_abs_diff for r in reports) == 0.0
     output, _ = sweep.communicate(timeout=300)
@@ -645,7 +646,7 @@ def test_strangers_on_a_chosen_domain_are_refused_before_the_run_or_warned_witho
 def test_ten_simulated_minutes_keep_every_process_memory_flat(tmp_path):
     import psutil
 
-    from quad_ftc_ros.bag.reader import message_counts
+    from quad_ftc_ros.bags.reader import message_counts
 
     scenario = tmp_path / 'ten_minutes.yaml'
     scenario.write_text(SHORT.format(duration=600.0))

@@ -12,16 +12,16 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from quad_ftc_ros.bag.reader import read_bag
+from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.delays import TABLE_I
+from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.timebase import seconds_to_ns
-from quad_ftc_ros.domains import DomainLease
-from quad_ftc_ros.params_files import STALE_AFTER
-from quad_ftc_ros.regression import golden_dir
-from quad_ftc_ros.topics import load_topic_map, parse_topic_map
-from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.ros.run.domains import DomainLease
+from quad_ftc_ros.ros.run.golden import golden_dir
+from quad_ftc_ros.ros.run.params_files import STALE_AFTER
+from quad_ftc_ros.ros.topics import load_topic_map, parse_topic_map
 from test.conftest import processes_on_domain, stop_process
 from test.integration.mocap_trajectory import trajectory
 
@@ -45,7 +45,7 @@ import numpy as np
 import rclpy
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
-from quad_ftc_ros import conversions
+from quad_ftc_ros.ros import conversions
 from test.integration.mocap_trajectory import trajectory
 rclpy.init()
 node = rclpy.create_node('mocap')

@@ -12,15 +12,19 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
 
-from quad_ftc_ros.bag.compare import first_divergence
-from quad_ftc_ros.bag.reader import describe, read_bag
-from quad_ftc_ros import graph
-from quad_ftc_ros.bag.replay import node_io, replay_node
+from quad_ftc_ros.bags.diff import first_divergence
+from quad_ftc_ros.bags.reader import describe, read_bag
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.params_files import world_roles
-from quad_ftc_ros.regression import (compare_with_golden, GOLDEN_SCENARIOS, golden_dir,
-                                     scenario_topics)
+from quad_ftc_ros.ros import graph
+from quad_ftc_ros.ros.run.golden import (
+    compare_with_golden,
+    golden_dir,
+    GOLDEN_SCENARIOS,
+    scenario_topics,
+)
+from quad_ftc_ros.ros.run.params_files import optional_roles
+from quad_ftc_ros.ros.run.replay import node_io, replay_node
 from test.conftest import REPO
 
 GOLDEN = golden_dir()
@@ -78,7 +82,7 @@ def test_whole_graph_reproduces_its_golden_bag(scenario):
 def test_each_node_replays_its_golden_inputs_into_its_golden_outputs(node, golden):
     reports = replay_node(GOLDEN / golden, node, load_model_config())
     assert first_divergence(reports) is None, first_divergence(reports)
-    assert [r.topic for r in reports] == node_io(node, optional=world_roles(
+    assert [r.topic for r in reports] == node_io(node, optional=optional_roles(
         load_scenario(golden)))[1]
 
 

@@ -9,7 +9,6 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from quad_ftc_ros.analysis.metrics import result_metrics
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.controllers.host import ControllerHost
 from quad_ftc_ros.core.controllers.registry import parse_controller
@@ -18,6 +17,7 @@ from quad_ftc_ros.core.faults import Fault
 from quad_ftc_ros.core.model import allocation, STATE_SIZE
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.evaluation.metrics import result_metrics
 
 CONFIG = load_model_config()
 ONSET = 400                # rotor 1 at k = 0.75 from t = 2 s = step 400

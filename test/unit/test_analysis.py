@@ -8,9 +8,9 @@ import sys
 import matplotlib.image
 import pytest
 
-from quad_ftc_ros.analysis import figures
-from quad_ftc_ros.bag.reader import read_bag
-from quad_ftc_ros.regression import golden_dir
+from quad_ftc_ros.bags.reader import read_bag
+from quad_ftc_ros.reports import figures
+from quad_ftc_ros.ros.run.golden import golden_dir
 
 BAGS = [golden_dir() / 'paper_fig4_ftsmc', golden_dir() / 'paper_fig4_dsf']
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from rclpy.serialization import serialize_message
 
-from quad_ftc_ros import conversions, graph
-from quad_ftc_ros.bag.folder import estimate_bag_bytes, MCAP_OVERHEAD, ROLE_BYTES
-from quad_ftc_ros.regression import golden_dir
+from quad_ftc_ros.bags.folder import estimate_bag_bytes, MCAP_OVERHEAD, ROLE_BYTES
+from quad_ftc_ros.ros import conversions, graph
+from quad_ftc_ros.ros.run.golden import golden_dir
 
 
 def test_role_sizes_are_what_the_nodes_publish():

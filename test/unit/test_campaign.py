@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from quad_ftc_ros.campaign.spec import bundled_campaigns, load_campaign, parse_campaign, run_seed
+from quad_ftc_ros.campaigns.spec import bundled_campaigns, load_campaign, parse_campaign, run_seed
 from quad_ftc_ros.core.delays import TABLE_I
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.model import STATE_NAMES

@@ -10,8 +10,8 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
 
 from quad_ftc_ros.core.params import config_dir
-from quad_ftc_ros.regression import golden_dir
-from quad_ftc_ros.topics import DEFAULT_TOPICS
+from quad_ftc_ros.ros.run.golden import golden_dir
+from quad_ftc_ros.ros.topics import DEFAULT_TOPICS
 
 LAYOUT = config_dir() / 'foxglove_layout.json'
 

@@ -81,7 +81,7 @@ def test_no_integral_windup_on_the_ten_metre_step():
 
 def test_paper_fig4_ftsmc_tracks_the_step_under_the_fault():
     result = simulate(load_scenario('paper_fig4_ftsmc'), CONFIG)
-    from quad_ftc_ros.analysis.metrics import result_metrics
+    from quad_ftc_ros.evaluation.metrics import result_metrics
     metrics = result_metrics(result)
     assert result.fault_k[-1, 0] == 0.75          # the fault is active to the end
     for axis in ('x', 'y'):

@@ -7,12 +7,12 @@ import importlib
 
 import pytest
 
-from quad_ftc_ros import graph
-from quad_ftc_ros.composed import node_class
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
-from quad_ftc_ros.params_files import node_parameters, run_nodes
-from quad_ftc_ros.topics import DEFAULT_TOPICS, PER_STEP_TOPICS
+from quad_ftc_ros.ros import graph
+from quad_ftc_ros.ros.run.composed import node_class
+from quad_ftc_ros.ros.run.params_files import node_parameters, nodes_of_run
+from quad_ftc_ros.ros.topics import DEFAULT_TOPICS, PER_STEP_TOPICS
 
 
 def test_every_node_has_its_module_main_and_class():
@@ -31,17 +31,17 @@ def test_per_step_topics_follow_the_loop():
 
 
 def test_each_output_waits_for_every_reader_of_the_run():
-    nodes = run_nodes()
+    nodes = nodes_of_run()
     assert graph.min_subscribers('plant', nodes) == {'clock': 1, 'state_in': 2, 'markers': 1}
     assert graph.min_subscribers('fault_injector', nodes) == {'thrust_applied': 2,
                                                               'fault_state': 1}
     assert graph.min_subscribers('fault_injector', nodes, active=True)['fault_state'] == 2
-    without_plant = run_nodes(no_plant=True)
+    without_plant = nodes_of_run(no_plant=True)
     assert graph.min_subscribers('fault_injector', without_plant)['thrust_applied'] == 1
 
 
 def test_a_node_added_to_the_declaration_is_waited_for(monkeypatch):
-    observer = graph.NodeSpec('observer', 'quad_ftc_ros.nodes.delay', 'DelayNode',
+    observer = graph.NodeSpec('observer', 'quad_ftc_ros.ros.nodes.delay', 'DelayNode',
                               inputs=('state_in', 'thrust_applied'), outputs=())
     monkeypatch.setattr(graph, 'NODES', (*graph.NODES, observer))
     monkeypatch.setattr(graph, 'BY_NAME', {spec.name: spec for spec in graph.NODES})
@@ -51,7 +51,7 @@ def test_a_node_added_to_the_declaration_is_waited_for(monkeypatch):
     waits = params['fault_injector']['ros__parameters']['min_subscribers']
     assert waits['thrust_applied'] == 3
     assert params['observer']['ros__parameters'] == {'topic_map': 'sim'}   # no outputs
-    assert 'observer' in run_nodes()
+    assert 'observer' in nodes_of_run()
 
 
 def test_the_recorder_records_every_role_of_the_map():

@@ -6,8 +6,9 @@ import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
 from visualization_msgs.msg import MarkerArray
 
-from quad_ftc_ros import conversions
+from quad_ftc_ros.bags import messages
 from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.ros import conversions
 
 
 def test_the_markers_bytes_are_the_markers_message():
@@ -23,7 +24,7 @@ def test_the_markers_bytes_are_the_markers_message():
                                                  conversions.markers_message(0.23))
         wire = deserialize_message(serialize_message(message), MarkerArray)
         assert deserialize_message(raw, MarkerArray) == wire, k
-        assert conversions.header_stamp_ns(raw, conversions.MARKERS_TYPE) == stamp
+        assert messages.header_stamp_ns(raw, messages.MARKERS_TYPE) == stamp
 
 
 def test_rotors_are_coloured_by_their_share_of_f_max_and_sit_on_the_arms():

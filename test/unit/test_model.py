@@ -8,8 +8,19 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from quad_ftc_ros.core.closed_loop import simulate
-from quad_ftc_ros.core.model import (allocation, dynamics, PITCH, ROLL, STATE_SIZE, VZ, X, Y,
-                                     YAW, YAW_RATE, Z)
+from quad_ftc_ros.core.model import (
+    allocation,
+    dynamics,
+    PITCH,
+    ROLL,
+    STATE_SIZE,
+    VZ,
+    X,
+    Y,
+    YAW,
+    YAW_RATE,
+    Z,
+)
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.scenario import load_scenario

@@ -8,11 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from quad_ftc_ros.analysis.sweeps import (delay_search, fault_envelope, physical_bound,
-                                          transient_cost)
+from quad_ftc_ros.campaigns.sweeps import delay_search, fault_envelope, physical_bound
+from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.model import STATE_NAMES, X
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
+from quad_ftc_ros.evaluation.criteria import transient_cost
 
 CONFIG = load_model_config()
 
@@ -37,7 +38,8 @@ def test_delay_search_finds_a_known_optimum():
 def test_transient_cost_is_worse_for_a_large_uniform_delay():
     scenario = load_scenario('paper_fig4_ftsmc')
     slow = dataclasses.replace(scenario, delays=np.full(12, 0.1))
-    assert transient_cost(slow, CONFIG) > 2 * transient_cost(scenario, CONFIG)
+    assert (transient_cost(simulate(slow, CONFIG))
+            > 2 * transient_cost(simulate(scenario, CONFIG)))
 
 
 def test_fault_envelope_never_goes_below_the_physical_bound():

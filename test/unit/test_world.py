@@ -13,7 +13,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 import pytest
 from scipy.integrate import solve_ivp
 
-from quad_ftc_ros.bag.reader import read_bag
+from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.disturbance import Disturbance, Wind
 from quad_ftc_ros.core.errors import ConfigError
@@ -24,8 +24,8 @@ from quad_ftc_ros.core.randomness import StepDraws, uniforms
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 from quad_ftc_ros.core.sensors import SensorModel, Sensors
 from quad_ftc_ros.core.timebase import seconds_to_ns
-from quad_ftc_ros.params_files import node_parameters
-from quad_ftc_ros.regression import golden_dir
+from quad_ftc_ros.ros.run.golden import golden_dir
+from quad_ftc_ros.ros.run.params_files import node_parameters
 
 CONFIG = load_model_config()
 PERIOD_NS = 5_000_000          # 200 Hz
@@ -313,10 +313,11 @@ def test_every_state_name_is_a_sensor_key():
 
 
 def test_the_sweeps_batch_the_v2_world_and_judge_it_as_each_run_alone():
-    from quad_ftc_ros.analysis.sweeps import evaluate_many, result_tracks, TRACKS_SIGNALS
+    from quad_ftc_ros.evaluation.criteria import tracks, TRACKS_SIGNALS
+    from quad_ftc_ros.evaluation.executor import evaluate_runs
     base = dataclasses.replace(load_scenario('fig4_real_world'), duration=8.0)
     variants = [dataclasses.replace(base, seed=seed, plant=(('mass', mass),))
                 for seed, mass in ((1, 0.65), (2, 0.75), (3, 0.95), (4, 1.2))]
-    together = evaluate_many(result_tracks, variants, CONFIG, signals=TRACKS_SIGNALS, workers=1)
-    alone = [result_tracks(simulate(s)) for s in variants]
+    together = evaluate_runs(tracks, variants, CONFIG, signals=TRACKS_SIGNALS, workers=1)
+    alone = [tracks(simulate(s)) for s in variants]
     assert together == alone and True in alone and False in alone

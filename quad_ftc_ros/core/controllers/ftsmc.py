@@ -21,8 +21,21 @@ import dataclasses
 import math
 
 from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
-from quad_ftc_ros.core.model import (PITCH, PITCH_RATE, residual_rotor_speed, ROLL, ROLL_RATE,
-                                     VX, VY, VZ, X, Y, YAW, YAW_RATE, Z)
+from quad_ftc_ros.core.model import (
+    PITCH,
+    PITCH_RATE,
+    residual_rotor_speed,
+    ROLL,
+    ROLL_RATE,
+    VX,
+    VY,
+    VZ,
+    X,
+    Y,
+    YAW,
+    YAW_RATE,
+    Z,
+)
 from quad_ftc_ros.core.params import param, VehicleParams
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns

@@ -12,7 +12,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput, law_attribute
+from quad_ftc_ros.core.controllers.base import law_attribute, LawInputs, LawOutput
 from quad_ftc_ros.core.controllers.fallback import FallbackParams
 from quad_ftc_ros.core.controllers.registry import build_law, ControllerSpec
 from quad_ftc_ros.core.errors import ConfigError, QuadFtcError

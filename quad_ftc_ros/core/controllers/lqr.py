@@ -30,8 +30,22 @@ import numpy as np
 from scipy.linalg import solve_continuous_are
 
 from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
-from quad_ftc_ros.core.model import (PITCH, PITCH_RATE, ROLL, ROLL_RATE, STATE_NAMES,
-                                     STATE_SIZE, VX, VY, VZ, X, Y, YAW, YAW_RATE, Z)
+from quad_ftc_ros.core.model import (
+    PITCH,
+    PITCH_RATE,
+    ROLL,
+    ROLL_RATE,
+    STATE_NAMES,
+    STATE_SIZE,
+    VX,
+    VY,
+    VZ,
+    X,
+    Y,
+    YAW,
+    YAW_RATE,
+    Z,
+)
 from quad_ftc_ros.core.params import param, VehicleParams
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.xp import SCALAR

@@ -1,1 +1,0 @@
-"""Metrics and figures computed from runs and bags."""

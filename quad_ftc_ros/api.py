@@ -1,0 +1,32 @@
+"""The public API, ROS-free: what a plug-in author and a script import.
+
+A control law needs ``LawInputs`` (what the host gives it each step besides the state and the
+reference), ``LawOutput`` (what it may return instead of a bare U1..U4), ``Reference``,
+``VehicleParams``, ``param`` (a parameter with its unit, range and description) and the array
+namespaces ``SCALAR`` (one vehicle, floats) and ``BATCH`` (numpy arrays, one column per
+vehicle). A script needs ``load_scenario``, ``simulate``, ``simulate_batch``, the campaigns
+(``load_campaign``, ``run_campaign``, ``read_results``) and the verdicts on a run (``tracks``,
+``transient_cost``, ``result_metrics``).
+
+Everything here stays importable under these names; the modules behind them may move.
+"""
+
+from quad_ftc_ros.campaigns.engine import read_results, run_campaign
+from quad_ftc_ros.campaigns.spec import Campaign, load_campaign
+from quad_ftc_ros.core.closed_loop import Result, simulate, simulate_batch
+from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
+from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
+from quad_ftc_ros.core.params import load_model_config, ModelConfig, param, VehicleParams
+from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.core.scenario import load_scenario, Scenario
+from quad_ftc_ros.core.xp import BATCH, SCALAR
+from quad_ftc_ros.evaluation.criteria import tracks, transient_cost
+from quad_ftc_ros.evaluation.metrics import result_metrics, RunMetrics
+
+__all__ = [
+    'BATCH', 'Campaign', 'ConfigError', 'LawInputs', 'LawOutput', 'load_campaign',
+    'load_model_config', 'load_scenario', 'ModelConfig', 'param', 'QuadFtcError',
+    'read_results', 'Reference', 'Result', 'result_metrics', 'run_campaign', 'RunMetrics',
+    'SCALAR', 'Scenario', 'simulate', 'simulate_batch', 'tracks', 'transient_cost',
+    'VehicleParams',
+]

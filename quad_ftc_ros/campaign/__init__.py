@@ -1,1 +1,0 @@
-"""Campaigns: grids and Monte-Carlo draws over any scenario key, run on Dask."""

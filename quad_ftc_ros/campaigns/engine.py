@@ -1,0 +1,213 @@
+"""Running a campaign: its missing runs in chunks on the executor's Dask workers (a
+``distributed.LocalCluster`` on this machine, or an existing ``dask scheduler``), one row of
+figures per run, each finished chunk written at once as one part of a Parquet dataset. Every
+address is loopback unless the user names a scheduler.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+from pathlib import Path
+import time
+from typing import Any, Sequence
+import uuid
+
+import numpy as np
+
+from quad_ftc_ros.campaigns.spec import Campaign, Run
+from quad_ftc_ros.core.closed_loop import Result
+from quad_ftc_ros.core.errors import QuadFtcError
+from quad_ftc_ros.core.params import ModelConfig
+from quad_ftc_ros.evaluation.criteria import tracks, TRACKS_SIGNALS, transient_cost
+from quad_ftc_ros.evaluation.executor import (
+    as_finished,
+    chunk_size,
+    dask_client,
+    evaluate_in_process,
+    local_client,
+    prepare_worker,
+    Progress,
+)
+from quad_ftc_ros.evaluation.metrics import attitude_peak, recovery_time, result_metrics
+
+RESULTS = 'results.parquet'   # the dataset folder under --out
+IDENTITY = 'campaign.json'    # which campaign wrote the folder
+# The columns of every row, after run_id and the varied keys (the metrics of `quad-ftc
+# compare`, J of the delay search and the fault sweep's criterion).
+METRICS = ('settling_x', 'settling_y', 'overshoot_x', 'overshoot_y', 'final_error_x',
+           'final_error_y', 'altitude_dip', 'max_tilt_deg', 'attitude_peak_deg',
+           'recovery_time', 'J')
+
+
+def campaign_row(result: Result) -> dict[str, Any]:
+    """The metrics of one run (METRICS, then ``tracks``)."""
+    with np.errstate(all='ignore'):
+        metrics = result_metrics(result)
+        x, y, z = (metrics.axes[a] for a in ('x', 'y', 'z'))
+        row = {'settling_x': x.settling_time, 'settling_y': y.settling_time,
+               'overshoot_x': x.overshoot, 'overshoot_y': y.overshoot,
+               'final_error_x': x.final_error, 'final_error_y': y.final_error,
+               'altitude_dip': z.max_deviation, 'max_tilt_deg': metrics.max_tilt_deg,
+               'attitude_peak_deg': attitude_peak(result),
+               'recovery_time': recovery_time(result), 'J': transient_cost(result)}
+        row = {key: float(value) for key, value in row.items()}
+        row['tracks'] = bool(tracks(result))
+    return row
+
+
+def chunk_rows(task: tuple[list[tuple[str, Any]], ModelConfig]) -> list[dict[str, Any]]:
+    """A worker's task: (run id, scenario) pairs -> their rows, stepped together."""
+    runs, config = task
+    rows = evaluate_in_process(campaign_row, [scenario for _, scenario in runs], config,
+                               signals=TRACKS_SIGNALS)
+    return [{'run_id': run_id, **row} for (run_id, _), row in zip(runs, rows)]
+
+
+def results_dir(out: Path) -> Path:
+    """The Parquet dataset folder of a campaign's output folder."""
+    return Path(out) / RESULTS
+
+
+def done_run_ids(out: Path) -> set[str]:
+    """The run ids already in the dataset (none when there is none)."""
+    import pyarrow.parquet as pq
+
+    folder = results_dir(out)
+    if not folder.is_dir() or not any(folder.glob('*.parquet')):
+        return set()
+    return set(pq.read_table(folder, columns=['run_id']).column('run_id').to_pylist())
+
+
+def _schema(campaign: Campaign, runs: Sequence[Run]):
+    """One schema for every part: run_id, each varied key by the type of all its values,
+    the metrics, tracks."""
+    import pyarrow as pa
+
+    def kind(values):
+        if all(isinstance(v, bool) for v in values):
+            return pa.bool_()
+        if all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+            return pa.int64()
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+            return pa.float64()
+        return pa.string()
+
+    fields = [pa.field('run_id', pa.string())]
+    for path in campaign.varied:
+        fields.append(pa.field(path, kind([run.values[path] for run in runs])))
+    fields += [pa.field(name, pa.float64()) for name in METRICS]
+    fields.append(pa.field('tracks', pa.bool_()))
+    return pa.schema(fields)
+
+
+def _write_part(folder: Path, schema, chunk: list[Run], rows: list[dict]) -> Path:
+    """One finished chunk as one part file, written whole or not at all (temp, then
+    rename: readers skip names starting with a dot)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    by_id = {run.run_id: run for run in chunk}
+    records = []
+    for row in rows:
+        values = by_id[row['run_id']].values
+        records.append({**row, **{path: _column_value(values[path], schema.field(path).type)
+                                  for path in values}})
+    table = pa.Table.from_pylist(records, schema=schema)
+    name = f'part-{chunk[0].run_id}-{uuid.uuid4().hex[:8]}.parquet'
+    temporary = folder / f'.{name}.tmp'
+    pq.write_table(table, temporary)
+    os.replace(temporary, folder / name)
+    return folder / name
+
+
+def _column_value(value: Any, arrow_type) -> Any:
+    import pyarrow as pa
+
+    if arrow_type == pa.string():
+        return value if isinstance(value, str) else json.dumps(value)
+    if arrow_type == pa.float64():
+        return float(value)
+    return value
+
+
+def campaign_source(out: Path) -> str:
+    """The campaign file that wrote a results folder (its campaign.json)."""
+    identity = Path(out) / IDENTITY
+    try:
+        return json.loads(identity.read_text())['source']
+    except (OSError, ValueError, KeyError):
+        raise QuadFtcError(f'{out}: {identity} does not name the campaign file') from None
+
+
+def claim_output(campaign: Campaign, out: Path, *, resume: bool) -> None:
+    """Refuse an output folder of another campaign, or one with results without --resume;
+    else mark it as this campaign's."""
+    out = Path(out)
+    identity = out / IDENTITY
+    fingerprint = campaign.fingerprint()
+    if identity.is_file():
+        try:
+            owner = json.loads(identity.read_text())
+        except (OSError, ValueError):
+            raise QuadFtcError(f'--out {out}: {identity} is not readable; choose another '
+                               'folder') from None
+        if owner.get('fingerprint') != fingerprint:
+            raise QuadFtcError(f'--out {out}: holds the results of campaign '
+                               f'{owner.get("name")!r} from {owner.get("source")} (other runs); '
+                               'choose another folder')
+        if not resume and done_run_ids(out):
+            raise QuadFtcError(f'--out {out}: already holds results of this campaign; '
+                               'pass --resume to compute only the missing runs')
+    elif results_dir(out).exists():
+        raise QuadFtcError(f'--out {out}: holds a {RESULTS} of unknown origin; choose '
+                           'another folder')
+    try:
+        results_dir(out).mkdir(parents=True, exist_ok=True)
+        identity.write_text(json.dumps({'name': campaign.name, 'source': campaign.source,
+                                        'fingerprint': fingerprint, 'runs': campaign.size},
+                                       indent=1))
+    except OSError as exc:
+        raise QuadFtcError(f'--out {out}: cannot write there ({exc.strerror})') from None
+
+
+def run_campaign(campaign: Campaign, out: Path, config: ModelConfig, *,
+                 scheduler: str | None = None, workers: int | None = None,
+                 resume: bool = False, chunk: int | None = None) -> dict[str, Any]:
+    """Run the missing runs of the campaign into ``out``; returns what was done."""
+    claim_output(campaign, out, resume=resume)
+    runs = campaign.runs()
+    done = done_run_ids(out)
+    todo = [run for run in runs if run.run_id not in done]
+    scenarios = {run.run_id: campaign.scenario(run) for run in todo}   # every run validated
+    summary = {'runs': len(runs), 'skipped': len(runs) - len(todo), 'computed': 0,
+               'workers': 0, 'wall': 0.0, 'simulated': 0.0}
+    if not todo:
+        return summary
+    schema = _schema(campaign, runs)
+    folder = results_dir(out)
+    with (dask_client(scheduler) if scheduler is not None else
+          contextlib.nullcontext(local_client(workers or os.cpu_count() or 1))) as client:
+        count = len(client.scheduler_info()['workers']) or 1
+        size = chunk or chunk_size(len(todo), count)
+        chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
+        tasks = [([(run.run_id, scenarios[run.run_id]) for run in chunk], config)
+                 for chunk in chunks]
+        progress = Progress(len(todo), f'campaign {campaign.name}')
+        client.run(prepare_worker)
+        started = time.monotonic()         # the workers are ready: from the first task on
+        for i, rows in as_finished(client, chunk_rows, tasks):
+            _write_part(folder, schema, chunks[i], rows)
+            progress.advance(len(chunks[i]))
+    wall = time.monotonic() - started
+    summary.update(computed=len(todo), workers=count, wall=wall,
+                   simulated=sum(scenarios[run.run_id].duration for run in todo))
+    return summary
+
+
+def read_results(out: Path):
+    """The dataset as one pyarrow table."""
+    import pyarrow.parquet as pq
+
+    return pq.read_table(results_dir(out))

@@ -1,0 +1,304 @@
+"""docs/REPRODUCTION.md: every figure, table and verdict, rendered from the paper scenarios'
+bags and fresh in-process studies (the Table I search, the fault envelopes, the control laws,
+the robustness studies: model errors, noise, wind, fault kinds) and campaigns. The verdict
+sentences are computed from those numbers, so the page says what this refresh measured.
+Recording the bags is the graph's (``quad-ftc reproduce``, quad_ftc_ros.ros.run.reproduce).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+import shutil
+import time
+
+import numpy as np
+
+from quad_ftc_ros.bags.reader import read_bag
+from quad_ftc_ros.campaigns.sweeps import (
+    delay_search,
+    ENVELOPE_STEP,
+    fault_envelope,
+    k_grid,
+    physical_bound,
+    uniform_delay_curve,
+)
+from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS
+from quad_ftc_ros.evaluation.criteria import (
+    ALTITUDE_LIMIT,
+    FINAL_ERROR_LIMIT,
+    TILT_LIMIT_DEG,
+    transient_cost,
+    YAW_LIMIT,
+)
+from quad_ftc_ros.evaluation.metrics import bag_metrics, RunMetrics
+from quad_ftc_ros.reports import figures
+from quad_ftc_ros.reports.campaigns import campaigns_section
+from quad_ftc_ros.reports.laws import laws_section
+from quad_ftc_ros.reports.robustness import robustness_section
+from quad_ftc_ros.reports.tables import (
+    DELAY_SEARCH_HEADER,
+    delay_search_rows,
+    ENVELOPE_HEADER,
+    envelope_rows,
+    render_table,
+)
+
+UNIFORM_DELAYS = [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.1]
+
+
+def _metrics_rows(metrics: dict[str, RunMetrics], costs: dict[str, float]) -> list[list[str]]:
+    rows = []
+    for name, m in metrics.items():
+        x, y, z = m.axes['x'], m.axes['y'], m.axes['z']
+        rows.append([f'`{name}`', f'{x.settling_time:.2f} / {y.settling_time:.2f}',
+                     f'{x.overshoot:.2f} / {y.overshoot:.2f}', f'{x.iae:.2f} / {y.iae:.2f}',
+                     f'{x.final_error:.1e} / {y.final_error:.1e}', f'{z.max_deviation:.3f}',
+                     f'{m.max_tilt_deg:.1f}', f'{m.effort_integral[0]:.0f}',
+                     f'{m.saturation_time:.2f}', f'{costs[name]:.2f}'])
+    return rows
+
+
+METRICS_HEADER = ['scenario', 'settling 2 % x / y [s]', 'overshoot x / y [%]', 'IAE x / y [m s]',
+                  'final error x / y [m]', 'max abs(z - z_d) [m]', 'max tilt [deg]',
+                  'integral U1^2 dt [N^2 s]', 'time in saturation [s]', 'J']
+
+
+def _first_degrading(curve, factor: float = 1.1) -> float | None:
+    worse = [d for d, c in zip(curve.delays, curve.costs) if not c <= factor * curve.costs[0]]
+    return float(worse[0]) if worse else None
+
+
+def _last_harmless(curve, factor: float = 1.1) -> float:
+    """The largest delay before the first whose cost exceeds ``factor`` times the cost at 0."""
+    first_bad = _first_degrading(curve, factor)
+    good = [d for d in curve.delays if first_bad is None or d < first_bad]
+    return float(good[-1])
+
+
+WEAK = 0.005    # a curve whose cost varies by less than 0.5 % does not define its optimum
+
+
+def _search_summary(curves) -> str:
+    """Where the search agrees with Table I and where it does not, from the curves."""
+    def spread(curve):
+        finite = curve.costs[np.isfinite(curve.costs)]
+        near = finite[finite < 2 * finite.min()]
+        return (near.max() - near.min()) / near.min()
+
+    same = [c.state for c in curves if abs(c.optimum - c.base_delay) < 1e-9]
+    weak = [c.state for c in curves if c.state not in same and spread(c) < WEAK]
+    differ = [f'{c.state} ({c.optimum:g} s against {c.base_delay:g} s, J '
+              f'{c.cost_at(c.base_delay):.2f} against {c.costs.min():.2f})'
+              for c in curves if c.state not in same and c.state not in weak]
+    shaped = [c.state for c in curves if c.shape == 'improves, then deteriorates']
+    parts = [f'The search optimum equals Table I for: {", ".join(same) or "none"}.']
+    if weak:
+        parts.append(f'For {", ".join(weak)} the cost varies by less than {WEAK:.1%} over the '
+                     'grid, so the optimum is weakly defined.')
+    if differ:
+        parts.append(f'It differs for {"; ".join(differ)}.')
+    parts.append(f'The "improves, then deteriorates" shape appears for: '
+                 f'{", ".join(shaped) or "none"}.')
+    return ' '.join(parts)
+
+
+def _envelope_summary(envelopes) -> str:
+    """How DSF changes the fault envelope, rotor by rotor, from the numbers."""
+    plain, dsf = envelopes['paper_fig4_ftsmc'], envelopes['paper_fig4_dsf']
+    worse = [r for r in plain if dsf[r] > plain[r] + 1e-9]
+    better = [r for r in plain if dsf[r] < plain[r] - 1e-9]
+    if not worse and not better:
+        return 'With the Table I delays the envelope is the same on every rotor.'
+    words = []
+    if worse:
+        words.append(f'needs a stronger rotor (higher k) on rotor(s) {", ".join(map(str, worse))}')
+    if better:
+        words.append(f'tolerates a weaker one on rotor(s) {", ".join(map(str, better))}')
+    return (f'With the Table I delays the controller {" and ".join(words)}: DSF buys its faster '
+            'transient with a slightly smaller fault margin.' if worse and not better else
+            f'With the Table I delays the controller {" and ".join(words)}.')
+
+
+def write_reproduction(out: Path, bag_dir: Path, *, started: float) -> Path:
+    """Everything of docs/REPRODUCTION.md from the paper scenarios' bags in ``bag_dir`` (one
+    folder per scenario of PAPER_SCENARIOS, recorded by the graph) and fresh in-process
+    studies and campaigns: figures into ``out/figures``, the page into
+    ``out/REPRODUCTION.md``. ``started``: the monotonic time the refresh began."""
+    config = load_model_config()
+    figures_dir = out / 'figures'
+    shutil.rmtree(figures_dir, ignore_errors=True)
+    figures_dir.mkdir(parents=True)
+    bags = {name: read_bag(bag_dir / name) for name in PAPER_SCENARIOS}
+    metrics = {name: bag_metrics(bag, config) for name, bag in bags.items()}
+    costs = {name: transient_cost(simulate(load_scenario(name), config)) for name in bags}
+
+    fig4 = figures.figure_4([bags['paper_fig4_ftsmc'], bags['paper_fig4_dsf']],
+                            figures_dir / 'fig4_ftsmc_vs_dsf.png')
+    fig4_all = figures.figure_4(list(bags.values()), figures_dir / 'fig4_all_scenarios.png')
+    fig5 = figures.figure_5([bags['paper_fig4_ftsmc'], bags['paper_fig4_dsf']],
+                            figures_dir / 'fig5_ftsmc_vs_dsf.png')
+    thrusts = figures.figure_thrusts(bags['paper_fig4_dsf'],
+                                     figures_dir / 'thrusts_paper_fig4_dsf.png')
+    delayed = figures.figure_delays(bags['paper_fig4_dsf'],
+                                    figures_dir / 'delays_paper_fig4_dsf.png')
+
+    print('Table I search (in process)', flush=True)
+    dsf = load_scenario('paper_fig4_dsf')
+    curves = delay_search(dsf, config=config)
+    search_png = figures.figure_delay_search(curves, figures_dir / 'delay_search.png')
+    uniform = uniform_delay_curve(load_scenario('paper_fig4_ftsmc'), UNIFORM_DELAYS,
+                                  config=config)
+    uniform_png = figures.figure_uniform_delay(uniform, figures_dir / 'uniform_delay.png')
+
+    print('fault envelopes (in process)', flush=True)
+    ks = k_grid()
+    envelopes = {name: fault_envelope(load_scenario(name), ks=ks, config=config)
+                 for name in ('paper_fig4_ftsmc', 'paper_fig4_dsf')}
+    bound = physical_bound(config)
+
+    laws = laws_section(figures_dir, out, config, envelopes['paper_fig4_ftsmc'], bound)
+    robustness = robustness_section(figures_dir, out, config)
+    campaigns = campaigns_section(figures_dir, out, bag_dir / 'campaigns', config)
+    minutes = (time.monotonic() - started) / 60
+    text = _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, minutes, {
+        'fig4': fig4, 'fig4_all': fig4_all, 'fig5': fig5, 'thrusts': thrusts,
+        'delayed': delayed, 'search': search_png, 'uniform': uniform_png})
+    path = out / 'REPRODUCTION.md'
+    path.write_text('\n\n'.join([text, laws, robustness, campaigns]) + '\n')
+    return path
+
+
+def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, minutes,
+              pngs) -> str:
+    rel = {key: p.relative_to(out).as_posix() for key, p in pngs.items() if p is not None}
+    nominal, ftsmc = metrics['nominal'], metrics['paper_fig4_ftsmc']
+    dsf, inferior = metrics['paper_fig4_dsf'], metrics['delayed_inferior']
+    by_state = {c.state: c for c in curves}
+    min_k = {name: max(env.values()) for name, env in envelopes.items()}   # the worst rotor
+
+    def settle(m):
+        return max(m.axes['x'].settling_time, m.axes['y'].settling_time)
+
+    def overshoot(m):
+        return max(m.axes['x'].overshoot, m.axes['y'].overshoot)
+
+    # Claim 1: tracking under the LOE fault.
+    holds1 = (math.isfinite(settle(ftsmc)) and ftsmc.axes['x'].final_error < FINAL_ERROR_LIMIT
+              and ftsmc.axes['y'].final_error < FINAL_ERROR_LIMIT)
+    margin = min_k['paper_fig4_ftsmc'] - bound
+    claim1 = (
+        f'**{"Holds" if holds1 else "Does not hold"}.** With rotor 1 at k = 0.75 from t = 2 s, x '
+        f'and y settle within {settle(ftsmc):.2f} s (healthy: {settle(nominal):.2f} s), end '
+        f'{max(ftsmc.axes["x"].final_error, ftsmc.axes["y"].final_error):.1e} m from the '
+        f'target, and the altitude moves by at most {ftsmc.axes["z"].max_deviation:.3f} m '
+        f'(healthy: {nominal.axes["z"].max_deviation:.3f} m). Swept rotor by rotor, the '
+        f'passive FT-SMC tracks down to k = '
+        f'{", ".join(f"{k:.2f}" for k in envelopes["paper_fig4_ftsmc"].values())} '
+        f'(rotors 1-4) against the physical bound (m g / 4) / F_max = {bound:.3f}: within '
+        f'{margin:.3f} of what the thrust limit allows.')
+
+    # Claim 2: delays degrade the FT-SMC.
+    worse_inferior = costs['delayed_inferior'] > costs['paper_fig4_ftsmc']
+    degrading = _first_degrading(uniform)
+    harmless = _last_harmless(uniform)
+    unstable = [d for d, c in zip(uniform.delays, uniform.costs) if not c < 10 * uniform.costs[0]]
+    claim2 = (
+        f'**{"Holds" if worse_inferior else "Does not hold"} for delays beyond Table I; '
+        f'{"not for every delay" if harmless > 0 else "and for any delay"}.** Twice the Table I '
+        f'delays (`delayed_inferior`) raise J from '
+        f'{costs["paper_fig4_ftsmc"]:.2f} to {costs["delayed_inferior"]:.2f}, the overshoot '
+        f'from {overshoot(ftsmc):.2f} % to {overshoot(inferior):.2f} % and the peak tilt from '
+        f'{ftsmc.max_tilt_deg:.1f} deg to {inferior.max_tilt_deg:.1f} deg. The same latency on '
+        f'every state (plain sensor delay, no DSF) keeps J within 10 % of its undelayed value '
+        f'up to {harmless * 1000:.0f} ms (J {uniform.costs[0]:.2f} at 0, '
+        f'{uniform.cost_at(0.03):.2f} at 30 ms), costs more than 10 % extra from '
+        f'{(degrading or math.nan) * 1000:.0f} ms'
+        + (f' and makes the loop oscillate (J > 10 x) from {unstable[0] * 1000:.0f} ms'
+           if unstable else '') + '.')
+
+    # Claim 3: Table I delays improve the transient over the undelayed FT-SMC.
+    better = costs['paper_fig4_dsf'] < costs['paper_fig4_ftsmc'] and settle(dsf) < settle(ftsmc)
+    paid = [what for what, higher in (
+        ('overshoot', overshoot(dsf) > overshoot(ftsmc)),
+        ('tilt', dsf.max_tilt_deg > ftsmc.max_tilt_deg)) if higher]
+    price = (f', at a price in {" and ".join(paid)}' if paid else
+             ', at no price in overshoot or tilt')
+    claim3 = (
+        f'**{"Holds" if better else "Does not hold"} for settling time and ITAE{price}.** With '
+        f'Table I delays x and y settle in '
+        f'{dsf.axes["x"].settling_time:.2f} s / {dsf.axes["y"].settling_time:.2f} s instead of '
+        f'{ftsmc.axes["x"].settling_time:.2f} s / {ftsmc.axes["y"].settling_time:.2f} s, and J '
+        f'goes from {costs["paper_fig4_ftsmc"]:.2f} to {costs["paper_fig4_dsf"]:.2f}; the '
+        f'overshoot from {overshoot(ftsmc):.2f} % to {overshoot(dsf):.2f} %, the peak tilt '
+        f'from {ftsmc.max_tilt_deg:.1f} deg to {dsf.max_tilt_deg:.1f} deg. The search (below) '
+        f'puts the x and y optima at {by_state["x"].optimum:g} s and {by_state["y"].optimum:g} '
+        f's against Table I\'s {by_state["x"].base_delay:g} s and '
+        f'{by_state["y"].base_delay:g} s, '
+        + ('with the paper\'s "improves, then deteriorates" shape on both.'
+           if all(by_state[s].shape == 'improves, then deteriorates' for s in ('x', 'y')) else
+           f'shaped "{by_state["x"].shape}" (x) and "{by_state["y"].shape}" (y).')
+        + ' Why a delay can help: a delayed position error is '
+        'e(t - tau) = e(t) - tau de/dt + ..., so S = de + lam e(t - tau) ~ (1 - lam tau) de + '
+        'lam e: the delay lowers the damping of the position surfaces of a controller tuned '
+        'on the safe side, which speeds the response. The same could be had by retuning '
+        'lam and K; the gains here are ours (`msg_configs/controllers/ftsmc.yaml`), since the '
+        'paper '
+        'gives none.')
+
+    search_rows = delay_search_rows(curves)
+    uniform_rows = [[f'{d * 1000:.0f}', f'{c:.2f}'] for d, c in zip(uniform.delays,
+                                                                       uniform.costs)]
+    sections = [
+        '# Reproducing the paper',
+        f'Generated by `quad-ftc reproduce` (one command; this run took {minutes:.1f} min on '
+        f'{os.cpu_count()} cores): it '
+        'records the four paper scenarios through the ROS 2 graph, repeats the Table I search, '
+        'the fault envelope, the control-law comparison and the v2-world studies with the '
+        'in-process loop, runs the bundled campaigns on Dask, draws every figure below from '
+        'those bags, sweeps and campaigns, and writes this page. The numbers are this '
+        'run\'s; the verdicts are '
+        f'computed from them. Bags of this run: `{bag_dir}` (not kept in git).',
+        'Vehicle OS4 (`msg_configs/vehicle.yaml`), gains `msg_configs/controllers/ftsmc.yaml`, '
+        'control 200 Hz, RK4 at 1 kHz. The fault of the Fig. 4 scenarios: rotor 1 (front) at '
+        'k = 0.75 from t = 2 s. Cost of a transient: J = ITAE_x + ITAE_y + ITAE_z + 100 '
+        'integral(roll^2 + pitch^2) dt (`quad_ftc_ros/evaluation/criteria.py`).',
+        '## The paper\'s claims, as measured',
+        '1. *SMC holds tracking under loss-of-effectiveness faults.* ' + claim1,
+        '2. *Delayed feedback degrades it.* ' + claim2,
+        '3. *The Table I delays improve the transient over the undelayed FT-SMC (Fig. 4, 5).* '
+        + claim3,
+        '## Metrics of the four paper scenarios (from their bags)',
+        render_table(METRICS_HEADER, _metrics_rows(metrics, costs), markdown=True),
+        '## Fig. 4: FT-SMC against FT-SMC + DSF',
+        f'![Fig. 4]({rel["fig4"]})',
+        f'All four scenarios: ![Fig. 4, all]({rel["fig4_all"]})',
+        '## Fig. 5: control efforts',
+        f'![Fig. 5]({rel["fig5"]})',
+        '## Rotor thrusts and the delayed feedback (DSF scenario)',
+        f'![thrusts]({rel["thrusts"]})',
+        f'![delays]({rel["delayed"]})',
+        '## The Table I search',
+        'One state\'s delay varied over whole control periods, every other state at its Table I '
+        'delay, on `paper_fig4_dsf` (the fault included).',
+        render_table(DELAY_SEARCH_HEADER, search_rows, markdown=True),
+        f'![delay search]({rel["search"]})',
+        _search_summary(curves),
+        '## The same delay on every state',
+        render_table(['delay on every state [ms]', 'J'], uniform_rows, markdown=True),
+        f'![uniform delay]({rel["uniform"]})',
+        '## Fault envelope',
+        f'The smallest k (step {ENVELOPE_STEP:g}) at which a single weak rotor still tracks the '
+        '{10 m, 10 m} step, the fault starting at t = 2 s. Tracks: the state stays finite, x '
+        f'and y end within {FINAL_ERROR_LIMIT:g} m and settle, altitude within '
+        f'{ALTITUDE_LIMIT:g} m, yaw within {YAW_LIMIT:g} rad, tilt below {TILT_LIMIT_DEG:g} '
+        'deg. Physical bound: at hover each rotor must give m g / 4, so k >= (m g / 4) / '
+        'F_max.',
+        render_table(['scenario', *ENVELOPE_HEADER], envelope_rows(envelopes, bound),
+                     markdown=True),
+        _envelope_summary(envelopes),
+    ]
+    return '\n\n'.join(sections) + '\n'

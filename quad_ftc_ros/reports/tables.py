@@ -1,0 +1,91 @@
+"""Every table the project prints or writes: one renderer (aligned text for a terminal, or
+Markdown for a page) and the header and rows of each table, built from numbers already
+computed."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+ENVELOPE_HEADER = ['rotor 1', 'rotor 2', 'rotor 3', 'rotor 4', 'physical bound']
+COMPARISON_HEADER = ['law', 'scenario', 'settling 2 % x / y [s]', 'overshoot x / y [%]',
+                     'altitude dip [m]', 'attitude peak after the fault [deg]',
+                     'recovery (1 cm) [s]', 'J', 'tracks']
+DELAY_SEARCH_HEADER = ['state', 'Table I [s]', 'search optimum [s]', 'J at 0', 'J at Table I',
+                       'J at optimum', 'shape of J(tau)']
+CAMPAIGN_HEADER = ['key', 'value', 'runs', 'tracks', 'median J']
+
+
+def render_table(header: Sequence[str] | None, rows: Sequence[Sequence[str]], *,
+                 markdown: bool = False, indent: str = '') -> str:
+    """``rows`` under ``header`` (None: no header line): a Markdown table, or aligned plain
+    text columns for a terminal (code marks dropped)."""
+    if markdown:
+        lines = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
+        return '\n'.join(lines + ['| ' + ' | '.join(row) + ' |' for row in rows])
+    cells = ([list(header)] if header is not None else []) + [
+        [str(c).strip('`') for c in row] for row in rows]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(cells[0]))]
+    return '\n'.join(indent + '  '.join(c.ljust(w) for c, w in zip(row, widths)).rstrip()
+                     for row in cells)
+
+
+def print_metrics(title: str, metrics) -> None:
+    """A RunMetrics as a titled two-column table."""
+    print(title)
+    print(render_table(None, metrics.rows(), indent='  '))
+
+
+def metrics_side_by_side(labels: Sequence[str], metrics: Sequence) -> str:
+    """Several runs' RunMetrics as columns, one row per figure."""
+    tables = [dict(m.rows()) for m in metrics]
+    rows = [[key, *(table.get(key, '-') for table in tables)] for key in tables[0]]
+    return render_table(['', *labels], rows)
+
+
+def envelope_rows(envelopes: dict[str, dict[int, float]], bound: float) -> list[list[str]]:
+    """One row per law or scenario: smallest tracking k of rotors 1-4 and the physical
+    bound (under ENVELOPE_HEADER, after a first column that names the row)."""
+    return [[f'`{name}`', *(f'{env[r]:.2f}' for r in (1, 2, 3, 4)), f'{bound:.3f}']
+            for name, env in envelopes.items()]
+
+
+def comparison_rows(runs: Sequence) -> list[list[str]]:
+    """One row of COMPARISON_HEADER per LawRun."""
+    rows = []
+    for run in runs:
+        x, y, z = (run.metrics.axes[a] for a in ('x', 'y', 'z'))
+        settle = (f'{x.settling_time:.2f} / {y.settling_time:.2f}'
+                  if x.step != 0.0 else '-')
+        overshoot = f'{x.overshoot:.2f} / {y.overshoot:.2f}' if x.step != 0.0 else '-'
+        rows.append([f'`{run.law}`', f'`{run.scenario}`', settle, overshoot,
+                     f'{z.max_deviation:.3f}', f'{run.attitude_peak_deg:.2f}',
+                     f'{run.recovery_time:.2f}', f'{run.cost:.2f}',
+                     'yes' if run.tracks else 'no'])
+    return rows
+
+
+def delay_search_rows(curves: Sequence) -> list[list[str]]:
+    """One row of DELAY_SEARCH_HEADER per DelayCurve: state, Table I delay, the optimum, J at
+    0, at Table I, at the optimum, and the curve's shape."""
+    return [[curve.state, f'{curve.base_delay:g}', f'{curve.optimum:g}',
+             f'{curve.costs[0]:.2f}', f'{curve.cost_at(curve.base_delay):.2f}',
+             f'{curve.costs.min():.2f}', curve.shape] for curve in curves]
+
+
+def campaign_rows(grid_keys: Sequence[str], table) -> list[list[str]]:
+    """CAMPAIGN_HEADER rows of a results table: all runs, then per value of each grid key:
+    runs, tracking fraction, median J."""
+    columns = table.to_pydict()
+    tracked = np.array(columns['tracks'], dtype=bool)
+    cost = np.array(columns['J'], dtype=float)
+    rows = [['all', '', str(len(tracked)), f'{tracked.mean():.0%}',
+             f'{np.median(cost):.2f}']]
+    for path in grid_keys:
+        values = columns[path]
+        for value in dict.fromkeys(values):
+            mask = np.array([v == value for v in values])
+            rows.append([path, str(value), str(int(mask.sum())), f'{tracked[mask].mean():.0%}',
+                         f'{np.median(cost[mask]):.2f}'])
+    return rows

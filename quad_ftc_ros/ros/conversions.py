@@ -1,0 +1,371 @@
+"""The one conversion between the paper's vectors and ROS messages (REP 103 / REP 105).
+
+Odometry: pose in ``world`` (ENU), orientation the quaternion of R = Rz(yaw) Ry(pitch) Rx(roll);
+twist in ``base_link`` (FLU): linear = R^T (vx, vy, vz), angular = body rates (p, q, r).
+
+The message builders take ``out=``, a message of their own making to fill again: a publisher
+that keeps one saves building the nested message every step (rclpy serializes on publish, so
+the object is free again right after).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import itertools
+import math
+import struct
+from typing import Any, Sequence
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, PoseStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rosbags.serde import SerdeError
+from rosbags.typesys import get_typestore, Stores
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from quad_ftc_ros.bags.messages import CDR_STAMP, MARKERS_TYPE, ns_from_time
+from quad_ftc_ros.core.errors import QuadFtcError
+from quad_ftc_ros.core.frames import (
+    euler_to_quaternion,
+    ODOMETRY_FIELDS,
+    odometry_fields,
+    odometry_message_fields,
+    quaternion_to_euler,
+    state_from_odometry_fields,
+)
+from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.core.timebase import NS_PER_S
+
+WORLD_FRAME = 'world'
+BODY_FRAME = 'base_link'
+ROTOR_NAMES = ['rotor_1', 'rotor_2', 'rotor_3', 'rotor_4']
+DOUBLE, FLOAT = struct.Struct('<d'), struct.Struct('<f')
+
+
+@functools.cache
+def _typestore():
+    # Built on first use: nodes that never decode raw bytes skip its ~0.1 s import.
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+class MessageError(ValueError):
+    """A message that cannot be used: names the field and why."""
+
+
+def time_from_ns(stamp_ns: int) -> Time:
+    """builtin_interfaces/Time of an integer-nanosecond stamp."""
+    sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def _set_stamp(stamp: Time, stamp_ns: int) -> None:
+    stamp.sec, stamp.nanosec = divmod(int(stamp_ns), NS_PER_S)
+
+
+def message_class(msgtype: str):
+    """The rclpy message class of a ``pkg/msg/Name`` type."""
+    try:
+        package, kind, name = msgtype.split('/')
+        return getattr(importlib.import_module(f'{package}.{kind}'), name)
+    except (ValueError, ImportError, AttributeError):
+        raise QuadFtcError(f'message type {msgtype!r}: no such message in the installed '
+                           'ROS packages') from None
+
+
+def clock_message(stamp_ns: int, out: Clock | None = None) -> Clock:
+    """rosgraph_msgs/Clock at the stamp."""
+    msg = Clock() if out is None else out
+    _set_stamp(msg.clock, stamp_ns)
+    return msg
+
+
+def odometry_from_state(state: np.ndarray, stamp_ns: int,
+                        out: Odometry | None = None) -> Odometry:
+    """nav_msgs/Odometry of a 12-state vector (paper order)."""
+    if out is None:
+        out = Odometry(child_frame_id=BODY_FRAME)
+        out.header.frame_id = WORLD_FRAME
+    _set_stamp(out.header.stamp, stamp_ns)
+    position, quat, velocity, rates = odometry_fields(state)
+    pose, twist = out.pose.pose, out.twist.twist
+    pose.position.x, pose.position.y, pose.position.z = position
+    q = pose.orientation
+    q.x, q.y, q.z, q.w = quat
+    twist.linear.x, twist.linear.y, twist.linear.z = velocity
+    twist.angular.x, twist.angular.y, twist.angular.z = rates
+    return out
+
+
+def odometry_and_state_from_cdr(data: bytes) -> tuple[Any, np.ndarray]:
+    """(message, 12-state vector) of a raw subscription's Odometry bytes; MessageError if
+    unusable. The message is rosbags' object (same fields as rclpy's; its deserializer is ~3x
+    faster for this nested type)."""
+    try:
+        msg = _typestore().deserialize_cdr(data, 'nav_msgs/msg/Odometry')
+    except SerdeError as exc:
+        raise MessageError(f'not a serialized nav_msgs/msg/Odometry: {exc}') from None
+    return msg, state_from_odometry(msg)
+
+
+def state_from_odometry(msg: Odometry) -> np.ndarray:
+    """12-state vector (paper order) of a nav_msgs/Odometry; raises MessageError if unusable."""
+    fields = dict(zip(ODOMETRY_FIELDS, odometry_message_fields(msg)))
+    if not all(map(math.isfinite, itertools.chain(*fields.values()))):
+        bad = next(f for f, numbers in fields.items() if not all(map(math.isfinite, numbers)))
+        raise MessageError(f'{bad} is not finite')
+    norm = math.sqrt(sum(c * c for c in fields['pose.pose.orientation']))
+    if not 0.5 < norm < 1.5:
+        raise MessageError(f'pose.pose.orientation is not a unit quaternion (norm {norm:.3g})')
+    return state_from_odometry_fields(*fields.values())
+
+
+def _rotor_joint_state(stamp_ns: int, out: JointState | None) -> JointState:
+    """``out``, or a new JointState for rotor_1..rotor_4 in base_link, stamped."""
+    if out is None:
+        out = JointState(name=list(ROTOR_NAMES))
+        out.header.frame_id = BODY_FRAME
+    _set_stamp(out.header.stamp, stamp_ns)
+    return out
+
+
+def joint_state_from_thrusts(thrusts: Sequence[float], stamp_ns: int,
+                             out: JointState | None = None) -> JointState:
+    """sensor_msgs/JointState with effort = F1..F4 [N] for rotor_1..rotor_4."""
+    out = _rotor_joint_state(stamp_ns, out)
+    out.effort = [float(f) for f in thrusts]
+    return out
+
+
+def fault_state_message(effectiveness: Sequence[float], stamp_ns: int,
+                        out: JointState | None = None, stuck=None) -> JointState:
+    """sensor_msgs/JointState for rotor_1..4: position = k_1..k_4 (Delta's diagonal, 0 for a
+    stuck rotor); effort = the stuck thrusts [N], nan where not stuck, or empty when no rotor
+    is stuck (as every fault state was before stuck rotors existed)."""
+    out = _rotor_joint_state(stamp_ns, out)
+    out.position = [float(k) for k in effectiveness]
+    out.effort = [] if stuck is None else [float(f) for f in stuck]
+    return out
+
+
+def fault_state_from_message(msg: JointState) -> tuple[int, np.ndarray, np.ndarray | None]:
+    """(stamp [ns], k_1..k_4, stuck thrusts or None) of a fault_state_message; raises
+    MessageError if unusable."""
+    if len(msg.position) != 4:
+        raise MessageError(f'position has {len(msg.position)} entries, expected 4')
+    k = np.array(msg.position, dtype=float)
+    if not np.all(np.isfinite(k)):
+        raise MessageError('position is not finite')
+    if len(msg.effort) not in (0, 4):
+        raise MessageError(f'effort has {len(msg.effort)} entries, expected 0 or 4')
+    stuck = np.array(msg.effort, dtype=float) if len(msg.effort) else None
+    if stuck is not None and (np.any(np.isinf(stuck)) or np.any(stuck < 0.0)):
+        raise MessageError('effort (stuck thrusts) must be >= 0 N or nan')
+    return ns_from_time(msg.header.stamp), k, stuck
+
+
+def wrench_from_force(force: Sequence[float], stamp_ns: int,
+                      out: WrenchStamped | None = None) -> WrenchStamped:
+    """WrenchStamped in world: force = the disturbance [N], torque zero."""
+    if out is None:
+        out = WrenchStamped()
+        out.header.frame_id = WORLD_FRAME
+    _set_stamp(out.header.stamp, stamp_ns)
+    out.wrench.force.x, out.wrench.force.y, out.wrench.force.z = (float(f) for f in force)
+    return out
+
+
+def thrusts_from_joint_state(msg: JointState) -> np.ndarray:
+    """F1..F4 [N] of a JointState in rotor order; raises MessageError if unusable."""
+    if len(msg.effort) != 4:
+        raise MessageError(f'effort has {len(msg.effort)} entries, expected 4')
+    thrusts = np.array(msg.effort, dtype=float)
+    if msg.name and list(msg.name) != ROTOR_NAMES:
+        order = {name: i for i, name in enumerate(msg.name)}
+        if set(order) != set(ROTOR_NAMES):
+            raise MessageError(f'name {list(msg.name)} is not rotor_1..rotor_4')
+        thrusts = thrusts[[order[name] for name in ROTOR_NAMES]]
+    if not np.all(np.isfinite(thrusts)):
+        raise MessageError('effort is not finite')
+    return thrusts
+
+
+def wrench_from_efforts(efforts: Sequence[float], arm_length: float, stamp_ns: int,
+                        out: WrenchStamped | None = None) -> WrenchStamped:
+    """WrenchStamped: force.z = U1 [N]; torque = (l U2, l U3, U4) [N m] in base_link."""
+    u1, u2, u3, u4 = (float(u) for u in efforts)
+    if out is None:
+        out = WrenchStamped()
+        out.header.frame_id = BODY_FRAME
+    _set_stamp(out.header.stamp, stamp_ns)
+    out.wrench.force.z = u1
+    out.wrench.torque.x = arm_length * u2
+    out.wrench.torque.y = arm_length * u3
+    out.wrench.torque.z = u4
+    return out
+
+
+# The vehicle as markers in ``world`` (Foxglove's 3D panel, RViz): body, arms, rotors coloured
+# by the thrust they produce (blue at 0, red at F_max), and the reference.
+MARKER_NAMESPACE = 'quad'
+BODY, ARMS, ROTORS, REFERENCE = range(4)
+BODY_SIZE = (0.12, 0.12, 0.05)     # [m]
+ROTOR_DIAMETER = 0.12              # [m]
+
+
+def _rotor_offsets(arm_length: float) -> list[tuple[float, float, float]]:
+    """Rotor centres in base_link (FLU): 1 front, 2 right, 3 rear, 4 left."""
+    return [(arm_length, 0.0, 0.0), (0.0, -arm_length, 0.0), (-arm_length, 0.0, 0.0),
+            (0.0, arm_length, 0.0)]
+
+
+def _marker(kind: int, marker_id: int, scale, rgba) -> Marker:
+    msg = Marker(ns=MARKER_NAMESPACE, id=marker_id, type=kind, action=Marker.ADD)
+    msg.header.frame_id = WORLD_FRAME
+    msg.scale.x, msg.scale.y, msg.scale.z = scale
+    msg.color = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+    return msg
+
+
+def markers_message(arm_length: float) -> MarkerArray:
+    """The vehicle's MarkerArray with its fixed parts; ``markers_from_state`` fills it."""
+    offsets = _rotor_offsets(arm_length)
+    body = _marker(Marker.CUBE, BODY, BODY_SIZE, (0.2, 0.2, 0.2, 1.0))
+    arms = _marker(Marker.LINE_LIST, ARMS, (0.015, 0.0, 0.0), (0.5, 0.5, 0.5, 1.0))
+    arms.points = [Point(x=x, y=y, z=z) for x, y, z in (offsets[0], offsets[2], offsets[1],
+                                                        offsets[3])]
+    rotors = _marker(Marker.SPHERE_LIST, ROTORS, (ROTOR_DIAMETER,) * 3, (1.0, 1.0, 1.0, 1.0))
+    rotors.points = [Point(x=x, y=y, z=z) for x, y, z in offsets]
+    rotors.colors = [ColorRGBA(a=1.0) for _ in offsets]
+    reference = _marker(Marker.SPHERE, REFERENCE, (0.2, 0.2, 0.2), (0.1, 0.8, 0.1, 0.5))
+    return MarkerArray(markers=[body, arms, rotors, reference])
+
+
+def markers_from_state(state: Sequence[float], thrusts: Sequence[float], max_thrust: float,
+                       reference: Reference, stamp_ns: int, out: MarkerArray) -> MarkerArray:
+    """``out`` (from ``markers_message``) for the vehicle at ``state`` producing ``thrusts``
+    [N]: body, arms and rotors at the vehicle's pose, the reference at its position."""
+    position, quat, _, _ = odometry_fields(state)
+    body, arms, rotors, target = out.markers
+    for marker in out.markers:
+        _set_stamp(marker.header.stamp, stamp_ns)
+    for marker in (body, arms, rotors):
+        pose = marker.pose
+        pose.position.x, pose.position.y, pose.position.z = position
+        q = pose.orientation
+        q.x, q.y, q.z, q.w = quat
+    for color, thrust in zip(rotors.colors, thrusts):
+        share = min(max(float(thrust) / max_thrust, 0.0), 1.0)
+        color.r, color.g, color.b = share, 0.2, 1.0 - share
+    target.pose.position.x, target.pose.position.y = reference.x, reference.y
+    target.pose.position.z = reference.z
+    qx, qy, qz, qw = euler_to_quaternion(0.0, 0.0, reference.yaw)
+    q = target.pose.orientation
+    q.x, q.y, q.z, q.w = float(qx), float(qy), float(qz), float(qw)
+    return out
+
+
+class MarkersCdr:
+    """``markers_from_state`` as CDR bytes, for a publisher's ``publish`` (raw), written in a
+    few microseconds instead of rclpy's ~80 us serialization of the nested MarkerArray.
+
+    The message is serialized once with a distinct sentinel in every field that moves (stamps,
+    poses, rotor colours, the reference); each sentinel's byte offset is found once, and every
+    call writes the new values there. The result deserializes to ``markers_from_state``'s
+    message (tested).
+    """
+
+    def __init__(self, arm_length: float) -> None:
+        from rclpy.serialization import serialize_message
+
+        msg = markers_message(arm_length)
+        sentinels: list[tuple[str, object]] = []
+        counter = iter(range(1, 1000))
+
+        def mark(kind: str) -> float | int:
+            value = 12345.0 + next(counter) / 128.0 if kind != 'stamp' else \
+                0x5EC00000 + next(counter)
+            sentinels.append((kind, value))
+            return value
+
+        for marker in msg.markers:
+            marker.header.stamp.sec = mark('stamp')
+        for marker in msg.markers:
+            pose = marker.pose
+            pose.position.x, pose.position.y, pose.position.z = (mark('d') for _ in range(3))
+            q = pose.orientation
+            q.x, q.y, q.z, q.w = (mark('d') for _ in range(4))
+        for color in msg.markers[ROTORS].colors:
+            color.r, color.g, color.b = (mark('f') for _ in range(3))
+        # rclpy leaves its alignment padding as it finds it in memory, so the bytes would differ
+        # from process to process; rosbags' serializer writes zeros there.
+        store = _typestore()
+        template = store.serialize_cdr(store.deserialize_cdr(serialize_message(msg),
+                                                             MARKERS_TYPE), MARKERS_TYPE)
+        # and DDS pads a payload to 4 bytes between processes, not within one: pad it here.
+        template = bytes(template) + bytes(-len(template) % 4)
+        self.offsets = []
+        for kind, value in sentinels:
+            packed = (struct.pack('<i', value) if kind == 'stamp' else
+                      struct.pack('<d' if kind == 'd' else '<f', value))
+            offset = template.find(packed)
+            if offset < 0 or template.find(packed, offset + 1) >= 0:
+                raise RuntimeError(f'markers: sentinel {value} not unique in the CDR template')
+            self.offsets.append(offset)
+        self.template = template
+        count = len(msg.markers)
+        self.stamps = self.offsets[:count]
+        self.poses = [self.offsets[count + 7 * i:count + 7 * (i + 1)] for i in range(count)]
+        self.colors = [self.offsets[count + 7 * count + 3 * i:count + 7 * count + 3 * (i + 1)]
+                       for i in range(4)]
+
+    def fill(self, state: Sequence[float], thrusts: Sequence[float], max_thrust: float,
+             reference: Reference, stamp_ns: int) -> bytes:
+        """The serialized MarkerArray of ``markers_from_state`` with the same arguments."""
+        data = bytearray(self.template)
+        sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
+        for offset in self.stamps:
+            CDR_STAMP.pack_into(data, offset, sec, nanosec)
+        position, quat, _, _ = odometry_fields(state)
+        vehicle = (*position, *quat)
+        for offsets in self.poses[:REFERENCE]:
+            for offset, value in zip(offsets, vehicle):
+                DOUBLE.pack_into(data, offset, value)
+        yaw_quat = euler_to_quaternion(0.0, 0.0, reference.yaw)
+        for offset, value in zip(self.poses[REFERENCE],
+                                 (reference.x, reference.y, reference.z, *yaw_quat)):
+            DOUBLE.pack_into(data, offset, float(value))
+        for offsets, thrust in zip(self.colors, thrusts):
+            share = min(max(float(thrust) / max_thrust, 0.0), 1.0)
+            for offset, value in zip(offsets, (share, 0.2, 1.0 - share)):
+                FLOAT.pack_into(data, offset, value)
+        return bytes(data)
+
+
+def reference_from_pose(msg: PoseStamped) -> Reference:
+    """Setpoint (x, y, z, yaw) of a PoseStamped in ``world``; raises MessageError if unusable."""
+    p, q = msg.pose.position, msg.pose.orientation
+    numbers = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+    if not all(math.isfinite(v) for v in numbers):
+        raise MessageError('pose is not finite')
+    quat = np.array([q.x, q.y, q.z, q.w])
+    norm = float(np.linalg.norm(quat))
+    yaw = quaternion_to_euler(quat / norm)[2] if norm > 0.5 else 0.0
+    return Reference(x=p.x, y=p.y, z=p.z, yaw=yaw)
+
+
+def pose_from_reference(reference: Reference, stamp_ns: int) -> PoseStamped:
+    """PoseStamped of a setpoint, orientation = yaw about z."""
+    msg = PoseStamped()
+    msg.header.stamp = time_from_ns(stamp_ns)
+    msg.header.frame_id = WORLD_FRAME
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (
+        reference.x, reference.y, reference.z)
+    qx, qy, qz, qw = euler_to_quaternion(0.0, 0.0, reference.yaw)
+    msg.pose.orientation.x, msg.pose.orientation.y = float(qx), float(qy)
+    msg.pose.orientation.z, msg.pose.orientation.w = float(qz), float(qw)
+    return msg

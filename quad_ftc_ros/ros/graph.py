@@ -1,0 +1,129 @@
+"""The graph, declared once: its topic roles, its nodes, and which roles each reads and writes.
+
+The entry script, the composed runner, replay, the recorder, the readiness gates' subscriber
+counts, packaging (console scripts and ``lib/quad_ftc_ros/<exe>``) and the tests read this
+module; adding a node or a topic role is one entry here. It imports nothing but the standard
+library, so that ``setup.py`` can read it before anything is installed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Iterable
+
+PACKAGE = 'quad_ftc_ros'
+
+# Topic role -> the message type its publisher and subscribers are written for. Names and QoS
+# of each role's topic come from a topic map (msg_configs/topics/).
+ROLE_TYPES = {
+    'clock': 'rosgraph_msgs/msg/Clock',
+    'state_in': 'nav_msgs/msg/Odometry',
+    'state_delayed': 'nav_msgs/msg/Odometry',
+    'effort': 'geometry_msgs/msg/WrenchStamped',
+    'thrust_cmd': 'sensor_msgs/msg/JointState',
+    'thrust_applied': 'sensor_msgs/msg/JointState',
+    'fault_state': 'sensor_msgs/msg/JointState',
+    'reference': 'geometry_msgs/msg/PoseStamped',
+    'markers': 'visualization_msgs/msg/MarkerArray',
+    'disturbance': 'geometry_msgs/msg/WrenchStamped',
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class NodeSpec:
+    """One node: its executable (= node name), its module and class, its topic roles."""
+
+    name: str
+    module: str                     # ``python -m <module>``; its ``main()`` is the executable
+    node_class: str                 # class in ``module`` (composed mode builds it)
+    inputs: tuple[str, ...]         # roles it subscribes to in every run
+    outputs: tuple[str, ...]        # roles it publishes, one message per control step each
+    active_inputs: tuple[str, ...] = ()   # roles it also reads when the law is active
+    finishes: bool = False          # the run ends when this node has finished
+    realtime_outputs: tuple[str, ...] | None = None   # outputs on the wall clock, if fewer
+    decimated_outputs: tuple[str, ...] = ()   # published every N-th step (N in the bag)
+    optional_outputs: tuple[str, ...] = ()    # per step, in the runs that enable them
+
+    def reads(self, *, active: bool = False) -> tuple[str, ...]:
+        """The roles it subscribes to."""
+        return self.inputs + (self.active_inputs if active else ())
+
+    def writes(self, *, realtime: bool = False, optional: Iterable[str] = ()) -> tuple[str, ...]:
+        """The roles it publishes every step; ``optional``: the optional roles the run enables."""
+        written = (self.realtime_outputs if realtime and self.realtime_outputs is not None
+                   else self.outputs)
+        return written + tuple(role for role in self.optional_outputs if role in optional)
+
+
+# Start order: the recorder first (it must hear everything), the plant last (it starts the loop).
+NODES = (
+    NodeSpec('recorder', 'quad_ftc_ros.ros.nodes.recorder', 'RecorderNode',
+             inputs=tuple(ROLE_TYPES), outputs=(), finishes=True),
+    NodeSpec('delay', 'quad_ftc_ros.ros.nodes.delay', 'DelayNode',
+             inputs=('state_in',), outputs=('state_delayed',)),
+    NodeSpec('fault_injector', 'quad_ftc_ros.ros.nodes.fault_injector', 'FaultInjectorNode',
+             inputs=('thrust_cmd',), outputs=('thrust_applied', 'fault_state')),
+    NodeSpec('smc_controller', 'quad_ftc_ros.ros.nodes.smc_controller', 'ControllerNode',
+             inputs=('state_delayed', 'reference'), outputs=('effort', 'thrust_cmd'),
+             active_inputs=('fault_state',)),
+    NodeSpec('plant', 'quad_ftc_ros.ros.nodes.plant', 'PlantNode',
+             inputs=('thrust_applied', 'reference'), outputs=('clock', 'state_in'),
+             finishes=True, realtime_outputs=('state_in',), decimated_outputs=('markers',),
+             optional_outputs=('disturbance',)),
+)
+BY_NAME = {node.name: node for node in NODES}
+RECORDER = 'recorder'
+PLANT = 'plant'
+CONTROLLER = 'smc_controller'
+# The nodes a replay can drive: every one with per-step outputs.
+REPLAYABLE = tuple(node.name for node in NODES if node.outputs)
+
+
+def node(name: str) -> NodeSpec:
+    """The node of that name; KeyError names the known ones."""
+    if name not in BY_NAME:
+        raise KeyError(f'no node {name!r} in the graph (nodes: {", ".join(BY_NAME)})')
+    return BY_NAME[name]
+
+
+def per_step_roles(*, realtime: bool = False, optional: Iterable[str] = ()) -> list[str]:
+    """Roles with one message per control step, in the loop's order: the plant's outputs, then
+    those of the node that reads them, and so on round the loop; ``optional`` names the
+    optional outputs the run enables (the disturbance)."""
+    order: list[str] = []
+    visited: set[str] = set()
+    frontier = [BY_NAME[PLANT]]
+    while frontier:
+        spec = frontier.pop(0)
+        visited.add(spec.name)
+        written = spec.writes(realtime=realtime, optional=optional)
+        order += [role for role in written if role not in order]
+        frontier += [other for other in NODES if other.name not in visited
+                     and other.name != RECORDER and other not in frontier
+                     and set(other.reads()) & set(spec.outputs)]
+    return order
+
+
+def subscriber_counts(nodes: Iterable[str], *, active: bool = False) -> dict[str, int]:
+    """How many subscribers each role's topic has when ``nodes`` run together."""
+    counts = {role: 0 for role in ROLE_TYPES}
+    for name in nodes:
+        for role in node(name).reads(active=active):
+            counts[role] += 1
+    return counts
+
+
+def min_subscribers(name: str, nodes: Iterable[str], *, active: bool = False,
+                    optional: Iterable[str] = ()) -> dict[str, int]:
+    """The ``min_subscribers.<role>`` parameters of node ``name`` in a run of ``nodes``: each
+    of its outputs (the ``optional`` ones the run enables included) waits until every reader
+    of that run is matched."""
+    counts = subscriber_counts(nodes, active=active)
+    spec = node(name)
+    enabled = tuple(role for role in spec.optional_outputs if role in optional)
+    return {role: counts[role] for role in spec.outputs + spec.decimated_outputs + enabled}
+
+
+def console_scripts() -> list[str]:
+    """``setup.py`` console scripts of the nodes: ``<exe> = <module>:main``."""
+    return [f'{spec.name} = {spec.module}:main' for spec in NODES]

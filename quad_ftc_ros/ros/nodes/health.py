@@ -1,0 +1,65 @@
+"""Input health on the wall clock: rate, age of the newest input, stamp-to-publish latency."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from rclpy.clock import Clock, ClockType
+
+from quad_ftc_ros.ros.nodes.base import QuadNode
+from quad_ftc_ros.ros.nodes.parameters import declare
+
+
+class InputHealth:
+    """On the wall clock: input rate, age of the newest input and stamp-to-publish latency.
+
+    Logged every ``health_period`` seconds (parameter; 0 = off, the lockstep default, where
+    stamps are sim time and an age means nothing), and once more for the last window when the
+    node stops, so that a run shorter than the period reports too.
+    """
+
+    def __init__(self, node: QuadNode, topic: str) -> None:
+        self.node, self.topic = node, topic
+        self.period = float(declare(node, 'health_period', 0.0, 'wall clock: seconds between '
+                                    'health lines (input rate, age, latency); 0 = off [s]',
+                                    low=0.0, read_only=True))
+        self.window_start = time.monotonic()
+        self.count = 0
+        self.newest_stamp: int | None = None
+        self.last_arrival: float | None = None    # time.monotonic() of the newest input
+        self.latencies_ms: list[float] = []
+        if self.period > 0.0:
+            self.timer = node.create_timer(self.period, self.report,
+                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+            node.at_exit.append(self.report)
+
+    def received(self, stamp_ns: int) -> None:
+        """An input with this header stamp arrived."""
+        self.count += 1
+        self.newest_stamp = stamp_ns
+        self.last_arrival = time.monotonic()
+
+    def answered(self, stamp_ns: int) -> None:
+        """An output for the input of this stamp is being published now."""
+        if self.period > 0.0:
+            self.latencies_ms.append((time.time_ns() - stamp_ns) / 1e6)
+
+    def report(self) -> None:
+        """One health line, then start a new window."""
+        if self.newest_stamp is None:
+            self.node.get_logger().warn(f'health: no input on {self.topic} yet')
+            return
+        age = (time.time_ns() - self.newest_stamp) / 1e6
+        window = max(time.monotonic() - self.window_start, 1e-9)
+        line = (f'health: {self.topic} {self.count / window:.1f} Hz, newest input '
+                f'{age:.1f} ms old')
+        if self.latencies_ms:
+            line += (f', stamp-to-publish latency median {np.median(self.latencies_ms):.2f} ms, '
+                     f'p99 {np.percentile(self.latencies_ms, 99):.2f} ms')
+        self.node.get_logger().info(line)
+        self.window_start = time.monotonic()
+        self.count = 0
+        self.latencies_ms = []
+
+

@@ -1,0 +1,112 @@
+"""What a run says when it ends: the bag checked against the step count, its metrics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+import re
+import shutil
+
+from quad_ftc_ros.bags.recover import needs_recovery, recover_bag
+from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_OK, QuadFtcError
+from quad_ftc_ros.core.params import ModelConfig
+from quad_ftc_ros.core.scenario import Scenario
+from quad_ftc_ros.ros.run.processes import run_notice
+from quad_ftc_ros.ros.topics import TopicMap
+
+WALL_CLOCK_SANITY_MS = 60_000  # a stamp-to-arrival latency beyond this means sim-time stamps
+
+
+def recover_if_needed(bag: Path) -> None:
+    """Rebuild the bag of a recorder that died before closing it."""
+    if needs_recovery(bag):
+        try:
+            counts = recover_bag(bag)
+        except QuadFtcError as exc:
+            run_notice(f'bag not recovered: {exc}')
+            return
+        run_notice(f'node recorder did not close the bag {bag}: recovered '
+                   f'{sum(counts.values())} messages written before it died (marked incomplete)')
+
+
+def keep_run_files(run_dir: Path, bag: Path) -> None:
+    """Move the parameters and logs of the run into the bag folder, beside the .mcap; where
+    they do not fit (a full disk), leave them where they are and say so."""
+    if bag.is_dir():
+        target = bag / 'run'
+        try:
+            shutil.copytree(run_dir, target, dirs_exist_ok=True)
+        except OSError as exc:    # shutil.Error (an OSError) lists each file's failure as
+            # str(OSError), '[Errno 28] No space left on device: paths': keep the reason
+            text = exc.args[0][0][2] if isinstance(exc, shutil.Error) and exc.args[0] else str(exc)
+            reason = re.sub(r'^\[Errno \d+\] ([^:]*).*', r'\1', text)
+            shutil.rmtree(target, ignore_errors=True)
+            run_notice(f'run logs kept in {run_dir} (not copied into {bag}: {reason})')
+            return
+    shutil.rmtree(run_dir, ignore_errors=True)
+
+
+def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
+               topics: list[str], decimated: dict[str, int] | None = None) -> int:
+    """Check the bag holds one message per topic per step (and one per N steps on each
+    ``decimated`` topic -> N), then print the metrics from it."""
+    from quad_ftc_ros.bags.reader import message_counts, read_bag
+    from quad_ftc_ros.evaluation.metrics import bag_metrics, METRIC_TOPICS
+    from quad_ftc_ros.reports.tables import print_metrics
+
+    counts = message_counts(bag)
+    data = read_bag(bag, topics=list(METRIC_TOPICS))     # decode only what the metrics use
+    recorded = data.recorded_counts() or {}
+    wrong = {t: counts.get(t, 0) for t in topics if counts.get(t, 0) != scenario.steps}
+    if wrong:
+        run_notice(f'bag {bag}: expected {scenario.steps} messages per topic, got '
+                   + ', '.join(f'{t} {n}' for t, n in wrong.items()))
+        return EXIT_FAILED
+    sparse = {t: -(-scenario.steps // every) for t, every in (decimated or {}).items() if every}
+    short = {t: counts.get(t, 0) for t, n in sparse.items() if counts.get(t, 0) != n}
+    if short:
+        run_notice(f'bag {bag}: expected ' + ', '.join(f'{sparse[t]} messages on {t}, got {n}'
+                                                    for t, n in short.items()))
+        return EXIT_FAILED
+    lost = {t: c for t, c in recorded.items() if t in topics
+            and not c['received'] == c['written'] == scenario.steps}
+    if lost or not recorded:
+        run_notice(f'bag {bag}: node recorder received/wrote '
+                   + (', '.join(f'{t} {c["received"]}/{c["written"]}'
+                                for t, c in lost.items()) or 'nothing it reported')
+                   + f', expected {scenario.steps} each')
+        return EXIT_FAILED
+    print_metrics(f'{scenario.name}: {scenario.duration:g} s simulated in {wall:.1f} s wall '
+                  f'(real-time factor {scenario.duration / wall:.1f}), from the bag',
+                  bag_metrics(data, config))
+    print(f'bag: {bag} ({sum(counts.values())} messages: {scenario.steps} on each of the '
+          f'{len(topics)} per-step topics'
+          + ''.join(f', {n} on {t}' for t, n in sparse.items()) + ')')
+    return EXIT_OK
+
+
+def summarize_wall(bag: Path, topic_map: TopicMap) -> int:
+    """Without a plant: what arrived, how regularly, and how old each command's state was."""
+    import numpy as np
+
+    from quad_ftc_ros.bags.reader import read_bag
+
+    data = read_bag(bag)
+    source, commands = data[topic_map.name('state_in')], data[topic_map.name('thrust_cmd')]
+    print(f'bag: {bag} ({sum(data.counts().values())} messages)')
+    for topic, count in data.counts().items():
+        print(f'  {topic:<24} {count}')
+    if len(source) < 2 or len(commands) == 0:
+        run_notice(f'bag {bag}: no state arrived on {topic_map.name("state_in")}')
+        return EXIT_FAILED
+    gaps = np.diff(source.log_ns) / 1e6
+    print(f'source {topic_map.name("state_in")}: {1e3 / gaps.mean():.1f} Hz, inter-arrival '
+          f'jitter (std) {gaps.std():.3f} ms, largest gap {gaps.max():.1f} ms')
+    answered = np.isin(commands.stamp_ns, source.stamp_ns)
+    latency = (commands.log_ns[answered] - commands.stamp_ns[answered]) / 1e6
+    if np.median(np.abs(latency)) > WALL_CLOCK_SANITY_MS:
+        print(f'{int(answered.sum())} commands answered states whose stamps are not wall-clock '
+              'time (a played bag?): no latency to measure')
+    else:
+        print(f'state stamp -> command at the recorder: median {np.median(latency):.2f} ms, '
+              f'p99 {np.percentile(latency, 99):.2f} ms ({int(answered.sum())} commands)')
+    return EXIT_OK
