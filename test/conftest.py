@@ -25,6 +25,15 @@ os.environ.setdefault('ROS_LOG_DIR',
 os.environ['PYTHONUNBUFFERED'] = '1'
 
 REPO = Path(__file__).resolve().parents[1]
+# Every test of these folders starts real processes: DDS participants, nodes, graphs.
+SLOW_FOLDERS = ('integration', 'regression')
+
+
+def pytest_collection_modifyitems(items):
+    """The quick tier (-m "not slow") is test/unit without the tests marked slow there."""
+    for item in items:
+        if Path(item.path).relative_to(REPO / 'test').parts[0] in SLOW_FOLDERS:
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope='module', autouse=True)
@@ -122,3 +131,54 @@ def wait_for_bytes(proc: subprocess.Popen, bag: Path, size: int,
         assert proc.poll() is None, output()
         time.sleep(0.05)
     return written
+
+
+class ShmWatch:
+    """The Fast DDS files in /dev/shm that the processes descending from ``roots`` map or hold
+    open, sampled every 20 ms while they run: what a check for leftovers may count (files of
+    other ROS processes on the machine are not a test's)."""
+
+    def __init__(self, roots: list[int]) -> None:
+        import threading
+
+        self.roots = set(roots)
+        self.seen: set[str] = set()
+        self.done = threading.Event()
+        self.thread = threading.Thread(target=self._sample, daemon=True)
+        self.thread.start()
+
+    def _descendants(self) -> set[int]:
+        parent = {}
+        for proc in Path('/proc').iterdir():
+            if proc.name.isdigit():
+                try:
+                    parent[int(proc.name)] = int((proc / 'stat').read_text().rsplit(')', 1)[1]
+                                                 .split()[1])
+                except (OSError, IndexError, ValueError):
+                    continue
+        ours = set(self.roots)
+        grew = True
+        while grew:
+            new = {pid for pid, ppid in parent.items() if ppid in ours} - ours
+            ours |= new
+            grew = bool(new)
+        return ours
+
+    def _sample(self) -> None:
+        while not self.done.wait(0.02):
+            for pid in self._descendants():
+                proc = Path('/proc') / str(pid)
+                try:
+                    paths = [line.split(maxsplit=5)[-1] for line in
+                             (proc / 'maps').read_text().splitlines() if '/dev/shm/' in line]
+                    paths += [os.readlink(fd) for fd in (proc / 'fd').iterdir()]
+                except OSError:
+                    continue
+                self.seen |= {Path(path.removesuffix(' (deleted)')).name for path in paths
+                              if path.startswith('/dev/shm/') and 'fastrtps_' in path}
+
+    def leftovers(self) -> set[str]:
+        """The files seen that still exist (call once the processes have exited)."""
+        self.done.set()
+        self.thread.join()
+        return {name for name in self.seen if (Path('/dev/shm') / name).exists()}

@@ -115,9 +115,10 @@ def _fault_onset(scenario: Scenario) -> float | None:
 
 def recovery_time(result: Result, band: float = RECOVERY_BAND) -> float:
     """Seconds from the first fault's start until x, y, z stay within ``band`` of the
-    reference (inf if they never do, nan without a fault)."""
+    reference (inf if they never do, nan without a fault or with one that starts after the
+    run)."""
     onset = _fault_onset(result.scenario)
-    if onset is None:
+    if onset is None or not result.t[-1] >= onset:
         return math.nan
     reference = result.scenario.reference
     error = np.abs(result.state[:, [X, Y, Z]] - [reference.x, reference.y, reference.z])
@@ -130,11 +131,12 @@ def recovery_time(result: Result, band: float = RECOVERY_BAND) -> float:
 
 
 def attitude_peak(result: Result) -> float:
-    """max |roll|, |pitch| after the first fault starts [deg] (nan without a fault)."""
+    """max |roll|, |pitch| after the first fault starts [deg] (nan without a fault, or with
+    one that starts after the run)."""
     onset = _fault_onset(result.scenario)
-    if onset is None:
+    after = result.t >= (math.inf if onset is None else onset)
+    if not after.any():
         return math.nan
-    after = result.t >= onset
     return float(np.degrees(np.abs(result.state[after][:, [ROLL, PITCH]]).max()))
 
 

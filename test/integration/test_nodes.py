@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
@@ -102,6 +103,31 @@ def test_fault_injector_scales_only_the_scheduled_rotor_from_its_step(start_node
             expected[2] = 1.5
         assert list(out.effort) == expected, f'step {k}'
         assert list(out.name) == conversions.ROTOR_NAMES
+
+
+
+def test_fault_injector_publishes_a_stuck_rotors_thrust_and_reports_it(start_node, probe):
+    faults = [{'rotor': 2, 'kind': 'stuck', 'thrust': 1.2, 'start': 0.05, 'end': 0.1},
+              {'rotor': 4, 'k': 0.25, 'start': 0.0}]
+    start_node('quad_ftc_ros.ros.nodes.fault_injector', {'faults': json.dumps(faults)})
+    test = probe(JointState, '/quad/thrust_cmd', JointState, '/quad/thrust_applied')
+    reports = []
+    heard = test.node.create_subscription(JointState, '/quad/fault_state', reports.append,
+                                          CONTRACT_QOS)
+    test.wait_matched()
+    assert spin_until(test.executor, lambda: heard.get_publisher_count() > 0, 20.0)
+    command = [1.0, 2.0, 0.5, 2.0]
+    for k in range(30):
+        out = test.exchange(conversions.joint_state_from_thrusts(command, k * PERIOD), k + 1)
+        stuck = 10 <= k < 20
+        assert list(out.effort) == [1.0, 1.2 if stuck else 2.0, 0.5, 0.5], f'step {k}'
+    assert spin_until(test.executor, lambda: len(reports) == 30, 20.0)
+    for k, report in enumerate(reports):
+        stuck = 10 <= k < 20
+        assert list(report.position) == [1.0, 0.0 if stuck else 1.0, 1.0, 0.25], f'step {k}'
+        # a schedule with a stuck kind reports a thrust per rotor every step, nan where free
+        assert [f if stuck and i == 1 else math.isnan(f) for i, f in enumerate(report.effort)
+                ] == [True, 1.2 if stuck else True, True, True], f'step {k}'
 
 
 def test_controller_alone_remapped_to_a_sensor_topic(start_node, probe):

@@ -25,9 +25,16 @@ from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.run.processes import COMPOSED
-from quad_ftc_ros.ros.run.shm import fastdds_files, zombie_files
+from quad_ftc_ros.ros.run.shm import zombie_files
 from quad_ftc_ros.ros.topics import PER_STEP_TOPICS
-from test.conftest import processes_on_domain, REPO, spin_until, stop_process, wait_for_bytes
+from test.conftest import (
+    processes_on_domain,
+    REPO,
+    ShmWatch,
+    spin_until,
+    stop_process,
+    wait_for_bytes,
+)
 from test.unit.test_scenario import BAD as BAD_SCENARIOS
 from test.unit.test_scenario import GOOD
 
@@ -387,20 +394,23 @@ def test_a_node_stalled_in_teardown_exits_with_its_status_naming_the_stage(statu
 def test_soak_twenty_runs_lose_nothing_and_leave_nothing(tmp_path):
     scenario = tmp_path / 'short.yaml'
     scenario.write_text(SHORT.format(duration=1.0))
-    before = fastdds_files()
-    domains = []
+    domains, seen, left = [], [], set()
     for i in range(20):
         bag = tmp_path / f'bag{i}'
         run = Run(str(scenario), '--bag', str(bag))
+        watch = ShmWatch([run.proc.pid])
         domains.append(run.domain)
         assert run.wait() == 0, run.text()
+        left |= watch.leftovers()
+        seen.append(bool(watch.seen))
         data = read_bag(bag)
         assert all(len(data[t]) == 200 for t in PER_STEP_TOPICS), data.counts()
         recorded = data.recorded_counts()
         assert all(recorded[t] == {'received': 200, 'written': 200} for t in PER_STEP_TOPICS)
     time.sleep(0.5)
     assert all(processes_on_domain(d) == [] for d in set(domains))
-    assert fastdds_files() - before == set()
+    assert all(seen)                                         # each watch saw its run
+    assert left == set()                                     # no shared-memory leftovers
 
 
 def test_info_and_recover_on_a_bag_whose_recorder_was_killed(tmp_path, start_node):
@@ -513,7 +523,6 @@ def test_four_runs_and_a_campaign_at_once_give_the_bags_of_single_runs(tmp_path)
         run = Run(str(path), '--bag', str(bag))
         assert run.wait() == 0, run.text()
         alone.append(read_bag(bag))
-    before = fastdds_files()
     campaign = tmp_path / 'alongside.yaml'
     campaign.write_text(PARALLEL_CAMPAIGN.format(base=scenarios[0]))
     sweep = subprocess.Popen(CLI + ['campaign', str(campaign), '--out', str(tmp_path / 'c'),
@@ -521,6 +530,7 @@ def test_four_runs_and_a_campaign_at_once_give_the_bags_of_single_runs(tmp_path)
                              stderr=subprocess.STDOUT, text=True)
     runs = [Run(str(path), '--bag', str(tmp_path / f'together{i}'))
             for i, path in enumerate(scenarios)]
+    shm = ShmWatch([run.proc.pid for run in runs])
     assert len({run.domain for run in runs}) == 4               # no domain collision
     for i, run in enumerate(runs):
         assert run.wait(timeout=300) == 0, run.text()
@@ -533,7 +543,8 @@ def test_four_runs_and_a_campaign_at_once_give_the_bags_of_single_runs(tmp_path)
     assert len(pq.read_table(results_dir(tmp_path / 'c')).column('run_id')) == 6
     time.sleep(0.5)
     assert all(processes_on_domain(run.domain) == [] for run in runs)
-    assert fastdds_files() - before == set()                    # no shared-memory leftovers
+    assert shm.seen                                             # the watch saw the runs
+    assert shm.leftovers() == set()                             # no shared-memory leftovers
 
 
 # --- a disk that fills up during the run -----------------------------------------------------

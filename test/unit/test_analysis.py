@@ -45,6 +45,7 @@ def metric_lines(text: str) -> dict[str, str]:
     return rows
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('scenario', ['paper_fig4_dsf'])
 def test_compare_on_a_golden_bag_gives_the_metrics_of_sim(scenario):
     run = [sys.executable, '-m', 'quad_ftc_ros.cli']

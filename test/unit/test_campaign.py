@@ -142,6 +142,7 @@ def test_bad_campaigns_are_refused_naming_the_key(changes, key, reason):
     assert info.value.source.startswith('c.yaml')
 
 
+@pytest.mark.slow
 def test_a_bad_campaign_is_one_line_and_exit_2(tmp_path):
     path = tmp_path / 'bad.yaml'
     path.write_text('name: bad\nbase: paper_fig4_dsf\ngrid: {faults.0.q: [1]}\n')

@@ -14,6 +14,7 @@ from quad_ftc_ros.reports import laws as laws_report
 from quad_ftc_ros.reports.tables import comparison_rows
 
 CONFIG = load_model_config()
+pytestmark = pytest.mark.slow          # the laws fly on the Dask workers of this machine
 
 
 @pytest.fixture(scope='module')

@@ -4,6 +4,7 @@ resolves to a number in a recorded message, and the 3D panel shows the vehicle m
 from __future__ import annotations
 
 import json
+import math
 import re
 
 from rosbags.highlevel import AnyReader
@@ -38,7 +39,9 @@ def test_every_plotted_path_is_a_number_of_a_recorded_message():
     for path in paths:
         topic, _, field = path.partition('.')
         assert topic in first, path
-        assert isinstance(float(resolve(first[topic], field)), float), path
+        value = resolve(first[topic], field)
+        assert isinstance(value, (int, float)) and not isinstance(value, bool), path
+        assert math.isfinite(value), path
 
 
 def test_the_3d_panel_shows_the_markers_topic_in_world_and_every_panel_is_placed():

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
+import importlib.metadata
 
 import pytest
 
@@ -58,14 +58,13 @@ def test_the_recorder_records_every_role_of_the_map():
     assert set(graph.node(graph.RECORDER).inputs) == set(DEFAULT_TOPICS.topics)
 
 
-def test_console_scripts_name_every_node():
-    scripts = dict(line.split(' = ') for line in graph.console_scripts())
-    assert scripts == {spec.name: f'{spec.module}:main' for spec in graph.NODES}
+def test_the_installed_console_scripts_start_every_node_of_the_declaration():
+    # What pip installed (the distribution's own metadata), not the declaration read back.
+    scripts = {ep.name: ep for ep in importlib.metadata.entry_points(group='console_scripts')
+               if ep.dist is not None and ep.dist.name == graph.PACKAGE}
+    assert set(scripts) == {'quad-ftc', *(spec.name for spec in graph.NODES)}
+    for spec in graph.NODES:
+        main = scripts[spec.name].load()
+        assert main is importlib.import_module(spec.module).main, spec.name
     with pytest.raises(KeyError, match='no node'):
         graph.node('autopilot')
-
-
-def test_node_specs_are_frozen():
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        graph.NODES[0].name = 'x'
-

@@ -89,3 +89,19 @@ def test_the_attitude_setpoint_respects_the_tilt_limit():
     roll_d, pitch_d = out.telemetry['attitude_setpoint']
     assert_allclose(np.hypot(roll_d, pitch_d), PARAMS.max_tilt, rtol=1e-12)
     assert pitch_d > 0.0 and roll_d > 0.0   # towards +x (pitch up) and -y (roll right)
+
+
+def test_a_yaw_error_turns_the_vehicle_towards_the_reference_and_the_yaw_rate_is_damped():
+    law = Lqr(VEHICLE, PARAMS, control_rate=200.0)
+    hover = np.zeros(STATE_SIZE)
+    towards = law.update(0, hover, Reference(yaw=0.2), HOVER_INPUTS)
+    back = law.update(0, hover, Reference(yaw=-0.2), HOVER_INPUTS)
+    spinning = hover.copy()
+    spinning[YAW + 1] = 0.5                          # yaw rate > 0, yaw on the reference
+    damped = law.update(0, spinning, Reference(), HOVER_INPUTS)
+    u4 = [np.asarray(getattr(out, 'efforts', out))[3] for out in (towards, back, damped)]
+    # U4 > 0 accelerates the yaw (eq. 1: psi'' = U4 / I_z): towards a reference ahead of it,
+    # against a positive rate.
+    assert u4[0] > 0.0 > u4[1]
+    assert u4[0] == pytest.approx(-u4[1], rel=1e-12)
+    assert u4[2] < 0.0

@@ -96,6 +96,7 @@ def test_empty_or_malformed_yaml(tmp_path, text, message):
         load_scenario(str(write(tmp_path, text)))
 
 
+@pytest.mark.slow
 def test_cli_reports_one_line_and_exit_status_2(tmp_path):
     path = write(tmp_path, GOOD.replace('rotor: 2', 'rotor: 7'))
     done = subprocess.run([sys.executable, '-m', 'quad_ftc_ros.cli', 'sim', str(path)],
@@ -116,6 +117,7 @@ def test_vehicle_parameters_come_from_yaml(tmp_path):
         load_model_config(tmp_path)
 
 
+@pytest.mark.slow
 def test_sim_out_saves_every_array(tmp_path):
     out = tmp_path / 'run.npz'
     done = subprocess.run([sys.executable, '-m', 'quad_ftc_ros.cli', 'sim', 'nominal',

@@ -24,6 +24,7 @@ def synthetic_cost(result) -> float:
     return 1.0 + (delays[STATE_NAMES.index('roll')] - 0.02) ** 2 + delays[X] ** 2
 
 
+@pytest.mark.slow
 def test_delay_search_finds_a_known_optimum():
     grid = np.arange(0, 11) * 0.005
     scenario = dataclasses.replace(load_scenario('paper_fig4_dsf'), duration=1.0)
@@ -42,6 +43,7 @@ def test_transient_cost_is_worse_for_a_large_uniform_delay():
             > 2 * transient_cost(simulate(scenario, CONFIG)))
 
 
+@pytest.mark.slow
 def test_fault_envelope_never_goes_below_the_physical_bound():
     weak = dataclasses.replace(CONFIG, vehicle=dataclasses.replace(
         CONFIG.vehicle, max_thrust=1.05 * CONFIG.vehicle.hover_thrust))

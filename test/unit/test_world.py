@@ -293,6 +293,7 @@ def test_every_v2_key_is_validated_naming_its_key(path, value, key, reason):
     assert (info.value.source, info.value.key) == ('scenario.yaml', key)
 
 
+@pytest.mark.slow
 def test_a_bad_v2_key_is_one_line_and_exit_2_for_sim_and_run(tmp_path):
     path = tmp_path / 'bad.yaml'
     path.write_text('name: bad\nduration: 1.0\nsensors: {dropout: 1.0}\n')
@@ -321,3 +322,22 @@ def test_the_sweeps_batch_the_v2_world_and_judge_it_as_each_run_alone():
     together = evaluate_runs(tracks, variants, CONFIG, signals=TRACKS_SIGNALS, workers=1)
     alone = [tracks(simulate(s)) for s in variants]
     assert together == alone and True in alone and False in alone
+
+
+@pytest.mark.parametrize('force', [(0.3, 0.0, 0.0), (0.0, -0.2, 0.0), (0.0, 0.0, 0.13)])
+def test_a_disturbance_force_accelerates_the_vehicle_by_f_over_m(force):
+    from quad_ftc_ros.core.plant import Plant
+
+    vehicle = dataclasses.replace(CONFIG.vehicle, mass=0.7)
+    period = 0.005
+    plant = Plant(vehicle, CONFIG.rotor, substeps=5, initial_state=np.zeros(12))
+    calm = Plant(vehicle, CONFIG.rotor, substeps=5, initial_state=np.zeros(12))
+    hover = np.full(4, vehicle.mass * vehicle.gravity / 4)
+    pushed = plant.step(hover, period, force=np.array(force))
+    still = calm.step(hover, period)
+    # Level and at rest the force is the only difference: v = F / m t, p = F / (2 m) t^2.
+    velocity = (pushed - still)[[1, 3, 5]]
+    position = (pushed - still)[[0, 2, 4]]
+    assert_allclose(velocity, np.array(force) / vehicle.mass * period, rtol=1e-9, atol=1e-15)
+    assert_allclose(position, np.array(force) / vehicle.mass * period ** 2 / 2, rtol=1e-9,
+                    atol=1e-15)
