@@ -1,5 +1,5 @@
-"""Campaign files (DESIGN.md, Campaigns): a base scenario, fixed overrides, a grid and random
-draws of dotted scenario keys, expanded into runs with stable ids and their own seeds.
+"""Campaign files (docs/SCENARIOS.md, Campaigns): a base scenario, fixed overrides, a grid and
+random draws of dotted scenario keys, expanded into runs with stable ids and their own seeds.
 
 A dotted path addresses the base scenario as its record (``Scenario.record``) has it, so
 ``delays.x`` over a named table sets that state's delay and keeps the table's others, and

@@ -40,7 +40,7 @@ ALL_SIGNALS = (*SIGNALS, 'telemetry')
 
 
 @dataclasses.dataclass
-class World:
+class Conditions:
     """What the loop does not design but meets: the faults, the sensors, the wind and the true
     vehicle, for one vehicle or a batch."""
 
@@ -116,7 +116,7 @@ def simulate(scenario: Scenario, config: ModelConfig | None = None, *,
     def faults_at(k: int) -> FaultState:
         return FaultState(table.k[k], None if table.stuck is None else table.stuck[k])
     period_s = scenario.period_ns / NS_PER_S
-    world = World(
+    conditions = Conditions(
         faults_at, scenario.plant_vehicle(config.vehicle),
         sensors=Sensors.of(scenario.sensors) if scenario.sensors.enabled else None,
         wind=Wind.of(scenario.disturbance, period_s) if scenario.disturbance.enabled else None,
@@ -124,7 +124,7 @@ def simulate(scenario: Scenario, config: ModelConfig | None = None, *,
         stuck=schedule.has_stuck)
     rows, final_state = _run_loop(
         SCALAR, config, scenario.controller, scenario.control_rate, scenario.steps,
-        scenario.initial_state, scenario.delays, scenario.reference, world,
+        scenario.initial_state, scenario.delays, scenario.reference, conditions,
         fallback=law_errors == 'fallback')
     return Result(scenario=scenario, config=config, stamps_ns=stamps, final_state=final_state,
                   **rows)
@@ -163,7 +163,7 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
     faults = FaultBatch(schedules)
     period_s = first.period_ns / NS_PER_S
     random = any(s.random for s in scenarios)
-    world = World(
+    conditions = Conditions(
         lambda k: faults.state(int(stamps[k])),
         batch_vehicle([s.plant_vehicle(config.vehicle) for s in scenarios]),
         sensors=(Sensors.batch([s.sensors for s in scenarios])
@@ -175,7 +175,7 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
     rows, final_state = _run_loop(
         BATCH, config, first.controller, first.control_rate, first.steps,
         np.stack([s.initial_state for s in scenarios], axis=-1),
-        np.stack([s.delays for s in scenarios], axis=-1), reference, world, signals)
+        np.stack([s.delays for s in scenarios], axis=-1), reference, conditions, signals)
     results = []
     for b, (scenario, schedule) in enumerate(zip(scenarios, schedules)):
         columns = {name: _column(values, b) for name, values in rows.items()}
@@ -223,22 +223,22 @@ def _signal_array(shape: tuple[int, ...]) -> np.ndarray:
 
 def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate: float,
               steps: int, initial_state: np.ndarray, delays: np.ndarray, reference: Reference,
-              world: World, signals: Sequence[str] = ALL_SIGNALS, *,
+              conditions: Conditions, signals: Sequence[str] = ALL_SIGNALS, *,
               fallback: bool = False) -> tuple[dict, np.ndarray]:
     """The lockstep loop, for one vehicle (SCALAR) or a batch (BATCH, last axis B); the
-    controller is built on the nominal vehicle of ``config``, the plant is the world's;
+    controller is built on the nominal vehicle of ``config``, the plant is the conditions';
     ``fallback``: a step whose law fails commands the host's fallback instead of raising."""
     host = ControllerHost(controller, config.vehicle, control_rate=control_rate, xp=xp)
     period = host.period_ns
     dt = period / NS_PER_S
     batch = initial_state.shape[1:]            # () or (B,)
-    plant = Plant(world.plant_vehicle, config.rotor, substeps=config.substeps,
+    plant = Plant(conditions.plant_vehicle, config.rotor, substeps=config.substeps,
                   initial_state=initial_state, xp=xp)
     delay = LockstepDelays(delays, period)
-    sensors, wind, draws = world.sensors, world.wind, world.draws
+    sensors, wind, draws = conditions.sensors, conditions.wind, conditions.draws
     widths = dict(SIGNALS, **{f'telemetry.{name}': width
                               for name, width in host.telemetry.items()})
-    absent = {'fault_stuck'} - ({'fault_stuck'} if world.stuck else set())
+    absent = {'fault_stuck'} - ({'fault_stuck'} if conditions.stuck else set())
     absent |= set() if wind is not None else {'disturbance'}
     kept = set(signals) - absent | ({f'telemetry.{name}' for name in host.telemetry}
                                     if 'telemetry' in signals else set())
@@ -257,7 +257,7 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
         sample = plant.state if sensors is None else sensors.measure(step_draws, plant.state)
         measured = delay.push_release(sample)
         reported = (None if lag is None else healthy if k < lag
-                    else world.faults_at(k - lag))
+                    else conditions.faults_at(k - lag))
         try:
             output = host.step(k * period, measured, reference,
                                *(() if reported is None else reported))
@@ -265,7 +265,7 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
             if not fallback:
                 raise
             output = host.fallback()
-        fault = world.faults_at(k)
+        fault = conditions.faults_at(k)
         applied = fault.apply(output.thrusts)
         if wind is not None:
             force = wind.force(step_draws)

@@ -1,4 +1,4 @@
-"""External force on the vehicle (DESIGN, Scenario files: ``disturbance``): a constant part plus
+"""External force on the vehicle (docs/SCENARIOS.md: ``disturbance``): a constant part plus
 first-order Gauss-Markov gusts per world axis, held over each control period.
 
 The gust is sampled exactly at the control steps: g_0 = std n_0 (the process starts in its

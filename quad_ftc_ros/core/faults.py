@@ -1,6 +1,6 @@
 """Rotor faults, time-scheduled per rotor: what each rotor produces for what it is commanded.
 
-Kinds (DESIGN, Scenario files): ``loe`` k x command (eq. 14-16); ``ramp`` effectiveness falling
+Kinds (docs/SCENARIOS.md): ``loe`` k x command (eq. 14-16); ``ramp`` effectiveness falling
 linearly from 1 at start to k at start + ramp, then k; ``intermittent`` k while
 (t - start) mod period < duty x period, else 1; ``stuck`` a fixed thrust whatever is commanded.
 A fault acts for start <= t < end and is evaluated at each step's stamp, held over the step.

@@ -1,4 +1,4 @@
-"""Eq. 13 as PAPER_NOTES resolves it: rotor thrusts from U1..U4, the exact inverse of eq. 2.
+"""Eq. 13 as docs/PAPER.md resolves it: rotor thrusts from U1..U4, the exact inverse of eq. 2.
 
 Saturation policy, when the exact inverse asks a rotor for less than 0 or more than F_max:
 

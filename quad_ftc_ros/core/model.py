@@ -1,4 +1,5 @@
-"""The paper's 12-state quadrotor (eq. 1, 2, 5 as PAPER_NOTES resolves them) and its integrator."""
+"""The paper's 12-state quadrotor (eq. 1, 2, 5 as docs/PAPER.md resolves them) and its
+integrator."""
 
 from __future__ import annotations
 

@@ -173,7 +173,7 @@ def _positive(instance: Any, names: tuple[str, ...]) -> tuple[str, str] | None:
 
 @dataclasses.dataclass(frozen=True)
 class VehicleParams:
-    """Rigid-body and rotor constants of the quadrotor (PAPER_NOTES, OS4 defaults)."""
+    """Rigid-body and rotor constants of the quadrotor (docs/PAPER.md, OS4 defaults)."""
 
     mass: float = param(0.65, 'mass m [kg]', low=0.0)
     arm_length: float = param(0.23, 'arm length l, centre to rotor axis [m]', low=0.0)

@@ -1,4 +1,4 @@
-"""Scenario files (DESIGN.md schema): loading and validation with one-line errors."""
+"""Scenario files (docs/SCENARIOS.md): loading and validation with one-line errors."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The measurement model of the feedback path (DESIGN, Scenario files: ``sensors``), applied to
+"""The measurement model of the feedback path (docs/SCENARIOS.md: ``sensors``), applied to
 the true state before the per-state delays: measured = state + bias + std x white noise, and a
 dropped sample (probability ``dropout``) replaced by the previous measurement, which the delay
 line then holds in its place. The first sample is never dropped: nothing precedes it.

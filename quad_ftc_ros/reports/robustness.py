@@ -1,4 +1,4 @@
-"""The v2-world section of docs/REPRODUCTION.md: the paper's robustness and DSF claims measured
+"""The robustness section of docs/REPRODUCTION.md: the paper's robustness and DSF claims measured
 under model errors, sensor noise and wind, the fault kinds, and the steady-wind remedy."""
 
 from __future__ import annotations
@@ -89,15 +89,15 @@ def robustness_section(figures_dir: Path, out: Path, config: ModelConfig) -> str
     def link(name: str, path: Path) -> str:
         return f'![{name}]({path.relative_to(out).as_posix()})'
 
-    print('the v2 world: robustness, noise, fault kinds, wind (in process)', flush=True)
+    print('robustness: model errors, noise, fault kinds, wind (in process)', flush=True)
     robustness, robustness_png = _robustness(figures_dir, config)
     noise, noise_png = _noise(figures_dir, config)
     kinds, kind_pngs = _fault_kinds(figures_dir, config)
     wind = _wind(config)
     return '\n\n'.join([
-        '## The v2 world: model errors, sensor noise, wind and other fault kinds',
+        '## Robustness: model errors, sensor noise, wind and other fault kinds',
         'The paper\'s world is ideal. Here its claims meet the scenario keys of the v2 contract '
-        '(docs/ARCHITECTURE.md, Scenarios): a `plant` that differs from the controller\'s '
+        '(docs/SCENARIOS.md): a `plant` that differs from the controller\'s '
         'model, `sensors` with noise, '
         'a `disturbance` with gusts, and the fault kinds `ramp`, `intermittent` and `stuck`. '
         'In process, batched (`simulate_batch`), every random draw from the scenario\'s seed; '

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import importlib
 from pathlib import Path
+import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -192,3 +194,42 @@ def test_an_active_law_waits_for_the_fault_state_of_its_stamp(start_node, ros):
     finally:
         executor.shutdown()
         node.destroy_node()
+
+
+def test_the_readmes_plugin_law_installs_and_flies_exactly_as_written(tmp_path):
+    """The README's section "Write a control law", taken as its text says: the files from its
+    code blocks (each names its path in its first line), the empty files its layout lists, then
+    its commands, run as written from the folder that holds my_laws/ (.venv/bin/ is this venv's
+    bin/)."""
+    text = (REPO / 'README.md').read_text()
+    section = text.split('\n## Write a control law\n', 1)[1].split('\n## ', 1)[0]
+    blocks = re.findall(r'```(\w*)\n(.*?)```', section, re.S)
+    layout, *files, (_, commands) = blocks
+    assert [kind for kind, _ in files] == ['python', 'toml']
+    for line in layout[1].splitlines():
+        if '(empty)' in line:
+            path = tmp_path / 'my_laws' / line.split()[0]
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text('')
+    for _, body in files:
+        first, _, rest = body.partition('\n')
+        assert first.startswith('# my_laws/'), first
+        path = tmp_path / first[2:]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(body)
+    bin_dir = str(Path(sys.executable).parent) + '/'
+    try:
+        outputs = []
+        for command in commands.strip().splitlines():
+            argv = shlex.split(command.replace('.venv/bin/', bin_dir))
+            done = subprocess.run(argv, capture_output=True, text=True, cwd=tmp_path,
+                                  timeout=600)
+            assert done.returncode == 0, (command, done.stdout[-2000:], done.stderr[-2000:])
+            outputs.append(done.stdout)
+        _, sim, run, compare = outputs
+        assert 'in process, hover' in sim
+        assert 'hover, lockstep' in run and '4000 on each of the 7 per-step topics' in run
+        assert re.search(r'(?m)^hover\s+hover_fault', compare), compare
+    finally:
+        pip('uninstall', '-y', 'my-laws')
+        forget_installed_laws()

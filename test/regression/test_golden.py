@@ -77,7 +77,7 @@ def test_whole_graph_reproduces_its_golden_bag(scenario):
     *((node, 'paper_fig4_dsf') for node in graph.REPLAYABLE),
     # the controller node hosting each other built-in law (aftsmc reads the fault state too)
     (graph.CONTROLLER, 'paper_fig4_lqr'), (graph.CONTROLLER, 'paper_fig4_aftsmc'),
-    # the v2 world: the sensor model in the delay node, the fault kinds, the wind in the plant
+    # the v2 keys: the sensor model in the delay node, the fault kinds, the wind in the plant
     *((node, 'fig4_real_world') for node in graph.REPLAYABLE)])
 def test_each_node_replays_its_golden_inputs_into_its_golden_outputs(node, golden):
     reports = replay_node(GOLDEN / golden, node, load_model_config())

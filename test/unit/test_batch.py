@@ -74,7 +74,7 @@ def test_a_batch_equals_each_run_alone(law):
         assert together.scenario is scenario
         np.testing.assert_array_equal(together.stamps_ns, alone.stamps_ns)
         for name in (*SIGNALS, 'final_state'):
-            if getattr(alone, name) is None:     # a signal of the v2 world not in this run
+            if getattr(alone, name) is None:     # a signal of a v2 key not in this run
                 assert getattr(together, name) is None, f'{scenario.name}: {name}'
                 continue
             assert_allclose(getattr(together, name), getattr(alone, name), rtol=0, atol=1e-9,

@@ -1,4 +1,5 @@
-"""ftsmc: the paper's fault-tolerant sliding mode controller (eq. 7-12, as PAPER_NOTES has them).
+"""ftsmc: the paper's fault-tolerant sliding mode controller (eq. 7-12, as docs/PAPER.md has
+them).
 
 Each channel c in (x, y, z, roll, pitch, yaw) has the integral sliding surface
 S_c = de_c + lam_c e_c + ki_c int(e_c), e = reference - measured, and the reaching law

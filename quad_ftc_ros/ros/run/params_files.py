@@ -51,10 +51,11 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
                     markers_every: int = MARKERS_EVERY) -> dict[str, dict[str, Any]]:
     """The ``--params-file`` content of every node for a scenario.
 
-    Every node acts on the header stamps of its inputs, so none runs on sim time (DESIGN,
-    Time). Each output waits for the subscribers that ``nodes`` (default: the run's) have on
-    it; ``active_law`` says the controller also reads the fault state. A node of the graph
-    not named below gets the topic map and its subscriber counts.
+    Every node acts on the header stamps of its inputs, so none runs on sim time
+    (docs/ARCHITECTURE.md, Time and lockstep). Each output waits for the subscribers that
+    ``nodes`` (default: the run's) have on it; ``active_law`` says the controller also reads
+    the fault state. A node of the graph not named below gets the topic map and its
+    subscriber counts.
     """
     nodes = nodes_of_run(no_plant=no_plant) if nodes is None else nodes
     vehicle = dataclasses.asdict(config.vehicle)       # nominal: what the controller knows

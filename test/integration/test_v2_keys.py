@@ -1,4 +1,4 @@
-"""The v2 world through the graph: sensor noise, dropout, gusts, fault kinds and a heavier plant
+"""The v2 keys through the graph: sensor noise, dropout, gusts, fault kinds and a heavier plant
 give the library's numbers to 1e-9, in separate processes and composed, passive and active."""
 
 from __future__ import annotations

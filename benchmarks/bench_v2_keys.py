@@ -1,4 +1,4 @@
-"""What the v2 world costs per control step: the sensor model and the gusts, in process and in
+"""What the v2 keys cost per control step: the sensor model and the gusts, in process and in
 the graph, against the same scenario without them, measured in one run on this machine.
 
 - in process: `simulate` of paper_fig4_dsf (20 s, 4000 steps), plain, with sensor noise and
@@ -9,7 +9,7 @@ the graph, against the same scenario without them, measured in one run on this m
 Every figure is paired with the plain scenario of the same round; the extra cost is the
 difference in microseconds per step.
 
-Run: python benchmarks/bench_world.py   (prints figures; asserts nothing)
+Run: python benchmarks/bench_v2_keys.py   (prints figures; asserts nothing)
 """
 
 from __future__ import annotations

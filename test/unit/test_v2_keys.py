@@ -1,4 +1,4 @@
-"""The v2 world: fault kinds at their exact steps, the sensor model's and the gusts' statistics,
+"""The v2 keys: fault kinds at their exact steps, the sensor model's and the gusts' statistics,
 the disturbance's physics against an independent integration, and every new key validated."""
 
 from __future__ import annotations
