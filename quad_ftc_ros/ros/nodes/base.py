@@ -9,7 +9,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 
 from quad_ftc_ros.core.errors import EXIT_OK
-from quad_ftc_ros.ros.conversions import MessageError
+from quad_ftc_ros.ros.conversions import MessageError, ns_from_time, odometry_and_state_from_cdr
 from quad_ftc_ros.ros.nodes.parameters import declare
 from quad_ftc_ros.ros.qos import qos_profile
 from quad_ftc_ros.ros.topics import DEFAULT_MAP, load_topic_map
@@ -36,6 +36,15 @@ class QuadNode(Node):
             self.rejected += 1
             self.get_logger().warn(f'{topic} rejected: {exc}', throttle_duration_sec=1.0)
             return None
+
+    def odometry(self, data: bytes, topic: str) -> tuple[Any, Any, int] | None:
+        """(message, 12-state vector, stamp [ns]) of a raw subscription's Odometry bytes, or
+        None after ``convert``'s warning."""
+        decoded = self.convert(odometry_and_state_from_cdr, data, topic)
+        if decoded is None:
+            return None
+        msg, state = decoded
+        return msg, state, ns_from_time(msg.header.stamp)
 
     def publisher(self, role: str, msg_type: Any):
         """A publisher on the topic, with the QoS, that the map gives ``role``."""

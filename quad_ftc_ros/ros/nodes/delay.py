@@ -81,12 +81,10 @@ class DelayNode(QuadNode):
 
     def on_odom(self, data: bytes) -> None:
         """Push the sample, release the delayed state at its stamp."""
-        decoded = self.convert(conversions.odometry_and_state_from_cdr, data,
-                               self.sub.topic_name)
+        decoded = self.odometry(data, self.sub.topic_name)
         if decoded is None:
             return
-        msg, state = decoded
-        stamp = conversions.ns_from_time(msg.header.stamp)
+        msg, state, stamp = decoded
         self.health.received(stamp)
         if self.line.newest_stamp is not None and stamp < self.line.newest_stamp:
             self.get_logger().warn(f'{self.sub.topic_name} rejected: stamp {stamp} ns is older '

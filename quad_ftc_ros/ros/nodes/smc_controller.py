@@ -171,12 +171,10 @@ class ControllerNode(QuadNode):
 
     def on_odom(self, data: bytes) -> None:
         """One control step for the measured state of this stamp."""
-        decoded = self.convert(conversions.odometry_and_state_from_cdr, data,
-                               self.odom_sub.topic_name)
+        decoded = self.odometry(data, self.odom_sub.topic_name)
         if decoded is None:
             return
-        msg, state = decoded
-        stamp = conversions.ns_from_time(msg.header.stamp)
+        msg, state, stamp = decoded
         self.health.received(stamp)
         if self.stale_input.arrived(time.monotonic()):
             self.get_logger().info(f'{self.odom_sub.topic_name} is back: control resumes')
