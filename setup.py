@@ -82,9 +82,11 @@ setup(
         'dask[distributed]',
         'pyarrow',
     ],
-    # colcon and its ROS extensions: the tests build a workspace with them.
+    # colcon and its ROS extensions: the tests build a workspace with them; ruff and
+    # import-linter: the tests run the linter and the layer contract (pyproject.toml).
     extras_require={'test': ['pytest', 'colcon-core', 'colcon-ros', 'colcon-python-setup-py',
-                             'colcon-bash', 'ros-jazzy-ament-package']},
+                             'colcon-bash', 'ros-jazzy-ament-package', 'ruff',
+                             'import-linter']},
     zip_safe=True,
     maintainer='quad_ftc_ros maintainers',
     description='Fault-tolerant SMC of a quadrotor with delayed feedback, as a ROS 2 graph',

@@ -32,7 +32,7 @@ GOLDEN_COMPRESSION = 'zstd'
 
 def golden_dir() -> Path:
     """bags/golden of the source checkout, else of the working directory."""
-    checkout = Path(__file__).resolve().parents[1] / 'bags' / 'golden'
+    checkout = Path(__file__).resolve().parents[3] / 'bags' / 'golden'
     return checkout if checkout.is_dir() else Path('bags') / 'golden'
 
 
