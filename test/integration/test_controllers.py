@@ -227,9 +227,9 @@ def test_the_readmes_plugin_law_installs_and_flies_exactly_as_written(tmp_path):
             assert done.returncode == 0, (command, done.stdout[-2000:], done.stderr[-2000:])
             outputs.append(done.stdout)
         _, sim, run, compare = outputs
-        assert 'in process, hover' in sim
-        assert 'hover, lockstep' in run and '4000 on each of the 7 per-step topics' in run
-        assert re.search(r'(?m)^hover\s+hover_fault', compare), compare
+        assert 'in process, my_hover' in sim
+        assert 'my_hover, lockstep' in run and '4000 on each of the 7 per-step topics' in run
+        assert re.search(r'(?m)^my_hover\s+hover_fault', compare), compare
     finally:
         pip('uninstall', '-y', 'my-laws')
         forget_installed_laws()
