@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Sequence
+from typing import Sequence, TYPE_CHECKING
 
 import numpy as np
 
-from quad_ftc_ros.bags.reader import TopicData
 from quad_ftc_ros.core.model import STATE_NAMES
+
+if TYPE_CHECKING:       # for the annotations only: rosbags takes 0.1 s to import
+    from quad_ftc_ros.bags.reader import TopicData
 
 # Absolute tolerance on every compared value (m, m/s, rad, rad/s, N, N m). The loop is
 # deterministic and repeats bit for bit on one machine; 1e-6 leaves room for libm and numpy

@@ -8,10 +8,10 @@ vehicle (``BatchDraws``): the same numbers each time, so graph, library and repl
 
 from __future__ import annotations
 
+import functools
 from typing import Sequence
 
 import numpy as np
-from scipy.special import ndtri
 
 SLOTS = 16
 NOISE = slice(0, 12)        # one standard normal per state, paper order
@@ -35,7 +35,16 @@ def uniforms(seed: int, first_step: int, steps: int) -> np.ndarray:
 def normals(values: np.ndarray) -> np.ndarray:
     """Standard normals from uniforms in (0, 1), one each (inverse CDF: no rejection, so the
     number of uniforms per step is fixed)."""
-    return ndtri(values)
+    return _ndtri()(values)
+
+
+@functools.cache
+def _ndtri():
+    # Imported on first use: scipy.special takes 0.15 s, which `quad-ftc --help` and every
+    # run without noise or gusts need not pay.
+    from scipy.special import ndtri
+
+    return ndtri
 
 
 class StepDraws:
