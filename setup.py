@@ -70,6 +70,7 @@ setup(
         'ros-jazzy-std-msgs',
         'ros-jazzy-rosgraph-msgs',
         'ros-jazzy-visualization-msgs',
+        'ros-jazzy-diagnostic-msgs',
         'ros-jazzy-ament-index-python',
         'numpy',
         'scipy',

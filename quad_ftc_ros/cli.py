@@ -27,6 +27,8 @@ FIG4_PAIR = ['paper_fig4_ftsmc', 'paper_fig4_dsf']
 def cmd_sim(args: argparse.Namespace) -> int:
     """Run a scenario in process, without ROS."""
     from quad_ftc_ros.core.closed_loop import simulate
+    from quad_ftc_ros.core.controllers.host import preflight
+    from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.core.scenario import load_scenario
     from quad_ftc_ros.evaluation.metrics import result_metrics
     from quad_ftc_ros.reports.tables import print_metrics
@@ -34,12 +36,19 @@ def cmd_sim(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, controller=args.controller)
     if args.out is not None and args.out.suffix != '.npz':
         raise QuadFtcError(f'--out {args.out}: expected a .npz file name')
-    result = simulate(scenario)
+    config = load_model_config()
+    # as quad-ftc run does: a law that fails at its first step is refused before the run
+    preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
+              state=scenario.initial_state, reference=scenario.reference)
+    result = simulate(scenario, config)
     print_metrics(f'{scenario.name}: {scenario.steps} steps, {scenario.duration:g} s simulated '
                   f'(in process, {scenario.controller.name})', result_metrics(result))
     if args.out is not None:
         result.save(args.out)
         print(f'arrays written to {args.out}')
+    if result.law_failure is not None:
+        print(f'quad-ftc sim: {result.law_failure}', file=sys.stderr)
+        return EXIT_FAILED
     return EXIT_OK
 
 
@@ -130,6 +139,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     bags = [read_bag(path) for path in args.bags]
     print(metrics_side_by_side([bag_label(bag) for bag in bags],
                                [bag_metrics(bag, config) for bag in bags]))
+    for bag in bags:           # a run whose law failed flew the fallback: its figures say so
+        for failure in bag.failures:
+            print(f'{bag_label(bag)}: {failure}')
     return EXIT_OK
 
 

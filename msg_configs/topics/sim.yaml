@@ -15,3 +15,4 @@ topics:
   reference:      {name: /quad/reference, type: geometry_msgs/msg/PoseStamped, qos: contract}
   markers:        {name: /quad/markers, type: visualization_msgs/msg/MarkerArray, qos: contract}
   disturbance:    {name: /quad/disturbance, type: geometry_msgs/msg/WrenchStamped, qos: contract}
+  diagnostics:    {name: /diagnostics, type: diagnostic_msgs/msg/DiagnosticArray, qos: contract}

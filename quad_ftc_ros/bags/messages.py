@@ -16,9 +16,11 @@ from quad_ftc_ros.core.timebase import NS_PER_S
 
 # Types whose serialized form starts with a builtin_interfaces/Time (a Header or a Clock).
 MARKERS_TYPE = 'visualization_msgs/msg/MarkerArray'
+DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 STAMPED_TYPES = {'nav_msgs/msg/Odometry', 'geometry_msgs/msg/WrenchStamped',
                  'sensor_msgs/msg/JointState', 'geometry_msgs/msg/PoseStamped',
-                 'rosgraph_msgs/msg/Clock', MARKERS_TYPE}
+                 'rosgraph_msgs/msg/Clock', MARKERS_TYPE, DIAGNOSTICS_TYPE}
+DIAGNOSTIC_ERROR = 2        # diagnostic_msgs/DiagnosticStatus.ERROR
 CDR_LITTLE_ENDIAN = b'\x00\x01'
 CDR_STAMP = struct.Struct('<iI')
 
@@ -67,3 +69,13 @@ def efforts_from_wrench_rows(wrench: np.ndarray, arm_length: float) -> np.ndarra
     """U1..U4 from rows of ``values_of``'s 'wrench' (the inverse of wrench_from_efforts)."""
     return np.column_stack([wrench[:, 2], wrench[:, 3] / arm_length, wrench[:, 4] / arm_length,
                             wrench[:, 5]])
+
+
+def error_messages(msg: Any) -> list[str]:
+    """The messages of a DiagnosticArray's ERROR statuses (rclpy's level is a byte, rosbags'
+    an int)."""
+    def level(status) -> int:
+        value = status.level
+        return value[0] if isinstance(value, (bytes, bytearray)) else int(value)
+
+    return [status.message for status in msg.status if level(status) == DIAGNOSTIC_ERROR]

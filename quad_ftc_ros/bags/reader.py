@@ -53,10 +53,25 @@ class BagData:
         text = self.custom_data.get('quad_ftc_ros.counts')
         return json.loads(text) if text else None
 
+    @property
+    def failures(self) -> list[str]:
+        """The plug-in failures the run's nodes reported (each one line), none for a good run."""
+        return _failures(self.custom_data)
+
     def __getitem__(self, topic: str) -> TopicData:
         if topic not in self.topics:
             raise BagError(f'{self.path}: no topic {topic} (has {", ".join(self.topics)})')
         return self.topics[topic]
+
+
+def _failures(custom_data: dict) -> list[str]:
+    text = custom_data.get('quad_ftc_ros.failures')
+    return list(json.loads(text)) if text else []
+
+
+def bag_failures(path: Path) -> list[str]:
+    """The plug-in failures recorded in a bag's metadata (nothing decoded)."""
+    return _failures(bag_metadata(bag_folder(path)).get('custom_data') or {})
 
 
 def bag_folder(path: Path) -> Path:
@@ -180,6 +195,8 @@ def describe(path: Path) -> str:
             # bags recorded before the controller seam were all flown by the default law
             law = (scenario.get('controller') or {}).get('name', DEFAULT_LAW)
             lines.append(f'Controller:   {law}')
+        for failure in _failures(custom):
+            lines.append(f'Failed:       {failure}')
     finally:
         reader.close()
     return '\n'.join(lines)

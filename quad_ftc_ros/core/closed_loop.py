@@ -69,6 +69,9 @@ class Result:
     final_state: np.ndarray     # (12,) state at t_N = duration
     fault_stuck: np.ndarray | None = None   # (N, 4) stuck thrusts [N], nan where not stuck
     disturbance: np.ndarray | None = None   # (N, 3) force in world over [t_k, t_k+1] [N]
+    # The law's failure (LawError.failure's line) when it raised or gave a non-finite U for a
+    # finite state: from that step on the host's fallback flew, as in the controller node.
+    law_failure: str | None = None
 
     @property
     def t(self) -> np.ndarray:
@@ -92,6 +95,7 @@ class Result:
             'final_state': self.final_state, 'state_names': np.array(STATE_NAMES),
             'controller': np.array(self.scenario.controller.name),
             'reference': self.scenario.reference.as_array(),
+            **({} if self.law_failure is None else {'law_failure': np.array(self.law_failure)}),
         }
 
     def save(self, path: Path) -> None:
@@ -99,16 +103,14 @@ class Result:
         np.savez_compressed(path, **self.arrays())
 
 
-def simulate(scenario: Scenario, config: ModelConfig | None = None, *,
-             law_errors: str = 'raise') -> Result:
+def simulate(scenario: Scenario, config: ModelConfig | None = None) -> Result:
     """Run ``scenario`` in process and return every signal.
 
-    ``law_errors``: 'raise' (a LawError ends the run) or 'fallback' (that step commands the
-    fallback, as the controller node does, and the run goes on).
+    A law that raises, or gives a non-finite U for a finite state, fails the run at that
+    step: from it on the host's fallback flies (as in the controller node), the run
+    finishes, and ``Result.law_failure`` says who failed, when and how.
     """
     config = load_model_config() if config is None else config
-    if law_errors not in ('raise', 'fallback'):
-        raise ValueError(f"law_errors must be 'raise' or 'fallback', got {law_errors!r}")
     stamps = scenario.stamps_ns()
     schedule = scenario.fault_schedule()
     table = schedule.table(stamps)
@@ -122,12 +124,11 @@ def simulate(scenario: Scenario, config: ModelConfig | None = None, *,
         wind=Wind.of(scenario.disturbance, period_s) if scenario.disturbance.enabled else None,
         draws=StepDraws(scenario.run_seed) if scenario.random else None,
         stuck=schedule.has_stuck)
-    rows, final_state = _run_loop(
+    rows, final_state, failure = _run_loop(
         SCALAR, config, scenario.controller, scenario.control_rate, scenario.steps,
-        scenario.initial_state, scenario.delays, scenario.reference, conditions,
-        fallback=law_errors == 'fallback')
+        scenario.initial_state, scenario.delays, scenario.reference, conditions)
     return Result(scenario=scenario, config=config, stamps_ns=stamps, final_state=final_state,
-                  **rows)
+                  law_failure=None if failure is None else failure.failure, **rows)
 
 
 def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = None, *,
@@ -137,7 +138,8 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
     They may differ in initial state, reference, faults, delays, sensors, disturbance, seed
     and plant; they must share the duration, the control rate (one step advances every
     vehicle) and the controller (one law instance steps them all, so the law must support
-    batches). Only ``signals`` are recorded
+    batches). A law that raises ends the batch with its LawError (run each alone to tell
+    which run it was). Only ``signals`` are recorded
     (the others are None in the results): all of them take 368 bytes per vehicle and step, and
     recording is a third of the cost of a large batch. Each result's arrays are views into the
     batch's.
@@ -172,7 +174,7 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
               if any(s.disturbance.enabled for s in scenarios) else None),
         draws=BatchDraws([s.run_seed if s.random else None for s in scenarios])
         if random else None, stuck=faults.has_stuck)
-    rows, final_state = _run_loop(
+    rows, final_state, _ = _run_loop(
         BATCH, config, first.controller, first.control_rate, first.steps,
         np.stack([s.initial_state for s in scenarios], axis=-1),
         np.stack([s.delays for s in scenarios], axis=-1), reference, conditions, signals)
@@ -223,11 +225,12 @@ def _signal_array(shape: tuple[int, ...]) -> np.ndarray:
 
 def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate: float,
               steps: int, initial_state: np.ndarray, delays: np.ndarray, reference: Reference,
-              conditions: Conditions, signals: Sequence[str] = ALL_SIGNALS, *,
-              fallback: bool = False) -> tuple[dict, np.ndarray]:
+              conditions: Conditions, signals: Sequence[str] = ALL_SIGNALS
+              ) -> tuple[dict, np.ndarray, LawError | None]:
     """The lockstep loop, for one vehicle (SCALAR) or a batch (BATCH, last axis B); the
-    controller is built on the nominal vehicle of ``config``, the plant is the conditions';
-    ``fallback``: a step whose law fails commands the host's fallback instead of raising."""
+    controller is built on the nominal vehicle of ``config``, the plant is the conditions'.
+    Returns the signals, the final state and the law's failure: for one vehicle, from the
+    first step whose law fails the host's fallback flies to the end; a batch raises it."""
     host = ControllerHost(controller, config.vehicle, control_rate=control_rate, xp=xp)
     period = host.period_ns
     dt = period / NS_PER_S
@@ -252,18 +255,22 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     lag = host.fault_lag_steps if host.active else None
     healthy = FaultState(np.ones((4,) + batch), None)
     force = None
+    failure: LawError | None = None
     for k in range(steps):
         step_draws = None if draws is None else draws(k)
         sample = plant.state if sensors is None else sensors.measure(step_draws, plant.state)
         measured = delay.push_release(sample)
         reported = (None if lag is None else healthy if k < lag
                     else conditions.faults_at(k - lag))
-        try:
-            output = host.step(k * period, measured, reference,
-                               *(() if reported is None else reported))
-        except LawError:
-            if not fallback:
-                raise
+        if failure is None:
+            try:
+                output = host.step(k * period, measured, reference,
+                                   *(() if reported is None else reported))
+            except LawError as exc:
+                if xp is not SCALAR:
+                    raise
+                failure = exc
+        if failure is not None:
             output = host.fallback()
         fault = conditions.faults_at(k)
         applied = fault.apply(output.thrusts)
@@ -276,11 +283,10 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                             ('effort', output.efforts), ('thrust_cmd', output.thrusts),
                             ('thrust_applied', applied), ('fault_k', fault.k)):
             rows[name][k * keep[name]] = value
-        for name, value in output.telemetry.items():     # none on a fallback step
-            row, kept_row = telemetry_rows[name]
-            row[k * kept_row] = value
+        for name, (row, kept_row) in telemetry_rows.items():   # nan on a fallback step
+            row[k * kept_row] = output.telemetry.get(name, np.nan)
         plant.step(applied, dt, force)
     kept_rows = {name: values if keep[name] else None for name, values in rows.items()
                  if name in SIGNALS}
     kept_rows['telemetry'] = {name: row for name, (row, kept) in telemetry_rows.items() if kept}
-    return kept_rows, plant.state.copy()
+    return kept_rows, plant.state.copy(), failure

@@ -18,6 +18,7 @@ import struct
 from typing import Any, Sequence
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -368,4 +369,16 @@ def pose_from_reference(reference: Reference, stamp_ns: int) -> PoseStamped:
     qx, qy, qz, qw = euler_to_quaternion(0.0, 0.0, reference.yaw)
     msg.pose.orientation.x, msg.pose.orientation.y = float(qx), float(qy)
     msg.pose.orientation.z, msg.pose.orientation.w = float(qz), float(qw)
+    return msg
+
+
+def failure_diagnostics(node: str, what: str, failure: str, stamp_ns: int,
+                        values: dict[str, str]) -> DiagnosticArray:
+    """/diagnostics of a failure: one ERROR status named ``<node>: <what>``, the failure's
+    line as its message, ``values`` as key/value pairs."""
+    msg = DiagnosticArray()
+    msg.header.stamp = time_from_ns(stamp_ns)
+    msg.status = [DiagnosticStatus(
+        level=DiagnosticStatus.ERROR, name=f'{node}: {what}', message=failure, hardware_id='',
+        values=[KeyValue(key=key, value=value) for key, value in values.items()])]
     return msg

@@ -26,6 +26,7 @@ ROLE_TYPES = {
     'reference': 'geometry_msgs/msg/PoseStamped',
     'markers': 'visualization_msgs/msg/MarkerArray',
     'disturbance': 'geometry_msgs/msg/WrenchStamped',
+    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 
 
@@ -43,6 +44,7 @@ class NodeSpec:
     realtime_outputs: tuple[str, ...] | None = None   # outputs on the wall clock, if fewer
     decimated_outputs: tuple[str, ...] = ()   # published every N-th step (N in the bag)
     optional_outputs: tuple[str, ...] = ()    # per step, in the runs that enable them
+    event_outputs: tuple[str, ...] = ()       # published when something happens, not per step
 
     def reads(self, *, active: bool = False) -> tuple[str, ...]:
         """The roles it subscribes to."""
@@ -65,7 +67,7 @@ NODES = (
              inputs=('thrust_cmd',), outputs=('thrust_applied', 'fault_state')),
     NodeSpec('smc_controller', 'quad_ftc_ros.ros.nodes.smc_controller', 'ControllerNode',
              inputs=('state_delayed', 'reference'), outputs=('effort', 'thrust_cmd'),
-             active_inputs=('fault_state',)),
+             active_inputs=('fault_state',), event_outputs=('diagnostics',)),
     NodeSpec('plant', 'quad_ftc_ros.ros.nodes.plant', 'PlantNode',
              inputs=('thrust_applied', 'reference'), outputs=('clock', 'state_in'),
              finishes=True, realtime_outputs=('state_in',), decimated_outputs=('markers',),
@@ -121,7 +123,8 @@ def min_subscribers(name: str, nodes: Iterable[str], *, active: bool = False,
     counts = subscriber_counts(nodes, active=active)
     spec = node(name)
     enabled = tuple(role for role in spec.optional_outputs if role in optional)
-    return {role: counts[role] for role in spec.outputs + spec.decimated_outputs + enabled}
+    return {role: counts[role] for role in spec.outputs + spec.decimated_outputs + enabled
+            + spec.event_outputs}
 
 
 def console_scripts() -> list[str]:

@@ -136,27 +136,44 @@ def test_a_plugin_that_raises_is_refused_before_the_graph_starts(plugin_laws, tm
     assert not (tmp_path / 'bag').exists()
 
 
-def test_a_law_that_fails_at_run_time_gets_the_fallback_and_a_named_error(
-        plugin_laws, tmp_path, scenario_file):
+FAILURES = {
+    'late_nan': "controller 'late_nan' failed at 0.500 s: non-finite efforts [nan, nan, nan, "
+                "nan] for a finite state; the fallback thrust flew from then on",
+    'late_raise': "controller 'late_raise' failed at 0.500 s: update raised ZeroDivisionError: "
+                  "division by zero; the fallback thrust flew from then on"}
+
+
+@pytest.mark.parametrize('law', FAILURES)
+@pytest.mark.parametrize('composed', [False, True], ids=['separate', 'composed'])
+def test_a_law_that_fails_mid_run_flies_the_fallback_to_the_end_and_the_run_says_so(
+        plugin_laws, tmp_path, scenario_file, law, composed):
     # No fault: these laws hold no attitude, and a fault would tumble the vehicle.
     scenario_file.write_text(SCENARIO.replace('faults:\n  - {rotor: 3, k: 0.7, start: 0.5}\n',
                                               'faults: []\n'))
     assert 'faults: []' in scenario_file.read_text()
     bag = tmp_path / 'bag'
-    done = cli('run', str(scenario_file), '--controller', 'late_nan', '--bag', str(bag))
-    assert done.returncode == 0, done.stdout + done.stderr
-    log = (bag / 'run' / 'smc_controller.log').read_text()
-    assert ("controller 'late_nan' at 0.500 s: non-finite efforts [nan, nan, nan, nan] for a "
-            'finite state; publishing the fallback thrust') in log
-    commands = read_bag(bag)['/quad/thrust_cmd']
+    done = cli('run', str(scenario_file), '--controller', law, '--bag', str(bag),
+               *(['--composed'] if composed else []))
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert done.stderr.splitlines() == [f'quad-ftc run: {FAILURES[law]}'], done.stderr
+    assert 'from the bag' in done.stdout                # the run finished and was summarized
+    data = read_bag(bag)
+    assert data.failures == [FAILURES[law]]
+    commands = data['/quad/thrust_cmd']
     late = commands.stamp_ns >= 500_000_000
-    assert late.sum() == 300                      # every step answered, none lost
+    assert late.sum() == 300                            # every step answered, none lost
     assert_allclose(commands.values['effort'][late], 0.9 * CONFIG.vehicle.hover_thrust)
     assert_allclose(commands.values['effort'][~late], CONFIG.vehicle.hover_thrust)
-    # the in-process loop flies the same fallback
-    result = simulate(load_scenario(str(scenario_file), controller='late_nan'), CONFIG,
-                      law_errors='fallback')
-    assert_allclose(read_bag(bag)['/quad/odom'].values['state'], result.state, atol=1e-9)
+    # the in-process loop flies the same fallback and says the same
+    result = simulate(load_scenario(str(scenario_file), controller=law), CONFIG)
+    assert result.law_failure == FAILURES[law]
+    assert_allclose(data['/quad/odom'].values['state'], result.state, rtol=0, atol=1e-9)
+    sim = cli('sim', str(scenario_file), '--controller', law)
+    assert sim.returncode == 1 and sim.stderr == f'quad-ftc sim: {FAILURES[law]}\n', sim.stderr
+    info = cli('info', str(bag))
+    assert info.returncode == 0 and f'Failed:       {FAILURES[law]}' in info.stdout
+    compared = cli('compare', str(bag))
+    assert compared.returncode == 0 and f'law_check ({law}): {FAILURES[law]}' in compared.stdout
 
 
 def test_an_active_law_waits_for_the_fault_state_of_its_stamp(start_node, ros):

@@ -22,6 +22,7 @@ LAWS = 'test.plugins.quad_ftc_test_laws.quad_ftc_test_laws'
 # The test plug-in package's entry points (its pyproject.toml), and two more: a module that
 # does not exist, and a plug-in that tries to take a built-in's name.
 PLUGINS = {'hover': f'{LAWS}:Hover', 'late_nan': f'{LAWS}:LateNan', 'raising': f'{LAWS}:Raising',
+           'late_raise': f'{LAWS}:LateRaise',
            'broken': f'{LAWS}:BrokenFactory', 'two_efforts': f'{LAWS}:TwoEfforts',
            'missing': 'no_such_module:Law', 'ftsmc': f'{LAWS}:Hover'}
 
@@ -74,9 +75,18 @@ def test_a_broken_plugin_is_refused_before_a_run_naming_the_law(plugins, law, er
                   reference=scenario.reference)
 
 
-def test_a_law_that_turns_nan_at_run_time_is_named_with_the_time(plugins):
-    with pytest.raises(LawError, match=r"'late_nan' at 0.500 s: non-finite efforts"):
-        simulate(scenario_with('late_nan', duration=1.0), CONFIG)
+@pytest.mark.parametrize('law, reason', [
+    ('late_nan', 'non-finite efforts [nan, nan, nan, nan] for a finite state'),
+    ('late_raise', 'update raised ZeroDivisionError: division by zero')])
+def test_a_law_that_fails_mid_run_flies_the_fallback_from_then_on_and_says_so(
+        plugins, law, reason):
+    result = simulate(scenario_with(law, duration=1.0), CONFIG)
+    assert result.law_failure == (f"controller '{law}' failed at 0.500 s: {reason}; the "
+                                  'fallback thrust flew from then on')
+    late = result.stamps_ns >= 500_000_000
+    np.testing.assert_allclose(result.thrust_cmd[late], 0.9 * CONFIG.vehicle.hover_thrust)
+    np.testing.assert_allclose(result.thrust_cmd[~late], CONFIG.vehicle.hover_thrust)
+    assert np.all(np.isfinite(result.state))          # the run finished on the fallback
 
 
 def test_a_diverged_state_is_judged_not_reported():
@@ -90,13 +100,6 @@ def test_a_law_without_batch_support_is_refused_for_a_batch(plugins):
     from quad_ftc_ros.core.closed_loop import simulate_batch
     with pytest.raises(ConfigError, match='hover: does not run batches'):
         simulate_batch([scenario_with('hover')], CONFIG)
-
-
-def test_the_loop_can_fly_the_fallback_as_the_node_does(plugins):
-    result = simulate(scenario_with('late_nan', duration=1.0), CONFIG, law_errors='fallback')
-    late = result.stamps_ns >= 500_000_000
-    np.testing.assert_allclose(result.thrust_cmd[late], 0.9 * CONFIG.vehicle.hover_thrust)
-    np.testing.assert_allclose(result.thrust_cmd[~late], CONFIG.vehicle.hover_thrust)
 
 
 def test_stale_input_starts_the_fallback_after_the_limit_and_ends_with_input():

@@ -25,7 +25,18 @@ from quad_ftc_ros.core.xp import SCALAR
 
 
 class LawError(QuadFtcError):
-    """A law raised, or gave a value that cannot be used, at run time."""
+    """A law raised, or gave a value that cannot be used, at run time: which law, at which
+    stamp, and why."""
+
+    def __init__(self, law: str, stamp_ns: int, reason: str) -> None:
+        self.law, self.stamp_ns, self.reason = law, int(stamp_ns), reason
+        super().__init__(f'controller {law!r} at {stamp_ns / NS_PER_S:.3f} s: {reason}')
+
+    @property
+    def failure(self) -> str:
+        """The failure as a run reports it once the fallback has flown from this step on."""
+        return (f'controller {self.law!r} failed at {self.stamp_ns / NS_PER_S:.3f} s: '
+                f'{self.reason}; the fallback thrust flew from then on')
 
 
 class ControlStep(NamedTuple):
@@ -91,8 +102,8 @@ class ControllerHost:
         except Exception as exc:  # a plug-in may raise anything
             if self.xp is SCALAR and not np.all(np.isfinite(state)):
                 raise            # math on a diverged state, not the law's fault
-            raise LawError(f'{self._where(stamp_ns)}: update raised {type(exc).__name__}: '
-                           f'{exc}') from None
+            raise LawError(self.spec.name, stamp_ns,
+                           f'update raised {type(exc).__name__}: {exc}') from None
         if not isinstance(out, LawOutput):      # a law may return the efforts alone
             out = LawOutput(out)
         if self.xp is SCALAR:
@@ -111,10 +122,6 @@ class ControllerHost:
         return ControlStep(allocation(self.fallback_thrusts, self.vehicle),
                            MixResult(self.fallback_thrusts, 1.0, 1.0, 0.0), {})
 
-    def _where(self, stamp_ns: int) -> str:
-        """Who failed and when, for a LawError."""
-        return f'controller {self.spec.name!r} at {stamp_ns / NS_PER_S:.3f} s'
-
     def _check(self, stamp_ns: int, state, out: LawOutput) -> None:
         """A law's efforts must be 4 numbers, finite while its input is (a diverged state
         gives non-finite efforts honestly; a plug-in that returns NaN for a finite state is
@@ -125,10 +132,10 @@ class ControllerHost:
         except (TypeError, ValueError):       # not 4 numbers
             finite = None
         if finite is None:
-            raise LawError(f'{self._where(stamp_ns)}: efforts must be 4 numbers (U1..U4), '
-                           f'got {out.efforts!r}')
+            raise LawError(self.spec.name, stamp_ns,
+                           f'efforts must be 4 numbers (U1..U4), got {out.efforts!r}')
         if not finite and np.all(np.isfinite(state)):
-            raise LawError(f'{self._where(stamp_ns)}: non-finite efforts '
+            raise LawError(self.spec.name, stamp_ns, 'non-finite efforts '
                            f'{[float(u) for u in out.efforts]} for a finite state')
 
 

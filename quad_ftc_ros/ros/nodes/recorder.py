@@ -33,7 +33,12 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import get_typestore, Stores
 
-from quad_ftc_ros.bags.messages import header_stamp_ns, STAMPED_TYPES
+from quad_ftc_ros.bags.messages import (
+    DIAGNOSTICS_TYPE,
+    error_messages,
+    header_stamp_ns,
+    STAMPED_TYPES,
+)
 from quad_ftc_ros.bags.recover import SIDECAR
 from quad_ftc_ros.core.errors import ConfigError, EXIT_FAILED, EXIT_OK
 from quad_ftc_ros.ros import graph
@@ -127,6 +132,8 @@ class RecorderNode(QuadNode):
         self.write_error: str | None = None       # once set, nothing more is written
         self.flushed = 0        # messages in the chunks on the disk at the last flush
         self.subscriptions_by_topic = {}
+        self.typestore = typestore
+        self.diagnostics: list[bytes] = []     # what /diagnostics said, read at close
         for role, spec in specs.items():
             profile = qos_profile(spec.qos)
             connection = self.writer.add_connection(
@@ -134,7 +141,8 @@ class RecorderNode(QuadNode):
             self.received[spec.name] = self.written[spec.name] = 0
             self.subscriptions_by_topic[spec.name] = self.create_subscription(
                 classes[role], spec.name,
-                self._callback(spec.name, connection, spec.type, role == 'state_in'),
+                self._callback(spec.name, connection, spec.type, role == 'state_in',
+                               role == 'diagnostics'),
                 profile, raw=True)
         if self.stop_after > 0.0:
             self.stop_timer = self.create_timer(0.05, self.check_stop_after, clock=steady)
@@ -151,11 +159,14 @@ class RecorderNode(QuadNode):
             self.finish(EXIT_FAILED, f'no message on {self.topic_map.name("state_in")} within '
                         f'{self.first_state_timeout:g} s: is the source publishing there?')
 
-    def _callback(self, topic: str, connection, msgtype: str, is_state: bool):
+    def _callback(self, topic: str, connection, msgtype: str, is_state: bool,
+                  is_diagnostics: bool):
         stamped = msgtype in STAMPED_TYPES and self.use_stamp
 
         def record(data: bytes) -> None:
             self.received[topic] += 1
+            if is_diagnostics:
+                self.diagnostics.append(bytes(data))
             if is_state and self.first_input_at is None:
                 self.first_input_at = time.monotonic()
             if self.write_error is not None:
@@ -200,6 +211,17 @@ class RecorderNode(QuadNode):
     def _complete(self) -> bool:
         return all(self.written.get(t, 0) >= self.expected for t in self.expected_topics)
 
+    def failures(self) -> list[str]:
+        """The ERROR statuses said on /diagnostics during the run (a plug-in that failed)."""
+        found = []
+        for data in self.diagnostics:
+            try:
+                msg = self.typestore.deserialize_cdr(data, DIAGNOSTICS_TYPE)
+            except Exception:  # rosbags raises several types for bytes it cannot read
+                continue
+            found += error_messages(msg)
+        return found
+
     def close(self) -> None:
         """Close the bag, if still open, recording the per-topic counts in its metadata."""
         if self.writer.storage is None:
@@ -207,6 +229,7 @@ class RecorderNode(QuadNode):
         counts = {topic: {'received': self.received[topic], 'written': self.written[topic]}
                   for topic in self.received}
         self.writer.set_custom_data('quad_ftc_ros.counts', json.dumps(counts, sort_keys=True))
+        self.writer.set_custom_data('quad_ftc_ros.failures', json.dumps(self.failures()))
         self.writer.set_custom_data('quad_ftc_ros.complete', json.dumps(
             bool(self.expected) and self._complete() and self.write_error is None))
         try:

@@ -10,9 +10,11 @@ stamp <= t - detection_delay, and in lockstep (``wait_for_fault_state``) the nod
 odometry of t until that fault state has arrived, so the loop stays deterministic.
 
 Fallback (core.controllers.fallback): on the wall clock, when the newest odometry is older than
-``fallback.stale_after`` seconds (from the second odometry on), and whenever the law raises or
-gives a non-finite value, the node publishes equal thrust ``fallback.thrust`` x m g / 4 on every
-rotor and says why (the in-process loop does the same with ``law_errors='fallback'``).
+``fallback.stale_after`` seconds (from the second odometry on), the node publishes equal thrust
+``fallback.thrust`` x m g / 4 on every rotor and says why. When the law raises or gives a
+non-finite value for a finite state, it has failed: from that step on the node publishes the
+fallback to the end of the run, as the in-process loop does, and says so once, in its log and
+as an ERROR status on /diagnostics (which the recorder keeps in the bag's metadata).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from __future__ import annotations
 from collections import deque
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -77,12 +80,15 @@ class ControllerNode(QuadNode):
         except ConfigError as exc:
             raise ConfigError(SOURCE, exc.key, exc.reason) from None
         self.last_stamp: int | None = None
+        self.law_failure: LawError | None = None      # once set, the fallback flies
         self.effort_pub = self.publisher('effort', WrenchStamped)
+        self.diagnostics_pub = self.publisher('diagnostics', DiagnosticArray)
         self.thrust_pub = self.publisher('thrust_cmd', JointState)
         # One message per publisher, filled again every step.
         self.effort_msg = conversions.wrench_from_efforts([0.0] * 4, 0.0, 0)
         self.thrust_msg = conversions.joint_state_from_thrusts([0.0] * 4, 0)
-        self.gate = OutputGate(self, {'effort': self.effort_pub, 'thrust_cmd': self.thrust_pub})
+        self.gate = OutputGate(self, {'effort': self.effort_pub, 'thrust_cmd': self.thrust_pub,
+                                      'diagnostics': self.diagnostics_pub})
         self.odom_sub = self.subscription('state_delayed', Odometry,
                                           lambda data: self.gate.submit(self.on_odom, data),
                                           raw=True)
@@ -202,19 +208,29 @@ class ControllerNode(QuadNode):
 
     def control(self, state: np.ndarray, stamp: int) -> bool:
         """Answer the odometry of ``stamp``; False when its fault report has not come yet."""
+        if self.law_failure is not None:
+            self.publish_fallback(stamp)
+            return True
         ready, fault = self.fault_report(stamp)
         if not ready:
             return False
         try:
             output = self.host.step(stamp, state, self.reference, *fault)
         except LawError as exc:
-            self.get_logger().error(f'{exc}; publishing the fallback thrust',
-                                    throttle_duration_sec=1.0)
+            self.fail(exc)
             self.publish_fallback(stamp)
             return True
         self.health.answered(stamp)
         self.publish_command(output.efforts, output.thrusts, stamp)
         return True
+
+    def fail(self, exc: LawError) -> None:
+        """The law failed: say so once; the fallback flies from this step on."""
+        self.law_failure = exc
+        self.get_logger().error(f'{exc}; the fallback thrust flies from now on')
+        self.diagnostics_pub.publish(conversions.failure_diagnostics(
+            self.get_name(), 'controller', exc.failure, exc.stamp_ns,
+            {'law': exc.law, 'stamp_ns': str(exc.stamp_ns)}))
 
     def publish_command(self, efforts, thrusts, stamp: int) -> None:
         """U1..U4 on the effort topic and F1..F4 on the thrust command topic."""

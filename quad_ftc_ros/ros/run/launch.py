@@ -9,8 +9,9 @@ import tempfile
 import time
 
 from quad_ftc_ros.bags.folder import check_bag_folder, estimate_bag_bytes
+from quad_ftc_ros.bags.reader import bag_failures
 from quad_ftc_ros.core.controllers.host import preflight
-from quad_ftc_ros.core.errors import EXIT_INTERRUPTED, EXIT_OK, QuadFtcError
+from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, QuadFtcError
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 from quad_ftc_ros.ros import graph
@@ -55,7 +56,7 @@ def check_for_strangers(domain: int, topic_map, *, no_plant: bool) -> None:
             ros_environment(domain, Path(logs)),
             [topic_map.name(role) for role in graph.ROLE_TYPES],
             nodes_of_run(no_plant=no_plant),
-            expected_publishers=[topic_map.name('reference')]
+            expected_publishers=[topic_map.name('reference'), topic_map.name('diagnostics')]
             + ([topic_map.name('state_in')] if no_plant else []))
     if not found:
         return
@@ -144,6 +145,11 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
                     bag, scenario, config, wall,
                     per_step_topics(realtime, topic_map, optional_roles(scenario)),
                     {topic_map.name('markers'): markers_every}))
+                failures = bag_failures(bag)
+                for failure in failures:
+                    run_notice(failure)
+                if failures:
+                    status = EXIT_FAILED
             except QuadFtcError as exc:     # reported once everything is cleaned up
                 deferred = exc
     except Interrupted:

@@ -80,16 +80,21 @@ class ProcessGroup:
 
 
 def exit_report(group: ProcessGroup, name: str, code: int) -> tuple[str, list[str]]:
-    """(headline, the other last log lines) of a node that exited with ``code``."""
+    """(headline, the log lines shown under it) of a node that exited with ``code``: of its
+    last log lines, the warnings and errors, or its other lines where it gave none."""
     lines = last_lines(group.log_path(name))
     errors = [line for line in lines if '[ERROR]' in line or ' error: ' in line]
     if code < 0:       # killed: its log ends wherever it was, with no word of why
         headline = f'node {name} was killed by {signal.Signals(-code).name}'
-        return (headline + (f': {errors[-1]}' if errors else ' (no error in its log)'),
-                [line for line in lines if line not in errors[-1:]])
-    cause = errors[-1] if errors else lines[-1] if lines else 'no log output'
-    return (f'node {name} exited (status {code}): {cause}',
-            [line for line in lines if line != cause])
+        headline += f': {errors[-1]}' if errors else ' (no error in its log)'
+        rest = [line for line in lines if line not in errors[-1:]]
+    else:
+        cause = errors[-1] if errors else lines[-1] if lines else 'no log output'
+        headline = f'node {name} exited (status {code}): {cause}'
+        rest = [line for line in lines if line != cause]
+    warned = [line for line in rest if '[WARN]' in line or '[ERROR]' in line
+              or ' error: ' in line]
+    return headline, warned or rest
 
 
 def supervise(group: ProcessGroup, finishers: tuple[str, ...], *,

@@ -38,6 +38,15 @@ class LateNan(Hover):
         return super().update(stamp_ns, state, reference, inputs) * (np.nan if late else 1.0)
 
 
+class LateRaise(Hover):
+    """Hover until ``after`` seconds, then divides by zero."""
+
+    def update(self, stamp_ns, state, reference, inputs):
+        if stamp_ns >= self.params.after * 1e9:
+            return 1 / 0
+        return super().update(stamp_ns, state, reference, inputs)
+
+
 class Raising(Hover):
     def update(self, stamp_ns, state, reference, inputs):
         raise KeyError('gain table')
