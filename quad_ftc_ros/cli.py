@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+import re
 import sys
 from typing import Sequence
 
@@ -160,13 +161,16 @@ def _compare_laws(args: argparse.Namespace) -> int:
 
     runs = laws.fly_laws(args.laws, args.scenarios)
     print(render_table(COMPARISON_HEADER, comparison_rows(runs)))
+    failed = [run for run in runs if run.result.law_failure is not None]
     if args.envelope:
         config = load_model_config()
         envelopes = laws.envelopes_by_law(args.laws, config=config)
         print(f'\nfault envelope on {laws.ENVELOPE_SCENARIO}: smallest tracking k')
         print(render_table(['law', *ENVELOPE_HEADER],
                            envelope_rows(envelopes, physical_bound(config))))
-    return EXIT_OK
+    for run in failed:
+        print(f'quad-ftc compare: {run.scenario}: {run.result.law_failure}', file=sys.stderr)
+    return EXIT_FAILED if failed else EXIT_OK
 
 
 def cmd_regress(args: argparse.Namespace) -> int:
@@ -279,7 +283,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     out = args.out or Path('bags') / 'campaigns' / campaign.name
     if args.scenario is not None:
         runs = campaign.runs()
-        run = next((r for r in runs if r.run_id == args.scenario), None)
+        run = next((r for r in runs if _same_run_id(r.run_id, args.scenario)), None)
         if run is None:
             raise QuadFtcError(f'--scenario {args.scenario}: no such run in {campaign.source} '
                                f'(run ids {runs[0].run_id} .. {runs[-1].run_id})')
@@ -289,13 +293,19 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     if not args.plot_only:
         if args.workers is not None and args.workers < 1:
             raise QuadFtcError(f'--workers {args.workers}: must be >= 1')
-        print(f'campaign {campaign.name}: {campaign.size} runs ({len(campaign.grid)} grid keys, '
-              f'{campaign.draws} draws per cell) -> {engine.results_dir(out)}', flush=True)
+        if args.retry_errors and not args.resume:
+            raise QuadFtcError('--retry-errors goes with --resume (it reruns the error rows of '
+                               'the results already in --out)')
+        print(f'campaign {campaign.name}: {_count(campaign.size, "run")} '
+              f'({_count(len(campaign.grid), "grid key")}, '
+              f'{_count(campaign.draws, "draw")} per cell) -> {engine.results_dir(out)}',
+              flush=True)
         done = engine.run_campaign(campaign, out, load_model_config(), scheduler=args.scheduler,
-                                   workers=args.workers, resume=args.resume, chunk=args.chunk)
+                                   workers=args.workers, resume=args.resume, chunk=args.chunk,
+                                   retry_errors=args.retry_errors)
         if done['computed']:
-            print(f'{done["computed"]} runs on {done["workers"]} workers in {done["wall"]:.1f} s '
-                  f'({done["computed"] / done["wall"]:.1f} runs/s, '
+            print(f'{_count(done["computed"], "run")} on {_count(done["workers"], "worker")} in '
+                  f'{done["wall"]:.1f} s ({done["computed"] / done["wall"]:.1f} runs/s, '
                   f'{done["simulated"] / done["wall"]:.0f} simulated s per s)'
                   + (f'; {done["skipped"]} already there' if done['skipped'] else ''))
         else:
@@ -308,7 +318,30 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         for path in plot_campaign(campaign, table, out / 'figures', metric=args.metric,
                                   axes=args.axes):
             print(f'figure: {path}')
+    failed = engine.error_runs(table)
+    if failed:
+        first = ', '.join(run_id for run_id, _ in failed[:5])
+        more = f' and {len(failed) - 5} more' if len(failed) > 5 else ''
+        print(f'quad-ftc campaign: {_count(len(failed), "run")} failed (status error): '
+              f'{first}{more}; {failed[0][0]}: {failed[0][1]}', file=sys.stderr)
+        return EXIT_FAILED
     return EXIT_OK
+
+
+def _same_run_id(run_id: str, given: str) -> bool:
+    """c3r07 is c3r7 too: ids compare by their numbers, whatever their zero padding."""
+    def numbers(text: str) -> tuple | None:
+        if not re.fullmatch(r'([a-z]+\d+)+', text):
+            return None
+        return tuple((letter, int(digits))
+                     for letter, digits in re.findall(r'([a-z]+)(\d+)', text))
+
+    return run_id == given or (numbers(given) is not None and numbers(run_id) == numbers(given))
+
+
+def _count(number: int, noun: str) -> str:
+    """'1 run', '2 runs'."""
+    return f'{number} {noun}{"" if number == 1 else "s"}'
 
 
 CONTROLLER_HELP = ('control law instead of the scenario\'s: ftsmc, lqr, aftsmc or an installed '
@@ -446,6 +479,8 @@ def build_parser() -> argparse.ArgumentParser:
                           'bags/campaigns/NAME)')
     campaign.add_argument('--resume', action='store_true', help='compute only the runs missing '
                           'from --out')
+    campaign.add_argument('--retry-errors', action='store_true', help='with --resume: rerun '
+                          'the runs whose rows are status error too')
     campaign.add_argument('--chunk', type=int, help='runs per task (default: two tasks per '
                           'worker, 16..512)')
     campaign.add_argument('--scenario', metavar='RUN_ID', help='print that run as a scenario '

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 from pathlib import Path
 import time
@@ -20,7 +21,7 @@ from quad_ftc_ros.campaigns.spec import Campaign, Run
 from quad_ftc_ros.core.closed_loop import Result
 from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.params import ModelConfig
-from quad_ftc_ros.evaluation.criteria import tracks, TRACKS_SIGNALS, transient_cost
+from quad_ftc_ros.evaluation.criteria import run_status, tracks, TRACKS_SIGNALS, transient_cost
 from quad_ftc_ros.evaluation.executor import (
     as_finished,
     chunk_size,
@@ -42,7 +43,8 @@ METRICS = ('settling_x', 'settling_y', 'overshoot_x', 'overshoot_y', 'final_erro
 
 
 def campaign_row(result: Result) -> dict[str, Any]:
-    """The metrics of one run (METRICS, then ``tracks``)."""
+    """The metrics of one run (METRICS), ``tracks``, its ``status`` and ``error`` (the failure's
+    line for an error, what left the envelope for a run that diverged; evaluation.criteria)."""
     with np.errstate(all='ignore'):
         metrics = result_metrics(result)
         x, y, z = (metrics.axes[a] for a in ('x', 'y', 'z'))
@@ -54,14 +56,29 @@ def campaign_row(result: Result) -> dict[str, Any]:
                'recovery_time': recovery_time(result), 'J': transient_cost(result)}
         row = {key: float(value) for key, value in row.items()}
         row['tracks'] = bool(tracks(result))
+        row['status'], row['error'] = run_status(result)
     return row
 
 
+def error_row(error: str) -> dict[str, Any]:
+    """The row of a run that gave no result: every metric nan, status ``error``."""
+    return {**{name: math.nan for name in METRICS}, 'tracks': False, 'status': 'error',
+            'error': error}
+
+
+def failure_line(exc: BaseException) -> str:
+    """One line for an exception: its type and its first line."""
+    text = str(exc).strip().splitlines()
+    return f'{type(exc).__name__}: {text[0]}' if text else type(exc).__name__
+
+
 def chunk_rows(task: tuple[list[tuple[str, Any]], ModelConfig]) -> list[dict[str, Any]]:
-    """A worker's task: (run id, scenario) pairs -> their rows, stepped together."""
+    """A worker's task: (run id, scenario) pairs -> their rows, stepped together; a run whose
+    simulation raises is an error row, and the others are still computed."""
     runs, config = task
-    rows = evaluate_in_process(campaign_row, [scenario for _, scenario in runs], config,
-                               signals=TRACKS_SIGNALS)
+    rows = evaluate_in_process(
+        campaign_row, [scenario for _, scenario in runs], config, signals=TRACKS_SIGNALS,
+        on_error=lambda scenario, exc: error_row(f'the simulation raised {failure_line(exc)}'))
     return [{'run_id': run_id, **row} for (run_id, _), row in zip(runs, rows)]
 
 
@@ -78,6 +95,34 @@ def done_run_ids(out: Path) -> set[str]:
     if not folder.is_dir() or not any(folder.glob('*.parquet')):
         return set()
     return set(pq.read_table(folder, columns=['run_id']).column('run_id').to_pylist())
+
+
+def drop_error_rows(out: Path) -> int:
+    """Take the error rows out of the dataset (each part rewritten whole, or left as it was);
+    returns how many went."""
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    dropped = 0
+    for part in sorted(results_dir(out).glob('*.parquet')):
+        table = pq.read_table(part)
+        errors = pc.equal(table.column('status'), 'error')
+        count = pc.sum(errors).as_py() or 0
+        if not count:
+            continue
+        temporary = part.with_name(f'.{part.name}.tmp')
+        pq.write_table(table.filter(pc.invert(errors)), temporary)
+        os.replace(temporary, part)
+        dropped += count
+    return dropped
+
+
+def error_runs(table) -> list[tuple[str, str]]:
+    """(run id, error line) of every error row of a results table, in run-id order."""
+    columns = table.select(['run_id', 'status', 'error']).to_pydict()
+    return sorted((run_id, error) for run_id, status, error in
+                  zip(columns['run_id'], columns['status'], columns['error'])
+                  if status == 'error')
 
 
 def _schema(campaign: Campaign, runs: Sequence[Run]):
@@ -98,7 +143,8 @@ def _schema(campaign: Campaign, runs: Sequence[Run]):
     for path in campaign.varied:
         fields.append(pa.field(path, kind([run.values[path] for run in runs])))
     fields += [pa.field(name, pa.float64()) for name in METRICS]
-    fields.append(pa.field('tracks', pa.bool_()))
+    fields += [pa.field('tracks', pa.bool_()), pa.field('status', pa.string()),
+               pa.field('error', pa.string())]
     return pa.schema(fields)
 
 
@@ -174,9 +220,16 @@ def claim_output(campaign: Campaign, out: Path, *, resume: bool) -> None:
 
 def run_campaign(campaign: Campaign, out: Path, config: ModelConfig, *,
                  scheduler: str | None = None, workers: int | None = None,
-                 resume: bool = False, chunk: int | None = None) -> dict[str, Any]:
-    """Run the missing runs of the campaign into ``out``; returns what was done."""
+                 resume: bool = False, chunk: int | None = None,
+                 retry_errors: bool = False) -> dict[str, Any]:
+    """Run the missing runs of the campaign into ``out``; returns what was done.
+
+    A run that fails is a row with status ``error``, never an abort; a chunk whose task
+    itself fails (a worker lost, say) gives an error row for each of its runs. ``resume``
+    computes the runs missing from ``out``; with ``retry_errors`` its error rows too."""
     claim_output(campaign, out, resume=resume)
+    if retry_errors:
+        drop_error_rows(out)
     runs = campaign.runs()
     done = done_run_ids(out)
     todo = [run for run in runs if run.run_id not in done]
@@ -197,13 +250,20 @@ def run_campaign(campaign: Campaign, out: Path, config: ModelConfig, *,
         progress = Progress(len(todo), f'campaign {campaign.name}')
         client.run(prepare_worker)
         started = time.monotonic()         # the workers are ready: from the first task on
-        for i, rows in as_finished(client, chunk_rows, tasks):
+        for i, rows in as_finished(client, chunk_rows, tasks, failed=_lost_chunk):
             _write_part(folder, schema, chunks[i], rows)
             progress.advance(len(chunks[i]))
     wall = time.monotonic() - started
     summary.update(computed=len(todo), workers=count, wall=wall,
                    simulated=sum(scenarios[run.run_id].duration for run in todo))
     return summary
+
+
+def _lost_chunk(task, exc: BaseException) -> list[dict[str, Any]]:
+    """The rows of a chunk whose task failed on its worker: an error row for each run."""
+    runs, _ = task
+    return [{'run_id': run_id, **error_row(f'its chunk failed on the worker: '
+                                           f'{failure_line(exc)}')} for run_id, _ in runs]
 
 
 def read_results(out: Path):

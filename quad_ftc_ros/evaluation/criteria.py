@@ -8,6 +8,12 @@ stays below TILT_LIMIT_DEG.
 
 J = ITAE_x + ITAE_y + ITAE_z + TILT_WEIGHT * integral(roll^2 + pitch^2) dt   [m s^2 + rad^2 s],
 with ITAE = integral(t |e| dt); a run that does not stay finite costs inf.
+
+Status of a run (a campaign's ``status`` column): ``error`` when a plug-in failed (its law raised
+or gave a non-finite U for a finite state; the fallback then flew) or the simulation raised,
+``diverged`` when the state became non-finite or left the flight envelope (tilt of
+ENVELOPE_TILT_DEG or more, or ENVELOPE_DISTANCE or more from the reference on an axis), ``ok``
+otherwise, tracking or not.
 """
 
 from __future__ import annotations
@@ -21,6 +27,9 @@ from quad_ftc_ros.core.model import PITCH, ROLL, X, Y, Z
 from quad_ftc_ros.evaluation.metrics import result_metrics
 
 FINAL_ERROR_LIMIT = 0.05      # [m]
+# The flight envelope: a run that leaves it has diverged (lost, not just off its track).
+ENVELOPE_TILT_DEG = 90.0      # upside down
+ENVELOPE_DISTANCE = 100.0     # [m] from the reference, on any axis
 ALTITUDE_LIMIT = 0.5          # [m]
 YAW_LIMIT = 0.5               # [rad]
 TILT_LIMIT_DEG = 45.0
@@ -69,3 +78,20 @@ def transient_cost(result: Result) -> float:
     cost = float((itae + TILT_WEIGHT * tilt) * dt)
     finite = math.isfinite(cost) and bool(np.all(np.isfinite(result.final_state)))
     return cost if finite else math.inf
+
+
+def run_status(result: Result) -> tuple[str, str]:
+    """(status, why) of a run: ('error', the failure's line), ('diverged', what left the
+    envelope) or ('ok', '') (module docstring)."""
+    if result.law_failure is not None:
+        return 'error', result.law_failure
+    state = result.state
+    if not np.all(np.isfinite(state)):
+        return 'diverged', 'the state became non-finite'
+    metrics = result_metrics(result)
+    if not metrics.max_tilt_deg < ENVELOPE_TILT_DEG:
+        return 'diverged', f'tilt reached {metrics.max_tilt_deg:.0f} deg'
+    far = max(metrics.axes[a].max_deviation for a in ('x', 'y', 'z'))
+    if not far < ENVELOPE_DISTANCE:
+        return 'diverged', f'{far:.0f} m from the reference'
+    return 'ok', ''

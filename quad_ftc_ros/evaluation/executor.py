@@ -43,11 +43,16 @@ def chunk_size(runs: int, workers: int) -> int:
 
 
 def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Scenario],
-                        config: ModelConfig, *, signals: Sequence[str]) -> list[T]:
+                        config: ModelConfig, *, signals: Sequence[str],
+                        on_error: Callable[[Scenario, Exception], T] | None = None) -> list[T]:
     """``evaluate`` of every run, in order, in this process: scenarios of equal duration, rate
     and controller stepped together (``simulate_batch``); with the motor model on, or a law
     that does not run batches (a plug-in may not), one by one. Only ``signals``, those
-    ``evaluate`` reads, are kept."""
+    ``evaluate`` reads, are kept.
+
+    A batch that raises is run again one by one, so that one bad run does not take the others
+    with it; a run whose simulation raises gives ``on_error(scenario, exception)`` (without
+    ``on_error`` the exception goes on)."""
     groups: dict[tuple, list[int]] = {}
     for index, scenario in enumerate(scenarios):
         groups.setdefault(batch_key(scenario), []).append(index)
@@ -55,13 +60,22 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
     for indices in groups.values():
         group = [scenarios[i] for i in indices]
         batchable = law_attribute(law_factory(group[0].controller.name), 'supports_batch')
-        if config.rotor.enabled or not batchable:
-            results = [_simulate_judged(scenario, config) for scenario in group]
-        else:
-            with np.errstate(all='ignore'):      # a diverging run is judged, not reported
-                results = simulate_batch(group, config, signals=signals)
-        for index, result in zip(indices, results):
-            values[index] = evaluate(result)
+        results = None
+        if batchable and not config.rotor.enabled:
+            try:
+                with np.errstate(all='ignore'):      # a diverging run is judged, not reported
+                    results = simulate_batch(group, config, signals=signals)
+            except Exception:
+                if on_error is None:
+                    raise
+        for index, scenario, result in zip(indices, group, results or [None] * len(group)):
+            try:
+                values[index] = evaluate(result if result is not None
+                                         else _simulate_judged(scenario, config))
+            except Exception as exc:  # a simulation may fail in any way (memory included)
+                if on_error is None:
+                    raise
+                values[index] = on_error(scenario, exc)
     return values
 
 
@@ -155,9 +169,12 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
             yield client
         return
     # Its HTTP endpoints on a free loopback port: parallel campaigns do not contend for 8787.
+    # The scheduler runs in this process: its log would print a block for a failed task,
+    # which the caller turns into one line of its own.
+    logging.getLogger('distributed').setLevel(logging.CRITICAL)
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                            processes=True, host='127.0.0.1', dashboard_address='127.0.0.1:0',
-                           silence_logs=logging.ERROR)
+                           silence_logs=logging.CRITICAL)
     with cluster, Client(cluster, set_as_default=False) as client:
         yield client
 
@@ -204,13 +221,22 @@ def map_in_order(function: Callable[[Any], Any], tasks: Sequence[Any], *, worker
     return results
 
 
-def as_finished(client, function: Callable[[Any], Any],
-                tasks: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+def as_finished(client, function: Callable[[Any], Any], tasks: Sequence[Any], *,
+                failed: Callable[[Any, BaseException], Any] | None = None
+                ) -> Iterator[tuple[int, Any]]:
     """(index of the task, ``function(task)``) for every task, as each finishes on the
-    client's workers."""
+    client's workers; a task that raises there (or whose worker is lost) gives
+    ``failed(task, exception)`` instead, where given."""
     from distributed import as_completed
 
     futures = client.map(function, tasks, pure=False)
     index = {future.key: i for i, future in enumerate(futures)}
     for future in as_completed(futures, loop=client.loop):
-        yield index[future.key], future.result()
+        i = index[future.key]
+        try:
+            value = future.result()
+        except Exception as exc:  # anything the task raised, or the scheduler's KilledWorker
+            if failed is None:
+                raise
+            value = failed(tasks[i], exc)
+        yield i, value

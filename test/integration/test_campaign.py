@@ -142,6 +142,8 @@ def test_a_local_campaign_equals_each_run_alone_and_round_trips_its_scenarios(
         for key, value in alone.items():
             if isinstance(value, float) and not math.isfinite(value):
                 assert not math.isfinite(got[run_id][key]), key
+            elif isinstance(value, str):                  # status and error
+                assert got[run_id][key] == value, key
             else:
                 assert got[run_id][key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
         sim = cli('sim', str(scenario_file))

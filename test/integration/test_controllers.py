@@ -15,6 +15,7 @@ import textwrap
 from nav_msgs.msg import Odometry
 import numpy as np
 from numpy.testing import assert_allclose
+import pyarrow.parquet as pq
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
@@ -250,3 +251,50 @@ def test_the_readmes_plugin_law_installs_and_flies_exactly_as_written(tmp_path):
     finally:
         pip('uninstall', '-y', 'my-laws')
         forget_installed_laws()
+
+
+CAMPAIGN_OF_LAWS = textwrap.dedent('''\
+    name: failing_laws
+    base: {base}
+    set: {{duration: 1.0, faults: []}}
+    grid:
+      controller.name: [hover, late_raise, late_nan, broken]
+      reference.z: [0.0, 0.2]
+    ''')
+
+
+def test_a_campaign_keeps_going_past_failing_laws_and_counts_them(plugin_laws, tmp_path,
+                                                                    scenario_file):
+    campaign = tmp_path / 'failing_laws.yaml'
+    campaign.write_text(CAMPAIGN_OF_LAWS.format(base=scenario_file))
+    out = tmp_path / 'out'
+    done = cli('campaign', str(campaign), '--out', str(out), '--workers', '2', '--chunk', '3')
+    assert done.returncode == 1, done.stdout + done.stderr
+    text = done.stdout + done.stderr
+    assert 'Traceback' not in text and 'distributed' not in text, text
+    *progress, last = done.stderr.splitlines()
+    assert all(line.startswith('campaign failing_laws: ') for line in progress), done.stderr
+    assert last == ("quad-ftc campaign: 6 runs failed (status error): c2, c3, c4, c5, c6 and 1 "
+                    f"more; c2: {FAILURES['late_raise']}"), done.stderr
+    rows = {row['run_id']: row for row in pq.read_table(out / 'results.parquet').to_pylist()}
+    assert len(rows) == 8
+    by_law = {}
+    for row in rows.values():
+        by_law.setdefault(row['controller.name'], set()).add((row['status'], row['error']))
+    assert by_law['hover'] == {('ok', '')}
+    assert by_law['late_raise'] == {('error', FAILURES['late_raise'])}
+    assert by_law['late_nan'] == {('error', FAILURES['late_nan'])}
+    (status, error), = by_law['broken']
+    assert status == 'error' and error == ('the simulation raised ConfigError: controller: '
+                                           'broken: its factory raised RuntimeError: no '
+                                           'licence file'), error
+    again = cli('campaign', str(campaign), '--out', str(out), '--resume')
+    assert again.returncode == 1 and 'nothing to do' in again.stdout, again.stdout + again.stderr
+    retried = cli('campaign', str(campaign), '--out', str(out), '--resume', '--retry-errors')
+    assert retried.returncode == 1 and '6 runs on' in retried.stdout, retried.stdout
+    assert sorted(pq.read_table(out / 'results.parquet').column('run_id').to_pylist()) == \
+        sorted(rows)                                    # the error rows replaced, not added
+    compared = cli('compare', '--laws', 'hover', 'late_raise', '--scenarios', str(scenario_file))
+    assert compared.returncode == 1, compared.stdout + compared.stderr
+    assert compared.stderr.splitlines() == [f"quad-ftc compare: law_check: "
+                                            f"{FAILURES['late_raise']}"], compared.stderr
