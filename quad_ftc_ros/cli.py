@@ -27,7 +27,7 @@ FIG4_PAIR = ['paper_fig4_ftsmc', 'paper_fig4_dsf']
 
 def cmd_sim(args: argparse.Namespace) -> int:
     """Run a scenario in process, without ROS."""
-    from quad_ftc_ros.core.closed_loop import simulate
+    from quad_ftc_ros.core.closed_loop import check_memory, simulate
     from quad_ftc_ros.core.controllers.host import preflight
     from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.core.scenario import load_scenario
@@ -37,6 +37,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, controller=args.controller)
     if args.out is not None and args.out.suffix != '.npz':
         raise QuadFtcError(f'--out {args.out}: expected a .npz file name')
+    check_memory(scenario)
     config = load_model_config()
     # as quad-ftc run does: a law that fails at its first step is refused before the run
     preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
@@ -67,12 +68,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_info(args: argparse.Namespace) -> int:
     """Describe a bag like ``ros2 bag info``."""
     from quad_ftc_ros.bags.reader import describe
-    from quad_ftc_ros.bags.recover import needs_recovery
+    from quad_ftc_ros.bags.recover import needs_recovery, recovery_advice
 
     folder = args.bag.parent if args.bag.suffix == '.mcap' else args.bag
     if needs_recovery(folder):
         print(f'Bag:          {folder}\nComplete:     no: the recorder did not close it (no '
-              f'metadata.yaml); `quad-ftc recover {folder}` rebuilds what was written')
+              f'metadata.yaml); {recovery_advice(args.bag)}')
         return EXIT_FAILED
     print(describe(args.bag))
     return EXIT_OK
@@ -95,10 +96,13 @@ def cmd_recover(args: argparse.Namespace) -> int:
     """Rebuild a bag whose recorder died before closing it."""
     from quad_ftc_ros.bags.recover import needs_recovery, recover_bag
 
+    if not args.bag.exists():
+        raise QuadFtcError(f'{args.bag}: no such bag folder or .mcap file')
     if not needs_recovery(args.bag):
         raise QuadFtcError(f'{args.bag}: nothing to recover (it has a metadata.yaml, or no .mcap)')
     counts = recover_bag(args.bag)
-    print(f'recovered {sum(counts.values())} messages into {args.bag} (marked incomplete): '
+    folder = args.bag.parent if args.bag.suffix == '.mcap' else args.bag
+    print(f'recovered {sum(counts.values())} messages into {folder} (marked incomplete): '
           + ', '.join(f'{topic} {count}' for topic, count in counts.items()))
     return EXIT_OK
 

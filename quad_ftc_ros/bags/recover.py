@@ -3,7 +3,9 @@
 The recorder closes an MCAP chunk and flushes the file every ``FLUSH_PERIOD`` seconds, so what
 a SIGKILL loses is at most that much of the end of the run. Recovery reads every complete
 record of the truncated file with the ``mcap`` stream reader, writes a proper rosbag2 bag in
-its place (the damaged file is kept as ``<name>.mcap.partial``) and marks it incomplete.
+its place (the damaged file is kept as ``<name>.mcap.partial``) and marks it incomplete. The
+folder's one .mcap is recovered whatever its name, so a bag folder copied off a full disk
+under another name recovers too.
 """
 
 from __future__ import annotations
@@ -26,9 +28,45 @@ SIDECAR = 'quad_ftc_ros.json'   # the recorder's metadata, written when it start
 
 
 def needs_recovery(folder: Path) -> bool:
-    """True for a bag folder with an .mcap but no metadata.yaml."""
-    folder = Path(folder)
+    """True for a bag folder (or its .mcap) with an .mcap but no metadata.yaml."""
+    folder = _folder(Path(folder))
     return not (folder / 'metadata.yaml').is_file() and any(folder.glob('*.mcap'))
+
+
+def _folder(path: Path) -> Path:
+    return path.parent if path.suffix == '.mcap' else path
+
+
+def mcap_to_recover(path: Path) -> Path:
+    """The one .mcap of a bag folder, whatever its name (a copied or renamed folder keeps the
+    old one), or the .mcap given; BagError saying what to do otherwise."""
+    path = Path(path)
+    if path.suffix == '.mcap':
+        if not path.is_file():
+            raise BagError(f'{path}: no such file')
+        return path
+    found = sorted(path.glob('*.mcap'))
+    if not found:
+        raise BagError(f'{path}: no .mcap file in it to recover')
+    if len(found) > 1:
+        raise BagError(f'{path}: holds {len(found)} .mcap files ('
+                       + ', '.join(p.name for p in found) + '); name the one to recover: '
+                       f'quad-ftc recover {found[0]}')
+    return found[0]
+
+
+def recovery_advice(folder: Path) -> str:
+    """What to do with a bag folder the recorder did not close: the recover command where it
+    will work, else why it will not."""
+    try:
+        source = mcap_to_recover(folder)
+    except BagError as exc:
+        return str(exc)
+    if not any(isinstance(record, Channel) for record in _complete_records(source)):
+        return (f'{source.name} holds no complete chunk (the recorder died before its first '
+                'flush): there is nothing to recover')
+    return f'`quad-ftc recover {folder}` rebuilds what was written'
+
 
 
 def _complete_records(path: Path):
@@ -62,17 +100,17 @@ def _rebuild(folder: Path, source: Path, schemas, channels, messages, metadata,
         writer.set_custom_data('quad_ftc_ros.complete', 'false')
         writer.set_custom_data('quad_ftc_ros.recovered', json.dumps(counts, sort_keys=True))
         writer.close()
+        # The rebuilt file is named after the folder, as its metadata.yaml says.
         source.rename(folder / f'{source.name}.partial')
-        shutil.move(str(rebuilt / source.name), str(source))
+        shutil.move(str(rebuilt / f'{folder.name}.mcap'), str(folder / f'{folder.name}.mcap'))
         shutil.move(str(rebuilt / 'metadata.yaml'), str(folder / 'metadata.yaml'))
 
 
-def recover_bag(folder: Path) -> dict[str, int]:
-    """Rebuild ``folder`` from its truncated .mcap; return the messages recovered per topic."""
-    folder = Path(folder)
-    source = folder / f'{folder.name}.mcap'
-    if not source.is_file():
-        raise BagError(f'{folder}: no {source.name} to recover')
+def recover_bag(path: Path) -> dict[str, int]:
+    """Rebuild a bag folder (or the folder of the .mcap given) from its truncated .mcap;
+    return the messages recovered per topic."""
+    source = mcap_to_recover(Path(path))
+    folder = source.parent
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     messages: list[Message] = []

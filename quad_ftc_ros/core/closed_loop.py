@@ -21,6 +21,7 @@ from quad_ftc_ros.core.controllers.host import ControllerHost, LawError
 from quad_ftc_ros.core.controllers.registry import ControllerSpec
 from quad_ftc_ros.core.delays import LockstepDelays
 from quad_ftc_ros.core.disturbance import Wind
+from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.faults import FaultBatch, FaultState
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
 from quad_ftc_ros.core.params import load_model_config, ModelConfig, VehicleParams
@@ -129,6 +130,31 @@ def simulate(scenario: Scenario, config: ModelConfig | None = None) -> Result:
         scenario.initial_state, scenario.delays, scenario.reference, conditions)
     return Result(scenario=scenario, config=config, stamps_ns=stamps, final_state=final_state,
                   law_failure=None if failure is None else failure.failure, **rows)
+
+
+def check_memory(scenario: Scenario, *, bytes_per_step: int | None = None,
+                 what: str = 'arrays') -> None:
+    """Refuse (ConfigError on the scenario's duration) a run whose per-step records would not
+    fit in the memory free now: ``bytes_per_step`` (default: every signal of ``simulate`` and a
+    law's telemetry, allowed 32 wide) times its steps."""
+    per_step = bytes_per_step or 8 * (sum(SIGNALS.values()) + 32)
+    needed = scenario.steps * per_step
+    free = available_memory()
+    if free is not None and needed > free:
+        raise ConfigError(scenario.source, 'duration', f'{scenario.duration:g} s is '
+                          f'{scenario.steps} steps, whose {what} take {needed / 1e9:.3g} GB; '
+                          f'{free / 1e9:.3g} GB of memory are free')
+
+
+def available_memory() -> int | None:
+    """Bytes of memory free for a new allocation now (MemAvailable), None where unknown."""
+    try:
+        for line in Path('/proc/meminfo').read_text().splitlines():
+            if line.startswith('MemAvailable:'):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
 
 
 def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = None, *,

@@ -6,6 +6,7 @@ import dataclasses
 import math
 import os
 from pathlib import Path
+import re
 import sys
 from typing import Any, Mapping, TypeVar
 
@@ -58,19 +59,71 @@ def resolve_config_file(name_or_path: str, kind: str, what: str) -> Path:
     return bundled
 
 
-def load_yaml(path: Path) -> dict[str, Any]:
-    """Read a YAML mapping, with one-line errors for a missing, empty or malformed file."""
-    source = str(path)
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, stricter where a typo would pass unseen: a key given twice in
+    one mapping is refused (PyYAML keeps the last), and numbers in every YAML 1.2 form are
+    numbers (PyYAML, YAML 1.1, reads 1e12 as a string)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                raise ConfigError(self.source, str(key), f'given twice (lines {seen[key]} and '
+                                  f'{line}); one of them would be lost')
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.2 floats that YAML 1.1 leaves as strings: an exponent without a dot or without its
+# sign (1e12, -2E-3, 1.5e3, .5e1).
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(\.[0-9]+|[0-9][0-9_]*(\.[0-9_]*)?)[eE][-+]?[0-9]+$'),
+    list('-+.0123456789'))
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """The YAML document in ``text`` with the loader above; a ConfigError naming ``source``
+    (and the line) when it is not YAML."""
+    loader = _Loader(text)
+    loader.source = source
     try:
-        text = Path(path).read_text(encoding='utf-8')
-    except OSError as exc:
-        raise ConfigError(source, '', f'cannot read file ({exc.strerror})') from None
-    try:
-        data = yaml.safe_load(text)
+        return loader.get_single_data()
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
-        line = f' at line {mark.line + 1}' if mark is not None else ''
+        if mark is None:
+            raise ConfigError(source, '', 'not valid YAML') from None
+        lines = text.splitlines()
+        where = lines[mark.line] if mark.line < len(lines) else ''
+        if '\t' in where[:len(where) - len(where.lstrip())] or "'\\t'" in str(exc):
+            raise ConfigError(source, '', f'a tab at line {mark.line + 1} (YAML indents with '
+                              'spaces only)') from None
+        line = f' at line {mark.line + 1}'
         raise ConfigError(source, '', f'not valid YAML{line}') from None
+    finally:
+        loader.dispose()
+
+
+def load_yaml(path: Path) -> dict[str, Any]:
+    """Read a YAML mapping, with one-line errors for a missing, empty, binary or malformed
+    file."""
+    source = str(path)
+    if Path(path).is_dir():
+        raise ConfigError(source, '', 'is a folder, not a file')
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise ConfigError(source, '', f'cannot read file ({exc.strerror})') from None
+    if b'\x00' in raw:
+        raise ConfigError(source, '', 'a binary file, not YAML text')
+    try:
+        text = raw.decode('utf-8-sig')        # a byte order mark is no error
+    except UnicodeDecodeError as exc:
+        raise ConfigError(source, '', f'not UTF-8 text (byte {raw[exc.start]:#04x} at offset '
+                          f'{exc.start})') from None
+    data = parse_yaml(text, source)
     if data is None:
         raise ConfigError(source, '', 'file is empty')
     if not isinstance(data, dict):

@@ -16,11 +16,10 @@ from rcl_interfaces.msg import (
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-import yaml
 
 from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import describe_field, from_mapping
+from quad_ftc_ros.core.params import describe_field, from_mapping, parse_yaml
 
 
 def declare(node: Node, name: str, default: Any, description: str, *,
@@ -138,7 +137,7 @@ def yaml_parameter(node: Node, name: str, text, parse):
     if not isinstance(text, str):
         raise ConfigError(source, name, f'expected YAML text, got {text!r}')
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError:
-        raise ConfigError(source, name, 'not valid YAML') from None
+        data = parse_yaml(text, source)
+    except ConfigError as exc:
+        raise ConfigError(source, name, exc.reason) from None
     return parse(data, source)

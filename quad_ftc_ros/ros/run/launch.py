@@ -10,6 +10,7 @@ import time
 
 from quad_ftc_ros.bags.folder import check_bag_folder, estimate_bag_bytes
 from quad_ftc_ros.bags.reader import bag_failures
+from quad_ftc_ros.core.closed_loop import check_memory
 from quad_ftc_ros.core.controllers.host import preflight
 from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, QuadFtcError
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
@@ -37,6 +38,8 @@ from quad_ftc_ros.ros.topics import DEFAULT_MAP, load_topic_map, per_step_topics
 
 class Interrupted(Exception):
     """SIGINT or SIGTERM reached the entry script."""
+
+SUMMARY_BYTES_PER_STEP = 8 * (12 + 6 + 4) + 3 * 16    # metric topics' values, stamps
 
 
 def default_bag_path(scenario: Scenario) -> Path:
@@ -84,6 +87,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     every ``markers_every``-th step (0: never).
     """
     scenario = load_scenario(scenario_name, controller=controller)
+    # what the summary reads back from the bag: the state, efforts and thrusts, with stamps
+    check_memory(scenario, bytes_per_step=SUMMARY_BYTES_PER_STEP, what="summary's arrays")
     config = load_model_config() if config is None else config
     if not step_timeout > 0.0:
         raise QuadFtcError(f'--step-timeout {step_timeout}: must be > 0 s')
