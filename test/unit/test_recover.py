@@ -33,7 +33,7 @@ def test_a_renamed_folder_recovers_from_its_one_mcap(tmp_path, capsys, given):
     assert f'`quad-ftc recover {folder}` rebuilds what was written' in capsys.readouterr().out
     assert main(['recover', str(folder if given == 'folder' else mcap)]) == 0
     out = capsys.readouterr().out
-    assert out.startswith(f'recovered ') and f'into {folder} (marked incomplete)' in out
+    assert out.startswith('recovered ') and f'into {folder} (marked incomplete)' in out
     data = read_bag(folder)
     counts = data.counts()
     assert 0 < counts['/quad/odom'] < 4000 and set(counts) >= {'/quad/odom', '/clock'}
