@@ -37,6 +37,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, controller=args.controller)
     if args.out is not None and args.out.suffix != '.npz':
         raise QuadFtcError(f'--out {args.out}: expected a .npz file name')
+    if args.out is not None and (args.out.is_dir() or not args.out.parent.is_dir()):
+        raise QuadFtcError(f'--out {args.out}: ' + ('is a folder' if args.out.is_dir() else
+                                                     f'no folder {args.out.parent}'))
     check_memory(scenario)
     config = load_model_config()
     # as quad-ftc run does: a law that fails at its first step is refused before the run
@@ -46,7 +49,10 @@ def cmd_sim(args: argparse.Namespace) -> int:
     print_metrics(f'{scenario.name}: {scenario.steps} steps, {scenario.duration:g} s simulated '
                   f'(in process, {scenario.controller.name})', result_metrics(result))
     if args.out is not None:
-        result.save(args.out)
+        try:
+            result.save(args.out)
+        except OSError as exc:
+            raise QuadFtcError(f'--out {args.out}: cannot write it ({exc.strerror})') from None
         print(f'arrays written to {args.out}')
     if result.law_failure is not None:
         print(f'quad-ftc sim: {result.law_failure}', file=sys.stderr)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 from pathlib import Path
@@ -84,12 +85,23 @@ def bag_folder(path: Path) -> Path:
     return path
 
 
+@contextlib.contextmanager
+def _reading(folder: Path):
+    """A damaged bag's error, whatever rosbags raised, as one BagError line naming it."""
+    try:
+        yield
+    except QuadFtcError:
+        raise
+    except Exception as exc:  # rosbags raises several types for a damaged bag
+        raise BagError(f'{folder}: cannot read bag ({type(exc).__name__}: {exc})') from None
+
+
 def read_bag(path: Path, topics: list[str] | None = None) -> BagData:
     """Read a bag into arrays; ``topics`` restricts which are decoded."""
     folder = bag_folder(path)
     typestore = get_typestore(Stores.ROS2_JAZZY)
     rows: dict[str, dict] = {}
-    try:
+    with _reading(folder):
         with _Known(folder, typestore) as reader:
             known = all(c.msgtype in typestore.types for c in reader.connections)
             if known:
@@ -98,10 +110,6 @@ def read_bag(path: Path, topics: list[str] | None = None) -> BagData:
             # Types other than Jazzy's: AnyReader registers every definition the bag stores.
             with AnyReader([folder], default_typestore=typestore) as reader:
                 _collect(reader, topics, rows)
-    except QuadFtcError:
-        raise
-    except Exception as exc:  # rosbags raises several types for a damaged bag
-        raise BagError(f'{folder}: cannot read bag ({type(exc).__name__}: {exc})') from None
     data = {}
     for topic, entry in rows.items():
         values = {}
@@ -204,12 +212,28 @@ def describe(path: Path) -> str:
 
 def raw_messages(path: Path, topics: list[str]) -> dict[str, tuple[str, list[bytes]]]:
     """The serialized messages of ``topics`` as recorded, with each topic's type."""
-    folder = bag_folder(path)
-    out: dict[str, tuple[str, list[bytes]]] = {}
-    with AnyReader([folder], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        connections = [c for c in reader.connections if c.topic in topics]
-        for connection in connections:
-            out.setdefault(connection.topic, (connection.msgtype, []))
-        for connection, _, raw in reader.messages(connections=connections):
-            out[connection.topic][1].append(bytes(raw))
+    types, messages = bag_messages(path, topics, strict=False)
+    out: dict[str, tuple[str, list[bytes]]] = {topic: (msgtype, []) for topic, msgtype
+                                               in types.items()}
+    for _, topic, raw in messages:
+        out[topic][1].append(raw)
     return out
+
+
+def bag_messages(path: Path, topics=None, *, strict: bool = True
+                 ) -> tuple[dict[str, str], list[tuple[int, str, bytes]]]:
+    """({topic: type} of ``topics`` (default all), [(log time [ns], topic, serialized bytes)]
+    in log-time order); a topic the bag lacks is a BagError naming it (``strict``) or left
+    out."""
+    folder = bag_folder(path)
+    with _reading(folder), AnyReader([folder],
+                                     default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        known = {c.topic: c.msgtype for c in reader.connections}
+        wanted = list(known) if not topics else [t for t in topics if t in known or strict]
+        missing = [t for t in wanted if t not in known]
+        if missing:
+            raise BagError(f'{path}: no topic {missing[0]} (has {", ".join(known)})')
+        connections = [c for c in reader.connections if c.topic in wanted]
+        messages = [(log_ns, c.topic, bytes(raw))
+                    for c, log_ns, raw in reader.messages(connections=connections)]
+    return {t: known[t] for t in wanted}, messages

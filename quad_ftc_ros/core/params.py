@@ -100,8 +100,9 @@ def parse_yaml(text: str, source: str) -> Any:
         if '\t' in where[:len(where) - len(where.lstrip())] or "'\\t'" in str(exc):
             raise ConfigError(source, '', f'a tab at line {mark.line + 1} (YAML indents with '
                               'spaces only)') from None
-        line = f' at line {mark.line + 1}'
-        raise ConfigError(source, '', f'not valid YAML{line}') from None
+        problem = getattr(exc, 'problem', None)
+        raise ConfigError(source, '', f'not valid YAML at line {mark.line + 1}'
+                          + (f' ({problem})' if problem else '')) from None
     finally:
         loader.dispose()
 

@@ -88,3 +88,33 @@ def test_every_command_gives_the_line_and_exit_2(tmp_path, command):
     assert done.stderr == (f'quad-ftc {command}: error: {path}: a binary file, not YAML '
                            'text\n'), done.stderr
     assert not list(Path(tmp_path).glob('bags'))
+
+
+def test_a_run_too_long_to_keep_is_an_error_row_and_its_chunk_goes_on():
+    import dataclasses
+
+    from quad_ftc_ros.campaigns.engine import chunk_rows
+    from quad_ftc_ros.core.params import load_model_config
+
+    short = dataclasses.replace(load_scenario('nominal'), duration=0.5)
+    huge = dataclasses.replace(short, duration=1e9)
+    rows = chunk_rows(([('c0', short), ('c1', huge), ('c2', short)], load_model_config()))
+    assert [row['status'] for row in rows] == ['ok', 'error', 'ok']
+    assert rows[1]['error'].startswith('the simulation raised '), rows[1]['error']
+    assert any(word in rows[1]['error'] for word in ('MemoryError', 'Cannot allocate'))
+    assert rows[0]['J'] == rows[2]['J'] > 0
+
+
+@pytest.mark.parametrize('command', [['info'], ['compare'], ['plot'], ['play'],
+                                     ['replay', '--node', 'plant']])
+def test_a_damaged_bag_is_one_line_for_every_command(tmp_path, capsys, command):
+    from quad_ftc_ros.cli import main
+
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    (bag / 'bag.mcap').write_bytes(b'\x00' * 64)
+    (bag / 'metadata.yaml').write_text('rosbag2_bagfile_information: 3\n')
+    args = [command[0], str(bag), *command[1:]]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f'quad-ftc {command[0]}: error: {bag}') and err.count('\n') == 1, err

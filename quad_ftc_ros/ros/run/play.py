@@ -12,27 +12,10 @@ from pathlib import Path
 import time
 from typing import Sequence
 
-from quad_ftc_ros.bags.reader import bag_folder, BagError
+from quad_ftc_ros.bags.reader import bag_messages
 from quad_ftc_ros.core.errors import QuadFtcError
 
 MATCH_TIMEOUT = 30.0   # [s] with --wait, for every topic to have a subscriber
-
-
-def _messages(path: Path, topics: Sequence[str] | None):
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import get_typestore, Stores
-
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    with AnyReader([bag_folder(path)], default_typestore=typestore) as reader:
-        known = {c.topic: c.msgtype for c in reader.connections}
-        wanted = list(known) if not topics else list(topics)
-        missing = [t for t in wanted if t not in known]
-        if missing:
-            raise BagError(f'{path}: no topic {missing[0]} (has {", ".join(known)})')
-        connections = [c for c in reader.connections if c.topic in wanted]
-        messages = [(log_ns, c.topic, bytes(raw))
-                    for c, log_ns, raw in reader.messages(connections=connections)]
-    return {t: known[t] for t in wanted}, messages
 
 
 def play_bag(path: Path, *, rate: float = 1.0, topics: Sequence[str] | None = None,
@@ -44,7 +27,7 @@ def play_bag(path: Path, *, rate: float = 1.0, topics: Sequence[str] | None = No
     """
     if not rate > 0.0:
         raise QuadFtcError(f'--rate {rate}: must be > 0')
-    types, messages = _messages(path, topics)
+    types, messages = bag_messages(path, topics)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     import rclpy
 
