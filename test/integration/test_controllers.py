@@ -75,8 +75,7 @@ def plugin_laws(tmp_path_factory):
 def forget_installed_laws() -> None:
     """This test process looked up the installed laws before (they are cached per process)."""
     importlib.invalidate_caches()
-    registry.plugins.cache_clear()
-    registry.law_factory.cache_clear()
+    registry.LAWS.cache_clear()
 
 
 @pytest.fixture

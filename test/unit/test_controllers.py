@@ -30,11 +30,11 @@ PLUGINS = {'hover': f'{LAWS}:Hover', 'late_nan': f'{LAWS}:LateNan', 'raising': f
 @pytest.fixture
 def plugins(monkeypatch):
     """The plug-ins above, as if installed through entry points."""
-    monkeypatch.setattr(registry, 'plugins', lambda: {k: v for k, v in PLUGINS.items()
-                                                      if k not in registry.BUILTIN})
-    registry.law_factory.cache_clear()
+    monkeypatch.setattr(registry.LAWS, 'plugins', lambda: {k: v for k, v in PLUGINS.items()
+                                                           if k not in registry.BUILTIN})
+    registry.LAWS.cache_clear()
     yield
-    registry.law_factory.cache_clear()
+    registry.LAWS.cache_clear()
 
 
 def scenario_with(law: str, duration: float = 0.1):
