@@ -31,6 +31,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from quad_ftc_ros.core.controllers.host import preflight
     from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.core.scenario import load_scenario
+    from quad_ftc_ros.evaluation.fdi import result_fdi_metrics
     from quad_ftc_ros.evaluation.metrics import result_metrics
     from quad_ftc_ros.reports.tables import print_metrics
 
@@ -54,10 +55,12 @@ def cmd_sim(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise QuadFtcError(f'--out {args.out}: cannot write it ({exc.strerror})') from None
         print(f'arrays written to {args.out}')
-    if result.law_failure is not None:
-        print(f'quad-ftc sim: {result.law_failure}', file=sys.stderr)
-        return EXIT_FAILED
-    return EXIT_OK
+    estimation = result_fdi_metrics(result)
+    if estimation is not None:
+        print_metrics(f'fault estimation ({scenario.estimator.name})', estimation)
+    for failure in result.failures:
+        print(f'quad-ftc sim: {failure}', file=sys.stderr)
+    return EXIT_FAILED if result.failures else EXIT_OK
 
 
 def cmd_run(args: argparse.Namespace) -> int:

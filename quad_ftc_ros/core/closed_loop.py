@@ -22,6 +22,8 @@ from quad_ftc_ros.core.controllers.registry import ControllerSpec
 from quad_ftc_ros.core.delays import LockstepDelays
 from quad_ftc_ros.core.disturbance import Wind
 from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.estimators.host import EstimatorError, EstimatorHost, reported_effectiveness
+from quad_ftc_ros.core.estimators.registry import EstimatorSpec
 from quad_ftc_ros.core.faults import FaultBatch, FaultState
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
 from quad_ftc_ros.core.params import load_model_config, ModelConfig, VehicleParams
@@ -36,7 +38,9 @@ from quad_ftc_ros.core.xp import BATCH, SCALAR
 # Every recorded signal and its width per step; 'telemetry' stands for the law's own signals.
 # 'fault_stuck' and 'disturbance' exist in runs with a stuck rotor or a disturbance.
 SIGNALS = {'state': STATE_SIZE, 'state_delayed': STATE_SIZE, 'effort': 4, 'thrust_cmd': 4,
-           'thrust_applied': 4, 'fault_k': 4, 'fault_stuck': 4, 'disturbance': 3}
+           'thrust_applied': 4, 'fault_k': 4, 'fault_stuck': 4, 'disturbance': 3,
+           'fault_estimate': 4, 'fault_std': 4, 'fault_decision': 4}
+ESTIMATE_SIGNALS = ('fault_estimate', 'fault_std', 'fault_decision')   # with an estimator
 ALL_SIGNALS = (*SIGNALS, 'telemetry')
 
 
@@ -70,9 +74,19 @@ class Result:
     final_state: np.ndarray     # (12,) state at t_N = duration
     fault_stuck: np.ndarray | None = None   # (N, 4) stuck thrusts [N], nan where not stuck
     disturbance: np.ndarray | None = None   # (N, 3) force in world over [t_k, t_k+1] [N]
+    fault_estimate: np.ndarray | None = None   # (N, 4) k_hat of the fault estimator, if one ran
+    fault_std: np.ndarray | None = None        # (N, 4) its 1-sigma
+    fault_decision: np.ndarray | None = None   # (N, 4) 1 where it declared the rotor faulty
     # The law's failure (LawError.failure's line) when it raised or gave a non-finite U for a
     # finite state: from that step on the host's fallback flew, as in the controller node.
     law_failure: str | None = None
+    # The fault estimator's (EstimatorError.failure's line): its last good estimate was held.
+    estimator_failure: str | None = None
+
+    @property
+    def failures(self) -> list[str]:
+        """Every plug-in failure of the run, one line each."""
+        return [f for f in (self.law_failure, self.estimator_failure) if f is not None]
 
     @property
     def t(self) -> np.ndarray:
@@ -88,6 +102,9 @@ class Result:
                                                  np.zeros_like(self.disturbance)])
         if self.fault_stuck is not None:
             optional['fault_stuck'] = self.fault_stuck
+        if self.fault_estimate is not None:
+            optional.update(fault_estimate=self.fault_estimate, fault_std=self.fault_std,
+                            fault_decision=self.fault_decision)
         return {
             't': self.t, 'stamp_ns': self.stamps_ns, 'state': self.state,
             'state_delayed': self.state_delayed, 'effort': self.effort,
@@ -97,6 +114,8 @@ class Result:
             'controller': np.array(self.scenario.controller.name),
             'reference': self.scenario.reference.as_array(),
             **({} if self.law_failure is None else {'law_failure': np.array(self.law_failure)}),
+            **({} if self.estimator_failure is None else
+               {'estimator_failure': np.array(self.estimator_failure)}),
         }
 
     def save(self, path: Path) -> None:
@@ -125,11 +144,14 @@ def simulate(scenario: Scenario, config: ModelConfig | None = None) -> Result:
         wind=Wind.of(scenario.disturbance, period_s) if scenario.disturbance.enabled else None,
         draws=StepDraws(scenario.run_seed) if scenario.random else None,
         stuck=schedule.has_stuck)
-    rows, final_state, failure = _run_loop(
+    rows, final_state, (failure, estimator_failure) = _run_loop(
         SCALAR, config, scenario.controller, scenario.control_rate, scenario.steps,
-        scenario.initial_state, scenario.delays, scenario.reference, conditions)
+        scenario.initial_state, scenario.delays, scenario.reference, conditions,
+        estimator=scenario.estimator)
     return Result(scenario=scenario, config=config, stamps_ns=stamps, final_state=final_state,
-                  law_failure=None if failure is None else failure.failure, **rows)
+                  law_failure=None if failure is None else failure.failure,
+                  estimator_failure=(None if estimator_failure is None
+                                     else estimator_failure.failure), **rows)
 
 
 def check_memory(scenario: Scenario, *, bytes_per_step: int | None = None,
@@ -200,6 +222,9 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
               if any(s.disturbance.enabled for s in scenarios) else None),
         draws=BatchDraws([s.run_seed if s.random else None for s in scenarios])
         if random else None, stuck=faults.has_stuck)
+    if first.estimator is not None:
+        raise ConfigError(first.source, 'estimator', 'a fault estimator runs one vehicle at a '
+                          'time (no batches)')
     rows, final_state, _ = _run_loop(
         BATCH, config, first.controller, first.control_rate, first.steps,
         np.stack([s.initial_state for s in scenarios], axis=-1),
@@ -226,9 +251,9 @@ def batch_vehicle(vehicles: Sequence[VehicleParams]) -> VehicleParams:
     return VehicleParams(**fields)
 
 
-def batch_key(scenario: Scenario) -> tuple[int, int, ControllerSpec]:
+def batch_key(scenario: Scenario) -> tuple:
     """Scenarios with equal keys can be stepped together in one batch."""
-    return scenario.steps, scenario.period_ns, scenario.controller
+    return scenario.steps, scenario.period_ns, scenario.controller, scenario.estimator
 
 
 def _column(values, b: int):
@@ -251,13 +276,22 @@ def _signal_array(shape: tuple[int, ...]) -> np.ndarray:
 
 def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate: float,
               steps: int, initial_state: np.ndarray, delays: np.ndarray, reference: Reference,
-              conditions: Conditions, signals: Sequence[str] = ALL_SIGNALS
-              ) -> tuple[dict, np.ndarray, LawError | None]:
+              conditions: Conditions, signals: Sequence[str] = ALL_SIGNALS, *,
+              estimator: EstimatorSpec | None = None
+              ) -> tuple[dict, np.ndarray, tuple[LawError | None, EstimatorError | None]]:
     """The lockstep loop, for one vehicle (SCALAR) or a batch (BATCH, last axis B); the
     controller is built on the nominal vehicle of ``config``, the plant is the conditions'.
-    Returns the signals, the final state and the law's failure: for one vehicle, from the
-    first step whose law fails the host's fallback flies to the end; a batch raises it."""
+    Returns the signals, the final state and the plug-ins' failures: for one vehicle, from the
+    first step whose law fails the host's fallback flies to the end (a batch raises it), and
+    from the first whose estimator fails its last good estimate is held.
+
+    With a fault ``estimator`` (one vehicle), the estimate of step k comes from that step's
+    feedback and the thrusts commanded at step k - 1, and an active law is given it instead
+    of the injector's fault state: k_hat where a rotor is declared faulty, 1 elsewhere."""
     host = ControllerHost(controller, config.vehicle, control_rate=control_rate, xp=xp)
+    estimating = (None if estimator is None else
+                  EstimatorHost(estimator, config.vehicle, control_rate=control_rate,
+                                delays=delays))
     period = host.period_ns
     dt = period / NS_PER_S
     batch = initial_state.shape[1:]            # () or (B,)
@@ -269,6 +303,7 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                               for name, width in host.telemetry.items()})
     absent = {'fault_stuck'} - ({'fault_stuck'} if conditions.stuck else set())
     absent |= set() if wind is not None else {'disturbance'}
+    absent |= set() if estimating is not None else set(ESTIMATE_SIGNALS)
     kept = set(signals) - absent | ({f'telemetry.{name}' for name in host.telemetry}
                                     if 'telemetry' in signals else set())
     # (N, width) or (N, width, B): a step writes one contiguous block; a signal not kept is
@@ -282,12 +317,24 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     healthy = FaultState(np.ones((4,) + batch), None)
     force = None
     failure: LawError | None = None
+    estimator_failure: EstimatorError | None = None
     for k in range(steps):
         step_draws = None if draws is None else draws(k)
         sample = plant.state if sensors is None else sensors.measure(step_draws, plant.state)
         measured = delay.push_release(sample)
         reported = (None if lag is None else healthy if k < lag
                     else conditions.faults_at(k - lag))
+        if estimating is not None:
+            if estimator_failure is None:
+                try:
+                    estimating.step(k * period, measured, host.last_thrusts)
+                except EstimatorError as exc:
+                    estimator_failure = exc
+            estimate = estimating.last          # this step's, or the last good one
+            if host.active:
+                reported = (reported_effectiveness(estimate), None, estimate.faulty)
+            for name, value in zip(ESTIMATE_SIGNALS, estimate):
+                rows[name][k * keep[name]] = value
         if failure is None:
             try:
                 output = host.step(k * period, measured, reference,
@@ -315,4 +362,4 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     kept_rows = {name: values if keep[name] else None for name, values in rows.items()
                  if name in SIGNALS}
     kept_rows['telemetry'] = {name: row for name, (row, kept) in telemetry_rows.items() if kept}
-    return kept_rows, plant.state.copy(), failure
+    return kept_rows, plant.state.copy(), (failure, estimator_failure)

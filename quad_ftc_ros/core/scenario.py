@@ -14,6 +14,7 @@ from quad_ftc_ros.core.controllers.registry import ControllerSpec, parse_control
 from quad_ftc_ros.core.delays import delay_vector, NO_DELAY, TABLE_I
 from quad_ftc_ros.core.disturbance import Disturbance
 from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.estimators.registry import EstimatorSpec, parse_estimator
 from quad_ftc_ros.core.faults import Fault, FaultSchedule, KIND_KEYS, KINDS
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
 from quad_ftc_ros.core.params import (
@@ -31,7 +32,8 @@ from quad_ftc_ros.core.sensors import SensorModel
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 
 KEYS = ('name', 'description', 'duration', 'control_rate', 'seed', 'initial_state',
-        'reference', 'controller', 'faults', 'delays', 'sensors', 'disturbance', 'plant')
+        'reference', 'controller', 'faults', 'delays', 'sensors', 'disturbance', 'plant',
+        'estimator')
 REQUIRED = ('name', 'duration')
 # The paper's four scenarios: the step healthy, under the Fig. 4 fault without and with the
 # Table I delays, and with twice those delays.
@@ -59,6 +61,7 @@ class Scenario:
     sensors: SensorModel = SensorModel()
     disturbance: Disturbance = Disturbance()
     plant: tuple[tuple[str, float], ...] = ()   # vehicle parameters of the plant only
+    estimator: EstimatorSpec | None = None   # (v3) None: the oracle (no estimator runs)
 
     @property
     def run_seed(self) -> int:
@@ -124,6 +127,8 @@ class Scenario:
             out['disturbance'] = self.disturbance.record()
         if self.plant:
             out['plant'] = dict(self.plant)
+        if self.estimator is not None:
+            out['estimator'] = self.estimator.record()
         return out
 
 
@@ -176,12 +181,17 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
     faults = _faults(data.get('faults', []), source, max_thrust)
     delays = _delays(data.get('delays', 'none'), rate, source)
     controller = parse_controller(data.get('controller'), source)
+    estimator = None
+    if data.get('estimator') is not None:
+        estimator = parse_estimator(data['estimator'], source)
+        estimator = estimator if estimator.runs else None
     return Scenario(name=name, duration=duration, control_rate=rate, initial_state=initial,
                     reference=reference, faults=faults, delays=delays, controller=controller,
                     description=description.strip(), source=source,
                     seed=_seed(data.get('seed'), source),
                     sensors=_sensors(data.get('sensors'), source),
-                    disturbance=_disturbance(data.get('disturbance'), source), plant=plant)
+                    disturbance=_disturbance(data.get('disturbance'), source), plant=plant,
+                    estimator=estimator)
 
 
 @functools.lru_cache(maxsize=4)

@@ -83,8 +83,8 @@ def transient_cost(result: Result) -> float:
 def run_status(result: Result) -> tuple[str, str]:
     """(status, why) of a run: ('error', the failure's line), ('diverged', what left the
     envelope) or ('ok', '') (module docstring)."""
-    if result.law_failure is not None:
-        return 'error', result.law_failure
+    if result.failures:
+        return 'error', result.failures[0]
     state = result.state
     if not np.all(np.isfinite(state)):
         return 'diverged', 'the state became non-finite'

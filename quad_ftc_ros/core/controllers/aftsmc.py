@@ -8,6 +8,10 @@ the thrust each rotor will produce through A diag(k_hat) within [0, F_max] (core
 switch is bumpless: when the estimate changes, the integrals of every channel are set back to
 the values they had right after the step at which the new effectiveness began to act, so what
 they absorbed of the fault since then is not compensated twice.
+
+Flown on a fault estimator instead (``inputs.decided`` set), it is given k_hat for the rotors
+declared faulty and 1 for the others, every step: the integrals are carried over at each change
+of a decision and never reset while k_hat moves (an estimate has no onset to go back to).
 """
 
 from __future__ import annotations
@@ -75,7 +79,7 @@ class ActiveFtSmc(FtSmc):
         floor = self.params.min_effectiveness
         reported = [1.0] * 4 if inputs.fault_k is None else xp.unstack(inputs.fault_k)
         estimate = [xp.maximum(k, floor) for k in reported]
-        if self.estimate is not None:
+        if self.estimate is not None and inputs.decided is None:
             changed = functools.reduce(lambda a, b: a | b, [
                 e != p for e, p in zip(estimate, self.estimate)])
             self._restore(stamp_ns - self.delay_ns, changed)

@@ -31,6 +31,9 @@ class LawInputs(NamedTuple):
     last_thrusts: Any          # F1..F4 [N] the mixer commanded at the previous step
     fault_k: Any = None        # reported Delta diagonal, (4,); only for active laws
     stuck: Any = None          # reported stuck thrusts [N], nan where not stuck; active only
+    # (4,) bool when a fault estimator gives fault_k (k_hat where declared faulty, else 1):
+    # the rotors it declared; None when the fault state is the injector's (the oracle)
+    decided: Any = None
 
 
 class LawOutput(NamedTuple):

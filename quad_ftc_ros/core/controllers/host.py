@@ -93,12 +93,13 @@ class ControllerHost:
         self.last_thrusts = np.full(4, self.vehicle.hover_thrust)
 
     def step(self, stamp_ns: int, state, reference: Reference, fault_k=None,
-             stuck=None) -> ControlStep:
+             stuck=None, decided=None) -> ControlStep:
         """One control step; ``fault_k``/``stuck``: the fault state reported for the stamp
-        ``stamp_ns - detection_delay`` (active laws only; None: healthy)."""
+        ``stamp_ns - detection_delay`` (active laws only; None: healthy), or with ``decided``
+        (the rotors a fault estimator declared) the estimate of this stamp."""
         try:
             out = self.law.update(stamp_ns, state, reference,
-                                  LawInputs(self.last_thrusts, fault_k, stuck))
+                                  LawInputs(self.last_thrusts, fault_k, stuck, decided))
         except Exception as exc:  # a plug-in may raise anything
             if self.xp is SCALAR and not np.all(np.isfinite(state)):
                 raise            # math on a diverged state, not the law's fault

@@ -1,0 +1,34 @@
+"""The fault-estimator seam: what an estimator is given each step and what it returns.
+
+An estimator maps each control step's stamp, the feedback the controller is given (each state
+at its own delay, paper order) and the thrusts the controller commanded at the previous step to
+k_hat_1..k_hat_4 in [0, 1], one standard deviation each, and a per-rotor decision (healthy /
+faulty). It is given nothing a vehicle lacks: no fault state, no applied thrust, no true state.
+It is built by a factory called as ``factory(vehicle, params, control_rate=..., delays=...)``
+(``delays``: the 12 delays [s] of the feedback it is given, which it needs to know when each
+component was measured); the factory carries ``Params``, a frozen dataclass with ``validate()``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple, Protocol, runtime_checkable
+
+
+class FaultEstimate(NamedTuple):
+    """One step's estimate."""
+
+    k_hat: Any          # (4,) effectiveness of each rotor, in [0, 1]
+    std: Any            # (4,) one standard deviation of each
+    faulty: Any         # (4,) bool: the rotor is declared faulty
+
+
+@runtime_checkable
+class FaultEstimator(Protocol):
+    """A fault estimator as the host drives it."""
+
+    def update(self, stamp_ns: int, state: Any, last_thrusts: Any) -> FaultEstimate:
+        """The estimate at ``stamp_ns`` [integer ns] from the feedback of that stamp and the
+        thrusts commanded at the previous step (held since)."""
+
+    def reset(self) -> None:
+        """Forget everything (a healthy vehicle)."""

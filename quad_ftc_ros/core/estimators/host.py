@@ -1,0 +1,81 @@
+"""The host of a fault estimator: builds it, checks what it returns, and tells an active law
+what to allocate with.
+
+The fault-estimator node and the in-process loop both drive an estimator through this class,
+so that what it is given (the feedback of the step, the thrusts commanded at the previous one)
+and what becomes of its estimate cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
+from quad_ftc_ros.core.estimators.base import FaultEstimate
+from quad_ftc_ros.core.estimators.registry import build_estimator, EstimatorSpec
+from quad_ftc_ros.core.params import VehicleParams
+from quad_ftc_ros.core.timebase import NS_PER_S
+
+HEALTHY = FaultEstimate(np.ones(4), np.zeros(4), np.zeros(4, dtype=bool))
+
+
+class EstimatorError(QuadFtcError):
+    """An estimator raised, or gave a value that cannot be used, at run time."""
+
+    def __init__(self, name: str, stamp_ns: int, reason: str) -> None:
+        self.name, self.stamp_ns, self.reason = name, int(stamp_ns), reason
+        super().__init__(f'estimator {name!r} at {stamp_ns / NS_PER_S:.3f} s: {reason}')
+
+    @property
+    def failure(self) -> str:
+        """The failure as a run reports it once the last estimate has been held to the end."""
+        return (f'estimator {self.name!r} failed at {self.stamp_ns / NS_PER_S:.3f} s: '
+                f'{self.reason}; its last good estimate was held from then on')
+
+
+class EstimatorHost:
+    """Drives the estimator of ``spec``: ``step(stamp, state, last_thrusts) -> FaultEstimate``."""
+
+    def __init__(self, spec: EstimatorSpec, vehicle: VehicleParams, *, control_rate: float,
+                 delays) -> None:
+        if not spec.runs:
+            raise ConfigError('estimator', spec.name, 'the oracle is not an estimator to run')
+        self.spec = spec
+        self.estimator = build_estimator(spec, vehicle, control_rate=control_rate,
+                                         delays=np.asarray(delays, dtype=float))
+        for method in ('update', 'reset'):
+            if not callable(getattr(self.estimator, method, None)):
+                raise ConfigError('estimator', spec.name, f'it has no {method}() method')
+        self.reset()
+
+    def reset(self) -> None:
+        """Start again, healthy."""
+        self.estimator.reset()
+        self.last = HEALTHY
+
+    def step(self, stamp_ns: int, state, last_thrusts) -> FaultEstimate:
+        """The estimate of this step; EstimatorError when the estimator raised or gave
+        something unusable (``last`` keeps the previous, good, estimate)."""
+        try:
+            out = self.estimator.update(stamp_ns, state, last_thrusts)
+            k_hat, std, faulty = (np.asarray(part, dtype=float) for part in out)
+        except Exception as exc:  # a plug-in may raise anything
+            raise EstimatorError(self.spec.name, stamp_ns, f'update raised '
+                                 f'{type(exc).__name__}: {exc}') from None
+        if k_hat.shape != (4,) or std.shape != (4,) or faulty.shape != (4,):
+            raise EstimatorError(self.spec.name, stamp_ns, 'expected k_hat, std and faulty '
+                                 'of 4 rotors each')
+        if not (np.all(np.isfinite(k_hat)) and np.all(np.isfinite(std))):
+            raise EstimatorError(self.spec.name, stamp_ns, f'non-finite estimate {list(k_hat)} '
+                                 f'(std {list(std)})')
+        if np.any(k_hat < 0.0) or np.any(k_hat > 1.0) or np.any(std < 0.0):
+            raise EstimatorError(self.spec.name, stamp_ns, f'k_hat {list(k_hat)} outside '
+                                 f'[0, 1] or std {list(std)} negative')
+        self.last = FaultEstimate(k_hat, std, faulty.astype(bool))
+        return self.last
+
+
+def reported_effectiveness(estimate: FaultEstimate) -> np.ndarray:
+    """What an active law is given from an estimate: k_hat for the rotors declared faulty,
+    1 for the others."""
+    return np.where(estimate.faulty, estimate.k_hat, 1.0)

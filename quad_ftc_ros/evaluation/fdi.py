@@ -1,0 +1,92 @@
+"""How well a fault estimator did in one run: detection and convergence times, isolation, false
+alarms, the error of k_hat and its consistency, from the in-process result and from a bag alike.
+
+For the run's first fault (rotor i from its ``start``, effectiveness k at the end of its ramp):
+- detection time: from the onset to the first step from which rotor i stays declared to the end
+  of the fault (or of the run); inf when it never does;
+- convergence time: from the onset to the first step from which k_hat_i stays below
+  1 - (1 - k) / 2; inf when it never does;
+- isolation: rotor i is declared and no other rotor that is healthy then;
+- false alarm: some rotor declared while it is healthy (its Delta is 1), anywhere in the run;
+- k_hat error: RMS of k_hat - Delta over the last FINAL_WINDOW seconds, every rotor;
+- NEES: mean of ((k_hat - Delta) / std)^2 over the run and the rotors (1 when consistent).
+A run without a fault has only the false alarm, the error and the NEES (the others are nan).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Sequence
+
+import numpy as np
+
+FINAL_WINDOW = 2.0       # [s] of the k_hat error
+
+
+@dataclasses.dataclass(frozen=True)
+class FdiMetrics:
+    """The figures of one run's fault estimation (module docstring); times in s."""
+
+    detection_time: float
+    convergence_time: float
+    isolated: float          # 1.0 yes, 0.0 no, nan without a fault
+    false_alarm: bool
+    k_error: float
+    nees: float
+
+    def rows(self) -> list[tuple[str, str]]:
+        """(label, value) pairs for a printed table."""
+        def ms(value: float) -> str:
+            return f'{value * 1e3:.0f} ms' if math.isfinite(value) else str(value)
+        isolated = ('-' if math.isnan(self.isolated) else 'yes' if self.isolated else 'no')
+        return [('detection time', ms(self.detection_time)),
+                ('convergence time', ms(self.convergence_time)),
+                ('isolation', isolated),
+                ('false alarm', 'yes' if self.false_alarm else 'no'),
+                (f'k_hat error, last {FINAL_WINDOW:g} s (RMS)', f'{self.k_error:.4f}'),
+                ('NEES of k_hat', f'{self.nees:.2f}')]
+
+
+def _stays_from(flags: np.ndarray) -> int | None:
+    """The first index from which ``flags`` is true to its end, None if its last is false."""
+    if len(flags) == 0 or not flags[-1]:
+        return None
+    false = np.nonzero(~flags)[0]
+    return 0 if len(false) == 0 else int(false[-1]) + 1
+
+
+def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.ndarray,
+                std: np.ndarray, decision: np.ndarray) -> FdiMetrics:
+    """The figures from the arrays of a run: ``truth`` the Delta that acted (N x 4),
+    ``k_hat``, ``std``, ``decision`` (N x 4) the estimator's; ``faults`` the scenario's."""
+    declared = np.asarray(decision) > 0.5
+    healthy = np.asarray(truth) >= 1.0
+    false_alarm = bool(np.any(declared & healthy))
+    window = t >= t[-1] - FINAL_WINDOW + 1e-9
+    k_error = float(np.sqrt(np.mean((k_hat[window] - truth[window]) ** 2)))
+    nees = float(np.mean(((k_hat - truth) / np.maximum(std, 1e-9)) ** 2))
+    first = min(faults, key=lambda f: f.start, default=None)
+    if first is None:
+        return FdiMetrics(math.nan, math.nan, math.nan, false_alarm, k_error, nees)
+    rotor = first.rotor - 1
+    during = (t >= first.start) & (t < (math.inf if first.end is None else first.end))
+    onset = int(np.argmax(during)) if during.any() else len(t)
+    stop = int(np.nonzero(during)[0][-1]) + 1 if during.any() else len(t)
+    detected = _stays_from(declared[onset:stop, rotor])
+    detection = math.inf if detected is None else float(t[onset + detected] - first.start)
+    k = 0.0 if first.kind == 'stuck' else first.k
+    converged = _stays_from(k_hat[onset:stop, rotor] < 1.0 - (1.0 - k) / 2.0)
+    convergence = math.inf if converged is None else float(t[onset + converged] - first.start)
+    others = [i for i in range(4) if i != rotor]
+    isolated = float(bool(np.any(declared[onset:stop, rotor])) and not np.any(
+        declared[onset:stop][:, others] & healthy[onset:stop][:, others]))
+    return FdiMetrics(detection, convergence, isolated, false_alarm, k_error, nees)
+
+
+def result_fdi_metrics(result) -> FdiMetrics | None:
+    """The figures of an in-process ``Result`` whose run had a fault estimator, else None."""
+    if result.fault_estimate is None:
+        return None
+    return fdi_metrics(result.t, result.scenario.faults, result.fault_k, result.fault_estimate,
+                       result.fault_std, result.fault_decision)
