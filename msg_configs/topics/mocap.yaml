@@ -19,3 +19,4 @@ topics:
   markers:        {name: /quad/markers, type: visualization_msgs/msg/MarkerArray, qos: contract}
   disturbance:    {name: /quad/disturbance, type: geometry_msgs/msg/WrenchStamped, qos: contract}
   diagnostics:    {name: /diagnostics, type: diagnostic_msgs/msg/DiagnosticArray, qos: contract}
+  fault_estimate: {name: /quad/fault_estimate, type: sensor_msgs/msg/JointState, qos: contract}

@@ -21,6 +21,7 @@ FIELD_NAMES = {
     'state': [f'state.{name}' for name in STATE_NAMES],
     'effort': [f'effort[rotor_{i}]' for i in range(1, 5)],
     'position': [f'position[rotor_{i}]' for i in range(1, 5)],
+    'velocity': [f'velocity[rotor_{i}]' for i in range(1, 5)],
     'wrench': ['force.x', 'force.y', 'force.z', 'torque.x', 'torque.y', 'torque.z'],
     'pose': ['position.x', 'position.y', 'position.z', 'orientation.x', 'orientation.y',
              'orientation.z', 'orientation.w'],

@@ -21,6 +21,7 @@ STAMPED_TYPES = {'nav_msgs/msg/Odometry', 'geometry_msgs/msg/WrenchStamped',
                  'sensor_msgs/msg/JointState', 'geometry_msgs/msg/PoseStamped',
                  'rosgraph_msgs/msg/Clock', MARKERS_TYPE, DIAGNOSTICS_TYPE}
 DIAGNOSTIC_ERROR = 2        # diagnostic_msgs/DiagnosticStatus.ERROR
+FAILURE_KEY = 'failed'      # the key of a status that reports a plug-in's failure
 CDR_LITTLE_ENDIAN = b'\x00\x01'
 CDR_STAMP = struct.Struct('<iI')
 
@@ -49,13 +50,17 @@ def stamp_of(msg: Any) -> int | None:
 
 def values_of(msgtype: str, msg: Any) -> dict[str, np.ndarray]:
     """The arrays of one message (rclpy's or rosbags' objects alike), as bags are read:
-    Odometry 'state' (12, paper order), JointState 'effort' and 'position', WrenchStamped
+    Odometry 'state' (12, paper order), JointState 'effort', 'position' (and 'velocity' where
+    given), WrenchStamped
     'wrench' (force xyz, torque xyz), PoseStamped 'pose' (position xyz, quaternion xyzw)."""
     if msgtype == 'nav_msgs/msg/Odometry':
         return {'state': odometry_message_state(msg)}
     if msgtype == 'sensor_msgs/msg/JointState':
-        return {'effort': np.asarray(msg.effort, dtype=float),
-                'position': np.asarray(msg.position, dtype=float)}
+        out = {'effort': np.asarray(msg.effort, dtype=float),
+               'position': np.asarray(msg.position, dtype=float)}
+        if len(msg.velocity):        # the fault estimate's decisions
+            out['velocity'] = np.asarray(msg.velocity, dtype=float)
+        return out
     if msgtype == 'geometry_msgs/msg/WrenchStamped':
         f, t = msg.wrench.force, msg.wrench.torque
         return {'wrench': np.array([f.x, f.y, f.z, t.x, t.y, t.z])}
@@ -71,11 +76,12 @@ def efforts_from_wrench_rows(wrench: np.ndarray, arm_length: float) -> np.ndarra
                             wrench[:, 5]])
 
 
-def error_messages(msg: Any) -> list[str]:
-    """The messages of a DiagnosticArray's ERROR statuses (rclpy's level is a byte, rosbags'
-    an int)."""
+def failure_messages(msg: Any) -> list[str]:
+    """The messages of a DiagnosticArray's statuses that report a plug-in's failure (ERROR,
+    with FAILURE_KEY among their values; rclpy's level is a byte, rosbags' an int)."""
     def level(status) -> int:
         value = status.level
         return value[0] if isinstance(value, (bytes, bytearray)) else int(value)
 
-    return [status.message for status in msg.status if level(status) == DIAGNOSTIC_ERROR]
+    return [status.message for status in msg.status if level(status) == DIAGNOSTIC_ERROR
+            and any(kv.key == FAILURE_KEY for kv in status.values)]

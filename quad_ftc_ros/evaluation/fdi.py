@@ -90,3 +90,20 @@ def result_fdi_metrics(result) -> FdiMetrics | None:
         return None
     return fdi_metrics(result.t, result.scenario.faults, result.fault_k, result.fault_estimate,
                        result.fault_std, result.fault_decision)
+
+
+ESTIMATE_TOPIC = '/quad/fault_estimate'
+TRUTH_TOPIC = '/quad/fault_state'
+FDI_TOPICS = (ESTIMATE_TOPIC, TRUTH_TOPIC)      # what bag_fdi_metrics reads
+
+
+def bag_fdi_metrics(bag, faults: Sequence) -> FdiMetrics | None:
+    """The figures of a recorded run whose graph had a fault estimator, else None: its
+    estimates from /quad/fault_estimate, the truth from /quad/fault_state (the injector's,
+    which the estimator never read); ``faults`` the run's scenario's."""
+    if ESTIMATE_TOPIC not in bag.topics or TRUTH_TOPIC not in bag.topics:
+        return None
+    estimate, truth = bag[ESTIMATE_TOPIC], bag[TRUTH_TOPIC]
+    t = (estimate.stamp_ns - estimate.stamp_ns[0]) / 1e9
+    return fdi_metrics(t, faults, truth.values['position'], estimate.values['position'],
+                       estimate.values['effort'], estimate.values['velocity'])

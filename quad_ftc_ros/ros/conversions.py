@@ -29,7 +29,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from quad_ftc_ros.bags.messages import CDR_STAMP, MARKERS_TYPE, ns_from_time
+from quad_ftc_ros.bags.messages import CDR_STAMP, FAILURE_KEY, MARKERS_TYPE, ns_from_time
 from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.frames import (
     euler_to_quaternion,
@@ -374,11 +374,50 @@ def pose_from_reference(reference: Reference, stamp_ns: int) -> PoseStamped:
 
 def failure_diagnostics(node: str, what: str, failure: str, stamp_ns: int,
                         values: dict[str, str]) -> DiagnosticArray:
-    """/diagnostics of a failure: one ERROR status named ``<node>: <what>``, the failure's
-    line as its message, ``values`` as key/value pairs."""
+    """/diagnostics of a plug-in's failure: one ERROR status named ``<node>: <what>``, the
+    failure's line as its message, ``values`` as key/value pairs after FAILURE_KEY (which
+    tells it from an ERROR that is a finding, a rotor declared faulty)."""
     msg = DiagnosticArray()
     msg.header.stamp = time_from_ns(stamp_ns)
     msg.status = [DiagnosticStatus(
         level=DiagnosticStatus.ERROR, name=f'{node}: {what}', message=failure, hardware_id='',
-        values=[KeyValue(key=key, value=value) for key, value in values.items()])]
+        values=[KeyValue(key=FAILURE_KEY, value=what)]
+        + [KeyValue(key=key, value=value) for key, value in values.items()])]
+    return msg
+
+
+def fault_estimate_message(estimate, stamp_ns: int, out: JointState | None = None) -> JointState:
+    """sensor_msgs/JointState for rotor_1..4: position = k_hat, effort = its 1-sigma,
+    velocity = 1 where the rotor is declared faulty, else 0."""
+    out = _rotor_joint_state(stamp_ns, out)
+    out.position = [float(k) for k in estimate.k_hat]
+    out.effort = [float(s) for s in estimate.std]
+    out.velocity = [1.0 if f else 0.0 for f in estimate.faulty]
+    return out
+
+
+def fault_estimate_from_message(msg: JointState) -> tuple[int, np.ndarray, np.ndarray]:
+    """(stamp [ns], k_hat, declared faulty) of a fault_estimate_message; raises MessageError
+    if unusable."""
+    if len(msg.position) != 4 or len(msg.velocity) != 4:
+        raise MessageError(f'position and velocity have {len(msg.position)} and '
+                           f'{len(msg.velocity)} entries, expected 4 each')
+    k_hat = np.array(msg.position, dtype=float)
+    if not np.all(np.isfinite(k_hat)) or np.any(k_hat < 0.0) or np.any(k_hat > 1.0):
+        raise MessageError('position (k_hat) must be finite and within [0, 1]')
+    return ns_from_time(msg.header.stamp), k_hat, np.array(msg.velocity, dtype=float) > 0.5
+
+
+def decision_diagnostics(node: str, estimate, stamp_ns: int) -> DiagnosticArray:
+    """/diagnostics of an estimator's decisions: one status per rotor, OK or ERROR when
+    declared faulty, with k_hat and its 1-sigma as values."""
+    msg = DiagnosticArray()
+    msg.header.stamp = time_from_ns(stamp_ns)
+    msg.status = [DiagnosticStatus(
+        level=DiagnosticStatus.ERROR if faulty else DiagnosticStatus.OK,
+        name=f'{node}: {name}', hardware_id=name,
+        message='declared faulty' if faulty else 'healthy',
+        values=[KeyValue(key='k_hat', value=f'{k:.4f}'), KeyValue(key='std', value=f'{s:.4f}')])
+        for name, k, s, faulty in zip(ROTOR_NAMES, estimate.k_hat, estimate.std,
+                                      estimate.faulty)]
     return msg

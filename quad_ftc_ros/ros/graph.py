@@ -27,6 +27,7 @@ ROLE_TYPES = {
     'markers': 'visualization_msgs/msg/MarkerArray',
     'disturbance': 'geometry_msgs/msg/WrenchStamped',
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    'fault_estimate': 'sensor_msgs/msg/JointState',
 }
 
 
@@ -40,15 +41,21 @@ class NodeSpec:
     inputs: tuple[str, ...]         # roles it subscribes to in every run
     outputs: tuple[str, ...]        # roles it publishes, one message per control step each
     active_inputs: tuple[str, ...] = ()   # roles it also reads when the law is active
+    # ... instead of those, when the active law flies on a fault estimator
+    estimated_inputs: tuple[str, ...] = ()
     finishes: bool = False          # the run ends when this node has finished
     realtime_outputs: tuple[str, ...] | None = None   # outputs on the wall clock, if fewer
     decimated_outputs: tuple[str, ...] = ()   # published every N-th step (N in the bag)
     optional_outputs: tuple[str, ...] = ()    # per step, in the runs that enable them
     event_outputs: tuple[str, ...] = ()       # published when something happens, not per step
+    optional_node: bool = False     # runs only when the scenario names a fault estimator
 
-    def reads(self, *, active: bool = False) -> tuple[str, ...]:
-        """The roles it subscribes to."""
-        return self.inputs + (self.active_inputs if active else ())
+    def reads(self, *, active: bool = False, estimated: bool = False) -> tuple[str, ...]:
+        """The roles it subscribes to; ``active``: the law is active, ``estimated``: a fault
+        estimator runs."""
+        if not active:
+            return self.inputs
+        return self.inputs + (self.estimated_inputs if estimated else self.active_inputs)
 
     def writes(self, *, realtime: bool = False, optional: Iterable[str] = ()) -> tuple[str, ...]:
         """The roles it publishes every step; ``optional``: the optional roles the run enables."""
@@ -63,11 +70,16 @@ NODES = (
              inputs=tuple(ROLE_TYPES), outputs=(), finishes=True),
     NodeSpec('delay', 'quad_ftc_ros.ros.nodes.delay', 'DelayNode',
              inputs=('state_in',), outputs=('state_delayed',)),
+    NodeSpec('fault_estimator', 'quad_ftc_ros.ros.nodes.fault_estimator', 'FaultEstimatorNode',
+             inputs=('state_delayed', 'thrust_cmd'), outputs=(),
+             optional_outputs=('fault_estimate',), event_outputs=('diagnostics',),
+             optional_node=True),
     NodeSpec('fault_injector', 'quad_ftc_ros.ros.nodes.fault_injector', 'FaultInjectorNode',
              inputs=('thrust_cmd',), outputs=('thrust_applied', 'fault_state')),
     NodeSpec('smc_controller', 'quad_ftc_ros.ros.nodes.smc_controller', 'ControllerNode',
              inputs=('state_delayed', 'reference'), outputs=('effort', 'thrust_cmd'),
-             active_inputs=('fault_state',), event_outputs=('diagnostics',)),
+             active_inputs=('fault_state',), estimated_inputs=('fault_estimate',),
+             event_outputs=('diagnostics',)),
     NodeSpec('plant', 'quad_ftc_ros.ros.nodes.plant', 'PlantNode',
              inputs=('thrust_applied', 'reference'), outputs=('clock', 'state_in'),
              finishes=True, realtime_outputs=('state_in',), decimated_outputs=('markers',),
@@ -78,7 +90,7 @@ RECORDER = 'recorder'
 PLANT = 'plant'
 CONTROLLER = 'smc_controller'
 # The nodes a replay can drive: every one with per-step outputs.
-REPLAYABLE = tuple(node.name for node in NODES if node.outputs)
+REPLAYABLE = tuple(node.name for node in NODES if node.outputs or node.optional_outputs)
 
 
 def node(name: str) -> NodeSpec:
@@ -106,21 +118,22 @@ def per_step_roles(*, realtime: bool = False, optional: Iterable[str] = ()) -> l
     return order
 
 
-def subscriber_counts(nodes: Iterable[str], *, active: bool = False) -> dict[str, int]:
+def subscriber_counts(nodes: Iterable[str], *, active: bool = False,
+                      estimated: bool = False) -> dict[str, int]:
     """How many subscribers each role's topic has when ``nodes`` run together."""
     counts = {role: 0 for role in ROLE_TYPES}
     for name in nodes:
-        for role in node(name).reads(active=active):
+        for role in node(name).reads(active=active, estimated=estimated):
             counts[role] += 1
     return counts
 
 
 def min_subscribers(name: str, nodes: Iterable[str], *, active: bool = False,
-                    optional: Iterable[str] = ()) -> dict[str, int]:
+                    estimated: bool = False, optional: Iterable[str] = ()) -> dict[str, int]:
     """The ``min_subscribers.<role>`` parameters of node ``name`` in a run of ``nodes``: each
     of its outputs (the ``optional`` ones the run enables included) waits until every reader
     of that run is matched."""
-    counts = subscriber_counts(nodes, active=active)
+    counts = subscriber_counts(nodes, active=active, estimated=estimated)
     spec = node(name)
     enabled = tuple(role for role in spec.optional_outputs if role in optional)
     return {role: counts[role] for role in spec.outputs + spec.decimated_outputs + enabled

@@ -35,7 +35,7 @@ from rosbags.typesys import get_typestore, Stores
 
 from quad_ftc_ros.bags.messages import (
     DIAGNOSTICS_TYPE,
-    error_messages,
+    failure_messages,
     header_stamp_ns,
     STAMPED_TYPES,
 )
@@ -219,7 +219,7 @@ class RecorderNode(QuadNode):
                 msg = self.typestore.deserialize_cdr(data, DIAGNOSTICS_TYPE)
             except Exception:  # rosbags raises several types for bytes it cannot read
                 continue
-            found += error_messages(msg)
+            found += failure_messages(msg)
         return found
 
     def close(self) -> None:

@@ -38,6 +38,9 @@ from quad_ftc_ros.core.controllers.registry import (
     law_factory,
 )
 from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.estimators.base import FaultEstimate
+from quad_ftc_ros.core.estimators.host import reported_effectiveness
+from quad_ftc_ros.core.estimators.registry import ORACLE
 from quad_ftc_ros.core.params import from_mapping, VehicleParams
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S
@@ -73,7 +76,12 @@ class ControllerNode(QuadNode):
         fallback = declare_dataclass(self, 'fallback', FallbackParams(), read_only=True)
         self.wait_for_fault = bool(declare(
             self, 'wait_for_fault_state', True, 'lockstep: an active law answers the odometry '
-            'of t only once the fault state of t - detection_delay has come', read_only=True))
+            'of t only once the fault state of t - detection_delay (or, flown on a fault '
+            'estimator, the estimate of t) has come', read_only=True))
+        self.estimator = declare(self, 'estimator', ORACLE, 'where an active law learns of '
+                                 'faults: oracle (/quad/fault_state, after its detection '
+                                 'delay) or the name of the fault estimator on '
+                                 '/quad/fault_estimate', read_only=True)
         self.stale_input = StaleInput(fallback)
         try:
             self.host = ControllerHost(spec, self.vehicle, control_rate=rate, fallback=fallback)
@@ -97,7 +105,11 @@ class ControllerNode(QuadNode):
         # until the report it needs has come.
         self.faults: deque[tuple[int, np.ndarray]] = deque()
         self.held: deque[tuple[np.ndarray, int]] = deque()
-        if self.host.active:
+        self.estimated = self.estimator != ORACLE
+        self.estimates: deque[tuple[int, np.ndarray, np.ndarray]] = deque()
+        if self.host.active and self.estimated:
+            self.fault_sub = self.subscription('fault_estimate', JointState, self.on_estimate)
+        elif self.host.active:
             self.fault_sub = self.subscription('fault_state', JointState, self.on_fault_state)
         self.health = InputHealth(self, self.odom_sub.topic_name)
         if fallback.stale_after > 0.0:
@@ -175,6 +187,17 @@ class ControllerNode(QuadNode):
         while self.held and self.control(*self.held[0]):
             self.held.popleft()
 
+    def on_estimate(self, msg: JointState) -> None:
+        """A fault estimate (k_hat in ``position``, decisions in ``velocity``); held odometry
+        may now go."""
+        estimate = self.convert(conversions.fault_estimate_from_message, msg,
+                                self.fault_sub.topic_name)
+        if estimate is None:
+            return
+        self.estimates.append(estimate)
+        while self.held and self.control(*self.held[0]):
+            self.held.popleft()
+
     def on_odom(self, data: bytes) -> None:
         """One control step for the measured state of this stamp."""
         decoded = self.odometry(data, self.odom_sub.topic_name)
@@ -197,6 +220,8 @@ class ControllerNode(QuadNode):
         tuple for a passive law)."""
         if not self.host.active:
             return True, ()
+        if self.estimated:
+            return self.estimate_of(stamp)
         wanted = stamp - self.host.detection_delay_ns
         while len(self.faults) > 1 and self.faults[1][0] <= wanted:
             self.faults.popleft()
@@ -205,6 +230,20 @@ class ControllerNode(QuadNode):
         if self.wait_for_fault and wanted >= 0 and (newest is None or newest < wanted):
             return False, ()        # lockstep: the report of that stamp is still coming
         return True, self.faults[0][1:] if known else (np.ones(4), None)
+
+    def estimate_of(self, stamp: int) -> tuple[bool, tuple]:
+        """(ready, (k, stuck, decided)): an estimator's estimate of ``stamp`` as the active law
+        is given it, k_hat where declared faulty and 1 elsewhere; in lockstep it waits for
+        that stamp's, on the wall clock it takes the newest."""
+        while len(self.estimates) > 1 and self.estimates[1][0] <= stamp:
+            self.estimates.popleft()
+        known = self.estimates and (self.estimates[0][0] == stamp or not self.wait_for_fault)
+        if not known:
+            if self.wait_for_fault:
+                return False, ()
+            return True, (np.ones(4), None, np.zeros(4, dtype=bool))
+        _, k_hat, faulty = self.estimates[0]
+        return True, (reported_effectiveness(FaultEstimate(k_hat, None, faulty)), None, faulty)
 
     def control(self, state: np.ndarray, stamp: int) -> bool:
         """Answer the odometry of ``stamp``; False when its fault report has not come yet."""

@@ -13,6 +13,7 @@ from quad_ftc_ros.bags.reader import bag_failures
 from quad_ftc_ros.core.closed_loop import check_memory
 from quad_ftc_ros.core.controllers.host import preflight
 from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, QuadFtcError
+from quad_ftc_ros.core.estimators.host import EstimatorHost
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 from quad_ftc_ros.ros import graph
@@ -58,7 +59,7 @@ def check_for_strangers(domain: int, topic_map, *, no_plant: bool) -> None:
         found = find_strangers(
             ros_environment(domain, Path(logs)),
             [topic_map.name(role) for role in graph.ROLE_TYPES],
-            nodes_of_run(no_plant=no_plant),
+            nodes_of_run(no_plant=no_plant, estimated=True),
             expected_publishers=[topic_map.name('reference'), topic_map.name('diagnostics')]
             + ([topic_map.name('state_in')] if no_plant else []))
     if not found:
@@ -106,6 +107,9 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
                              .decimated_outputs}, compression))
     host = preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
                      state=scenario.initial_state, reference=scenario.reference)
+    if scenario.estimator is not None:     # one that cannot be built is refused here
+        EstimatorHost(scenario.estimator, config.vehicle, control_rate=scenario.control_rate,
+                      delays=scenario.delays)
     if domain is not None:
         check_for_strangers(FixedDomain(domain).domain, topic_map, no_plant=no_plant)
     run_dir = Path(tempfile.mkdtemp(prefix=f'quad-ftc-{scenario.name}-'))
@@ -115,7 +119,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
         step_timeout=step_timeout, topic_map=str(topic_map_path), no_plant=no_plant,
         active_law=host.active, markers_every=markers_every))
     lease = DomainLease() if domain is None else FixedDomain(domain)
-    nodes = nodes_of_run(no_plant=no_plant)
+    nodes = nodes_of_run(no_plant=no_plant, estimated=scenario.estimator is not None)
     group = ProcessGroup(params_file, run_dir, ros_environment(lease.domain, run_dir / 'ros_log'),
                          nodes, composed=composed)
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}

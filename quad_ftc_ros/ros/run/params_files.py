@@ -9,6 +9,7 @@ from typing import Any
 
 import yaml
 
+from quad_ftc_ros.core.estimators.registry import ORACLE
 from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import Scenario
 from quad_ftc_ros.ros import graph
@@ -33,14 +34,17 @@ def write_params_file(path: Path, params: dict[str, Any]) -> None:
     path.write_text(yaml.dump(params, Dumper=_NoAliasDumper, sort_keys=False))
 
 
-def nodes_of_run(*, no_plant: bool = False) -> list[str]:
-    """The nodes of a run, in start order."""
-    return [spec.name for spec in graph.NODES if not (no_plant and spec.name == graph.PLANT)]
+def nodes_of_run(*, no_plant: bool = False, estimated: bool = False) -> list[str]:
+    """The nodes of a run, in start order: the optional ones (the fault estimator) only when
+    ``estimated``."""
+    return [spec.name for spec in graph.NODES if not (no_plant and spec.name == graph.PLANT)
+            and (estimated or not spec.optional_node)]
 
 
 def optional_roles(scenario: Scenario) -> tuple[str, ...]:
     """The optional roles of the graph that ``scenario`` enables."""
-    return ('disturbance',) if scenario.disturbance.enabled else ()
+    return (('disturbance',) if scenario.disturbance.enabled else ()) + (
+        ('fault_estimate',) if scenario.estimator is not None else ())
 
 
 def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
@@ -57,7 +61,8 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
     the fault state. A node of the graph not named below gets the topic map and its
     subscriber counts.
     """
-    nodes = nodes_of_run(no_plant=no_plant) if nodes is None else nodes
+    estimated = scenario.estimator is not None
+    nodes = nodes_of_run(no_plant=no_plant, estimated=estimated) if nodes is None else nodes
     vehicle = dataclasses.asdict(config.vehicle)       # nominal: what the controller knows
     optional = optional_roles(scenario)
     record = scenario.record()
@@ -96,7 +101,13 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
             'control_rate': scenario.control_rate,
             'fallback': {'stale_after': STALE_AFTER if realtime else 0.0},
             'wait_for_fault_state': not realtime,
+            'estimator': ORACLE if scenario.estimator is None else scenario.estimator.name,
         },
+        **({} if scenario.estimator is None else {'fault_estimator': {
+            **common, **wall, 'vehicle': vehicle, 'control_rate': scenario.control_rate,
+            'estimator': scenario.estimator.name,
+            scenario.estimator.name: dataclasses.asdict(scenario.estimator.params),
+            'delay': scenario.delay_table(), 'wait_for_command': not realtime}}),
         'recorder': {
             **common, 'bag_path': str(bag), 'roles': list(graph.node(graph.RECORDER).inputs),
             **recording, 'log_time': 'receive' if realtime else 'stamp',
@@ -106,7 +117,8 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
     out = {}
     for spec in graph.NODES:     # a node with no parameters of its own gets the common ones
         values = params.get(spec.name, dict(common))
-        waits = graph.min_subscribers(spec.name, nodes, active=active_law, optional=optional)
+        waits = graph.min_subscribers(spec.name, nodes, active=active_law, estimated=estimated,
+                                      optional=optional)
         if waits:
             values['min_subscribers'] = waits
         out[spec.name] = {'ros__parameters': values}

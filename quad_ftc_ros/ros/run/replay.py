@@ -47,14 +47,14 @@ def scenario_from_bag(bag: BagData) -> Scenario:
     return parse_scenario(record, f'{bag.path} metadata')
 
 
-def node_io(node: str, active: bool = False,
-            optional: tuple[str, ...] = ()) -> tuple[list[str], list[str]]:
+def node_io(node: str, active: bool = False, optional: tuple[str, ...] = (), *,
+            estimated: bool = False) -> tuple[list[str], list[str]]:
     """(topics the node reads, topics it answers each step with), from the graph declaration
     and the default topic map; ``active``: the controller hosts an active law; ``optional``:
-    the optional roles the scenario enables."""
+    the optional roles the scenario enables; ``estimated``: a fault estimator runs."""
     spec = graph.node(node)
-    inputs = [DEFAULT_TOPICS.name(role) for role in spec.reads(active=active)
-              if role in graph.per_step_roles()]
+    inputs = [DEFAULT_TOPICS.name(role) for role in spec.reads(active=active, estimated=estimated)
+              if role in graph.per_step_roles(optional=optional)]
     return inputs, [DEFAULT_TOPICS.name(role) for role in spec.writes(optional=optional)]
 
 
@@ -70,7 +70,8 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
     scenario = scenario_from_bag(bag)
     active = preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
                        state=scenario.initial_state, reference=scenario.reference).active
-    inputs, outputs = node_io(node, active, optional_roles(scenario))
+    inputs, outputs = node_io(node, active, optional_roles(scenario),
+                              estimated=scenario.estimator is not None)
     reference = DEFAULT_TOPICS.name('reference')
     recorded = raw_messages(bag_path, inputs + [reference])
     missing = [t for t in inputs if t not in recorded or not recorded[t][1]]

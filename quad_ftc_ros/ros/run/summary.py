@@ -50,6 +50,7 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     """Check the bag holds one message per topic per step (and one per N steps on each
     ``decimated`` topic -> N), then print the metrics from it."""
     from quad_ftc_ros.bags.reader import message_counts, read_bag
+    from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics, FDI_TOPICS
     from quad_ftc_ros.evaluation.metrics import bag_metrics, METRIC_TOPICS
     from quad_ftc_ros.reports.tables import print_metrics
 
@@ -78,6 +79,11 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     print_metrics(f'{scenario.name}: {scenario.duration:g} s simulated in {wall:.1f} s wall '
                   f'(real-time factor {scenario.duration / wall:.1f}), from the bag',
                   bag_metrics(data, config))
+    if scenario.estimator is not None:
+        estimation = bag_fdi_metrics(read_bag(bag, topics=list(FDI_TOPICS)), scenario.faults)
+        if estimation is not None:
+            print_metrics(f'fault estimation ({scenario.estimator.name}), from the bag',
+                          estimation)
     print(f'bag: {bag} ({sum(counts.values())} messages: {scenario.steps} on each of the '
           f'{len(topics)} per-step topics'
           + ''.join(f', {n} on {t}' for t, n in sparse.items()) + ')')

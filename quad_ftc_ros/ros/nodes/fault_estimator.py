@@ -1,0 +1,186 @@
+"""fault_estimator: fault detection and isolation in the graph. Hosts any fault estimator
+(``estimator`` parameter, the built-in ``ekf`` or a plug-in; core.estimators) on what the
+controller is given and what it commands, nothing else.
+
+Reads /quad/odom_delayed and /quad/thrust_cmd; publishes /quad/fault_estimate (JointState:
+position = k_hat, effort = its 1-sigma, velocity = 1 where declared faulty) every step with the
+stamp of the odometry it answers, and /diagnostics (one status per rotor, OK or ERROR when
+declared faulty) on every change of a decision and every 1 s of stamp time. The estimate of t_k
+uses the odometry of t_k and the command of t_(k-1), the one held over the step before: in
+lockstep (``wait_for_command``) the node holds the odometry of t_k until that command has come
+(the first odometry has none before it and uses hover thrust, as the in-process loop does). On
+the wall clock it uses the newest command it has.
+
+An estimator that raises or returns something unusable has failed: the node keeps its last good
+estimate to the end of the run, says so once (its log and an ERROR status on /diagnostics,
+which the recorder keeps in the bag's metadata), and the run ends with exit 1.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.estimators.host import EstimatorError, EstimatorHost
+from quad_ftc_ros.core.estimators.registry import ESTIMATORS, EstimatorSpec
+from quad_ftc_ros.core.model import STATE_NAMES
+from quad_ftc_ros.core.params import from_mapping, VehicleParams
+from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
+from quad_ftc_ros.ros import conversions
+from quad_ftc_ros.ros.nodes.base import QuadNode
+from quad_ftc_ros.ros.nodes.gate import OutputGate
+from quad_ftc_ros.ros.nodes.health import InputHealth
+from quad_ftc_ros.ros.nodes.main import run_node
+from quad_ftc_ros.ros.nodes.parameters import (
+    declare,
+    declare_dataclass,
+    declared_values,
+    on_parameter_change,
+    refuse_all,
+)
+
+SOURCE = 'node fault_estimator parameters'
+DIAGNOSTICS_PERIOD_NS = NS_PER_S     # the decisions are said again every 1 s of stamp time
+
+
+class FaultEstimatorNode(QuadNode):
+    """A fault estimator between the feedback, the commands and an active law."""
+
+    def __init__(self) -> None:
+        super().__init__('fault_estimator')
+        vehicle = declare_dataclass(self, 'vehicle', VehicleParams(), read_only=True)
+        name = declare(self, 'estimator', 'ekf', 'the fault estimator: ekf or an installed '
+                       'plug-in; its parameters are <estimator>.*', read_only=True)
+        spec = self.declare_estimator(name)
+        rate = float(declare(self, 'control_rate', 200.0, 'control rate [Hz]', low=0.0,
+                             read_only=True))
+        delays = [float(declare(self, f'delay.{state}', 0.0, f'delay of {state} in the '
+                                'feedback this node is given [s]', low=0.0, read_only=True))
+                  for state in STATE_NAMES]
+        self.wait_for_command = bool(declare(
+            self, 'wait_for_command', True, 'lockstep: the odometry of t is answered only once '
+            'the command of the step before has come', read_only=True))
+        try:
+            self.host = EstimatorHost(spec, vehicle, control_rate=rate, delays=delays)
+        except ConfigError as exc:
+            raise ConfigError(SOURCE, exc.key, exc.reason) from None
+        self.period_ns = period_ns(rate)
+        self.hover = np.full(4, vehicle.hover_thrust)
+        self.failure: EstimatorError | None = None
+        self.commands: dict[int, np.ndarray] = {}       # stamp -> commanded F1..F4
+        self.newest_command: np.ndarray | None = None
+        self.held: deque[tuple[np.ndarray, int]] = deque()
+        self.first_stamp: int | None = None
+        self.said_at: int | None = None                   # stamp of the last /diagnostics
+        self.said: np.ndarray | None = None               # the decisions said then
+        self.pub = self.publisher('fault_estimate', JointState)
+        self.diagnostics_pub = self.publisher('diagnostics', DiagnosticArray)
+        self.estimate_msg = JointState()
+        self.gate = OutputGate(self, {'fault_estimate': self.pub,
+                                      'diagnostics': self.diagnostics_pub})
+        self.odom_sub = self.subscription('state_delayed', Odometry,
+                                          lambda data: self.gate.submit(self.on_odom, data),
+                                          raw=True)
+        self.cmd_sub = self.subscription('thrust_cmd', JointState,
+                                         lambda msg: self.gate.submit(self.on_command, msg))
+        self.health = InputHealth(self, self.odom_sub.topic_name)
+        self.get_logger().info(f'fault estimator: {name}')
+        on_parameter_change(self, refuse_all('fault estimator'))
+
+    def declare_estimator(self, name: str) -> EstimatorSpec:
+        """Declare ``<name>.*`` from the estimator's defaults; the validated spec."""
+        try:
+            factory = ESTIMATORS.factory(name)
+        except ConfigError as exc:
+            raise ConfigError(SOURCE, 'estimator', f'{name!r}: {exc.reason}') from None
+        defaults = from_mapping(factory.Params, ESTIMATORS.default_params(name), SOURCE, name)
+        params = from_mapping(factory.Params, declared_values(self, name, defaults,
+                                                              read_only=True), SOURCE, name)
+        spec = EstimatorSpec(name, params)
+        if not spec.runs:
+            raise ConfigError(SOURCE, 'estimator', f'{name!r} runs no node (the oracle is the '
+                              'fault injector\'s own fault state)')
+        return spec
+
+    def on_command(self, msg: JointState) -> None:
+        """A command: kept by its stamp; held odometry may now go."""
+        thrusts = self.convert(conversions.thrusts_from_joint_state, msg,
+                               self.cmd_sub.topic_name)
+        if thrusts is None:
+            return
+        self.commands[conversions.ns_from_time(msg.header.stamp)] = thrusts
+        self.newest_command = thrusts
+        while self.held and self.estimate(*self.held[0]):
+            self.held.popleft()
+
+    def on_odom(self, data: bytes) -> None:
+        """One estimate for the feedback of this stamp (held until its command has come)."""
+        decoded = self.odometry(data, self.odom_sub.topic_name)
+        if decoded is None:
+            return
+        _, state, stamp = decoded
+        self.health.received(stamp)
+        if self.held or not self.estimate(state, stamp):
+            self.held.append((state, stamp))
+
+    def command_before(self, stamp: int) -> tuple[bool, np.ndarray]:
+        """(ready, the thrusts commanded over the step before ``stamp``)."""
+        if self.first_stamp is None or stamp == self.first_stamp:
+            return True, self.hover
+        if not self.wait_for_command:
+            return True, self.hover if self.newest_command is None else self.newest_command
+        previous = stamp - self.period_ns
+        if previous not in self.commands:
+            return False, self.hover
+        for old in [s for s in self.commands if s < previous]:
+            del self.commands[old]
+        return True, self.commands[previous]
+
+    def estimate(self, state: np.ndarray, stamp: int) -> bool:
+        """Publish the estimate of ``stamp``; False when its command has not come yet."""
+        if self.first_stamp is None:
+            self.first_stamp = stamp
+        ready, thrusts = self.command_before(stamp)
+        if not ready:
+            return False
+        if self.failure is None:
+            try:
+                self.host.step(stamp, state, thrusts)
+            except EstimatorError as exc:
+                self.fail(exc)
+        estimate = self.host.last
+        self.health.answered(stamp)
+        self.pub.publish(conversions.fault_estimate_message(estimate, stamp,
+                                                            out=self.estimate_msg))
+        changed = self.said is None or np.any(self.said != estimate.faulty)
+        if changed or stamp - self.said_at >= DIAGNOSTICS_PERIOD_NS:
+            self.diagnostics_pub.publish(conversions.decision_diagnostics(
+                self.get_name(), estimate, stamp))
+            if changed and self.said is not None:
+                rotors = [f'rotor_{i + 1}' for i in np.nonzero(estimate.faulty)[0]]
+                self.get_logger().warn(f'at {stamp / NS_PER_S:.3f} s: declared faulty: '
+                                       f'{", ".join(rotors) or "none"}')
+            self.said, self.said_at = estimate.faulty.copy(), stamp
+        return True
+
+    def fail(self, exc: EstimatorError) -> None:
+        """The estimator failed: say so once; its last good estimate holds from now on."""
+        self.failure = exc
+        self.get_logger().error(f'{exc}; its last good estimate holds from now on')
+        self.diagnostics_pub.publish(conversions.failure_diagnostics(
+            self.get_name(), 'estimator', exc.failure, exc.stamp_ns,
+            {'estimator': exc.name, 'stamp_ns': str(exc.stamp_ns)}))
+
+
+def main(args=None) -> int:
+    """Run the fault estimator node."""
+    return run_node(FaultEstimatorNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
