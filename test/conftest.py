@@ -182,3 +182,28 @@ class ShmWatch:
         self.done.set()
         self.thread.join()
         return {name for name in self.seen if (Path('/dev/shm') / name).exists()}
+
+
+def strip_topics(source: Path, target: Path, drop: list[str]) -> None:
+    """A copy of the bag at ``source`` without the topics ``drop`` (every other connection
+    with its definition, QoS and messages, and the custom metadata)."""
+    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+
+    with Reader(source) as reader:
+        writer = Writer(target, version=9, storage_plugin=StoragePlugin.MCAP)
+        writer.open()
+        connections = {}
+        for connection in reader.connections:
+            if connection.topic in drop:
+                continue
+            connections[connection.id] = writer.add_connection(
+                connection.topic, connection.msgtype, msgdef=connection.msgdef.data,
+                rihs01=connection.digest, offered_qos_profiles=connection.ext.offered_qos_profiles)
+        for connection, timestamp, data in reader.messages():
+            if connection.id in connections:
+                writer.write(connections[connection.id], timestamp, data)
+        from quad_ftc_ros.bags.reader import bag_metadata
+
+        for key, value in (bag_metadata(source).get('custom_data') or {}).items():
+            writer.set_custom_data(key, value)
+        writer.close()

@@ -31,15 +31,19 @@ from quad_ftc_ros.evaluation.executor import (
     prepare_worker,
     Progress,
 )
+from quad_ftc_ros.evaluation.fdi import result_fdi_metrics
 from quad_ftc_ros.evaluation.metrics import attitude_peak, recovery_time, result_metrics
 
 RESULTS = 'results.parquet'   # the dataset folder under --out
 IDENTITY = 'campaign.json'    # which campaign wrote the folder
 # The columns of every row, after run_id and the varied keys (the metrics of `quad-ftc
-# compare`, J of the delay search and the fault sweep's criterion).
+# compare`, J of the delay search and the fault sweep's criterion), then the fault
+# estimator's (evaluation.fdi; nan in a run without one; isolated and false_alarm 0 or 1).
+FDI_METRICS = ('detection_time', 'convergence_time', 'isolated', 'false_alarm', 'k_error',
+               'nees')
 METRICS = ('settling_x', 'settling_y', 'overshoot_x', 'overshoot_y', 'final_error_x',
            'final_error_y', 'altitude_dip', 'max_tilt_deg', 'attitude_peak_deg',
-           'recovery_time', 'J')
+           'recovery_time', 'J', *FDI_METRICS)
 
 
 def campaign_row(result: Result) -> dict[str, Any]:
@@ -54,6 +58,9 @@ def campaign_row(result: Result) -> dict[str, Any]:
                'altitude_dip': z.max_deviation, 'max_tilt_deg': metrics.max_tilt_deg,
                'attitude_peak_deg': attitude_peak(result),
                'recovery_time': recovery_time(result), 'J': transient_cost(result)}
+        estimation = result_fdi_metrics(result)
+        row.update({name: math.nan if estimation is None else getattr(estimation, name)
+                    for name in FDI_METRICS})
         row = {key: float(value) for key, value in row.items()}
         row['tracks'] = bool(tracks(result))
         row['status'], row['error'] = run_status(result)

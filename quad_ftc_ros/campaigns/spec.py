@@ -5,7 +5,8 @@ A dotted path addresses the base scenario as its record (``Scenario.record``) ha
 ``delays.x`` over a named table sets that state's delay and keeps the table's others, and
 ``faults.0.k`` is the first fault's k. Two campaign-only paths: ``delays.scale`` multiplies
 every delay of the base (rounded to whole control periods), and a new ``controller.name``
-without ``controller.params`` flies that law with its own defaults. Each run's scenario is
+(``estimator.name``) without ``controller.params`` (``estimator.params``) flies that law (runs
+that estimator) with its own defaults. Each run's scenario is
 validated like a scenario file, so a bad value is refused naming the campaign, the run and the
 key. Pure Python and numpy: no Dask here.
 """
@@ -287,7 +288,7 @@ def _check_paths(campaign: Campaign) -> None:
 
 # Mappings a path may create where the base has none (they are optional scenario keys).
 _OPTIONAL = {'plant', 'sensors', 'sensors.noise', 'sensors.bias', 'disturbance',
-             'disturbance.gust', 'initial_state', 'reference'}
+             'disturbance.gust', 'initial_state', 'reference', 'estimator'}
 
 
 def _assign(record: dict, path: str, value: Any, rate: float) -> None:
@@ -299,8 +300,9 @@ def _assign(record: dict, path: str, value: Any, rate: float) -> None:
         record['delays'] = {state: round(delay * scale * rate) / rate
                             for state, delay in record['delays'].items()}
         return
-    if path in ('controller', 'controller.name'):
-        record['controller'] = value if path == 'controller' else {'name': value}
+    if path in ('controller', 'controller.name', 'estimator', 'estimator.name'):
+        key = path.split('.')[0]      # a new name comes with its own defaults
+        record[key] = value if path == key else {'name': value}
         return
     parts = path.split('.')
     target: Any = record

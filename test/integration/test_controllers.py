@@ -297,3 +297,35 @@ def test_a_campaign_keeps_going_past_failing_laws_and_counts_them(plugin_laws, t
     assert compared.returncode == 1, compared.stdout + compared.stderr
     assert compared.stderr.splitlines() == [f"quad-ftc compare: law_check: "
                                             f"{FAILURES['late_raise']}"], compared.stderr
+
+
+ESTIMATOR_FAILURE = ("estimator 'late_raise_estimator' failed at 0.500 s: update raised "
+                     'RuntimeError: covariance not positive definite; its last good estimate '
+                     'was held from then on')
+
+
+def test_an_estimator_that_fails_mid_run_is_held_and_every_command_says_so(
+        plugin_laws, tmp_path, scenario_file):
+    scenario_file.write_text(SCENARIO + 'controller: aftsmc\nestimator: late_raise_estimator\n')
+    bag = tmp_path / 'bag'
+    done = cli('run', str(scenario_file), '--bag', str(bag))
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert done.stderr.splitlines() == [f'quad-ftc run: {ESTIMATOR_FAILURE}'], done.stderr
+    data = read_bag(bag)
+    assert data.failures == [ESTIMATOR_FAILURE]
+    assert len(data['/quad/fault_estimate']) == 400          # held, every step answered
+    result = simulate(load_scenario(str(scenario_file)), CONFIG)
+    assert result.estimator_failure == ESTIMATOR_FAILURE
+    assert_allclose(data['/quad/odom'].values['state'], result.state, rtol=0, atol=1e-9)
+    sim = cli('sim', str(scenario_file))
+    assert sim.returncode == 1 and sim.stderr == f'quad-ftc sim: {ESTIMATOR_FAILURE}\n'
+    campaign = tmp_path / 'estimators.yaml'
+    campaign.write_text(f'name: estimators\nbase: {scenario_file}\n'
+                        'grid: {estimator.name: [ekf, late_raise_estimator]}\n')
+    ran = cli('campaign', str(campaign), '--out', str(tmp_path / 'out'), '--workers', '1')
+    assert ran.returncode == 1, ran.stdout + ran.stderr
+    rows = pq.read_table(tmp_path / 'out' / 'results.parquet').to_pylist()
+    by = {row['estimator.name']: row for row in rows}
+    assert by['ekf']['status'] == 'ok' and by['ekf']['isolated'] == 1.0
+    assert by['late_raise_estimator']['status'] == 'error'
+    assert by['late_raise_estimator']['error'] == ESTIMATOR_FAILURE

@@ -60,3 +60,20 @@ class BrokenFactory(Hover):
 class TwoEfforts(Hover):
     def update(self, stamp_ns, state, reference, inputs):
         return [1.0, 2.0]
+
+
+class LateRaiseEstimator:
+    """A fault estimator that says healthy until ``after`` seconds, then raises."""
+
+    Params = Params
+
+    def __init__(self, vehicle, params, *, control_rate, delays):
+        self.params = params
+
+    def reset(self):
+        pass
+
+    def update(self, stamp_ns, state, last_thrusts):
+        if stamp_ns >= self.params.after * 1e9:
+            raise RuntimeError('covariance not positive definite')
+        return np.ones(4), np.zeros(4), np.zeros(4, dtype=bool)

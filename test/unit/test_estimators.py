@@ -1,0 +1,124 @@
+"""Fault estimation in process: the EKF detects, isolates and estimates a rotor's loss from the
+delayed feedback and the commands alone, the active law flies on it, and every bad estimator
+or key is one line."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
+from quad_ftc_ros.core.controllers.registry import parse_controller
+from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.estimators import registry
+from quad_ftc_ros.core.estimators.registry import parse_estimator
+from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
+from quad_ftc_ros.core.sensors import SensorModel
+from quad_ftc_ros.evaluation.fdi import fdi_metrics, result_fdi_metrics
+from quad_ftc_ros.evaluation.metrics import result_metrics
+
+CONFIG = load_model_config()
+LEVEL_1 = {'x': 0.01, 'y': 0.01, 'z': 0.01, 'vx': 0.02, 'vy': 0.02, 'vz': 0.02,
+           'roll': 0.002, 'pitch': 0.002, 'yaw': 0.002, 'roll_rate': 0.01,
+           'pitch_rate': 0.01, 'yaw_rate': 0.01}
+
+
+def ekf_run(name: str, duration: float = 4.0, *, law: str | None = None, rotor: int | None = None,
+            k: float | None = None, level: float = 0.0, seed: int = 0):
+    scenario = load_scenario(name)
+    faults = scenario.faults
+    if rotor is not None:
+        faults = (dataclasses.replace(faults[0], rotor=rotor, k=k),)
+    scenario = dataclasses.replace(
+        scenario, duration=duration, faults=faults, seed=seed,
+        estimator=parse_estimator('ekf', 'test'),
+        sensors=SensorModel(noise=np.array([LEVEL_1[n] * level for n in LEVEL_1])))
+    if law is not None:
+        scenario = scenario.with_controller(parse_controller(law, 'test'))
+    return simulate(scenario, CONFIG)
+
+
+@pytest.mark.parametrize('rotor, k', [(1, 0.7), (2, 0.8), (3, 0.6), (4, 0.75)])
+def test_the_ekf_finds_the_rotor_and_its_loss_within_50_ms_without_noise(rotor, k):
+    result = ekf_run('hover_fault', rotor=rotor, k=k)
+    figures = result_fdi_metrics(result)
+    assert figures.detection_time <= 0.05 and figures.convergence_time <= 0.05, figures
+    assert figures.isolated == 1.0 and not figures.false_alarm
+    np.testing.assert_allclose(result.fault_estimate[-1], [k if i == rotor - 1 else 1.0
+                                                           for i in range(4)], atol=1e-3)
+
+
+def test_under_noise_it_still_isolates_and_a_healthy_noisy_run_raises_no_alarm():
+    faulty = result_fdi_metrics(ekf_run('paper_fig4_dsf', level=1.0, rotor=2, k=0.75))
+    assert faulty.isolated == 1.0 and faulty.detection_time < 0.3 and not faulty.false_alarm
+    for seed in range(3):
+        healthy = result_fdi_metrics(ekf_run('nominal', level=1.0, seed=seed))
+        assert not healthy.false_alarm and math.isnan(healthy.detection_time)
+
+
+def test_the_estimate_of_a_step_uses_the_commands_up_to_the_step_before():
+    result = ekf_run('hover_fault', duration=1.2)
+    onset = int(round(1.0 * 200))
+    # the fault acts from step 200; the first command it changes is answered at step 201
+    assert np.all(result.fault_estimate[:onset + 1] == 1.0)
+    assert result.fault_estimate[onset + 2, 0] < 1.0
+
+
+def test_the_active_law_on_the_ekf_keeps_most_of_the_oracles_advantage():
+    passive = result_metrics(ekf_run('hover_fault', duration=6.0))
+    estimated = result_metrics(ekf_run('hover_fault', duration=6.0, law='aftsmc'))
+    oracle = result_metrics(simulate(dataclasses.replace(
+        load_scenario('hover_fault'), duration=6.0).with_controller(
+        parse_controller('aftsmc', 't')), CONFIG))
+    dips = [m.axes['z'].max_deviation for m in (passive, estimated, oracle)]
+    assert dips[2] <= dips[1] < dips[0] / 10, dips
+
+
+def test_the_scenario_key_and_its_errors():
+    base = {'name': 't', 'duration': 1.0}
+    assert parse_scenario({**base, 'estimator': 'oracle'}, 's').estimator is None
+    spec = parse_scenario({**base, 'estimator': {'name': 'ekf', 'params': {'threshold': 0.2}}},
+                          's').estimator
+    assert spec.name == 'ekf' and spec.params.threshold == 0.2
+    assert parse_scenario({**base, 'estimator': 'ekf'}, 's').record()['estimator']['name'] == 'ekf'
+    for value, message in [('kalman', r"estimator: 'kalman': unknown estimator \(known: oracle, "
+                                      r'ekf'),
+                           ({'name': 'ekf', 'params': {'gain': 1}}, 'estimator.params.gain: '
+                            r'unknown key .*\(estimator ekf\)'),
+                           ({'name': 'ekf', 'params': {'threshold': 'high'}},
+                            'estimator.params.threshold: expected a number'),
+                           ({'name': 'ekf', 'params': {'release': 0.5}},
+                            r'estimator.params.release: must be within \[0, threshold\)')]:
+        with pytest.raises(ConfigError, match=message):
+            parse_scenario({**base, 'estimator': value}, 's')
+
+
+def test_an_estimator_runs_one_vehicle_at_a_time():
+    scenario = dataclasses.replace(load_scenario('hover_fault_ekf'), duration=0.1)
+    with pytest.raises(ConfigError, match='a fault estimator runs one vehicle at a time'):
+        simulate_batch([scenario, scenario], CONFIG)
+
+
+def test_the_metrics_count_from_the_onset_to_where_the_decision_stays():
+    t = np.arange(10) * 0.1
+    truth = np.ones((10, 4))
+    truth[3:, 0] = 0.5
+    k_hat = truth.copy()
+    decision = np.zeros((10, 4))
+    decision[4, 0] = decision[6:, 0] = 1      # declared, released, declared for good
+    fault = load_scenario('hover_fault').faults[0]
+    fault = dataclasses.replace(fault, start=0.3, k=0.5)
+    figures = fdi_metrics(t, [fault], truth, k_hat, np.full((10, 4), 0.1), decision)
+    assert figures.detection_time == pytest.approx(0.3)
+    assert figures.isolated == 1.0 and not figures.false_alarm and figures.nees == 0.0
+    decision[1, 2] = 1                        # rotor 3, healthy, declared once
+    assert fdi_metrics(t, [fault], truth, k_hat, np.full((10, 4), 0.1), decision).false_alarm
+
+
+def test_the_estimators_are_found_by_name_as_laws_are():
+    assert registry.ESTIMATORS.known()[:2] == ['oracle', 'ekf']
+    assert registry.ESTIMATORS.group == 'quad_ftc_ros.estimators'
