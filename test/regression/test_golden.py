@@ -23,7 +23,7 @@ from quad_ftc_ros.ros.run.golden import (
     GOLDEN_SCENARIOS,
     scenario_topics,
 )
-from quad_ftc_ros.ros.run.params_files import optional_roles
+from quad_ftc_ros.ros.run.params_files import nodes_of_run, optional_roles
 from quad_ftc_ros.ros.run.replay import node_io, replay_node
 from test.conftest import REPO
 
@@ -73,17 +73,26 @@ def test_whole_graph_reproduces_its_golden_bag(scenario):
     assert [r.topic for r in reports] == scenario_topics(scenario)
 
 
+def replayable(golden: str) -> list[str]:
+    """The nodes of the golden's run that have per-step outputs."""
+    ran = nodes_of_run(estimated=load_scenario(golden).estimator is not None)
+    return [node for node in graph.REPLAYABLE if node in ran]
+
+
 @pytest.mark.parametrize('node, golden', [
-    *((node, 'paper_fig4_dsf') for node in graph.REPLAYABLE),
+    *((node, 'paper_fig4_dsf') for node in replayable('paper_fig4_dsf')),
     # the controller node hosting each other built-in law (aftsmc reads the fault state too)
     (graph.CONTROLLER, 'paper_fig4_lqr'), (graph.CONTROLLER, 'paper_fig4_aftsmc'),
     # the v2 keys: the sensor model in the delay node, the fault kinds, the wind in the plant
-    *((node, 'fig4_real_world') for node in graph.REPLAYABLE)])
+    *((node, 'fig4_real_world') for node in replayable('fig4_real_world')),
+    # the fault estimator, and the active law flown on its estimate
+    ('fault_estimator', 'hover_fault_ekf'), (graph.CONTROLLER, 'hover_fault_ekf')])
 def test_each_node_replays_its_golden_inputs_into_its_golden_outputs(node, golden):
     reports = replay_node(GOLDEN / golden, node, load_model_config())
     assert first_divergence(reports) is None, first_divergence(reports)
-    assert [r.topic for r in reports] == node_io(node, optional=optional_roles(
-        load_scenario(golden)))[1]
+    scenario = load_scenario(golden)
+    assert [r.topic for r in reports] == node_io(node, optional=optional_roles(scenario),
+                                                 estimated=scenario.estimator is not None)[1]
 
 
 def test_regression_catches_a_one_percent_mass_change_and_names_the_topic(heavier_config):

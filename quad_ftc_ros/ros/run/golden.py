@@ -25,8 +25,10 @@ from quad_ftc_ros.ros.run.params_files import optional_roles
 from quad_ftc_ros.ros.topics import per_step_topics
 
 # The paper's four scenarios under ftsmc, one scenario of each other built-in law, and the
-# Fig. 4 task with every v2 scenario key (fig4_real_world).
-GOLDEN_SCENARIOS = (*PAPER_SCENARIOS, 'paper_fig4_lqr', 'paper_fig4_aftsmc', 'fig4_real_world')
+# Fig. 4 task with every v2 scenario key (fig4_real_world), and the active law on the fault
+# estimator (hover_fault_ekf).
+GOLDEN_SCENARIOS = (*PAPER_SCENARIOS, 'paper_fig4_lqr', 'paper_fig4_aftsmc', 'fig4_real_world',
+                    'hover_fault_ekf')
 GOLDEN_COMPRESSION = 'zstd'
 
 

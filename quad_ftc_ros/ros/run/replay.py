@@ -68,6 +68,8 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
     bag = read_bag(bag_path)
     expected = bag if against is None else read_bag(against)
     scenario = scenario_from_bag(bag)
+    if graph.node(node).optional_node and scenario.estimator is None:
+        raise ReplayError(f'--node {node}: the run of {bag_path} had no fault estimator')
     active = preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
                        state=scenario.initial_state, reference=scenario.reference).active
     inputs, outputs = node_io(node, active, optional_roles(scenario),
