@@ -55,8 +55,13 @@ def _law_run(result: Result) -> LawRun:
 def fly_laws(laws: Sequence[str], scenario_names: Sequence[str],
                  config: ModelConfig | None = None) -> list[LawRun]:
     """Every scenario flown by every law, law by law."""
-    config = load_model_config() if config is None else config
     scenarios = [flown_by(load_scenario(name), law) for law in laws for name in scenario_names]
+    return fly(scenarios, config)
+
+
+def fly(scenarios: Sequence[Scenario], config: ModelConfig | None = None) -> list[LawRun]:
+    """Each scenario flown by its own law, with the figures of each run, in order."""
+    config = load_model_config() if config is None else config
     return evaluate_runs(_law_run, scenarios, config, signals=TRACKS_SIGNALS, label='laws')
 
 

@@ -37,6 +37,7 @@ from quad_ftc_ros.evaluation.criteria import (
 from quad_ftc_ros.evaluation.metrics import bag_metrics, RunMetrics
 from quad_ftc_ros.reports import figures
 from quad_ftc_ros.reports.campaigns import campaigns_section
+from quad_ftc_ros.reports.fdi import fdi_section
 from quad_ftc_ros.reports.laws import laws_section
 from quad_ftc_ros.reports.robustness import robustness_section
 from quad_ftc_ros.reports.tables import (
@@ -163,12 +164,13 @@ def write_reproduction(out: Path, bag_dir: Path, *, started: float) -> Path:
     laws = laws_section(figures_dir, out, config, envelopes['paper_fig4_ftsmc'], bound)
     robustness = robustness_section(figures_dir, out, config)
     campaigns = campaigns_section(figures_dir, out, bag_dir / 'campaigns', config)
+    estimation = fdi_section(bag_dir / 'campaigns', config)
     minutes = (time.monotonic() - started) / 60
     text = _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, minutes, {
         'fig4': fig4, 'fig4_all': fig4_all, 'fig5': fig5, 'thrusts': thrusts,
         'delayed': delayed, 'search': search_png, 'uniform': uniform_png})
     path = out / 'REPRODUCTION.md'
-    path.write_text('\n\n'.join([text, laws, robustness, campaigns]) + '\n')
+    path.write_text('\n\n'.join([text, laws, robustness, campaigns, estimation]) + '\n')
     return path
 
 
