@@ -3,6 +3,8 @@ command and node of the package ends with."""
 
 from __future__ import annotations
 
+from quad_ftc_ros.core.timebase import NS_PER_S
+
 EXIT_OK = 0             # done
 EXIT_FAILED = 1         # a node or a plug-in failed, or a check of the run did not pass
 EXIT_BAD_INPUT = 2      # a user mistake: a bad file, option or parameter; nothing was started
@@ -11,6 +13,24 @@ EXIT_INTERRUPTED = 130  # SIGINT or SIGTERM
 
 class QuadFtcError(Exception):
     """Base class of every error the project raises on purpose."""
+
+
+class PluginError(QuadFtcError):
+    """A plug-in raised, or gave a value that cannot be used, at run time: which one, at which
+    stamp, and why. Subclasses name the ``kind`` and what was done ``then``."""
+
+    kind = 'plug-in'
+    then = 'it was not used from then on'
+
+    def __init__(self, name: str, stamp_ns: int, reason: str) -> None:
+        self.name, self.stamp_ns, self.reason = name, int(stamp_ns), reason
+        super().__init__(f'{self.kind} {name!r} at {stamp_ns / NS_PER_S:.3f} s: {reason}')
+
+    @property
+    def failure(self) -> str:
+        """The failure as a run reports it once it is over."""
+        return (f'{self.kind} {self.name!r} failed at {self.stamp_ns / NS_PER_S:.3f} s: '
+                f'{self.reason}; {self.then}')
 
 
 class ConfigError(QuadFtcError):

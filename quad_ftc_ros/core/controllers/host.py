@@ -15,7 +15,7 @@ import numpy as np
 from quad_ftc_ros.core.controllers.base import law_attribute, LawInputs, LawOutput
 from quad_ftc_ros.core.controllers.fallback import FallbackParams
 from quad_ftc_ros.core.controllers.registry import build_law, ControllerSpec
-from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
+from quad_ftc_ros.core.errors import ConfigError, PluginError
 from quad_ftc_ros.core.mixer import mix, MixResult
 from quad_ftc_ros.core.model import allocation
 from quad_ftc_ros.core.params import VehicleParams
@@ -24,19 +24,11 @@ from quad_ftc_ros.core.timebase import NS_PER_S, period_ns, seconds_to_ns
 from quad_ftc_ros.core.xp import SCALAR
 
 
-class LawError(QuadFtcError):
-    """A law raised, or gave a value that cannot be used, at run time: which law, at which
-    stamp, and why."""
+class LawError(PluginError):
+    """A law raised, or gave a value that cannot be used, at run time."""
 
-    def __init__(self, law: str, stamp_ns: int, reason: str) -> None:
-        self.law, self.stamp_ns, self.reason = law, int(stamp_ns), reason
-        super().__init__(f'controller {law!r} at {stamp_ns / NS_PER_S:.3f} s: {reason}')
-
-    @property
-    def failure(self) -> str:
-        """The failure as a run reports it once the fallback has flown from this step on."""
-        return (f'controller {self.law!r} failed at {self.stamp_ns / NS_PER_S:.3f} s: '
-                f'{self.reason}; the fallback thrust flew from then on')
+    kind = 'controller'
+    then = 'the fallback thrust flew from then on'
 
 
 class ControlStep(NamedTuple):

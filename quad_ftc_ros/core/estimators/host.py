@@ -10,27 +10,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
+from quad_ftc_ros.core.errors import ConfigError, PluginError
 from quad_ftc_ros.core.estimators.base import FaultEstimate
 from quad_ftc_ros.core.estimators.registry import build_estimator, EstimatorSpec
 from quad_ftc_ros.core.params import VehicleParams
-from quad_ftc_ros.core.timebase import NS_PER_S
 
 HEALTHY = FaultEstimate(np.ones(4), np.zeros(4), np.zeros(4, dtype=bool))
 
 
-class EstimatorError(QuadFtcError):
+class EstimatorError(PluginError):
     """An estimator raised, or gave a value that cannot be used, at run time."""
 
-    def __init__(self, name: str, stamp_ns: int, reason: str) -> None:
-        self.name, self.stamp_ns, self.reason = name, int(stamp_ns), reason
-        super().__init__(f'estimator {name!r} at {stamp_ns / NS_PER_S:.3f} s: {reason}')
-
-    @property
-    def failure(self) -> str:
-        """The failure as a run reports it once the last estimate has been held to the end."""
-        return (f'estimator {self.name!r} failed at {self.stamp_ns / NS_PER_S:.3f} s: '
-                f'{self.reason}; its last good estimate was held from then on')
+    kind = 'estimator'
+    then = 'its last good estimate was held from then on'
 
 
 class EstimatorHost:

@@ -269,7 +269,7 @@ class ControllerNode(QuadNode):
         self.get_logger().error(f'{exc}; the fallback thrust flies from now on')
         self.diagnostics_pub.publish(conversions.failure_diagnostics(
             self.get_name(), 'controller', exc.failure, exc.stamp_ns,
-            {'law': exc.law, 'stamp_ns': str(exc.stamp_ns)}))
+            {'law': exc.name, 'stamp_ns': str(exc.stamp_ns)}))
 
     def publish_command(self, efforts, thrusts, stamp: int) -> None:
         """U1..U4 on the effort topic and F1..F4 on the thrust command topic."""
