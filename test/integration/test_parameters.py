@@ -13,8 +13,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.run.domains import DomainLease
+from quad_ftc_ros.ros.run.params_files import nodes_of_run
 from test.conftest import spin_until, stop_process
 
 SCENARIO = 'name: long\nduration: 120.0\nreference: {x: 1.0}\ndelays: table1\n'
@@ -47,7 +47,8 @@ def clients(running_graph):
     node = rclpy.create_node('param_cli', context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    made = {spec.name: AsyncParameterClient(node, spec.name) for spec in graph.NODES}
+    # the nodes of this run: the fault estimator only runs where a scenario names one
+    made = {name: AsyncParameterClient(node, name) for name in nodes_of_run()}
 
     def call(future):
         assert spin_until(executor, future.done, 20.0), 'no answer'
