@@ -20,6 +20,7 @@ as an ERROR status on /diagnostics (which the recorder keeps in the bag's metada
 from __future__ import annotations
 
 from collections import deque
+import functools
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -108,9 +109,11 @@ class ControllerNode(QuadNode):
         self.estimated = self.estimator != ORACLE
         self.estimates: deque[tuple[int, np.ndarray, np.ndarray]] = deque()
         if self.host.active and self.estimated:
-            self.fault_sub = self.subscription('fault_estimate', JointState, self.on_estimate)
+            self.fault_sub = self.subscription('fault_estimate', JointState, functools.partial(
+                self.on_report, conversions.fault_estimate_from_message, self.estimates))
         elif self.host.active:
-            self.fault_sub = self.subscription('fault_state', JointState, self.on_fault_state)
+            self.fault_sub = self.subscription('fault_state', JointState, functools.partial(
+                self.on_report, conversions.fault_state_from_message, self.faults))
         self.health = InputHealth(self, self.odom_sub.topic_name)
         if fallback.stale_after > 0.0:
             self.stale_timer = self.create_timer(self.host.period_ns / NS_PER_S,
@@ -176,25 +179,14 @@ class ControllerNode(QuadNode):
         if reference is not None:
             self.reference = reference
 
-    def on_fault_state(self, msg: JointState) -> None:
-        """A fault report (Delta's diagonal in ``position``, stuck thrusts in ``effort``); held
-        odometry may now go."""
-        report = self.convert(conversions.fault_state_from_message, msg,
-                              self.fault_sub.topic_name)
+    def on_report(self, parse, reports: deque, msg: JointState) -> None:
+        """A fault report (/quad/fault_state: Delta's diagonal in ``position``, stuck thrusts in
+        ``effort``) or estimate (/quad/fault_estimate: k_hat in ``position``, decisions in
+        ``velocity``), ``parse``d into ``reports``; held odometry may now go."""
+        report = self.convert(parse, msg, self.fault_sub.topic_name)
         if report is None:
             return
-        self.faults.append(report)
-        while self.held and self.control(*self.held[0]):
-            self.held.popleft()
-
-    def on_estimate(self, msg: JointState) -> None:
-        """A fault estimate (k_hat in ``position``, decisions in ``velocity``); held odometry
-        may now go."""
-        estimate = self.convert(conversions.fault_estimate_from_message, msg,
-                                self.fault_sub.topic_name)
-        if estimate is None:
-            return
-        self.estimates.append(estimate)
+        reports.append(report)
         while self.held and self.control(*self.held[0]):
             self.held.popleft()
 
