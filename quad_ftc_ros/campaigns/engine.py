@@ -62,8 +62,8 @@ def campaign_row(result: Result) -> dict[str, Any]:
         row.update({name: math.nan if estimation is None else getattr(estimation, name)
                     for name in FDI_METRICS})
         row = {key: float(value) for key, value in row.items()}
-        row['tracks'] = bool(tracks(result))
-        row['status'], row['error'] = run_status(result)
+        row['tracks'] = bool(tracks(result, metrics))
+        row['status'], row['error'] = run_status(result, metrics)
     return row
 
 

@@ -47,9 +47,10 @@ def flown_by(scenario: Scenario, law: str) -> Scenario:
 
 
 def _law_run(result: Result) -> LawRun:
-    return LawRun(result.scenario.controller.name, result.scenario.name, result,
-                  result_metrics(result), transient_cost(result), tracks(result),
-                  attitude_peak(result), recovery_time(result))
+    metrics = result_metrics(result)
+    return LawRun(result.scenario.controller.name, result.scenario.name, result, metrics,
+                  transient_cost(result), tracks(result, metrics), attitude_peak(result),
+                  recovery_time(result))
 
 
 def fly_laws(laws: Sequence[str], scenario_names: Sequence[str],

@@ -24,7 +24,7 @@ import numpy as np
 
 from quad_ftc_ros.core.closed_loop import Result
 from quad_ftc_ros.core.model import PITCH, ROLL, X, Y, Z
-from quad_ftc_ros.evaluation.metrics import result_metrics
+from quad_ftc_ros.evaluation.metrics import result_metrics, RunMetrics
 
 FINAL_ERROR_LIMIT = 0.05      # [m]
 # The flight envelope: a run that leaves it has diverged (lost, not just off its track).
@@ -38,12 +38,13 @@ TRACKS_SIGNALS = ('state', 'effort', 'thrust_cmd')      # what tracking_failures
 COST_SIGNALS = ('state',)                               # what transient_cost reads
 
 
-def tracking_failures(result: Result) -> list[str]:
+def tracking_failures(result: Result, metrics: RunMetrics | None = None) -> list[str]:
     """Which limits of the tracking criterion the run broke, in words: 'diverged', or any of
-    'position', 'altitude', 'yaw', 'tilt'; empty when it tracks."""
+    'position', 'altitude', 'yaw', 'tilt'; empty when it tracks. ``metrics``: the run's, where
+    the caller has them already."""
     if not np.all(np.isfinite(result.state)):
         return ['diverged']
-    metrics = result_metrics(result)
+    metrics = result_metrics(result) if metrics is None else metrics
     failures = []
     # An axis without a step (a hover) has no settling time to meet.
     if not all(metrics.axes[a].final_error < FINAL_ERROR_LIMIT
@@ -59,9 +60,9 @@ def tracking_failures(result: Result) -> list[str]:
     return failures
 
 
-def tracks(result: Result) -> bool:
+def tracks(result: Result, metrics: RunMetrics | None = None) -> bool:
     """True when the run meets the tracking criterion (module docstring)."""
-    return not tracking_failures(result)
+    return not tracking_failures(result, metrics)
 
 
 def transient_cost(result: Result) -> float:
@@ -80,15 +81,15 @@ def transient_cost(result: Result) -> float:
     return cost if finite else math.inf
 
 
-def run_status(result: Result) -> tuple[str, str]:
+def run_status(result: Result, metrics: RunMetrics | None = None) -> tuple[str, str]:
     """(status, why) of a run: ('error', the failure's line), ('diverged', what left the
-    envelope) or ('ok', '') (module docstring)."""
+    envelope) or ('ok', '') (module docstring); ``metrics`` as for tracking_failures."""
     if result.failures:
         return 'error', result.failures[0]
     state = result.state
     if not np.all(np.isfinite(state)):
         return 'diverged', 'the state became non-finite'
-    metrics = result_metrics(result)
+    metrics = result_metrics(result) if metrics is None else metrics
     if not metrics.max_tilt_deg < ENVELOPE_TILT_DEG:
         return 'diverged', f'tilt reached {metrics.max_tilt_deg:.0f} deg'
     far = max(metrics.axes[a].max_deviation for a in ('x', 'y', 'z'))

@@ -240,7 +240,7 @@ def _fault_kinds(figures_dir: Path, config: ModelConfig) -> tuple[str, dict[str,
             with np.errstate(all='ignore'):
                 result = simulate(scenario, config)
             metrics = result_metrics(result)
-            failures = tracking_failures(result)
+            failures = tracking_failures(result, metrics)
             outcome[label, law] = f'no ({", ".join(failures)})' if failures else 'tracks'
             kept[label, law] = _heading_and_altitude(metrics)
             settle = max(metrics.axes['x'].settling_time, metrics.axes['y'].settling_time)
