@@ -174,15 +174,15 @@ def _compare_laws(args: argparse.Namespace) -> int:
 
     runs = laws.fly_laws(args.laws, args.scenarios)
     print(render_table(COMPARISON_HEADER, comparison_rows(runs)))
-    failed = [run for run in runs if run.result.law_failure is not None]
+    failed = [(run, failure) for run in runs for failure in run.result.failures]
     if args.envelope:
         config = load_model_config()
         envelopes = laws.envelopes_by_law(args.laws, config=config)
         print(f'\nfault envelope on {laws.ENVELOPE_SCENARIO}: smallest tracking k')
         print(render_table(['law', *ENVELOPE_HEADER],
                            envelope_rows(envelopes, physical_bound(config))))
-    for run in failed:
-        print(f'quad-ftc compare: {run.scenario}: {run.result.law_failure}', file=sys.stderr)
+    for run, failure in failed:
+        print(f'quad-ftc compare: {run.scenario}: {failure}', file=sys.stderr)
     return EXIT_FAILED if failed else EXIT_OK
 
 

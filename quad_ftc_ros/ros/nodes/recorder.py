@@ -7,7 +7,7 @@ time) or the receive time (``log_time: receive``). With ``expected_messages`` > 
 closes the bag and exits by itself once every topic of ``expected_roles`` has that many
 messages; with ``stop_after`` > 0, that many seconds after the first state (no plant); SIGINT
 or SIGTERM close it at any time. A chunk is flushed to disk every
-FLUSH_PERIOD seconds, so a killed recorder leaves a file that ``bag.recover`` can rebuild.
+FLUSH_PERIOD seconds, so a killed recorder leaves a file that ``bags.recover`` can rebuild.
 ``metadata_json`` (an object) is stored in the bag's custom_data as ``quad_ftc_ros.<key>``, so
 a bag says what produced it.
 """
@@ -133,7 +133,7 @@ class RecorderNode(QuadNode):
         self.flushed = 0        # messages in the chunks on the disk at the last flush
         self.subscriptions_by_topic = {}
         self.typestore = typestore
-        self.diagnostics: list[bytes] = []     # what /diagnostics said, read at close
+        self.failures: list[str] = []     # the plug-in failures /diagnostics reported
         for role, spec in specs.items():
             profile = qos_profile(spec.qos)
             connection = self.writer.add_connection(
@@ -166,7 +166,7 @@ class RecorderNode(QuadNode):
         def record(data: bytes) -> None:
             self.received[topic] += 1
             if is_diagnostics:
-                self.diagnostics.append(bytes(data))
+                self.failures += self.failures_in(data)
             if is_state and self.first_input_at is None:
                 self.first_input_at = time.monotonic()
             if self.write_error is not None:
@@ -211,16 +211,13 @@ class RecorderNode(QuadNode):
     def _complete(self) -> bool:
         return all(self.written.get(t, 0) >= self.expected for t in self.expected_topics)
 
-    def failures(self) -> list[str]:
-        """The ERROR statuses said on /diagnostics during the run (a plug-in that failed)."""
-        found = []
-        for data in self.diagnostics:
-            try:
-                msg = self.typestore.deserialize_cdr(data, DIAGNOSTICS_TYPE)
-            except Exception:  # rosbags raises several types for bytes it cannot read
-                continue
-            found += failure_messages(msg)
-        return found
+    def failures_in(self, data: bytes) -> list[str]:
+        """The plug-in failures a /diagnostics message reports (none in bytes unreadable)."""
+        try:
+            msg = self.typestore.deserialize_cdr(data, DIAGNOSTICS_TYPE)
+        except Exception:  # rosbags raises several types for bytes it cannot read
+            return []
+        return failure_messages(msg)
 
     def close(self) -> None:
         """Close the bag, if still open, recording the per-topic counts in its metadata."""
@@ -229,7 +226,7 @@ class RecorderNode(QuadNode):
         counts = {topic: {'received': self.received[topic], 'written': self.written[topic]}
                   for topic in self.received}
         self.writer.set_custom_data('quad_ftc_ros.counts', json.dumps(counts, sort_keys=True))
-        self.writer.set_custom_data('quad_ftc_ros.failures', json.dumps(self.failures()))
+        self.writer.set_custom_data('quad_ftc_ros.failures', json.dumps(self.failures))
         self.writer.set_custom_data('quad_ftc_ros.complete', json.dumps(
             bool(self.expected) and self._complete() and self.write_error is None))
         try:
