@@ -126,13 +126,12 @@ class EffectivenessEkf:
         return FaultEstimate(self.k.copy(), np.sqrt(np.diag(self.P)), self.faulty.copy())
 
     def _forget(self, k: int) -> None:
-        """Drop what no channel will read again."""
-        oldest = k - self.depth
+        """Drop what no channel will read again: each step adds one step to every history,
+        so the one that falls out of reach is the step before ``k - depth``."""
+        stale = k - self.depth - 1
         for values in self.history:
-            for j in [j for j in values if j < oldest]:
-                del values[j]
-        for j in [j for j in self.commands if j < oldest]:
-            del self.commands[j]
+            values.pop(stale, None)
+        self.commands.pop(stale, None)
 
     def _measure(self, k: int, component: int, output: int) -> None:
         """One scalar update: the mean acceleration over [t_(j-1), t_j] of ``component``,
