@@ -4,17 +4,24 @@ from a bag without the truth topics gives the same output)."""
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 import subprocess
 import sys
 import textwrap
 
+import numpy as np
 from numpy.testing import assert_allclose
 
 from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
-from test.conftest import strip_topics
+from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics
+from quad_ftc_ros.ros.run.domains import DomainLease
+from quad_ftc_ros.ros.run.golden import golden_dir
+from test.conftest import stop_process, strip_topics
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
 CONFIG = load_model_config()
@@ -81,3 +88,79 @@ def test_an_unknown_estimator_is_refused_before_any_node_starts(tmp_path):
         assert done.stderr.startswith(f'quad-ftc {command}: error: {scenario_file}: '
                                       "estimator.name: 'kalman': unknown estimator"), done.stderr
         assert 'ROS_DOMAIN_ID' not in done.stdout
+
+
+REALTIME = textwrap.dedent('''\
+    name: fdi_realtime
+    duration: 3.0
+    reference: {x: 0.0, y: 0.0, z: 0.0}
+    faults:
+      - {rotor: 3, k: 0.7, start: 1.0}
+    controller: aftsmc
+    estimator: ekf
+    ''')
+
+
+def test_the_estimator_on_the_wall_clock_finds_the_fault_the_plant_applied(tmp_path):
+    """On the wall clock the simulated plant applies a command at its next tick: the node must
+    pair each odometry with the command that acted (a pairing one step off declares every
+    rotor faulty and spins the vehicle by radians)."""
+    scenario_file = tmp_path / 'fdi_realtime.yaml'
+    scenario_file.write_text(REALTIME)
+    bag = tmp_path / 'bag'
+    done = subprocess.run(CLI + ['run', str(scenario_file), '--realtime', '--bag', str(bag)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    data = read_bag(bag)
+    estimate = data['/quad/fault_estimate']
+    assert len(estimate) == 600
+    metrics = bag_fdi_metrics(data, load_scenario(str(scenario_file)).faults)
+    assert metrics.detection_time < 0.1 and metrics.isolated == 1.0, metrics
+    assert not metrics.false_alarm and metrics.k_error < 0.02, metrics
+    yaw = data['/quad/odom'].values['state'][:, STATE_NAMES.index('yaw')]
+    assert np.max(np.abs(yaw)) < 0.05
+
+
+def test_a_golden_bag_played_into_the_no_plant_graph_is_diagnosed_as_recorded(tmp_path):
+    """The rig's case: odometry from outside, the estimator on received messages only."""
+    golden = golden_dir() / 'hover_fault_ekf'
+    scenario_file = tmp_path / 'hover_fault_ekf_play.yaml'
+    source = (Path(__file__).resolve().parents[2] / 'msg_configs' / 'scenarios' /
+              'hover_fault_ekf.yaml').read_text()
+    scenario_file.write_text(source.replace('duration: 20.0', 'duration: 23.0'))
+    lease = DomainLease()
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain)}
+    bag = tmp_path / 'bag'
+    run = subprocess.Popen(CLI + ['run', str(scenario_file), '--realtime', '--no-plant',
+                                  '--domain', str(lease.domain), '--bag', str(bag)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        play = subprocess.run(CLI + ['play', str(golden), '--topics', '/quad/odom', '--rate',
+                                     '1', '--wait', '2', '--domain', str(lease.domain)],
+                              capture_output=True, text=True, timeout=120, env=env)
+        out, err = run.communicate(timeout=120)
+    finally:
+        stop_process(run)
+        lease.release()
+    assert play.returncode == 0 and 'played 4000 messages' in play.stdout, play.stderr
+    assert run.returncode == 0, out + err
+    recorded, expected = read_bag(bag), read_bag(golden)
+    got, want = recorded['/quad/fault_estimate'], expected['/quad/fault_estimate']
+    keep = np.isin(got.stamp_ns, want.stamp_ns)
+    assert keep.sum() == len(want) == 4000       # one estimate per odometry, none lost
+    # On the wall clock the controller may answer before the estimate of its stamp has come,
+    # so its commands are not the recorded ones to the bit; and the played odometry does not
+    # answer them (open loop), so only the thrust rotor 1 produced is observable, not k_hat
+    # alone: k_hat_1 times this run's command must be 0.7 times the command that flew.
+    declared = got.values['velocity'][keep] > 0.5
+    assert declared[-1].tolist() == [True, False, False, False]
+    onset = int(np.argmax(want.values['velocity'][:, 0] > 0.5))
+    first = int(np.argmax(declared[:, 0]))
+    assert abs(first - onset) <= 2, (first, onset)
+    assert not declared[:, 1:].any()
+    commands, flown = recorded['/quad/thrust_cmd'], expected['/quad/thrust_cmd']
+    answered = np.isin(commands.stamp_ns, flown.stamp_ns)
+    last_2s = slice(-400, None)
+    produced = got.values['position'][keep][last_2s, 0] * \
+        commands.values['effort'][answered][last_2s, 0]
+    assert_allclose(produced, 0.7 * flown.values['effort'][last_2s, 0], atol=1e-3)

@@ -122,3 +122,30 @@ def test_the_metrics_count_from_the_onset_to_where_the_decision_stays():
 def test_the_estimators_are_found_by_name_as_laws_are():
     assert registry.ESTIMATORS.known()[:2] == ['oracle', 'ekf']
     assert registry.ESTIMATORS.group == 'quad_ftc_ros.estimators'
+
+
+def test_the_ekf_counts_steps_by_their_stamps():
+    """A stamp already answered changes nothing; a lost one leaves a gap, not a shift: the
+    filter after it is the filter that saw every step but with no measurement at the gap."""
+    from quad_ftc_ros.core.estimators.ekf import EffectivenessEkf
+    vehicle = CONFIG.vehicle
+    result = ekf_run('hover_fault', rotor=2, k=0.7, duration=1.5)
+    period = result.scenario.period_ns
+
+    def fed(skip: set[int]) -> EffectivenessEkf:
+        ekf = EffectivenessEkf(vehicle, EffectivenessEkf.Params(), control_rate=200.0,
+                               delays=np.zeros(12))
+        last = np.full(4, vehicle.hover_thrust)
+        for k, (state, thrusts) in enumerate(zip(result.state_delayed, result.thrust_cmd)):
+            if k not in skip:
+                ekf.update(k * period, state, last)
+            last = thrusts
+        return ekf
+
+    every, gapped = fed(set()), fed({250})
+    np.testing.assert_allclose(every.k, result.fault_estimate[-1], atol=1e-12)
+    assert gapped.step == every.step and abs(gapped.k[1] - 0.7) < 0.01
+    assert np.trace(gapped.P) != np.trace(every.P)
+    again = gapped.update(gapped.step * period + 1000, result.state_delayed[-1],
+                          result.thrust_cmd[-1])
+    np.testing.assert_array_equal(again.k_hat, gapped.k)

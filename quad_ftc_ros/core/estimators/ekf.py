@@ -90,6 +90,7 @@ class EffectivenessEkf:
                  delays) -> None:
         self.vehicle, self.params = vehicle, params
         self.dt = 1.0 / control_rate
+        self.period_ns = 1e9 / control_rate
         self.lags = [int(round(float(d) * control_rate)) for d in delays]
         if len(self.lags) != len(STATE_NAMES):
             raise ValueError(f'delays: expected {len(STATE_NAMES)} values')
@@ -104,6 +105,7 @@ class EffectivenessEkf:
         self.k = np.ones(4)
         self.P = np.eye(4) * self.params.initial_std ** 2
         self.step = -1
+        self.first_stamp: int | None = None
         # value of component c measured at step j: history[c][j]
         self.history: list[dict[int, float]] = [dict() for _ in STATE_NAMES]
         self.commands: dict[int, np.ndarray] = {}
@@ -111,27 +113,36 @@ class EffectivenessEkf:
         self.pending = np.zeros(4, dtype=int)      # steps a decision change has held
 
     def update(self, stamp_ns: int, state, last_thrusts) -> FaultEstimate:
-        """The estimate of this step (module docstring)."""
-        self.step += 1
-        k = self.step
+        """The estimate of this step (module docstring). The step is counted from the stamps,
+        so that an odometry lost on the wall clock leaves a gap (the channels that needed it
+        wait for two samples in a row again) instead of shifting every later one."""
+        if self.first_stamp is None:
+            self.first_stamp = stamp_ns
+        k = int(round((stamp_ns - self.first_stamp) / self.period_ns))
+        if k <= self.step:           # a stamp within the step already answered
+            return self._estimate()
+        p = self.params
+        self.P += np.eye(4) * p.process_noise ** 2 * self.dt * (k - self.step)
+        self._forget(self.step, k)
+        self.step = k
         self.commands[k - 1] = np.array(last_thrusts, dtype=float)
         for c, value in enumerate(state):
             self.history[c][k - self.lags[c]] = float(value)
-        self._forget(k)
-        p = self.params
-        self.P += np.eye(4) * p.process_noise ** 2 * self.dt
         for component, output in CHANNELS:
             self._measure(k, component, output)
         self._decide()
+        return self._estimate()
+
+    def _estimate(self) -> FaultEstimate:
         return FaultEstimate(self.k.copy(), np.sqrt(np.diag(self.P)), self.faulty.copy())
 
-    def _forget(self, k: int) -> None:
-        """Drop what no channel will read again: each step adds one step to every history,
-        so the one that falls out of reach is the step before ``k - depth``."""
-        stale = k - self.depth - 1
-        for values in self.history:
-            values.pop(stale, None)
-        self.commands.pop(stale, None)
+    def _forget(self, last: int, k: int) -> None:
+        """Drop what no channel will read again from step ``k`` on: the steps before
+        ``k - depth`` (those of steps ``last + 1 .. k``, one per step without a gap)."""
+        for stale in range(max(last - self.depth, -self.depth - 1), k - self.depth):
+            for values in self.history:
+                values.pop(stale, None)
+            self.commands.pop(stale, None)
 
     def _measure(self, k: int, component: int, output: int) -> None:
         """One scalar update: the mean acceleration over [t_(j-1), t_j] of ``component``,

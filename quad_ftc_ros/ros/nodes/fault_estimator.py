@@ -9,7 +9,9 @@ declared faulty) on every change of a decision and every 1 s of stamp time. The 
 uses the odometry of t_k and the command of t_(k-1), the one held over the step before: in
 lockstep (``wait_for_command``) the node holds the odometry of t_k until that command has come
 (the first odometry has none before it and uses hover thrust, as the in-process loop does). On
-the wall clock it uses the newest command it has.
+the wall clock it never waits: it takes the newest command stamped ``command_lag`` periods
+before the odometry (2 on the real-time simulated plant, which applies a command at its next
+tick, so that the command of t_(k-2) is the one that acted over [t_(k-1), t_k]).
 
 An estimator that raises or returns something unusable has failed: the node keeps its last good
 estimate to the end of the run, says so once (its log and an ERROR status on /diagnostics,
@@ -65,6 +67,10 @@ class FaultEstimatorNode(QuadNode):
         self.wait_for_command = bool(declare(
             self, 'wait_for_command', True, 'lockstep: the odometry of t is answered only once '
             'the command of the step before has come', read_only=True))
+        self.command_lag = int(declare(
+            self, 'command_lag', 1, "control periods from a command's stamp to the step it "
+            'acts over: 1 when it acts at once (lockstep, a vehicle), 2 on the real-time '
+            'simulated plant, which takes it at its next tick', low=1, read_only=True))
         try:
             self.host = EstimatorHost(spec, vehicle, control_rate=rate, delays=delays)
         except ConfigError as exc:
@@ -73,7 +79,6 @@ class FaultEstimatorNode(QuadNode):
         self.hover = np.full(4, vehicle.hover_thrust)
         self.failure: EstimatorError | None = None
         self.commands: dict[int, np.ndarray] = {}       # stamp -> commanded F1..F4
-        self.newest_command: np.ndarray | None = None
         self.held: deque[tuple[np.ndarray, int]] = deque()
         self.first_stamp: int | None = None
         self.said_at: int | None = None                   # stamp of the last /diagnostics
@@ -114,7 +119,6 @@ class FaultEstimatorNode(QuadNode):
         if thrusts is None:
             return
         self.commands[conversions.ns_from_time(msg.header.stamp)] = thrusts
-        self.newest_command = thrusts
         while self.held and self.estimate(*self.held[0]):
             self.held.popleft()
 
@@ -129,17 +133,23 @@ class FaultEstimatorNode(QuadNode):
             self.held.append((state, stamp))
 
     def command_before(self, stamp: int) -> tuple[bool, np.ndarray]:
-        """(ready, the thrusts commanded over the step before ``stamp``)."""
+        """(ready, the thrusts commanded over the step before ``stamp``): the command stamped
+        ``command_lag`` periods before it; on the wall clock the newest stamped by then (half
+        a period of jitter allowed), which is never waited for."""
         if self.first_stamp is None or stamp == self.first_stamp:
             return True, self.hover
-        if not self.wait_for_command:
-            return True, self.hover if self.newest_command is None else self.newest_command
-        previous = stamp - self.period_ns
-        if previous not in self.commands:
-            return False, self.hover
-        for old in [s for s in self.commands if s < previous]:
+        wanted = stamp - self.command_lag * self.period_ns
+        if self.wait_for_command:
+            if wanted not in self.commands:
+                return wanted < self.first_stamp, self.hover
+            thrusts = self.commands[wanted]
+        else:
+            known = [s for s in self.commands if s <= wanted + self.period_ns // 2]
+            thrusts = self.commands[max(known)] if known else self.hover
+            wanted = max(known, default=wanted)
+        for old in [s for s in self.commands if s < wanted]:
             del self.commands[old]
-        return True, self.commands[previous]
+        return True, thrusts
 
     def estimate(self, state: np.ndarray, stamp: int) -> bool:
         """Publish the estimate of ``stamp``; False when its command has not come yet."""

@@ -107,7 +107,9 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
             **common, **wall, 'vehicle': vehicle, 'control_rate': scenario.control_rate,
             'estimator': scenario.estimator.name,
             scenario.estimator.name: dataclasses.asdict(scenario.estimator.params),
-            'delay': scenario.delay_table(), 'wait_for_command': not realtime}}),
+            'delay': scenario.delay_table(), 'wait_for_command': not realtime,
+            # the real-time simulated plant takes a command at its next tick
+            'command_lag': 2 if realtime and not no_plant else 1}}),
         'recorder': {
             **common, 'bag_path': str(bag), 'roles': list(graph.node(graph.RECORDER).inputs),
             **recording, 'log_time': 'receive' if realtime else 'stamp',
