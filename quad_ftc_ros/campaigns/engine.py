@@ -31,16 +31,17 @@ from quad_ftc_ros.evaluation.executor import (
     prepare_worker,
     Progress,
 )
-from quad_ftc_ros.evaluation.fdi import result_fdi_metrics
+from quad_ftc_ros.evaluation.fdi import result_fdi_metrics, result_threshold_sweep
 from quad_ftc_ros.evaluation.metrics import attitude_peak, recovery_time, result_metrics
 
 RESULTS = 'results.parquet'   # the dataset folder under --out
 IDENTITY = 'campaign.json'    # which campaign wrote the folder
 # The columns of every row, after run_id and the varied keys (the metrics of `quad-ftc
 # compare`, J of the delay search and the fault sweep's criterion), then the fault
-# estimator's (evaluation.fdi; nan in a run without one; isolated and false_alarm 0 or 1).
+# estimator's (evaluation.fdi; nan in a run without one; isolated and false_alarm 0 or 1;
+# alarm_level and detection_at, a list over evaluation.fdi.THRESHOLDS, its threshold sweep).
 FDI_METRICS = ('detection_time', 'convergence_time', 'isolated', 'false_alarm', 'k_error',
-               'nees')
+               'nees', 'alarm_level')
 METRICS = ('settling_x', 'settling_y', 'overshoot_x', 'overshoot_y', 'final_error_x',
            'final_error_y', 'altitude_dip', 'max_tilt_deg', 'attitude_peak_deg',
            'recovery_time', 'J', *FDI_METRICS)
@@ -58,10 +59,12 @@ def campaign_row(result: Result) -> dict[str, Any]:
                'altitude_dip': z.max_deviation, 'max_tilt_deg': metrics.max_tilt_deg,
                'attitude_peak_deg': attitude_peak(result),
                'recovery_time': recovery_time(result), 'J': transient_cost(result)}
-        estimation = result_fdi_metrics(result)
+        estimation, sweep = result_fdi_metrics(result), result_threshold_sweep(result)
         row.update({name: math.nan if estimation is None else getattr(estimation, name)
-                    for name in FDI_METRICS})
+                    for name in FDI_METRICS if name != 'alarm_level'})
+        row['alarm_level'] = math.nan if sweep is None else sweep.alarm_level
         row = {key: float(value) for key, value in row.items()}
+        row['detection_at'] = None if sweep is None else list(sweep.detection_at)
         row['tracks'] = bool(tracks(result, metrics))
         row['status'], row['error'] = run_status(result, metrics)
     return row
@@ -69,8 +72,8 @@ def campaign_row(result: Result) -> dict[str, Any]:
 
 def error_row(error: str) -> dict[str, Any]:
     """The row of a run that gave no result: every metric nan, status ``error``."""
-    return {**{name: math.nan for name in METRICS}, 'tracks': False, 'status': 'error',
-            'error': error}
+    return {**{name: math.nan for name in METRICS}, 'detection_at': None, 'tracks': False,
+            'status': 'error', 'error': error}
 
 
 def failure_line(exc: BaseException) -> str:
@@ -150,7 +153,8 @@ def _schema(campaign: Campaign, runs: Sequence[Run]):
     for path in campaign.varied:
         fields.append(pa.field(path, kind([run.values[path] for run in runs])))
     fields += [pa.field(name, pa.float64()) for name in METRICS]
-    fields += [pa.field('tracks', pa.bool_()), pa.field('status', pa.string()),
+    fields += [pa.field('detection_at', pa.list_(pa.float64())),
+               pa.field('tracks', pa.bool_()), pa.field('status', pa.string()),
                pa.field('error', pa.string())]
     return pa.schema(fields)
 

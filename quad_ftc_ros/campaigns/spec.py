@@ -276,9 +276,15 @@ def _check_paths(campaign: Campaign) -> None:
     for path, spec in campaign.vary.items():
         (kind, args), = spec.items()
         probes.append(('random.vary', path, args[:1] if kind == 'normal' else args))
+    with_set = copy.deepcopy(base)      # grid and random values act on the set's scenario
+    for section, path, values in probes[:len(campaign.fixed)]:
+        try:
+            _assign(with_set, path, values[0], base['control_rate'])
+        except KeyError as exc:
+            raise ConfigError(campaign.source, f'{section}.{path}', exc.args[0]) from None
     for section, path, values in probes:
         for value in values:
-            record = copy.deepcopy(base)
+            record = copy.deepcopy(base if section == 'set' else with_set)
             try:
                 _assign(record, path, value, base['control_rate'])
             except KeyError as exc:

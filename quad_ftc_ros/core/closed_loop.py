@@ -22,7 +22,12 @@ from quad_ftc_ros.core.controllers.registry import ControllerSpec
 from quad_ftc_ros.core.delays import LockstepDelays
 from quad_ftc_ros.core.disturbance import Wind
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.core.estimators.host import EstimatorError, EstimatorHost, reported_effectiveness
+from quad_ftc_ros.core.estimators.host import (
+    EstimatorBatch,
+    EstimatorError,
+    EstimatorHost,
+    reported_effectiveness,
+)
 from quad_ftc_ros.core.estimators.registry import EstimatorSpec
 from quad_ftc_ros.core.faults import FaultBatch, FaultState
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
@@ -222,13 +227,11 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
               if any(s.disturbance.enabled for s in scenarios) else None),
         draws=BatchDraws([s.run_seed if s.random else None for s in scenarios])
         if random else None, stuck=faults.has_stuck)
-    if first.estimator is not None:
-        raise ConfigError(first.source, 'estimator', 'a fault estimator runs one vehicle at a '
-                          'time (no batches)')
     rows, final_state, _ = _run_loop(
         BATCH, config, first.controller, first.control_rate, first.steps,
         np.stack([s.initial_state for s in scenarios], axis=-1),
-        np.stack([s.delays for s in scenarios], axis=-1), reference, conditions, signals)
+        np.stack([s.delays for s in scenarios], axis=-1), reference, conditions, signals,
+        estimator=first.estimator)
     results = []
     for b, (scenario, schedule) in enumerate(zip(scenarios, schedules)):
         columns = {name: _column(values, b) for name, values in rows.items()}
@@ -285,13 +288,16 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     first step whose law fails the host's fallback flies to the end (a batch raises it), and
     from the first whose estimator fails its last good estimate is held.
 
-    With a fault ``estimator`` (one vehicle), the estimate of step k comes from that step's
-    feedback and the thrusts commanded at step k - 1, and an active law is given it instead
-    of the injector's fault state: k_hat where a rotor is declared faulty, 1 elsewhere."""
+    With a fault ``estimator`` (one per vehicle of a batch), the estimate of step k comes from
+    that step's feedback and the thrusts commanded at step k - 1, and an active law is given
+    it instead of the injector's fault state: k_hat where a rotor is declared faulty, 1
+    elsewhere; a batch whose estimator fails raises it, as for a law."""
     host = ControllerHost(controller, config.vehicle, control_rate=control_rate, xp=xp)
     estimating = (None if estimator is None else
                   EstimatorHost(estimator, config.vehicle, control_rate=control_rate,
-                                delays=delays))
+                                delays=delays) if xp is SCALAR else
+                  EstimatorBatch(estimator, config.vehicle, control_rate=control_rate,
+                                 delays=delays))
     period = host.period_ns
     dt = period / NS_PER_S
     batch = initial_state.shape[1:]            # () or (B,)
@@ -329,6 +335,8 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                 try:
                     estimating.step(k * period, measured, host.last_thrusts)
                 except EstimatorError as exc:
+                    if xp is not SCALAR:
+                        raise
                     estimator_failure = exc
             estimate = estimating.last          # this step's, or the last good one
             if host.active:

@@ -61,7 +61,7 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
         group = [scenarios[i] for i in indices]
         batchable = law_attribute(law_factory(group[0].controller.name), 'supports_batch')
         results = None
-        if batchable and not config.rotor.enabled and group[0].estimator is None:
+        if batchable and not config.rotor.enabled:
             try:
                 with np.errstate(all='ignore'):      # a diverging run is judged, not reported
                     results = simulate_batch(group, config, signals=signals)

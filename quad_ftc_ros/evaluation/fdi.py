@@ -11,6 +11,13 @@ For the run's first fault (rotor i from its ``start``, effectiveness k at the en
 - k_hat error: RMS of k_hat - Delta over the last FINAL_WINDOW seconds, every rotor;
 - NEES: mean of ((k_hat - Delta) / std)^2 over the run and the rotors (1 when consistent).
 A run without a fault has only the false alarm, the error and the NEES (the others are nan).
+
+The decision threshold's trade-off (threshold_sweep): the test statistic is the loss 1 - k_hat
+held over the estimator's dwell (the least loss of its last ``dwell`` seconds: the EKF's test
+with ``confidence`` 0, its default). A threshold h raises a false alarm in a run if the held
+loss of a rotor ever exceeds h while that rotor is healthy (the run's ``alarm_level`` is the
+largest such loss), and declares the faulty rotor at the first step after the onset at which
+its held loss exceeds h; so one run, recorded once, gives both at every threshold.
 """
 
 from __future__ import annotations
@@ -22,6 +29,8 @@ from typing import Sequence
 import numpy as np
 
 FINAL_WINDOW = 2.0       # [s] of the k_hat error
+# The thresholds on the held loss at which threshold_sweep gives a first declaration.
+THRESHOLDS = tuple(round(0.02 * i, 2) for i in range(2, 16))        # 0.04 .. 0.30
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,6 +91,56 @@ def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.nd
     isolated = float(bool(np.any(declared[onset:stop, rotor])) and not np.any(
         declared[onset:stop][:, others] & healthy[onset:stop][:, others]))
     return FdiMetrics(detection, convergence, isolated, false_alarm, k_error, nees)
+
+
+def held_loss(k_hat: np.ndarray, dwell_steps: int) -> np.ndarray:
+    """1 - k_hat held over ``dwell_steps`` steps: at each step the least loss of the steps up
+    to it (fewer at the start), N x 4."""
+    loss = 1.0 - np.asarray(k_hat, dtype=float)
+    held = loss.copy()
+    for lag in range(1, dwell_steps):
+        held[lag:] = np.minimum(held[lag:], loss[:-lag])
+        held[:lag] = np.minimum(held[:lag], loss[:1])
+    return held
+
+
+@dataclasses.dataclass(frozen=True)
+class ThresholdSweep:
+    """One run at every threshold of THRESHOLDS (module docstring)."""
+
+    alarm_level: float                   # a threshold below this raises a false alarm
+    detection_at: tuple[float, ...]      # [s] from the onset to the first declaration at each
+                                         # threshold (inf: never; nan: no fault)
+
+
+def threshold_sweep(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.ndarray,
+                    dwell_steps: int) -> ThresholdSweep:
+    """The run's alarm level and first declarations (module docstring)."""
+    held = held_loss(k_hat, dwell_steps)
+    healthy = np.asarray(truth) >= 1.0
+    alarm_level = float(held[healthy].max()) if healthy.any() else -math.inf
+    first = min(faults, key=lambda f: f.start, default=None)
+    if first is None:
+        return ThresholdSweep(alarm_level, tuple(math.nan for _ in THRESHOLDS))
+    during = (t >= first.start) & (t < (math.inf if first.end is None else first.end))
+    faulty = held[during, first.rotor - 1]
+    times = t[during] - first.start
+    detection = []
+    for threshold in THRESHOLDS:
+        over = np.nonzero(faulty > threshold)[0]
+        detection.append(float(times[over[0]]) if len(over) else math.inf)
+    return ThresholdSweep(alarm_level, tuple(detection))
+
+
+def result_threshold_sweep(result) -> ThresholdSweep | None:
+    """The sweep of an in-process ``Result`` whose run had a fault estimator, else None; the
+    dwell is the estimator's ``dwell`` parameter if it has one (else one step)."""
+    if result.fault_estimate is None:
+        return None
+    dwell = getattr(result.scenario.estimator.params, 'dwell', 0.0)
+    steps = max(1, int(round(dwell * result.scenario.control_rate)))
+    return threshold_sweep(result.t, result.scenario.faults, result.fault_k,
+                           result.fault_estimate, steps)
 
 
 def result_fdi_metrics(result) -> FdiMetrics | None:

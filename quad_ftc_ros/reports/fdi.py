@@ -1,6 +1,7 @@
 """The fault-estimation section of docs/REPRODUCTION.md: the passive law, the active law on the
-oracle and the active law on the effectiveness EKF side by side, and the bundled FDI campaigns
-(fdi_mc, fdi_healthy) against the targets."""
+oracle and the active law on the effectiveness EKF side by side (the paper's scenarios and the
+fault envelope), and the bundled FDI campaigns (fdi_mc with its threshold trade-off,
+fdi_healthy, fdi_stuck) against the targets."""
 
 from __future__ import annotations
 
@@ -12,15 +13,15 @@ from pathlib import Path
 import numpy as np
 
 from quad_ftc_ros.campaigns import engine
-from quad_ftc_ros.campaigns.laws import fly
+from quad_ftc_ros.campaigns.laws import flown_by, fly
 from quad_ftc_ros.campaigns.spec import load_campaign
-from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.campaigns.sweeps import fault_envelope, k_grid, physical_bound
 from quad_ftc_ros.core.estimators.registry import parse_estimator
-from quad_ftc_ros.core.faults import Fault
 from quad_ftc_ros.core.params import config_dir, ModelConfig
-from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS
-from quad_ftc_ros.evaluation.fdi import result_fdi_metrics
-from quad_ftc_ros.reports.tables import render_table
+from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS, Scenario
+from quad_ftc_ros.evaluation.fdi import result_fdi_metrics, THRESHOLDS
+from quad_ftc_ros.reports import figures
+from quad_ftc_ros.reports.tables import ENVELOPE_HEADER, render_table
 
 FAULTY = [name for name in PAPER_SCENARIOS if name != 'nominal'] + ['hover_fault']
 WAYS = (('ftsmc', None), ('aftsmc', None), ('aftsmc', 'ekf'))    # (law, estimator)
@@ -35,17 +36,19 @@ def _label(law: str, estimator: str | None) -> str:
                          f' on `{estimator}`' if estimator else ' (passive)')
 
 
+def flown(scenario: Scenario, law: str, estimator: str | None) -> Scenario:
+    """The scenario flown by ``law`` on ``estimator`` (None: the oracle)."""
+    scenario = flown_by(scenario, law)
+    if estimator is None:
+        return scenario
+    return dataclasses.replace(scenario, estimator=parse_estimator(estimator, 'report'))
+
+
 def three_way(config: ModelConfig) -> tuple[str, dict]:
     """The faulty paper scenarios and hover_fault flown the three ways; Markdown and, by
     (scenario, way), (altitude dip, attitude peak, recovery, J, tracks, detection)."""
-    scenarios = []
-    for name in FAULTY:
-        for law, estimator in WAYS:
-            scenario = load_scenario(name, controller=law)
-            if estimator is not None:
-                scenario = dataclasses.replace(scenario,
-                                               estimator=parse_estimator(estimator, 'report'))
-            scenarios.append(scenario)
+    scenarios = [flown(load_scenario(name), law, estimator)
+                 for name in FAULTY for law, estimator in WAYS]
     runs = fly(scenarios, config)
     figures, rows = {}, []
     for scenario, run in zip(scenarios, runs):
@@ -95,11 +98,12 @@ def _kind(faults) -> str:
     return 'two rotors' if len(faults) > 1 else faults[0].get('kind', 'loe')
 
 
-def campaigns(results_root: Path, config: ModelConfig) -> str:
-    """Run fdi_mc and fdi_healthy into ``results_root``; their tables, targets and verdicts."""
+def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, list[dict]]]:
+    """Run fdi_mc, fdi_healthy and fdi_stuck into ``results_root``; the Markdown of the first
+    two (tables, targets, verdicts) and every campaign's rows by name."""
     done = {}
     tables = {}
-    for name in ('fdi_mc', 'fdi_healthy'):
+    for name in ('fdi_mc', 'fdi_healthy', 'fdi_stuck'):
         campaign = load_campaign(str(config_dir() / 'campaigns' / f'{name}.yaml'))
         folder = results_root / name
         done[name] = (campaign, engine.run_campaign(campaign, folder, config, resume=True))
@@ -149,6 +153,7 @@ def campaigns(results_root: Path, config: ModelConfig) -> str:
     mc, mc_done = done['fdi_mc']
     level_2 = [r for r in tables['fdi_mc'] if _level(r['sensors']) >= 2]
     noisy_alarms = np.mean([r['false_alarm'] for r in level_2]) if level_2 else math.nan
+    noisy_levels = sorted({_level(r['sensors']) for r in level_2})
     intermittent = [r for r in tables['fdi_mc'] if _kind(r['faults']) == 'intermittent'
                     and _level(r['sensors']) <= 1]
     flapping = np.mean([r['false_alarm'] for r in intermittent]) if intermittent else math.nan
@@ -159,40 +164,145 @@ def campaigns(results_root: Path, config: ModelConfig) -> str:
     verdict = (f'**{sum(met)} of {len(met)} targets met.** The EKF finds a loss of 20 % or more '
                f'in {median * 1e3:.0f} ms (median) at noise level 1 or less, with '
                f'{alarms} false alarm{"" if alarms == 1 else "s"} in {len(healthy)} healthy '
-               f'runs; at noise levels 2 and 4, {noisy_alarms:.0%} of the runs see a false '
+               f'runs; at noise levels {noisy_levels[0]:g} to {noisy_levels[-1]:g}, '
+               f'{noisy_alarms:.0%} of the runs see a false '
                f'alarm (its threshold, a loss of {threshold:g}, is set for level 1); an '
                f'intermittent fault, healthy for half of each period, shows alarms in '
                f'{flapping:.0%} of its runs at level 1 or less (the rotor declared while it is '
                f'healthy again). A loss below the threshold (k above {1 - threshold:g}) is never '
                'declared, by design.')
-    return '\n\n'.join([text, render_table(header, rows, markdown=True), targets, verdict])
+    return '\n\n'.join([text, render_table(header, rows, markdown=True), targets,
+                        verdict]), tables
 
 
-def stuck_run(config: ModelConfig) -> str:
-    """What the EKF makes of a stuck rotor (no loss of effectiveness it can represent)."""
-    scenario = dataclasses.replace(
-        load_scenario('paper_fig4_aftsmc_ekf'), duration=8.0,
-        faults=(Fault(rotor=1, kind='stuck', thrust=1.2, start=2.0),))
-    result = simulate(scenario, config)
-    declared = [i + 1 for i in range(4) if result.fault_decision[:, i].any()]
-    k_end = result.fault_estimate[-1]
-    return (f'A rotor stuck at 1.2 N (rotor 1 from t = 2 s, the active law on the EKF): the EKF '
-            f'declares rotor(s) {", ".join(map(str, declared)) or "none"} and ends at k_hat = '
-            f'{", ".join(f"{k:.2f}" for k in k_end)} (rotors 1-4). A stuck thrust is no '
-            'effectiveness: the commands move and the thrust does not, so k_hat follows the '
-            'ratio of the two and the allocation it hands the law is wrong by as much.')
+def envelopes(config: ModelConfig) -> tuple[str, dict]:
+    """The fault envelope (smallest tracking k per rotor, on paper_fig4_ftsmc's step and fault
+    time) of the three ways; Markdown and the envelopes by way."""
+    base = load_scenario('paper_fig4_ftsmc')
+    ks = k_grid()
+    by_way = {way: fault_envelope(flown(base, *way), ks=ks, config=config) for way in WAYS}
+    bound = physical_bound(config)
+    rows = [[_label(*way), *(f'{env[r]:.2f}' for r in (1, 2, 3, 4)), f'{bound:.3f}']
+            for way, env in by_way.items()]
+    return render_table(['law', *ENVELOPE_HEADER], rows, markdown=True), by_way
 
 
-def fdi_section(results_root: Path, config: ModelConfig) -> str:
-    """The whole section."""
-    print('fault estimation: three ways, fdi_mc, fdi_healthy (in process, Dask)', flush=True)
-    table, figures = three_way(config)
+def _envelope_verdict(by_way: dict, figures_by_run: dict) -> str:
+    _, oracle, estimated = WAYS
+    wider = [r for r in (1, 2, 3, 4) if by_way[estimated][r] > by_way[oracle][r] + 1e-9]
+    runs_kept = all(figures_by_run[name, estimated][4] or not figures_by_run[name, oracle][4]
+                    for name in FAULTY)
+    holds = runs_kept and not wider
+    return (f'**`aftsmc` on `ekf` tracks wherever `aftsmc` on the oracle tracks, over the '
+            f'paper\'s faulty scenarios and the envelope sweep: {"yes" if holds else "no"}.** '
+            + ('The envelope is the same or wider for every rotor.' if not wider else
+               'The envelope is narrower for rotor(s) ' + ', '.join(
+                   f'{r} ({by_way[estimated][r]:.2f} against {by_way[oracle][r]:.2f})'
+                   for r in wider) + '.'))
+
+
+def trade_off(runs: list[dict], healthy: list[dict], threshold: float, figures_dir: Path,
+              out: Path) -> str:
+    """The decision threshold's trade-off from fdi_mc's threshold sweeps (evaluation.fdi):
+    detection of LOE k <= 0.8 at noise <= 1 against false alarms, per threshold."""
+    quiet = [r for r in runs if _level(r['sensors']) <= 1]
+    target = [r for r in quiet if _kind(r['faults']) == 'loe' and r['faults.0.k'] <= 0.8]
+    # an intermittent fault's healthy half-periods count as false alarms by the definition;
+    # the threshold's alarms are read on the other kinds
+    steady = [r for r in quiet if _kind(r['faults']) != 'intermittent']
+    detection = np.array([r['detection_at'] for r in target], dtype=float)
+    median = [float(np.median(column)) for column in detection.T]
+    p95 = [float(np.percentile(column, 95)) for column in detection.T]
+    alarm_mc = [float(np.mean([r['alarm_level'] > h for r in steady])) for h in THRESHOLDS]
+    alarm_healthy = [float(np.mean([r['alarm_level'] > h for r in healthy]))
+                     for h in THRESHOLDS]
+    path = figures.figure_trade_off(
+        THRESHOLDS, {'LOE k <= 0.8, noise <= 1: median': median, '... 95th percentile': p95},
+        {f'fdi_mc, noise <= 1 ({len(steady)} runs)': alarm_mc,
+         f'fdi_healthy ({len(healthy)} runs)': alarm_healthy}, threshold,
+        figures_dir / 'fdi_trade_off.png')
+    rows = [[f'{h:g}' + (' (in use)' if abs(h - threshold) < 1e-9 else ''),
+             f'{m * 1e3:.0f}' if math.isfinite(m) else 'inf',
+             f'{q * 1e3:.0f}' if math.isfinite(q) else 'inf',
+             f'{float(np.mean(np.isfinite(detection[:, i]))):.0%}',
+             f'{alarm_mc[i]:.0%}', f'{alarm_healthy[i]:.0%}']
+            for i, (h, m, q) in enumerate(zip(THRESHOLDS, median, p95))]
+    table = render_table(['threshold', 'detection median [ms]', 'detection p95 [ms]',
+                          'detected', 'fdi_mc runs with a false alarm',
+                          'fdi_healthy runs with a false alarm'], rows, markdown=True)
+    clean = [i for i in range(len(THRESHOLDS)) if alarm_mc[i] == 0 and alarm_healthy[i] == 0]
+    if clean:
+        i = clean[0]
+        lowest = THRESHOLDS[i]
+        where = ('that one' if abs(lowest - threshold) < 1e-9 else
+                 'above it' if threshold > lowest else 'below it')
+        verdict = (f'**The lowest threshold without a false alarm in either campaign at noise '
+                   f'level 1 or less is {lowest:g}, where detection takes '
+                   f'{median[i] * 1e3:.0f} ms (median) and {p95[i] * 1e3:.0f} ms (95th '
+                   f'percentile); the threshold in use, {threshold:g}, is {where}.**')
+    else:
+        verdict = ('**No threshold up to '
+                   f'{THRESHOLDS[-1]:g} is free of false alarms at noise level 1 or less.**')
+    link = f'![trade-off]({path.relative_to(out).as_posix()})'
+    return '\n\n'.join([
+        'Each run of `fdi_mc` records its threshold sweep: the largest loss 1 - k_hat held '
+        'over the dwell on a rotor while it was healthy (a lower threshold would have raised '
+        'a false alarm there), and the time to the first declaration of the faulty rotor at '
+        'each threshold. So one campaign gives the whole trade-off (the EKF\'s test with '
+        '`confidence` 0; a first declaration, not yet "stays declared").',
+        table, link, verdict])
+
+
+def stuck(runs: list[dict], hover_thrust: float) -> str:
+    """What the EKF makes of a stuck rotor, from fdi_stuck."""
+    rows = []
+    for level in sorted({_level(r['sensors']) for r in runs}):
+        here = [r for r in runs if _level(r['sensors']) == level]
+        rows.append([f'{level:g}', str(len(here)),
+                     f'{np.mean(np.isfinite([r["detection_time"] for r in here])):.0%}',
+                     f'{np.mean([r["isolated"] for r in here]):.0%}',
+                     f'{np.mean([r["false_alarm"] for r in here]):.0%}',
+                     f'{np.mean([r["tracks"] for r in here]):.0%}'])
+    table = render_table(['noise level', 'runs', 'stuck rotor declared to the end',
+                          'isolated', 'another rotor declared', 'tracks'], rows,
+                         markdown=True)
+    below = [r for r in runs if r['faults.0.thrust'] < hover_thrust]
+    above = [r for r in runs if r['faults.0.thrust'] >= hover_thrust]
+    found_below = float(np.mean([np.isfinite(r['detection_time']) for r in below]))
+    found_above = float(np.mean([np.isfinite(r['detection_time']) for r in above]))
+    tracks = float(np.mean([r['tracks'] for r in runs]))
+    others = float(np.mean([r['false_alarm'] for r in runs]))
+    return '\n\n'.join([table, (
+        f'**A stuck rotor is declared to the end in {found_below:.0%} of the runs that stick '
+        f'it below hover thrust and in {found_above:.0%} of those above, a healthy rotor is '
+        f'declared as well in {others:.0%} of all {len(runs)} runs, and {tracks:.0%} of them '
+        'track.** The EKF models a loss of effectiveness: a stuck thrust '
+        'is none, since the commands move and the thrust does not, so k_hat follows their '
+        'ratio (above 1 it is clipped at 1 and nothing is declared), and the allocation it '
+        'hands the law is wrong by as much. A stuck rotor needs its own hypothesis in the '
+        'filter (a thrust state), which this one does not have.')])
+
+
+def fdi_section(figures_dir: Path, out: Path, results_root: Path, config: ModelConfig) -> str:
+    """The whole section (figure links relative to ``out``)."""
+    print('fault estimation: three ways, envelopes, fdi_mc, fdi_healthy, fdi_stuck '
+          '(in process, Dask)', flush=True)
+    table, figures_by_run = three_way(config)
+    envelope_table, by_way = envelopes(config)
+    text, tables = campaigns(results_root, config)
+    threshold = parse_estimator('ekf', 'report').params.threshold
     return '\n\n'.join([
         '## Active fault tolerance without an oracle',
         'The passive FT-SMC, the active FT-SMC told the injector\'s exact fault one period late '
         '(the oracle), and the active FT-SMC on the effectiveness EKF (docs/ESTIMATORS.md), '
         'which sees only the delayed feedback and the commanded thrusts. In process (the graph '
         'gives the same numbers: tested, and the golden bag `hover_fault_ekf`).',
-        table, _three_way_verdict(figures),
-        '### The FDI campaigns', campaigns(results_root, config),
-        '### A stuck rotor', stuck_run(config)])
+        table, _three_way_verdict(figures_by_run),
+        'Fault envelope of each (smallest k per rotor that still tracks, on '
+        '`paper_fig4_ftsmc`\'s step and fault time):',
+        envelope_table, _envelope_verdict(by_way, figures_by_run),
+        '### The FDI campaigns', text,
+        '### The decision threshold', trade_off(tables['fdi_mc'], tables['fdi_healthy'],
+                                                threshold, figures_dir, out),
+        '### A stuck rotor (`fdi_stuck`)',
+        stuck(tables['fdi_stuck'], config.vehicle.hover_thrust)])

@@ -260,3 +260,22 @@ def figure_rotor_fault(series: Sequence[tuple[str, object]], rotor: int, path: P
     for ax in axes:
         ax.legend(fontsize=7, ncol=2)
     return _save(fig, path)
+
+
+def figure_trade_off(thresholds: Sequence[float], detection: dict[str, Sequence[float]],
+                     alarms: dict[str, Sequence[float]], chosen: float, path: Path) -> Path:
+    """A decision threshold's trade-off: detection times [s] (upper) and the share of runs
+    with a false alarm (lower) over the threshold, the threshold in use marked."""
+    fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for label, values in detection.items():
+        axes[0].plot(thresholds, np.asarray(values) * 1e3, marker='o', label=label)
+    for label, values in alarms.items():
+        axes[1].plot(thresholds, np.asarray(values) * 100.0, marker='o', label=label)
+    for ax in axes:
+        ax.axvline(chosen, color='grey', linestyle='--', label=f'in use ({chosen:g})')
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel('detection [ms]')
+    axes[0].set_title('the decision threshold: detection against false alarms')
+    axes[1].set_ylabel('runs with a false alarm [%]')
+    axes[1].set_xlabel('threshold on the loss 1 - k_hat held over the dwell')
+    return _save(fig, path)

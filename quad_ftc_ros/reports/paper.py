@@ -164,7 +164,7 @@ def write_reproduction(out: Path, bag_dir: Path, *, started: float) -> Path:
     laws = laws_section(figures_dir, out, config, envelopes['paper_fig4_ftsmc'], bound)
     robustness = robustness_section(figures_dir, out, config)
     campaigns = campaigns_section(figures_dir, out, bag_dir / 'campaigns', config)
-    estimation = fdi_section(bag_dir / 'campaigns', config)
+    estimation = fdi_section(figures_dir, out, bag_dir / 'campaigns', config)
     minutes = (time.monotonic() - started) / 60
     text = _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, minutes, {
         'fig4': fig4, 'fig4_all': fig4_all, 'fig5': fig5, 'thrusts': thrusts,

@@ -91,10 +91,23 @@ def test_delays_scale_and_a_new_law_with_its_own_defaults():
 
 
 def test_the_bundled_campaigns_load():
-    assert {'survivability', 'robustness_mc'} <= set(bundled_campaigns())
+    assert {'survivability', 'robustness_mc', 'fdi_mc', 'fdi_healthy',
+            'fdi_stuck'} <= set(bundled_campaigns())
     survivability = load_campaign('survivability')
     assert survivability.size == 3 * 4 * 10 * 5
     assert load_campaign('robustness_mc').size == 300
+
+
+def test_grid_and_random_keys_are_checked_on_the_scenario_the_set_gives():
+    """A stuck fault set over the base's loss: its thrust may be varied, a k may not."""
+    stuck = {'name': 'stuck', 'base': 'paper_fig4_ftsmc',
+             'set': {'faults': [{'rotor': 1, 'kind': 'stuck', 'thrust': 1.2, 'start': 2.0}]},
+             'random': {'n': 2, 'vary': {'faults.0.thrust': {'uniform': [0.8, 2.0]}}}}
+    campaign = parse_campaign(stuck, 'test')
+    assert [s.faults[0].kind for s in campaign.scenarios()] == ['stuck', 'stuck']
+    stuck['random']['vary'] = {'faults.0.k': {'uniform': [0.5, 0.9]}}
+    with pytest.raises(ConfigError, match='unknown key for kind stuck'):
+        parse_campaign(stuck, 'test')
 
 
 BAD = [

@@ -97,10 +97,42 @@ def test_the_scenario_key_and_its_errors():
             parse_scenario({**base, 'estimator': value}, 's')
 
 
-def test_an_estimator_runs_one_vehicle_at_a_time():
-    scenario = dataclasses.replace(load_scenario('hover_fault_ekf'), duration=0.1)
-    with pytest.raises(ConfigError, match='a fault estimator runs one vehicle at a time'):
-        simulate_batch([scenario, scenario], CONFIG)
+def test_a_batch_runs_one_estimator_per_vehicle_and_equals_each_run_alone():
+    base = dataclasses.replace(load_scenario('paper_fig4_aftsmc_ekf'), duration=3.0)
+    scenarios = [dataclasses.replace(
+        base, seed=seed, faults=(dataclasses.replace(base.faults[0], rotor=rotor, k=k,
+                                                     start=1.0),),
+        delays=base.delays * scale,
+        sensors=SensorModel(noise=np.array([LEVEL_1[n] * level for n in LEVEL_1])))
+        for seed, rotor, k, scale, level in ((1, 1, 0.7, 1.0, 0.0), (2, 3, 0.8, 0.5, 1.0),
+                                             (3, 2, 0.65, 0.0, 0.5))]
+    batch = simulate_batch(scenarios, CONFIG)
+    for scenario, batched in zip(scenarios, batch):
+        alone = simulate(scenario, CONFIG)
+        for name in ('fault_estimate', 'fault_std', 'fault_decision', 'thrust_cmd', 'state'):
+            np.testing.assert_allclose(getattr(batched, name), getattr(alone, name), rtol=0,
+                                       atol=1e-9, err_msg=name)
+        assert result_fdi_metrics(batched).isolated == 1.0
+
+
+def test_a_failing_estimator_in_a_batch_raises_and_each_run_alone_holds_its_estimate():
+    from quad_ftc_ros.core.estimators.host import EstimatorError
+    scenario = dataclasses.replace(load_scenario('hover_fault_ekf'), duration=0.5)
+    original = registry.ESTIMATORS.factory('ekf').update
+
+    def failing(self, stamp_ns, state, last_thrusts):
+        if stamp_ns >= 200_000_000:
+            raise RuntimeError('diverged')
+        return original(self, stamp_ns, state, last_thrusts)
+    cls = registry.ESTIMATORS.factory('ekf')
+    cls.update = failing
+    try:
+        with pytest.raises(EstimatorError, match='diverged'):
+            simulate_batch([scenario, scenario], CONFIG)
+        alone = simulate(scenario, CONFIG)
+    finally:
+        cls.update = original
+    assert alone.estimator_failure is not None and 'at 0.200 s' in alone.estimator_failure
 
 
 def test_the_metrics_count_from_the_onset_to_where_the_decision_stays():
@@ -149,3 +181,36 @@ def test_the_ekf_counts_steps_by_their_stamps():
     again = gapped.update(gapped.step * period + 1000, result.state_delayed[-1],
                           result.thrust_cmd[-1])
     np.testing.assert_array_equal(again.k_hat, gapped.k)
+
+
+def test_a_runs_threshold_sweep_predicts_what_each_threshold_would_have_declared():
+    """The sweep recorded once must match the EKF flown again at another threshold: its first
+    declaration of the faulty rotor, and whether a healthy rotor was ever declared."""
+    from quad_ftc_ros.evaluation.fdi import result_threshold_sweep, THRESHOLDS
+
+    def flown(threshold: float, level: float):
+        scenario = load_scenario('paper_fig4_dsf')
+        scenario = dataclasses.replace(
+            scenario, duration=4.0, seed=3,
+            faults=(dataclasses.replace(scenario.faults[0], rotor=2, k=0.8, start=1.5),),
+            estimator=parse_estimator({'name': 'ekf', 'params': {'threshold': threshold,
+                                                                 'release': 0.02}}, 'test'),
+            sensors=SensorModel(noise=np.array([LEVEL_1[n] * level for n in LEVEL_1])))
+        return simulate(scenario, CONFIG)
+
+    recorded = result_threshold_sweep(flown(0.12, 2.0))    # a passive law: the same flight
+    compared = 0
+    for threshold in (0.04, 0.08, 0.1, 0.16):
+        result = flown(threshold, 2.0)
+        i = THRESHOLDS.index(threshold)
+        declared = result.fault_decision[:, 1] > 0.5
+        onset = int(np.searchsorted(result.t, 1.5 - 1e-9))
+        first = onset + int(np.argmax(declared[onset:]))
+        if not declared[onset - 1]:         # declared before the onset, it stays declared
+            assert math.isclose(recorded.detection_at[i], result.t[first] - 1.5,
+                                abs_tol=1e-9), threshold
+        healthy_declared = bool((result.fault_decision[:, [0, 2, 3]] > 0.5).any()
+                                or declared[:onset].any())
+        assert healthy_declared == (recorded.alarm_level > threshold), threshold
+        compared += not declared[onset - 1]
+    assert compared >= 2 and recorded.alarm_level > 0.04

@@ -13,7 +13,8 @@ fact: it is the newest angle sample carried forward with the rates measured sinc
 
 Decision: a rotor is declared faulty once 1 - k_hat exceeds ``threshold`` by ``confidence``
 standard deviations for ``dwell`` seconds, and healthy again once 1 - k_hat stays below
-``release`` for as long. The filter runs one vehicle (no batches).
+``release`` for as long. The filter runs one vehicle; a batch runs one per vehicle
+(host.EstimatorBatch).
 """
 
 from __future__ import annotations

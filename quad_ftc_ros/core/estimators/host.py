@@ -67,6 +67,33 @@ class EstimatorHost:
         return self.last
 
 
+class EstimatorBatch:
+    """One estimator per vehicle of a batch (an estimator runs one vehicle), stepped together:
+    ``step(stamp, state (12, B), last_thrusts (4, B))``; ``last`` holds (4, B) arrays. The
+    first that fails raises its EstimatorError (a batch that raises is run again one by one,
+    as for a law)."""
+
+    def __init__(self, spec: EstimatorSpec, vehicle: VehicleParams, *, control_rate: float,
+                 delays) -> None:
+        delays = np.asarray(delays, dtype=float)         # (12, B)
+        self.hosts = [EstimatorHost(spec, vehicle, control_rate=control_rate,
+                                    delays=delays[:, b]) for b in range(delays.shape[1])]
+        self.last = self._stacked()
+
+    def _stacked(self) -> FaultEstimate:
+        return FaultEstimate(*(np.stack(parts, axis=-1) for parts in
+                               zip(*(host.last for host in self.hosts))))
+
+    def step(self, stamp_ns: int, state, last_thrusts) -> FaultEstimate:
+        # the law's first thrusts are one hover command for every vehicle
+        last_thrusts = np.broadcast_to(np.asarray(last_thrusts)[:, None] if np.ndim(
+            last_thrusts) == 1 else last_thrusts, (4, len(self.hosts)))
+        for b, host in enumerate(self.hosts):
+            host.step(stamp_ns, state[:, b], last_thrusts[:, b])
+        self.last = self._stacked()
+        return self.last
+
+
 def reported_effectiveness(estimate: FaultEstimate) -> np.ndarray:
     """What an active law is given from an estimate: k_hat for the rotors declared faulty,
     1 for the others."""

@@ -1,0 +1,70 @@
+"""What the fault estimator costs per control step, in process and in the graph, against the
+oracle it replaces, measured in one run on this machine.
+
+- in process: `simulate` of hover_fault (aftsmc on the oracle) and hover_fault_ekf (aftsmc on
+  the EKF), 20 s, 4000 steps, best of REPEATS; and BATCH EKF runs stepped together
+  (`simulate_batch`, one estimator per vehicle) against the same runs one by one;
+- in the graph: `quad-ftc run` of both (separate processes, and composed), the loop's wall
+  time from the plant's log; median of ROUNDS interleaved rounds.
+
+Run: python benchmarks/bench_estimator.py   (prints figures; asserts nothing)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import statistics
+
+from bench_core import best_wall_time, REPEATS
+from bench_v2_keys import graph_loop
+
+from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
+from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.scenario import load_scenario
+
+ROUNDS = 3
+BATCH = 16
+PAIR = ('hover_fault', 'hover_fault_ekf')      # the oracle, the EKF; the same flight otherwise
+
+
+def in_process(config) -> None:
+    print(f'in process: {", ".join(PAIR)}, best of {REPEATS}')
+    scenarios = {name: load_scenario(name) for name in PAIR}
+    simulate(dataclasses.replace(scenarios[PAIR[1]], duration=1.0), config)     # warm-up
+    per_step = {name: best_wall_time(lambda: simulate(s, config)) / s.steps * 1e6
+                for name, s in scenarios.items()}
+    for name in PAIR:
+        print(f'  {name:<18} {per_step[name]:>8.1f} us/step')
+    print(f'  the EKF adds {per_step[PAIR[1]] - per_step[PAIR[0]]:.1f} us/step '
+          f'({per_step[PAIR[1]] / per_step[PAIR[0]]:.2f}x)')
+    ekf = dataclasses.replace(scenarios[PAIR[1]], duration=5.0)
+    many = [dataclasses.replace(ekf, seed=seed, faults=(dataclasses.replace(
+        ekf.faults[0], rotor=1 + seed % 4, k=0.6 + 0.02 * seed),)) for seed in range(BATCH)]
+    alone = best_wall_time(lambda: [simulate(s, config) for s in many])
+    together = best_wall_time(lambda: simulate_batch(many, config))
+    print(f'  {BATCH} EKF runs of {ekf.duration:g} s: one by one {alone:.2f} s, batched '
+          f'{together:.2f} s (batched / alone: {together / alone:.2f})')
+
+
+def in_graph() -> None:
+    print(f'\nin the graph: quad-ftc run, median of {ROUNDS} interleaved rounds')
+    steps = load_scenario(PAIR[0]).steps
+    for composed in (False, True):
+        walls = {name: [] for name in PAIR}
+        for _ in range(ROUNDS):
+            for name in PAIR:
+                walls[name].append(graph_loop(load_scenario(name).source, composed))
+        per_step = {name: statistics.median(w) / steps * 1e6 for name, w in walls.items()}
+        mode = 'composed' if composed else 'separate'
+        print(f'  {mode:<9} oracle {per_step[PAIR[0]]:>7.1f} us/step, EKF '
+              f'{per_step[PAIR[1]]:>7.1f} (+{per_step[PAIR[1]] - per_step[PAIR[0]]:.1f}, '
+              f'{per_step[PAIR[1]] / per_step[PAIR[0]]:.2f}x)')
+
+
+def main() -> None:
+    in_process(load_model_config())
+    in_graph()
+
+
+if __name__ == '__main__':
+    main()
