@@ -82,6 +82,8 @@ setup(
         # campaigns: the `dask scheduler` / `dask worker` commands come with them
         'dask[distributed]',
         'pyarrow',
+        # the live view (quad-ftc run --live): a Foxglove WebSocket server
+        'foxglove-sdk',
     ],
     # colcon and its ROS extensions: the tests build a workspace with them; ruff and
     # import-linter: the tests run the linter and the layer contract (pyproject.toml).

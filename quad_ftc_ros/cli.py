@@ -19,6 +19,7 @@ from quad_ftc_ros.core.errors import (
 )
 from quad_ftc_ros.core.scenario import PAPER_SCENARIOS
 from quad_ftc_ros.ros import graph
+from quad_ftc_ros.ros.nodes.live import DEFAULT_PORT as LIVE_PORT
 from quad_ftc_ros.ros.run.params_files import DEFAULT_STEP_TIMEOUT, MARKERS_EVERY
 from quad_ftc_ros.ros.topics import DEFAULT_MAP
 
@@ -71,7 +72,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                      compression=args.compression, step_timeout=args.step_timeout,
                      topics=args.topics, no_plant=args.no_plant, domain=args.domain,
                      composed=args.composed, controller=args.controller,
-                     markers_every=args.markers_every)
+                     markers_every=args.markers_every, live=args.live)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -397,6 +398,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--composed', action='store_true',
                      help='every node in one process on one executor (same topics, same bag; '
                           'much faster)')
+    run.add_argument('--live', type=int, nargs='?', const=LIVE_PORT, metavar='PORT',
+                     help='serve the run\'s topics to Foxglove while it flies, on a WebSocket '
+                          f'server at 127.0.0.1:PORT (default {LIVE_PORT}; the app: Open '
+                          'connection, ws://localhost:PORT)')
     run.set_defaults(func=cmd_run)
 
     sweep = commands.add_parser('sweep', help='parameter sweeps with the in-process loop')

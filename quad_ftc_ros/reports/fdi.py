@@ -158,6 +158,10 @@ def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, l
                     and _level(r['sensors']) <= 1]
     flapping = np.mean([r['false_alarm'] for r in intermittent]) if intermittent else math.nan
     threshold = parse_estimator('ekf', 'report').params.threshold
+    pairs = [r for r in tables['fdi_mc'] if _kind(r['faults']) == 'two rotors'
+             and _level(r['sensors']) <= 1]
+    pair_isolated = float(np.mean([r['isolated'] for r in pairs])) if pairs else math.nan
+    pair_alarms = float(np.mean([r['false_alarm'] for r in pairs])) if pairs else math.nan
     text = (f'`fdi_mc`: {mc.size} runs ({mc_done["computed"]} computed in '
             f'{mc_done["wall"]:.0f} s on {mc_done["workers"]} workers); {mc.description} '
             f'`fdi_healthy`: {len(healthy)} runs; {done["fdi_healthy"][0].description}')
@@ -170,7 +174,13 @@ def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, l
                f'intermittent fault, healthy for half of each period, shows alarms in '
                f'{flapping:.0%} of its runs at level 1 or less (the rotor declared while it is '
                f'healthy again). A loss below the threshold (k above {1 - threshold:g}) is never '
-               'declared, by design.')
+               'declared, by design. With two rotors failing at once (the second, rotor 4, at '
+               f'k = 0.8), the first is isolated in {pair_isolated:.0%} of the runs at level 1 '
+               f'or less and a healthy rotor is declared in {pair_alarms:.0%}. The NEES of '
+               f'k_hat (median {nees:.2f} in the healthy runs) is far below 1: the filter is '
+               'conservative where the vehicle is healthy, since k_hat is clipped at 1 and so '
+               'errs by less than its σ says (an error censored at the bound), and its σ '
+               'carries the random walk that makes detection fast.')
     return '\n\n'.join([text, render_table(header, rows, markdown=True), targets,
                         verdict]), tables
 
@@ -212,7 +222,9 @@ def trade_off(runs: list[dict], healthy: list[dict], threshold: float, figures_d
     steady = [r for r in quiet if _kind(r['faults']) != 'intermittent']
     detection = np.array([r['detection_at'] for r in target], dtype=float)
     median = [float(np.median(column)) for column in detection.T]
-    p95 = [float(np.percentile(column, 95)) for column in detection.T]
+    with np.errstate(invalid='ignore'):        # inf - inf where the 95th is never detected
+        p95 = [float(np.nan_to_num(np.percentile(column, 95), nan=math.inf))
+               for column in detection.T]
     alarm_mc = [float(np.mean([r['alarm_level'] > h for r in steady])) for h in THRESHOLDS]
     alarm_healthy = [float(np.mean([r['alarm_level'] > h for r in healthy]))
                      for h in THRESHOLDS]

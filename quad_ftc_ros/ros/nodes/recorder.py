@@ -9,7 +9,8 @@ messages; with ``stop_after`` > 0, that many seconds after the first state (no p
 or SIGTERM close it at any time. A chunk is flushed to disk every
 FLUSH_PERIOD seconds, so a killed recorder leaves a file that ``bags.recover`` can rebuild.
 ``metadata_json`` (an object) is stored in the bag's custom_data as ``quad_ftc_ros.<key>``, so
-a bag says what produced it.
+a bag says what produced it. With ``live_port`` > 0 every recorded message is also served, as
+it is written, on a Foxglove WebSocket server at 127.0.0.1 (nodes.live).
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.conversions import message_class
 from quad_ftc_ros.ros.graph import ROLE_TYPES
 from quad_ftc_ros.ros.nodes.base import QuadNode
+from quad_ftc_ros.ros.nodes.live import LiveView
 from quad_ftc_ros.ros.nodes.main import run_node
 from quad_ftc_ros.ros.nodes.parameters import declare, on_parameter_change, refuse_all
 from quad_ftc_ros.ros.qos import qos_profile
@@ -90,6 +92,9 @@ class RecorderNode(QuadNode):
                               "'zstd'", read_only=True)
         metadata_json = declare(self, 'metadata_json', '{}', 'a JSON object stored in the bag '
                                 'as custom data quad_ftc_ros.<key>', read_only=True)
+        live_port = int(declare(self, 'live_port', 0, 'serve every recorded message on a '
+                                'Foxglove WebSocket server at 127.0.0.1 on this port (0: '
+                                'off)', low=0, high=65535, read_only=True))
         source = 'node recorder parameters'
         try:
             metadata = json.loads(metadata_json)
@@ -134,20 +139,26 @@ class RecorderNode(QuadNode):
         self.subscriptions_by_topic = {}
         self.typestore = typestore
         self.failures: list[str] = []     # the plug-in failures /diagnostics reported
+        self.live = None if live_port == 0 else LiveView(live_port, 'quad_ftc_ros', source)
         for role, spec in specs.items():
             profile = qos_profile(spec.qos)
             connection = self.writer.add_connection(
                 spec.name, spec.type, typestore=typestore, offered_qos_profiles=[bag_qos(profile)])
             self.received[spec.name] = self.written[spec.name] = 0
+            serve = (None if self.live is None else
+                     self.live.channel(spec.name, spec.type, connection.msgdef.data))
             self.subscriptions_by_topic[spec.name] = self.create_subscription(
                 classes[role], spec.name,
                 self._callback(spec.name, connection, spec.type, role == 'state_in',
-                               role == 'diagnostics'),
+                               role == 'diagnostics', serve),
                 profile, raw=True)
         if self.stop_after > 0.0:
             self.stop_timer = self.create_timer(0.05, self.check_stop_after, clock=steady)
         on_parameter_change(self, refuse_all('recorder'))
         self.get_logger().info(f'recording {len(specs)} topics to {self.bag_path}')
+        if self.live is not None:
+            self.live.start()
+            self.get_logger().info(f'live view: {self.live.url} (Foxglove: Open connection)')
 
     def check_stop_after(self) -> None:
         """Without a plant nothing ends the run: stop ``stop_after`` s after the first state."""
@@ -160,7 +171,7 @@ class RecorderNode(QuadNode):
                         f'{self.first_state_timeout:g} s: is the source publishing there?')
 
     def _callback(self, topic: str, connection, msgtype: str, is_state: bool,
-                  is_diagnostics: bool):
+                  is_diagnostics: bool, serve=None):
         stamped = msgtype in STAMPED_TYPES and self.use_stamp
 
         def record(data: bytes) -> None:
@@ -169,12 +180,14 @@ class RecorderNode(QuadNode):
                 self.failures += self.failures_in(data)
             if is_state and self.first_input_at is None:
                 self.first_input_at = time.monotonic()
+            stamp = header_stamp_ns(data, msgtype) if stamped else None
+            log_time = stamp if stamp is not None else time.time_ns()
+            if serve is not None:
+                serve(data, log_time=log_time)
             if self.write_error is not None:
                 return
-            stamp = header_stamp_ns(data, msgtype) if stamped else None
             try:
-                self.writer.write(connection, stamp if stamp is not None else time.time_ns(),
-                                  data)
+                self.writer.write(connection, log_time, data)
             except OSError as exc:
                 self.write_failed(exc)
                 return
@@ -240,8 +253,11 @@ class RecorderNode(QuadNode):
             f'{topic} {count["written"]}' for topic, count in counts.items()))
 
     def destroy_node(self) -> None:
-        """Close the bag whatever ended the node."""
+        """Close the bag (and the live view) whatever ended the node."""
         self.close()
+        if self.live is not None:
+            self.live.close()
+            self.live = None
         super().destroy_node()
 
 

@@ -17,6 +17,8 @@ from quad_ftc_ros.core.estimators.host import EstimatorHost
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 from quad_ftc_ros.ros import graph
+from quad_ftc_ros.ros.nodes.live import check_port as check_live_port
+from quad_ftc_ros.ros.nodes.live import HOST as LIVE_HOST
 from quad_ftc_ros.ros.run.domains import DomainLease, FixedDomain, ros_environment
 from quad_ftc_ros.ros.run.params_files import (
     DEFAULT_STEP_TIMEOUT,
@@ -78,14 +80,16 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
               compression: str = 'none', step_timeout: float = DEFAULT_STEP_TIMEOUT,
               topics: str = DEFAULT_MAP, no_plant: bool = False,
               domain: int | None = None, composed: bool = False,
-              controller: str | None = None, markers_every: int = MARKERS_EVERY) -> int:
+              controller: str | None = None, markers_every: int = MARKERS_EVERY,
+              live: int | None = None) -> int:
     """Run a scenario through the ROS 2 graph; return the exit status (0, 1, 2 or 130).
 
     ``no_plant`` (wall clock only) leaves the state to an outside source on the map's
     ``state_in`` topic and records for the scenario's duration from its first message.
     ``composed`` hosts every node in one process on one executor instead of one each.
     ``controller`` names a law that replaces the scenario's; the plant publishes its markers
-    every ``markers_every``-th step (0: never).
+    every ``markers_every``-th step (0: never). ``live``: a port of 127.0.0.1 on which the
+    recorder serves the run's topics to Foxglove while it records them (nodes.live).
     """
     scenario = load_scenario(scenario_name, controller=controller)
     # what the summary reads back from the bag: the state, efforts and thrusts, with stamps
@@ -95,6 +99,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
         raise QuadFtcError(f'--step-timeout {step_timeout}: must be > 0 s')
     if markers_every < 0:
         raise QuadFtcError(f'--markers-every {markers_every}: must be >= 0 (0: no markers)')
+    if live is not None:
+        check_live_port(live)
     if no_plant and not realtime:
         raise QuadFtcError('--no-plant needs --realtime: without the plant nothing steps the '
                            'lockstep clock')
@@ -117,7 +123,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     write_params_file(params_file, node_parameters(
         scenario, config, bag.resolve(), realtime=realtime, compression=compression,
         step_timeout=step_timeout, topic_map=str(topic_map_path), no_plant=no_plant,
-        active_law=host.active, markers_every=markers_every))
+        active_law=host.active, markers_every=markers_every, live_port=live or 0))
     lease = DomainLease() if domain is None else FixedDomain(domain)
     nodes = nodes_of_run(no_plant=no_plant, estimated=scenario.estimator is not None)
     group = ProcessGroup(params_file, run_dir, ros_environment(lease.domain, run_dir / 'ros_log'),
@@ -139,6 +145,9 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     if no_plant:
         print(f'waiting for {topic_map.name("state_in")}; recording {scenario.duration:g} s '
               'from its first message', flush=True)
+    if live is not None:
+        print(f'live view: ws://{LIVE_HOST}:{live} (Foxglove: Open connection; layout '
+              'msg_configs/foxglove_layout.json)', flush=True)
     deferred: QuadFtcError | None = None
     summarized = False
     try:

@@ -52,7 +52,8 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
                     step_timeout: float = DEFAULT_STEP_TIMEOUT, topic_map: str = DEFAULT_MAP,
                     no_plant: bool = False, active_law: bool = False,
                     nodes: list[str] | None = None,
-                    markers_every: int = MARKERS_EVERY) -> dict[str, dict[str, Any]]:
+                    markers_every: int = MARKERS_EVERY,
+                    live_port: int = 0) -> dict[str, dict[str, Any]]:
     """The ``--params-file`` content of every node for a scenario.
 
     Every node acts on the header stamps of its inputs, so none runs on sim time
@@ -114,6 +115,7 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
             **common, 'bag_path': str(bag), 'roles': list(graph.node(graph.RECORDER).inputs),
             **recording, 'log_time': 'receive' if realtime else 'stamp',
             'metadata_json': json.dumps(metadata), 'compression': compression,
+            'live_port': live_port,
         },
     }
     out = {}
