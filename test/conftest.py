@@ -207,3 +207,24 @@ def strip_topics(source: Path, target: Path, drop: list[str]) -> None:
         for key, value in (bag_metadata(source).get('custom_data') or {}).items():
             writer.set_custom_data(key, value)
         writer.close()
+
+
+def play_golden_into_no_plant(golden: Path, scenario_file: Path, bag: Path):
+    """Run ``scenario_file`` as a no-plant graph recording to ``bag`` on a domain of its own,
+    and play the golden bag's /quad/odom into it at the recorded rate once the delay node and
+    the recorder listen; (the player's, the run's) CompletedProcess-like results."""
+    lease = DomainLease()
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain)}
+    cli = [sys.executable, '-m', 'quad_ftc_ros.cli']
+    run = subprocess.Popen(cli + ['run', str(scenario_file), '--realtime', '--no-plant',
+                                  '--domain', str(lease.domain), '--bag', str(bag)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        play = subprocess.run(cli + ['play', str(golden), '--topics', '/quad/odom', '--rate',
+                                     '1', '--wait', '2', '--domain', str(lease.domain)],
+                              capture_output=True, text=True, timeout=120, env=env)
+        out, err = run.communicate(timeout=120)
+    finally:
+        stop_process(run)
+        lease.release()
+    return play, subprocess.CompletedProcess(run.args, run.returncode, out, err)

@@ -6,7 +6,6 @@ import os
 from pathlib import Path
 import subprocess
 import sys
-import time
 
 import numpy as np
 from numpy.testing import assert_allclose
@@ -22,7 +21,7 @@ from quad_ftc_ros.ros.run.domains import DomainLease
 from quad_ftc_ros.ros.run.golden import golden_dir
 from quad_ftc_ros.ros.run.params_files import STALE_AFTER
 from quad_ftc_ros.ros.topics import load_topic_map, parse_topic_map
-from test.conftest import processes_on_domain, stop_process
+from test.conftest import play_golden_into_no_plant, processes_on_domain, stop_process
 from test.integration.mocap_trajectory import trajectory
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
@@ -184,23 +183,10 @@ def test_a_golden_bag_played_into_the_no_plant_graph_gives_the_golden_commands(t
               'paper_fig4_dsf.yaml').read_text()
     # Played at the control rate (the graph sustains it); 20 s of bag, 3 s of margin.
     scenario.write_text(source.replace('duration: 20.0', 'duration: 23.0'))
-    lease = DomainLease()
-    env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain)}
     bag = tmp_path / 'bag'
-    run = subprocess.Popen(CLI + ['run', str(scenario), '--realtime', '--no-plant', '--domain',
-                                  str(lease.domain), '--bag', str(bag)],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    try:
-        time.sleep(1.0)
-        play = subprocess.run(CLI + ['play', str(golden), '--topics', '/quad/odom', '--rate',
-                                     '1', '--wait', '2', '--domain', str(lease.domain)],
-                              capture_output=True, text=True, timeout=120, env=env)
-        out, err = run.communicate(timeout=120)
-    finally:
-        stop_process(run)
-        lease.release()
+    play, run = play_golden_into_no_plant(golden, scenario, bag)
     assert play.returncode == 0 and 'played 4000 messages' in play.stdout, play.stderr
-    assert run.returncode == 0, out + err
+    assert run.returncode == 0, run.stdout + run.stderr
     recorded, expected = read_bag(bag), read_bag(golden)
     controller_log = (bag / 'run' / 'smc_controller.log').read_text()
     # The delay node and the controller act on header stamps, never on arrival times, so

@@ -9,9 +9,10 @@ declared faulty) on every change of a decision and every 1 s of stamp time. The 
 uses the odometry of t_k and the command of t_(k-1), the one held over the step before: in
 lockstep (``wait_for_command``) the node holds the odometry of t_k until that command has come
 (the first odometry has none before it and uses hover thrust, as the in-process loop does). On
-the wall clock it never waits: it takes the newest command stamped ``command_lag`` periods
+the wall clock it takes the command stamped ``command_lag`` periods
 before the odometry (2 on the real-time simulated plant, which applies a command at its next
-tick, so that the command of t_(k-2) is the one that acted over [t_(k-1), t_k]).
+tick, so that the command of t_(k-2) is the one that acted over [t_(k-1), t_k]), waiting for it
+up to ``command_wait`` before it takes the newest it has.
 
 An estimator that raises or returns something unusable has failed: the node keeps its last good
 estimate to the end of the run, says so once (its log and an ERROR status on /diagnostics,
@@ -21,10 +22,12 @@ which the recorder keeps in the bag's metadata), and the run ends with exit 1.
 from __future__ import annotations
 
 from collections import deque
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 
 from quad_ftc_ros.core.errors import ConfigError
@@ -67,6 +70,10 @@ class FaultEstimatorNode(QuadNode):
         self.wait_for_command = bool(declare(
             self, 'wait_for_command', True, 'lockstep: the odometry of t is answered only once '
             'the command of the step before has come', read_only=True))
+        self.command_wait = float(declare(
+            self, 'command_wait', 0.02, 'on the wall clock: how long an odometry waits for the '
+            'command it pairs with before the newest before it is used [s]', low=0.0,
+            read_only=True))
         self.command_lag = int(declare(
             self, 'command_lag', 1, "control periods from a command's stamp to the step it "
             'acts over: 1 when it acts at once (lockstep, a vehicle), 2 on the real-time '
@@ -79,7 +86,7 @@ class FaultEstimatorNode(QuadNode):
         self.hover = np.full(4, vehicle.hover_thrust)
         self.failure: EstimatorError | None = None
         self.commands: dict[int, np.ndarray] = {}       # stamp -> commanded F1..F4
-        self.held: deque[tuple[np.ndarray, int]] = deque()
+        self.held: deque[tuple[np.ndarray, int, float]] = deque()   # state, stamp, arrival
         self.first_stamp: int | None = None
         self.said_at: int | None = None                   # stamp of the last /diagnostics
         self.said: np.ndarray | None = None               # the decisions said then
@@ -94,6 +101,10 @@ class FaultEstimatorNode(QuadNode):
         self.cmd_sub = self.subscription('thrust_cmd', JointState,
                                          lambda msg: self.gate.submit(self.on_command, msg))
         self.health = InputHealth(self, self.odom_sub.topic_name)
+        if not self.wait_for_command:     # what waits past command_wait goes without it
+            self.release_timer = self.create_timer(
+                self.period_ns / NS_PER_S / 2, self.release_held,
+                clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'fault estimator: {name}')
         on_parameter_change(self, refuse_all('fault estimator'))
 
@@ -119,6 +130,10 @@ class FaultEstimatorNode(QuadNode):
         if thrusts is None:
             return
         self.commands[conversions.ns_from_time(msg.header.stamp)] = thrusts
+        self.release_held()
+
+    def release_held(self) -> None:
+        """Answer the held odometry, oldest first, as far as their commands allow."""
         while self.held and self.estimate(*self.held[0]):
             self.held.popleft()
 
@@ -129,33 +144,41 @@ class FaultEstimatorNode(QuadNode):
             return
         _, state, stamp = decoded
         self.health.received(stamp)
-        if self.held or not self.estimate(state, stamp):
-            self.held.append((state, stamp))
+        arrival = time.monotonic()
+        if self.held or not self.estimate(state, stamp, arrival):
+            self.held.append((state, stamp, arrival))
 
-    def command_before(self, stamp: int) -> tuple[bool, np.ndarray]:
+    def command_before(self, stamp: int, arrival: float) -> tuple[bool, np.ndarray]:
         """(ready, the thrusts commanded over the step before ``stamp``): the command stamped
-        ``command_lag`` periods before it; on the wall clock the newest stamped by then (half
-        a period of jitter allowed), which is never waited for."""
+        ``command_lag`` periods before it. On the wall clock (stamps within half a period)
+        it is waited for up to ``command_wait`` after the odometry came, then the newest
+        command stamped before it is taken."""
         if self.first_stamp is None or stamp == self.first_stamp:
             return True, self.hover
         wanted = stamp - self.command_lag * self.period_ns
+        if wanted < self.first_stamp:
+            return True, self.hover
         if self.wait_for_command:
             if wanted not in self.commands:
-                return wanted < self.first_stamp, self.hover
+                return False, self.hover
             thrusts = self.commands[wanted]
         else:
-            known = [s for s in self.commands if s <= wanted + self.period_ns // 2]
+            half = self.period_ns // 2
+            near = [s for s in self.commands if abs(s - wanted) <= half]
+            if not near and time.monotonic() - arrival < self.command_wait:
+                return False, self.hover
+            known = near or [s for s in self.commands if s <= wanted + half]
             thrusts = self.commands[max(known)] if known else self.hover
             wanted = max(known, default=wanted)
         for old in [s for s in self.commands if s < wanted]:
             del self.commands[old]
         return True, thrusts
 
-    def estimate(self, state: np.ndarray, stamp: int) -> bool:
+    def estimate(self, state: np.ndarray, stamp: int, arrival: float = 0.0) -> bool:
         """Publish the estimate of ``stamp``; False when its command has not come yet."""
         if self.first_stamp is None:
             self.first_stamp = stamp
-        ready, thrusts = self.command_before(stamp)
+        ready, thrusts = self.command_before(stamp, arrival)
         if not ready:
             return False
         if self.failure is None:
