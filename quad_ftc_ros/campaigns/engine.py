@@ -31,10 +31,11 @@ from quad_ftc_ros.evaluation.executor import (
     prepare_worker,
     Progress,
 )
-from quad_ftc_ros.evaluation.fdi import result_fdi_metrics, result_threshold_sweep
+from quad_ftc_ros.evaluation.fdi import FDI_SIGNALS, result_fdi_metrics, result_threshold_sweep
 from quad_ftc_ros.evaluation.metrics import attitude_peak, recovery_time, result_metrics
 
 RESULTS = 'results.parquet'   # the dataset folder under --out
+ROW_SIGNALS = TRACKS_SIGNALS + FDI_SIGNALS     # what campaign_row reads of a result
 IDENTITY = 'campaign.json'    # which campaign wrote the folder
 # The columns of every row, after run_id and the varied keys (the metrics of `quad-ftc
 # compare`, J of the delay search and the fault sweep's criterion), then the fault
@@ -87,7 +88,7 @@ def chunk_rows(task: tuple[list[tuple[str, Any]], ModelConfig]) -> list[dict[str
     simulation raises is an error row, and the others are still computed."""
     runs, config = task
     rows = evaluate_in_process(
-        campaign_row, [scenario for _, scenario in runs], config, signals=TRACKS_SIGNALS,
+        campaign_row, [scenario for _, scenario in runs], config, signals=ROW_SIGNALS,
         on_error=lambda scenario, exc: error_row(f'the simulation raised {failure_line(exc)}'))
     return [{'run_id': run_id, **row} for (run_id, _), row in zip(runs, rows)]
 

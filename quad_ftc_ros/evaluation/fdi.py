@@ -29,6 +29,8 @@ from typing import Sequence
 import numpy as np
 
 FINAL_WINDOW = 2.0       # [s] of the k_hat error
+# The signals of a result that result_fdi_metrics and result_threshold_sweep read.
+FDI_SIGNALS = ('fault_k', 'fault_estimate', 'fault_std', 'fault_decision')
 # The thresholds on the held loss at which threshold_sweep gives a first declaration.
 THRESHOLDS = tuple(round(0.02 * i, 2) for i in range(2, 16))        # 0.04 .. 0.30
 

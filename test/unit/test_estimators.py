@@ -214,3 +214,21 @@ def test_a_runs_threshold_sweep_predicts_what_each_threshold_would_have_declared
         assert healthy_declared == (recorded.alarm_level > threshold), threshold
         compared += not declared[onset - 1]
     assert compared >= 2 and recorded.alarm_level > 0.04
+
+
+def test_a_campaign_chunk_of_estimator_runs_has_the_rows_of_each_run_alone():
+    """Batched in a chunk, with only the signals a row reads, the FDI columns are still there."""
+    from quad_ftc_ros.campaigns.engine import campaign_row, chunk_rows
+    base = dataclasses.replace(load_scenario('paper_fig4_aftsmc_ekf'), duration=3.0)
+    scenarios = [dataclasses.replace(base, faults=(dataclasses.replace(
+        base.faults[0], rotor=rotor, k=0.7, start=1.0),)) for rotor in (1, 3)]
+    rows = chunk_rows(([(f'r{i}', s) for i, s in enumerate(scenarios)], CONFIG))
+    for row, scenario in zip(rows, scenarios):
+        alone = campaign_row(simulate(scenario, CONFIG))
+        assert math.isfinite(row['detection_time']) and row['isolated'] == 1.0, row
+        for key, value in alone.items():
+            if isinstance(value, float):      # a batch's arrays are views: sums may differ in ulp
+                assert math.isclose(row[key], value, rel_tol=1e-12) or (
+                    math.isnan(value) and math.isnan(row[key])), key
+            else:
+                assert row[key] == value, key
