@@ -84,6 +84,7 @@ def test_two_runs_at_once_do_not_see_each_other(tmp_path):
 @pytest.mark.parametrize('args, message', [
     (['no_such_scenario'], 'no such scenario'),
     (['nominal', '--bag', '{existing}'], 'already exists'),
+    (['nominal', '--live', '70000'], '--live 70000: a port is 1..65535'),
 ])
 def test_bad_input_exits_2_with_one_line_and_starts_nothing(tmp_path, args, message):
     existing = tmp_path / 'existing'

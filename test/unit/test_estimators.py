@@ -232,3 +232,11 @@ def test_a_campaign_chunk_of_estimator_runs_has_the_rows_of_each_run_alone():
                     math.isnan(value) and math.isnan(row[key])), key
             else:
                 assert row[key] == value, key
+
+
+def test_runs_flown_side_by_side_keep_their_fault_estimates():
+    from quad_ftc_ros.campaigns.laws import fly
+    base = dataclasses.replace(load_scenario('hover_fault_ekf'), duration=2.0)
+    runs = fly([base, dataclasses.replace(base, seed=5)], CONFIG)     # one batch of two
+    for run in runs:
+        assert result_fdi_metrics(run.result).isolated == 1.0
