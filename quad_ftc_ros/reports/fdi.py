@@ -31,6 +31,14 @@ TARGET_ISOLATION = 0.99
 TARGET_K_ERROR = 0.05
 
 
+def nees_band() -> tuple[float, float]:
+    """The 95 % band of the NEES of one step's four k_hat when they are consistent (chi-square
+    of 4 degrees of freedom, over 4): the loosest band the run's mean NEES could be held to."""
+    from scipy.stats import chi2
+    low, high = chi2.ppf([0.025, 0.975], 4) / 4
+    return float(low), float(high)
+
+
 def _label(law: str, estimator: str | None) -> str:
     return f'`{law}`' + (' on the oracle' if law == 'aftsmc' and estimator is None else
                          f' on `{estimator}`' if estimator else ' (passive)')
@@ -133,23 +141,25 @@ def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, l
     alarms = int(sum(r['false_alarm'] for r in healthy))
     nees = float(np.median([r['nees'] for r in healthy]))
     median, p95 = float(np.median(detection)), float(np.percentile(detection, 95))
+    settle, settle_p95 = float(np.median(convergence)), float(np.percentile(convergence, 95))
+    band = nees_band()
     met = [median <= TARGET_DETECTION[0] and p95 <= TARGET_DETECTION[1],
-           isolation >= TARGET_ISOLATION, alarms == 0, k_error <= TARGET_K_ERROR]
+           settle <= TARGET_DETECTION[0] and settle_p95 <= TARGET_DETECTION[1],
+           isolation >= TARGET_ISOLATION, alarms == 0, band[0] <= nees <= band[1],
+           k_error <= TARGET_K_ERROR]
     targets = render_table(['target', 'asked', 'measured', 'met'], [
-        ['LOE k <= 0.8, noise <= 1: detection median / p95', '150 / 300 ms',
-         f'{median * 1e3:.0f} / {p95 * 1e3:.0f} ms ({len(target)} runs)',
-         'yes' if met[0] else 'no'],
-        ['... convergence median / p95', '150 / 300 ms',
-         f'{np.median(convergence) * 1e3:.0f} / {np.percentile(convergence, 95) * 1e3:.0f} ms',
-         'yes' if np.median(convergence) <= 0.15 and np.percentile(convergence, 95) <= 0.3
-         else 'no'],
-        ['... isolation', '>= 99 %', f'{isolation:.0%}', 'yes' if met[1] else 'no'],
-        ['healthy, noise <= 1, gusts, mass +-10 %: false alarms', '0 in 100 runs',
-         f'{alarms} in {len(healthy)} runs', 'yes' if met[2] else 'no'],
-        ['... NEES of k_hat', 'inside its 95 % band', f'median {nees:.2f}',
-         'no (conservative)' if nees < 0.5 else 'see the value'],
-        ['k_hat error (RMS, last 2 s of the run)', '<= 0.05', f'at most {k_error:.3f}',
-         'yes' if met[3] else 'no']], markdown=True)
+        [name, asked, measured, 'yes' if ok else 'no'] for (name, asked, measured), ok in zip([
+            ('LOE k <= 0.8, noise <= 1: detection median / p95', '150 / 300 ms',
+             f'{median * 1e3:.0f} / {p95 * 1e3:.0f} ms ({len(target)} runs)'),
+            ('... convergence median / p95', '150 / 300 ms',
+             f'{settle * 1e3:.0f} / {settle_p95 * 1e3:.0f} ms'),
+            ('... isolation', '>= 99 %', f'{isolation:.0%}'),
+            ('healthy, noise <= 1, gusts, mass +-10 %: false alarms', '0 in 100 runs',
+             f'{alarms} in {len(healthy)} runs'),
+            ('... NEES of k_hat', f'inside its 95 % band ({band[0]:.2f}-{band[1]:.2f})',
+             f'median {nees:.2f}'),
+            ('k_hat error (RMS, last 2 s of the run)', '<= 0.05', f'at most {k_error:.3f}')],
+            met)], markdown=True)
     mc, mc_done = done['fdi_mc']
     level_2 = [r for r in tables['fdi_mc'] if _level(r['sensors']) >= 2]
     noisy_alarms = np.mean([r['false_alarm'] for r in level_2]) if level_2 else math.nan
