@@ -142,7 +142,7 @@ def test_a_local_campaign_equals_each_run_alone_and_round_trips_its_scenarios(
         for key, value in alone.items():
             if isinstance(value, float) and not math.isfinite(value):
                 assert not math.isfinite(got[run_id][key]), key
-            elif isinstance(value, str):                  # status and error
+            elif isinstance(value, str) or value is None:   # status, error; no estimator
                 assert got[run_id][key] == value, key
             else:
                 assert got[run_id][key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
