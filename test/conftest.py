@@ -209,10 +209,19 @@ def strip_topics(source: Path, target: Path, drop: list[str]) -> None:
         writer.close()
 
 
-def play_golden_into_no_plant(golden: Path, scenario_file: Path, bag: Path):
-    """Run ``scenario_file`` as a no-plant graph recording to ``bag`` on a domain of its own,
-    and play the golden bag's /quad/odom into it at the recorded rate once the delay node and
-    the recorder listen; (the player's, the run's) CompletedProcess-like results."""
+def play_golden_into_no_plant(name: str, tmp_path: Path):
+    """Run the golden scenario ``name`` (3 s longer: the margin of a wall-clock start) as a
+    no-plant graph on a domain of its own, recording to ``tmp_path/bag``, and play the golden
+    bag's /quad/odom into it at the recorded rate once the delay node and the recorder
+    listen; (the golden bag, the player's result, the run's result, the run's bag)."""
+    from quad_ftc_ros.ros.run.golden import golden_dir
+
+    golden = golden_dir() / name
+    source = (REPO / 'msg_configs' / 'scenarios' / f'{name}.yaml').read_text()
+    assert 'duration: 20.0' in source
+    scenario_file = tmp_path / f'{name}_play.yaml'
+    scenario_file.write_text(source.replace('duration: 20.0', 'duration: 23.0'))
+    bag = tmp_path / 'bag'
     lease = DomainLease()
     env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain)}
     cli = [sys.executable, '-m', 'quad_ftc_ros.cli']
@@ -227,4 +236,4 @@ def play_golden_into_no_plant(golden: Path, scenario_file: Path, bag: Path):
     finally:
         stop_process(run)
         lease.release()
-    return play, subprocess.CompletedProcess(run.args, run.returncode, out, err)
+    return golden, play, subprocess.CompletedProcess(run.args, run.returncode, out, err), bag

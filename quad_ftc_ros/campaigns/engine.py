@@ -41,8 +41,9 @@ IDENTITY = 'campaign.json'    # which campaign wrote the folder
 # compare`, J of the delay search and the fault sweep's criterion), then the fault
 # estimator's (evaluation.fdi; nan in a run without one; isolated and false_alarm 0 or 1;
 # alarm_level and detection_at, a list over evaluation.fdi.THRESHOLDS, its threshold sweep).
-FDI_METRICS = ('detection_time', 'convergence_time', 'isolated', 'false_alarm', 'k_error',
-               'nees', 'alarm_level')
+ESTIMATION_METRICS = ('detection_time', 'convergence_time', 'isolated', 'false_alarm',
+                      'k_error', 'nees')           # evaluation.fdi.FdiMetrics
+FDI_METRICS = (*ESTIMATION_METRICS, 'alarm_level')
 METRICS = ('settling_x', 'settling_y', 'overshoot_x', 'overshoot_y', 'final_error_x',
            'final_error_y', 'altitude_dip', 'max_tilt_deg', 'attitude_peak_deg',
            'recovery_time', 'J', *FDI_METRICS)
@@ -62,7 +63,7 @@ def campaign_row(result: Result) -> dict[str, Any]:
                'recovery_time': recovery_time(result), 'J': transient_cost(result)}
         estimation, sweep = result_fdi_metrics(result), result_threshold_sweep(result)
         row.update({name: math.nan if estimation is None else getattr(estimation, name)
-                    for name in FDI_METRICS if name != 'alarm_level'})
+                    for name in ESTIMATION_METRICS})
         row['alarm_level'] = math.nan if sweep is None else sweep.alarm_level
         row = {key: float(value) for key, value in row.items()}
         row['detection_at'] = None if sweep is None else list(sweep.detection_at)

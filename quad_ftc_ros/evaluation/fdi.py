@@ -27,6 +27,7 @@ import math
 from typing import Sequence
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 FINAL_WINDOW = 2.0       # [s] of the k_hat error
 # The signals of a result that result_fdi_metrics and result_threshold_sweep read.
@@ -67,6 +68,15 @@ def _stays_from(flags: np.ndarray) -> int | None:
     return 0 if len(false) == 0 else int(false[-1]) + 1
 
 
+def _first_fault(t: np.ndarray, faults: Sequence):
+    """(the run's first fault, the steps it acts over as a mask of ``t``); (None, None)
+    without a fault."""
+    first = min(faults, key=lambda f: f.start, default=None)
+    if first is None:
+        return None, None
+    return first, (t >= first.start) & (t < (math.inf if first.end is None else first.end))
+
+
 def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.ndarray,
                 std: np.ndarray, decision: np.ndarray) -> FdiMetrics:
     """The figures from the arrays of a run: ``truth`` the Delta that acted (N x 4),
@@ -77,11 +87,10 @@ def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.nd
     window = t >= t[-1] - FINAL_WINDOW + 1e-9
     k_error = float(np.sqrt(np.mean((k_hat[window] - truth[window]) ** 2)))
     nees = float(np.mean(((k_hat - truth) / np.maximum(std, 1e-9)) ** 2))
-    first = min(faults, key=lambda f: f.start, default=None)
+    first, during = _first_fault(t, faults)
     if first is None:
         return FdiMetrics(math.nan, math.nan, math.nan, false_alarm, k_error, nees)
     rotor = first.rotor - 1
-    during = (t >= first.start) & (t < (math.inf if first.end is None else first.end))
     onset = int(np.argmax(during)) if during.any() else len(t)
     stop = int(np.nonzero(during)[0][-1]) + 1 if during.any() else len(t)
     detected = _stays_from(declared[onset:stop, rotor])
@@ -99,11 +108,8 @@ def held_loss(k_hat: np.ndarray, dwell_steps: int) -> np.ndarray:
     """1 - k_hat held over ``dwell_steps`` steps: at each step the least loss of the steps up
     to it (fewer at the start), N x 4."""
     loss = 1.0 - np.asarray(k_hat, dtype=float)
-    held = loss.copy()
-    for lag in range(1, dwell_steps):
-        held[lag:] = np.minimum(held[lag:], loss[:-lag])
-        held[:lag] = np.minimum(held[:lag], loss[:1])
-    return held
+    padded = np.concatenate([np.repeat(loss[:1], dwell_steps - 1, axis=0), loss])
+    return sliding_window_view(padded, dwell_steps, axis=0).min(axis=-1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -121,10 +127,9 @@ def threshold_sweep(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: n
     held = held_loss(k_hat, dwell_steps)
     healthy = np.asarray(truth) >= 1.0
     alarm_level = float(held[healthy].max()) if healthy.any() else -math.inf
-    first = min(faults, key=lambda f: f.start, default=None)
+    first, during = _first_fault(t, faults)
     if first is None:
         return ThresholdSweep(alarm_level, tuple(math.nan for _ in THRESHOLDS))
-    during = (t >= first.start) & (t < (math.inf if first.end is None else first.end))
     faulty = held[during, first.rotor - 1]
     times = t[during] - first.start
     detection = []

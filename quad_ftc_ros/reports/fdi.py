@@ -106,6 +106,12 @@ def _kind(faults) -> str:
     return 'two rotors' if len(faults) > 1 else faults[0].get('kind', 'loe')
 
 
+def _target_runs(runs: list[dict]) -> list[dict]:
+    """The runs the detection targets speak of: one rotor's LOE, k <= 0.8, noise level <= 1."""
+    return [r for r in runs if _kind(r['faults']) == 'loe' and _level(r['sensors']) <= 1
+            and r['faults.0.k'] <= 0.8]
+
+
 def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, list[dict]]]:
     """Run fdi_mc, fdi_healthy and fdi_stuck into ``results_root``; the Markdown of the first
     two (tables, targets, verdicts) and every campaign's rows by name."""
@@ -131,8 +137,7 @@ def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, l
                      f'{np.median([r["k_error"] for r in runs]):.3f}'])
     header = ['fault', 'noise level', 'runs', 'detection median [ms]', 'detection p95 [ms]',
               'detected', 'isolated', 'runs with a false alarm', 'k_hat error (median RMS)']
-    target = [r for r in tables['fdi_mc'] if _kind(r['faults']) == 'loe'
-              and _level(r['sensors']) <= 1 and r['faults.0.k'] <= 0.8]
+    target = _target_runs(tables['fdi_mc'])
     detection = np.array([r['detection_time'] for r in target])
     convergence = np.array([r['convergence_time'] for r in target])
     isolation = float(np.mean([r['isolated'] for r in target]))
@@ -226,7 +231,7 @@ def trade_off(runs: list[dict], healthy: list[dict], threshold: float, figures_d
     """The decision threshold's trade-off from fdi_mc's threshold sweeps (evaluation.fdi):
     detection of LOE k <= 0.8 at noise <= 1 against false alarms, per threshold."""
     quiet = [r for r in runs if _level(r['sensors']) <= 1]
-    target = [r for r in quiet if _kind(r['faults']) == 'loe' and r['faults.0.k'] <= 0.8]
+    target = _target_runs(runs)
     # an intermittent fault's healthy half-periods count as false alarms by the definition;
     # the threshold's alarms are read on the other kinds
     steady = [r for r in quiet if _kind(r['faults']) != 'intermittent']

@@ -4,7 +4,6 @@ from a bag without the truth topics gives the same output)."""
 
 from __future__ import annotations
 
-from pathlib import Path
 import subprocess
 import sys
 import textwrap
@@ -18,7 +17,6 @@ from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics
-from quad_ftc_ros.ros.run.golden import golden_dir
 from test.conftest import play_golden_into_no_plant, strip_topics
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
@@ -121,13 +119,7 @@ def test_the_estimator_on_the_wall_clock_finds_the_fault_the_plant_applied(tmp_p
 
 def test_a_golden_bag_played_into_the_no_plant_graph_is_diagnosed_as_recorded(tmp_path):
     """The rig's case: odometry from outside, the estimator on received messages only."""
-    golden = golden_dir() / 'hover_fault_ekf'
-    scenario_file = tmp_path / 'hover_fault_ekf_play.yaml'
-    source = (Path(__file__).resolve().parents[2] / 'msg_configs' / 'scenarios' /
-              'hover_fault_ekf.yaml').read_text()
-    scenario_file.write_text(source.replace('duration: 20.0', 'duration: 23.0'))
-    bag = tmp_path / 'bag'
-    play, run = play_golden_into_no_plant(golden, scenario_file, bag)
+    golden, play, run, bag = play_golden_into_no_plant('hover_fault_ekf', tmp_path)
     assert play.returncode == 0 and 'played 4000 messages' in play.stdout, play.stderr
     assert run.returncode == 0, run.stdout + run.stderr
     recorded, expected = read_bag(bag), read_bag(golden)

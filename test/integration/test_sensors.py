@@ -18,7 +18,6 @@ from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.timebase import seconds_to_ns
 from quad_ftc_ros.ros.run.domains import DomainLease
-from quad_ftc_ros.ros.run.golden import golden_dir
 from quad_ftc_ros.ros.run.params_files import STALE_AFTER
 from quad_ftc_ros.ros.topics import load_topic_map, parse_topic_map
 from test.conftest import play_golden_into_no_plant, processes_on_domain, stop_process
@@ -177,14 +176,8 @@ def test_stale_input_brings_the_fallback_within_the_limit(mocap_run):
 
 
 def test_a_golden_bag_played_into_the_no_plant_graph_gives_the_golden_commands(tmp_path):
-    golden = golden_dir() / 'paper_fig4_dsf'
-    scenario = tmp_path / 'dsf_play.yaml'
-    source = (Path(__file__).resolve().parents[2] / 'msg_configs' / 'scenarios' /
-              'paper_fig4_dsf.yaml').read_text()
     # Played at the control rate (the graph sustains it); 20 s of bag, 3 s of margin.
-    scenario.write_text(source.replace('duration: 20.0', 'duration: 23.0'))
-    bag = tmp_path / 'bag'
-    play, run = play_golden_into_no_plant(golden, scenario, bag)
+    golden, play, run, bag = play_golden_into_no_plant('paper_fig4_dsf', tmp_path)
     assert play.returncode == 0 and 'played 4000 messages' in play.stdout, play.stderr
     assert run.returncode == 0, run.stdout + run.stderr
     recorded, expected = read_bag(bag), read_bag(golden)

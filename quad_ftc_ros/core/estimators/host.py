@@ -85,9 +85,8 @@ class EstimatorBatch:
                                zip(*(host.last for host in self.hosts))))
 
     def step(self, stamp_ns: int, state, last_thrusts) -> FaultEstimate:
-        # the law's first thrusts are one hover command for every vehicle
-        last_thrusts = np.broadcast_to(np.asarray(last_thrusts)[:, None] if np.ndim(
-            last_thrusts) == 1 else last_thrusts, (4, len(self.hosts)))
+        # the law's first thrusts are one hover command (4,) for every vehicle
+        last_thrusts = np.broadcast_to(np.reshape(last_thrusts, (4, -1)), (4, len(self.hosts)))
         for b, host in enumerate(self.hosts):
             host.step(stamp_ns, state[:, b], last_thrusts[:, b])
         self.last = self._stacked()
