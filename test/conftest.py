@@ -120,6 +120,21 @@ def spin_until(executor, predicate: Callable[[], bool], timeout: float) -> bool:
     return True
 
 
+def parameter_client(node, executor, target: str, timeout: float = 30.0):
+    """An AsyncParameterClient of ``target`` that has been answered once. Its services being
+    matched is not enough: Fast DDS drops a response whose writer has not yet discovered the
+    client's response reader (ros2/ros2#1253), which takes longer on a loaded machine; so ask
+    ``list_parameters`` (harmless) again until one answer comes, then every later one does."""
+    from rclpy.parameter_client import AsyncParameterClient
+
+    client = AsyncParameterClient(node, target)
+    deadline = time.monotonic() + timeout
+    assert client.wait_for_services(timeout_sec=timeout), f'{target} has no parameter services'
+    while not spin_until(executor, client.list_parameters([], 1).done, 1.0):
+        assert time.monotonic() < deadline, f'{target} never answered a parameter request'
+    return client
+
+
 def wait_for_bytes(proc: subprocess.Popen, bag: Path, size: int,
                    output: Callable[[], str]) -> int:
     """Until the bag's MCAP file holds ``size`` bytes (a slow machine may take seconds to start

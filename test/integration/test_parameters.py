@@ -11,11 +11,10 @@ import sys
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
 
 from quad_ftc_ros.ros.run.domains import DomainLease
 from quad_ftc_ros.ros.run.params_files import nodes_of_run
-from test.conftest import spin_until, stop_process
+from test.conftest import parameter_client, spin_until, stop_process
 
 SCENARIO = 'name: long\nduration: 120.0\nreference: {x: 1.0}\ndelays: table1\n'
 RCLPY_OWN = {'use_sim_time', 'start_type_description_service'}   # declared by rclpy itself
@@ -48,14 +47,12 @@ def clients(running_graph):
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     # the nodes of this run: the fault estimator only runs where a scenario names one
-    made = {name: AsyncParameterClient(node, name) for name in nodes_of_run()}
+    made = {name: parameter_client(node, executor, name) for name in nodes_of_run()}
 
     def call(future):
         assert spin_until(executor, future.done, 20.0), 'no answer'
         return future.result()
 
-    for name, client in made.items():
-        assert client.wait_for_services(timeout_sec=30.0), f'{name} has no parameter services'
     yield made, call
     executor.shutdown()
     node.destroy_node()

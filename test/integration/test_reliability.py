@@ -18,7 +18,6 @@ import numpy as np
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
 
 from quad_ftc_ros.bags.reader import describe, read_bag
 from quad_ftc_ros.core.closed_loop import simulate
@@ -28,6 +27,7 @@ from quad_ftc_ros.ros.run.processes import COMPOSED
 from quad_ftc_ros.ros.run.shm import zombie_files
 from quad_ftc_ros.ros.topics import PER_STEP_TOPICS
 from test.conftest import (
+    parameter_client,
     processes_on_domain,
     REPO,
     ShmWatch,
@@ -164,8 +164,7 @@ def test_parameter_changes_at_run_time_are_checked(start_node, ros):
     executor.add_node(node)
 
     def set_on(target, name, value):
-        client = AsyncParameterClient(node, target)
-        assert client.wait_for_services(timeout_sec=20.0), target
+        client = parameter_client(node, executor, target)
         future = client.set_parameters([Parameter(name, value=value)])
         assert spin_until(executor, future.done, 10.0)
         return future.result().results[0]
