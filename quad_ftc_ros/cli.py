@@ -33,6 +33,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.core.scenario import load_scenario
     from quad_ftc_ros.evaluation.fdi import result_fdi_metrics
+    from quad_ftc_ros.evaluation.state_estimation import result_state_estimation_metrics
     from quad_ftc_ros.evaluation.metrics import result_metrics
     from quad_ftc_ros.reports.tables import print_metrics
 
@@ -59,6 +60,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
     estimation = result_fdi_metrics(result)
     if estimation is not None:
         print_metrics(f'fault estimation ({scenario.estimator.name})', estimation)
+    state_estimation = result_state_estimation_metrics(result)
+    if state_estimation is not None:
+        print_metrics(f'state estimation ({scenario.state_estimator.name})', state_estimation)
     for failure in result.failures:
         print(f'quad-ftc sim: {failure}', file=sys.stderr)
     return EXIT_FAILED if result.failures else EXIT_OK

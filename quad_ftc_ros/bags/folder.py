@@ -16,16 +16,21 @@ from quad_ftc_ros.core.errors import QuadFtcError
 ROLE_BYTES = {'clock': 12, 'state_in': 724, 'state_delayed': 724, 'effort': 76,
               'thrust_cmd': 132, 'thrust_applied': 132, 'fault_state': 132, 'markers': 1192,
               'reference': 0, 'disturbance': 72, 'diagnostics': 0,
-              'fault_estimate': 168}
+              'fault_estimate': 168, 'imu': 324, 'mocap': 84, 'sensors_sent': 84,
+              'state_estimate': 724}
 MCAP_OVERHEAD = 48     # [B] per message: its record header and its entry in the chunk index
 ZSTD_RATIO = 0.25      # compressed / raw, on the safe side (the golden bags: 0.18)
 
 
 def estimate_bag_bytes(steps: int, per_step_roles: Sequence[str],
-                       decimated: Mapping[str, int], compression: str) -> int:
+                       decimated: Mapping[str, int], compression: str,
+                       samples: Mapping[str, float] | None = None) -> int:
     """What a run of ``steps`` writes: one message per step on each per-step role, one every
-    N steps on each decimated role (role -> N, 0: none)."""
+    N steps on each decimated role (role -> N, 0: none), ``samples`` (role -> messages per
+    step) on the sensor suite's."""
     raw = steps * sum(ROLE_BYTES[role] + MCAP_OVERHEAD for role in per_step_roles)
+    raw += int(steps * sum(per_step * (ROLE_BYTES[role] + MCAP_OVERHEAD)
+                           for role, per_step in (samples or {}).items()))
     raw += sum(-(-steps // every) * (ROLE_BYTES[role] + MCAP_OVERHEAD)
                for role, every in decimated.items() if every)
     return int(raw * (ZSTD_RATIO if compression == 'zstd' else 1.0))

@@ -19,7 +19,8 @@ MARKERS_TYPE = 'visualization_msgs/msg/MarkerArray'
 DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 STAMPED_TYPES = {'nav_msgs/msg/Odometry', 'geometry_msgs/msg/WrenchStamped',
                  'sensor_msgs/msg/JointState', 'geometry_msgs/msg/PoseStamped',
-                 'rosgraph_msgs/msg/Clock', MARKERS_TYPE, DIAGNOSTICS_TYPE}
+                 'rosgraph_msgs/msg/Clock', 'sensor_msgs/msg/Imu', MARKERS_TYPE,
+                 DIAGNOSTICS_TYPE}
 DIAGNOSTIC_ERROR = 2        # diagnostic_msgs/DiagnosticStatus.ERROR
 FAILURE_KEY = 'failed'      # the key of a status that reports a plug-in's failure
 CDR_LITTLE_ENDIAN = b'\x00\x01'
@@ -50,11 +51,19 @@ def stamp_of(msg: Any) -> int | None:
 
 def values_of(msgtype: str, msg: Any) -> dict[str, np.ndarray]:
     """The arrays of one message (rclpy's or rosbags' objects alike), as bags are read:
-    Odometry 'state' (12, paper order), JointState 'effort', 'position' (and 'velocity' where
-    given), WrenchStamped
-    'wrench' (force xyz, torque xyz), PoseStamped 'pose' (position xyz, quaternion xyzw)."""
+    Odometry 'state' (12, paper order) and 'std' (the 1-sigma its covariance gives, paper
+    order), JointState 'effort', 'position' (and 'velocity' where given), WrenchStamped
+    'wrench' (force xyz, torque xyz), PoseStamped 'pose' (position xyz, quaternion xyzw), Imu
+    'imu' (gyro xyz, specific force xyz)."""
     if msgtype == 'nav_msgs/msg/Odometry':
-        return {'state': odometry_message_state(msg)}
+        pose, twist = np.asarray(msg.pose.covariance), np.asarray(msg.twist.covariance)
+        var = np.empty(12)
+        var[0::2] = np.concatenate([pose[[0, 7, 14]], pose[[21, 28, 35]]])
+        var[1::2] = np.concatenate([twist[[0, 7, 14]], twist[[21, 28, 35]]])
+        return {'state': odometry_message_state(msg), 'std': np.sqrt(np.maximum(var, 0.0))}
+    if msgtype == 'sensor_msgs/msg/Imu':
+        w, a = msg.angular_velocity, msg.linear_acceleration
+        return {'imu': np.array([w.x, w.y, w.z, a.x, a.y, a.z])}
     if msgtype == 'sensor_msgs/msg/JointState':
         out = {'effort': np.asarray(msg.effort, dtype=float),
                'position': np.asarray(msg.position, dtype=float)}

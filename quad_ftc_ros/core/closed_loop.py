@@ -2,7 +2,8 @@
 
 It runs exactly the lockstep protocol of the ROS graph, for one scenario (``simulate``) or many
 stepped together with numpy (``simulate_batch``): at t_k the true state goes through the
-sensor model and the delay line, the scenario's control law answers through the mixer with
+sensor model (or, with a state estimator, the sensor suite's samples of the step through the
+estimator) and the delay line, the scenario's control law answers through the mixer with
 thrusts (an active law given the fault state of t_(k-d)), the faults act on them, and the
 plant (the scenario's true vehicle) integrates [t_k, t_k+1] under that zero-order hold and the
 disturbance force of the step.
@@ -17,6 +18,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from quad_ftc_ros.core.controllers.fallback import estimate_is_stale
 from quad_ftc_ros.core.controllers.host import ControllerHost, LawError
 from quad_ftc_ros.core.controllers.registry import ControllerSpec
 from quad_ftc_ros.core.delays import LockstepDelays
@@ -36,7 +38,14 @@ from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.randomness import BatchDraws, StepDraws
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import Scenario
+from quad_ftc_ros.core.sensor_suite import imu_array, mocap_array, SensorSuite
 from quad_ftc_ros.core.sensors import Sensors
+from quad_ftc_ros.core.state_estimators.host import (
+    position_std,
+    StateEstimatorError,
+    StateEstimatorHost,
+)
+from quad_ftc_ros.core.state_estimators.registry import StateEstimatorSpec
 from quad_ftc_ros.core.timebase import NS_PER_S
 from quad_ftc_ros.core.xp import BATCH, SCALAR
 
@@ -60,6 +69,7 @@ class Conditions:
     wind: Wind | None = None
     draws: Callable[[int], np.ndarray] | None = None   # the random draws of step k
     stuck: bool = False                      # some rotor is stuck at some step
+    suite: SensorSuite | None = None         # the rig's sensors (one vehicle only)
 
 
 @dataclasses.dataclass
@@ -87,11 +97,23 @@ class Result:
     law_failure: str | None = None
     # The fault estimator's (EstimatorError.failure's line): its last good estimate was held.
     estimator_failure: str | None = None
+    # With the sensor suite: the samples delivered, (M, 7) and (K, 8) (sensor_suite.imu_array)
+    imu: np.ndarray | None = None
+    mocap: np.ndarray | None = None
+    # With a state estimator: its estimate and 1-sigma at t_k (N, 12), its warnings per step
+    # ('|'-joined names, '' when none), the steps it was stale on (the fallback flew), and
+    # its failure's line (its last good estimate was held)
+    state_estimate: np.ndarray | None = None
+    state_std: np.ndarray | None = None
+    sensor_warnings: np.ndarray | None = None
+    stale: np.ndarray | None = None
+    state_estimator_failure: str | None = None
 
     @property
     def failures(self) -> list[str]:
         """Every plug-in failure of the run, one line each."""
-        return [f for f in (self.law_failure, self.estimator_failure) if f is not None]
+        return [f for f in (self.law_failure, self.estimator_failure,
+                            self.state_estimator_failure) if f is not None]
 
     @property
     def t(self) -> np.ndarray:
@@ -110,6 +132,10 @@ class Result:
         if self.fault_estimate is not None:
             optional.update(fault_estimate=self.fault_estimate, fault_std=self.fault_std,
                             fault_decision=self.fault_decision)
+        for name in ('imu', 'mocap', 'state_estimate', 'state_std', 'sensor_warnings',
+                     'stale'):
+            if getattr(self, name) is not None:
+                optional[name] = getattr(self, name)
         return {
             't': self.t, 'stamp_ns': self.stamps_ns, 'state': self.state,
             'state_delayed': self.state_delayed, 'effort': self.effort,
@@ -121,6 +147,8 @@ class Result:
             **({} if self.law_failure is None else {'law_failure': np.array(self.law_failure)}),
             **({} if self.estimator_failure is None else
                {'estimator_failure': np.array(self.estimator_failure)}),
+            **({} if self.state_estimator_failure is None else
+               {'state_estimator_failure': np.array(self.state_estimator_failure)}),
         }
 
     def save(self, path: Path) -> None:
@@ -148,15 +176,20 @@ def simulate(scenario: Scenario, config: ModelConfig | None = None) -> Result:
         sensors=Sensors.of(scenario.sensors) if scenario.sensors.enabled else None,
         wind=Wind.of(scenario.disturbance, period_s) if scenario.disturbance.enabled else None,
         draws=StepDraws(scenario.run_seed) if scenario.random else None,
-        stuck=schedule.has_stuck)
-    rows, final_state, (failure, estimator_failure) = _run_loop(
+        stuck=schedule.has_stuck,
+        suite=(SensorSuite(scenario.suite, seed=scenario.run_seed,
+                           control_rate=scenario.control_rate,
+                           gravity=scenario.plant_vehicle(config.vehicle).gravity)
+               if scenario.suite.enabled else None))
+    rows, final_state, failures = _run_loop(
         SCALAR, config, scenario.controller, scenario.control_rate, scenario.steps,
         scenario.initial_state, scenario.delays, scenario.reference, conditions,
-        estimator=scenario.estimator)
+        estimator=scenario.estimator, state_estimator=scenario.state_estimator)
+    failure, estimator_failure, state_failure = (None if f is None else f.failure
+                                                 for f in failures)
     return Result(scenario=scenario, config=config, stamps_ns=stamps, final_state=final_state,
-                  law_failure=None if failure is None else failure.failure,
-                  estimator_failure=(None if estimator_failure is None
-                                     else estimator_failure.failure), **rows)
+                  law_failure=failure, estimator_failure=estimator_failure,
+                  state_estimator_failure=state_failure, **rows)
 
 
 def check_memory(scenario: Scenario, *, bytes_per_step: int | None = None,
@@ -203,6 +236,10 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
         raise ValueError(f'batch: unknown signals {unknown}; known: {", ".join(ALL_SIGNALS)}')
     if not scenarios:
         return []
+    suited = [s.name for s in scenarios if s.suite.enabled]
+    if suited:
+        raise ValueError(f'batch: scenario {suited[0]!r} has a sensor suite, which runs one '
+                         'vehicle at a time (simulate it alone)')
     first = scenarios[0]
     for scenario in scenarios[1:]:
         if batch_key(scenario) != batch_key(first):
@@ -256,7 +293,8 @@ def batch_vehicle(vehicles: Sequence[VehicleParams]) -> VehicleParams:
 
 def batch_key(scenario: Scenario) -> tuple:
     """Scenarios with equal keys can be stepped together in one batch."""
-    return scenario.steps, scenario.period_ns, scenario.controller, scenario.estimator
+    return (scenario.steps, scenario.period_ns, scenario.controller, scenario.estimator,
+            scenario.suite.enabled)
 
 
 def _column(values, b: int):
@@ -280,8 +318,8 @@ def _signal_array(shape: tuple[int, ...]) -> np.ndarray:
 def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate: float,
               steps: int, initial_state: np.ndarray, delays: np.ndarray, reference: Reference,
               conditions: Conditions, signals: Sequence[str] = ALL_SIGNALS, *,
-              estimator: EstimatorSpec | None = None
-              ) -> tuple[dict, np.ndarray, tuple[LawError | None, EstimatorError | None]]:
+              estimator: EstimatorSpec | None = None,
+              state_estimator: StateEstimatorSpec | None = None) -> tuple[dict, np.ndarray, tuple]:
     """The lockstep loop, for one vehicle (SCALAR) or a batch (BATCH, last axis B); the
     controller is built on the nominal vehicle of ``config``, the plant is the conditions'.
     Returns the signals, the final state and the plug-ins' failures: for one vehicle, from the
@@ -291,7 +329,12 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     With a fault ``estimator`` (one per vehicle of a batch), the estimate of step k comes from
     that step's feedback and the thrusts commanded at step k - 1, and an active law is given
     it instead of the injector's fault state: k_hat where a rotor is declared faulty, 1
-    elsewhere; a batch whose estimator fails raises it, as for a law."""
+    elsewhere; a batch whose estimator fails raises it, as for a law.
+
+    With the sensor suite (one vehicle) step k delivers its samples; with a ``state_estimator``
+    the feedback is its estimate of t_k from them instead of the true state, and the
+    controller's fallback flies on every step whose estimate is stale (its position 1-sigma
+    above ``fallback.max_position_std``)."""
     host = ControllerHost(controller, config.vehicle, control_rate=control_rate, xp=xp)
     estimating = (None if estimator is None else
                   EstimatorHost(estimator, config.vehicle, control_rate=control_rate,
@@ -305,6 +348,15 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                   initial_state=initial_state, xp=xp)
     delay = LockstepDelays(delays, period)
     sensors, wind, draws = conditions.sensors, conditions.wind, conditions.draws
+    suite = conditions.suite
+    states = (None if state_estimator is None else
+              StateEstimatorHost(state_estimator, config.vehicle, control_rate=control_rate,
+                                 initial_state=initial_state))
+    imu_samples, mocap_samples = [], []
+    estimated = {name: np.empty((steps, STATE_SIZE)) for name in ('state_estimate', 'state_std')}
+    warnings = np.empty(steps, dtype=object)
+    stale = np.zeros(steps, dtype=bool)
+    state_failure: StateEstimatorError | None = None
     widths = dict(SIGNALS, **{f'telemetry.{name}': width
                               for name, width in host.telemetry.items()})
     absent = {'fault_stuck'} - ({'fault_stuck'} if conditions.stuck else set())
@@ -327,6 +379,20 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     for k in range(steps):
         step_draws = None if draws is None else draws(k)
         sample = plant.state if sensors is None else sensors.measure(step_draws, plant.state)
+        if suite is not None:
+            delivered = suite.deliver(k, plant.state, plant.sampled)
+            imu_samples += delivered.imu
+            mocap_samples += delivered.mocap
+            if states is not None:
+                if state_failure is None:
+                    try:
+                        states.step(k * period, delivered.imu, delivered.mocap)
+                    except StateEstimatorError as exc:
+                        state_failure = exc
+                sample = states.last.state
+                estimated['state_estimate'][k], estimated['state_std'][k] = states.last[:2]
+                warnings[k] = '|'.join(states.last.warnings)
+                stale[k] = estimate_is_stale(host.fallback_params, position_std(states.last))
         measured = delay.push_release(sample)
         reported = (None if lag is None else healthy if k < lag
                     else conditions.faults_at(k - lag))
@@ -351,7 +417,7 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                 if xp is not SCALAR:
                     raise
                 failure = exc
-        if failure is not None:
+        if failure is not None or stale[k]:
             output = host.fallback()
         fault = conditions.faults_at(k)
         applied = fault.apply(output.thrusts)
@@ -366,8 +432,13 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
             rows[name][k * keep[name]] = value
         for name, (row, kept_row) in telemetry_rows.items():   # nan on a fallback step
             row[k * kept_row] = output.telemetry.get(name, np.nan)
-        plant.step(applied, dt, force)
+        plant.step(applied, dt, force,
+                   samples=0 if suite is None else suite.imu_samples_per_step)
     kept_rows = {name: values if keep[name] else None for name, values in rows.items()
                  if name in SIGNALS}
     kept_rows['telemetry'] = {name: row for name, (row, kept) in telemetry_rows.items() if kept}
-    return kept_rows, plant.state.copy(), (failure, estimator_failure)
+    if suite is not None:
+        kept_rows.update(imu=imu_array(imu_samples), mocap=mocap_array(mocap_samples))
+    if states is not None:
+        kept_rows.update(estimated, sensor_warnings=warnings.astype(str), stale=stale)
+    return kept_rows, plant.state.copy(), (failure, estimator_failure, state_failure)

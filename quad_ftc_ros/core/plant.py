@@ -36,26 +36,46 @@ class Plant:
         if rotor.enabled and xp is not SCALAR:
             raise ValueError('the motor model runs one vehicle at a time (rotor.enabled)')
         self.motors = MotorModel(rotor, vehicle) if rotor.enabled else None
+        self.sampled: list = []      # (state, world acceleration) per IMU sample of a step
 
-    def step(self, thrusts: np.ndarray, period: float, force=None) -> np.ndarray:
+    def step(self, thrusts: np.ndarray, period: float, force=None, *,
+             samples: int = 0) -> np.ndarray:
         """Advance by ``period`` seconds with the applied thrusts and the external force
-        (``world`` [N], (3,) or (3, B); None: no force) held; return the new state."""
+        (``world`` [N], (3,) or (3, B); None: no force) held; return the new state.
+
+        ``samples`` n > 0 (dividing the sub-steps) keeps in ``sampled`` the state and the
+        world acceleration (ddx, ddy, ddz) at the end of each n-th of the period, for the IMU;
+        the integration is the same sub-step for sub-step, so the state is too."""
         held = limit_thrusts(np.asarray(thrusts, dtype=float), self.vehicle)
         dt = period / self.substeps
+        chunks = samples or 1
+        per_chunk = self.substeps // chunks
+        self.sampled = []
         if self.motors is None:
             xp = self.xp
             accelerations = held_input_accelerations(
                 self.vehicle, *xp.unstack(allocation(held, self.vehicle)),
                 residual_rotor_speed(held, self.vehicle, xp), xp,
                 force=None if force is None else xp.unstack(force))
-            self.state = xp.stack(rk4_rigid_body(accelerations, xp.unstack(self.state), dt,
-                                                 self.substeps))
+            state = xp.unstack(self.state)
+            for _ in range(chunks):
+                state = rk4_rigid_body(accelerations, state, dt, per_chunk)
+                if samples:
+                    self.sampled.append((xp.stack(state),
+                                         accelerations(*state[6::2], *state[7::2])[:3]))
+            self.state = xp.stack(state)
             return self.state
         voltage = self.motors.voltage(held)
         joint = np.concatenate([self.state, self.motors.speeds])
-        for _ in range(self.substeps):
-            joint = rk4_step(lambda t, s: self._with_motors(t, s, voltage, force), 0.0, joint,
-                             dt)
+
+        def derivative(t, s):
+            return self._with_motors(t, s, voltage, force)
+        for _ in range(chunks):
+            for _ in range(per_chunk):
+                joint = rk4_step(derivative, 0.0, joint, dt)
+            if samples:
+                self.sampled.append((joint[:STATE_SIZE].copy(),
+                                     derivative(0.0, joint)[1:6:2]))
         self.state, self.motors.speeds = joint[:STATE_SIZE], joint[STATE_SIZE:]
         return self.state
 

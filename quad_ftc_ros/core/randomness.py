@@ -4,6 +4,8 @@ Every step owns 16 uniforms of the Philox stream keyed by the seed (4 Philox blo
 words): 12 for the sensor noise of the states, 1 for the dropout, 3 for the gusts. Any node
 can draw step k alone (``StepDraws``), the in-process loop draws them in chunks, a batch per
 vehicle (``BatchDraws``): the same numbers each time, so graph, library and replay agree.
+The sensor suite (core.sensor_suite) has a stream of its own (``SUITE_STREAM``), with as many
+slots per step as its samples need, so that adding it changes no other draw.
 """
 
 from __future__ import annotations
@@ -17,19 +19,24 @@ SLOTS = 16
 NOISE = slice(0, 12)        # one standard normal per state, paper order
 DROPOUT = 12                # one uniform: the sample is lost when it is below the probability
 GUST = slice(13, 16)        # one standard normal per world axis
-_BLOCKS = SLOTS // 4        # Philox counter increments per step
 _STREAM = 0x71756164        # second key word: the streams of this project
+SUITE_STREAM = 0x73756974   # ... and that of the sensor suite
 _CHUNK = 256                # steps drawn at once by the sequential readers
 _HALF_ULP = 2.0 ** -54      # moves [0, 1) into (0, 1), where the normal quantile is finite
 
 MAX_SEED = 2 ** 63 - 1      # seeds are ROS int64 parameters
 
 
-def uniforms(seed: int, first_step: int, steps: int) -> np.ndarray:
-    """(steps, 16) uniforms in (0, 1) of steps first_step, first_step + 1, ..."""
+def uniforms(seed: int, first_step: int, steps: int, *, slots: int = SLOTS,
+             stream: int = _STREAM) -> np.ndarray:
+    """(steps, slots) uniforms in (0, 1) of steps first_step, first_step + 1, ...; ``slots``
+    is a multiple of 4 (one Philox block gives 4), so that a step's numbers do not depend on
+    where a chunk began."""
+    if slots % 4:
+        raise ValueError(f'slots per step must be a multiple of 4, got {slots}')
     generator = np.random.Generator(np.random.Philox(
-        key=[int(seed), _STREAM], counter=[int(first_step) * _BLOCKS, 0, 0, 0]))
-    return generator.random((steps, SLOTS)) + _HALF_ULP
+        key=[int(seed), stream], counter=[int(first_step) * (slots // 4), 0, 0, 0]))
+    return generator.random((steps, slots)) + _HALF_ULP
 
 
 def normals(values: np.ndarray) -> np.ndarray:
@@ -48,17 +55,18 @@ def _ndtri():
 
 
 class StepDraws:
-    """The draws of one seed, step by step; a step's row is (16,)."""
+    """The draws of one seed, step by step; a step's row is (slots,) (default 16)."""
 
-    def __init__(self, seed: int) -> None:
-        self.seed = int(seed)
+    def __init__(self, seed: int, *, slots: int = SLOTS, stream: int = _STREAM) -> None:
+        self.seed, self.slots, self.stream = int(seed), slots, stream
         self._first = -1
-        self._rows = np.empty((0, SLOTS))
+        self._rows = np.empty((0, slots))
 
     def __call__(self, step: int) -> np.ndarray:
         if not self._first <= step < self._first + len(self._rows):
             self._first = step
-            self._rows = uniforms(self.seed, step, _CHUNK)
+            self._rows = uniforms(self.seed, step, _CHUNK, slots=self.slots,
+                                  stream=self.stream)
         return self._rows[step - self._first]
 
 

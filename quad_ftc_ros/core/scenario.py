@@ -28,12 +28,17 @@ from quad_ftc_ros.core.params import (
 )
 from quad_ftc_ros.core.randomness import MAX_SEED
 from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.core.sensor_suite import parse_suite, SUITE_KEYS, SuiteModel
 from quad_ftc_ros.core.sensors import SensorModel
+from quad_ftc_ros.core.state_estimators.registry import (
+    parse_state_estimator,
+    StateEstimatorSpec,
+)
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 
 KEYS = ('name', 'description', 'duration', 'control_rate', 'seed', 'initial_state',
         'reference', 'controller', 'faults', 'delays', 'sensors', 'disturbance', 'plant',
-        'estimator')
+        'estimator', 'state_estimator')
 REQUIRED = ('name', 'duration')
 # The paper's four scenarios: the step healthy, under the Fig. 4 fault without and with the
 # Table I delays, and with twice those delays.
@@ -62,6 +67,9 @@ class Scenario:
     disturbance: Disturbance = Disturbance()
     plant: tuple[tuple[str, float], ...] = ()   # vehicle parameters of the plant only
     estimator: EstimatorSpec | None = None   # (v3) None: the oracle (no estimator runs)
+    suite: SuiteModel = SuiteModel()         # (v3) the rig's sensors in simulation
+    # (v3) None: the controller path sees the true state (through the v2 sensor model)
+    state_estimator: StateEstimatorSpec | None = None
 
     @property
     def run_seed(self) -> int:
@@ -72,7 +80,7 @@ class Scenario:
     def random(self) -> bool:
         """True when some process of the run draws random numbers."""
         return (bool(np.any(self.sensors.noise)) or self.sensors.dropout > 0.0
-                or any(self.disturbance.gust_std))
+                or any(self.disturbance.gust_std) or self.suite.enabled)
 
     def plant_vehicle(self, nominal: VehicleParams) -> VehicleParams:
         """The vehicle the plant simulates: the nominal one with ``plant`` overrides."""
@@ -119,17 +127,26 @@ class Scenario:
         if self.seed is not None or self.random:
             out['seed'] = self.run_seed
         if self.sensors.enabled:
-            out['sensors'] = {
-                'noise': {n: float(v) for n, v in zip(STATE_NAMES, self.sensors.noise) if v},
-                'bias': {n: float(v) for n, v in zip(STATE_NAMES, self.sensors.bias) if v},
-                'dropout': self.sensors.dropout}
+            out['sensors'] = self.state_sensors_record()
+        if self.suite.enabled:
+            out['sensors'] = {**out.get('sensors', {}), **self.suite.record()}
         if self.disturbance.enabled:
             out['disturbance'] = self.disturbance.record()
         if self.plant:
             out['plant'] = dict(self.plant)
         if self.estimator is not None:
             out['estimator'] = self.estimator.record()
+        if self.state_estimator is not None:
+            out['state_estimator'] = self.state_estimator.record()
         return out
+
+    def state_sensors_record(self) -> dict[str, Any]:
+        """The v2 measurement model of the true state (the delay node's ``sensors``)."""
+        if not self.sensors.enabled:
+            return {}
+        return {'noise': {n: float(v) for n, v in zip(STATE_NAMES, self.sensors.noise) if v},
+                'bias': {n: float(v) for n, v in zip(STATE_NAMES, self.sensors.bias) if v},
+                'dropout': self.sensors.dropout}
 
 
 def bundled_scenarios() -> list[str]:
@@ -185,13 +202,40 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
     if data.get('estimator') is not None:
         estimator = parse_estimator(data['estimator'], source)
         estimator = estimator if estimator.runs else None
+    sensors = _sensors(data.get('sensors'), source)
+    suite = parse_suite(_mapping(data.get('sensors'), source, 'sensors'), source,
+                        control_rate=rate, substeps=_substeps(str(config_dir())))
+    state_estimator = None
+    if data.get('state_estimator') is not None:
+        state_estimator = parse_state_estimator(data['state_estimator'], source)
+        _check_estimation(data.get('sensors') or {}, suite, source)
     return Scenario(name=name, duration=duration, control_rate=rate, initial_state=initial,
                     reference=reference, faults=faults, delays=delays, controller=controller,
                     description=description.strip(), source=source,
                     seed=_seed(data.get('seed'), source),
-                    sensors=_sensors(data.get('sensors'), source),
+                    sensors=sensors,
                     disturbance=_disturbance(data.get('disturbance'), source), plant=plant,
-                    estimator=estimator)
+                    estimator=estimator, suite=suite, state_estimator=state_estimator)
+
+
+def _check_estimation(sensors: Mapping[str, Any], suite: SuiteModel, source: str) -> None:
+    """A state estimator needs the suite's IMU and mocap, and refuses the v2 noise model
+    (the suite's own noise is the measurement model)."""
+    for key in ('noise', 'bias', 'dropout'):
+        if key in sensors:
+            raise ConfigError(source, f'sensors.{key}', 'the v2 state-noise keys do not go '
+                              'with a state_estimator: the sensor suite (sensors.imu, '
+                              'sensors.mocap) is its measurement model')
+    for name in ('imu', 'mocap'):
+        if getattr(suite, name) is None:
+            raise ConfigError(source, f'sensors.{name}', 'missing: a state_estimator reads '
+                              'the IMU and the motion capture of the sensor suite')
+
+
+@functools.lru_cache(maxsize=4)
+def _substeps(directory: str) -> int:
+    """The integration sub-steps per period of ``vehicle.yaml`` in ``directory``."""
+    return load_model_config(Path(directory)).substeps
 
 
 @functools.lru_cache(maxsize=4)
@@ -338,9 +382,9 @@ def parse_disturbance(value: Any, source: str) -> Disturbance:
 def _sensors(value: Any, source: str) -> SensorModel:
     data = _mapping(value, source, 'sensors')
     for key in data:
-        if key not in ('noise', 'bias', 'dropout'):
+        if key not in ('noise', 'bias', 'dropout', *SUITE_KEYS):
             raise ConfigError(source, f'sensors.{key}', 'unknown key (expected noise, bias, '
-                              'dropout)')
+                              f'dropout, {", ".join(SUITE_KEYS)})')
     dropout = as_float(data.get('dropout', 0.0), source, 'sensors.dropout')
     if not 0.0 <= dropout < 1.0:
         raise ConfigError(source, 'sensors.dropout', f'a probability must be within [0, 1), '

@@ -28,7 +28,14 @@ ROLE_TYPES = {
     'disturbance': 'geometry_msgs/msg/WrenchStamped',
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
     'fault_estimate': 'sensor_msgs/msg/JointState',
+    # (v3) the sensor suite and the state estimator
+    'imu': 'sensor_msgs/msg/Imu',
+    'mocap': 'geometry_msgs/msg/PoseStamped',
+    'sensors_sent': 'sensor_msgs/msg/JointState',
+    'state_estimate': 'nav_msgs/msg/Odometry',
 }
+# Roles with any number of messages per step (the samples of the sensor suite).
+SAMPLE_ROLES = ('imu', 'mocap')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,19 +50,33 @@ class NodeSpec:
     active_inputs: tuple[str, ...] = ()   # roles it also reads when the law is active
     # ... instead of those, when the active law flies on a fault estimator
     estimated_inputs: tuple[str, ...] = ()
+    # instead of ``inputs``, when a state estimator runs (None: the same inputs)
+    state_estimated_inputs: tuple[str, ...] | None = None
     finishes: bool = False          # the run ends when this node has finished
     realtime_outputs: tuple[str, ...] | None = None   # outputs on the wall clock, if fewer
     decimated_outputs: tuple[str, ...] = ()   # published every N-th step (N in the bag)
     optional_outputs: tuple[str, ...] = ()    # per step, in the runs that enable them
     event_outputs: tuple[str, ...] = ()       # published when something happens, not per step
-    optional_node: bool = False     # runs only when the scenario names a fault estimator
+    # any number per step, in the runs that enable them (the sensor suite's samples)
+    sample_outputs: tuple[str, ...] = ()
+    # runs only when the scenario names one: 'estimator' (a fault estimator) or
+    # 'state_estimator'; '' for a node of every run
+    runs_with: str = ''
 
-    def reads(self, *, active: bool = False, estimated: bool = False) -> tuple[str, ...]:
+    @property
+    def optional_node(self) -> bool:
+        """Whether it runs only when the scenario names its estimator."""
+        return bool(self.runs_with)
+
+    def reads(self, *, active: bool = False, estimated: bool = False,
+              state_estimated: bool = False) -> tuple[str, ...]:
         """The roles it subscribes to; ``active``: the law is active, ``estimated``: a fault
-        estimator runs."""
+        estimator runs, ``state_estimated``: a state estimator runs."""
+        inputs = (self.state_estimated_inputs if state_estimated
+                  and self.state_estimated_inputs is not None else self.inputs)
         if not active:
-            return self.inputs
-        return self.inputs + (self.estimated_inputs if estimated else self.active_inputs)
+            return inputs
+        return inputs + (self.estimated_inputs if estimated else self.active_inputs)
 
     def writes(self, *, realtime: bool = False, optional: Iterable[str] = ()) -> tuple[str, ...]:
         """The roles it publishes every step; ``optional``: the optional roles the run enables."""
@@ -68,12 +89,17 @@ class NodeSpec:
 NODES = (
     NodeSpec('recorder', 'quad_ftc_ros.ros.nodes.recorder', 'RecorderNode',
              inputs=tuple(ROLE_TYPES), outputs=(), finishes=True),
+    NodeSpec('state_estimator', 'quad_ftc_ros.ros.nodes.state_estimator', 'StateEstimatorNode',
+             inputs=('imu', 'mocap', 'sensors_sent'), outputs=(),
+             optional_outputs=('state_estimate',), event_outputs=('diagnostics',),
+             runs_with='state_estimator'),
     NodeSpec('delay', 'quad_ftc_ros.ros.nodes.delay', 'DelayNode',
-             inputs=('state_in',), outputs=('state_delayed',)),
+             inputs=('state_in',), outputs=('state_delayed',),
+             state_estimated_inputs=('state_estimate',)),
     NodeSpec('fault_estimator', 'quad_ftc_ros.ros.nodes.fault_estimator', 'FaultEstimatorNode',
              inputs=('state_delayed', 'thrust_cmd'), outputs=(),
              optional_outputs=('fault_estimate',), event_outputs=('diagnostics',),
-             optional_node=True),
+             runs_with='estimator'),
     NodeSpec('fault_injector', 'quad_ftc_ros.ros.nodes.fault_injector', 'FaultInjectorNode',
              inputs=('thrust_cmd',), outputs=('thrust_applied', 'fault_state')),
     NodeSpec('smc_controller', 'quad_ftc_ros.ros.nodes.smc_controller', 'ControllerNode',
@@ -83,7 +109,7 @@ NODES = (
     NodeSpec('plant', 'quad_ftc_ros.ros.nodes.plant', 'PlantNode',
              inputs=('thrust_applied', 'reference'), outputs=('clock', 'state_in'),
              finishes=True, realtime_outputs=('state_in',), decimated_outputs=('markers',),
-             optional_outputs=('disturbance',)),
+             optional_outputs=('disturbance', 'sensors_sent'), sample_outputs=SAMPLE_ROLES),
 )
 BY_NAME = {node.name: node for node in NODES}
 RECORDER = 'recorder'
@@ -114,28 +140,32 @@ def per_step_roles(*, realtime: bool = False, optional: Iterable[str] = ()) -> l
         order += [role for role in written if role not in order]
         frontier += [other for other in NODES if other.name not in visited
                      and other.name != RECORDER and other not in frontier
-                     and set(other.reads()) & set(spec.outputs)]
+                     and set(other.reads()) & set(spec.outputs + spec.optional_outputs)]
     return order
 
 
-def subscriber_counts(nodes: Iterable[str], *, active: bool = False,
-                      estimated: bool = False) -> dict[str, int]:
+def subscriber_counts(nodes: Iterable[str], *, active: bool = False, estimated: bool = False,
+                      state_estimated: bool = False) -> dict[str, int]:
     """How many subscribers each role's topic has when ``nodes`` run together."""
     counts = {role: 0 for role in ROLE_TYPES}
     for name in nodes:
-        for role in node(name).reads(active=active, estimated=estimated):
+        for role in node(name).reads(active=active, estimated=estimated,
+                                     state_estimated=state_estimated):
             counts[role] += 1
     return counts
 
 
 def min_subscribers(name: str, nodes: Iterable[str], *, active: bool = False,
-                    estimated: bool = False, optional: Iterable[str] = ()) -> dict[str, int]:
+                    estimated: bool = False, state_estimated: bool = False,
+                    optional: Iterable[str] = ()) -> dict[str, int]:
     """The ``min_subscribers.<role>`` parameters of node ``name`` in a run of ``nodes``: each
     of its outputs (the ``optional`` ones the run enables included) waits until every reader
     of that run is matched."""
-    counts = subscriber_counts(nodes, active=active, estimated=estimated)
+    counts = subscriber_counts(nodes, active=active, estimated=estimated,
+                               state_estimated=state_estimated)
     spec = node(name)
-    enabled = tuple(role for role in spec.optional_outputs if role in optional)
+    enabled = tuple(role for role in spec.optional_outputs + spec.sample_outputs
+                    if role in optional)
     return {role: counts[role] for role in spec.outputs + spec.decimated_outputs + enabled
             + spec.event_outputs}
 

@@ -1,7 +1,9 @@
 """What a controller commands when its input goes stale or its law fails: the fallback policy.
 
 On the wall clock a controller does not extrapolate old feedback. When the newest input is
-older than ``stale_after`` seconds, or the law raises or returns a non-finite value, it
+older than ``stale_after`` seconds, when an estimated input says its position is less certain
+than ``max_position_std`` (a state estimator dead-reckoning without its position fixes), or
+the law raises or returns a non-finite value, it
 commands equal thrust ``thrust`` x m g / 4 on every rotor (no torque, a slow descent; a
 vehicle's own failsafe takes over from there) until usable input comes back.
 """
@@ -22,6 +24,10 @@ class FallbackParams:
                                'fallback is commanded; 0 = never (lockstep) [s]', low=0.0)
     thrust: float = param(0.9, 'fallback thrust per rotor, as a fraction of the hover thrust '
                           'm g / 4 [1]', low=0.0)
+    max_position_std: float = param(0.2, 'an estimated state whose position 1-sigma exceeds '
+                                    'this is stale and the fallback is commanded; 0 = never '
+                                    '(feedback without a covariance is never stale) [m]',
+                                    low=0.0)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""
@@ -29,6 +35,8 @@ class FallbackParams:
             return 'stale_after', f'must be >= 0 s, got {self.stale_after!r}'
         if not self.thrust >= 0.0:
             return 'thrust', f'must be >= 0, got {self.thrust!r}'
+        if not (self.max_position_std >= 0.0 and math.isfinite(self.max_position_std)):
+            return 'max_position_std', f'must be >= 0 m, got {self.max_position_std!r}'
         return None
 
 
@@ -61,3 +69,9 @@ class StaleInput:
                       and now - self.last_arrival > self.params.stale_after)
         self.started = self.stale and not was
         return self.stale
+
+
+def estimate_is_stale(params: FallbackParams, position_std: float) -> bool:
+    """Whether feedback whose position 1-sigma is ``position_std`` [m] is too uncertain to fly
+    on (0: the feedback carries no covariance, never stale)."""
+    return params.max_position_std > 0.0 and position_std > params.max_position_std

@@ -50,6 +50,7 @@ class ControllerHost:
     def __init__(self, spec: ControllerSpec, vehicle: VehicleParams, *, control_rate: float,
                  xp=SCALAR, fallback: FallbackParams = FallbackParams()) -> None:
         self.spec, self.vehicle, self.xp = spec, vehicle, xp
+        self.fallback_params = fallback
         self.fallback_thrusts = np.full(4, fallback.thrust * vehicle.hover_thrust)
         if fallback.thrust * vehicle.hover_thrust > vehicle.max_thrust:
             raise ConfigError('controller host', 'fallback.thrust',

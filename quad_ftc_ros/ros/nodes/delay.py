@@ -1,4 +1,5 @@
 """delay: divided state feedback, each state component of /quad/odom delayed by its own tau.
+(With a state estimator, ``feedback: state_estimate``: its /quad/odom_est instead.)
 
 Publishes /quad/odom_delayed with the stamp of the odometry it answers; the delays come from
 ``delay.<state>`` parameters (Table I by default) and act on header stamps: component i of the
@@ -60,7 +61,13 @@ class DelayNode(QuadNode):
         self.pub = self.publisher('state_delayed', Odometry)
         self.delayed_msg = Odometry()             # filled again every step
         self.gate = OutputGate(self, {'state_delayed': self.pub})
-        self.sub = self.subscription('state_in', Odometry,
+        feedback = declare(self, 'feedback', 'state_in', 'the role it delays: state_in (the '
+                           'state, /quad/odom) or state_estimate (a state estimator\'s, '
+                           '/quad/odom_est)', read_only=True)
+        if feedback not in ('state_in', 'state_estimate'):
+            raise ConfigError('node delay parameters', 'feedback', f'expected state_in or '
+                              f'state_estimate, got {feedback!r}')
+        self.sub = self.subscription(feedback, Odometry,
                                      lambda data: self.gate.submit(self.on_odom, data), raw=True)
         self.health = InputHealth(self, self.sub.topic_name)
         table = ', '.join(f'{n}={d:g}' for n, d in zip(STATE_NAMES, delays) if d)
@@ -98,6 +105,9 @@ class DelayNode(QuadNode):
         delayed = conversions.odometry_from_state(self.line.release(stamp), stamp,
                                                   out=self.delayed_msg)
         delayed.header.frame_id, delayed.child_frame_id = msg.header.frame_id, msg.child_frame_id
+        # an estimate's covariance (the newest's) goes on: the controller falls back on it
+        delayed.pose.covariance, delayed.twist.covariance = (msg.pose.covariance,
+                                                             msg.twist.covariance)
         self.health.answered(stamp)
         self.pub.publish(delayed)
 

@@ -13,6 +13,12 @@ produce over [t_k, t_k+1], and the reference (the ``reference.*`` parameters, or
 With a ``disturbance`` (YAML text in the scenario syntax: constant force and gusts in world) the
 force of each step, drawn from step k of ``seed`` as in the in-process loop, acts over
 [t_k, t_k+1] and is published on /quad/disturbance stamped t_k.
+
+With a ``sensor_suite`` (YAML text: the scenario's ``sensors.imu``, ``sensors.mocap`` and
+``sensors.faults``; core.sensor_suite) each step also publishes, after /quad/odom, the IMU
+samples of the period just integrated on /imu, the mocap poses due at t_k on /mocap/pose, and
+last the announcement /quad/sensors_sent (how many of each it published in the step), by which
+a state estimator knows that the step's input is complete.
 """
 
 from __future__ import annotations
@@ -23,7 +29,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from visualization_msgs.msg import MarkerArray
 
 from quad_ftc_ros.core.disturbance import Wind
@@ -33,6 +39,7 @@ from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.randomness import MAX_SEED, StepDraws
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import parse_disturbance
+from quad_ftc_ros.core.sensor_suite import parse_suite, SensorSuite
 from quad_ftc_ros.core.timebase import ns_to_seconds, period_ns
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.nodes.base import QuadNode
@@ -80,13 +87,20 @@ class PlantNode(QuadNode):
             self, 'disturbance', '{}', 'external force in world, YAML in the scenario syntax: '
             '{force: [fx, fy, fz], gust: {std: [sx, sy, sz], tau: T}} (N, s)', read_only=True),
             parse_disturbance)
-        seed = declare(self, 'seed', 0, 'seed of the gusts', low=0, high=MAX_SEED,
-                       read_only=True)
+        seed = declare(self, 'seed', 0, 'seed of the gusts and the sensor suite', low=0,
+                       high=MAX_SEED, read_only=True)
+        suite = yaml_parameter(self, 'sensor_suite', declare(
+            self, 'sensor_suite', '{}', 'simulated rig sensors, YAML in the scenario syntax of '
+            'sensors.imu, sensors.mocap, sensors.faults (Hz, s, SI units)', read_only=True),
+            lambda value, source: parse_suite(value or {}, source, control_rate=rate,
+                                              substeps=substeps))
         self.plant = Plant(vehicle, rotor, substeps=substeps, initial_state=np.array(initial))
         self.period_ns = period_ns(rate)
         self.wind = (Wind.of(disturbance, ns_to_seconds(self.period_ns))
                      if disturbance.enabled else None)
         self.draws = StepDraws(seed)
+        self.suite = (SensorSuite(suite, seed=seed, control_rate=rate, gravity=vehicle.gravity)
+                      if suite.enabled else None)
         self.force = None                         # of the current step; None: no disturbance
         self.steps = int(round(self.duration * rate))
         self.step = 0
@@ -101,6 +115,10 @@ class PlantNode(QuadNode):
         if self.wind is not None:
             outputs['disturbance'] = self.disturbance_pub = self.publisher('disturbance',
                                                                            WrenchStamped)
+        if self.suite is not None:
+            outputs['imu'] = self.imu_pub = self.publisher('imu', Imu)
+            outputs['mocap'] = self.mocap_pub = self.publisher('mocap', PoseStamped)
+            outputs['sensors_sent'] = self.sent_pub = self.publisher('sensors_sent', JointState)
         # One message per publisher, filled again every step.
         self.odom_msg, self.clock_msg = conversions.odometry_from_state(initial, 0), Clock()
         self.disturbance_msg = conversions.wrench_from_force((0.0, 0.0, 0.0), 0)
@@ -138,7 +156,23 @@ class PlantNode(QuadNode):
             self.force = self.wind.force(self.draws(self.step))
             self.disturbance_pub.publish(conversions.wrench_from_force(
                 self.force, stamp_ns, out=self.disturbance_msg))
+        if self.suite is not None:
+            self.publish_sensors(stamp_ns)
         self.waiting_since = time.monotonic()
+
+    def publish_sensors(self, stamp_ns: int) -> None:
+        """The suite's samples of this step, then their announcement (lockstep: stamped on
+        the grid; on the wall clock, shifted by the first state's stamp)."""
+        delivered = self.suite.deliver(self.step, self.plant.state, self.plant.sampled)
+        shift = stamp_ns - self.stamp_ns
+        for sample in delivered.imu:
+            self.imu_pub.publish(conversions.imu_message(
+                sample._replace(stamp_ns=sample.stamp_ns + shift)))
+        for sample in delivered.mocap:
+            self.mocap_pub.publish(conversions.pose_message(
+                sample._replace(stamp_ns=sample.stamp_ns + shift)))
+        self.sent_pub.publish(conversions.sensors_sent_message(
+            stamp_ns, len(delivered.imu), len(delivered.mocap)))
 
     def loop_is_closed(self) -> bool:
         """Whether the readers listen and a command publisher is there; a loop never closed
@@ -246,7 +280,8 @@ class PlantNode(QuadNode):
 
     def integrate(self, thrusts: np.ndarray) -> None:
         """One period under the thrusts and this step's disturbance force."""
-        self.plant.step(thrusts, ns_to_seconds(self.period_ns), self.force)
+        self.plant.step(thrusts, ns_to_seconds(self.period_ns), self.force,
+                        samples=0 if self.suite is None else self.suite.imu_samples_per_step)
         self.step += 1
 
     def report_done(self) -> None:

@@ -30,7 +30,11 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 
-from quad_ftc_ros.core.controllers.fallback import FallbackParams, StaleInput
+from quad_ftc_ros.core.controllers.fallback import (
+    estimate_is_stale,
+    FallbackParams,
+    StaleInput,
+)
 from quad_ftc_ros.core.controllers.host import ControllerHost, LawError
 from quad_ftc_ros.core.controllers.registry import (
     ControllerSpec,
@@ -105,7 +109,8 @@ class ControllerNode(QuadNode):
         # An active law's fault reports: (stamp, k) in arrival order, and odometry held back
         # until the report it needs has come.
         self.faults: deque[tuple[int, np.ndarray]] = deque()
-        self.held: deque[tuple[np.ndarray, int]] = deque()
+        self.held: deque[tuple[np.ndarray, int, bool]] = deque()   # state, stamp, stale
+        self.estimate_stale = False        # the newest odometry's covariance said so
         self.estimated = self.estimator != ORACLE
         self.estimates: deque[tuple[int, np.ndarray, np.ndarray]] = deque()
         if self.host.active and self.estimated:
@@ -197,6 +202,16 @@ class ControllerNode(QuadNode):
             return
         msg, state, stamp = decoded
         self.health.received(stamp)
+        stale = estimate_is_stale(self.host.fallback_params,
+                                  conversions.position_std_of_odometry(msg))
+        if stale != self.estimate_stale:
+            say = self.get_logger().warn if stale else self.get_logger().info
+            say(f'at {stamp / NS_PER_S:.3f} s: {self.odom_sub.topic_name} position 1-sigma '
+                f'{conversions.position_std_of_odometry(msg):.3g} m '
+                + (f'> {self.host.fallback_params.max_position_std:g} m: stale estimate, '
+                   'publishing the fallback thrust' if stale else 'is usable again: control '
+                   'resumes'))
+            self.estimate_stale = stale
         if self.stale_input.arrived(time.monotonic()):
             self.get_logger().info(f'{self.odom_sub.topic_name} is back: control resumes')
         if self.last_stamp is not None and stamp <= self.last_stamp:
@@ -204,8 +219,8 @@ class ControllerNode(QuadNode):
                                    f'not after {self.last_stamp} ns', throttle_duration_sec=1.0)
             return
         self.last_stamp = stamp
-        if self.held or not self.control(state, stamp):
-            self.held.append((state, stamp))
+        if self.held or not self.control(state, stamp, stale):
+            self.held.append((state, stamp, stale))
 
     def fault_report(self, stamp: int) -> tuple[bool, tuple]:
         """(ready, (k, stuck)): the fault state an active law is given at ``stamp`` (an empty
@@ -237,8 +252,10 @@ class ControllerNode(QuadNode):
         _, k_hat, faulty = self.estimates[0]
         return True, (reported_effectiveness(FaultEstimate(k_hat, None, faulty)), None, faulty)
 
-    def control(self, state: np.ndarray, stamp: int) -> bool:
-        """Answer the odometry of ``stamp``; False when its fault report has not come yet."""
+    def control(self, state: np.ndarray, stamp: int, stale: bool = False) -> bool:
+        """Answer the odometry of ``stamp``; False when its fault report has not come yet.
+        A ``stale`` estimate steps the law (as the in-process loop does) but flies the
+        fallback."""
         if self.law_failure is not None:
             self.publish_fallback(stamp)
             return True
@@ -252,6 +269,9 @@ class ControllerNode(QuadNode):
             self.publish_fallback(stamp)
             return True
         self.health.answered(stamp)
+        if stale:
+            self.publish_fallback(stamp)
+            return True
         self.publish_command(output.efforts, output.thrusts, stamp)
         return True
 

@@ -16,6 +16,7 @@ from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, Qua
 from quad_ftc_ros.core.estimators.host import EstimatorHost
 from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
+from quad_ftc_ros.core.state_estimators.host import StateEstimatorHost
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.nodes.live import check_port as check_live_port
 from quad_ftc_ros.ros.nodes.live import HOST as LIVE_HOST
@@ -26,6 +27,7 @@ from quad_ftc_ros.ros.run.params_files import (
     node_parameters,
     nodes_of_run,
     optional_roles,
+    scenario_nodes,
     write_params_file,
 )
 from quad_ftc_ros.ros.run.processes import COMPOSED, ProcessGroup, run_notice, supervise
@@ -45,6 +47,13 @@ class Interrupted(Exception):
 SUMMARY_BYTES_PER_STEP = 8 * (12 + 6 + 4) + 3 * 16    # metric topics' values, stamps
 
 
+def suite_rates(scenario: Scenario) -> dict[str, float]:
+    """Messages per control step on the sensor suite's topics."""
+    suite, rate = scenario.suite, scenario.control_rate
+    return {**({} if suite.imu is None else {'imu': suite.imu.rate / rate}),
+            **({} if suite.mocap is None else {'mocap': suite.mocap.rate / rate})}
+
+
 def default_bag_path(scenario: Scenario) -> Path:
     """bags/<scenario>-<timestamp>/ under the working directory."""
     stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
@@ -61,7 +70,7 @@ def check_for_strangers(domain: int, topic_map, *, no_plant: bool) -> None:
         found = find_strangers(
             ros_environment(domain, Path(logs)),
             [topic_map.name(role) for role in graph.ROLE_TYPES],
-            nodes_of_run(no_plant=no_plant, estimated=True),
+            nodes_of_run(no_plant=no_plant, estimated=True, state_estimated=True),
             expected_publishers=[topic_map.name('reference'), topic_map.name('diagnostics')]
             + ([topic_map.name('state_in')] if no_plant else []))
     if not found:
@@ -110,12 +119,16 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     check_bag_folder(bag, estimate_bag_bytes(
         scenario.steps, graph.per_step_roles(realtime=realtime, optional=optional_roles(scenario)),
         {} if no_plant else {role: markers_every for role in graph.node(graph.PLANT)
-                             .decimated_outputs}, compression))
+                             .decimated_outputs}, compression, suite_rates(scenario)))
     host = preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
                      state=scenario.initial_state, reference=scenario.reference)
     if scenario.estimator is not None:     # one that cannot be built is refused here
         EstimatorHost(scenario.estimator, config.vehicle, control_rate=scenario.control_rate,
                       delays=scenario.delays)
+    if scenario.state_estimator is not None:
+        StateEstimatorHost(scenario.state_estimator, config.vehicle,
+                           control_rate=scenario.control_rate,
+                           initial_state=scenario.initial_state)
     if domain is not None:
         check_for_strangers(FixedDomain(domain).domain, topic_map, no_plant=no_plant)
     run_dir = Path(tempfile.mkdtemp(prefix=f'quad-ftc-{scenario.name}-'))
@@ -125,7 +138,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
         step_timeout=step_timeout, topic_map=str(topic_map_path), no_plant=no_plant,
         active_law=host.active, markers_every=markers_every, live_port=live or 0))
     lease = DomainLease() if domain is None else FixedDomain(domain)
-    nodes = nodes_of_run(no_plant=no_plant, estimated=scenario.estimator is not None)
+    nodes = scenario_nodes(scenario, no_plant=no_plant)
     group = ProcessGroup(params_file, run_dir, ros_environment(lease.domain, run_dir / 'ros_log'),
                          nodes, composed=composed)
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}

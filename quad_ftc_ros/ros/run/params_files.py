@@ -34,17 +34,27 @@ def write_params_file(path: Path, params: dict[str, Any]) -> None:
     path.write_text(yaml.dump(params, Dumper=_NoAliasDumper, sort_keys=False))
 
 
-def nodes_of_run(*, no_plant: bool = False, estimated: bool = False) -> list[str]:
-    """The nodes of a run, in start order: the optional ones (the fault estimator) only when
-    ``estimated``."""
+def nodes_of_run(*, no_plant: bool = False, estimated: bool = False,
+                 state_estimated: bool = False) -> list[str]:
+    """The nodes of a run, in start order: the fault estimator only when ``estimated``, the
+    state estimator only when ``state_estimated``."""
+    runs = {'': True, 'estimator': estimated, 'state_estimator': state_estimated}
     return [spec.name for spec in graph.NODES if not (no_plant and spec.name == graph.PLANT)
-            and (estimated or not spec.optional_node)]
+            and runs[spec.runs_with]]
+
+
+def scenario_nodes(scenario: Scenario, *, no_plant: bool = False) -> list[str]:
+    """The nodes a run of ``scenario`` starts."""
+    return nodes_of_run(no_plant=no_plant, estimated=scenario.estimator is not None,
+                        state_estimated=scenario.state_estimator is not None)
 
 
 def optional_roles(scenario: Scenario) -> tuple[str, ...]:
     """The optional roles of the graph that ``scenario`` enables."""
     return (('disturbance',) if scenario.disturbance.enabled else ()) + (
-        ('fault_estimate',) if scenario.estimator is not None else ())
+        ('fault_estimate',) if scenario.estimator is not None else ()) + (
+        ('sensors_sent', *graph.SAMPLE_ROLES) if scenario.suite.enabled else ()) + (
+        ('state_estimate',) if scenario.state_estimator is not None else ())
 
 
 def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
@@ -63,7 +73,8 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
     subscriber counts.
     """
     estimated = scenario.estimator is not None
-    nodes = nodes_of_run(no_plant=no_plant, estimated=estimated) if nodes is None else nodes
+    state_estimated = scenario.state_estimator is not None
+    nodes = scenario_nodes(scenario, no_plant=no_plant) if nodes is None else nodes
     vehicle = dataclasses.asdict(config.vehicle)       # nominal: what the controller knows
     optional = optional_roles(scenario)
     record = scenario.record()
@@ -90,9 +101,12 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
             'reference': dataclasses.asdict(scenario.reference),
             'disturbance': json.dumps(record.get('disturbance', {})),
             'seed': scenario.run_seed,
+            'sensor_suite': json.dumps(scenario.suite.record()),
         },
         'delay': {**common, **wall, 'delay': scenario.delay_table(),
-                  'sensors': json.dumps(record.get('sensors', {})), 'seed': scenario.run_seed},
+                  'sensors': json.dumps(scenario.state_sensors_record()),
+                  'seed': scenario.run_seed,
+                  'feedback': 'state_estimate' if state_estimated else 'state_in'},
         'fault_injector': {**common, **wall, 'faults': json.dumps(record['faults']),
                            'time_origin': 'first' if realtime else 'zero'},
         'smc_controller': {
@@ -111,6 +125,13 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
             'delay': scenario.delay_table(), 'wait_for_command': not realtime,
             # the real-time simulated plant takes a command at its next tick
             'command_lag': 2 if realtime and not no_plant else 1}}),
+        **({} if scenario.state_estimator is None else {'state_estimator': {
+            **common, **wall, 'vehicle': vehicle, 'control_rate': scenario.control_rate,
+            'state_estimator': scenario.state_estimator.name,
+            scenario.state_estimator.name: dataclasses.asdict(scenario.state_estimator.params),
+            'initial_state': [float(v) for v in scenario.initial_state],
+            # the simulated plant announces each step's samples; a rig does not
+            'announced': not no_plant}}),
         'recorder': {
             **common, 'bag_path': str(bag), 'roles': list(graph.node(graph.RECORDER).inputs),
             **recording, 'log_time': 'receive' if realtime else 'stamp',
@@ -122,7 +143,7 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
     for spec in graph.NODES:     # a node with no parameters of its own gets the common ones
         values = params.get(spec.name, dict(common))
         waits = graph.min_subscribers(spec.name, nodes, active=active_law, estimated=estimated,
-                                      optional=optional)
+                                      state_estimated=state_estimated, optional=optional)
         if waits:
             values['min_subscribers'] = waits
         out[spec.name] = {'ros__parameters': values}

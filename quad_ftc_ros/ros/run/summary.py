@@ -51,6 +51,10 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     ``decimated`` topic -> N), then print the metrics from it."""
     from quad_ftc_ros.bags.reader import message_counts, read_bag
     from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics, FDI_TOPICS
+    from quad_ftc_ros.evaluation.state_estimation import (
+        bag_state_estimation_metrics,
+        STATE_ESTIMATION_TOPICS,
+    )
     from quad_ftc_ros.evaluation.metrics import bag_metrics, METRIC_TOPICS
     from quad_ftc_ros.reports.tables import print_metrics
 
@@ -84,10 +88,44 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
         if estimation is not None:
             print_metrics(f'fault estimation ({scenario.estimator.name}), from the bag',
                           estimation)
+    if scenario.suite.enabled and not sensors_complete(bag, counts):
+        return EXIT_FAILED
+    if scenario.state_estimator is not None:
+        state_estimation = bag_state_estimation_metrics(
+            read_bag(bag, topics=list(STATE_ESTIMATION_TOPICS)), scenario.period_ns / 1e9,
+            diagnostics(bag))
+        if state_estimation is not None:
+            print_metrics(f'state estimation ({scenario.state_estimator.name}), from the bag',
+                          state_estimation)
     print(f'bag: {bag} ({sum(counts.values())} messages: {scenario.steps} on each of the '
           f'{len(topics)} per-step topics'
           + ''.join(f', {n} on {t}' for t, n in sparse.items()) + ')')
     return EXIT_OK
+
+
+def sensors_complete(bag: Path, counts: dict[str, int]) -> bool:
+    """Whether the bag holds every sample the plant announced (/quad/sensors_sent); says
+    which topic lost how many when not."""
+    from quad_ftc_ros.bags.reader import read_bag
+
+    sent = read_bag(bag, topics=['/quad/sensors_sent'])['/quad/sensors_sent'].values['position']
+    announced = {'/imu': int(sent[:, 0].sum()), '/mocap/pose': int(sent[:, 1].sum())}
+    short = {t: n for t, n in announced.items() if counts.get(t, 0) != n}
+    if short:
+        run_notice(f'bag {bag}: the plant announced ' + ', '.join(
+            f'{n} messages on {t}, the bag has {counts.get(t, 0)}' for t, n in short.items()))
+    return not short
+
+
+def diagnostics(bag: Path) -> list:
+    """The bag's /diagnostics messages, deserialized."""
+    from rosbags.typesys import get_typestore, Stores
+
+    from quad_ftc_ros.bags.reader import bag_messages
+
+    types, raw = bag_messages(bag, ['/diagnostics'], strict=False)
+    store = get_typestore(Stores.ROS2_JAZZY)
+    return [store.deserialize_cdr(data, types[topic]) for _, topic, data in raw]
 
 
 def summarize_wall(bag: Path, topic_map: TopicMap) -> int:

@@ -1,0 +1,411 @@
+"""The rig's sensors in simulation (docs/STATE_ESTIMATION.md): an IMU sampled on the integration
+sub-steps and a motion-capture pose delivered after its latency, with noise, bias, dropout and
+sensor faults, all drawn from the suite's own counter-based stream.
+
+Timing, in integer nanoseconds on the control grid t_k = k T:
+
+- IMU: n samples per period (rate = n x control rate, n dividing the sub-steps). Step k
+  delivers those of the integration [t_(k-1), t_k], measured at t_(k-1) + j T / n, j = 1..n
+  (the last at t_k), under the thrust held over that period; step 0 delivers none.
+- Mocap: measured at every m-th step (rate = control rate / m) from the state of t_k, and
+  delivered at the first step t_k' >= t_k + latency; a dropped sample is never delivered.
+
+What one step delivers is a ``SensorStep``: the announcement of the graph (how many samples of
+each kind the plant published in that step) is its length, so that an estimator knows when a
+step's input is complete although dropped samples never come.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Mapping, NamedTuple
+
+import numpy as np
+
+from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.frames import (
+    euler_rates_to_body_rates,
+    euler_to_quaternion,
+    rotation_matrix,
+)
+from quad_ftc_ros.core.params import as_float
+from quad_ftc_ros.core.randomness import normals, StepDraws, SUITE_STREAM
+from quad_ftc_ros.core.timebase import NS_PER_S, period_ns, seconds_to_ns
+
+SENSORS = ('imu', 'mocap')
+IMU_CHANNELS = ('gyro_x', 'gyro_y', 'gyro_z', 'accel_x', 'accel_y', 'accel_z')
+# Which sensor each sensor-fault kind applies to.
+FAULT_SENSORS = {'bias_step': ('imu',), 'freeze': SENSORS, 'outage': SENSORS}
+SUITE_KEYS = ('imu', 'mocap', 'faults')
+IMU_KEYS = ('rate', 'gyro_noise', 'gyro_bias', 'accel_noise', 'accel_bias')
+MOCAP_KEYS = ('rate', 'latency', 'position_noise', 'attitude_noise', 'dropout')
+
+
+@dataclasses.dataclass(frozen=True)
+class ImuModel:
+    """An IMU in ``base_link`` (FLU): gyro [rad/s] and specific force [m/s^2], white noise
+    std per sample and a constant bias per axis."""
+
+    rate: float = 1000.0
+    gyro_noise: float = 0.005
+    gyro_bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    accel_noise: float = 0.05
+    accel_bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def record(self) -> dict[str, Any]:
+        return {'rate': self.rate, 'gyro_noise': self.gyro_noise,
+                'gyro_bias': list(self.gyro_bias), 'accel_noise': self.accel_noise,
+                'accel_bias': list(self.accel_bias)}
+
+
+@dataclasses.dataclass(frozen=True)
+class MocapModel:
+    """A motion-capture pose in ``world`` (ENU): position noise [m] and attitude noise [rad]
+    (std per axis of a small rotation in the body frame), latency [s], dropout probability."""
+
+    rate: float = 100.0
+    latency: float = 0.012
+    position_noise: float = 0.001
+    attitude_noise: float = 0.002
+    dropout: float = 0.0
+
+    def record(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorFault:
+    """A sensor fault over [start, end) of measurement time: a ``bias_step`` of ``value`` on
+    one IMU ``channel``, a ``freeze`` (the last value repeated, new stamps) or an ``outage``
+    (nothing published)."""
+
+    sensor: str
+    kind: str
+    start: float
+    end: float | None = None
+    channel: str | None = None
+    value: float = 0.0
+
+    def active(self, stamp_ns: int) -> bool:
+        return (seconds_to_ns(self.start) <= stamp_ns
+                and (self.end is None or stamp_ns < seconds_to_ns(self.end)))
+
+    def record(self) -> dict[str, Any]:
+        out: dict[str, Any] = {'sensor': self.sensor, 'kind': self.kind, 'start': self.start}
+        if self.end is not None:
+            out['end'] = self.end
+        if self.kind == 'bias_step':
+            out.update(channel=self.channel, value=self.value)
+        return out
+
+
+@dataclasses.dataclass(frozen=True)
+class SuiteModel:
+    """The sensor suite of a scenario; both sensors None: no suite."""
+
+    imu: ImuModel | None = None
+    mocap: MocapModel | None = None
+    faults: tuple[SensorFault, ...] = ()
+
+    @property
+    def enabled(self) -> bool:
+        return self.imu is not None or self.mocap is not None
+
+    def record(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        if self.imu is not None:
+            out['imu'] = self.imu.record()
+        if self.mocap is not None:
+            out['mocap'] = self.mocap.record()
+        if self.faults:
+            out['faults'] = [f.record() for f in self.faults]
+        return out
+
+
+def _check_keys(data: Mapping, allowed: tuple[str, ...], source: str, key: str) -> None:
+    for item in data:
+        if item not in allowed:
+            raise ConfigError(source, f'{key}.{item}', f'unknown key (expected '
+                              f'{", ".join(allowed)})')
+
+
+def _number(data: Mapping, name: str, default: float, source: str, key: str, *,
+            low: float = 0.0) -> float:
+    value = as_float(data.get(name, default), source, f'{key}.{name}')
+    if not value >= low:
+        raise ConfigError(source, f'{key}.{name}', f'must be >= {low:g}, got {value!r}')
+    return value
+
+
+def _vector(data: Mapping, name: str, source: str, key: str) -> tuple[float, float, float]:
+    value = data.get(name, [0.0, 0.0, 0.0])
+    if not isinstance(value, list) or len(value) != 3:
+        raise ConfigError(source, f'{key}.{name}', f'expected [x, y, z] in base_link, '
+                          f'got {value!r}')
+    return tuple(as_float(v, source, f'{key}.{name}[{i}]') for i, v in enumerate(value))
+
+
+def _rate(data: Mapping, default: float, source: str, key: str) -> float:
+    rate = as_float(data.get('rate', default), source, f'{key}.rate')
+    if not rate > 0.0:
+        raise ConfigError(source, f'{key}.rate', f'must be > 0 Hz, got {rate!r}')
+    return rate
+
+
+def parse_suite(data: Mapping[str, Any], source: str, *, control_rate: float,
+                substeps: int) -> SuiteModel:
+    """The suite keys of ``sensors`` (imu, mocap, faults) with DESIGN's rate rules: the IMU
+    rate n x the control rate with n dividing the integration sub-steps per period, the
+    mocap rate dividing the control rate."""
+    imu = mocap = None
+    if data.get('imu') is not None:
+        key = 'sensors.imu'
+        value = data['imu']
+        if not isinstance(value, Mapping):
+            raise ConfigError(source, key, f'expected a mapping, got {type(value).__name__}')
+        _check_keys(value, IMU_KEYS, source, key)
+        rate = _rate(value, ImuModel.rate, source, key)
+        n = rate / control_rate
+        if abs(n - round(n)) > 1e-9 or round(n) < 1 or substeps % round(n):
+            allowed = ', '.join(f'{control_rate * d:g}' for d in range(1, substeps + 1)
+                                if substeps % d == 0)
+            raise ConfigError(source, f'{key}.rate', f'{rate:g} Hz is not n x the control '
+                              f'rate {control_rate:g} Hz with n dividing the {substeps} '
+                              f'integration sub-steps (allowed: {allowed} Hz)')
+        if period_ns(control_rate) % round(n):
+            raise ConfigError(source, f'{key}.rate', f'{rate:g} Hz does not give a whole '
+                              'number of nanoseconds between samples')
+        imu = ImuModel(rate=rate,
+                       gyro_noise=_number(value, 'gyro_noise', 0.0, source, key),
+                       gyro_bias=_vector(value, 'gyro_bias', source, key),
+                       accel_noise=_number(value, 'accel_noise', 0.0, source, key),
+                       accel_bias=_vector(value, 'accel_bias', source, key))
+    if data.get('mocap') is not None:
+        key = 'sensors.mocap'
+        value = data['mocap']
+        if not isinstance(value, Mapping):
+            raise ConfigError(source, key, f'expected a mapping, got {type(value).__name__}')
+        _check_keys(value, MOCAP_KEYS, source, key)
+        rate = _rate(value, MocapModel.rate, source, key)
+        m = control_rate / rate
+        if abs(m - round(m)) > 1e-9 or round(m) < 1:
+            raise ConfigError(source, f'{key}.rate', f'{rate:g} Hz does not divide the '
+                              f'control rate {control_rate:g} Hz')
+        dropout = _number(value, 'dropout', 0.0, source, key)
+        if not dropout < 1.0:
+            raise ConfigError(source, f'{key}.dropout', f'a probability must be within '
+                              f'[0, 1), got {dropout!r}')
+        mocap = MocapModel(rate=rate,
+                           latency=_number(value, 'latency', MocapModel.latency, source, key),
+                           position_noise=_number(value, 'position_noise', 0.0, source, key),
+                           attitude_noise=_number(value, 'attitude_noise', 0.0, source, key),
+                           dropout=dropout)
+    faults = _faults(data.get('faults'), source, {'imu': imu, 'mocap': mocap})
+    return SuiteModel(imu, mocap, faults)
+
+
+def _faults(value: Any, source: str, sensors: dict) -> tuple[SensorFault, ...]:
+    if value is None:
+        return ()
+    if not isinstance(value, list):
+        raise ConfigError(source, 'sensors.faults', f'expected a list, got '
+                          f'{type(value).__name__}')
+    faults = []
+    for index, item in enumerate(value):
+        key = f'sensors.faults[{index}]'
+        if not isinstance(item, Mapping):
+            raise ConfigError(source, key, f'expected a mapping, got {type(item).__name__}')
+        kind = item.get('kind')
+        if kind not in FAULT_SENSORS:
+            raise ConfigError(source, f'{key}.kind', f'unknown sensor fault kind {kind!r} '
+                              f'(expected {", ".join(FAULT_SENSORS)})')
+        allowed = ('sensor', 'kind', 'start', 'end') + (
+            ('channel', 'value') if kind == 'bias_step' else ())
+        _check_keys(item, allowed, source, key)
+        sensor = item.get('sensor')
+        if sensor not in FAULT_SENSORS[kind]:
+            raise ConfigError(source, f'{key}.sensor', f'{kind} applies to '
+                              f'{" or ".join(FAULT_SENSORS[kind])}, got {sensor!r}')
+        if sensors[sensor] is None:
+            raise ConfigError(source, f'{key}.sensor', f'the scenario has no sensors.{sensor}')
+        start = _number(item, 'start', 0.0, source, key)
+        end = item.get('end')
+        if end is not None:
+            end = as_float(end, source, f'{key}.end')
+            if not end > start:
+                raise ConfigError(source, f'{key}.end', f'must be after start ({start!r} s), '
+                                  f'got {end!r}')
+        channel, fault_value = None, 0.0
+        if kind == 'bias_step':
+            channel = item.get('channel')
+            if channel not in IMU_CHANNELS:
+                raise ConfigError(source, f'{key}.channel', f'expected one of '
+                                  f'{", ".join(IMU_CHANNELS)}, got {channel!r}')
+            if 'value' not in item:
+                raise ConfigError(source, f'{key}.value', 'missing required key (a bias '
+                                  'step needs its size, rad/s or m/s^2)')
+            fault_value = as_float(item['value'], source, f'{key}.value')
+        faults.append(SensorFault(sensor, kind, start, end, channel, fault_value))
+    return tuple(faults)
+
+
+class ImuSample(NamedTuple):
+    """One IMU sample: stamp [ns], body rates p q r [rad/s], specific force [m/s^2]."""
+
+    stamp_ns: int
+    gyro: tuple[float, float, float]
+    accel: tuple[float, float, float]
+
+
+class MocapSample(NamedTuple):
+    """One mocap pose: stamp [ns] (the time it describes), position [m], quaternion xyzw."""
+
+    stamp_ns: int
+    position: tuple[float, float, float]
+    quaternion: tuple[float, float, float, float]
+
+
+class SensorStep(NamedTuple):
+    """What the suite delivers in one control step, each list in stamp order."""
+
+    imu: list[ImuSample]
+    mocap: list[MocapSample]
+
+
+def _rotate_small(quat: tuple[float, ...], angles) -> tuple[float, float, float, float]:
+    """q (x) Exp(angles): the attitude perturbed by a small rotation in the body frame."""
+    ax, ay, az = angles
+    angle = math.sqrt(ax * ax + ay * ay + az * az)
+    if angle < 1e-12:
+        return tuple(quat)
+    s = math.sin(angle / 2) / angle
+    bx, by, bz, bw = ax * s, ay * s, az * s, math.cos(angle / 2)
+    x, y, z, w = quat
+    out = (w * bx + x * bw + y * bz - z * by,
+           w * by - x * bz + y * bw + z * bx,
+           w * bz + x * by - y * bx + z * bw,
+           w * bw - x * bx - y * by - z * bz)
+    return out if out[3] >= 0.0 else tuple(-c for c in out)
+
+
+class SensorSuite:
+    """The suite stepped over a run (one vehicle).
+
+    Each control step k: ``imu_samples_per_step`` (n, or 0 without an IMU) tells the plant how
+    many states to keep from its integration; ``deliver(k, state of t_k, sampled)`` (sampled:
+    the plant's (state, world acceleration) at the n sub-step times of [t_(k-1), t_k], empty at
+    k = 0) returns what step k publishes. The draws of step k's row: 6 normals per IMU sample
+    of the integration that starts at t_k, then 6 for the mocap sample measured at t_k and 1
+    uniform for its dropout.
+    """
+
+    def __init__(self, model: SuiteModel, *, seed: int, control_rate: float,
+                 gravity: float) -> None:
+        self.model = model
+        self.period_ns = period_ns(control_rate)
+        self.gravity = gravity
+        imu, mocap = model.imu, model.mocap
+        self.imu_samples_per_step = 0 if imu is None else round(imu.rate / control_rate)
+        n = self.imu_samples_per_step
+        self.mocap_every = 0 if mocap is None else round(control_rate / mocap.rate)
+        self.latency_ns = 0 if mocap is None else seconds_to_ns(mocap.latency)
+        self._imu_slots = 6 * n
+        slots = self._imu_slots + 7
+        self.draws = StepDraws(seed, slots=slots + (-slots) % 4, stream=SUITE_STREAM)
+        self.pending: list[tuple[int, MocapSample]] = []      # (delivery stamp, sample)
+        self.last_imu: ImuSample | None = None
+        self.last_mocap: MocapSample | None = None
+        self._faults = {sensor: [f for f in model.faults if f.sensor == sensor]
+                        for sensor in SENSORS}
+
+    def _fault(self, sensor: str, kind: str, stamp_ns: int) -> bool:
+        return any(f.kind == kind and f.active(stamp_ns) for f in self._faults[sensor])
+
+    def _bias_steps(self, stamp_ns: int) -> np.ndarray:
+        steps = np.zeros(6)
+        for fault in self._faults['imu']:
+            if fault.kind == 'bias_step' and fault.active(stamp_ns):
+                steps[IMU_CHANNELS.index(fault.channel)] += fault.value
+        return steps
+
+    def deliver(self, k: int, state: np.ndarray, sampled) -> SensorStep:
+        """What step k publishes (see the class)."""
+        stamp = k * self.period_ns
+        imu: list[ImuSample] = []
+        if self.model.imu is not None and k > 0:
+            imu = self._imu(k - 1, sampled)
+        mocap: list[MocapSample] = []
+        if self.model.mocap is not None:
+            if k % self.mocap_every == 0:
+                sample = self._mocap(k, state)
+                if sample is not None:
+                    self.pending.append((stamp + self.latency_ns, sample))
+            while self.pending and self.pending[0][0] <= stamp:
+                mocap.append(self.pending.pop(0)[1])
+        return SensorStep(imu, mocap)
+
+    def _imu(self, k: int, sampled) -> list[ImuSample]:
+        model, n = self.model.imu, self.imu_samples_per_step
+        noise = normals(self.draws(k)[:self._imu_slots]).reshape(n, 6)
+        gyro_bias, accel_bias = np.array(model.gyro_bias), np.array(model.accel_bias)
+        out = []
+        for j, (state, world_accel) in enumerate(sampled):
+            stamp = k * self.period_ns + (j + 1) * self.period_ns // n
+            if self._fault('imu', 'outage', stamp):
+                continue
+            if self._fault('imu', 'freeze', stamp) and self.last_imu is not None:
+                frozen = self.last_imu._replace(stamp_ns=stamp)
+                out.append(frozen)
+                self.last_imu = frozen
+                continue
+            _, _, _, _, _, _, roll, droll, pitch, dpitch, yaw, dyaw = (float(v) for v in state)
+            rates = np.array(euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw)))
+            force = np.asarray(world_accel, dtype=float) + (0.0, 0.0, self.gravity)
+            specific = _world_to_body(roll, pitch, yaw, force)
+            steps = self._bias_steps(stamp)
+            gyro = rates + gyro_bias + model.gyro_noise * noise[j, :3] + steps[:3]
+            accel = specific + accel_bias + model.accel_noise * noise[j, 3:] + steps[3:]
+            sample = ImuSample(stamp, tuple(map(float, gyro)), tuple(map(float, accel)))
+            out.append(sample)
+            self.last_imu = sample
+        return out
+
+    def _mocap(self, k: int, state: np.ndarray) -> MocapSample | None:
+        model = self.model.mocap
+        stamp = k * self.period_ns
+        row = self.draws(k)[self._imu_slots:self._imu_slots + 7]
+        if self._fault('mocap', 'outage', stamp):
+            return None
+        if self._fault('mocap', 'freeze', stamp) and self.last_mocap is not None:
+            self.last_mocap = self.last_mocap._replace(stamp_ns=stamp)
+            return self.last_mocap
+        if k > 0 and row[6] < model.dropout:
+            return None
+        noise = normals(row[:6])
+        x, _, y, _, z, _, roll, _, pitch, _, yaw, _ = (float(v) for v in state)
+        position = (x + model.position_noise * noise[0], y + model.position_noise * noise[1],
+                    z + model.position_noise * noise[2])
+        quat = _rotate_small(euler_to_quaternion(roll, pitch, yaw),
+                             model.attitude_noise * noise[3:6])
+        self.last_mocap = MocapSample(stamp, tuple(map(float, position)),
+                                      tuple(map(float, quat)))
+        return self.last_mocap
+
+
+def _world_to_body(roll: float, pitch: float, yaw: float, vector) -> np.ndarray:
+    """R^T v: a world (ENU) vector in base_link (FLU)."""
+    rows = np.array(rotation_matrix(roll, pitch, yaw))
+    return rows.T @ np.asarray(vector, dtype=float)
+
+
+def imu_array(samples: list[ImuSample]) -> np.ndarray:
+    """(M, 7): stamp [s], gyro xyz, specific force xyz."""
+    return np.array([(s.stamp_ns / NS_PER_S, *s.gyro, *s.accel) for s in samples],
+                    dtype=float).reshape(-1, 7)
+
+
+def mocap_array(samples: list[MocapSample]) -> np.ndarray:
+    """(K, 8): stamp [s], position xyz, quaternion xyzw."""
+    return np.array([(s.stamp_ns / NS_PER_S, *s.position, *s.quaternion) for s in samples],
+                    dtype=float).reshape(-1, 8)

@@ -1,0 +1,279 @@
+"""``ekf``: an error-state Kalman filter of the vehicle's pose from an IMU and motion capture
+(derived in docs/STATE_ESTIMATION.md).
+
+Nominal state: position p and velocity v in ``world``, attitude R (base_link to world), gyro
+bias b_g and accelerometer bias b_a; error state (15): dp, dv, dtheta (a small rotation in the
+body frame, R_true = R Exp(dtheta)), db_g, db_a. Each IMU sample (stamped at the end of the
+interval it closes) propagates it: w = gyro - b_g, f = accel - b_a, R <- R Exp(w dt),
+a = R f + g, p <- p + v dt + a dt^2 / 2, v <- v + a dt. Each mocap pose is fused at the time
+it describes: the filter keeps its states after every IMU sample over ``history`` seconds, goes
+back to the one at the pose's stamp, fuses the pose there (position and attitude residuals,
+innovation gate), and propagates again through the samples since (latency included).
+
+Sensor warnings: ``mocap_lost`` (no pose fused for ``mocap_timeout``), ``mocap_frozen`` (a pose
+equal to the previous one, not fused), ``mocap_rejected`` (a pose outside the gate),
+``mocap_late`` (older than the history), ``imu_lost`` (no sample for ``imu_timeout``: the
+estimate is held), ``imu_frozen`` (a sample equal to the previous one, not used). A refused
+pose's warning holds until a pose is fused again, a frozen sample's until a sample is used.
+Without a pose the estimate dead-reckons on the IMU and its covariance widens; once
+``mocap_lost`` is raised the gate is open for the next pose (a filter that has drifted must not
+lock its fixes out).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from quad_ftc_ros.core.frames import (
+    body_rates_to_euler_rates,
+    euler_rates_to_body_rates,
+    quaternion_to_euler,
+    rotation_matrix,
+)
+from quad_ftc_ros.core.params import param, VehicleParams
+from quad_ftc_ros.core.state_estimators.base import StateEstimate
+from quad_ftc_ros.core.timebase import NS_PER_S, seconds_to_ns
+
+I3 = np.eye(3)
+P, V, TH, BG, BA = (slice(3 * i, 3 * i + 3) for i in range(5))   # error-state blocks
+
+
+@dataclasses.dataclass(frozen=True)
+class InertialEkfParams:
+    """The filter's noise model, prior, gate and timeouts (SI units)."""
+
+    gyro_noise: float = param(0.005, 'gyro white noise, std per sample [rad/s]', low=0.0)
+    accel_noise: float = param(0.05, 'accelerometer white noise, std per sample [m/s^2]',
+                               low=0.0)
+    gyro_bias_walk: float = param(0.002, 'gyro bias random walk [rad/s/sqrt(s)]', low=0.0)
+    accel_bias_walk: float = param(0.02, 'accelerometer bias random walk [m/s^2/sqrt(s)]',
+                                   low=0.0)
+    position_noise: float = param(0.001, 'mocap position noise, std per axis [m]', low=0.0)
+    attitude_noise: float = param(0.002, 'mocap attitude noise, std per axis [rad]', low=0.0)
+    initial_position_std: float = param(0.05, 'prior std of the position [m]', low=0.0)
+    initial_velocity_std: float = param(0.1, 'prior std of the velocity [m/s]', low=0.0)
+    initial_attitude_std: float = param(0.05, 'prior std of the attitude [rad]', low=0.0)
+    initial_gyro_bias_std: float = param(0.02, 'prior std of the gyro bias [rad/s]', low=0.0)
+    initial_accel_bias_std: float = param(0.2, 'prior std of the accelerometer bias [m/s^2]',
+                                          low=0.0)
+    gate: float = param(30.0, 'innovation gate: a pose whose NIS (6 dof) exceeds it is '
+                        'rejected [1]', low=0.0)
+    history: float = param(0.25, 'how far back a pose may be fused [s]', low=0.0)
+    mocap_timeout: float = param(0.05, 'no pose fused for this long raises mocap_lost [s]',
+                                 low=0.0)
+    imu_timeout: float = param(0.02, 'no IMU sample for this long raises imu_lost [s]',
+                               low=0.0)
+
+    def validate(self) -> tuple[str, str] | None:
+        """Return (key, reason) of the first invalid field, or None."""
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if not (math.isfinite(value) and value >= 0.0):
+                return field.name, f'must be a finite number >= 0, got {value!r}'
+        if self.position_noise <= 0.0 or self.attitude_noise <= 0.0:
+            return 'position_noise', 'the mocap noise must be > 0 (the update divides by it)'
+        return None
+
+
+def _skew(w) -> np.ndarray:
+    x, y, z = w
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def _exp(w) -> np.ndarray:
+    """Rotation matrix of the rotation vector w (Rodrigues)."""
+    angle = math.sqrt(float(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]))
+    k = _skew(w)
+    if angle < 1e-9:
+        return I3 + k
+    return I3 + math.sin(angle) / angle * k + (1.0 - math.cos(angle)) / angle ** 2 * (k @ k)
+
+
+def _log(r: np.ndarray) -> np.ndarray:
+    """Rotation vector of the rotation matrix r."""
+    cos = min(1.0, max(-1.0, (r[0, 0] + r[1, 1] + r[2, 2] - 1.0) / 2.0))
+    angle = math.acos(cos)
+    vee = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / 2.0
+    if angle < 1e-9:
+        return vee
+    return angle / math.sin(angle) * vee
+
+
+def _quaternion_matrix(quat) -> np.ndarray:
+    x, y, z, w = quat
+    return np.array(rotation_matrix(*quaternion_to_euler((x, y, z, w))))
+
+
+class _Node:
+    """The filter at one IMU stamp: nominal state, covariance, and the sample that led here."""
+
+    __slots__ = ('stamp', 'p', 'v', 'r', 'bg', 'ba', 'cov', 'sample')
+
+    def __init__(self, stamp, p, v, r, bg, ba, cov, sample) -> None:
+        self.stamp, self.p, self.v, self.r = stamp, p, v, r
+        self.bg, self.ba, self.cov, self.sample = bg, ba, cov, sample
+
+
+class InertialEkf:
+    """The built-in state estimator (see the module)."""
+
+    Params = InertialEkfParams
+
+    def __init__(self, vehicle: VehicleParams, params: InertialEkfParams, *,
+                 control_rate: float, initial_state) -> None:
+        del control_rate
+        self.params = params
+        self.gravity = np.array([0.0, 0.0, -vehicle.gravity])
+        self.initial_state = np.asarray(initial_state, dtype=float)
+        self.mocap_noise = np.diag([params.position_noise ** 2] * 3
+                                   + [params.attitude_noise ** 2] * 3)
+        self.reset()
+
+    def reset(self) -> None:
+        x, vx, y, vy, z, vz, roll, _, pitch, _, yaw, _ = self.initial_state
+        p = self.params
+        cov = np.diag([p.initial_position_std ** 2] * 3 + [p.initial_velocity_std ** 2] * 3
+                      + [p.initial_attitude_std ** 2] * 3 + [p.initial_gyro_bias_std ** 2] * 3
+                      + [p.initial_accel_bias_std ** 2] * 3)
+        self.nodes: list[_Node] = [_Node(
+            None, np.array([x, y, z]), np.array([vx, vy, vz]),
+            np.array(rotation_matrix(roll, pitch, yaw)), np.zeros(3), np.zeros(3), cov, None)]
+        droll, dpitch, dyaw = self.initial_state[7::2]
+        self.rates = np.array(euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw)))
+        self.last_imu = None
+        self.last_pose = None
+        self.fused_at: int | None = None
+        self.started_at: int | None = None
+        self.imu_warning: str | None = None      # held until a sample is used
+        self.pose_warning: str | None = None     # held until a pose is fused
+
+    # -- propagation ---------------------------------------------------------------------------
+    def _propagate(self, node: _Node, sample, dt: float, stamp: int) -> _Node:
+        prm = self.params
+        w = np.asarray(sample.gyro) - node.bg
+        f = np.asarray(sample.accel) - node.ba
+        turn = _exp(w * dt)
+        r = node.r @ turn
+        a = r @ f + self.gravity
+        p = node.p + node.v * dt + 0.5 * a * dt * dt
+        v = node.v + a * dt
+        phi = np.eye(15)
+        phi[P, V] = I3 * dt
+        phi[V, TH] = -r @ _skew(f) * dt
+        phi[V, BA] = -r * dt
+        phi[TH, TH] = turn.T
+        phi[TH, BG] = -I3 * dt
+        q = np.zeros(15)
+        q[V] = (prm.accel_noise * dt) ** 2
+        q[TH] = (prm.gyro_noise * dt) ** 2
+        q[BG] = prm.gyro_bias_walk ** 2 * dt
+        q[BA] = prm.accel_bias_walk ** 2 * dt
+        cov = phi @ node.cov @ phi.T + np.diag(q)
+        return _Node(stamp, p, v, r, node.bg, node.ba, cov, sample)
+
+    def _add_imu(self, sample) -> str | None:
+        """Propagate by one sample; the name of a warning when it is not used."""
+        newest = self.nodes[-1]
+        if sample.stamp_ns <= newest.stamp:
+            return None                         # already used (or out of order)
+        if (self.last_imu is not None and sample.gyro == self.last_imu.gyro
+                and sample.accel == self.last_imu.accel):
+            self.last_imu = sample
+            return 'imu_frozen'
+        self.last_imu = sample
+        dt = (sample.stamp_ns - newest.stamp) / NS_PER_S
+        self.nodes.append(self._propagate(newest, sample, dt, sample.stamp_ns))
+        self.rates = np.asarray(sample.gyro) - self.nodes[-1].bg
+        return None
+
+    # -- mocap ---------------------------------------------------------------------------------
+    def _fuse(self, node: _Node, pose, gate: bool) -> tuple[_Node, bool]:
+        """The node with the pose fused; False when the ``gate`` rejected it."""
+        r_meas = _quaternion_matrix(pose.quaternion)
+        residual = np.concatenate([np.asarray(pose.position) - node.p, _log(node.r.T @ r_meas)])
+        h = np.zeros((6, 15))
+        h[0:3, P] = I3
+        h[3:6, TH] = I3
+        s = h @ node.cov @ h.T + self.mocap_noise
+        s_inv = np.linalg.inv(s)
+        if gate and self.params.gate > 0.0 and residual @ s_inv @ residual > self.params.gate:
+            return node, False
+        gain = node.cov @ h.T @ s_inv
+        dx = gain @ residual
+        joseph = np.eye(15) - gain @ h
+        cov = joseph @ node.cov @ joseph.T + gain @ self.mocap_noise @ gain.T
+        return _Node(node.stamp, node.p + dx[P], node.v + dx[V], node.r @ _exp(dx[TH]),
+                     node.bg + dx[BG], node.ba + dx[BA], 0.5 * (cov + cov.T), node.sample), True
+
+    def _add_pose(self, pose) -> str | None:
+        """Fuse a pose at the time it describes; the name of a warning when it is not."""
+        if self.last_pose is not None and (pose.position, pose.quaternion) == (
+                self.last_pose.position, self.last_pose.quaternion):
+            self.last_pose = pose
+            return 'mocap_frozen'
+        self.last_pose = pose
+        if pose.stamp_ns < self.nodes[0].stamp:
+            return 'mocap_late'
+        i = max(j for j, node in enumerate(self.nodes) if node.stamp <= pose.stamp_ns)
+        base, after = self.nodes[i], self.nodes[i + 1:]
+        between = bool(after) and pose.stamp_ns > base.stamp
+        if between:       # propagate to the pose's time with the sample that spans it
+            base = self._propagate(base, after[0].sample,
+                                   (pose.stamp_ns - base.stamp) / NS_PER_S, pose.stamp_ns)
+        lost = pose.stamp_ns - self._last_fix() > seconds_to_ns(self.params.mocap_timeout)
+        fused, accepted = self._fuse(base, pose, gate=not lost)
+        if not accepted:
+            return 'mocap_rejected'
+        # (a pose newer than the newest sample is fused there: its time is not reached yet)
+        nodes = self.nodes[:i + 1] if between else self.nodes[:i] + [fused]
+        previous = fused
+        for node in after:
+            previous = self._propagate(previous, node.sample,
+                                       (node.stamp - previous.stamp) / NS_PER_S, node.stamp)
+            nodes.append(previous)
+        self.nodes = nodes
+        self.fused_at = pose.stamp_ns
+        return None
+
+    def _last_fix(self) -> int:
+        """The stamp of the last pose fused (the start when none was)."""
+        return self.started_at if self.fused_at is None else self.fused_at
+
+    # -- the step ------------------------------------------------------------------------------
+    def update(self, stamp_ns: int, imu: list, mocap: list) -> StateEstimate:
+        if self.started_at is None:       # the prior describes the first step's stamp
+            self.started_at = self.nodes[0].stamp = stamp_ns
+        for sample in imu:
+            self.imu_warning = self._add_imu(sample) if sample.stamp_ns > self.nodes[-1].stamp \
+                else self.imu_warning
+        for pose in mocap:
+            self.pose_warning = self._add_pose(pose)
+        warnings = {w for w in (self.imu_warning, self.pose_warning) if w}
+        prm = self.params
+        oldest = stamp_ns - seconds_to_ns(prm.history)
+        while len(self.nodes) > 1 and self.nodes[1].stamp <= oldest:
+            self.nodes.pop(0)
+        if stamp_ns - self._last_fix() > seconds_to_ns(prm.mocap_timeout):
+            warnings.add('mocap_lost')
+        newest = self.nodes[-1]
+        if stamp_ns - newest.stamp > seconds_to_ns(prm.imu_timeout):
+            warnings.add('imu_lost')
+        return self._estimate(newest, tuple(sorted(warnings)))
+
+    def _estimate(self, node: _Node, warnings: tuple[str, ...]) -> StateEstimate:
+        r = node.r
+        roll = math.atan2(r[2, 1], r[2, 2])
+        pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
+        yaw = math.atan2(r[1, 0], r[0, 0])
+        droll, dpitch, dyaw = body_rates_to_euler_rates(roll, pitch, tuple(self.rates))
+        state = np.array([node.p[0], node.v[0], node.p[1], node.v[1], node.p[2], node.v[2],
+                          roll, droll, pitch, dpitch, yaw, dyaw])
+        var = np.diag(node.cov)
+        rate_std = math.hypot(self.params.gyro_noise, math.sqrt(max(var[BG].max(), 0.0)))
+        std = np.sqrt(np.array([var[0], var[3], var[1], var[4], var[2], var[5],
+                                var[6], rate_std ** 2, var[7], rate_std ** 2, var[8],
+                                rate_std ** 2]))
+        return StateEstimate(state, std, warnings)

@@ -1,0 +1,221 @@
+"""state_estimator: the rig's sensors to the controller's feedback. Hosts any state estimator
+(``state_estimator`` parameter, the built-in ``ekf`` or a plug-in; core.state_estimators) on
+/imu and /mocap/pose, nothing else, and publishes /quad/odom_est (nav_msgs/Odometry as
+/quad/odom, its covariance the estimate's) for the delay node.
+
+Lockstep (``announced``): the plant says after each step's samples how many it published
+(/quad/sensors_sent, stamped t_k); the node answers t_k once it has received that many since
+the step before (DDS orders messages within a topic, not across topics; a dropped sample is
+never published, so it is never counted), with every sample of the step in stamp order: the
+estimate is the in-process loop's to the last bit. On the wall clock without announcements
+(a rig) a steady timer at the control rate feeds what has come and stamps the estimate with the
+newest IMU sample's time, the time it describes. A sample that cannot be used (a NaN, a
+non-unit quaternion, a pose in another frame) is counted, refused with a named warning, and not
+given to the estimator.
+
+Sensor warnings (``mocap_lost``, ``mocap_frozen``, ...) are logged when they begin and end and
+said on /diagnostics (one status, WARN while any is raised) on every change and every 1 s of
+stamp time. An estimator that raises has failed: its last good estimate holds to the end of
+the run, said once (log and an ERROR status), and the run ends with exit 1.
+"""
+
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from sensor_msgs.msg import Imu, JointState
+
+from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.model import STATE_NAMES
+from quad_ftc_ros.core.params import from_mapping, VehicleParams
+from quad_ftc_ros.core.state_estimators.host import StateEstimatorError, StateEstimatorHost
+from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS, StateEstimatorSpec
+from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
+from quad_ftc_ros.ros import conversions
+from quad_ftc_ros.ros.nodes.base import QuadNode
+from quad_ftc_ros.ros.nodes.gate import OutputGate
+from quad_ftc_ros.ros.nodes.health import InputHealth
+from quad_ftc_ros.ros.nodes.main import run_node
+from quad_ftc_ros.ros.nodes.parameters import (
+    declare,
+    declare_dataclass,
+    declared_values,
+    on_parameter_change,
+    refuse_all,
+)
+
+SOURCE = 'node state_estimator parameters'
+DIAGNOSTICS_PERIOD_NS = NS_PER_S     # the warnings are said again every 1 s of stamp time
+
+
+class StateEstimatorNode(QuadNode):
+    """A state estimator between the rig's sensors and the delay node."""
+
+    def __init__(self) -> None:
+        super().__init__('state_estimator')
+        vehicle = declare_dataclass(self, 'vehicle', VehicleParams(), read_only=True)
+        name = declare(self, 'state_estimator', 'ekf', 'the state estimator: ekf or an '
+                       'installed plug-in; its parameters are <state_estimator>.*',
+                       read_only=True)
+        spec = self.declare_estimator(name)
+        rate = float(declare(self, 'control_rate', 200.0, 'control rate: one estimate per '
+                             'period [Hz]', low=0.0, read_only=True))
+        initial = declare(self, 'initial_state', [0.0] * 12, 'prior: the paper\'s 12 states in '
+                          'order (SI units)', read_only=True)
+        self.announced = bool(declare(
+            self, 'announced', True, 'the plant announces each step\'s samples on '
+            '/quad/sensors_sent (lockstep); false: a timer at the control rate (a rig)',
+            read_only=True))
+        if len(initial) != len(STATE_NAMES):
+            raise ConfigError(SOURCE, 'initial_state', f'expected {len(STATE_NAMES)} values, '
+                              f'got {len(initial)}')
+        try:
+            self.host = StateEstimatorHost(spec, vehicle, control_rate=rate,
+                                           initial_state=np.array(initial, dtype=float))
+        except ConfigError as exc:
+            raise ConfigError(SOURCE, exc.key, exc.reason) from None
+        self.period_ns = period_ns(rate)
+        self.failure: StateEstimatorError | None = None
+        self.imu: list = []                 # usable samples not yet given to the estimator
+        self.mocap: list = []
+        self.received = [0, 0]              # IMU, mocap messages received (usable or not)
+        self.announced_totals = [0, 0]      # ... announced up to the steps answered
+        self.steps: list[tuple[int, int, int]] = []   # announcements not answered yet
+        self.warnings: tuple[str, ...] = ()
+        self.said_at: int | None = None
+        self.pub = self.publisher('state_estimate', Odometry)
+        self.diagnostics_pub = self.publisher('diagnostics', DiagnosticArray)
+        self.estimate_msg = Odometry(child_frame_id=conversions.BODY_FRAME)
+        self.estimate_msg.header.frame_id = conversions.WORLD_FRAME
+        self.gate = OutputGate(self, {'state_estimate': self.pub,
+                                      'diagnostics': self.diagnostics_pub})
+        self.imu_sub = self.subscription('imu', Imu,
+                                         lambda msg: self.gate.submit(self.on_imu, msg))
+        self.mocap_sub = self.subscription('mocap', PoseStamped,
+                                           lambda msg: self.gate.submit(self.on_mocap, msg))
+        self.sent_sub = self.subscription('sensors_sent', JointState,
+                                          lambda msg: self.gate.submit(self.on_sent, msg))
+        self.health = InputHealth(self, self.imu_sub.topic_name)
+        if not self.announced:
+            self.timer = self.create_timer(self.period_ns / NS_PER_S, self.on_tick,
+                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f'state estimator: {name} '
+                               f'({"announced steps" if self.announced else "timer"})')
+        on_parameter_change(self, refuse_all('state estimator'))
+
+    def declare_estimator(self, name: str) -> StateEstimatorSpec:
+        """Declare ``<name>.*`` from the estimator's defaults; the validated spec."""
+        try:
+            factory = STATE_ESTIMATORS.factory(name)
+        except ConfigError as exc:
+            raise ConfigError(SOURCE, 'state_estimator', f'{name!r}: {exc.reason}') from None
+        defaults = from_mapping(factory.Params, STATE_ESTIMATORS.default_params(name), SOURCE,
+                                name)
+        params = from_mapping(factory.Params, declared_values(self, name, defaults,
+                                                              read_only=True), SOURCE, name)
+        return StateEstimatorSpec(name, params)
+
+    def on_imu(self, msg: Imu) -> None:
+        self.received[0] += 1
+        sample = self.convert(conversions.imu_sample_from_message, msg,
+                              self.imu_sub.topic_name)
+        if sample is not None:
+            self.health.received(sample.stamp_ns)
+            self.imu.append(sample)
+        self.answer_steps()
+
+    def on_mocap(self, msg: PoseStamped) -> None:
+        self.received[1] += 1
+        sample = self.convert(conversions.mocap_sample_from_message, msg,
+                              self.mocap_sub.topic_name)
+        if sample is not None:
+            self.mocap.append(sample)
+        self.answer_steps()
+
+    def on_sent(self, msg: JointState) -> None:
+        sent = self.convert(conversions.sensors_sent_from_message, msg,
+                            self.sent_sub.topic_name)
+        if sent is not None and self.announced:
+            self.steps.append(sent)
+            self.answer_steps()
+
+    def answer_steps(self) -> None:
+        """Answer each announced step whose samples have all come, oldest first."""
+        while self.steps:
+            stamp, imu, mocap = self.steps[0]
+            wanted = [self.announced_totals[0] + imu, self.announced_totals[1] + mocap]
+            if self.received[0] < wanted[0] or self.received[1] < wanted[1]:
+                return
+            self.steps.pop(0)
+            self.announced_totals = wanted
+            self.estimate(stamp)
+
+    def on_tick(self) -> None:
+        """Wall clock: one estimate from what has come, stamped with the newest IMU time."""
+        if not self.imu:
+            return
+        self.estimate(max(s.stamp_ns for s in self.imu))
+
+    def estimate(self, stamp: int) -> None:
+        """Give the estimator the samples held, publish its estimate of ``stamp``."""
+        imu = sorted(self.imu, key=lambda s: s.stamp_ns)
+        mocap = sorted(self.mocap, key=lambda s: s.stamp_ns)
+        self.imu, self.mocap = [], []
+        if self.failure is None:
+            try:
+                self.host.step(stamp, imu, mocap)
+            except StateEstimatorError as exc:
+                self.fail(exc)
+        estimate = self.host.last
+        self.health.answered(stamp)
+        self.pub.publish(conversions.odometry_from_estimate(estimate.state, estimate.std, stamp,
+                                                            out=self.estimate_msg))
+        self.say_warnings(stamp, tuple(estimate.warnings))
+
+    def say_warnings(self, stamp: int, warnings: tuple[str, ...]) -> None:
+        """Log the warnings that begin and end; /diagnostics on a change and every 1 s."""
+        changed = warnings != self.warnings
+        if changed:
+            began = [w for w in warnings if w not in self.warnings]
+            ended = [w for w in self.warnings if w not in warnings]
+            if began:
+                self.get_logger().warn(f'at {stamp / NS_PER_S:.3f} s: sensor warning: '
+                                       f'{", ".join(began)}')
+            if ended:
+                self.get_logger().info(f'at {stamp / NS_PER_S:.3f} s: sensor warning over: '
+                                       f'{", ".join(ended)}')
+            self.warnings = warnings
+        if changed or self.said_at is None or stamp - self.said_at >= DIAGNOSTICS_PERIOD_NS:
+            self.diagnostics_pub.publish(self.warnings_message(stamp))
+            self.said_at = stamp
+
+    def warnings_message(self, stamp: int) -> DiagnosticArray:
+        array = DiagnosticArray()
+        array.header.stamp = conversions.time_from_ns(stamp)
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self.warnings else DiagnosticStatus.OK,
+            name=f'{self.get_name()}: sensors', hardware_id='quad',
+            message=', '.join(self.warnings) or 'OK',
+            values=[KeyValue(key=w, value='raised') for w in self.warnings])
+        array.status = [status]
+        return array
+
+    def fail(self, exc: StateEstimatorError) -> None:
+        """The estimator failed: say so once; its last good estimate holds from now on."""
+        self.failure = exc
+        self.get_logger().error(f'{exc}; its last good estimate holds from now on')
+        self.diagnostics_pub.publish(conversions.failure_diagnostics(
+            self.get_name(), 'state estimator', exc.failure, exc.stamp_ns,
+            {'state_estimator': exc.name, 'stamp_ns': str(exc.stamp_ns)}))
+
+
+def main(args=None) -> int:
+    """Run the state estimator node."""
+    return run_node(StateEstimatorNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,92 @@
+"""The rig's sensor path in the real graph: the plant publishes the sensor suite, the
+state_estimator node turns it into /quad/odom_est, the delay node and the controller fly on
+it, and every number is the library's; a sensor fault is said on /diagnostics."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import numpy as np
+from numpy.testing import assert_allclose
+from rosbags.typesys import get_typestore, Stores
+import yaml
+
+from quad_ftc_ros.bags.reader import bag_messages, read_bag
+from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.params import load_model_config, load_yaml
+from quad_ftc_ros.core.scenario import load_scenario
+
+CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
+CONFIG = load_model_config()
+deserialize_cdr = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr
+
+
+def test_the_graph_on_the_sensor_suite_equals_the_library_and_says_its_sensor_faults(tmp_path):
+    data = load_yaml(load_scenario('hover_fault_suite').source)
+    data.update(name='suite_faults', duration=3.0)
+    data['sensors']['faults'] = [
+        {'sensor': 'imu', 'kind': 'bias_step', 'channel': 'gyro_z', 'value': 0.05,
+         'start': 1.5},
+        {'sensor': 'mocap', 'kind': 'freeze', 'start': 2.0, 'end': 2.3}]
+    scenario_file = tmp_path / 'suite_faults.yaml'
+    scenario_file.write_text(yaml.safe_dump(data))
+    bag = tmp_path / 'bag'
+    done = subprocess.run(CLI + ['run', str(scenario_file), '--bag', str(bag)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    recorded = read_bag(bag)
+    result = simulate(load_scenario(str(scenario_file)), CONFIG)
+    assert len(recorded['/quad/odom_est']) == 600
+    assert_allclose(recorded['/quad/odom_est'].values['state'], result.state_estimate,
+                    rtol=0, atol=1e-9)
+    assert_allclose(recorded['/quad/odom_est'].values['std'], result.state_std, rtol=0,
+                    atol=1e-9)
+    assert_allclose(recorded['/quad/odom'].values['state'], result.state, rtol=0, atol=1e-9)
+    assert_allclose(recorded['/quad/thrust_cmd'].values['effort'], result.thrust_cmd, rtol=0,
+                    atol=1e-9)
+    imu, mocap = recorded['/imu'], recorded['/mocap/pose']
+    assert len(imu) == len(result.imu) == 5 * 599 and len(mocap) == len(result.mocap)
+    assert_allclose(imu.stamp_ns / 1e9, result.imu[:, 0], rtol=0, atol=1e-12)
+    assert_allclose(imu.values['imu'], result.imu[:, 1:], rtol=0, atol=1e-9)
+    assert_allclose(mocap.values['pose'], result.mocap[:, 1:], rtol=0, atol=1e-9)
+    sent = recorded['/quad/sensors_sent'].values['position']
+    assert sent[:, 0].sum() == len(imu) and sent[:, 1].sum() == len(mocap)
+    # the frozen mocap is said on /diagnostics, WARN while it lasts, OK after
+    _, raw = bag_messages(bag, ['/diagnostics'])
+    messages = [deserialize_cdr(data, 'diagnostic_msgs/msg/DiagnosticArray')
+                for _, _, data in raw]
+    said = [(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, status.level,
+             status.message) for msg in messages for status in msg.status
+            if status.name == 'state_estimator: sensors']
+    frozen = [t for t, level, message in said if level == 1 and 'mocap_frozen' in message]
+    assert frozen and 2.0 <= frozen[0] <= 2.05
+    assert said[-1][1] == 0 and said[-1][0] > 2.3       # fused again: OK
+    assert recorded.failures == []
+    assert 'state estimation (ekf), from the bag' in done.stdout
+    assert re.search(r'warning mocap_frozen +from 2\.015 s, 0\.300 s in all', done.stdout), \
+        done.stdout
+
+
+def test_a_state_estimator_beside_the_v2_noise_model_is_refused_in_one_line(tmp_path):
+    data = load_yaml(load_scenario('hover_fault_suite').source)
+    data['sensors']['noise'] = {'x': 0.01}
+    scenario_file = tmp_path / 'both.yaml'
+    scenario_file.write_text(yaml.safe_dump(data))
+    done = subprocess.run(CLI + ['run', str(scenario_file), '--bag', str(tmp_path / 'bag')],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'sensors.noise' in lines[0] and 'state_estimator' in lines[0]
+    assert not (tmp_path / 'bag').exists()
+
+
+def test_sim_out_keeps_the_suite_samples_and_the_estimate(tmp_path):
+    out = tmp_path / 'run.npz'
+    done = subprocess.run(CLI + ['sim', 'hover_fault_suite', '--out', str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    arrays = np.load(out)
+    assert arrays['state_estimate'].shape == (1000, 12)
+    assert arrays['imu'].shape == (5 * 999, 7) and arrays['mocap'].shape[1] == 8
