@@ -17,6 +17,7 @@ from quad_ftc_ros.bags.reader import bag_messages, read_bag
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.params import load_model_config, load_yaml
 from quad_ftc_ros.core.scenario import load_scenario
+from test.conftest import strip_topics
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
 CONFIG = load_model_config()
@@ -67,6 +68,15 @@ def test_the_graph_on_the_sensor_suite_equals_the_library_and_says_its_sensor_fa
     assert 'state estimation (ekf), from the bag' in done.stdout
     assert re.search(r'warning mocap_frozen +from 2\.015 s, 0\.300 s in all', done.stdout), \
         done.stdout
+    # the estimator needs nothing but the sensors: replayed from a bag without the truth
+    blind = tmp_path / 'without_the_truth'
+    strip_topics(bag, blind, ['/quad/odom', '/quad/odom_delayed'])
+    replayed = subprocess.run(CLI + ['replay', str(blind), '--node', 'state_estimator',
+                                     '--against', str(bag)], capture_output=True, text=True,
+                              timeout=300)
+    assert replayed.returncode == 0, replayed.stdout + replayed.stderr
+    assert replayed.stdout.startswith('PASS state_estimator: /quad/odom_est match') and \
+        '(max abs diff 0)' in replayed.stdout, replayed.stdout
 
 
 def test_a_state_estimator_beside_the_v2_noise_model_is_refused_in_one_line(tmp_path):

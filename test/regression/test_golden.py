@@ -63,7 +63,8 @@ def test_goldens_are_read_by_the_mcap_reader(scenario):
         for _, channel, message, decoded in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
     topics = scenario_topics(scenario)
-    assert {t: counts.get(t) for t in topics} == {t: 4000 for t in topics}
+    steps = load_scenario(scenario).steps
+    assert {t: counts.get(t) for t in topics} == {t: steps for t in topics}
 
 
 @pytest.mark.parametrize('scenario', GOLDEN_SCENARIOS)
@@ -75,7 +76,9 @@ def test_whole_graph_reproduces_its_golden_bag(scenario):
 
 def replayable(golden: str) -> list[str]:
     """The nodes of the golden's run that have per-step outputs."""
-    ran = nodes_of_run(estimated=load_scenario(golden).estimator is not None)
+    scenario = load_scenario(golden)
+    ran = nodes_of_run(estimated=scenario.estimator is not None,
+                       state_estimated=scenario.state_estimator is not None)
     return [node for node in graph.REPLAYABLE if node in ran]
 
 
@@ -86,13 +89,16 @@ def replayable(golden: str) -> list[str]:
     # the v2 keys: the sensor model in the delay node, the fault kinds, the wind in the plant
     *((node, 'fig4_real_world') for node in replayable('fig4_real_world')),
     # the fault estimator, and the active law flown on its estimate
-    ('fault_estimator', 'hover_fault_ekf'), (graph.CONTROLLER, 'hover_fault_ekf')])
+    ('fault_estimator', 'hover_fault_ekf'), (graph.CONTROLLER, 'hover_fault_ekf'),
+    # the sensor suite, the state estimator on it, and the loop on its estimate
+    *((node, 'hover_fault_suite') for node in replayable('hover_fault_suite'))])
 def test_each_node_replays_its_golden_inputs_into_its_golden_outputs(node, golden):
     reports = replay_node(GOLDEN / golden, node, load_model_config())
     assert first_divergence(reports) is None, first_divergence(reports)
     scenario = load_scenario(golden)
-    assert [r.topic for r in reports] == node_io(node, optional=optional_roles(scenario),
-                                                 estimated=scenario.estimator is not None)[1]
+    assert [r.topic for r in reports] == node_io(
+        node, optional=optional_roles(scenario), estimated=scenario.estimator is not None,
+        state_estimated=scenario.state_estimator is not None)[1]
 
 
 def test_regression_catches_a_one_percent_mass_change_and_names_the_topic(heavier_config):

@@ -8,7 +8,9 @@ interval it closes) propagates it: w = gyro - b_g, f = accel - b_a, R <- R Exp(w
 a = R f + g, p <- p + v dt + a dt^2 / 2, v <- v + a dt. Each mocap pose is fused at the time
 it describes: the filter keeps its states after every IMU sample over ``history`` seconds, goes
 back to the one at the pose's stamp, fuses the pose there (position and attitude residuals,
-innovation gate), and propagates again through the samples since (latency included).
+innovation gate), and propagates again through the samples since (latency included). The first
+pose places the prior's position and attitude (on a rig the scenario's initial state is a
+guess); its velocity and the biases start from the prior.
 
 Sensor warnings: ``mocap_lost`` (no pose fused for ``mocap_timeout``), ``mocap_frozen`` (a pose
 equal to the previous one, not fused), ``mocap_rejected`` (a pose outside the gate),
@@ -218,6 +220,8 @@ class InertialEkf:
         if pose.stamp_ns < self.nodes[0].stamp:
             return 'mocap_late'
         i = max(j for j, node in enumerate(self.nodes) if node.stamp <= pose.stamp_ns)
+        if self.fused_at is None:       # the first pose places the prior (a rig's start)
+            self.nodes[i] = self._aligned(self.nodes[i], pose)
         base, after = self.nodes[i], self.nodes[i + 1:]
         between = bool(after) and pose.stamp_ns > base.stamp
         if between:       # propagate to the pose's time with the sample that spans it
@@ -237,6 +241,12 @@ class InertialEkf:
         self.nodes = nodes
         self.fused_at = pose.stamp_ns
         return None
+
+    def _aligned(self, node: _Node, pose) -> _Node:
+        """The node moved to the pose's position and attitude, its velocity and biases kept."""
+        return _Node(node.stamp, np.array(pose.position, dtype=float), node.v,
+                     _quaternion_matrix(pose.quaternion), node.bg, node.ba, node.cov,
+                     node.sample)
 
     def _last_fix(self) -> int:
         """The stamp of the last pose fused (the start when none was)."""

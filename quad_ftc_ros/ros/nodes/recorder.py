@@ -82,6 +82,9 @@ class RecorderNode(QuadNode):
         self.stop_after = float(declare(self, 'stop_after', 0.0, 'close the bag this long '
                                         'after the first state (no plant); 0 = off [s]',
                                         low=0.0, read_only=True))
+        self.first_role = declare(self, 'first_role', 'state_in', 'without a plant: the role '
+                                  'whose first message starts the recording (state_in, or imu '
+                                  'for a rig\'s sensors)', read_only=True)
         self.first_state_timeout = float(declare(
             self, 'first_state_timeout', 0.0, 'give up when no state came within this; 0 = '
             'wait [s]', low=0.0, read_only=True))
@@ -149,7 +152,7 @@ class RecorderNode(QuadNode):
                      self.live.channel(spec.name, spec.type, connection.msgdef.data))
             self.subscriptions_by_topic[spec.name] = self.create_subscription(
                 classes[role], spec.name,
-                self._callback(spec.name, connection, spec.type, role == 'state_in',
+                self._callback(spec.name, connection, spec.type, role == self.first_role,
                                role == 'diagnostics', serve),
                 profile, raw=True)
         if self.stop_after > 0.0:
@@ -167,7 +170,7 @@ class RecorderNode(QuadNode):
             self.finish(EXIT_OK, f'{self.stop_after:g} s recorded since the first state')
         elif (self.first_input_at is None and self.first_state_timeout > 0.0
               and time.monotonic() - self.started_at > self.first_state_timeout):
-            self.finish(EXIT_FAILED, f'no message on {self.topic_map.name("state_in")} within '
+            self.finish(EXIT_FAILED, f'no message on {self.topic_map.name(self.first_role)} within '
                         f'{self.first_state_timeout:g} s: is the source publishing there?')
 
     def _callback(self, topic: str, connection, msgtype: str, is_state: bool,

@@ -26,9 +26,10 @@ from quad_ftc_ros.ros.topics import per_step_topics
 
 # The paper's four scenarios under ftsmc, one scenario of each other built-in law, and the
 # Fig. 4 task with every v2 scenario key (fig4_real_world), and the active law on the fault
-# estimator (hover_fault_ekf).
+# estimator (hover_fault_ekf), and the controller on the state estimator's estimate from the
+# sensor suite (hover_fault_suite).
 GOLDEN_SCENARIOS = (*PAPER_SCENARIOS, 'paper_fig4_lqr', 'paper_fig4_aftsmc', 'fig4_real_world',
-                    'hover_fault_ekf')
+                    'hover_fault_ekf', 'hover_fault_suite')
 GOLDEN_COMPRESSION = 'zstd'
 
 

@@ -47,6 +47,12 @@ class Interrupted(Exception):
 SUMMARY_BYTES_PER_STEP = 8 * (12 + 6 + 4) + 3 * 16    # metric topics' values, stamps
 
 
+def source_roles(scenario: Scenario) -> tuple[str, ...]:
+    """Without a plant, the roles an outside source publishes: a rig's sensors when a state
+    estimator runs (the first starts the recording), else the state."""
+    return ('imu', 'mocap') if scenario.state_estimator is not None else ('state_in',)
+
+
 def suite_rates(scenario: Scenario) -> dict[str, float]:
     """Messages per control step on the sensor suite's topics."""
     suite, rate = scenario.suite, scenario.control_rate
@@ -60,7 +66,8 @@ def default_bag_path(scenario: Scenario) -> Path:
     return Path('bags') / f'{scenario.name}-{stamp}'
 
 
-def check_for_strangers(domain: int, topic_map, *, no_plant: bool) -> None:
+def check_for_strangers(domain: int, topic_map, *, no_plant: bool,
+                        sources: tuple[str, ...] = ('state_in',)) -> None:
     """On a domain the user chose: refuse (one line) when another node publishes one of the
     run's topics or has one of its node names; without a plant, warn instead (the source's
     publisher on the state topic is expected, and so is anyone's reference)."""
@@ -72,7 +79,7 @@ def check_for_strangers(domain: int, topic_map, *, no_plant: bool) -> None:
             [topic_map.name(role) for role in graph.ROLE_TYPES],
             nodes_of_run(no_plant=no_plant, estimated=True, state_estimated=True),
             expected_publishers=[topic_map.name('reference'), topic_map.name('diagnostics')]
-            + ([topic_map.name('state_in')] if no_plant else []))
+            + ([topic_map.name(role) for role in sources] if no_plant else []))
     if not found:
         return
     if no_plant:
@@ -130,7 +137,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
                            control_rate=scenario.control_rate,
                            initial_state=scenario.initial_state)
     if domain is not None:
-        check_for_strangers(FixedDomain(domain).domain, topic_map, no_plant=no_plant)
+        check_for_strangers(FixedDomain(domain).domain, topic_map, no_plant=no_plant,
+                            sources=source_roles(scenario))
     run_dir = Path(tempfile.mkdtemp(prefix=f'quad-ftc-{scenario.name}-'))
     params_file = run_dir / 'params.yaml'
     write_params_file(params_file, node_parameters(
@@ -156,8 +164,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     print(f'{scenario.name}: {scenario.steps} steps at {scenario.control_rate:g} Hz, {mode}, '
           f'ROS_DOMAIN_ID={lease.domain}', flush=True)
     if no_plant:
-        print(f'waiting for {topic_map.name("state_in")}; recording {scenario.duration:g} s '
-              'from its first message', flush=True)
+        print(f'waiting for {topic_map.name(source_roles(scenario)[0])}; recording '
+              f'{scenario.duration:g} s from its first message', flush=True)
     if live is not None:
         print(f'live view: ws://{LIVE_HOST}:{live} (Foxglove: Open connection; layout '
               'msg_configs/foxglove_layout.json)', flush=True)
@@ -172,7 +180,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
         if status == EXIT_OK:      # the bag is closed: check it while the other nodes stop
             summarized = True
             try:
-                status = (summarize_wall(bag, topic_map) if no_plant else summarize(
+                status = (summarize_wall(bag, topic_map, source_roles(scenario)[0])
+                          if no_plant else summarize(
                     bag, scenario, config, wall,
                     per_step_topics(realtime, topic_map, optional_roles(scenario)),
                     {topic_map.name('markers'): markers_every}))

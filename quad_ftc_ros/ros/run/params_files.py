@@ -86,7 +86,8 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
                 'markers_every': 0 if no_plant else markers_every}
     # Without the plant the source's rate is not ours: record for the scenario's duration.
     recording = ({'stop_after': scenario.duration, 'expected_messages': 0,
-                  'first_state_timeout': FIRST_STATE_TIMEOUT} if no_plant else
+                  'first_state_timeout': FIRST_STATE_TIMEOUT,
+                  'first_role': 'imu' if state_estimated else 'state_in'} if no_plant else
                  {'expected_messages': scenario.steps,
                   'expected_roles': graph.per_step_roles(realtime=realtime, optional=optional)})
     params = {

@@ -48,14 +48,31 @@ def scenario_from_bag(bag: BagData) -> Scenario:
 
 
 def node_io(node: str, active: bool = False, optional: tuple[str, ...] = (), *,
-            estimated: bool = False) -> tuple[list[str], list[str]]:
+            estimated: bool = False, state_estimated: bool = False
+            ) -> tuple[list[str], list[str]]:
     """(topics the node reads, topics it answers each step with), from the graph declaration
     and the default topic map; ``active``: the controller hosts an active law; ``optional``:
-    the optional roles the scenario enables; ``estimated``: a fault estimator runs."""
+    the optional roles the scenario enables; ``estimated``: a fault estimator runs,
+    ``state_estimated``: a state estimator. The sensor suite's sample topics come first (a
+    step's samples go out before its announcement)."""
     spec = graph.node(node)
-    inputs = [DEFAULT_TOPICS.name(role) for role in spec.reads(active=active, estimated=estimated)
-              if role in graph.per_step_roles(optional=optional)]
+    reads = spec.reads(active=active, estimated=estimated, state_estimated=state_estimated)
+    per_step = graph.per_step_roles(optional=optional)
+    inputs = [DEFAULT_TOPICS.name(role) for role in reads if role in graph.SAMPLE_ROLES] + [
+        DEFAULT_TOPICS.name(role) for role in reads if role in per_step]
     return inputs, [DEFAULT_TOPICS.name(role) for role in spec.writes(optional=optional)]
+
+
+def sample_counts(bag_path: Path, inputs: list[str]) -> dict[str, list[int]]:
+    """Per step, how many messages of each sample topic among ``inputs`` the plant published
+    (its announcements, /quad/sensors_sent)."""
+    topics = {DEFAULT_TOPICS.name(role): column for column, role in enumerate(graph.SAMPLE_ROLES)}
+    wanted = [t for t in inputs if t in topics]
+    if not wanted:
+        return {}
+    sent_topic = DEFAULT_TOPICS.name('sensors_sent')
+    sent = read_bag(bag_path, topics=[sent_topic])[sent_topic].values['position']
+    return {t: [int(n) for n in sent[:, topics[t]]] for t in wanted}
 
 
 def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
@@ -68,15 +85,19 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
     bag = read_bag(bag_path)
     expected = bag if against is None else read_bag(against)
     scenario = scenario_from_bag(bag)
-    if graph.node(node).optional_node and scenario.estimator is None:
-        raise ReplayError(f'--node {node}: the run of {bag_path} had no fault estimator')
+    needs = graph.node(node).runs_with
+    if needs and getattr(scenario, needs) is None:
+        raise ReplayError(f'--node {node}: the run of {bag_path} had no '
+                          f'{needs.replace("_", " ")}')
     active = preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
                        state=scenario.initial_state, reference=scenario.reference).active
     inputs, outputs = node_io(node, active, optional_roles(scenario),
-                              estimated=scenario.estimator is not None)
+                              estimated=scenario.estimator is not None,
+                              state_estimated=scenario.state_estimator is not None)
     reference = DEFAULT_TOPICS.name('reference')
     recorded = raw_messages(bag_path, inputs + [reference])
-    missing = [t for t in inputs if t not in recorded or not recorded[t][1]]
+    samples = sample_counts(bag_path, inputs)
+    missing = [t for t in inputs if t not in recorded or not recorded[t][1] and t not in samples]
     if missing:
         raise ReplayError(f'{bag_path}: no {", ".join(missing)} to replay into {node}')
     with tempfile.TemporaryDirectory(prefix=f'quad-ftc-replay-{node}-') as tmp:
@@ -93,7 +114,7 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
         try:
             group.start()
             try:
-                got = _drive(node, group, recorded, inputs, outputs, env)
+                got = _drive(node, group, recorded, inputs, outputs, env, samples)
             finally:
                 group.stop()
         finally:
@@ -101,9 +122,10 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
     return diff_recordings(expected.topics, got, outputs, tolerance)
 
 
-def _drive(node, group, recorded, inputs, outputs, env) -> dict[str, TopicData]:
-    """Run the lockstep exchange from a helper process on the node's domain."""
-    request = {'node': node, 'inputs': inputs, 'outputs': outputs,
+def _drive(node, group, recorded, inputs, outputs, env, samples) -> dict[str, TopicData]:
+    """Run the lockstep exchange from a helper process on the node's domain; ``samples``:
+    per step, how many messages of each sample topic go out before the per-step inputs."""
+    request = {'node': node, 'inputs': inputs, 'outputs': outputs, 'samples': samples,
                'recorded': {t: [m, [b.hex() for b in msgs]] for t, (m, msgs) in recorded.items()},
                'types': {t: _output_type(t) for t in outputs}}
     with tempfile.NamedTemporaryFile('w', suffix='.json', delete=False) as handle:
@@ -169,7 +191,10 @@ def _run_driver(request_file: str, result_file: str) -> int:
                            if t in inputs)
                and all(s.get_publisher_count() > 0 for s in subscriptions),
                MATCH_TIMEOUT, 'did not match the replay topics')
-    steps = len(recorded[inputs[0]][1])
+    samples = request['samples']
+    per_step = [t for t in inputs if t not in samples]
+    steps = len(recorded[per_step[0]][1])
+    sent = {t: 0 for t in samples}            # sample messages published so far
     references = recorded.get('/quad/reference', (None, []))[1]
     for reference in references:
         publishers['/quad/reference'].publish(reference)
@@ -178,7 +203,11 @@ def _run_driver(request_file: str, result_file: str) -> int:
         if answers_first:
             spin_until(lambda: all(len(received[t]) > k for t in outputs), STEP_TIMEOUT,
                        f'published no step {k} on {", ".join(outputs)}')
-        for topic in inputs:
+        for topic, counts in samples.items():
+            for data in recorded[topic][1][sent[topic]:sent[topic] + counts[k]]:
+                publishers[topic].publish(data)
+            sent[topic] += counts[k]
+        for topic in per_step:
             publishers[topic].publish(recorded[topic][1][k])
         if not answers_first:
             spin_until(lambda: all(len(received[t]) > k for t in outputs), STEP_TIMEOUT,

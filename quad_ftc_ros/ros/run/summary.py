@@ -128,22 +128,23 @@ def diagnostics(bag: Path) -> list:
     return [store.deserialize_cdr(data, types[topic]) for _, topic, data in raw]
 
 
-def summarize_wall(bag: Path, topic_map: TopicMap) -> int:
-    """Without a plant: what arrived, how regularly, and how old each command's state was."""
+def summarize_wall(bag: Path, topic_map: TopicMap, source_role: str = 'state_in') -> int:
+    """Without a plant: what arrived, how regularly, and how old each command's state was
+    (``source_role``: the source's role, the state or a rig's IMU)."""
     import numpy as np
 
     from quad_ftc_ros.bags.reader import read_bag
 
     data = read_bag(bag)
-    source, commands = data[topic_map.name('state_in')], data[topic_map.name('thrust_cmd')]
+    source, commands = data[topic_map.name(source_role)], data[topic_map.name('thrust_cmd')]
     print(f'bag: {bag} ({sum(data.counts().values())} messages)')
     for topic, count in data.counts().items():
         print(f'  {topic:<24} {count}')
     if len(source) < 2 or len(commands) == 0:
-        run_notice(f'bag {bag}: no state arrived on {topic_map.name("state_in")}')
+        run_notice(f'bag {bag}: nothing arrived on {topic_map.name(source_role)}')
         return EXIT_FAILED
     gaps = np.diff(source.log_ns) / 1e6
-    print(f'source {topic_map.name("state_in")}: {1e3 / gaps.mean():.1f} Hz, inter-arrival '
+    print(f'source {topic_map.name(source_role)}: {1e3 / gaps.mean():.1f} Hz, inter-arrival '
           f'jitter (std) {gaps.std():.3f} ms, largest gap {gaps.max():.1f} ms')
     answered = np.isin(commands.stamp_ns, source.stamp_ns)
     latency = (commands.log_ns[answered] - commands.stamp_ns[answered]) / 1e6

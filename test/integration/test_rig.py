@@ -1,0 +1,71 @@
+"""A rig's sensors into the graph: a stand-in process publishes an IMU and a motion capture on
+the rig's topics (best effort, rates that do not divide the control rate, jitter, latency)
+along a known trajectory; the no-plant graph on the rig topic map estimates the state from
+them, stamped with the sensor time it describes, and the estimate follows the trajectory."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+
+from quad_ftc_ros.bags.reader import read_bag
+from quad_ftc_ros.ros.run.domains import DomainLease
+from test.conftest import stop_process
+from test.integration.rig_standin import trajectory
+
+CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
+REPO = Path(__file__).resolve().parents[2]
+SECONDS = 4.0
+SCENARIO = f'''
+name: rig_hover
+duration: {SECONDS}
+initial_state: {{z: 1.0}}
+reference: {{z: 1.0}}
+sensors:
+  imu: {{rate: 1000.0}}
+  mocap: {{rate: 100.0}}
+state_estimator: {{name: ekf, params: {{gyro_noise: 0.002, accel_noise: 0.02,
+                                       position_noise: 0.0005}}}}
+'''
+
+
+def test_the_rig_topic_map_estimates_the_stand_in_trajectory(tmp_path):
+    scenario = tmp_path / 'rig_hover.yaml'
+    scenario.write_text(SCENARIO)
+    lease = DomainLease()
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain), 'PYTHONPATH': str(REPO)}
+    bag = tmp_path / 'bag'
+    run = subprocess.Popen(CLI + ['run', str(scenario), '--realtime', '--no-plant', '--topics',
+                                  'rig', '--domain', str(lease.domain), '--bag', str(bag)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        rig = subprocess.run([sys.executable, '-m', 'test.integration.rig_standin',
+                              str(SECONDS + 2.0)], env=env, capture_output=True, text=True,
+                             timeout=120, cwd=REPO)
+        out, err = run.communicate(timeout=120)
+    finally:
+        stop_process(run)
+        lease.release()
+    assert rig.returncode == 0 and rig.stdout.startswith('start '), rig.stdout + rig.stderr
+    assert run.returncode == 0, out + err
+    assert 'waiting for /imu/data' in out and 'source /imu/data: ' in out, out
+    start = int(rig.stdout.split()[1])
+    data = read_bag(bag)
+    imu, poses, estimate = data['/imu/data'], data['/vrpn_mocap/quad/pose'], data['/quad/odom_est']
+    assert len(imu) >= 0.9 * 250 * SECONDS and len(poses) >= 0.9 * 120 * SECONDS
+    assert len(estimate) >= 0.8 * 200 * SECONDS
+    # each estimate is stamped with the time of the newest IMU sample it used
+    assert np.all(np.isin(estimate.stamp_ns, imu.stamp_ns))
+    t = (estimate.stamp_ns - start) / 1e9
+    truth = np.array([trajectory(s) for s in t])
+    error = (estimate.values['state'] - truth)[t > 0.5]
+    rms = np.sqrt(np.mean(error ** 2, axis=0))
+    assert np.all(rms[[0, 2, 4]] < 0.005), rms          # position [m]
+    assert np.all(rms[[1, 3, 5]] < 0.03), rms           # velocity [m/s]
+    assert np.all(rms[[6, 8, 10]] < 0.005), rms         # attitude [rad]
+    # the controller flew on the estimate: its commands answer the estimate's stamps
+    assert np.isin(data['/quad/thrust_cmd'].stamp_ns, estimate.stamp_ns).mean() > 0.9
