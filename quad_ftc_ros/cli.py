@@ -33,8 +33,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.core.scenario import load_scenario
     from quad_ftc_ros.evaluation.fdi import result_fdi_metrics
-    from quad_ftc_ros.evaluation.state_estimation import result_state_estimation_metrics
     from quad_ftc_ros.evaluation.metrics import result_metrics
+    from quad_ftc_ros.evaluation.state_estimation import result_state_estimation_metrics
     from quad_ftc_ros.reports.tables import print_metrics
 
     scenario = load_scenario(args.scenario, controller=args.controller)

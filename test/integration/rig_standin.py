@@ -53,8 +53,8 @@ def imu_sample(t: float) -> tuple[tuple, tuple]:
 
 
 def main(argv: list[str]) -> int:
-    import rclpy
     from geometry_msgs.msg import PoseStamped
+    import rclpy
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import Imu
 

@@ -170,7 +170,8 @@ class RecorderNode(QuadNode):
             self.finish(EXIT_OK, f'{self.stop_after:g} s recorded since the first state')
         elif (self.first_input_at is None and self.first_state_timeout > 0.0
               and time.monotonic() - self.started_at > self.first_state_timeout):
-            self.finish(EXIT_FAILED, f'no message on {self.topic_map.name(self.first_role)} within '
+            first = self.topic_map.name(self.first_role)
+            self.finish(EXIT_FAILED, f'no message on {first} within '
                         f'{self.first_state_timeout:g} s: is the source publishing there?')
 
     def _callback(self, topic: str, connection, msgtype: str, is_state: bool,

@@ -51,11 +51,11 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     ``decimated`` topic -> N), then print the metrics from it."""
     from quad_ftc_ros.bags.reader import message_counts, read_bag
     from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics, FDI_TOPICS
+    from quad_ftc_ros.evaluation.metrics import bag_metrics, METRIC_TOPICS
     from quad_ftc_ros.evaluation.state_estimation import (
         bag_state_estimation_metrics,
         STATE_ESTIMATION_TOPICS,
     )
-    from quad_ftc_ros.evaluation.metrics import bag_metrics, METRIC_TOPICS
     from quad_ftc_ros.reports.tables import print_metrics
 
     counts = message_counts(bag)
