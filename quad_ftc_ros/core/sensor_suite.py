@@ -112,6 +112,11 @@ class SuiteModel:
     def enabled(self) -> bool:
         return self.imu is not None or self.mocap is not None
 
+    def with_faults(self, value: Any, source: str) -> 'SuiteModel':
+        """The same sensors with the sensor faults ``value`` (scenario syntax) instead."""
+        return dataclasses.replace(self, faults=_faults(value, source, {'imu': self.imu,
+                                                                        'mocap': self.mocap}))
+
     def record(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
         if self.imu is not None:

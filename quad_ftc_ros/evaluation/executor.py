@@ -46,9 +46,9 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
                         config: ModelConfig, *, signals: Sequence[str],
                         on_error: Callable[[Scenario, Exception], T] | None = None) -> list[T]:
     """``evaluate`` of every run, in order, in this process: scenarios of equal duration, rate
-    and controller stepped together (``simulate_batch``); with the motor model on, or a law
-    that does not run batches (a plug-in may not), one by one. Only ``signals``, those
-    ``evaluate`` reads, are kept.
+    and controller stepped together (``simulate_batch``); with the motor model on, the sensor
+    suite, or a law that does not run batches (a plug-in may not), one by one. Only
+    ``signals``, those ``evaluate`` reads, are kept.
 
     A batch that raises is run again one by one, so that one bad run does not take the others
     with it; a run whose simulation raises gives ``on_error(scenario, exception)`` (without
@@ -61,7 +61,7 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
         group = [scenarios[i] for i in indices]
         batchable = law_attribute(law_factory(group[0].controller.name), 'supports_batch')
         results = None
-        if batchable and not config.rotor.enabled:
+        if batchable and not config.rotor.enabled and not group[0].suite.enabled:
             try:
                 with np.errstate(all='ignore'):      # a diverging run is judged, not reported
                     results = simulate_batch(group, config, signals=signals)

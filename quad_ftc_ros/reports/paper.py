@@ -40,6 +40,7 @@ from quad_ftc_ros.reports.campaigns import campaigns_section
 from quad_ftc_ros.reports.fdi import fdi_section
 from quad_ftc_ros.reports.laws import laws_section
 from quad_ftc_ros.reports.robustness import robustness_section
+from quad_ftc_ros.reports.state_estimation import state_estimation_section
 from quad_ftc_ros.reports.tables import (
     DELAY_SEARCH_HEADER,
     delay_search_rows,
@@ -165,12 +166,14 @@ def write_reproduction(out: Path, bag_dir: Path, *, started: float) -> Path:
     robustness = robustness_section(figures_dir, out, config)
     campaigns = campaigns_section(figures_dir, out, bag_dir / 'campaigns', config)
     estimation = fdi_section(figures_dir, out, bag_dir / 'campaigns', config)
+    state_estimation = state_estimation_section(config)
     minutes = (time.monotonic() - started) / 60
     text = _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, minutes, {
         'fig4': fig4, 'fig4_all': fig4_all, 'fig5': fig5, 'thrusts': thrusts,
         'delayed': delayed, 'search': search_png, 'uniform': uniform_png})
     path = out / 'REPRODUCTION.md'
-    path.write_text('\n\n'.join([text, laws, robustness, campaigns, estimation]) + '\n')
+    path.write_text('\n\n'.join([text, laws, robustness, campaigns, estimation,
+                                  state_estimation]) + '\n')
     return path
 
 

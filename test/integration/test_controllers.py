@@ -19,6 +19,7 @@ import pyarrow.parquet as pq
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
+import yaml
 
 from quad_ftc_ros.bags.diff import first_divergence
 from quad_ftc_ros.bags.reader import read_bag
@@ -329,3 +330,30 @@ def test_an_estimator_that_fails_mid_run_is_held_and_every_command_says_so(
     assert by['ekf']['status'] == 'ok' and by['ekf']['isolated'] == 1.0
     assert by['late_raise_estimator']['status'] == 'error'
     assert by['late_raise_estimator']['error'] == ESTIMATOR_FAILURE
+
+
+STATE_ESTIMATOR_FAILURE = (
+    "state estimator 'late_raise_state_estimator' failed at 0.500 s: update raised "
+    'RuntimeError: covariance not positive definite; its last good estimate was held from '
+    'then on')
+
+
+def test_a_state_estimator_that_fails_mid_run_is_held_and_the_run_says_so(plugin_laws,
+                                                                           tmp_path):
+    suite = load_scenario('hover_fault_suite')
+    data = {**suite.record(), 'name': 'state_failure', 'duration': 1.0,
+            'state_estimator': 'late_raise_state_estimator'}
+    data.pop('source')
+    scenario_file = tmp_path / 'state_failure.yaml'
+    scenario_file.write_text(yaml.safe_dump(data))
+    bag = tmp_path / 'bag'
+    done = cli('run', str(scenario_file), '--bag', str(bag))
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert done.stderr.splitlines() == [f'quad-ftc run: {STATE_ESTIMATOR_FAILURE}'], done.stderr
+    recorded = read_bag(bag)
+    assert recorded.failures == [STATE_ESTIMATOR_FAILURE]
+    estimate = recorded['/quad/odom_est']
+    assert len(estimate) == 200                            # held, every step answered
+    assert np.all(estimate.values['state'][100:] == estimate.values['state'][99])
+    sim = cli('sim', str(scenario_file))
+    assert sim.returncode == 1 and sim.stderr == f'quad-ftc sim: {STATE_ESTIMATOR_FAILURE}\n'

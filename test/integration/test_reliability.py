@@ -273,8 +273,9 @@ def assert_clean(run: Run, bag: Path, *, complete: bool) -> None:
 @pytest.mark.parametrize('node', sorted(MODULES))
 def test_kill_9_of_any_node_is_reported_within_2_s_with_a_readable_bag(tmp_path, node):
     bag = tmp_path / 'bag'
-    # the fault estimator runs where a scenario names one
-    run = Run('hover_fault_ekf' if graph.node(node).optional_node else 'paper_fig4_dsf',
+    # the fault and state estimators run where a scenario names one
+    run = Run({'': 'paper_fig4_dsf', 'estimator': 'hover_fault_ekf',
+               'state_estimator': 'hover_fault_suite'}[graph.node(node).runs_with],
               '--bag', str(bag))
     wait_for_bytes(run.proc, bag, 1_000_000, run.text)      # a tenth of the run is on the disk
     killed_at = time.monotonic()

@@ -4,20 +4,29 @@ it, and every number is the library's; a sensor fault is said on /diagnostics.""
 
 from __future__ import annotations
 
+import math
 import re
 import subprocess
 import sys
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
 import numpy as np
 from numpy.testing import assert_allclose
+from rclpy.executors import SingleThreadedExecutor
 from rosbags.typesys import get_typestore, Stores
+from sensor_msgs.msg import Imu, JointState
 import yaml
 
 from quad_ftc_ros.bags.reader import bag_messages, read_bag
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.params import load_model_config, load_yaml
 from quad_ftc_ros.core.scenario import load_scenario
-from test.conftest import strip_topics
+from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample
+from quad_ftc_ros.ros import conversions
+from quad_ftc_ros.ros.qos import CONTRACT_QOS
+from test.conftest import spin_until, strip_topics
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
 CONFIG = load_model_config()
@@ -100,3 +109,47 @@ def test_sim_out_keeps_the_suite_samples_and_the_estimate(tmp_path):
     arrays = np.load(out)
     assert arrays['state_estimate'].shape == (1000, 12)
     assert arrays['imu'].shape == (5 * 999, 7) and arrays['mocap'].shape[1] == 8
+
+
+def test_the_node_waits_for_announced_samples_and_refuses_unusable_ones_by_name(start_node,
+                                                                               ros):
+    """The state_estimator alone: a step is answered once its announced samples have all come
+    (whatever the order across topics), a NaN IMU sample and a non-unit quaternion are
+    counted, refused and said (imu_invalid, mocap_invalid), and the estimate stays finite."""
+    start_node('quad_ftc_ros.ros.nodes.state_estimator',
+               {'min_subscribers': {'state_estimate': 0, 'diagnostics': 0}})
+    node = ros.create_node('sensor_probe')
+    imu = node.create_publisher(Imu, '/imu', CONTRACT_QOS)
+    pose = node.create_publisher(PoseStamped, '/mocap/pose', CONTRACT_QOS)
+    sent = node.create_publisher(JointState, '/quad/sensors_sent', CONTRACT_QOS)
+    estimates, said = [], []
+    node.create_subscription(Odometry, '/quad/odom_est', estimates.append, CONTRACT_QOS)
+    node.create_subscription(DiagnosticArray, '/diagnostics', said.append, CONTRACT_QOS)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    g = CONFIG.vehicle.gravity
+    try:
+        assert spin_until(executor, lambda: min(p.get_subscription_count()
+                                                for p in (imu, pose, sent)) > 0, 20.0)
+        sent.publish(conversions.sensors_sent_message(0, 0, 1))       # announced first
+        assert not spin_until(executor, lambda: estimates, 0.5)       # its pose not yet come
+        pose.publish(conversions.pose_message(MocapSample(0, (0.0, 0.0, 0.0),
+                                                          (0.0, 0.0, 0.0, 1.0))))
+        assert spin_until(executor, lambda: len(estimates) == 1, 10.0)
+        for j in range(1, 6):                       # step 1: 5 IMU samples, one of them NaN
+            accel = (0.0, 0.0, math.nan if j == 3 else g)
+            imu.publish(conversions.imu_message(ImuSample(j * 1_000_000, (0.0,) * 3, accel)))
+        bad = conversions.pose_message(MocapSample(5_000_000, (0.0,) * 3, (0.0, 0.0, 0.0, 2.0)))
+        pose.publish(bad)
+        sent.publish(conversions.sensors_sent_message(5_000_000, 5, 1))
+        assert spin_until(executor, lambda: len(estimates) == 2, 10.0)
+        assert conversions.ns_from_time(estimates[1].header.stamp) == 5_000_000
+        state = conversions.state_from_odometry(estimates[1])
+        assert np.all(np.isfinite(state)) and abs(state[4]) < 1e-6
+        assert spin_until(executor, lambda: any(
+            'imu_invalid' in s.message and 'mocap_invalid' in s.message
+            and s.level == DiagnosticStatus.WARN
+            for msg in said for s in msg.status), 10.0)
+    finally:
+        executor.shutdown()
+        node.destroy_node()

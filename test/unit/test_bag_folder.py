@@ -6,6 +6,7 @@ import numpy as np
 from rclpy.serialization import serialize_message
 
 from quad_ftc_ros.bags.folder import estimate_bag_bytes, MCAP_OVERHEAD, ROLE_BYTES
+from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample
 from quad_ftc_ros.ros import conversions, graph
 from quad_ftc_ros.ros.run.golden import golden_dir
 
@@ -20,6 +21,10 @@ def test_role_sizes_are_what_the_nodes_publish():
         'thrust_cmd': conversions.joint_state_from_thrusts([0.0] * 4, 0),
         'thrust_applied': conversions.joint_state_from_thrusts([0.0] * 4, 0),
         'fault_state': conversions.fault_state_message([1.0] * 4, 0),
+        'imu': conversions.imu_message(ImuSample(0, (0.0,) * 3, (0.0,) * 3)),
+        'mocap': conversions.pose_message(MocapSample(0, (0.0,) * 3, (0.0, 0.0, 0.0, 1.0))),
+        'sensors_sent': conversions.sensors_sent_message(0, 5, 1),
+        'state_estimate': conversions.odometry_from_estimate(state, np.ones(12), 0),
     }
     for role, msg in published.items():
         assert ROLE_BYTES[role] == len(serialize_message(msg)), role

@@ -9,9 +9,11 @@ the step before (DDS orders messages within a topic, not across topics; a droppe
 never published, so it is never counted), with every sample of the step in stamp order: the
 estimate is the in-process loop's to the last bit. On the wall clock without announcements
 (a rig) a steady timer at the control rate feeds what has come and stamps the estimate with the
-newest IMU sample's time, the time it describes. A sample that cannot be used (a NaN, a
-non-unit quaternion, a pose in another frame) is counted, refused with a named warning, and not
-given to the estimator.
+newest IMU sample's time, the time it describes; when no IMU sample has come for
+``imu_timeout`` it publishes nothing (the controller's stale-input fallback takes over) and says
+``imu_lost``. A sample that cannot be used (a NaN, a non-unit quaternion, a pose in another
+frame) is counted, refused (a throttled log line naming the topic and field, and the warning
+``imu_invalid`` or ``mocap_invalid`` for the step), and not given to the estimator.
 
 Sensor warnings (``mocap_lost``, ``mocap_frozen``, ...) are logged when they begin and end and
 said on /diagnostics (one status, WARN while any is raised) on every change and every 1 s of
@@ -20,6 +22,8 @@ the run, said once (log and an ERROR status), and the run ends with exit 1.
 """
 
 from __future__ import annotations
+
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
@@ -85,6 +89,11 @@ class StateEstimatorNode(QuadNode):
         self.announced_totals = [0, 0]      # ... announced up to the steps answered
         self.steps: list[tuple[int, int, int]] = []   # announcements not answered yet
         self.warnings: tuple[str, ...] = ()
+        self.invalid: set[str] = set()       # the sensors with a refused sample this step
+        self.imu_timeout = float(declare(
+            self, 'imu_timeout', 0.05, 'without announcements: no IMU sample for this long '
+            'says imu_lost and publishes nothing [s]', low=0.0, read_only=True))
+        self.last_imu_at: float | None = None      # [s] monotonic
         self.said_at: int | None = None
         self.pub = self.publisher('state_estimate', Odometry)
         self.diagnostics_pub = self.publisher('diagnostics', DiagnosticArray)
@@ -122,7 +131,10 @@ class StateEstimatorNode(QuadNode):
         self.received[0] += 1
         sample = self.convert(conversions.imu_sample_from_message, msg,
                               self.imu_sub.topic_name)
-        if sample is not None:
+        self.last_imu_at = time.monotonic()
+        if sample is None:
+            self.invalid.add('imu_invalid')
+        else:
             self.health.received(sample.stamp_ns)
             self.imu.append(sample)
         self.answer_steps()
@@ -131,7 +143,9 @@ class StateEstimatorNode(QuadNode):
         self.received[1] += 1
         sample = self.convert(conversions.mocap_sample_from_message, msg,
                               self.mocap_sub.topic_name)
-        if sample is not None:
+        if sample is None:
+            self.invalid.add('mocap_invalid')
+        else:
             self.mocap.append(sample)
         self.answer_steps()
 
@@ -156,6 +170,10 @@ class StateEstimatorNode(QuadNode):
     def on_tick(self) -> None:
         """Wall clock: one estimate from what has come, stamped with the newest IMU time."""
         if not self.imu:
+            if (self.last_imu_at is not None and 'imu_lost' not in self.warnings
+                    and time.monotonic() - self.last_imu_at > self.imu_timeout):
+                self.say_warnings(self.get_clock().now().nanoseconds,
+                                  tuple(sorted({*self.warnings, 'imu_lost'})))
             return
         self.estimate(max(s.stamp_ns for s in self.imu))
 
@@ -173,7 +191,8 @@ class StateEstimatorNode(QuadNode):
         self.health.answered(stamp)
         self.pub.publish(conversions.odometry_from_estimate(estimate.state, estimate.std, stamp,
                                                             out=self.estimate_msg))
-        self.say_warnings(stamp, tuple(estimate.warnings))
+        self.say_warnings(stamp, tuple(sorted({*estimate.warnings, *self.invalid})))
+        self.invalid = set()
 
     def say_warnings(self, stamp: int, warnings: tuple[str, ...]) -> None:
         """Log the warnings that begin and end; /diagnostics on a change and every 1 s."""

@@ -77,3 +77,20 @@ class LateRaiseEstimator:
         if stamp_ns >= self.params.after * 1e9:
             raise RuntimeError('covariance not positive definite')
         return np.ones(4), np.zeros(4), np.zeros(4, dtype=bool)
+
+
+class LateRaiseStateEstimator:
+    """A state estimator that holds the initial state until ``after`` seconds, then raises."""
+
+    Params = Params
+
+    def __init__(self, vehicle, params, *, control_rate, initial_state):
+        self.params, self.state = params, np.asarray(initial_state, dtype=float)
+
+    def reset(self):
+        pass
+
+    def update(self, stamp_ns, imu, mocap):
+        if stamp_ns >= self.params.after * 1e9:
+            raise RuntimeError('covariance not positive definite')
+        return self.state, np.full(12, 0.01), ()

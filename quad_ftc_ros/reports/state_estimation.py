@@ -1,0 +1,234 @@
+"""The state-estimation section of docs/REPRODUCTION.md: the paper's scenarios flown on the rig's
+sensors (the bundled suite of ``hover_fault_suite`` and the inertial EKF) instead of the true
+state: the estimation error, the paper's three claims and the fault envelope measured again,
+each sensor fault's effect, and fault detection on estimated states."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from quad_ftc_ros.campaigns.sweeps import fault_envelope, physical_bound
+from quad_ftc_ros.core.closed_loop import Result, simulate
+from quad_ftc_ros.core.controllers.fallback import FallbackParams
+from quad_ftc_ros.core.params import ModelConfig
+from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS, Scenario
+from quad_ftc_ros.core.sensors import SensorModel
+from quad_ftc_ros.evaluation.criteria import FINAL_ERROR_LIMIT, tracks, transient_cost
+from quad_ftc_ros.evaluation.fdi import result_fdi_metrics
+from quad_ftc_ros.evaluation.metrics import result_metrics
+from quad_ftc_ros.evaluation.state_estimation import GROUPS, result_state_estimation_metrics
+from quad_ftc_ros.reports.tables import ENVELOPE_HEADER, render_table
+
+SUITE_SCENARIO = 'hover_fault_suite'     # whose sensors and estimator the section flies on
+# The envelope's k grid on the estimate (a run on the suite costs ~15x one on the true state):
+# coarse where every law tracks, 0.01 near the bound.
+ENVELOPE_KS = (1.0, 0.9, 0.8, 0.75, 0.7, 0.69, 0.68, 0.67, 0.66, 0.65, 0.64, 0.63, 0.62,
+               0.61, 0.60)
+SENSOR_FAULT_START = 2.0       # [s] on a hover (no rotor fault) on the suite
+SENSOR_FAULT_DURATION = 10.0   # [s]
+SENSOR_FAULTS = (
+    ('gyro z bias step 0.05 rad/s', [{'sensor': 'imu', 'kind': 'bias_step',
+                                      'channel': 'gyro_z', 'value': 0.05}]),
+    ('accelerometer z bias step 0.5 m/s^2', [{'sensor': 'imu', 'kind': 'bias_step',
+                                              'channel': 'accel_z', 'value': 0.5}]),
+    ('IMU outage 50 ms', [{'sensor': 'imu', 'kind': 'outage', 'end': 2.05}]),
+    ('mocap frozen 1 s', [{'sensor': 'mocap', 'kind': 'freeze', 'end': 3.0}]),
+    ('mocap outage 0.5 s', [{'sensor': 'mocap', 'kind': 'outage', 'end': 2.5}]),
+    ('mocap lost for good', [{'sensor': 'mocap', 'kind': 'outage'}]),
+)
+
+
+def on_the_rig(scenario: Scenario, suite_from: Scenario, faults=()) -> Scenario:
+    """``scenario`` flown on the sensors and the state estimator of ``suite_from`` (with its
+    seed), plus ``faults`` (sensor faults in scenario syntax); the v2 noise model off."""
+    suite = suite_from.suite.with_faults(list(faults), 'report') if faults else suite_from.suite
+    return dataclasses.replace(scenario, suite=suite, state_estimator=suite_from.state_estimator,
+                               seed=suite_from.seed, sensors=SensorModel())
+
+
+def _settle(result: Result) -> float:
+    metrics = result_metrics(result)
+    return max(metrics.axes[a].settling_time for a in ('x', 'y'))
+
+
+def _final(result: Result) -> float:
+    metrics = result_metrics(result)
+    return max(metrics.axes[a].final_error for a in ('x', 'y'))
+
+
+def errors_table(results: dict[str, Result]) -> str:
+    """The estimation error of each run, the largest axis of each group."""
+    rows = []
+    for name, result in results.items():
+        metrics = result_state_estimation_metrics(result)
+        cells = [f'{max(metrics.rms[i] for i in index) * scale:.2f} / '
+                 f'{max(metrics.peak[i] for i in index) * scale:.2f}'
+                 for _, index, _, scale in GROUPS]
+        rows.append([f'`{name}`', *cells])
+    header = ['scenario', *(f'{label} RMS / peak [{unit}]' for label, _, unit, _ in GROUPS)]
+    return render_table(header, rows, markdown=True)
+
+
+def claims(truth: dict[str, Result], estimated: dict[str, Result]) -> tuple[str, str]:
+    """The claims table (true state against the estimate) and the verdict sentences."""
+    rows = []
+    for name in PAPER_SCENARIOS:
+        a, b = truth[name], estimated[name]
+        rows.append([f'`{name}`', f'{transient_cost(a):.2f}', f'{transient_cost(b):.2f}',
+                     f'{_settle(a):.2f}', f'{_settle(b):.2f}',
+                     'yes' if tracks(a) else 'no', 'yes' if tracks(b) else 'no'])
+    table = render_table(['scenario', 'J, true state', 'J, estimate',
+                          'settling x/y, true state [s]', 'settling x/y, estimate [s]',
+                          'tracks, true state', 'tracks, estimate'], rows, markdown=True)
+
+    def verdicts(runs: dict[str, Result]) -> tuple[bool, bool, bool]:
+        ftsmc, inferior, dsf = (runs[n] for n in ('paper_fig4_ftsmc', 'delayed_inferior',
+                                                  'paper_fig4_dsf'))
+        one = math.isfinite(_settle(ftsmc)) and _final(ftsmc) < FINAL_ERROR_LIMIT
+        two = transient_cost(inferior) > transient_cost(ftsmc)
+        three = (transient_cost(dsf) < transient_cost(ftsmc) and _settle(dsf) < _settle(ftsmc))
+        return one, two, three
+    on_truth, on_estimate = verdicts(truth), verdicts(estimated)
+    words = ('SMC holds tracking under the LOE fault', 'twice the Table I delays degrade it',
+             'the Table I delays improve the transient (J and settling)')
+    same = sum(a == b for a, b in zip(on_truth, on_estimate))
+    ftsmc, dsf = estimated['paper_fig4_ftsmc'], estimated['paper_fig4_dsf']
+    sentence = (
+        f'**On the estimate, {same} of the 3 claims come out as on the true state.** '
+        + ' '.join(f'{i + 1}. {w}: {"holds" if e else "does not hold"} on the estimate '
+                   f'({"holds" if t else "does not hold"} on the true state).'
+                   for i, (w, t, e) in enumerate(zip(words, on_truth, on_estimate)))
+        + f' On the estimate J is {transient_cost(ftsmc):.2f} without DSF and '
+        f'{transient_cost(dsf):.2f} with it; the Table I delays act on top of the estimator\'s '
+        'own latency (the mocap\'s 12 ms, bridged by the IMU).')
+    return table, sentence
+
+
+def envelopes(config: ModelConfig, suite_from: Scenario) -> tuple[str, str]:
+    """The fault envelope of ftsmc on paper_fig4_ftsmc, true state against the estimate."""
+    base = load_scenario('paper_fig4_ftsmc')
+    truth = fault_envelope(base, ks=ENVELOPE_KS, config=config)
+    estimate = fault_envelope(on_the_rig(base, suite_from), ks=ENVELOPE_KS, config=config)
+    bound = physical_bound(config)
+    rows = [[label, *(f'{env[r]:.2f}' for r in (1, 2, 3, 4)), f'{bound:.3f}']
+            for label, env in (('true state', truth), ('estimate (`ekf` on the suite)',
+                                                       estimate))]
+    narrower = [r for r in (1, 2, 3, 4) if not estimate[r] <= truth[r] + 1e-9]
+    sentence = ('**On the estimate the envelope is '
+                + ('the same as on the true state for every rotor' if not narrower and all(
+                    abs(estimate[r] - truth[r]) < 1e-9 for r in truth) else
+                   'no narrower than on the true state' if not narrower else
+                   'narrower for rotor(s) ' + ', '.join(
+                       f'{r} ({estimate[r]:.2f} against {truth[r]:.2f})' for r in narrower))
+                + f'** (grid {", ".join(f"{k:g}" for k in ENVELOPE_KS)}).')
+    return render_table(['feedback', *ENVELOPE_HEADER], rows, markdown=True), sentence
+
+
+def sensor_faults(config: ModelConfig, suite_from: Scenario) -> tuple[str, str]:
+    """Each sensor fault alone on a hover on the suite (hover_fault_suite without its rotor
+    fault, 10 s), against the run without one."""
+    hover = dataclasses.replace(suite_from, faults=(), duration=SENSOR_FAULT_DURATION)
+    runs = {'none': simulate(hover, config)}
+    for label, faults in SENSOR_FAULTS:
+        timed = [{**f, 'start': SENSOR_FAULT_START} for f in faults]
+        runs[label] = simulate(on_the_rig(hover, suite_from, timed), config)
+    rows, named, silent = [], [], []
+    for label, result in runs.items():
+        metrics = result_state_estimation_metrics(result)
+        after = result.t >= SENSOR_FAULT_START
+        deviation = np.max(np.linalg.norm(result.state[after][:, [0, 2, 4]], axis=1))
+        error = result.state_estimate[after] - result.state[after]
+        position = np.max(np.linalg.norm(error[:, [0, 2, 4]], axis=1))
+        attitude = np.max(np.abs(error[:, [6, 8, 10]]))
+        raised = {w: onset for w, (onset, _) in metrics.warnings.items()
+                  if onset >= SENSOR_FAULT_START}
+        if label != 'none':
+            (named if raised else silent).append(label)
+        rows.append([label, f'{deviation:.3f}', f'{position * 1e3:.1f}',
+                     f'{attitude * 1e3:.1f}',
+                     ', '.join(f'{w} ({t:.3f} s)' for w, t in raised.items()) or '-',
+                     f'{metrics.stale_time:.2f}', 'yes' if tracks(result) else 'no'])
+    table = render_table([f'sensor fault (from {SENSOR_FAULT_START:g} s)',
+                          f'largest distance from the hover point after {SENSOR_FAULT_START:g} '
+                          's [m]', 'position error peak [mm]', 'attitude error peak [mrad]',
+                          'warnings (first onset)', 'stale: fallback flown [s]', 'tracks'],
+                         rows, markdown=True)
+    kept = sum(tracks(runs[label]) for label, _ in SENSOR_FAULTS)
+    period = hover.period_ns / 1e9
+    bias = [label for label, faults in SENSOR_FAULTS if faults[0]['kind'] == 'bias_step']
+    sentence = (f'**{len(named)} of {len(SENSOR_FAULTS)} sensor faults raise a named warning'
+                + (f' ({", ".join(silent)} none)' if silent else '')
+                + f', and the vehicle keeps its hover through {kept} of them.** '
+                'A bias step is neither a frozen nor a missing stream: the filter takes it into '
+                'its bias estimate (a random walk of `gyro_bias_walk`, `accel_bias_walk`); what '
+                'it raises is the poses it rejects while it has not ('
+                + '; '.join(f'{label}: {", ".join(_raised(runs[label])) or "nothing"}'
+                            for label in bias) + ').'
+                + ''.join(f' With the {label}, the estimate went stale (position 1-sigma over '
+                          f'{FallbackParams().max_position_std:g} m) '
+                          f'{runs[label].t[np.argmax(runs[label].stale)] - SENSOR_FAULT_START:.1f}'
+                          ' s after the last fix, and the fallback (equal thrust, a slow '
+                          f'descent) flew the last {runs[label].stale.sum() * period:.1f} s.'
+                          for label, _ in SENSOR_FAULTS if runs[label].stale.any()))
+    return table, sentence
+
+
+def _raised(result: Result) -> list[str]:
+    """The warnings first raised after the sensor faults' start."""
+    metrics = result_state_estimation_metrics(result)
+    return [w for w, (onset, _) in metrics.warnings.items() if onset >= SENSOR_FAULT_START]
+
+
+def fdi_on_estimates(config: ModelConfig, suite_from: Scenario) -> tuple[str, str]:
+    """The fault EKF on the state EKF's estimate, against it on the true state."""
+    rows, detections = [], {}
+    for name in ('hover_fault_ekf', 'paper_fig4_aftsmc_ekf'):
+        base = load_scenario(name)
+        for label, scenario in (('true state', base),
+                                ('estimate', on_the_rig(base, suite_from))):
+            result = simulate(scenario, config)
+            fdi = result_fdi_metrics(result)
+            detections[name, label] = fdi.detection_time
+            rows.append([f'`{name}`', label, f'{fdi.detection_time * 1e3:.0f}',
+                         'yes' if fdi.isolated else 'no', 'yes' if fdi.false_alarm else 'no',
+                         f'{fdi.k_error:.3f}', 'yes' if tracks(result) else 'no'])
+    table = render_table(['scenario', 'feedback', 'detection [ms]', 'isolation',
+                          'false alarm', 'k_hat error (RMS, last 2 s)', 'tracks'], rows,
+                         markdown=True)
+    slower = max(detections[n, 'estimate'] - detections[n, 'true state']
+                 for n in ('hover_fault_ekf', 'paper_fig4_aftsmc_ekf'))
+    sentence = (f'**Fault detection on the estimated state is at most {slower * 1e3:.0f} ms '
+                'slower than on the true state.** The fault EKF reads what the controller '
+                'is given: with a state estimator, the estimate.')
+    return table, sentence
+
+
+def state_estimation_section(config: ModelConfig) -> str:
+    """The whole section."""
+    print('state estimation: the paper on the rig\'s sensors (in process)', flush=True)
+    suite_from = load_scenario(SUITE_SCENARIO)
+    truth = {name: simulate(load_scenario(name), config) for name in PAPER_SCENARIOS}
+    estimated = {name: simulate(on_the_rig(load_scenario(name), suite_from), config)
+                 for name in PAPER_SCENARIOS}
+    claims_table, claims_text = claims(truth, estimated)
+    envelope_table, envelope_text = envelopes(config, suite_from)
+    faults_table, faults_text = sensor_faults(config, suite_from)
+    fdi_table, fdi_text = fdi_on_estimates(config, suite_from)
+    return '\n\n'.join([
+        '## On the rig\'s sensors: the state estimator in the loop',
+        'The paper\'s scenarios flown on what a lab\'s vehicle has instead of the true state: '
+        'a 1 kHz IMU (gyro 5 mrad/s and accelerometer 0.05 m/s^2 noise, biases) and a 100 Hz '
+        'motion capture (1 mm, 2 mrad, 12 ms late, 1 % of poses lost), the sensors of '
+        f'`{SUITE_SCENARIO}`, through the inertial EKF (docs/STATE_ESTIMATION.md); the DSF '
+        'delays then act on its estimate. In process (the graph gives the same numbers: '
+        f'tested, and the golden bag `{SUITE_SCENARIO}`).',
+        '### The estimation error (from 0.5 s on; the largest axis)',
+        errors_table({**{f'{n}': r for n, r in estimated.items()},
+                      SUITE_SCENARIO: simulate(suite_from, config)}),
+        '### The paper\'s claims on the estimate', claims_table, claims_text,
+        '### The fault envelope on the estimate', envelope_table, envelope_text,
+        '### Sensor faults', faults_table, faults_text,
+        '### Fault detection on estimated states', fdi_table, fdi_text])
