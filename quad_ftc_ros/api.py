@@ -4,9 +4,10 @@ A control law needs ``LawInputs`` (what the host gives it each step besides the 
 reference), ``LawOutput`` (what it may return instead of a bare U1..U4), ``Reference``,
 ``VehicleParams``, ``param`` (a parameter with its unit, range and description) and the array
 namespaces ``SCALAR`` (one vehicle, floats) and ``BATCH`` (numpy arrays, one column per
-vehicle). A script needs ``load_scenario``, ``simulate``, ``simulate_batch``, the campaigns
-(``load_campaign``, ``run_campaign``, ``read_results``) and the verdicts on a run (``tracks``,
-``transient_cost``, ``result_metrics``).
+vehicle). A state estimator is given ``ImuSample`` and ``MocapSample`` lists and returns a
+``StateEstimate``. A script needs ``load_scenario``, ``simulate``, ``simulate_batch``, the
+campaigns (``load_campaign``, ``run_campaign``, ``read_results``) and the verdicts on a run
+(``tracks``, ``transient_cost``, ``result_metrics``).
 
 Everything here stays importable under these names; the modules behind them may move.
 """
@@ -19,14 +20,17 @@ from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
 from quad_ftc_ros.core.params import load_model_config, ModelConfig, param, VehicleParams
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
+from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample
+from quad_ftc_ros.core.state_estimators.base import StateEstimate
 from quad_ftc_ros.core.xp import BATCH, SCALAR
 from quad_ftc_ros.evaluation.criteria import tracks, transient_cost
 from quad_ftc_ros.evaluation.metrics import result_metrics, RunMetrics
 
 __all__ = [
-    'BATCH', 'Campaign', 'ConfigError', 'LawInputs', 'LawOutput', 'load_campaign',
-    'load_model_config', 'load_scenario', 'ModelConfig', 'param', 'QuadFtcError',
+    'BATCH', 'Campaign', 'ConfigError', 'ImuSample', 'LawInputs', 'LawOutput', 'load_campaign',
+    'load_model_config', 'load_scenario', 'MocapSample', 'ModelConfig', 'param', 'QuadFtcError',
     'read_results', 'Reference', 'Result', 'result_metrics', 'run_campaign', 'RunMetrics',
-    'SCALAR', 'Scenario', 'simulate', 'simulate_batch', 'tracks', 'transient_cost',
+    'SCALAR', 'Scenario', 'simulate', 'simulate_batch', 'StateEstimate', 'tracks',
+    'transient_cost',
     'VehicleParams',
 ]

@@ -151,11 +151,17 @@ def _vector(data: Mapping, name: str, source: str, key: str) -> tuple[float, flo
     return tuple(as_float(v, source, f'{key}.{name}[{i}]') for i, v in enumerate(value))
 
 
-def _rate(data: Mapping, default: float, source: str, key: str) -> float:
-    rate = as_float(data.get('rate', default), source, f'{key}.rate')
+def _sensor(data: Mapping, name: str, keys: tuple[str, ...], default_rate: float,
+            source: str) -> tuple[Mapping, str, float]:
+    """(the mapping, its dotted key, its rate > 0 [Hz]) of one sensor of the suite."""
+    key, value = f'sensors.{name}', data[name]
+    if not isinstance(value, Mapping):
+        raise ConfigError(source, key, f'expected a mapping, got {type(value).__name__}')
+    _check_keys(value, keys, source, key)
+    rate = as_float(value.get('rate', default_rate), source, f'{key}.rate')
     if not rate > 0.0:
         raise ConfigError(source, f'{key}.rate', f'must be > 0 Hz, got {rate!r}')
-    return rate
+    return value, key, rate
 
 
 def parse_suite(data: Mapping[str, Any], source: str, *, control_rate: float,
@@ -165,12 +171,7 @@ def parse_suite(data: Mapping[str, Any], source: str, *, control_rate: float,
     mocap rate dividing the control rate."""
     imu = mocap = None
     if data.get('imu') is not None:
-        key = 'sensors.imu'
-        value = data['imu']
-        if not isinstance(value, Mapping):
-            raise ConfigError(source, key, f'expected a mapping, got {type(value).__name__}')
-        _check_keys(value, IMU_KEYS, source, key)
-        rate = _rate(value, ImuModel.rate, source, key)
+        value, key, rate = _sensor(data, 'imu', IMU_KEYS, ImuModel.rate, source)
         n = rate / control_rate
         if abs(n - round(n)) > 1e-9 or round(n) < 1 or substeps % round(n):
             allowed = ', '.join(f'{control_rate * d:g}' for d in range(1, substeps + 1)
@@ -187,12 +188,7 @@ def parse_suite(data: Mapping[str, Any], source: str, *, control_rate: float,
                        accel_noise=_number(value, 'accel_noise', 0.0, source, key),
                        accel_bias=_vector(value, 'accel_bias', source, key))
     if data.get('mocap') is not None:
-        key = 'sensors.mocap'
-        value = data['mocap']
-        if not isinstance(value, Mapping):
-            raise ConfigError(source, key, f'expected a mapping, got {type(value).__name__}')
-        _check_keys(value, MOCAP_KEYS, source, key)
-        rate = _rate(value, MocapModel.rate, source, key)
+        value, key, rate = _sensor(data, 'mocap', MOCAP_KEYS, MocapModel.rate, source)
         m = control_rate / rate
         if abs(m - round(m)) > 1e-9 or round(m) < 1:
             raise ConfigError(source, f'{key}.rate', f'{rate:g} Hz does not divide the '

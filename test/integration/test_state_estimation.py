@@ -153,3 +153,27 @@ def test_the_node_waits_for_announced_samples_and_refuses_unusable_ones_by_name(
     finally:
         executor.shutdown()
         node.destroy_node()
+
+
+def test_a_stale_estimate_makes_the_graph_fly_the_fallback_where_the_library_does(tmp_path):
+    data = load_yaml(load_scenario('hover_fault_suite').source)
+    data.update(name='suite_stale', duration=5.0, faults=[])
+    data['sensors']['faults'] = [{'sensor': 'mocap', 'kind': 'outage', 'start': 0.5}]
+    scenario_file = tmp_path / 'suite_stale.yaml'
+    scenario_file.write_text(yaml.safe_dump(data))
+    result = simulate(load_scenario(str(scenario_file)), CONFIG)
+    assert result.stale.any() and not result.stale[result.t < 1.0].any()
+    first = int(np.argmax(result.stale))
+    assert_allclose(result.thrust_cmd[first:], 0.9 * CONFIG.vehicle.hover_thrust, rtol=0,
+                    atol=1e-12)
+    bag = tmp_path / 'bag'
+    done = subprocess.run(CLI + ['run', str(scenario_file), '--bag', str(bag)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    recorded = read_bag(bag)
+    assert_allclose(recorded['/quad/thrust_cmd'].values['effort'], result.thrust_cmd, rtol=0,
+                    atol=1e-9)
+    assert re.search(rf'stale \(fallback flown\) +{result.stale.sum() * 0.005:.3f} s',
+                     done.stdout), done.stdout
+    log = (bag / 'run' / 'smc_controller.log').read_text()
+    assert f'at {result.t[first]:.3f} s: /quad/odom_delayed position 1-sigma' in log, log[-2000:]

@@ -34,7 +34,7 @@ from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.estimators.host import EstimatorError, EstimatorHost
 from quad_ftc_ros.core.estimators.registry import ESTIMATORS, EstimatorSpec
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import from_mapping, VehicleParams
+from quad_ftc_ros.core.params import VehicleParams
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.nodes.base import QuadNode
@@ -44,7 +44,7 @@ from quad_ftc_ros.ros.nodes.main import run_node
 from quad_ftc_ros.ros.nodes.parameters import (
     declare,
     declare_dataclass,
-    declared_values,
+    declare_plugin,
     on_parameter_change,
     refuse_all,
 )
@@ -110,14 +110,7 @@ class FaultEstimatorNode(QuadNode):
 
     def declare_estimator(self, name: str) -> EstimatorSpec:
         """Declare ``<name>.*`` from the estimator's defaults; the validated spec."""
-        try:
-            factory = ESTIMATORS.factory(name)
-        except ConfigError as exc:
-            raise ConfigError(SOURCE, 'estimator', f'{name!r}: {exc.reason}') from None
-        defaults = from_mapping(factory.Params, ESTIMATORS.default_params(name), SOURCE, name)
-        params = from_mapping(factory.Params, declared_values(self, name, defaults,
-                                                              read_only=True), SOURCE, name)
-        spec = EstimatorSpec(name, params)
+        spec = declare_plugin(self, ESTIMATORS, name, SOURCE, 'estimator')
         if not spec.runs:
             raise ConfigError(SOURCE, 'estimator', f'{name!r} runs no node (the oracle is the '
                               'fault injector\'s own fault state)')

@@ -82,6 +82,20 @@ def declared_values(node: Node, prefix: str, defaults: Any, *,
     return values
 
 
+def declare_plugin(node: Node, kind, name: str, source: str, key: str):
+    """Declare ``<name>.*`` from the defaults of plug-in ``name`` of ``kind`` (a
+    core.plugins.PluginKind); its spec, with the values set validated. An unknown name is a
+    ConfigError on ``key``."""
+    try:
+        factory = kind.factory(name)
+    except ConfigError as exc:
+        raise ConfigError(source, key, f'{name!r}: {exc.reason}') from None
+    defaults = from_mapping(factory.Params, kind.default_params(name), source, name)
+    params = from_mapping(factory.Params, declared_values(node, name, defaults, read_only=True),
+                          source, name)
+    return kind.spec(name, params)
+
+
 def declare_state_vector(node: Node, name: str, defaults: Sequence[float], description: str,
                          *, read_only: bool = False) -> list[float]:
     """A 12-entry double array parameter in the paper's state order."""

@@ -34,9 +34,9 @@ from sensor_msgs.msg import Imu, JointState
 
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import from_mapping, VehicleParams
+from quad_ftc_ros.core.params import VehicleParams
 from quad_ftc_ros.core.state_estimators.host import StateEstimatorError, StateEstimatorHost
-from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS, StateEstimatorSpec
+from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.nodes.base import QuadNode
@@ -46,7 +46,7 @@ from quad_ftc_ros.ros.nodes.main import run_node
 from quad_ftc_ros.ros.nodes.parameters import (
     declare,
     declare_dataclass,
-    declared_values,
+    declare_plugin,
     on_parameter_change,
     refuse_all,
 )
@@ -64,7 +64,7 @@ class StateEstimatorNode(QuadNode):
         name = declare(self, 'state_estimator', 'ekf', 'the state estimator: ekf or an '
                        'installed plug-in; its parameters are <state_estimator>.*',
                        read_only=True)
-        spec = self.declare_estimator(name)
+        spec = declare_plugin(self, STATE_ESTIMATORS, name, SOURCE, 'state_estimator')
         rate = float(declare(self, 'control_rate', 200.0, 'control rate: one estimate per '
                              'period [Hz]', low=0.0, read_only=True))
         initial = declare(self, 'initial_state', [0.0] * 12, 'prior: the paper\'s 12 states in '
@@ -114,18 +114,6 @@ class StateEstimatorNode(QuadNode):
         self.get_logger().info(f'state estimator: {name} '
                                f'({"announced steps" if self.announced else "timer"})')
         on_parameter_change(self, refuse_all('state estimator'))
-
-    def declare_estimator(self, name: str) -> StateEstimatorSpec:
-        """Declare ``<name>.*`` from the estimator's defaults; the validated spec."""
-        try:
-            factory = STATE_ESTIMATORS.factory(name)
-        except ConfigError as exc:
-            raise ConfigError(SOURCE, 'state_estimator', f'{name!r}: {exc.reason}') from None
-        defaults = from_mapping(factory.Params, STATE_ESTIMATORS.default_params(name), SOURCE,
-                                name)
-        params = from_mapping(factory.Params, declared_values(self, name, defaults,
-                                                              read_only=True), SOURCE, name)
-        return StateEstimatorSpec(name, params)
 
     def on_imu(self, msg: Imu) -> None:
         self.received[0] += 1
