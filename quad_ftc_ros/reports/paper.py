@@ -263,7 +263,8 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         f'{os.cpu_count()} cores): it '
         'records the four paper scenarios through the ROS 2 graph, repeats the Table I search, '
         'the fault envelope, the control-law comparison and the robustness studies with the '
-        'in-process loop, runs the bundled campaigns on Dask, draws every figure below from '
+        'in-process loop, runs the bundled campaigns on Dask, flies the paper\'s scenarios on '
+        'the rig\'s simulated sensors, draws every figure below from '
         'those bags, sweeps and campaigns, and writes this page. The numbers are this '
         'run\'s; the verdicts are '
         f'computed from them. Bags of this run: `{bag_dir}` (not kept in git).',

@@ -32,10 +32,12 @@ def test_every_plotted_path_is_a_number_of_a_recorded_message():
     paths = [p['value'] for panel in layout['configById'].values() for p in panel.get('paths', [])]
     assert len(paths) >= 20
     first: dict[str, object] = {}
-    bag = golden_dir() / 'paper_fig4_dsf'
-    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        for connection, _, raw in reader.messages():
-            first.setdefault(connection.topic, reader.deserialize(raw, connection.msgtype))
+    # the paper's Fig. 4 bag, and one with the state estimator for its panel
+    for name in ('paper_fig4_dsf', 'hover_fault_suite'):
+        with AnyReader([golden_dir() / name],
+                       default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+            for connection, _, raw in reader.messages():
+                first.setdefault(connection.topic, reader.deserialize(raw, connection.msgtype))
     for path in paths:
         topic, _, field = path.partition('.')
         assert topic in first, path

@@ -145,6 +145,7 @@ class InertialEkf:
             np.array(rotation_matrix(roll, pitch, yaw)), np.zeros(3), np.zeros(3), cov, None)]
         droll, dpitch, dyaw = self.initial_state[7::2]
         self.rates = np.array(euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw)))
+        # (the prior's body rates, until a sample is used)
         self.last_imu = None
         self.last_pose = None
         self.fused_at: int | None = None
@@ -180,7 +181,7 @@ class InertialEkf:
         """Propagate by one sample; the name of a warning when it is not used."""
         newest = self.nodes[-1]
         if sample.stamp_ns <= newest.stamp:
-            return None                         # already used (or out of order)
+            return self.imu_warning             # already used (or out of order): no news
         if (self.last_imu is not None and sample.gyro == self.last_imu.gyro
                 and sample.accel == self.last_imu.accel):
             self.last_imu = sample
@@ -188,7 +189,6 @@ class InertialEkf:
         self.last_imu = sample
         dt = (sample.stamp_ns - newest.stamp) / NS_PER_S
         self.nodes.append(self._propagate(newest, sample, dt, sample.stamp_ns))
-        self.rates = np.asarray(sample.gyro) - self.nodes[-1].bg
         return None
 
     # -- mocap ---------------------------------------------------------------------------------
@@ -257,8 +257,7 @@ class InertialEkf:
         if self.started_at is None:       # the prior describes the first step's stamp
             self.started_at = self.nodes[0].stamp = stamp_ns
         for sample in imu:
-            self.imu_warning = self._add_imu(sample) if sample.stamp_ns > self.nodes[-1].stamp \
-                else self.imu_warning
+            self.imu_warning = self._add_imu(sample)
         for pose in mocap:
             self.pose_warning = self._add_pose(pose)
         warnings = {w for w in (self.imu_warning, self.pose_warning) if w}
@@ -278,7 +277,9 @@ class InertialEkf:
         roll = math.atan2(r[2, 1], r[2, 2])
         pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
         yaw = math.atan2(r[1, 0], r[0, 0])
-        droll, dpitch, dyaw = body_rates_to_euler_rates(roll, pitch, tuple(self.rates))
+        # the newest sample used, less the gyro bias as the poses since have corrected it
+        rates = self.rates if node.sample is None else np.asarray(node.sample.gyro) - node.bg
+        droll, dpitch, dyaw = body_rates_to_euler_rates(roll, pitch, tuple(rates))
         state = np.array([node.p[0], node.v[0], node.p[1], node.v[1], node.p[2], node.v[2],
                           roll, droll, pitch, dpitch, yaw, dyaw])
         var = np.diag(node.cov)
