@@ -3,7 +3,9 @@ capture on /vrpn_mocap/quad/pose (both best effort, as the drivers publish), alo
 trajectory, at rates that do not divide the control rate, with timer jitter and the mocap's
 latency; stamps are the wall-clock times the samples describe.
 
-    python -m test.integration.rig_standin SECONDS [IMU_HZ MOCAP_HZ LATENCY_S]
+    python -m test.integration.rig_standin SECONDS [IMU_HZ MOCAP_HZ LATENCY_S [IMU_STOPS_AT]]
+
+(IMU_STOPS_AT: from then on the IMU publishes nothing, the mocap goes on.)
 
 ``trajectory(t)`` is the truth the test compares the estimate with: it starts at rest at
 (0, 0, 1), then moves smoothly in x, y, z and yaw, tilting a little.
@@ -60,6 +62,7 @@ def main(argv: list[str]) -> int:
 
     seconds = float(argv[0])
     imu_hz, mocap_hz, latency = (float(v) for v in (argv[1:4] or (250.0, 120.0, 0.008)))
+    imu_stops_at = float(argv[4]) if len(argv) > 4 else float('inf')
     rng = np.random.default_rng(5)
     rclpy.init()
     node = rclpy.create_node('rig_standin')
@@ -80,7 +83,7 @@ def main(argv: list[str]) -> int:
         now = (node.get_clock().now().nanoseconds - start_ns) / 1e9
         if now > seconds:
             break
-        if now >= next_imu:       # a sample of the time it is taken (jitter: the timer's)
+        if now >= next_imu and now < imu_stops_at:   # a sample of its time (timer jitter)
             gyro, force = imu_sample(now)
             msg = Imu()
             msg.header.frame_id = 'base_link'

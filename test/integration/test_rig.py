@@ -11,8 +11,10 @@ import subprocess
 import sys
 
 import numpy as np
+from rosbags.typesys import get_typestore, Stores
 
-from quad_ftc_ros.bags.reader import read_bag
+from quad_ftc_ros.bags.reader import bag_messages, read_bag
+from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.ros.run.domains import DomainLease
 from test.conftest import stop_process
 from test.integration.rig_standin import trajectory
@@ -33,7 +35,9 @@ state_estimator: {{name: ekf, params: {{gyro_noise: 0.002, accel_noise: 0.02,
 '''
 
 
-def test_the_rig_topic_map_estimates_the_stand_in_trajectory(tmp_path):
+def fly_on_the_stand_in(tmp_path, *rig_args: str):
+    """The no-plant graph on the rig map, fed by the stand-in: (its stdout, the run's stdout,
+    the bag)."""
     scenario = tmp_path / 'rig_hover.yaml'
     scenario.write_text(SCENARIO)
     lease = DomainLease()
@@ -44,16 +48,21 @@ def test_the_rig_topic_map_estimates_the_stand_in_trajectory(tmp_path):
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     try:
         rig = subprocess.run([sys.executable, '-m', 'test.integration.rig_standin',
-                              str(SECONDS + 2.0)], env=env, capture_output=True, text=True,
-                             timeout=120, cwd=REPO)
+                              str(SECONDS + 2.0), *rig_args], env=env, capture_output=True,
+                             text=True, timeout=120, cwd=REPO)
         out, err = run.communicate(timeout=120)
     finally:
         stop_process(run)
         lease.release()
     assert rig.returncode == 0 and rig.stdout.startswith('start '), rig.stdout + rig.stderr
     assert run.returncode == 0, out + err
+    return rig.stdout, out, bag
+
+
+def test_the_rig_topic_map_estimates_the_stand_in_trajectory(tmp_path):
+    rig, out, bag = fly_on_the_stand_in(tmp_path)
     assert 'waiting for /imu/data' in out and 'source /imu/data: ' in out, out
-    start = int(rig.stdout.split()[1])
+    start = int(rig.split()[1])
     data = read_bag(bag)
     imu, poses, estimate = data['/imu/data'], data['/vrpn_mocap/quad/pose'], data['/quad/odom_est']
     assert len(imu) >= 0.9 * 250 * SECONDS and len(poses) >= 0.9 * 120 * SECONDS
@@ -69,3 +78,28 @@ def test_the_rig_topic_map_estimates_the_stand_in_trajectory(tmp_path):
     assert np.all(rms[[6, 8, 10]] < 0.005), rms         # attitude [rad]
     # the controller flew on the estimate: its commands answer the estimate's stamps
     assert np.isin(data['/quad/thrust_cmd'].stamp_ns, estimate.stamp_ns).mean() > 0.9
+
+
+def test_an_imu_that_stops_is_said_and_the_controller_falls_back(tmp_path):
+    rig, out, bag = fly_on_the_stand_in(tmp_path, '250', '120', '0.008', '2.0')
+    start = int(rig.split()[1])
+    data = read_bag(bag)
+    estimate = data['/quad/odom_est']
+    assert (estimate.stamp_ns.max() - start) / 1e9 < 2.01     # no estimate after the IMU
+    said = [status for _, _, msg in diagnostics(bag) for status in msg.status
+            if status.name == 'state_estimator: sensors']
+    assert any('imu_lost' in status.message and status.level == 1 for status in said), said
+    commands = data['/quad/thrust_cmd']
+    late = (commands.stamp_ns - start) / 1e9 > 2.3           # stale: older than 100 ms
+    assert late.sum() > 50
+    np.testing.assert_allclose(commands.values['effort'][late],
+                               0.9 * load_model_config().vehicle.hover_thrust, rtol=0,
+                               atol=1e-9)
+
+
+def diagnostics(bag):
+    """(log time, topic, message) of the bag's /diagnostics."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    _, raw = bag_messages(bag, ['/diagnostics'])
+    return [(t, topic, store.deserialize_cdr(data, 'diagnostic_msgs/msg/DiagnosticArray'))
+            for t, topic, data in raw]
