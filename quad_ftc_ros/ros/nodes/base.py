@@ -8,8 +8,13 @@ from typing import Any, Callable
 from rclpy.duration import Duration
 from rclpy.node import Node
 
-from quad_ftc_ros.core.errors import EXIT_OK
-from quad_ftc_ros.ros.conversions import MessageError, ns_from_time, odometry_and_state_from_cdr
+from quad_ftc_ros.core.errors import EXIT_OK, PluginError
+from quad_ftc_ros.ros.conversions import (
+    failure_diagnostics,
+    MessageError,
+    ns_from_time,
+    odometry_and_state_from_cdr,
+)
 from quad_ftc_ros.ros.nodes.parameters import declare
 from quad_ftc_ros.ros.qos import qos_profile
 from quad_ftc_ros.ros.topics import DEFAULT_MAP, load_topic_map
@@ -56,6 +61,14 @@ class QuadNode(Node):
         spec = self.topic_map[role]
         return self.create_subscription(msg_type, spec.name, callback, qos_profile(spec.qos),
                                         **kwargs)
+
+    def say_failure(self, exc: PluginError, what: str, key: str, then: str) -> None:
+        """A hosted plug-in failed: log it once (``then``: what the node does from now on) and
+        say it on /diagnostics (``diagnostics_pub``), where the recorder finds it."""
+        self.get_logger().error(f'{exc}; {then}')
+        self.diagnostics_pub.publish(failure_diagnostics(
+            self.get_name(), what, exc.failure, exc.stamp_ns,
+            {key: exc.name, 'stamp_ns': str(exc.stamp_ns)}))
 
     def finish(self, status: int, message: str) -> None:
         """Ask the main loop to stop with ``status``; ``message`` is logged once."""

@@ -197,10 +197,7 @@ class FaultEstimatorNode(QuadNode):
     def fail(self, exc: EstimatorError) -> None:
         """The estimator failed: say so once; its last good estimate holds from now on."""
         self.failure = exc
-        self.get_logger().error(f'{exc}; its last good estimate holds from now on')
-        self.diagnostics_pub.publish(conversions.failure_diagnostics(
-            self.get_name(), 'estimator', exc.failure, exc.stamp_ns,
-            {'estimator': exc.name, 'stamp_ns': str(exc.stamp_ns)}))
+        self.say_failure(exc, 'estimator', 'estimator', 'its last good estimate holds from now on')
 
 
 def main(args=None) -> int:

@@ -278,10 +278,7 @@ class ControllerNode(QuadNode):
     def fail(self, exc: LawError) -> None:
         """The law failed: say so once; the fallback flies from this step on."""
         self.law_failure = exc
-        self.get_logger().error(f'{exc}; the fallback thrust flies from now on')
-        self.diagnostics_pub.publish(conversions.failure_diagnostics(
-            self.get_name(), 'controller', exc.failure, exc.stamp_ns,
-            {'law': exc.name, 'stamp_ns': str(exc.stamp_ns)}))
+        self.say_failure(exc, 'controller', 'law', 'the fallback thrust flies from now on')
 
     def publish_command(self, efforts, thrusts, stamp: int) -> None:
         """U1..U4 on the effort topic and F1..F4 on the thrust command topic."""

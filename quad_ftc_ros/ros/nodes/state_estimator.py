@@ -213,10 +213,8 @@ class StateEstimatorNode(QuadNode):
     def fail(self, exc: StateEstimatorError) -> None:
         """The estimator failed: say so once; its last good estimate holds from now on."""
         self.failure = exc
-        self.get_logger().error(f'{exc}; its last good estimate holds from now on')
-        self.diagnostics_pub.publish(conversions.failure_diagnostics(
-            self.get_name(), 'state estimator', exc.failure, exc.stamp_ns,
-            {'state_estimator': exc.name, 'stamp_ns': str(exc.stamp_ns)}))
+        self.say_failure(exc, 'state estimator', 'state_estimator',
+                         'its last good estimate holds from now on')
 
 
 def main(args=None) -> int:
