@@ -89,13 +89,14 @@ def bag_state_estimation_metrics(bag, period: float, messages: Sequence
                                  ) -> StateEstimationMetrics | None:
     """The metrics of a recorded run: its /quad/odom_est against /quad/odom at equal stamps,
     the warnings from the estimator's /diagnostics (deserialized ``messages``, each status
-    said on a change holding until the next); None without an estimate."""
+    said on a change holding until the next); None without an estimate. Times are from the
+    first estimate (on the wall clock, stamps are epoch times)."""
     if '/quad/odom_est' not in bag.topics or not len(bag['/quad/odom_est']):
         return None
     estimate, truth = bag['/quad/odom_est'], bag['/quad/odom']
     common, mine, theirs = np.intersect1d(estimate.stamp_ns, truth.stamp_ns,
                                           return_indices=True)
-    t = common / 1e9
+    t = (common - common[0]) / 1e9 if len(common) else common / 1e9  # from the first (wall clock)
     rms, peak = estimation_errors(t, estimate.values['state'][mine],
                                   truth.values['state'][theirs])
     # (stamp, the warnings raised from then on), each status holding until the next

@@ -177,3 +177,15 @@ def test_a_stale_estimate_makes_the_graph_fly_the_fallback_where_the_library_doe
                      done.stdout), done.stdout
     log = (bag / 'run' / 'smc_controller.log').read_text()
     assert f'at {result.t[first]:.3f} s: /quad/odom_delayed position 1-sigma' in log, log[-2000:]
+
+
+def test_the_suite_on_the_real_time_plant_is_estimated_as_in_lockstep(tmp_path):
+    bag = tmp_path / 'bag'
+    done = subprocess.run(CLI + ['run', 'hover_fault_suite', '--realtime', '--bag', str(bag)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    line = re.search(r'position error RMS / peak \[mm\] +([\d. ]+) / ([\d. ]+)', done.stdout)
+    assert line, done.stdout
+    rms, peak = (np.array(group.split(), dtype=float) for group in line.groups())
+    assert np.all(rms < 1.0) and np.all(peak < 3.0), done.stdout     # lockstep: 0.34, 0.96
+    assert len(read_bag(bag)['/quad/odom_est']) == 1000

@@ -83,13 +83,12 @@ class StateEstimatorNode(QuadNode):
             raise ConfigError(SOURCE, exc.key, exc.reason) from None
         self.period_ns = period_ns(rate)
         self.failure: StateEstimatorError | None = None
-        self.imu: list = []                 # usable samples not yet given to the estimator
+        # What came and was not given to the estimator yet, in arrival order (DDS keeps it
+        # within a topic): a sample, or None for one refused (it still counts).
+        self.imu: list = []
         self.mocap: list = []
-        self.received = [0, 0]              # IMU, mocap messages received (usable or not)
-        self.announced_totals = [0, 0]      # ... announced up to the steps answered
         self.steps: list[tuple[int, int, int]] = []   # announcements not answered yet
         self.warnings: tuple[str, ...] = ()
-        self.invalid: set[str] = set()       # the sensors with a refused sample this step
         self.imu_timeout = float(declare(
             self, 'imu_timeout', 0.05, 'without announcements: no IMU sample for this long '
             'says imu_lost and publishes nothing [s]', low=0.0, read_only=True))
@@ -116,25 +115,17 @@ class StateEstimatorNode(QuadNode):
         on_parameter_change(self, refuse_all('state estimator'))
 
     def on_imu(self, msg: Imu) -> None:
-        self.received[0] += 1
         sample = self.convert(conversions.imu_sample_from_message, msg,
                               self.imu_sub.topic_name)
         self.last_imu_at = time.monotonic()
-        if sample is None:
-            self.invalid.add('imu_invalid')
-        else:
+        if sample is not None:
             self.health.received(sample.stamp_ns)
-            self.imu.append(sample)
+        self.imu.append(sample)
         self.answer_steps()
 
     def on_mocap(self, msg: PoseStamped) -> None:
-        self.received[1] += 1
-        sample = self.convert(conversions.mocap_sample_from_message, msg,
-                              self.mocap_sub.topic_name)
-        if sample is None:
-            self.invalid.add('mocap_invalid')
-        else:
-            self.mocap.append(sample)
+        self.mocap.append(self.convert(conversions.mocap_sample_from_message, msg,
+                                       self.mocap_sub.topic_name))
         self.answer_steps()
 
     def on_sent(self, msg: JointState) -> None:
@@ -145,31 +136,35 @@ class StateEstimatorNode(QuadNode):
             self.answer_steps()
 
     def answer_steps(self) -> None:
-        """Answer each announced step whose samples have all come, oldest first."""
+        """Answer each announced step whose samples have all come, oldest first, with its own
+        samples: the first that many of each topic (on the wall clock the next step's may
+        have come already)."""
         while self.steps:
             stamp, imu, mocap = self.steps[0]
-            wanted = [self.announced_totals[0] + imu, self.announced_totals[1] + mocap]
-            if self.received[0] < wanted[0] or self.received[1] < wanted[1]:
+            if len(self.imu) < imu or len(self.mocap) < mocap:
                 return
             self.steps.pop(0)
-            self.announced_totals = wanted
-            self.estimate(stamp)
+            self.estimate(stamp, imu, mocap)
 
     def on_tick(self) -> None:
         """Wall clock: one estimate from what has come, stamped with the newest IMU time."""
-        if not self.imu:
+        samples = [s for s in self.imu if s is not None]
+        if not samples:
             if (self.last_imu_at is not None and 'imu_lost' not in self.warnings
                     and time.monotonic() - self.last_imu_at > self.imu_timeout):
                 self.say_warnings(self.get_clock().now().nanoseconds,
                                   tuple(sorted({*self.warnings, 'imu_lost'})))
             return
-        self.estimate(max(s.stamp_ns for s in self.imu))
+        self.estimate(max(s.stamp_ns for s in samples), len(self.imu), len(self.mocap))
 
-    def estimate(self, stamp: int) -> None:
-        """Give the estimator the samples held, publish its estimate of ``stamp``."""
-        imu = sorted(self.imu, key=lambda s: s.stamp_ns)
-        mocap = sorted(self.mocap, key=lambda s: s.stamp_ns)
-        self.imu, self.mocap = [], []
+    def estimate(self, stamp: int, imu_count: int, mocap_count: int) -> None:
+        """Give the estimator the first ``imu_count`` and ``mocap_count`` messages held (the
+        usable ones, in stamp order), publish its estimate of ``stamp``."""
+        taken = {'imu': self.imu[:imu_count], 'mocap': self.mocap[:mocap_count]}
+        del self.imu[:imu_count], self.mocap[:mocap_count]
+        imu, mocap = (sorted((s for s in taken[name] if s is not None),
+                             key=lambda s: s.stamp_ns) for name in ('imu', 'mocap'))
+        refused = {f'{name}_invalid' for name, entries in taken.items() if None in entries}
         if self.failure is None:
             try:
                 self.host.step(stamp, imu, mocap)
@@ -179,8 +174,7 @@ class StateEstimatorNode(QuadNode):
         self.health.answered(stamp)
         self.pub.publish(conversions.odometry_from_estimate(estimate.state, estimate.std, stamp,
                                                             out=self.estimate_msg))
-        self.say_warnings(stamp, tuple(sorted({*estimate.warnings, *self.invalid})))
-        self.invalid = set()
+        self.say_warnings(stamp, tuple(sorted({*estimate.warnings, *refused})))
 
     def say_warnings(self, stamp: int, warnings: tuple[str, ...]) -> None:
         """Log the warnings that begin and end; /diagnostics on a change and every 1 s."""
