@@ -200,9 +200,10 @@ def fdi_on_estimates(config: ModelConfig, suite_from: Scenario) -> tuple[str, st
                          markdown=True)
     slower = max(detections[n, 'estimate'] - detections[n, 'true state']
                  for n in ('hover_fault_ekf', 'paper_fig4_aftsmc_ekf'))
-    sentence = (f'**Fault detection on the estimated state is at most {slower * 1e3:.0f} ms '
-                'slower than on the true state.** The fault EKF reads what the controller '
-                'is given: with a state estimator, the estimate.')
+    pace = ('as fast as on the true state' if slower <= 0.0 else
+            f'at most {slower * 1e3:.0f} ms slower than on the true state')
+    sentence = (f'**Fault detection on the estimated state is {pace}.** The fault EKF reads '
+                'what the controller is given: with a state estimator, the estimate.')
     return table, sentence
 
 
