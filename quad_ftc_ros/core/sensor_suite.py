@@ -166,7 +166,7 @@ def _sensor(data: Mapping, name: str, keys: tuple[str, ...], default_rate: float
 
 def parse_suite(data: Mapping[str, Any], source: str, *, control_rate: float,
                 substeps: int) -> SuiteModel:
-    """The suite keys of ``sensors`` (imu, mocap, faults) with DESIGN's rate rules: the IMU
+    """The suite keys of ``sensors`` (imu, mocap, faults) with their rate rules: the IMU
     rate n x the control rate with n dividing the integration sub-steps per period, the
     mocap rate dividing the control rate."""
     imu = mocap = None
