@@ -220,6 +220,14 @@ def raw_messages(path: Path, topics: list[str]) -> dict[str, tuple[str, list[byt
     return out
 
 
+def decoded_messages(path: Path, topic: str) -> list:
+    """The messages of one topic as objects (rosbags'), in log-time order; none when the bag
+    lacks the topic."""
+    types, messages = bag_messages(path, [topic], strict=False)
+    store = get_typestore(Stores.ROS2_JAZZY)
+    return [store.deserialize_cdr(raw, types[name]) for _, name, raw in messages]
+
+
 def bag_messages(path: Path, topics=None, *, strict: bool = True
                  ) -> tuple[dict[str, str], list[tuple[int, str, bytes]]]:
     """({topic: type} of ``topics`` (default all), [(log time [ns], topic, serialized bytes)]

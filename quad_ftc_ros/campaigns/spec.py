@@ -5,8 +5,8 @@ A dotted path addresses the base scenario as its record (``Scenario.record``) ha
 ``delays.x`` over a named table sets that state's delay and keeps the table's others, and
 ``faults.0.k`` is the first fault's k. Two campaign-only paths: ``delays.scale`` multiplies
 every delay of the base (rounded to whole control periods), and a new ``controller.name``
-(``estimator.name``) without ``controller.params`` (``estimator.params``) flies that law (runs
-that estimator) with its own defaults. Each run's scenario is
+(``estimator.name``, ``state_estimator.name``) without ``controller.params`` (``...params``)
+flies that law (runs that estimator) with its own defaults. Each run's scenario is
 validated like a scenario file, so a bad value is refused naming the campaign, the run and the
 key. Pure Python and numpy: no Dask here.
 """
@@ -292,9 +292,11 @@ def _check_paths(campaign: Campaign) -> None:
             parse_scenario(record, f'{campaign.source} {section}.{path} = {value!r}')
 
 
+# The scenario keys that name a plug-in ({name, params}): a new name comes with its defaults.
+PLUGIN_KEYS = ('controller', 'estimator', 'state_estimator')
 # Mappings a path may create where the base has none (they are optional scenario keys).
 _OPTIONAL = {'plant', 'sensors', 'sensors.noise', 'sensors.bias', 'disturbance',
-             'disturbance.gust', 'initial_state', 'reference', 'estimator'}
+             'disturbance.gust', 'initial_state', 'reference', 'estimator', 'state_estimator'}
 
 
 def _assign(record: dict, path: str, value: Any, rate: float) -> None:
@@ -306,7 +308,7 @@ def _assign(record: dict, path: str, value: Any, rate: float) -> None:
         record['delays'] = {state: round(delay * scale * rate) / rate
                             for state, delay in record['delays'].items()}
         return
-    if path in ('controller', 'controller.name', 'estimator', 'estimator.name'):
+    if path in PLUGIN_KEYS or path.removesuffix('.name') in PLUGIN_KEYS:
         key = path.split('.')[0]      # a new name comes with its own defaults
         record[key] = value if path == key else {'name': value}
         return

@@ -353,9 +353,11 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
               StateEstimatorHost(state_estimator, config.vehicle, control_rate=control_rate,
                                  initial_state=initial_state))
     imu_samples, mocap_samples = [], []
-    estimated = {name: np.empty((steps, STATE_SIZE)) for name in ('state_estimate', 'state_std')}
-    warnings = np.empty(steps, dtype=object)
-    stale = np.zeros(steps, dtype=bool)
+    records = 0 if states is None else steps        # the estimate's, with an estimator only
+    estimated = {name: np.empty((records, STATE_SIZE)) for name in ('state_estimate',
+                                                                    'state_std')}
+    warnings = np.empty(records, dtype=object)
+    stale = np.zeros(records, dtype=bool)
     state_failure: StateEstimatorError | None = None
     widths = dict(SIGNALS, **{f'telemetry.{name}': width
                               for name, width in host.telemetry.items()})
@@ -417,7 +419,7 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                 if xp is not SCALAR:
                     raise
                 failure = exc
-        if failure is not None or stale[k]:
+        if failure is not None or (states is not None and stale[k]):
             output = host.fallback()
         fault = conditions.faults_at(k)
         applied = fault.apply(output.thrusts)

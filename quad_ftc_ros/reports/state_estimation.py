@@ -135,7 +135,7 @@ def sensor_faults(config: ModelConfig, suite_from: Scenario) -> tuple[str, str]:
     for label, faults in SENSOR_FAULTS:
         timed = [{**f, 'start': SENSOR_FAULT_START} for f in faults]
         runs[label] = simulate(on_the_rig(hover, suite_from, timed), config)
-    rows, named, silent = [], [], []
+    rows, named, silent, raised_by, kept_by = [], [], [], {}, {}
     for label, result in runs.items():
         metrics = result_state_estimation_metrics(result)
         after = result.t >= SENSOR_FAULT_START
@@ -143,20 +143,21 @@ def sensor_faults(config: ModelConfig, suite_from: Scenario) -> tuple[str, str]:
         error = result.state_estimate[after] - result.state[after]
         position = np.max(np.linalg.norm(error[:, [0, 2, 4]], axis=1))
         attitude = np.max(np.abs(error[:, [6, 8, 10]]))
-        raised = {w: onset for w, (onset, _) in metrics.warnings.items()
-                  if onset >= SENSOR_FAULT_START}
+        raised = raised_by[label] = {w: onset for w, (onset, _) in metrics.warnings.items()
+                                     if onset >= SENSOR_FAULT_START}
+        kept_by[label] = tracks(result)
         if label != 'none':
             (named if raised else silent).append(label)
         rows.append([label, f'{deviation:.3f}', f'{position * 1e3:.1f}',
                      f'{attitude * 1e3:.1f}',
                      ', '.join(f'{w} ({t:.3f} s)' for w, t in raised.items()) or '-',
-                     f'{metrics.stale_time:.2f}', 'yes' if tracks(result) else 'no'])
+                     f'{metrics.stale_time:.2f}', 'yes' if kept_by[label] else 'no'])
     table = render_table([f'sensor fault (from {SENSOR_FAULT_START:g} s)',
                           f'largest distance from the hover point after {SENSOR_FAULT_START:g} '
                           's [m]', 'position error peak [mm]', 'attitude error peak [mrad]',
                           'warnings (first onset)', 'stale: fallback flown [s]', 'tracks'],
                          rows, markdown=True)
-    kept = sum(tracks(runs[label]) for label, _ in SENSOR_FAULTS)
+    kept = sum(kept_by[label] for label, _ in SENSOR_FAULTS)
     period = hover.period_ns / 1e9
     bias = [label for label, faults in SENSOR_FAULTS if faults[0]['kind'] == 'bias_step']
     sentence = (f'**{len(named)} of {len(SENSOR_FAULTS)} sensor faults raise a named warning'
@@ -165,7 +166,7 @@ def sensor_faults(config: ModelConfig, suite_from: Scenario) -> tuple[str, str]:
                 'A bias step is neither a frozen nor a missing stream: the filter takes it into '
                 'its bias estimate (a random walk of `gyro_bias_walk`, `accel_bias_walk`); what '
                 'it raises is the poses it rejects while it has not ('
-                + '; '.join(f'{label}: {", ".join(_raised(runs[label])) or "nothing"}'
+                + '; '.join(f'{label}: {", ".join(raised_by[label]) or "nothing"}'
                             for label in bias) + ').'
                 + ''.join(f' With the {label}, the estimate went stale (position 1-sigma over '
                           f'{FallbackParams().max_position_std:g} m) '
@@ -174,12 +175,6 @@ def sensor_faults(config: ModelConfig, suite_from: Scenario) -> tuple[str, str]:
                           f'descent) flew the last {runs[label].stale.sum() * period:.1f} s.'
                           for label, _ in SENSOR_FAULTS if runs[label].stale.any()))
     return table, sentence
-
-
-def _raised(result: Result) -> list[str]:
-    """The warnings first raised after the sensor faults' start."""
-    metrics = result_state_estimation_metrics(result)
-    return [w for w, (onset, _) in metrics.warnings.items() if onset >= SENSOR_FAULT_START]
 
 
 def fdi_on_estimates(config: ModelConfig, suite_from: Scenario) -> tuple[str, str]:
@@ -227,8 +222,7 @@ def state_estimation_section(config: ModelConfig) -> str:
         'delays then act on its estimate. In process (the graph gives the same numbers: '
         f'tested, and the golden bag `{SUITE_SCENARIO}`).',
         '### The estimation error (from 0.5 s on; the largest axis)',
-        errors_table({**{f'{n}': r for n, r in estimated.items()},
-                      SUITE_SCENARIO: simulate(suite_from, config)}),
+        errors_table({**estimated, SUITE_SCENARIO: simulate(suite_from, config)}),
         '### The paper\'s claims on the estimate', claims_table, claims_text,
         '### The fault envelope on the estimate', envelope_table, envelope_text,
         '### Sensor faults', faults_table, faults_text,

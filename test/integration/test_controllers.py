@@ -357,3 +357,13 @@ def test_a_state_estimator_that_fails_mid_run_is_held_and_the_run_says_so(plugin
     assert np.all(estimate.values['state'][100:] == estimate.values['state'][99])
     sim = cli('sim', str(scenario_file))
     assert sim.returncode == 1 and sim.stderr == f'quad-ftc sim: {STATE_ESTIMATOR_FAILURE}\n'
+    campaign = tmp_path / 'state_estimators.yaml'
+    campaign.write_text(f'name: state_estimators\nbase: {scenario_file}\n'
+                        'grid: {state_estimator.name: [ekf, late_raise_state_estimator]}\n')
+    ran = cli('campaign', str(campaign), '--out', str(tmp_path / 'out'), '--workers', '1')
+    assert ran.returncode == 1, ran.stdout + ran.stderr
+    rows = pq.read_table(tmp_path / 'out' / 'results.parquet').to_pylist()
+    by = {row['state_estimator.name']: row for row in rows}
+    assert by['ekf']['status'] == 'ok'
+    assert by['late_raise_state_estimator']['status'] == 'error'
+    assert by['late_raise_state_estimator']['error'] == STATE_ESTIMATOR_FAILURE

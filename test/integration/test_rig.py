@@ -11,9 +11,8 @@ import subprocess
 import sys
 
 import numpy as np
-from rosbags.typesys import get_typestore, Stores
 
-from quad_ftc_ros.bags.reader import bag_messages, read_bag
+from quad_ftc_ros.bags.reader import decoded_messages, read_bag
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.ros.run.domains import DomainLease
 from test.conftest import stop_process
@@ -86,7 +85,7 @@ def test_an_imu_that_stops_is_said_and_the_controller_falls_back(tmp_path):
     data = read_bag(bag)
     estimate = data['/quad/odom_est']
     assert (estimate.stamp_ns.max() - start) / 1e9 < 2.01     # no estimate after the IMU
-    said = [status for _, _, msg in diagnostics(bag) for status in msg.status
+    said = [status for msg in decoded_messages(bag, '/diagnostics') for status in msg.status
             if status.name == 'state_estimator: sensors']
     assert any('imu_lost' in status.message and status.level == 1 for status in said), said
     commands = data['/quad/thrust_cmd']
@@ -96,10 +95,3 @@ def test_an_imu_that_stops_is_said_and_the_controller_falls_back(tmp_path):
                                0.9 * load_model_config().vehicle.hover_thrust, rtol=0,
                                atol=1e-9)
 
-
-def diagnostics(bag):
-    """(log time, topic, message) of the bag's /diagnostics."""
-    store = get_typestore(Stores.ROS2_JAZZY)
-    _, raw = bag_messages(bag, ['/diagnostics'])
-    return [(t, topic, store.deserialize_cdr(data, 'diagnostic_msgs/msg/DiagnosticArray'))
-            for t, topic, data in raw]

@@ -15,11 +15,10 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from numpy.testing import assert_allclose
 from rclpy.executors import SingleThreadedExecutor
-from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import Imu, JointState
 import yaml
 
-from quad_ftc_ros.bags.reader import bag_messages, read_bag
+from quad_ftc_ros.bags.reader import decoded_messages, read_bag
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.params import load_model_config, load_yaml
 from quad_ftc_ros.core.scenario import load_scenario
@@ -30,7 +29,6 @@ from test.conftest import spin_until, strip_topics
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
 CONFIG = load_model_config()
-deserialize_cdr = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr
 
 
 def test_the_graph_on_the_sensor_suite_equals_the_library_and_says_its_sensor_faults(tmp_path):
@@ -64,9 +62,7 @@ def test_the_graph_on_the_sensor_suite_equals_the_library_and_says_its_sensor_fa
     sent = recorded['/quad/sensors_sent'].values['position']
     assert sent[:, 0].sum() == len(imu) and sent[:, 1].sum() == len(mocap)
     # the frozen mocap is said on /diagnostics, WARN while it lasts, OK after
-    _, raw = bag_messages(bag, ['/diagnostics'])
-    messages = [deserialize_cdr(data, 'diagnostic_msgs/msg/DiagnosticArray')
-                for _, _, data in raw]
+    messages = decoded_messages(bag, '/diagnostics')
     said = [(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, status.level,
              status.message) for msg in messages for status in msg.status
             if status.name == 'state_estimator: sensors']

@@ -202,12 +202,12 @@ class ControllerNode(QuadNode):
             return
         msg, state, stamp = decoded
         self.health.received(stamp)
-        stale = estimate_is_stale(self.host.fallback_params,
-                                  conversions.position_std_of_odometry(msg))
+        sigma = conversions.position_std_of_odometry(msg)
+        stale = estimate_is_stale(self.host.fallback_params, sigma)
         if stale != self.estimate_stale:
             say = self.get_logger().warn if stale else self.get_logger().info
             say(f'at {stamp / NS_PER_S:.3f} s: {self.odom_sub.topic_name} position 1-sigma '
-                f'{conversions.position_std_of_odometry(msg):.3g} m '
+                f'{sigma:.3g} m '
                 + (f'> {self.host.fallback_params.max_position_std:g} m: stale estimate, '
                    'publishing the fallback thrust' if stale else 'is usable again: control '
                    'resumes'))

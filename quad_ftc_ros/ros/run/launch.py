@@ -28,6 +28,7 @@ from quad_ftc_ros.ros.run.params_files import (
     nodes_of_run,
     optional_roles,
     scenario_nodes,
+    source_roles,
     write_params_file,
 )
 from quad_ftc_ros.ros.run.processes import COMPOSED, ProcessGroup, run_notice, supervise
@@ -45,12 +46,6 @@ class Interrupted(Exception):
     """SIGINT or SIGTERM reached the entry script."""
 
 SUMMARY_BYTES_PER_STEP = 8 * (12 + 6 + 4) + 3 * 16    # metric topics' values, stamps
-
-
-def source_roles(scenario: Scenario) -> tuple[str, ...]:
-    """Without a plant, the roles an outside source publishes: a rig's sensors when a state
-    estimator runs (the first starts the recording), else the state."""
-    return ('imu', 'mocap') if scenario.state_estimator is not None else ('state_in',)
 
 
 def suite_rates(scenario: Scenario) -> dict[str, float]:

@@ -49,6 +49,12 @@ def scenario_nodes(scenario: Scenario, *, no_plant: bool = False) -> list[str]:
                         state_estimated=scenario.state_estimator is not None)
 
 
+def source_roles(scenario: Scenario) -> tuple[str, ...]:
+    """Without a plant, the roles an outside source publishes: a rig's sensors when a state
+    estimator runs (the first starts the recording), else the state."""
+    return ('imu', 'mocap') if scenario.state_estimator is not None else ('state_in',)
+
+
 def optional_roles(scenario: Scenario) -> tuple[str, ...]:
     """The optional roles of the graph that ``scenario`` enables."""
     return (('disturbance',) if scenario.disturbance.enabled else ()) + (
@@ -87,7 +93,7 @@ def node_parameters(scenario: Scenario, config: ModelConfig, bag: Path, *,
     # Without the plant the source's rate is not ours: record for the scenario's duration.
     recording = ({'stop_after': scenario.duration, 'expected_messages': 0,
                   'first_state_timeout': FIRST_STATE_TIMEOUT,
-                  'first_role': 'imu' if state_estimated else 'state_in'} if no_plant else
+                  'first_role': source_roles(scenario)[0]} if no_plant else
                  {'expected_messages': scenario.steps,
                   'expected_roles': graph.per_step_roles(realtime=realtime, optional=optional)})
     params = {

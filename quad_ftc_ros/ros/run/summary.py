@@ -49,7 +49,7 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
                topics: list[str], decimated: dict[str, int] | None = None) -> int:
     """Check the bag holds one message per topic per step (and one per N steps on each
     ``decimated`` topic -> N), then print the metrics from it."""
-    from quad_ftc_ros.bags.reader import message_counts, read_bag
+    from quad_ftc_ros.bags.reader import decoded_messages, message_counts, read_bag
     from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics, FDI_TOPICS
     from quad_ftc_ros.evaluation.metrics import bag_metrics, METRIC_TOPICS
     from quad_ftc_ros.evaluation.state_estimation import (
@@ -93,7 +93,7 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     if scenario.state_estimator is not None:
         state_estimation = bag_state_estimation_metrics(
             read_bag(bag, topics=list(STATE_ESTIMATION_TOPICS)), scenario.period_ns / 1e9,
-            diagnostics(bag))
+            decoded_messages(bag, '/diagnostics'))
         if state_estimation is not None:
             print_metrics(f'state estimation ({scenario.state_estimator.name}), from the bag',
                           state_estimation)
@@ -106,26 +106,17 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
 def sensors_complete(bag: Path, counts: dict[str, int]) -> bool:
     """Whether the bag holds every sample the plant announced (/quad/sensors_sent); says
     which topic lost how many when not."""
-    from quad_ftc_ros.bags.reader import read_bag
+    from quad_ftc_ros.ros.graph import SAMPLE_ROLES
+    from quad_ftc_ros.ros.run.replay import sample_counts
+    from quad_ftc_ros.ros.topics import DEFAULT_TOPICS
 
-    sent = read_bag(bag, topics=['/quad/sensors_sent'])['/quad/sensors_sent'].values['position']
-    announced = {'/imu': int(sent[:, 0].sum()), '/mocap/pose': int(sent[:, 1].sum())}
+    per_step = sample_counts(bag, [DEFAULT_TOPICS.name(role) for role in SAMPLE_ROLES])
+    announced = {t: sum(steps) for t, steps in per_step.items()}
     short = {t: n for t, n in announced.items() if counts.get(t, 0) != n}
     if short:
         run_notice(f'bag {bag}: the plant announced ' + ', '.join(
             f'{n} messages on {t}, the bag has {counts.get(t, 0)}' for t, n in short.items()))
     return not short
-
-
-def diagnostics(bag: Path) -> list:
-    """The bag's /diagnostics messages, deserialized."""
-    from rosbags.typesys import get_typestore, Stores
-
-    from quad_ftc_ros.bags.reader import bag_messages
-
-    types, raw = bag_messages(bag, ['/diagnostics'], strict=False)
-    store = get_typestore(Stores.ROS2_JAZZY)
-    return [store.deserialize_cdr(data, types[topic]) for _, topic, data in raw]
 
 
 def summarize_wall(bag: Path, topic_map: TopicMap, source_role: str = 'state_in') -> int:
