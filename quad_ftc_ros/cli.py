@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 import re
 import sys
+import tempfile
 from typing import Sequence
 
 from quad_ftc_ros.bags.diff import DEFAULT_TOLERANCE
@@ -26,6 +28,18 @@ from quad_ftc_ros.ros.topics import DEFAULT_MAP
 FIG4_PAIR = ['paper_fig4_ftsmc', 'paper_fig4_dsf']
 
 
+def _check_writable(path: Path) -> None:
+    """Refuse, before a run, an output file its folder will not take: a file written there
+    and removed (permissions alone do not tell: root ignores them, a read-only mount not)."""
+    try:
+        handle, probe = tempfile.mkstemp(dir=path.parent, prefix='.quad-ftc-', suffix='.probe')
+        os.close(handle)
+        os.unlink(probe)
+    except OSError as exc:
+        raise QuadFtcError(f'--out {path}: cannot write into {path.parent} '
+                           f'({exc.strerror})') from None
+
+
 def cmd_sim(args: argparse.Namespace) -> int:
     """Run a scenario in process, without ROS."""
     from quad_ftc_ros.core.closed_loop import check_memory, simulate
@@ -43,6 +57,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     if args.out is not None and (args.out.is_dir() or not args.out.parent.is_dir()):
         raise QuadFtcError(f'--out {args.out}: ' + ('is a folder' if args.out.is_dir() else
                                                      f'no folder {args.out.parent}'))
+    if args.out is not None:
+        _check_writable(args.out)
     check_memory(scenario)
     config = load_model_config()
     # as quad-ftc run does: a law that fails at its first step is refused before the run
@@ -82,12 +98,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_info(args: argparse.Namespace) -> int:
     """Describe a bag like ``ros2 bag info``."""
     from quad_ftc_ros.bags.reader import describe
-    from quad_ftc_ros.bags.recover import needs_recovery, recovery_advice
+    from quad_ftc_ros.bags.recover import recovery_advice, unclosed_reason
 
     folder = args.bag.parent if args.bag.suffix == '.mcap' else args.bag
-    if needs_recovery(folder):
-        print(f'Bag:          {folder}\nComplete:     no: the recorder did not close it (no '
-              f'metadata.yaml); {recovery_advice(args.bag)}')
+    reason = unclosed_reason(folder)
+    if reason is not None:
+        print(f'Bag:          {folder}\nComplete:     no: the recorder did not close it '
+              f'({reason}); {recovery_advice(args.bag)}')
         return EXIT_FAILED
     print(describe(args.bag))
     return EXIT_OK
@@ -113,7 +130,8 @@ def cmd_recover(args: argparse.Namespace) -> int:
     if not args.bag.exists():
         raise QuadFtcError(f'{args.bag}: no such bag folder or .mcap file')
     if not needs_recovery(args.bag):
-        raise QuadFtcError(f'{args.bag}: nothing to recover (it has a metadata.yaml, or no .mcap)')
+        raise QuadFtcError(f'{args.bag}: nothing to recover (its .mcap is complete, or there is '
+                           'none)')
     counts = recover_bag(args.bag)
     folder = args.bag.parent if args.bag.suffix == '.mcap' else args.bag
     print(f'recovered {sum(counts.values())} messages into {folder} (marked incomplete): '
@@ -223,10 +241,14 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.ros.run.replay import replay_node
 
-    reports = replay_node(args.bag, args.node, load_model_config(), against=args.against,
-                          tolerance=args.tolerance)
+    reports, failures = replay_node(args.bag, args.node, load_model_config(),
+                                    against=args.against, tolerance=args.tolerance)
     divergence = first_divergence(reports)
     against = args.against or args.bag
+    for failure in failures:
+        print(f'FAIL {args.node}: during the replay {failure}')
+    if failures:
+        return EXIT_FAILED
     if divergence is None:
         worst = max(r.max_abs_diff for r in reports)
         print(f'PASS {args.node}: {", ".join(r.topic for r in reports)} match {against} '
@@ -298,6 +320,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     from quad_ftc_ros.reports.tables import CAMPAIGN_HEADER, campaign_rows, render_table
 
     campaign = load_campaign(args.file)
+    campaign.check_size()
     out = args.out or Path('bags') / 'campaigns' / campaign.name
     if args.scenario is not None:
         runs = campaign.runs()

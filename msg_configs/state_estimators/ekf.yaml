@@ -16,3 +16,8 @@ gate: 30.0                    # NIS of a pose (6 dof) beyond which it is rejecte
 history: 0.25                 # [s] the oldest a pose may be and still be fused
 mocap_timeout: 0.05           # [s] no pose fused for this long: mocap_lost
 imu_timeout: 0.02             # [s] no IMU sample for this long: imu_lost
+lost_accel: 10.0              # [m/s^2] without an IMU sample the held estimate's position std
+                              # grows as a t^2 / 2 (stale for the fallback, 0.2 m, after 0.2 s)
+lost_angular_accel: 50.0      # [rad/s^2] ... its attitude std as a t^2 / 2, its rates' as a t
+frozen_change: 1.0e-9         # a repeated sample is frozen once the sensor's samples have varied
+                              # by more than this (a noise-free sensor at rest repeats itself)

@@ -27,10 +27,41 @@ from quad_ftc_ros.bags.reader import BagError
 SIDECAR = 'quad_ftc_ros.json'   # the recorder's metadata, written when it starts
 
 
+MCAP_MAGIC = b'\x89MCAP0\r\n'   # an MCAP file begins and, once closed, ends with it
+
+
 def needs_recovery(folder: Path) -> bool:
-    """True for a bag folder (or its .mcap) with an .mcap but no metadata.yaml."""
+    """True for a bag folder (or its .mcap) whose recording was not closed: an .mcap but no
+    metadata.yaml, or an .mcap cut short (a metadata.yaml beside it or not)."""
+    return unclosed_reason(folder) is not None
+
+
+def unclosed_reason(folder: Path) -> str | None:
+    """Why a bag folder (or its .mcap) needs recovery, in words; None when it does not."""
     folder = _folder(Path(folder))
-    return not (folder / 'metadata.yaml').is_file() and any(folder.glob('*.mcap'))
+    found = sorted(folder.glob('*.mcap'))
+    if not found:
+        return None
+    if not (folder / 'metadata.yaml').is_file():
+        return 'no metadata.yaml'
+    cut = [path.name for path in found if _cut_short(path)]
+    return f'{cut[0]} is cut short (no MCAP footer)' if cut else None
+
+
+def _cut_short(path: Path) -> bool:
+    """An MCAP file (it begins with the magic) that does not end with the magic its writer
+    closes it with; what does not begin with it is no MCAP file, and not ours to rebuild."""
+    try:
+        with open(path, 'rb') as stream:
+            if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                return False
+            stream.seek(0, 2)
+            if stream.tell() < 2 * len(MCAP_MAGIC):
+                return True
+            stream.seek(-len(MCAP_MAGIC), 2)
+            return stream.read() != MCAP_MAGIC
+    except OSError:
+        return False         # unreadable: the reader says so, recovery would not help
 
 
 def _folder(path: Path) -> Path:

@@ -240,6 +240,7 @@ def run_campaign(campaign: Campaign, out: Path, config: ModelConfig, *,
     A run that fails is a row with status ``error``, never an abort; a chunk whose task
     itself fails (a worker lost, say) gives an error row for each of its runs. ``resume``
     computes the runs missing from ``out``; with ``retry_errors`` its error rows too."""
+    campaign.check_size()                 # before anything is written to ``out``
     claim_output(campaign, out, resume=resume)
     if retry_errors:
         drop_error_rows(out)

@@ -23,6 +23,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from quad_ftc_ros.core.closed_loop import available_memory
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.params import as_float, bundled_names, load_yaml, resolve_config_file
 from quad_ftc_ros.core.randomness import MAX_SEED
@@ -32,6 +33,9 @@ KEYS = ('name', 'description', 'base', 'set', 'grid', 'random')
 RANDOM_KEYS = ('n', 'seed', 'vary')
 DISTRIBUTIONS = ('uniform', 'normal', 'choice', 'integers')
 SCALE = 'delays.scale'
+# What one run holds in memory while a campaign is expanded and run: its scenario record
+# (6.8 kB), its validated Scenario (3.9 kB) and its row, measured on fdi_mc, with room.
+RUN_BYTES = 16_000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,8 +95,21 @@ class Campaign:
         text = json.dumps(spec, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
+    def check_size(self) -> None:
+        """Refuse (ConfigError, in a moment) a campaign whose runs would not fit in the memory
+        free now (RUN_BYTES each, as ``sim`` refuses a run whose arrays would not), before
+        any of them is drawn or expanded."""
+        needed = self.size * RUN_BYTES
+        free = available_memory()
+        if free is not None and needed > free:
+            key = 'random.n' if self.draws > 1 else 'grid'
+            raise ConfigError(self.source, key, f'{self.size:,} runs take about '
+                              f'{needed / 1e9:.3g} GB to expand and track; {free / 1e9:.3g} GB '
+                              'of memory are free (split the campaign)')
+
     def runs(self) -> list[Run]:
         """Every run, grid cell by grid cell, the n draws within each."""
+        self.check_size()
         base = _base_record(self)
         draws = self._draws()
         cells = list(itertools.product(*self.grid.values()))

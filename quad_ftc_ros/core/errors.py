@@ -3,12 +3,32 @@ command and node of the package ends with."""
 
 from __future__ import annotations
 
+from typing import Any, Iterable
+
 from quad_ftc_ros.core.timebase import NS_PER_S
 
 EXIT_OK = 0             # done
 EXIT_FAILED = 1         # a node or a plug-in failed, or a check of the run did not pass
 EXIT_BAD_INPUT = 2      # a user mistake: a bad file, option or parameter; nothing was started
 EXIT_INTERRUPTED = 130  # SIGINT or SIGTERM
+
+
+def plain(values: Iterable[Any] | Any) -> str:
+    """Numbers as a user reads them in a failure line: ``[1, nan, 0.5]``, not numpy reprs."""
+    try:
+        items = list(values)
+    except TypeError:
+        items = None
+    if items is None:
+        return _plain_number(values)
+    return '[' + ', '.join(_plain_number(v) for v in items) + ']'
+
+
+def _plain_number(value: Any) -> str:
+    try:
+        return f'{float(value):.6g}'
+    except (TypeError, ValueError):
+        return repr(value)
 
 
 class QuadFtcError(Exception):

@@ -144,10 +144,16 @@ def as_float(value: Any, source: str, key: str) -> float:
 
 
 def param(default: Any, doc: str, *, low: float | None = None,
-          high: float | None = None) -> Any:
-    """A dataclass field with its description (unit included) and the range of its values:
-    read by ``describe_field`` for ROS parameter descriptors (``ros2 param describe``)."""
-    return dataclasses.field(default=default, metadata={'doc': doc, 'low': low, 'high': high})
+          high: float | None = None, below: str | None = None) -> Any:
+    """A dataclass field with its description (unit included) and the range of its values
+    [low, high]: checked wherever the dataclass is read from a mapping (``from_mapping``) and
+    read by ``describe_field`` for ROS parameter descriptors (``ros2 param describe``).
+    ``below`` names a field of the same dataclass this one must stay under (its
+    ``validate()`` says so; the description carries it, since a range cannot)."""
+    if below is not None:
+        doc = f'{doc}; must be below {below}'
+    return dataclasses.field(default=default, metadata={'doc': doc, 'low': low, 'high': high,
+                                                        'below': below})
 
 
 def describe_field(field: dataclasses.Field) -> tuple[str, float | None, float | None]:
@@ -156,11 +162,26 @@ def describe_field(field: dataclasses.Field) -> tuple[str, float | None, float |
     return meta.get('doc', field.name), meta.get('low'), meta.get('high')
 
 
+def check_range(field: dataclasses.Field, value: Any, source: str, key: str) -> None:
+    """Refuse (ConfigError) a number outside the field's declared [low, high]."""
+    _, low, high = describe_field(field)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return
+    if low is not None and high is not None and not low <= value <= high:
+        raise ConfigError(source, key, f'must be within [{low:g}, {high:g}], got {value!r}')
+    if low is not None and not value >= low:
+        raise ConfigError(source, key, f'must be >= {low:g}, got {value!r}')
+    if high is not None and not value <= high:
+        raise ConfigError(source, key, f'must be <= {high:g}, got {value!r}')
+
+
 def from_mapping(cls: type[T], data: Any, source: str, prefix: str) -> T:
     """Build the frozen dataclass ``cls`` from a mapping, refusing unknown keys and bad types.
 
     Keys missing from ``data`` keep the dataclass defaults; a field whose default is itself a
-    dataclass takes a nested mapping; ``validate()`` is called at the end (nested ones first).
+    dataclass takes a nested mapping; ``validate()`` is called at the end (nested ones first),
+    then every value given is checked against its field's declared range (``param``), so a
+    bound that ``ros2 param describe`` shows holds in ``sim`` and campaigns as in the graph.
     """
     if data is None:
         data = {}
@@ -178,6 +199,8 @@ def from_mapping(cls: type[T], data: Any, source: str, prefix: str) -> T:
     if problem:
         key, reason = problem
         raise ConfigError(source, f'{prefix}.{key}' if prefix else key, reason)
+    for key, value in values.items():     # what validate() leaves to the declared range
+        check_range(fields[key], value, source, f'{prefix}.{key}' if prefix else key)
     return instance
 
 

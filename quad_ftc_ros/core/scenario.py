@@ -46,6 +46,7 @@ PAPER_SCENARIOS = ('nominal', 'paper_fig4_ftsmc', 'delayed_inferior', 'paper_fig
 REFERENCE_KEYS = ('x', 'y', 'z', 'yaw')
 PLANT_KEYS = tuple(f.name for f in dataclasses.fields(VehicleParams))
 DEFAULT_RATE = 200.0   # [Hz]
+RATE_RANGE = (1.0, 1e5)   # [Hz] of the control rate: outside it a run is no control loop
 
 
 @dataclasses.dataclass(frozen=True)
@@ -182,8 +183,9 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
     if duration <= 0.0:
         raise ConfigError(source, 'duration', f'must be > 0 s, got {duration!r}')
     rate = as_float(data.get('control_rate', DEFAULT_RATE), source, 'control_rate')
-    if rate <= 0.0:
-        raise ConfigError(source, 'control_rate', f'must be > 0 Hz, got {rate!r}')
+    if not RATE_RANGE[0] <= rate <= RATE_RANGE[1]:
+        raise ConfigError(source, 'control_rate', f'must be within [{RATE_RANGE[0]:g}, '
+                          f'{RATE_RANGE[1]:g}] Hz, got {rate!r}')
     if abs(NS_PER_S / rate - round(NS_PER_S / rate)) > 1e-6:
         raise ConfigError(source, 'control_rate', f'{rate!r} Hz does not give a whole number '
                           'of nanoseconds per period')
@@ -196,15 +198,20 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
     max_thrust = dataclasses.replace(_nominal_vehicle(str(config_dir())),
                                      **dict(plant)).max_thrust
     faults = _faults(data.get('faults', []), source, max_thrust)
+    _within_run(((f'faults[{i}]', f.start) for i, f in enumerate(faults)), duration, source)
     delays = _delays(data.get('delays', 'none'), rate, source)
     controller = parse_controller(data.get('controller'), source)
     estimator = None
     if data.get('estimator') is not None:
         estimator = parse_estimator(data['estimator'], source)
         estimator = estimator if estimator.runs else None
+    if estimator is not None:
+        _check_detection_delay(controller, estimator.name, source)
     sensors = _sensors(data.get('sensors'), source)
     suite = parse_suite(_mapping(data.get('sensors'), source, 'sensors'), source,
                         control_rate=rate, substeps=_substeps(str(config_dir())))
+    _within_run(((f'sensors.faults[{i}]', f.start) for i, f in enumerate(suite.faults)),
+                duration, source)
     state_estimator = None
     if data.get('state_estimator') is not None:
         state_estimator = parse_state_estimator(data['state_estimator'], source)
@@ -216,6 +223,27 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
                     sensors=sensors,
                     disturbance=_disturbance(data.get('disturbance'), source), plant=plant,
                     estimator=estimator, suite=suite, state_estimator=state_estimator)
+
+
+def _within_run(starts, duration: float, source: str) -> None:
+    """Refuse a fault that starts at or after the end of the run: it would never act, and
+    the run would be scored as if it had (a missed detection of a fault that never was)."""
+    for key, start in starts:
+        if start >= duration:
+            raise ConfigError(source, f'{key}.start', f'{start:g} s is at or after the end of '
+                              f'the run ({duration:g} s): the fault would never act')
+
+
+def _check_detection_delay(controller: ControllerSpec, estimator: str, source: str) -> None:
+    """``detection_delay`` is the oracle's latency: with an estimator, the estimator's own
+    latency is the delay, so a detection delay set away from the law's default would be
+    ignored (a record carries the default, which says nothing)."""
+    given = getattr(controller.params, 'detection_delay', None)
+    default = getattr(parse_controller(controller.name, source).params, 'detection_delay', None)
+    if given != default:
+        raise ConfigError(source, 'controller.params.detection_delay', f'{given:g} s applies '
+                          f'to the oracle only: with estimator {estimator!r} its own latency '
+                          'is the detection delay (remove the key)')
 
 
 def _check_estimation(sensors: Mapping[str, Any], suite: SuiteModel, source: str) -> None:

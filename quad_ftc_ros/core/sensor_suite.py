@@ -40,6 +40,10 @@ FAULT_SENSORS = {'bias_step': ('imu',), 'freeze': SENSORS, 'outage': SENSORS}
 SUITE_KEYS = ('imu', 'mocap', 'faults')
 IMU_KEYS = ('rate', 'gyro_noise', 'gyro_bias', 'accel_noise', 'accel_bias')
 MOCAP_KEYS = ('rate', 'latency', 'position_noise', 'attitude_noise', 'dropout')
+RATE_RANGE = (0.1, 1e6)   # [Hz] of a simulated sensor (the rate rules narrow it further)
+# Sensor-fault kinds that decide what a sensor delivers: two of them at once on one sensor
+# contradict each other (a frozen pose that is not published).
+EXCLUSIVE_KINDS = ('freeze', 'outage')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -159,8 +163,9 @@ def _sensor(data: Mapping, name: str, keys: tuple[str, ...], default_rate: float
         raise ConfigError(source, key, f'expected a mapping, got {type(value).__name__}')
     _check_keys(value, keys, source, key)
     rate = as_float(value.get('rate', default_rate), source, f'{key}.rate')
-    if not rate > 0.0:
-        raise ConfigError(source, f'{key}.rate', f'must be > 0 Hz, got {rate!r}')
+    if not RATE_RANGE[0] <= rate <= RATE_RANGE[1]:
+        raise ConfigError(source, f'{key}.rate', f'must be within [{RATE_RANGE[0]:g}, '
+                          f'{RATE_RANGE[1]:g}] Hz, got {rate!r}')
     return value, key, rate
 
 
@@ -247,8 +252,29 @@ def _faults(value: Any, source: str, sensors: dict) -> tuple[SensorFault, ...]:
                 raise ConfigError(source, f'{key}.value', 'missing required key (a bias '
                                   'step needs its size, rad/s or m/s^2)')
             fault_value = as_float(item['value'], source, f'{key}.value')
-        faults.append(SensorFault(sensor, kind, start, end, channel, fault_value))
+        fault = SensorFault(sensor, kind, start, end, channel, fault_value)
+        for other_index, other in enumerate(faults):
+            if _contradict(fault, other):
+                raise ConfigError(source, key, f'overlaps sensors.faults[{other_index}] '
+                                  f'({other.kind} of {other.sensor}'
+                                  + (f' {other.channel}' if other.channel else '')
+                                  + '): one fault of this kind per sensor at a time')
+        faults.append(fault)
     return tuple(faults)
+
+
+def _contradict(a: SensorFault, b: SensorFault) -> bool:
+    """Two faults of one sensor that overlap in time and say different things of the same
+    samples: a freeze and an outage (or two of either), two bias steps of one channel."""
+    if a.sensor != b.sensor:
+        return False
+    a_end = math.inf if a.end is None else a.end
+    b_end = math.inf if b.end is None else b.end
+    if not (a.start < b_end and b.start < a_end):
+        return False
+    if a.kind in EXCLUSIVE_KINDS and b.kind in EXCLUSIVE_KINDS:
+        return True
+    return a.kind == b.kind == 'bias_step' and a.channel == b.channel
 
 
 class ImuSample(NamedTuple):

@@ -128,9 +128,12 @@ def state_from_odometry(msg: Odometry) -> np.ndarray:
 
 
 def _rotor_joint_state(stamp_ns: int, out: JointState | None) -> JointState:
-    """``out``, or a new JointState for rotor_1..rotor_4 in base_link, stamped."""
+    """``out`` (named rotor_1..rotor_4 in base_link if it is not yet), or a new JointState
+    so named, stamped."""
     if out is None:
-        out = JointState(name=list(ROTOR_NAMES))
+        out = JointState()
+    if list(out.name) != list(ROTOR_NAMES):
+        out.name = list(ROTOR_NAMES)
         out.header.frame_id = BODY_FRAME
     _set_stamp(out.header.stamp, stamp_ns)
     return out

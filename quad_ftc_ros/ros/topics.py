@@ -117,6 +117,11 @@ def parse_topic_map(data: Mapping[str, Any], source: str) -> TopicMap:
             qos = profiles[qos]
         else:
             qos = _qos(qos, source, f'{key}.qos')
+        taken = next((other for other, spec in topics.items() if spec.name == name), None)
+        if taken is not None:
+            raise ConfigError(source, f'{key}.name', f'{name} is the topic of role {taken} '
+                              'already: each role needs its own topic (a node would read '
+                              'its own output)')
         topics[role] = TopicSpec(name, msgtype, qos)
     missing = [role for role in ROLE_TYPES if role not in topics]
     if missing:

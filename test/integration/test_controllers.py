@@ -117,7 +117,8 @@ def test_a_plugin_law_runs_by_name_in_process_in_the_graph_and_replays(
                    *extra)
         assert done.returncode == 0, done.stdout + done.stderr
         assert_graph_equals_library(bag, scenario_file, 'cascaded_pd')
-    reports = replay_node(separate, 'smc_controller', CONFIG)
+    reports, failures = replay_node(separate, 'smc_controller', CONFIG)
+    assert failures == []
     assert first_divergence(reports) is None, first_divergence(reports)
     # and in a sweep (a plug-in that does not run batches goes run by run)
     scenario = load_scenario(str(scenario_file), controller='cascaded_pd')

@@ -93,7 +93,8 @@ def replayable(golden: str) -> list[str]:
     # the sensor suite, the state estimator on it, and the loop on its estimate
     *((node, 'hover_fault_suite') for node in replayable('hover_fault_suite'))])
 def test_each_node_replays_its_golden_inputs_into_its_golden_outputs(node, golden):
-    reports = replay_node(GOLDEN / golden, node, load_model_config())
+    reports, failures = replay_node(GOLDEN / golden, node, load_model_config())
+    assert failures == []
     assert first_divergence(reports) is None, first_divergence(reports)
     scenario = load_scenario(golden)
     assert [r.topic for r in reports] == node_io(

@@ -16,7 +16,7 @@ from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.model import STATE_NAMES
 
 GOOD = {
-    'name': 'c', 'base': 'paper_fig4_dsf', 'set': {'duration': 2.0},
+    'name': 'c', 'base': 'paper_fig4_dsf', 'set': {'duration': 2.5},
     'grid': {'faults.0.k': [1.0, 0.8, 0.7], 'delays.x': [0.0, 0.5]},
     'random': {'n': 4, 'seed': 9, 'vary': {
         'plant.mass': {'uniform': [0.6, 0.7]}, 'faults.0.rotor': {'choice': [1, 2, 3, 4]},
@@ -60,7 +60,7 @@ def test_each_run_has_its_own_seed_unless_seed_is_set_or_varied():
     seeds = [run.record['seed'] for run in runs]
     assert len(set(seeds)) == len(runs)
     assert seeds[5] == run_seed(9, runs[5].run_id)
-    fixed = campaign(set={'duration': 2.0, 'seed': 42}).runs()
+    fixed = campaign(set={'duration': 2.5, 'seed': 42}).runs()
     assert {run.record['seed'] for run in fixed} == {42}
     varied = campaign(grid={'seed': [1, 2]}, random=None).runs()
     assert [run.record['seed'] for run in varied] == [1, 2]
@@ -70,7 +70,7 @@ def test_dotted_paths_reach_into_the_scenario_as_its_record_has_it():
     c = campaign()
     run = c.runs()[4]          # cell 1: faults.0.k = 1.0, delays.x = 0.5
     scenario = c.scenario(run)
-    assert scenario.duration == 2.0
+    assert scenario.duration == 2.5
     assert scenario.faults[0].k == run.values['faults.0.k'] == 1.0
     assert scenario.faults[0].rotor == run.values['faults.0.rotor']
     delays = dict(zip(STATE_NAMES, scenario.delays))

@@ -201,5 +201,6 @@ def test_a_state_estimator_that_fails_mid_run_is_named_and_its_last_estimate_hel
         STATE_ESTIMATORS.cache_clear()
     assert result.failures == [
         "state estimator 'failing' failed at 0.500 s: update raised RuntimeError: matrix not "
-        'positive definite; its last good estimate was held from then on']
+        'positive definite; its last good estimate was held from then on, marked stale '
+        '(infinite std): the fallback flew']
     assert np.all(result.state_estimate[100:] == result.state_estimate[99])

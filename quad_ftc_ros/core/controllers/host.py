@@ -15,7 +15,7 @@ import numpy as np
 from quad_ftc_ros.core.controllers.base import law_attribute, LawInputs, LawOutput
 from quad_ftc_ros.core.controllers.fallback import FallbackParams
 from quad_ftc_ros.core.controllers.registry import build_law, ControllerSpec
-from quad_ftc_ros.core.errors import ConfigError, PluginError
+from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
 from quad_ftc_ros.core.mixer import mix, MixResult
 from quad_ftc_ros.core.model import allocation
 from quad_ftc_ros.core.params import VehicleParams
@@ -102,6 +102,8 @@ class ControllerHost:
             out = LawOutput(out)
         if self.xp is SCALAR:
             self._check(stamp_ns, state, out)
+        else:
+            self._check_columns(stamp_ns, state, out)
         mixed = mix(out.efforts, self.vehicle, self.xp, effectiveness=out.effectiveness,
                     stuck=out.stuck)
         self.last_thrusts = mixed.thrusts
@@ -130,7 +132,23 @@ class ControllerHost:
                            f'efforts must be 4 numbers (U1..U4), got {out.efforts!r}')
         if not finite and np.all(np.isfinite(state)):
             raise LawError(self.spec.name, stamp_ns, 'non-finite efforts '
-                           f'{[float(u) for u in out.efforts]} for a finite state')
+                           f'{plain(out.efforts)} for a finite state')
+
+    def _check_columns(self, stamp_ns: int, state, out: LawOutput) -> None:
+        """The check of ``_check`` per vehicle of a batch: the first whose efforts are not
+        finite while its state is fails the batch (which is then run one by one, so that the
+        failure is that run's alone)."""
+        efforts = np.asarray(out.efforts, dtype=float)
+        if efforts.shape[:1] != (4,):
+            raise LawError(self.spec.name, stamp_ns, f'efforts must be 4 rows (U1..U4), got '
+                           f'shape {efforts.shape}')
+        efforts = np.broadcast_to(efforts.reshape(4, -1), (4,) + np.shape(state)[1:])
+        bad = ~np.all(np.isfinite(efforts), axis=0) & np.all(np.isfinite(state), axis=0)
+        if np.any(bad):
+            b = int(np.argmax(bad))
+            raise LawError(self.spec.name, stamp_ns, f'non-finite efforts '
+                           f'{plain(efforts[:, b])} for a finite state (vehicle {b} of the '
+                           'batch)')
 
 
 def preflight(spec: ControllerSpec, vehicle: VehicleParams, *, control_rate: float, state,

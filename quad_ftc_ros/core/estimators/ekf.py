@@ -59,7 +59,7 @@ class EkfParams:
     confidence: float = param(0.0, 'and by this many standard deviations (0: the loss '
                               'alone decides) [1]', low=0.0)
     release: float = param(0.05, 'loss 1 - k_hat under which a declared rotor is healthy '
-                           'again [1]', low=0.0, high=1.0)
+                           'again [1]', low=0.0, high=1.0, below='threshold')
     dwell: float = param(0.02, 'how long a decision must hold before it changes [s]', low=0.0)
 
     def validate(self) -> tuple[str, str] | None:

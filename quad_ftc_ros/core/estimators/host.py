@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from quad_ftc_ros.core.errors import ConfigError, PluginError
+from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
 from quad_ftc_ros.core.estimators.base import FaultEstimate
 from quad_ftc_ros.core.estimators.registry import build_estimator, EstimatorSpec
 from quad_ftc_ros.core.params import VehicleParams
 
+# The decisions an estimator may give per rotor: 0 healthy, 1 faulty.
+DECISIONS = (0, 1)
 HEALTHY = FaultEstimate(np.ones(4), np.zeros(4), np.zeros(4, dtype=bool))
 
 
@@ -50,21 +52,34 @@ class EstimatorHost:
         something unusable (``last`` keeps the previous, good, estimate)."""
         try:
             out = self.estimator.update(stamp_ns, state, last_thrusts)
-            k_hat, std, faulty = (np.asarray(part, dtype=float) for part in out)
         except Exception as exc:  # a plug-in may raise anything
             raise EstimatorError(self.spec.name, stamp_ns, f'update raised '
                                  f'{type(exc).__name__}: {exc}') from None
-        if k_hat.shape != (4,) or std.shape != (4,) or faulty.shape != (4,):
-            raise EstimatorError(self.spec.name, stamp_ns, 'expected k_hat, std and faulty '
-                                 'of 4 rotors each')
-        if not (np.all(np.isfinite(k_hat)) and np.all(np.isfinite(std))):
-            raise EstimatorError(self.spec.name, stamp_ns, f'non-finite estimate {list(k_hat)} '
-                                 f'(std {list(std)})')
-        if np.any(k_hat < 0.0) or np.any(k_hat > 1.0) or np.any(std < 0.0):
-            raise EstimatorError(self.spec.name, stamp_ns, f'k_hat {list(k_hat)} outside '
-                                 f'[0, 1] or std {list(std)} negative')
-        self.last = FaultEstimate(k_hat, std, faulty.astype(bool))
+        self.last = checked_estimate(self.spec.name, stamp_ns, out)
         return self.last
+
+
+def checked_estimate(name: str, stamp_ns: int, out) -> FaultEstimate:
+    """A fault estimator's output as a FaultEstimate, or the EstimatorError that says what is
+    wrong with it: k_hat in [0, 1], std finite and >= 0, and a decision per rotor that is one
+    of DECISIONS (a NaN is not a decision: cast to bool it would read as faulty)."""
+    try:
+        k_hat, std, decision = (np.asarray(part, dtype=float) for part in out)
+    except (TypeError, ValueError) as exc:
+        raise EstimatorError(name, stamp_ns, 'expected (k_hat, std, faulty) of numbers, got '
+                             f'{type(out).__name__} ({exc})') from None
+    if k_hat.shape != (4,) or std.shape != (4,) or decision.shape != (4,):
+        raise EstimatorError(name, stamp_ns, 'expected k_hat, std and faulty of 4 rotors each')
+    if not (np.all(np.isfinite(k_hat)) and np.all(np.isfinite(std))):
+        raise EstimatorError(name, stamp_ns, f'non-finite estimate {plain(k_hat)} '
+                             f'(std {plain(std)})')
+    if np.any(k_hat < 0.0) or np.any(k_hat > 1.0) or np.any(std < 0.0):
+        raise EstimatorError(name, stamp_ns, f'k_hat {plain(k_hat)} outside [0, 1] or std '
+                             f'{plain(std)} negative')
+    if not np.all(np.isin(decision, DECISIONS)):
+        raise EstimatorError(name, stamp_ns, f'decisions {plain(decision)} are not each one '
+                             f'of {", ".join(map(str, DECISIONS))} (0 healthy, 1 faulty)')
+    return FaultEstimate(k_hat, std, decision.astype(bool))
 
 
 class EstimatorBatch:

@@ -12,14 +12,21 @@ innovation gate), and propagates again through the samples since (latency includ
 pose places the prior's position and attitude (on a rig the scenario's initial state is a
 guess); its velocity and the biases start from the prior.
 
-Sensor warnings: ``mocap_lost`` (no pose fused for ``mocap_timeout``), ``mocap_frozen`` (a pose
-equal to the previous one, not fused), ``mocap_rejected`` (a pose outside the gate),
-``mocap_late`` (older than the history), ``imu_lost`` (no sample for ``imu_timeout``: the
-estimate is held), ``imu_frozen`` (a sample equal to the previous one, not used). A refused
-pose's warning holds until a pose is fused again, a frozen sample's until a sample is used.
+Sensor warnings: ``mocap_lost`` (no pose fused for ``mocap_timeout``), ``mocap_frozen`` (a frozen
+pose, not fused), ``mocap_rejected`` (a pose outside the gate), ``mocap_late`` (older than the
+history), ``imu_lost`` (no sample for ``imu_timeout``), ``imu_frozen`` (a frozen sample, not
+used). A sample is frozen when it repeats the previous one exactly although the sensor's
+samples have been varying (the recent mean change between them above ``frozen_change``): a
+noisy sensor or a vehicle in motion does not repeat itself, while a noise-free sensor on a
+vehicle at rest does, and its repeats are good data. A refused pose's warning holds until a
+pose is fused again, a frozen sample's until a sample is used.
 Without a pose the estimate dead-reckons on the IMU and its covariance widens; once
 ``mocap_lost`` is raised the gate is open for the next pose (a filter that has drifted must not
-lock its fixes out).
+lock its fixes out). Without an IMU sample the estimate is the newest one, held: its std grows
+with the time since that sample as an unknown acceleration ``lost_accel`` (and angular
+acceleration ``lost_angular_accel``) would move the vehicle, so a held estimate goes stale for
+the controller's fallback (position 1-sigma over 0.2 m 0.2 s after the last sample, by the
+defaults) instead of being flown on as if fresh.
 """
 
 from __future__ import annotations
@@ -68,6 +75,15 @@ class InertialEkfParams:
                                  low=0.0)
     imu_timeout: float = param(0.02, 'no IMU sample for this long raises imu_lost [s]',
                                low=0.0)
+    lost_accel: float = param(10.0, 'without an IMU sample the held estimate allows this '
+                              'acceleration: its position std grows as a t^2 / 2 [m/s^2]',
+                              low=0.0)
+    lost_angular_accel: float = param(50.0, 'and this angular acceleration: its attitude std '
+                                      'grows as a t^2 / 2, its rates\' as a t [rad/s^2]',
+                                      low=0.0)
+    frozen_change: float = param(1e-9, 'a sample that repeats the previous one is frozen when '
+                                 'the mean change between the sensor\'s recent samples '
+                                 'exceeds this [SI units of the sensor]', low=0.0)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""
@@ -77,7 +93,36 @@ class InertialEkfParams:
                 return field.name, f'must be a finite number >= 0, got {value!r}'
         if self.position_noise <= 0.0 or self.attitude_noise <= 0.0:
             return 'position_noise', 'the mocap noise must be > 0 (the update divides by it)'
+        for name in ('mocap_timeout', 'imu_timeout'):
+            if getattr(self, name) <= 0.0:
+                return name, (f'must be > 0 s (0 would say the sensor is lost at every step), '
+                              f'got {getattr(self, name)!r}')
         return None
+
+
+class RepeatWatch:
+    """Whether a sensor's sample is frozen: it repeats the previous one exactly although the
+    sensor's samples have been varying. The variation is the mean absolute change between
+    consecutive samples (largest channel), averaged over about ``1 / WEIGHT`` samples and
+    not updated by repeats (a long freeze does not teach it that the sensor is still)."""
+
+    WEIGHT = 0.1
+
+    def __init__(self, threshold: float) -> None:
+        self.threshold = threshold
+        self.previous: tuple[float, ...] | None = None
+        self.change = 0.0
+
+    def frozen(self, values: tuple[float, ...]) -> bool:
+        """Take a sample; True when it is frozen."""
+        previous, self.previous = self.previous, values
+        if previous is None:
+            return False
+        step = max(abs(a - b) for a, b in zip(values, previous))
+        if step == 0.0:
+            return self.change > self.threshold
+        self.change += self.WEIGHT * (step - self.change)
+        return False
 
 
 def _skew(w) -> np.ndarray:
@@ -146,8 +191,8 @@ class InertialEkf:
         droll, dpitch, dyaw = self.initial_state[7::2]
         self.rates = np.array(euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw)))
         # (the prior's body rates, until a sample is used)
-        self.last_imu = None
-        self.last_pose = None
+        self.imu_repeats = RepeatWatch(self.params.frozen_change)
+        self.pose_repeats = RepeatWatch(self.params.frozen_change)
         self.fused_at: int | None = None
         self.started_at: int | None = None
         self.imu_warning: str | None = None      # held until a sample is used
@@ -182,11 +227,8 @@ class InertialEkf:
         newest = self.nodes[-1]
         if sample.stamp_ns <= newest.stamp:
             return self.imu_warning             # already used (or out of order): no news
-        if (self.last_imu is not None and sample.gyro == self.last_imu.gyro
-                and sample.accel == self.last_imu.accel):
-            self.last_imu = sample
+        if self.imu_repeats.frozen((*sample.gyro, *sample.accel)):
             return 'imu_frozen'
-        self.last_imu = sample
         dt = (sample.stamp_ns - newest.stamp) / NS_PER_S
         self.nodes.append(self._propagate(newest, sample, dt, sample.stamp_ns))
         return None
@@ -212,11 +254,8 @@ class InertialEkf:
 
     def _add_pose(self, pose) -> str | None:
         """Fuse a pose at the time it describes; the name of a warning when it is not."""
-        if self.last_pose is not None and (pose.position, pose.quaternion) == (
-                self.last_pose.position, self.last_pose.quaternion):
-            self.last_pose = pose
+        if self.pose_repeats.frozen((*pose.position, *pose.quaternion)):
             return 'mocap_frozen'
-        self.last_pose = pose
         if pose.stamp_ns < self.nodes[0].stamp:
             return 'mocap_late'
         i = max(j for j, node in enumerate(self.nodes) if node.stamp <= pose.stamp_ns)
@@ -270,9 +309,12 @@ class InertialEkf:
         newest = self.nodes[-1]
         if stamp_ns - newest.stamp > seconds_to_ns(prm.imu_timeout):
             warnings.add('imu_lost')
-        return self._estimate(newest, tuple(sorted(warnings)))
+        return self._estimate(newest, (stamp_ns - newest.stamp) / NS_PER_S,
+                              tuple(sorted(warnings)))
 
-    def _estimate(self, node: _Node, warnings: tuple[str, ...]) -> StateEstimate:
+    def _estimate(self, node: _Node, held: float, warnings: tuple[str, ...]) -> StateEstimate:
+        """The estimate of ``node``, ``held`` seconds after its IMU sample (0 while samples
+        come): its std grown by what the unknown accelerations may have done since."""
         r = node.r
         roll = math.atan2(r[2, 1], r[2, 2])
         pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
@@ -282,8 +324,14 @@ class InertialEkf:
         droll, dpitch, dyaw = body_rates_to_euler_rates(roll, pitch, tuple(rates))
         state = np.array([node.p[0], node.v[0], node.p[1], node.v[1], node.p[2], node.v[2],
                           roll, droll, pitch, dpitch, yaw, dyaw])
-        var = np.diag(node.cov)
-        rate_std = math.hypot(self.params.gyro_noise, math.sqrt(max(var[BG].max(), 0.0)))
+        prm = self.params
+        var = np.diag(node.cov).copy()
+        rate_std = math.hypot(prm.gyro_noise, math.sqrt(max(var[BG].max(), 0.0)))
+        if held > 0.0:
+            var[P] += (0.5 * prm.lost_accel * held ** 2) ** 2
+            var[V] += (prm.lost_accel * held) ** 2
+            var[TH] += (0.5 * prm.lost_angular_accel * held ** 2) ** 2
+            rate_std = math.hypot(rate_std, prm.lost_angular_accel * held)
         std = np.sqrt(np.array([var[0], var[3], var[1], var[4], var[2], var[5],
                                 var[6], rate_std ** 2, var[7], rate_std ** 2, var[8],
                                 rate_std ** 2]))

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from quad_ftc_ros.core.errors import ConfigError, PluginError
+from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
 from quad_ftc_ros.core.model import STATE_SIZE
 from quad_ftc_ros.core.params import VehicleParams
 from quad_ftc_ros.core.state_estimators.base import StateEstimate
@@ -23,7 +23,8 @@ class StateEstimatorError(PluginError):
     """A state estimator raised, or gave a value that cannot be used, at run time."""
 
     kind = 'state estimator'
-    then = 'its last good estimate was held from then on'
+    then = ('its last good estimate was held from then on, marked stale (infinite std): the '
+            'fallback flew')
 
 
 class StateEstimatorHost:
@@ -47,22 +48,50 @@ class StateEstimatorHost:
 
     def step(self, stamp_ns: int, imu: list, mocap: list) -> StateEstimate:
         """The estimate of this step; StateEstimatorError when the estimator raised or gave
-        something unusable (``last`` keeps the previous, good, estimate)."""
+        something unusable: ``last`` then keeps the previous estimate with an infinite std,
+        no longer an estimate to fly on (the controller falls back, as on a stale one)."""
         try:
             out = self.estimator.update(stamp_ns, imu, mocap)
-            state, std = (np.asarray(part, dtype=float) for part in out[:2])
-            warnings = tuple(str(w) for w in out[2])
         except Exception as exc:  # a plug-in may raise anything
+            self.last = self.last._replace(std=np.full(STATE_SIZE, np.inf))
             raise StateEstimatorError(self.spec.name, stamp_ns, f'update raised '
                                       f'{type(exc).__name__}: {exc}') from None
-        if state.shape != (STATE_SIZE,) or std.shape != (STATE_SIZE,):
-            raise StateEstimatorError(self.spec.name, stamp_ns, f'expected a state and a std '
-                                      f'of {STATE_SIZE} entries each')
-        if not (np.all(np.isfinite(state)) and np.all(np.isfinite(std))) or np.any(std < 0):
-            raise StateEstimatorError(self.spec.name, stamp_ns, f'non-finite estimate or '
-                                      f'negative std {list(std)}')
-        self.last = StateEstimate(state, std, warnings)
+        try:
+            self.last = checked_state_estimate(self.spec.name, stamp_ns, out)
+        except StateEstimatorError:
+            self.last = self.last._replace(std=np.full(STATE_SIZE, np.inf))
+            raise
         return self.last
+
+
+def checked_state_estimate(name: str, stamp_ns: int, out) -> StateEstimate:
+    """A state estimator's output as a StateEstimate, or the StateEstimatorError that says
+    what is wrong with it: 12 finite states, 12 finite std >= 0, and a sequence of warning
+    names (a bare string is not one: it would be read character by character)."""
+    try:
+        state, std, warnings = out
+        state, std = np.asarray(state, dtype=float), np.asarray(std, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise StateEstimatorError(name, stamp_ns, 'expected (state, std, warnings), got '
+                                  f'{type(out).__name__} ({exc})') from None
+    if state.shape != (STATE_SIZE,) or std.shape != (STATE_SIZE,):
+        raise StateEstimatorError(name, stamp_ns, f'expected a state and a std of '
+                                  f'{STATE_SIZE} entries each')
+    if not (np.all(np.isfinite(state)) and np.all(np.isfinite(std))) or np.any(std < 0):
+        raise StateEstimatorError(name, stamp_ns, f'non-finite estimate {plain(state)} or '
+                                  f'negative std {plain(std)}')
+    if isinstance(warnings, (str, bytes)) or not all(
+            isinstance(w, str) and w for w in _sequence(warnings)):
+        raise StateEstimatorError(name, stamp_ns, 'warnings must be a sequence of names '
+                                  f'(strings), got {warnings!r}')
+    return StateEstimate(state, std, tuple(warnings))
+
+
+def _sequence(value) -> list:
+    try:
+        return list(value)
+    except TypeError:
+        return [None]          # not a sequence: refused by the caller
 
 
 def position_std(estimate: StateEstimate) -> float:

@@ -39,7 +39,7 @@ from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.nodes.base import QuadNode
 from quad_ftc_ros.ros.nodes.gate import OutputGate
-from quad_ftc_ros.ros.nodes.health import InputHealth
+from quad_ftc_ros.ros.nodes.health import InputHealth, StepPace
 from quad_ftc_ros.ros.nodes.main import run_node
 from quad_ftc_ros.ros.nodes.parameters import (
     declare,
@@ -92,7 +92,7 @@ class FaultEstimatorNode(QuadNode):
         self.said: np.ndarray | None = None               # the decisions said then
         self.pub = self.publisher('fault_estimate', JointState)
         self.diagnostics_pub = self.publisher('diagnostics', DiagnosticArray)
-        self.estimate_msg = JointState()
+        self.estimate_msg = JointState()     # named rotor_1..4 by its first message
         self.gate = OutputGate(self, {'fault_estimate': self.pub,
                                       'diagnostics': self.diagnostics_pub})
         self.odom_sub = self.subscription('state_delayed', Odometry,
@@ -101,6 +101,8 @@ class FaultEstimatorNode(QuadNode):
         self.cmd_sub = self.subscription('thrust_cmd', JointState,
                                          lambda msg: self.gate.submit(self.on_command, msg))
         self.health = InputHealth(self, self.odom_sub.topic_name)
+        self.pace = StepPace(self, f'estimator {name!r}', self.period_ns,
+                             wall_clock=self.health.period > 0.0)
         if not self.wait_for_command:     # what waits past command_wait goes without it
             self.release_timer = self.create_timer(
                 self.period_ns / NS_PER_S / 2, self.release_held,
@@ -176,7 +178,7 @@ class FaultEstimatorNode(QuadNode):
             return False
         if self.failure is None:
             try:
-                self.host.step(stamp, state, thrusts)
+                self.pace.timed(lambda: self.host.step(stamp, state, thrusts))
             except EstimatorError as exc:
                 self.fail(exc)
         estimate = self.host.last

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import time
+from typing import Any, Callable
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
 
+from quad_ftc_ros.core.errors import EXIT_FAILED
 from quad_ftc_ros.ros.nodes.base import QuadNode
 from quad_ftc_ros.ros.nodes.parameters import declare
 
@@ -63,3 +65,33 @@ class InputHealth:
         self.latencies_ms = []
 
 
+
+
+class StepPace:
+    """On the wall clock, whether a hosted plug-in keeps up: its mean step time over the last
+    WINDOW steps must stay under the control period, or its inputs back up behind it (the
+    graph's reliable topics keep every message) until the nodes that feed it stall. Too slow,
+    the node finishes with EXIT_FAILED and one line that says how slow. In lockstep the graph
+    waits for it by design, and nothing is checked."""
+
+    WINDOW = 20
+
+    def __init__(self, node: QuadNode, what: str, period_ns: int, *, wall_clock: bool) -> None:
+        self.node, self.what, self.period_s = node, what, period_ns / 1e9
+        self.wall_clock = wall_clock
+        self.times: list[float] = []
+
+    def timed(self, step: Callable[[], Any]) -> Any:
+        """``step()``, timed; the node is finished once the window's mean exceeds the period."""
+        if not self.wall_clock:
+            return step()
+        start = time.perf_counter()
+        try:
+            return step()
+        finally:
+            self.times = [*self.times[-(self.WINDOW - 1):], time.perf_counter() - start]
+            mean = sum(self.times) / len(self.times)
+            if len(self.times) == self.WINDOW and mean > self.period_s:
+                self.node.finish(EXIT_FAILED, f'{self.what} took {mean * 1e3:.3g} ms per step, '
+                                 f'the period is {self.period_s * 1e3:.3g} ms: it cannot keep '
+                                 'up on the wall clock')

@@ -41,7 +41,7 @@ from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.nodes.base import QuadNode
 from quad_ftc_ros.ros.nodes.gate import OutputGate
-from quad_ftc_ros.ros.nodes.health import InputHealth
+from quad_ftc_ros.ros.nodes.health import InputHealth, StepPace
 from quad_ftc_ros.ros.nodes.main import run_node
 from quad_ftc_ros.ros.nodes.parameters import (
     declare,
@@ -107,6 +107,8 @@ class StateEstimatorNode(QuadNode):
         self.sent_sub = self.subscription('sensors_sent', JointState,
                                           lambda msg: self.gate.submit(self.on_sent, msg))
         self.health = InputHealth(self, self.imu_sub.topic_name)
+        self.pace = StepPace(self, f'state estimator {name!r}', self.period_ns,
+                             wall_clock=self.health.period > 0.0)
         if not self.announced:
             self.timer = self.create_timer(self.period_ns / NS_PER_S, self.on_tick,
                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -167,7 +169,7 @@ class StateEstimatorNode(QuadNode):
         refused = {f'{name}_invalid' for name, entries in taken.items() if None in entries}
         if self.failure is None:
             try:
-                self.host.step(stamp, imu, mocap)
+                self.pace.timed(lambda: self.host.step(stamp, imu, mocap))
             except StateEstimatorError as exc:
                 self.fail(exc)
         estimate = self.host.last

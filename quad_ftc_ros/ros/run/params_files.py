@@ -29,9 +29,28 @@ class _NoAliasDumper(yaml.SafeDumper):
         return True
 
 
+class _Text(str):
+    """A string parameter value, written quoted: rcl reads a plain ``nan``, ``1e5`` or
+    ``on`` as a number or a bool, where PyYAML would leave it plain."""
+
+
+_NoAliasDumper.add_representer(
+    _Text, lambda dumper, text: dumper.represent_scalar('tag:yaml.org,2002:str', str(text),
+                                                       style="'"))
+
+
+def _quoted(value: Any) -> Any:
+    """``value`` with every string value (not the keys) marked to be written quoted."""
+    if isinstance(value, dict):
+        return {key: _quoted(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_quoted(item) for item in value]
+    return _Text(value) if isinstance(value, str) else value
+
+
 def write_params_file(path: Path, params: dict[str, Any]) -> None:
-    """Write a ``--params-file`` that rcl accepts."""
-    path.write_text(yaml.dump(params, Dumper=_NoAliasDumper, sort_keys=False))
+    """Write a ``--params-file`` that rcl accepts, each string value a string to it."""
+    path.write_text(yaml.dump(_quoted(params), Dumper=_NoAliasDumper, sort_keys=False))
 
 
 def nodes_of_run(*, no_plant: bool = False, estimated: bool = False,

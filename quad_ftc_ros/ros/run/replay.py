@@ -13,11 +13,12 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import NamedTuple
 
 import numpy as np
 
 from quad_ftc_ros.bags.diff import DEFAULT_TOLERANCE, diff_recordings, TopicReport
-from quad_ftc_ros.bags.messages import stamp_of, values_of
+from quad_ftc_ros.bags.messages import failure_messages, stamp_of, values_of
 from quad_ftc_ros.bags.reader import BagData, raw_messages, read_bag, TopicData
 from quad_ftc_ros.core.controllers.host import preflight
 from quad_ftc_ros.core.errors import QuadFtcError
@@ -32,10 +33,21 @@ from quad_ftc_ros.ros.topics import DEFAULT_TOPICS
 
 STEP_TIMEOUT = 10.0     # [s] for one answer of the node
 MATCH_TIMEOUT = 30.0    # [s] for the node to start and match
+FAILURES = '_failures'  # the driver's result: the failure lines the node said
+DIAGNOSTICS = 'diagnostics'
 
 
 class ReplayError(QuadFtcError):
-    """The replay could not be carried out (the node failed, stalled or never matched)."""
+    """The replay could not be carried out (the node failed, stalled or never matched, or the
+    bag is not a complete recording)."""
+
+
+class Replay(NamedTuple):
+    """What a replay found: the comparison of each output topic, and the plug-in failures
+    the node reported while it was replayed (each one line; none for a good replay)."""
+
+    reports: list[TopicReport]
+    failures: list[str]
 
 
 def scenario_from_bag(bag: BagData) -> Scenario:
@@ -77,13 +89,17 @@ def sample_counts(bag_path: Path, inputs: list[str]) -> dict[str, list[int]]:
 
 def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
                 against: Path | None = None,
-                tolerance: float = DEFAULT_TOLERANCE) -> list[TopicReport]:
-    """Feed ``node`` the inputs recorded in ``bag_path``; compare its outputs with ``against``."""
+                tolerance: float = DEFAULT_TOLERANCE) -> Replay:
+    """Feed ``node`` the inputs recorded in ``bag_path``; compare its outputs with ``against``
+    (a recording that was not closed, a recovered bag, is refused: its last steps are
+    missing, and a node answering the steps it has would pass on part of a run)."""
     if node not in graph.REPLAYABLE:
         raise ReplayError(f'--node {node}: not a node of the graph (one of '
                           f'{", ".join(graph.REPLAYABLE)})')
     bag = read_bag(bag_path)
     expected = bag if against is None else read_bag(against)
+    for data in (bag, expected):
+        _check_complete(data)
     scenario = scenario_from_bag(bag)
     needs = graph.node(node).runs_with
     if needs and getattr(scenario, needs) is None:
@@ -119,12 +135,29 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
                 group.stop()
         finally:
             lease.release()
-    return diff_recordings(expected.topics, got, outputs, tolerance)
+    got, failures = got
+    return Replay(diff_recordings(expected.topics, got, outputs, tolerance), failures)
 
 
-def _drive(node, group, recorded, inputs, outputs, env, samples) -> dict[str, TopicData]:
+def _check_complete(bag: BagData) -> None:
+    """ReplayError for a bag its recorder did not close (``quad-ftc recover`` marks it)."""
+    if bag.custom_data.get('quad_ftc_ros.complete') != 'false':
+        return
+    effort = bag.topics.get(DEFAULT_TOPICS.name('effort'))
+    have = 'part of the run' if effort is None else f'{len(effort)} steps'
+    try:
+        have += f' of {scenario_from_bag(bag).steps}'
+    except QuadFtcError:
+        pass                    # the steps it has are said all the same
+    raise ReplayError(f'{bag.path}: an incomplete recording ({have}; its recorder did not '
+                      'close it): replay compares complete runs only')
+
+
+def _drive(node, group, recorded, inputs, outputs, env, samples
+           ) -> tuple[dict[str, TopicData], list[str]]:
     """Run the lockstep exchange from a helper process on the node's domain; ``samples``:
-    per step, how many messages of each sample topic go out before the per-step inputs."""
+    per step, how many messages of each sample topic go out before the per-step inputs.
+    Returns the node's outputs and the plug-in failures it said on /diagnostics."""
     request = {'node': node, 'inputs': inputs, 'outputs': outputs, 'samples': samples,
                'recorded': {t: [m, [b.hex() for b in msgs]] for t, (m, msgs) in recorded.items()},
                'types': {t: _output_type(t) for t in outputs}}
@@ -147,10 +180,11 @@ def _drive(node, group, recorded, inputs, outputs, env, samples) -> dict[str, To
         raise ReplayError(output.splitlines()[-1] if output else 'replay driver failed')
     data = json.loads(result_file.read_text())
     result_file.unlink(missing_ok=True)
+    failures = data.pop(FAILURES)
     return {topic: TopicData(entry['msgtype'], np.array(entry['stamps'], dtype=np.int64),
                              np.array(entry['stamps'], dtype=np.int64),
                              {k: np.array(v) for k, v in entry['values'].items()})
-            for topic, entry in data.items()}
+            for topic, entry in data.items()}, failures
 
 
 def _output_type(topic: str) -> str:
@@ -178,6 +212,11 @@ def _run_driver(request_file: str, result_file: str) -> int:
     subscriptions = [driver.create_subscription(message_class(request['types'][t]), t,
                                                 received[t].append, CONTRACT_QOS)
                      for t in outputs]
+    failures: list[str] = []
+    diagnostics = DEFAULT_TOPICS.name('diagnostics')
+    driver.create_subscription(message_class(DEFAULT_TOPICS[DIAGNOSTICS].type), diagnostics,
+                               lambda msg: failures.extend(failure_messages(msg)),
+                               CONTRACT_QOS)
 
     def spin_until(predicate, timeout, what):
         deadline = time.monotonic() + timeout
@@ -214,7 +253,8 @@ def _run_driver(request_file: str, result_file: str) -> int:
                        f'did not answer step {k} on {", ".join(outputs)}')
     for publisher in publishers.values():
         publisher.wait_for_all_acked()
-    result = {}
+    executor.spin_once(timeout_sec=0.1)    # a failure said with the last answer
+    result: dict = {FAILURES: failures}
     for topic, messages in received.items():
         msgtype = request['types'][topic]
         values: dict[str, list] = {}
