@@ -193,10 +193,15 @@ class ShmWatch:
                               if path.startswith('/dev/shm/') and 'fastrtps_' in path}
 
     def leftovers(self) -> set[str]:
-        """The files seen that still exist (call once the processes have exited)."""
+        """The files seen that still exist and no live process uses (call once the processes
+        have exited): a port segment that another ROS graph on the machine shares with ours
+        is that graph's, not a leftover of ours."""
+        from quad_ftc_ros.ros.run.shm import files_in_use
+
         self.done.set()
         self.thread.join()
-        return {name for name in self.seen if (Path('/dev/shm') / name).exists()}
+        left = {name for name in self.seen if (Path('/dev/shm') / name).exists()}
+        return left - files_in_use() if left else left
 
 
 def strip_topics(source: Path, target: Path, drop: list[str]) -> None:

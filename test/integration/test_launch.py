@@ -10,6 +10,7 @@ import time
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+import numpy as np
 import pytest
 
 from quad_ftc_ros.bags.reader import describe, read_bag
@@ -110,7 +111,9 @@ def test_realtime_run_records_every_message_on_the_wall_clock(tmp_path):
     odom = data['/quad/odom']
     for topic in PER_STEP_TOPICS[1:]:
         assert len(data[topic]) == 200, topic
-    wall = (odom.stamp_ns[-1] - odom.stamp_ns[0]) / 1e9
-    assert 0.9 < wall < 1.5                               # 200 steps of 5 ms, paced
+    # Stamped on the period grid, and paced by the wall clock: received over at least the 199
+    # periods between the first and the last (a starved machine may take longer, never less).
+    assert set(np.diff(odom.stamp_ns)) == {5_000_000}
+    assert (odom.log_ns[-1] - odom.log_ns[0]) / 1e9 > 0.9 * 199 * 0.005
     assert odom.log_ns[0] > 1_600_000_000 * 10**9         # receive time, epoch ns
     assert 'x settling 2% [s]' in done.stdout

@@ -10,9 +10,11 @@ import pytest
 from quad_ftc_ros.core.controllers.aftsmc import ActiveFtSmcParams
 from quad_ftc_ros.core.controllers.fallback import FallbackParams
 from quad_ftc_ros.core.controllers.lqr import LqrParams
-from quad_ftc_ros.core.controllers.registry import parse_controller
+from quad_ftc_ros.core.controllers.registry import known_laws, parse_controller
+from quad_ftc_ros.core.estimators.registry import ESTIMATORS, parse_estimator
 from quad_ftc_ros.core.params import describe_field, load_model_config
 from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.core.state_estimators.registry import parse_state_estimator, STATE_ESTIMATORS
 
 CONFIG = load_model_config()
 # Each parameter dataclass with the defaults its nodes declare.
@@ -24,6 +26,8 @@ DEFAULTS = {
     'ftsmc': parse_controller('ftsmc', 'test').params,
     'aftsmc': parse_controller('aftsmc', 'test').params,
     'lqr': parse_controller('lqr', 'test').params,
+    'estimator.ekf': parse_estimator('ekf', 'test').params,
+    'state_estimator.ekf': parse_state_estimator('ekf', 'test').params,
 }
 
 
@@ -39,20 +43,33 @@ def numeric_fields(prefix: str, params):
 
 
 def _valid(params, field, value) -> bool:
-    changed = dataclasses.replace(params, **{field.name: type(getattr(params, field.name))(
-        value)})
-    return changed.validate() is None
+    changes = {field.name: type(getattr(params, field.name))(value)}
+    fields = {f.name: f for f in dataclasses.fields(params)}
+    below = field.metadata.get('below')
+    if below is not None:     # a bound under another field: that one at its own highest
+        _, _, high = describe_field(fields[below])
+        changes[below] = high - 1e-9 if high is not None else max(value * 2.0, 1.0)
+    for other in fields.values():   # a field others must stay under: those at their lowest
+        if other.metadata.get('below') == field.name:
+            _, low, _ = describe_field(other)
+            changes[other.name] = low if low is not None else min(value / 2.0, 0.0)
+    return dataclasses.replace(params, **changes).validate() is None
 
 
 CASES = [case for prefix, params in DEFAULTS.items() for case in numeric_fields(prefix, params)]
 
 
-def test_the_cases_cover_every_law_and_vehicle_parameter():
+def test_the_cases_cover_every_built_in_plugin_and_vehicle_parameter():
     names = {name for name, _, _ in CASES}
     assert {'aftsmc.detection_delay', 'aftsmc.min_effectiveness', 'vehicle.mass',
-            'ftsmc.z.boundary', 'lqr.max_tilt', 'fallback.thrust'} <= names
+            'ftsmc.z.boundary', 'lqr.max_tilt', 'fallback.thrust', 'estimator.ekf.release',
+            'estimator.ekf.dwell', 'state_estimator.ekf.mocap_timeout'} <= names
     assert isinstance(DEFAULTS['aftsmc'], ActiveFtSmcParams)
     assert isinstance(DEFAULTS['lqr'], LqrParams)
+    built_in = {*known_laws()[:3], *(f'estimator.{n}' for n in ESTIMATORS.builtin
+                                     if parse_estimator(n, 'test').runs),
+                *(f'state_estimator.{n}' for n in STATE_ESTIMATORS.builtin)}
+    assert built_in <= set(DEFAULTS), built_in - set(DEFAULTS)
 
 
 @pytest.mark.parametrize('name, params, field', CASES, ids=[case[0] for case in CASES])

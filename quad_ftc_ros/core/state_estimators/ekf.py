@@ -201,6 +201,18 @@ class InertialEkf:
     # -- propagation ---------------------------------------------------------------------------
     def _propagate(self, node: _Node, sample, dt: float, stamp: int) -> _Node:
         prm = self.params
+        p, v, r, phi = self._transition(node, sample, dt)
+        q = np.zeros(15)
+        q[V] = (prm.accel_noise * dt) ** 2
+        q[TH] = (prm.gyro_noise * dt) ** 2
+        q[BG] = prm.gyro_bias_walk ** 2 * dt
+        q[BA] = prm.accel_bias_walk ** 2 * dt
+        cov = phi @ node.cov @ phi.T + np.diag(q)
+        return _Node(stamp, p, v, r, node.bg, node.ba, cov, sample)
+
+    def _transition(self, node: _Node, sample, dt: float):
+        """(p, v, R) after one sample of ``dt`` seconds, and the error state's transition
+        matrix, to first order in dt (the dt^2 terms of the position rows are left out)."""
         w = np.asarray(sample.gyro) - node.bg
         f = np.asarray(sample.accel) - node.ba
         turn = _exp(w * dt)
@@ -214,13 +226,7 @@ class InertialEkf:
         phi[V, BA] = -r * dt
         phi[TH, TH] = turn.T
         phi[TH, BG] = -I3 * dt
-        q = np.zeros(15)
-        q[V] = (prm.accel_noise * dt) ** 2
-        q[TH] = (prm.gyro_noise * dt) ** 2
-        q[BG] = prm.gyro_bias_walk ** 2 * dt
-        q[BA] = prm.accel_bias_walk ** 2 * dt
-        cov = phi @ node.cov @ phi.T + np.diag(q)
-        return _Node(stamp, p, v, r, node.bg, node.ba, cov, sample)
+        return p, v, r, phi
 
     def _add_imu(self, sample) -> str | None:
         """Propagate by one sample; the name of a warning when it is not used."""

@@ -18,7 +18,7 @@ MARK = 'fastrtps_'
 MIN_AGE = 2.0   # [s] never touch a file this young: its creator may not have mapped it yet
 
 
-def _in_use(shm: Path) -> set[str]:
+def files_in_use(shm: Path = SHM) -> set[str]:
     """Names of the files under ``shm`` that some live process maps or holds open."""
     used: set[str] = set()
     prefix = str(shm) + '/'
@@ -54,7 +54,7 @@ def zombie_files(shm: Path = SHM, *, min_age: float = MIN_AGE) -> list[Path]:
             candidates.append(path)
     if not candidates:
         return []
-    used = _in_use(shm)
+    used = files_in_use(shm)
     zombies = []
     for path in candidates:
         if path.name.startswith('sem.'):

@@ -94,3 +94,58 @@ class LateRaiseStateEstimator:
         if stamp_ns >= self.params.after * 1e9:
             raise RuntimeError('covariance not positive definite')
         return self.state, np.full(12, 0.01), ()
+
+
+class BatchNan(Hover):
+    """Hover thrust, in batches too; nan on the second vehicle of a batch (and on a run
+    whose reference x is 7.0, the same run flown alone) from ``after`` seconds."""
+
+    supports_batch = True
+
+    def update(self, stamp_ns, state, reference, inputs):
+        u = np.zeros((4,) + np.shape(state)[1:])
+        u[0] = self.vehicle.mass * self.vehicle.gravity
+        if stamp_ns >= self.params.after * 1e9:
+            u[:, np.asarray(reference.x) == 7.0] = np.nan
+        return u
+
+
+class NanDecisions(LateRaiseEstimator):
+    """k_hat 1 and a decision of nan for every rotor from ``after`` seconds."""
+
+    def update(self, stamp_ns, state, last_thrusts):
+        late = stamp_ns >= self.params.after * 1e9
+        return np.ones(4), np.zeros(4), np.full(4, np.nan if late else 0.0)
+
+
+class Slow(LateRaiseEstimator):
+    """Healthy, but 50 ms per step (the period is 5 ms)."""
+
+    def update(self, stamp_ns, state, last_thrusts):
+        import time
+
+        time.sleep(0.05)
+        return np.ones(4), np.zeros(4), np.zeros(4)
+
+
+class StringWarnings(LateRaiseStateEstimator):
+    """Its warnings a bare string from ``after`` seconds."""
+
+    def update(self, stamp_ns, imu, mocap):
+        late = stamp_ns >= self.params.after * 1e9
+        return self.state, np.full(12, 0.01), 'mocap_lost' if late else ()
+
+
+@dataclasses.dataclass(frozen=True)
+class BoundedParams:
+    gain: float = dataclasses.field(default=0.5, metadata={
+        'doc': 'a gain [1]', 'low': 0.0, 'high': 1.0})
+
+    def validate(self):
+        return None
+
+
+class Bounded(Hover):
+    """Hover, with a parameter declared within [0, 1] and no validate() of it."""
+
+    Params = BoundedParams

@@ -1,0 +1,222 @@
+"""Known answers for both EKFs: their Jacobians against finite differences, the effectiveness
+EKF against the textbook Kalman filter where its model is linear, its NEES inside the 95 %
+band where nothing is clipped, and the inertial EKF learning its biases on a manoeuvre."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.estimators.ekf import EffectivenessEkf, EkfParams
+from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.scenario import parse_scenario
+from quad_ftc_ros.core.sensor_suite import ImuSample
+from quad_ftc_ros.core.state_estimators.ekf import (
+    _exp,
+    _log,
+    _Node,
+    InertialEkf,
+    InertialEkfParams,
+)
+
+CONFIG = load_model_config()
+VEHICLE = CONFIG.vehicle
+RATE = 200.0
+DT = 1.0 / RATE
+
+
+def effectiveness_ekf(vehicle=VEHICLE, **params) -> EffectivenessEkf:
+    return EffectivenessEkf(vehicle, dataclasses.replace(EkfParams(), **params),
+                            control_rate=RATE, delays=np.zeros(12))
+
+
+@pytest.mark.parametrize('output', [2, 3, 4, 5])
+def test_the_effectiveness_jacobian_is_the_derivative_of_the_prediction(output):
+    """Gyroscopic term included (the one nonlinearity, through Omega_bar)."""
+    rng = np.random.default_rng(output)
+    ekf = effectiveness_ekf()
+    for _ in range(5):
+        k = rng.uniform(0.3, 1.0, 4)
+        thrusts = rng.uniform(1.0, 2.2, 4)
+        attitude = tuple(rng.uniform(-0.3, 0.3, 3))
+        rates = tuple(rng.uniform(-2.0, 2.0, 3))
+        _, jacobian = ekf._predict(k, thrusts, attitude, rates, output)
+        step = 1e-6
+        numeric = np.array([(ekf._predict(k + step * e, thrusts, attitude, rates, output)[0]
+                             - ekf._predict(k - step * e, thrusts, attitude, rates, output)[0])
+                            / (2 * step) for e in np.eye(4)])
+        np.testing.assert_allclose(jacobian, numeric, rtol=1e-6, atol=1e-8)
+
+
+# Equal inertias and no rotor inertia: no cross-coupling, no gyroscopic term, so every channel
+# is linear in k (level attitude): the EKF is a Kalman filter, and must be the textbook one.
+LINEAR = dataclasses.replace(VEHICLE, inertia_x=0.01, inertia_y=0.01, inertia_z=0.01,
+                             rotor_inertia=0.0)
+
+
+def observation(thrusts, vehicle=LINEAR) -> tuple[np.ndarray, np.ndarray]:
+    """(H, c): the mean accelerations of roll, pitch, yaw and z over a step, H k + c, for the
+    thrusts commanded over it, from eq. 1-2 at level attitude."""
+    f1, f2, f3, f4 = thrusts
+    arm = vehicle.arm_length / vehicle.inertia_x
+    yaw = vehicle.drag_coeff / vehicle.thrust_coeff / vehicle.inertia_z
+    h = np.array([[0.0, -f2 * arm, 0.0, f4 * arm],
+                  [-f1 * arm, 0.0, f3 * arm, 0.0],
+                  [-f1 * yaw, f2 * yaw, -f3 * yaw, f4 * yaw],
+                  np.asarray(thrusts) / vehicle.mass])
+    return h, np.array([0.0, 0.0, 0.0, -vehicle.gravity])
+
+
+# A prior away from the bounds of k, so that no update of the filter is clipped (its clip is
+# the one thing that is not a Kalman filter).
+PRIOR, PRIOR_STD = np.array([0.6, 0.75, 0.8, 0.7]), 0.05
+
+
+def primed(ekf: EffectivenessEkf) -> EffectivenessEkf:
+    """The filter started from PRIOR instead of a healthy vehicle."""
+    ekf.k, ekf.P = PRIOR.copy(), np.eye(4) * PRIOR_STD ** 2
+    return ekf
+
+
+def linear_run(rng, steps: int, params: dict, k0=PRIOR):
+    """A vehicle whose k random-walks as the filter assumes, measured as it assumes: yields
+    (the state fed back, the thrusts of the step before, the true k) per step."""
+    p = dataclasses.replace(EkfParams(), **params)
+    noise = np.sqrt(2.0 * (p.rate_noise / DT) ** 2 + p.model_error ** 2)
+    k_true = np.array(k0, dtype=float)
+    rates = np.zeros(4)                    # roll, pitch, yaw rates, vz
+    thrusts = np.full(4, LINEAR.hover_thrust)
+    for step in range(steps):
+        if step > 0:
+            k_true = k_true + rng.normal(0.0, p.process_noise * np.sqrt(DT), 4)
+            h, c = observation(thrusts)
+            rates = rates + DT * (h @ k_true + c + rng.normal(0.0, noise, 4))
+        state = np.zeros(12)
+        state[[7, 9, 11, 5]] = rates
+        yield state, thrusts, k_true.copy()
+        thrusts = LINEAR.hover_thrust + rng.uniform(-0.3, 0.3, 4)
+
+
+def test_the_effectiveness_ekf_is_the_textbook_kalman_filter_where_its_model_is_linear():
+    params = {'rate_noise': 1e-4, 'velocity_noise': 1e-4, 'model_error': 0.5,
+              'process_noise': 0.05}
+    ekf = primed(effectiveness_ekf(LINEAR, **params))
+    p = dataclasses.replace(EkfParams(), **params)
+    k, cov = PRIOR.copy(), np.eye(4) * PRIOR_STD ** 2
+    r = np.diag([2.0 * (p.rate_noise / DT) ** 2 + p.model_error ** 2] * 3
+                + [2.0 * (p.velocity_noise / DT) ** 2 + p.model_error ** 2])
+    previous = None
+    for step, (state, thrusts, _) in enumerate(linear_run(np.random.default_rng(3), 200,
+                                                          params)):
+        estimate = ekf.update(int(round(step * DT * 1e9)), state, thrusts)
+        cov = cov + np.eye(4) * p.process_noise ** 2 * DT
+        if previous is not None:
+            z = (state[[7, 9, 11, 5]] - previous[[7, 9, 11, 5]]) / DT
+            h, c = observation(thrusts)
+            gain = cov @ h.T @ np.linalg.inv(h @ cov @ h.T + r)
+            k = k + gain @ (z - h @ k - c)
+            cov = (np.eye(4) - gain @ h) @ cov
+        previous = state
+        assert np.all((k > 0.1) & (k < 0.9))          # far from the clip: the linear case
+        np.testing.assert_allclose(estimate.k_hat, k, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(np.diag(ekf.P), np.diag(cov), rtol=1e-9, atol=1e-15)
+    assert np.all(np.sqrt(np.diag(cov)) < 0.02)      # it learnt k, not just stayed put
+
+
+def test_the_effectiveness_nees_is_inside_its_95_percent_band():
+    """Averaged over independent runs, k_hat - k against P is chi-square with 4 dof."""
+    params = {'rate_noise': 1e-4, 'velocity_noise': 1e-4, 'model_error': 0.5,
+              'process_noise': 0.05}
+    runs, steps = 100, 200
+    nees = []
+    for seed in range(runs):
+        ekf = primed(effectiveness_ekf(LINEAR, **params))
+        rng = np.random.default_rng(100 + seed)
+        start = PRIOR + rng.normal(0.0, PRIOR_STD, 4)          # the truth drawn from the prior
+        for step, (state, thrusts, k_true) in enumerate(linear_run(rng, steps, params, start)):
+            estimate = ekf.update(int(round(step * DT * 1e9)), state, thrusts)
+            assert np.all((estimate.k_hat > 0.0) & (estimate.k_hat < 1.0))   # nothing clipped
+        error = estimate.k_hat - k_true
+        nees.append(float(error @ np.linalg.solve(ekf.P, error)))
+    low, high = chi2.ppf([0.025, 0.975], 4 * runs) / runs
+    assert low < np.mean(nees) < high, (np.mean(nees), low, high)
+
+
+def node_from(error: np.ndarray, base: _Node) -> _Node:
+    """The nominal node moved by a 15-entry error state (R_true = R Exp(dtheta))."""
+    return _Node(base.stamp, base.p + error[0:3], base.v + error[3:6],
+                 base.r @ _exp(error[6:9]), base.bg + error[9:12], base.ba + error[12:15],
+                 base.cov, None)
+
+
+def error_between(node: _Node, moved) -> np.ndarray:
+    p, v, r = moved
+    return np.concatenate([p - node[0], v - node[1], _log(node[2].T @ r), np.zeros(6)])
+
+
+def test_the_inertial_jacobian_is_the_derivative_to_first_order_in_dt():
+    """The propagation's transition against finite differences of the nominal propagation:
+    what it leaves out is of order dt^2 (the error falls 100x when dt falls 10x)."""
+    ekf = InertialEkf(VEHICLE, InertialEkfParams(), control_rate=RATE, initial_state=np.zeros(12))
+    rng = np.random.default_rng(5)
+    base = _Node(0, rng.normal(size=3), rng.normal(size=3), _exp(rng.normal(0, 0.5, 3)),
+                 rng.normal(0, 0.02, 3), rng.normal(0, 0.2, 3), np.eye(15), None)
+    sample = ImuSample(0, tuple(rng.normal(0, 1.0, 3)), (0.5, -0.3, 9.9))
+    worst = []
+    for dt in (1e-2, 1e-3):
+        *nominal, phi = ekf._transition(base, sample, dt)
+        numeric = np.zeros((9, 15))
+        step = 1e-7
+        for i in range(15):
+            e = np.zeros(15)
+            e[i] = step
+            plus = error_between(nominal, ekf._transition(node_from(e, base), sample, dt)[:3])
+            minus = error_between(nominal, ekf._transition(node_from(-e, base), sample, dt)[:3])
+            numeric[:, i] = (plus - minus)[:9] / (2 * step)
+        worst.append(np.max(np.abs(numeric - phi[:9])))
+        assert worst[-1] < 20.0 * dt ** 2, (dt, worst[-1])
+    assert worst[0] / worst[1] > 30.0, worst
+
+
+MANOEUVRE = {
+    'name': 'manoeuvre', 'duration': 8.0, 'reference': {'x': 2.0, 'y': -1.5, 'z': 1.0,
+                                                        'yaw': 0.5},
+    'sensors': {'imu': {'rate': 1000.0, 'gyro_noise': 0.005, 'gyro_bias': [0.02, -0.015, 0.01],
+                        'accel_noise': 0.05, 'accel_bias': [0.1, -0.05, 0.15]},
+                'mocap': {'rate': 100.0, 'latency': 0.012, 'position_noise': 0.001,
+                          'attitude_noise': 0.002}},
+    'state_estimator': 'ekf',
+}
+
+
+@pytest.mark.parametrize('seed', [1, 2])
+def test_the_inertial_ekf_learns_its_biases_on_a_manoeuvre(seed, monkeypatch):
+    """A 2 m / 1.5 m / 1 m step with a yaw turn, both biases unknown to the prior: the
+    estimate follows the truth and the filter's biases come to the sensor's."""
+    learnt = {}
+    update = InertialEkf.update
+
+    def keep(self, stamp_ns, imu, mocap):
+        out = update(self, stamp_ns, imu, mocap)
+        learnt['bg'], learnt['ba'] = self.nodes[-1].bg, self.nodes[-1].ba
+        return out
+
+    monkeypatch.setattr(InertialEkf, 'update', keep)
+    scenario = parse_scenario({**MANOEUVRE, 'seed': seed}, 'manoeuvre')
+    result = simulate(scenario, CONFIG)
+    truth, estimate, t = result.state, result.state_estimate, result.t
+    moving = np.ptp(truth[:, [0, 2, 4]], axis=0)
+    assert np.all(moving > 0.9), moving                      # a manoeuvre, not a hover
+    late = t >= 1.0
+    position = np.abs(estimate[late][:, [0, 2, 4]] - truth[late][:, [0, 2, 4]]).max()
+    attitude = np.abs(estimate[late][:, [6, 8, 10]] - truth[late][:, [6, 8, 10]]).max()
+    assert position < 0.01 and attitude < 0.01, (position, attitude)
+    np.testing.assert_allclose(learnt['bg'], MANOEUVRE['sensors']['imu']['gyro_bias'],
+                               atol=0.004)
+    np.testing.assert_allclose(learnt['ba'], MANOEUVRE['sensors']['imu']['accel_bias'],
+                               atol=0.04)
+    assert not result.stale.any() and set(result.sensor_warnings) <= {'', 'mocap_rejected'}
