@@ -257,3 +257,13 @@ def play_golden_into_no_plant(name: str, tmp_path: Path):
         stop_process(run)
         lease.release()
     return golden, play, subprocess.CompletedProcess(run.args, run.returncode, out, err), bag
+
+
+def joint_state_names(bag: Path) -> dict[str, set[tuple[str, ...]]]:
+    """Every JointState topic of a bag, with the name lists its messages carry (a plot by
+    joint, in Foxglove or PlotJuggler, needs them on every message)."""
+    from quad_ftc_ros.bags.reader import bag_messages, decoded_messages
+
+    types, _ = bag_messages(bag, strict=False)
+    return {topic: {tuple(msg.name) for msg in decoded_messages(bag, topic)}
+            for topic, msgtype in types.items() if msgtype == 'sensor_msgs/msg/JointState'}

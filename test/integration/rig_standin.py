@@ -3,9 +3,11 @@ capture on /vrpn_mocap/quad/pose (both best effort, as the drivers publish), alo
 trajectory, at rates that do not divide the control rate, with timer jitter and the mocap's
 latency; stamps are the wall-clock times the samples describe.
 
-    python -m test.integration.rig_standin SECONDS [IMU_HZ MOCAP_HZ LATENCY_S [IMU_STOPS_AT]]
+    python -m test.integration.rig_standin SECONDS [IMU_HZ MOCAP_HZ LATENCY_S [IMU_STOPS_AT
+        [IMU_FREEZES_AT]]]
 
-(IMU_STOPS_AT: from then on the IMU publishes nothing, the mocap goes on.)
+(IMU_STOPS_AT: from then on the IMU publishes nothing, the mocap goes on; IMU_FREEZES_AT: from
+then on it repeats its last sample with new stamps, as a driver whose device hangs.)
 
 ``trajectory(t)`` is the truth the test compares the estimate with: it starts at rest at
 (0, 0, 1), then moves smoothly in x, y, z and yaw, tilting a little.
@@ -63,6 +65,8 @@ def main(argv: list[str]) -> int:
     seconds = float(argv[0])
     imu_hz, mocap_hz, latency = (float(v) for v in (argv[1:4] or (250.0, 120.0, 0.008)))
     imu_stops_at = float(argv[4]) if len(argv) > 4 else float('inf')
+    imu_freezes_at = float(argv[5]) if len(argv) > 5 else float('inf')
+    frozen = None
     rng = np.random.default_rng(5)
     rclpy.init()
     node = rclpy.create_node('rig_standin')
@@ -89,10 +93,15 @@ def main(argv: list[str]) -> int:
             msg.header.frame_id = 'base_link'
             msg.header.stamp = rclpy.time.Time(nanoseconds=start_ns + int(now * 1e9)).to_msg()
             msg.orientation_covariance[0] = -1.0
-            msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = (
-                g + 0.002 * rng.standard_normal() for g in gyro)
+            if frozen is None:
+                values = ([g + 0.002 * rng.standard_normal() for g in gyro]
+                          + [f + 0.02 * rng.standard_normal() for f in force])
+                frozen = values if now >= imu_freezes_at else None
+            else:
+                values = frozen
+            msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = values[:3]
             a = msg.linear_acceleration
-            a.x, a.y, a.z = (f + 0.02 * rng.standard_normal() for f in force)
+            a.x, a.y, a.z = values[3:]
             imu_pub.publish(msg)
             next_imu += (1.0 + 0.1 * rng.uniform(-1, 1)) / imu_hz
         if now >= next_pose:      # measured now, published after the latency

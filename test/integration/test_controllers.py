@@ -331,18 +331,64 @@ def test_an_estimator_that_fails_mid_run_is_held_and_every_command_says_so(
     assert by['ekf']['status'] == 'ok' and by['ekf']['isolated'] == 1.0
     assert by['late_raise_estimator']['status'] == 'error'
     assert by['late_raise_estimator']['error'] == ESTIMATOR_FAILURE
+    # replayed, the node fails again: said, and no PASS
+    replayed = cli('replay', str(bag), '--node', 'fault_estimator')
+    assert replayed.returncode == 1, replayed.stdout + replayed.stderr
+    assert replayed.stdout.splitlines()[0] == (f'FAIL fault_estimator: during the replay '
+                                               f'{ESTIMATOR_FAILURE}'), replayed.stdout
+    assert 'PASS' not in replayed.stdout
+
+
+NAN_DECISIONS = ("estimator 'nan_decisions' failed at 0.500 s: decisions [nan, nan, nan, nan] "
+                 'are not each one of 0, 1 (0 healthy, 1 faulty); its last good estimate was '
+                 'held from then on')
+
+
+def test_nan_decisions_fail_the_graph_and_the_campaign_row(plugin_laws, tmp_path,
+                                                           scenario_file):
+    scenario_file.write_text(SCENARIO + 'controller: aftsmc\nestimator: nan_decisions\n')
+    bag = tmp_path / 'bag'
+    done = cli('run', str(scenario_file), '--composed', '--bag', str(bag))
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert done.stderr.splitlines() == [f'quad-ftc run: {NAN_DECISIONS}'], done.stderr
+    assert re.search(r'false alarm +no', done.stdout), done.stdout
+    decisions = read_bag(bag)['/quad/fault_estimate'].values['velocity']
+    assert not decisions.any()                              # nothing was read as declared
+    campaign = tmp_path / 'nan.yaml'
+    campaign.write_text(f'name: nan\nbase: {scenario_file}\n'
+                        'grid: {estimator.name: [ekf, nan_decisions]}\n')
+    ran = cli('campaign', str(campaign), '--out', str(tmp_path / 'out'), '--workers', '1')
+    assert ran.returncode == 1, ran.stdout + ran.stderr
+    by = {row['estimator.name']: row for row in
+          pq.read_table(tmp_path / 'out' / 'results.parquet').to_pylist()}
+    assert by['ekf']['status'] == 'ok'
+    assert by['nan_decisions']['status'] == 'error'
+    assert by['nan_decisions']['error'] == NAN_DECISIONS
+
+
+def test_an_estimator_too_slow_for_the_wall_clock_is_one_line(plugin_laws, tmp_path,
+                                                               scenario_file):
+    """50 ms a step against a 5 ms period: the node stops with one line, the run fails;
+    the graph does not stall behind it."""
+    scenario_file.write_text(SCENARIO + 'controller: aftsmc\nestimator: slow_estimator\n')
+    done = cli('run', str(scenario_file), '--realtime', '--bag', str(tmp_path / 'bag'))
+    assert done.returncode == 1, done.stdout + done.stderr
+    line = re.search(r"estimator 'slow_estimator' took ([\d.]+) ms per step, the period is 5 ms:"
+                     r' it cannot keep up on the wall clock', done.stdout + done.stderr)
+    assert line and float(line.group(1)) >= 50.0, done.stdout + done.stderr
+    assert 'node fault_estimator exited (status 1)' in done.stdout + done.stderr
 
 
 STATE_ESTIMATOR_FAILURE = (
     "state estimator 'late_raise_state_estimator' failed at 0.500 s: update raised "
     'RuntimeError: covariance not positive definite; its last good estimate was held from '
-    'then on')
+    'then on, marked stale (infinite std): the fallback flew')
 
 
 def test_a_state_estimator_that_fails_mid_run_is_held_and_the_run_says_so(plugin_laws,
                                                                            tmp_path):
     suite = load_scenario('hover_fault_suite')
-    data = {**suite.record(), 'name': 'state_failure', 'duration': 1.0,
+    data = {**suite.record(), 'name': 'state_failure', 'duration': 1.0, 'faults': [],
             'state_estimator': 'late_raise_state_estimator'}
     data.pop('source')
     scenario_file = tmp_path / 'state_failure.yaml'
@@ -356,6 +402,9 @@ def test_a_state_estimator_that_fails_mid_run_is_held_and_the_run_says_so(plugin
     estimate = recorded['/quad/odom_est']
     assert len(estimate) == 200                            # held, every step answered
     assert np.all(estimate.values['state'][100:] == estimate.values['state'][99])
+    assert np.all(np.isinf(estimate.values['std'][100:]))  # stale: the fallback flew
+    assert_allclose(recorded['/quad/thrust_cmd'].values['effort'][100:],
+                    0.9 * CONFIG.vehicle.hover_thrust, rtol=0, atol=1e-12)
     sim = cli('sim', str(scenario_file))
     assert sim.returncode == 1 and sim.stderr == f'quad-ftc sim: {STATE_ESTIMATOR_FAILURE}\n'
     campaign = tmp_path / 'state_estimators.yaml'

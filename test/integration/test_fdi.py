@@ -17,7 +17,7 @@ from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics
-from test.conftest import play_golden_into_no_plant, strip_topics
+from test.conftest import joint_state_names, play_golden_into_no_plant, strip_topics
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
 CONFIG = load_model_config()
@@ -62,6 +62,11 @@ def test_the_estimator_in_the_graph_equals_the_library_and_replays_without_the_t
                     atol=1e-9)
     # /diagnostics: the decisions, every second and at each change
     assert len(data['/diagnostics']) >= 5 and data.failures == []
+    names = joint_state_names(bag)
+    rotors = ('rotor_1', 'rotor_2', 'rotor_3', 'rotor_4')
+    assert {'/quad/fault_estimate', '/quad/thrust_cmd', '/quad/thrust_applied',
+            '/quad/fault_state'} <= set(names)
+    assert all(found == {rotors} for found in names.values()), names
     blind = tmp_path / 'without_the_truth'
     strip_topics(bag, blind, TRUTH)
     assert not set(TRUTH) & set(read_bag(blind).topics)

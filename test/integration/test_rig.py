@@ -95,3 +95,29 @@ def test_an_imu_that_stops_is_said_and_the_controller_falls_back(tmp_path):
                                0.9 * load_model_config().vehicle.hover_thrust, rtol=0,
                                atol=1e-9)
 
+
+
+def test_an_imu_that_freezes_goes_stale_and_the_controller_falls_back(tmp_path):
+    """A driver that repeats its last sample with new stamps: the estimate is published, but
+    the filter does not use the repeats, so its std grows until the controller falls back
+    (0.2 m of position 1-sigma 0.2 s after the last usable sample)."""
+    rig, out, bag = fly_on_the_stand_in(tmp_path, '250', '120', '0.008', 'inf', '2.0')
+    start = int(rig.split()[1])
+    data = read_bag(bag)
+    estimate = data['/quad/odom_est']
+    t = (estimate.stamp_ns - start) / 1e9
+    assert t.max() > 3.0                                   # estimates go on being published
+    said = [status for msg in decoded_messages(bag, '/diagnostics') for status in msg.status
+            if status.name == 'state_estimator: sensors']
+    assert any('imu_frozen' in status.message for status in said), said
+    sigma = estimate.values['std'][:, 0]                   # x, [m]
+    assert np.all(sigma[(t > 0.5) & (t < 1.9)] < 0.01) and np.all(sigma[t > 2.25] > 0.2), sigma
+    commands = data['/quad/thrust_cmd']
+    late = (commands.stamp_ns - start) / 1e9 > 2.3
+    assert late.sum() > 50
+    np.testing.assert_allclose(commands.values['effort'][late],
+                               0.9 * load_model_config().vehicle.hover_thrust, rtol=0,
+                               atol=1e-9)
+    early = ((commands.stamp_ns - start) / 1e9 > 0.5) & ((commands.stamp_ns - start) / 1e9 < 2.0)
+    assert not np.allclose(commands.values['effort'][early],
+                           0.9 * load_model_config().vehicle.hover_thrust)

@@ -14,6 +14,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from numpy.testing import assert_allclose
+import pytest
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import Imu, JointState
 import yaml
@@ -151,10 +152,16 @@ def test_the_node_waits_for_announced_samples_and_refuses_unusable_ones_by_name(
         node.destroy_node()
 
 
-def test_a_stale_estimate_makes_the_graph_fly_the_fallback_where_the_library_does(tmp_path):
+@pytest.mark.parametrize('fault', [{'sensor': 'mocap', 'kind': 'outage', 'start': 0.5},
+                                   {'sensor': 'imu', 'kind': 'outage', 'start': 1.5},
+                                   {'sensor': 'imu', 'kind': 'freeze', 'start': 1.5}],
+                         ids=['mocap lost', 'imu lost', 'imu frozen'])
+def test_a_stale_estimate_makes_the_graph_fly_the_fallback_where_the_library_does(tmp_path,
+                                                                                   fault):
     data = load_yaml(load_scenario('hover_fault_suite').source)
-    data.update(name='suite_stale', duration=5.0, faults=[])
-    data['sensors']['faults'] = [{'sensor': 'mocap', 'kind': 'outage', 'start': 0.5}]
+    data.update(name='suite_stale', duration=5.0 if fault['sensor'] == 'mocap' else 2.5,
+                faults=[])
+    data['sensors']['faults'] = [fault]
     scenario_file = tmp_path / 'suite_stale.yaml'
     scenario_file.write_text(yaml.safe_dump(data))
     result = simulate(load_scenario(str(scenario_file)), CONFIG)
