@@ -260,10 +260,11 @@ def play_golden_into_no_plant(name: str, tmp_path: Path):
 
 
 def joint_state_names(bag: Path) -> dict[str, set[tuple[str, ...]]]:
-    """Every JointState topic of a bag, with the name lists its messages carry (a plot by
-    joint, in Foxglove or PlotJuggler, needs them on every message)."""
+    """Every JointState topic of a bag that has messages, with the name lists they carry (a
+    plot by joint, in Foxglove or PlotJuggler, needs them on every message)."""
     from quad_ftc_ros.bags.reader import bag_messages, decoded_messages
 
     types, _ = bag_messages(bag, strict=False)
-    return {topic: {tuple(msg.name) for msg in decoded_messages(bag, topic)}
-            for topic, msgtype in types.items() if msgtype == 'sensor_msgs/msg/JointState'}
+    names = {topic: {tuple(msg.name) for msg in decoded_messages(bag, topic)}
+             for topic, msgtype in types.items() if msgtype == 'sensor_msgs/msg/JointState'}
+    return {topic: found for topic, found in names.items() if found}

@@ -55,3 +55,41 @@ def test_info_says_why_a_bag_cannot_be_recovered(tmp_path, capsys):
         f'{two / "a.mcap"}' in capsys.readouterr().out
     assert main(['recover', str(two)]) == 2
     assert 'name the one to recover' in capsys.readouterr().err
+
+
+def test_a_cut_short_mcap_beside_its_metadata_is_recovered(tmp_path, capsys):
+    """A copy that stopped half way keeps the metadata.yaml of the whole bag: info says the
+    .mcap is cut short and to recover it, and recover does."""
+    folder, _ = truncated_copy(tmp_path, 'half_copied')
+    shutil.copy(GOLDEN / 'metadata.yaml', folder / 'metadata.yaml')
+    assert main(['info', str(folder)]) == 1
+    out = capsys.readouterr().out
+    assert 'Complete:     no: the recorder did not close it (paper_fig4_dsf.mcap is cut short ' \
+        '(no MCAP footer))' in out and f'`quad-ftc recover {folder}`' in out, out
+    assert main(['recover', str(folder)]) == 0
+    assert 'marked incomplete' in capsys.readouterr().out
+    data = read_bag(folder)
+    assert 0 < data.counts()['/quad/odom'] < 4000
+    assert data.custom_data['quad_ftc_ros.complete'] == 'false'
+    assert main(['info', str(folder)]) == 0                 # the rebuilt bag is closed
+    assert main(['recover', str(folder)]) == 2              # and there is nothing more to do
+    assert 'nothing to recover' in capsys.readouterr().err
+
+
+def test_a_complete_bag_needs_no_recovery():
+    from quad_ftc_ros.bags.recover import needs_recovery
+
+    assert not needs_recovery(GOLDEN)
+
+
+def test_replay_refuses_a_recovered_bag(tmp_path, capsys):
+    """A node answering the steps a partial recording has would pass on part of a run."""
+    folder, _ = truncated_copy(tmp_path, 'killed')
+    assert main(['recover', str(folder)]) == 0
+    steps = read_bag(folder).counts()['/quad/control_effort']
+    capsys.readouterr()
+    assert main(['replay', str(folder), '--node', 'smc_controller']) == 2
+    err = capsys.readouterr().err
+    # (the truncated copy has no sidecar, so no scenario to count the steps it should have)
+    assert err == (f'quad-ftc replay: error: {folder}: an incomplete recording ({steps} steps; '
+                   'its recorder did not close it): replay compares complete runs only\n'), err

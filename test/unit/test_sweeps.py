@@ -27,7 +27,8 @@ def synthetic_cost(result) -> float:
 @pytest.mark.slow
 def test_delay_search_finds_a_known_optimum():
     grid = np.arange(0, 11) * 0.005
-    scenario = dataclasses.replace(load_scenario('paper_fig4_dsf'), duration=1.0)
+    # (1 s, before the fault: the cost is synthetic, and a fault after the end is refused)
+    scenario = dataclasses.replace(load_scenario('paper_fig4_dsf'), duration=1.0, faults=())
     curves = delay_search(scenario, states=['roll', 'x'], cost=synthetic_cost,
                           grids={'roll': grid, 'x': grid}, workers=2)
     roll, x = curves

@@ -354,3 +354,10 @@ def test_a_fault_estimate_message_is_named_even_when_preallocated_bare():
     msg = fault_estimate_message(HEALTHY, 5_000_000, out=JointState())
     assert list(msg.name) == list(ROTOR_NAMES) == ['rotor_1', 'rotor_2', 'rotor_3', 'rotor_4']
     assert msg.header.frame_id == 'base_link' and len(msg.position) == 4
+
+
+def test_a_campaign_value_out_of_its_bounds_is_refused_when_the_file_is_read():
+    with pytest.raises(ConfigError, match=r'grid.estimator.params.dwell = -0.5: '
+                                          r'estimator.params.dwell: must be >= 0'):
+        parse_campaign({'name': 'c', 'base': 'hover_fault_ekf',
+                        'grid': {'estimator.params.dwell': [0.02, -0.5]}}, 'c.yaml')
