@@ -25,7 +25,7 @@ from quad_ftc_ros.ros.run.golden import (
 )
 from quad_ftc_ros.ros.run.params_files import nodes_of_run, optional_roles
 from quad_ftc_ros.ros.run.replay import node_io, replay_node
-from test.conftest import REPO
+from test.conftest import joint_state_names, REPO
 
 GOLDEN = golden_dir()
 
@@ -138,3 +138,14 @@ def test_bless_records_and_reports_what_changed(tmp_path, heavier_config):
              if 'max abs diff' in line}
     assert diffs['/quad/odom'] > 1e-4 and diffs['/clock'] == 0.0
     assert len(read_bag(golden / 'blessed')['/quad/odom']) == 200
+
+
+@pytest.mark.parametrize('golden', GOLDEN_SCENARIOS)
+def test_every_joint_state_of_a_golden_bag_is_named(golden):
+    """A plot by joint (Foxglove, PlotJuggler) needs the names on every message."""
+    names = joint_state_names(GOLDEN / golden)
+    assert {'/quad/thrust_cmd', '/quad/thrust_applied', '/quad/fault_state'} <= set(names)
+    for topic, found in names.items():
+        expected = ('imu', 'mocap') if topic == '/quad/sensors_sent' else (
+            'rotor_1', 'rotor_2', 'rotor_3', 'rotor_4')
+        assert found == {expected}, (topic, found)

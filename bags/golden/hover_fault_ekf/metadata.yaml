@@ -4,14 +4,16 @@ rosbag2_bagfile_information:
   custom_data:
     quad_ftc_ros.complete: 'true'
     quad_ftc_ros.counts: '{"/clock": {"received": 4000, "written": 4000}, "/diagnostics":
-      {"received": 21, "written": 21}, "/quad/control_effort": {"received": 4000,
-      "written": 4000}, "/quad/disturbance": {"received": 0, "written": 0}, "/quad/fault_estimate":
+      {"received": 21, "written": 21}, "/imu": {"received": 0, "written": 0}, "/mocap/pose":
+      {"received": 0, "written": 0}, "/quad/control_effort": {"received": 4000, "written":
+      4000}, "/quad/disturbance": {"received": 0, "written": 0}, "/quad/fault_estimate":
       {"received": 4000, "written": 4000}, "/quad/fault_state": {"received": 4000,
       "written": 4000}, "/quad/markers": {"received": 400, "written": 400}, "/quad/odom":
       {"received": 4000, "written": 4000}, "/quad/odom_delayed": {"received": 4000,
-      "written": 4000}, "/quad/reference": {"received": 0, "written": 0}, "/quad/thrust_applied":
-      {"received": 4000, "written": 4000}, "/quad/thrust_cmd": {"received": 4000,
-      "written": 4000}}'
+      "written": 4000}, "/quad/odom_est": {"received": 0, "written": 0}, "/quad/reference":
+      {"received": 0, "written": 0}, "/quad/sensors_sent": {"received": 0, "written":
+      0}, "/quad/thrust_applied": {"received": 4000, "written": 4000}, "/quad/thrust_cmd":
+      {"received": 4000, "written": 4000}}'
     quad_ftc_ros.failures: '[]'
     quad_ftc_ros.markers_every: '10'
     quad_ftc_ros.no_plant: 'false'
@@ -331,4 +333,96 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 0
+    topic_metadata:
+      name: /imu
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1000
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/Imu
+      type_description_hash: 
+        RIHS01_7d9a00ff131080897a5ec7e26e315954b8eae3353c3f995c55faf71574000b5b
+  - message_count: 0
+    topic_metadata:
+      name: /mocap/pose
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1000
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: geometry_msgs/msg/PoseStamped
+      type_description_hash: 
+        RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
+  - message_count: 0
+    topic_metadata:
+      name: /quad/sensors_sent
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1000
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 0
+    topic_metadata:
+      name: /quad/odom_est
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1000
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: nav_msgs/msg/Odometry
+      type_description_hash: 
+        RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
   version: 9

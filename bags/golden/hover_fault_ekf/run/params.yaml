@@ -1,31 +1,35 @@
 recorder:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
-    bag_path: /tmp/quad-ftc-bless-hover_fault_ekf-9owtet51/hover_fault_ekf
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
+    bag_path: '/tmp/quad-ftc-bless-hover_fault_ekf-a6596yko/hover_fault_ekf'
     roles:
-    - clock
-    - state_in
-    - state_delayed
-    - effort
-    - thrust_cmd
-    - thrust_applied
-    - fault_state
-    - reference
-    - markers
-    - disturbance
-    - diagnostics
-    - fault_estimate
+    - 'clock'
+    - 'state_in'
+    - 'state_delayed'
+    - 'effort'
+    - 'thrust_cmd'
+    - 'thrust_applied'
+    - 'fault_state'
+    - 'reference'
+    - 'markers'
+    - 'disturbance'
+    - 'diagnostics'
+    - 'fault_estimate'
+    - 'imu'
+    - 'mocap'
+    - 'sensors_sent'
+    - 'state_estimate'
     expected_messages: 4000
     expected_roles:
-    - clock
-    - state_in
-    - state_delayed
-    - fault_estimate
-    - effort
-    - thrust_cmd
-    - thrust_applied
-    - fault_state
-    log_time: stamp
+    - 'clock'
+    - 'state_in'
+    - 'state_delayed'
+    - 'fault_estimate'
+    - 'effort'
+    - 'thrust_cmd'
+    - 'thrust_applied'
+    - 'fault_state'
+    log_time: 'stamp'
     metadata_json: '{"scenario": {"name": "hover_fault_ekf", "duration": 20.0, "control_rate":
       200.0, "initial_state": {"x": 0.0, "vx": 0.0, "y": 0.0, "vy": 0.0, "z": 0.0,
       "vz": 0.0, "roll": 0.0, "roll_rate": 0.0, "pitch": 0.0, "pitch_rate": 0.0, "yaw":
@@ -48,10 +52,16 @@ recorder:
       0.23, "inertia_x": 0.0075, "inertia_y": 0.0075, "inertia_z": 0.013, "rotor_inertia":
       6e-05, "thrust_coeff": 3.13e-05, "drag_coeff": 7.5e-07, "gravity": 9.81, "max_thrust":
       2.54}, "realtime": false, "no_plant": false, "markers_every": 10}'
-    compression: zstd
+    compression: 'zstd'
+    live_port: 0
+state_estimator:
+  ros__parameters:
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
+    min_subscribers:
+      diagnostics: 1
 delay:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     health_period: 0.0
     delay:
       x: 0.0
@@ -68,11 +78,12 @@ delay:
       yaw_rate: 0.0
     sensors: '{}'
     seed: 0
+    feedback: 'state_in'
     min_subscribers:
       state_delayed: 3
 fault_estimator:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     health_period: 0.0
     vehicle:
       mass: 0.65
@@ -86,7 +97,7 @@ fault_estimator:
       gravity: 9.81
       max_thrust: 2.54
     control_rate: 200.0
-    estimator: ekf
+    estimator: 'ekf'
     ekf:
       process_noise: 0.5
       initial_std: 0.02
@@ -111,21 +122,22 @@ fault_estimator:
       yaw: 0.0
       yaw_rate: 0.0
     wait_for_command: true
+    command_lag: 1
     min_subscribers:
       fault_estimate: 2
       diagnostics: 1
 fault_injector:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     health_period: 0.0
     faults: '[{"rotor": 1, "k": 0.7, "start": 1.0, "end": null}]'
-    time_origin: zero
+    time_origin: 'zero'
     min_subscribers:
       thrust_applied: 2
       fault_state: 1
 smc_controller:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     health_period: 0.0
     vehicle:
       mass: 0.65
@@ -138,7 +150,7 @@ smc_controller:
       drag_coeff: 7.5e-07
       gravity: 9.81
       max_thrust: 2.54
-    controller: aftsmc
+    controller: 'aftsmc'
     aftsmc:
       x:
         lam: 1.0
@@ -177,7 +189,7 @@ smc_controller:
         boundary: 1.0
         integral_limit: 0.5
       max_tilt: 0.4363
-      switching: sat
+      switching: 'sat'
       detection_delay: 0.005
       min_effectiveness: 0.1
     reference:
@@ -189,14 +201,14 @@ smc_controller:
     fallback:
       stale_after: 0.0
     wait_for_fault_state: true
-    estimator: ekf
+    estimator: 'ekf'
     min_subscribers:
       effort: 1
       thrust_cmd: 3
       diagnostics: 1
 plant:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     vehicle:
       mass: 0.65
       arm_length: 0.23
@@ -239,6 +251,7 @@ plant:
       yaw: 0.0
     disturbance: '{}'
     seed: 0
+    sensor_suite: '{}'
     min_subscribers:
       clock: 1
       state_in: 2
