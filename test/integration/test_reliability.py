@@ -667,8 +667,9 @@ def test_ten_simulated_minutes_keep_every_process_memory_flat(tmp_path):
     run = Run(str(scenario), '--bag', str(bag), '--composed', '--compression', 'zstd',
               '--markers-every', '0')
     entry = psutil.Process(run.proc.pid)
-    samples: list[tuple[float, dict[int, float]]] = []
-    started = time.monotonic()
+    # (bytes of the bag written so far, the processes' RSS [MiB]): progress is what the
+    # recorder has written, not the wall clock (a starved machine runs the loop slower).
+    samples: list[tuple[int, dict[int, float]]] = []
     # While the loop runs: once the bag is closed the entry script reads it for the summary.
     while run.proc.poll() is None and not (bag / 'metadata.yaml').exists():
         rss = {}
@@ -677,12 +678,13 @@ def test_ten_simulated_minutes_keep_every_process_memory_flat(tmp_path):
                 rss[member.pid] = member.memory_info().rss / 2**20
             except psutil.Error:
                 continue
-        samples.append((time.monotonic() - started, rss))
+        written = sum(path.stat().st_size for path in bag.glob('*.mcap')) if bag.is_dir() else 0
+        samples.append((written, rss))
         time.sleep(0.5)
-    total = time.monotonic() - started
     assert run.wait() == 0, run.text()
-    # after the first simulated minute (a tenth of the loop), no process grows by 10 MB
-    baseline = next(s for s in samples if s[0] >= total / 10)
+    # after the first simulated minute (a tenth of the bag), no process grows by 10 MB
+    final = max(written for written, _ in samples)
+    baseline = next(s for s in samples if s[0] >= final / 10)
     for pid, start_rss in baseline[1].items():
         later = [s[1][pid] for s in samples if s[0] >= baseline[0] and pid in s[1]]
         assert max(later) - start_rss < 10.0, (pid, start_rss, max(later))
