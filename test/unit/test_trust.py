@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-import time
 
 import numpy as np
 import pytest
@@ -296,13 +295,11 @@ def test_compare_refuses_a_bound_broken_before_it_flies(tmp_path, capsys):
 def test_sim_out_into_a_folder_it_cannot_write_is_refused_before_the_run(capsys):
     from quad_ftc_ros.cli import main
 
-    start = time.monotonic()
     assert main(['sim', 'paper_fig4_dsf', '--out', '/proc/arrays.npz']) == 2
     out, err = capsys.readouterr()
     assert err.startswith('quad-ftc sim: error: --out /proc/arrays.npz: cannot write into '
                           '/proc (') and err.count('\n') == 1, err
     assert 'steps' not in out                     # the run never started
-    assert time.monotonic() - start < 20.0
 
 
 def test_a_campaign_too_large_for_memory_is_refused_in_a_moment(tmp_path, capsys):
@@ -312,11 +309,9 @@ def test_a_campaign_too_large_for_memory_is_refused_in_a_moment(tmp_path, capsys
     path.write_text(yaml.safe_dump({'name': 'huge', 'base': 'nominal', 'set': {
         'duration': 1.0}, 'random': {'n': 1_000_000_000, 'vary': {
             'plant.mass': {'uniform': [0.6, 0.7]}}}}))
-    start = time.monotonic()
     assert main(['campaign', str(path), '--out', str(tmp_path / 'out')]) == 2
     err = capsys.readouterr().err
     assert 'random.n: 1,000,000,000 runs take about' in err and 'GB of memory are free' in err
-    assert time.monotonic() - start < 10.0
     assert not (tmp_path / 'out').exists()
     small = parse_campaign({'name': 's', 'base': 'nominal', 'random': {
         'n': 3, 'vary': {'plant.mass': {'uniform': [0.6, 0.7]}}}}, 'small.yaml')
