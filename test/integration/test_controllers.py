@@ -373,8 +373,9 @@ def test_an_estimator_too_slow_for_the_wall_clock_is_one_line(plugin_laws, tmp_p
     scenario_file.write_text(SCENARIO + 'controller: aftsmc\nestimator: slow_estimator\n')
     done = cli('run', str(scenario_file), '--realtime', '--bag', str(tmp_path / 'bag'))
     assert done.returncode == 1, done.stdout + done.stderr
-    line = re.search(r"estimator 'slow_estimator' took ([\d.]+) ms per step, the period is 5 ms:"
-                     r' it cannot keep up on the wall clock', done.stdout + done.stderr)
+    line = re.search(r"estimator 'slow_estimator' took ([\d.]+) ms of processor time per step, "
+                     r'the period is 5 ms: it cannot keep up on the wall clock',
+                     done.stdout + done.stderr)
     assert line and float(line.group(1)) >= 50.0, done.stdout + done.stderr
     assert 'node fault_estimator exited (status 1)' in done.stdout + done.stderr
 

@@ -12,7 +12,10 @@ lockstep (``wait_for_command``) the node holds the odometry of t_k until that co
 the wall clock it takes the command stamped ``command_lag`` periods
 before the odometry (2 on the real-time simulated plant, which applies a command at its next
 tick, so that the command of t_(k-2) is the one that acted over [t_(k-1), t_k]), waiting for it
-up to ``command_wait`` before it takes the newest it has.
+until a later command shows it will not come (DDS delivers one topic's messages in order) or
+``command_wait`` has passed, and then takes the newest it has before it. A starved machine
+delivers late, not out of order: the wait is for the event, the timeout only for a command
+that never comes.
 
 An estimator that raises or returns something unusable has failed: the node keeps its last good
 estimate to the end of the run, says so once (its log and an ERROR status on /diagnostics,
@@ -71,9 +74,9 @@ class FaultEstimatorNode(QuadNode):
             self, 'wait_for_command', True, 'lockstep: the odometry of t is answered only once '
             'the command of the step before has come', read_only=True))
         self.command_wait = float(declare(
-            self, 'command_wait', 0.02, 'on the wall clock: how long an odometry waits for the '
-            'command it pairs with before the newest before it is used [s]', low=0.0,
-            read_only=True))
+            self, 'command_wait', 0.5, 'on the wall clock: the longest an odometry waits for '
+            'the command it pairs with (a later command ends the wait at once: that one will '
+            'not come) before the newest before it is used [s]', low=0.0, read_only=True))
         self.command_lag = int(declare(
             self, 'command_lag', 1, "control periods from a command's stamp to the step it "
             'acts over: 1 when it acts at once (lockstep, a vehicle), 2 on the real-time '
@@ -146,8 +149,8 @@ class FaultEstimatorNode(QuadNode):
     def command_before(self, stamp: int, arrival: float) -> tuple[bool, np.ndarray]:
         """(ready, the thrusts commanded over the step before ``stamp``): the command stamped
         ``command_lag`` periods before it. On the wall clock (stamps within half a period)
-        it is waited for up to ``command_wait`` after the odometry came, then the newest
-        command stamped before it is taken."""
+        it is waited for until a later command has come or ``command_wait`` after the
+        odometry came, then the newest command stamped before it is taken."""
         if self.first_stamp is None or stamp == self.first_stamp:
             return True, self.hover
         wanted = stamp - self.command_lag * self.period_ns
@@ -160,7 +163,8 @@ class FaultEstimatorNode(QuadNode):
         else:
             half = self.period_ns // 2
             near = [s for s in self.commands if abs(s - wanted) <= half]
-            if not near and time.monotonic() - arrival < self.command_wait:
+            passed = any(s > wanted + half for s in self.commands)   # it will not come now
+            if not near and not passed and time.monotonic() - arrival < self.command_wait:
                 return False, self.hover
             known = near or [s for s in self.commands if s <= wanted + half]
             thrusts = self.commands[max(known)] if known else self.hover

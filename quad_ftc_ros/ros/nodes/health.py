@@ -68,11 +68,13 @@ class InputHealth:
 
 
 class StepPace:
-    """On the wall clock, whether a hosted plug-in keeps up: its mean step time over the last
-    WINDOW steps must stay under the control period, or its inputs back up behind it (the
-    graph's reliable topics keep every message) until the nodes that feed it stall. Too slow,
-    the node finishes with EXIT_FAILED and one line that says how slow. In lockstep the graph
-    waits for it by design, and nothing is checked."""
+    """On the wall clock, whether a hosted plug-in keeps up: its mean step over the last
+    WINDOW steps must take less processor time than the control period, or its inputs back up
+    behind it (the graph's reliable topics keep every message) until the nodes that feed it
+    stall. Too slow, the node finishes with EXIT_FAILED and one line that says how slow. It
+    counts the node's own processor time (``time.thread_time``), not the wall clock: a machine
+    starved by other work is not the plug-in's fault. In lockstep the graph waits for it by
+    design, and nothing is checked."""
 
     WINDOW = 20
 
@@ -85,13 +87,14 @@ class StepPace:
         """``step()``, timed; the node is finished once the window's mean exceeds the period."""
         if not self.wall_clock:
             return step()
-        start = time.perf_counter()
+        start = time.thread_time()
         try:
             return step()
         finally:
-            self.times = [*self.times[-(self.WINDOW - 1):], time.perf_counter() - start]
+            self.times = [*self.times[-(self.WINDOW - 1):], time.thread_time() - start]
             mean = sum(self.times) / len(self.times)
             if len(self.times) == self.WINDOW and mean > self.period_s:
-                self.node.finish(EXIT_FAILED, f'{self.what} took {mean * 1e3:.3g} ms per step, '
+                self.node.finish(EXIT_FAILED, f'{self.what} took {mean * 1e3:.3g} ms of processor '
+                                 'time per step, '
                                  f'the period is {self.period_s * 1e3:.3g} ms: it cannot keep '
                                  'up on the wall clock')

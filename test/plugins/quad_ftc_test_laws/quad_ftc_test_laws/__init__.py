@@ -119,12 +119,14 @@ class NanDecisions(LateRaiseEstimator):
 
 
 class Slow(LateRaiseEstimator):
-    """Healthy, but 50 ms per step (the period is 5 ms)."""
+    """Healthy, but 50 ms of processor time per step (the period is 5 ms)."""
 
     def update(self, stamp_ns, state, last_thrusts):
         import time
 
-        time.sleep(0.05)
+        start = time.thread_time()
+        while time.thread_time() - start < 0.05:
+            pass
         return np.ones(4), np.zeros(4), np.zeros(4)
 
 
