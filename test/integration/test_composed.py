@@ -13,7 +13,7 @@ from rosbags.typesys import get_typestore, Stores
 from quad_ftc_ros.bags.reader import bag_folder, describe, read_bag
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.topics import PER_STEP_TOPICS
-from test.conftest import processes_on_domain
+from test.conftest import processes_on_domain, wait_for_bytes
 from test.integration.test_launch import domain_of, start_run
 
 SCENARIO = '''\
@@ -76,11 +76,9 @@ def test_sigint_to_a_composed_run_closes_the_bag_and_leaves_no_process(tmp_path)
     bag = tmp_path / 'interrupted'
     proc = start_run(str(scenario), '--bag', str(bag), '--composed')
     domain = domain_of(proc)
-    deadline = time.monotonic() + 60
-    while not list(bag.glob('*.mcap')):
-        assert time.monotonic() < deadline, 'the recorder never created the bag'
-        time.sleep(0.1)
-    time.sleep(1.0)                          # well inside the ~12 s the run would take
+    # mid-run: once a chunk of the loop is on the disk (an event, whatever the machine's
+    # speed), well inside the ~12 s the whole run would take
+    wait_for_bytes(proc, bag, 200_000, lambda: ''.join(proc.communicate()))
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
@@ -89,5 +87,7 @@ def test_sigint_to_a_composed_run_closes_the_bag_and_leaves_no_process(tmp_path)
     counts = data.recorded_counts()
     assert counts and all(c['received'] == c['written'] for c in counts.values()), counts
     assert 'Complete:     no' in describe(bag)
-    time.sleep(0.5)
+    deadline = time.monotonic() + 10         # the entry script has stopped them all
+    while processes_on_domain(domain) and time.monotonic() < deadline:
+        time.sleep(0.05)
     assert processes_on_domain(domain) == []
