@@ -34,7 +34,7 @@ from quad_ftc_ros.core.state_estimators.registry import (
     parse_state_estimator,
     StateEstimatorSpec,
 )
-from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
+from quad_ftc_ros.core.timebase import NS_PER_S, period_ns, windows_overlap
 
 KEYS = ('name', 'description', 'duration', 'control_rate', 'seed', 'initial_state',
         'reference', 'controller', 'faults', 'delays', 'sensors', 'disturbance', 'plant',
@@ -239,8 +239,7 @@ def _check_detection_delay(controller: ControllerSpec, estimator: str, source: s
     latency is the delay, so a detection delay set away from the law's default would be
     ignored (a record carries the default, which says nothing)."""
     given = getattr(controller.params, 'detection_delay', None)
-    default = getattr(parse_controller(controller.name, source).params, 'detection_delay', None)
-    if given != default:
+    if given != _default_detection_delay(str(config_dir()), controller.name):
         raise ConfigError(source, 'controller.params.detection_delay', f'{given:g} s applies '
                           f'to the oracle only: with estimator {estimator!r} its own latency '
                           'is the detection delay (remove the key)')
@@ -258,6 +257,13 @@ def _check_estimation(sensors: Mapping[str, Any], suite: SuiteModel, source: str
         if getattr(suite, name) is None:
             raise ConfigError(source, f'sensors.{name}', 'missing: a state_estimator reads '
                               'the IMU and the motion capture of the sensor suite')
+
+
+@functools.lru_cache(maxsize=16)
+def _default_detection_delay(directory: str, law: str) -> float | None:
+    """The detection delay of ``law``'s defaults in ``directory`` (read once per process:
+    campaigns parse thousands of scenarios)."""
+    return getattr(parse_controller(law, 'defaults').params, 'detection_delay', None)
 
 
 @functools.lru_cache(maxsize=4)
@@ -324,7 +330,8 @@ def _faults(value: Any, source: str, max_thrust: float) -> tuple[Fault, ...]:
     for index, item in enumerate(value):
         fault = _fault(item, source, f'faults[{index}]', max_thrust)
         for other_index, other in enumerate(faults):
-            if other.rotor == fault.rotor and _overlap(other, fault):
+            if other.rotor == fault.rotor and windows_overlap(other.start, other.end,
+                                                              fault.start, fault.end):
                 raise ConfigError(source, f'faults[{index}]', f'overlaps faults[{other_index}] '
                                   f'on rotor {fault.rotor}; give one window per time span')
         faults.append(fault)
@@ -461,12 +468,6 @@ def _plant(value: Any, source: str) -> tuple[tuple[str, float], ...]:
             raise ConfigError(source, f'plant.{key}', f'must be > 0, got {number!r}')
         overrides.append((key, number))
     return tuple(overrides)
-
-
-def _overlap(a: Fault, b: Fault) -> bool:
-    a_end = math.inf if a.end is None else a.end
-    b_end = math.inf if b.end is None else b.end
-    return a.start < b_end and b.start < a_end
 
 
 def _delays(value: Any, rate: float, source: str) -> np.ndarray:

@@ -31,7 +31,7 @@ from quad_ftc_ros.core.frames import (
 )
 from quad_ftc_ros.core.params import as_float
 from quad_ftc_ros.core.randomness import normals, StepDraws, SUITE_STREAM
-from quad_ftc_ros.core.timebase import NS_PER_S, period_ns, seconds_to_ns
+from quad_ftc_ros.core.timebase import NS_PER_S, period_ns, seconds_to_ns, windows_overlap
 
 SENSORS = ('imu', 'mocap')
 IMU_CHANNELS = ('gyro_x', 'gyro_y', 'gyro_z', 'accel_x', 'accel_y', 'accel_z')
@@ -266,11 +266,7 @@ def _faults(value: Any, source: str, sensors: dict) -> tuple[SensorFault, ...]:
 def _contradict(a: SensorFault, b: SensorFault) -> bool:
     """Two faults of one sensor that overlap in time and say different things of the same
     samples: a freeze and an outage (or two of either), two bias steps of one channel."""
-    if a.sensor != b.sensor:
-        return False
-    a_end = math.inf if a.end is None else a.end
-    b_end = math.inf if b.end is None else b.end
-    if not (a.start < b_end and b.start < a_end):
+    if a.sensor != b.sensor or not windows_overlap(a.start, a.end, b.start, b.end):
         return False
     if a.kind in EXCLUSIVE_KINDS and b.kind in EXCLUSIVE_KINDS:
         return True

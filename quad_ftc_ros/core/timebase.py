@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 NS_PER_S = 1_000_000_000
 
 
@@ -18,3 +20,11 @@ def ns_to_seconds(stamp_ns: int) -> float:
 def period_ns(rate_hz: float) -> int:
     """Control period of a rate [Hz] in nanoseconds."""
     return seconds_to_ns(1.0 / rate_hz)
+
+
+def windows_overlap(a_start: float, a_end: float | None, b_start: float,
+                    b_end: float | None) -> bool:
+    """Whether two time windows [start, end) overlap; an end of None is open."""
+    a_end = math.inf if a_end is None else a_end
+    b_end = math.inf if b_end is None else b_end
+    return a_start < b_end and b_start < a_end

@@ -51,12 +51,11 @@ class StateEstimatorHost:
         something unusable: ``last`` then keeps the previous estimate with an infinite std,
         no longer an estimate to fly on (the controller falls back, as on a stale one)."""
         try:
-            out = self.estimator.update(stamp_ns, imu, mocap)
-        except Exception as exc:  # a plug-in may raise anything
-            self.last = self.last._replace(std=np.full(STATE_SIZE, np.inf))
-            raise StateEstimatorError(self.spec.name, stamp_ns, f'update raised '
-                                      f'{type(exc).__name__}: {exc}') from None
-        try:
+            try:
+                out = self.estimator.update(stamp_ns, imu, mocap)
+            except Exception as exc:  # a plug-in may raise anything
+                raise StateEstimatorError(self.spec.name, stamp_ns, f'update raised '
+                                          f'{type(exc).__name__}: {exc}') from None
             self.last = checked_state_estimate(self.spec.name, stamp_ns, out)
         except StateEstimatorError:
             self.last = self.last._replace(std=np.full(STATE_SIZE, np.inf))

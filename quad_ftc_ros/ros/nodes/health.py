@@ -94,7 +94,7 @@ class StepPace:
             self.times = [*self.times[-(self.WINDOW - 1):], time.thread_time() - start]
             mean = sum(self.times) / len(self.times)
             if len(self.times) == self.WINDOW and mean > self.period_s:
-                self.node.finish(EXIT_FAILED, f'{self.what} took {mean * 1e3:.3g} ms of processor '
-                                 'time per step, '
-                                 f'the period is {self.period_s * 1e3:.3g} ms: it cannot keep '
-                                 'up on the wall clock')
+                self.node.finish(EXIT_FAILED, f'{self.what} took {mean * 1e3:.3g} ms of '
+                                 f'processor time per step, the period is '
+                                 f'{self.period_s * 1e3:.3g} ms: it cannot keep up on the '
+                                 'wall clock')

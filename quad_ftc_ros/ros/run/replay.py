@@ -130,12 +130,12 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
         try:
             group.start()
             try:
-                got = _drive(node, group, recorded, inputs, outputs, env, samples)
+                got, failures = _drive(node, group, recorded, inputs, outputs, env,
+                                       samples)
             finally:
                 group.stop()
         finally:
             lease.release()
-    got, failures = got
     return Replay(diff_recordings(expected.topics, got, outputs, tolerance), failures)
 
 
@@ -213,8 +213,8 @@ def _run_driver(request_file: str, result_file: str) -> int:
                                                 received[t].append, CONTRACT_QOS)
                      for t in outputs]
     failures: list[str] = []
-    diagnostics = DEFAULT_TOPICS.name('diagnostics')
-    driver.create_subscription(message_class(DEFAULT_TOPICS[DIAGNOSTICS].type), diagnostics,
+    diagnostics = DEFAULT_TOPICS[DIAGNOSTICS]
+    driver.create_subscription(message_class(diagnostics.type), diagnostics.name,
                                lambda msg: failures.extend(failure_messages(msg)),
                                CONTRACT_QOS)
 
