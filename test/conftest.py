@@ -268,3 +268,39 @@ def joint_state_names(bag: Path) -> dict[str, set[tuple[str, ...]]]:
     names = {topic: {tuple(msg.name) for msg in decoded_messages(bag, topic)}
              for topic, msgtype in types.items() if msgtype == 'sensor_msgs/msg/JointState'}
     return {topic: found for topic, found in names.items() if found}
+
+
+def estimates_as_paired(bag: Path, scenario_file: Path, lag: int):
+    """The library estimator over the bag's /quad/odom_delayed, in stamp order, each paired
+    with the bag's /quad/thrust_cmd stamped ``lag`` control periods before it (hover thrust
+    before the first): the estimates a node that pairs by stamps must have published, whatever
+    the arrival times. (stamps, k_hat (N, 4), decisions (N, 4)), or an AssertionError naming
+    the first odometry whose command is not in the bag."""
+    import numpy as np
+
+    from quad_ftc_ros.bags.reader import read_bag
+    from quad_ftc_ros.core.estimators.host import EstimatorHost
+    from quad_ftc_ros.core.params import load_model_config
+    from quad_ftc_ros.core.scenario import load_scenario
+
+    scenario, vehicle = load_scenario(str(scenario_file)), load_model_config().vehicle
+    data = read_bag(bag)
+    odometry, commands = data['/quad/odom_delayed'], data['/quad/thrust_cmd']
+    command_at = dict(zip(commands.stamp_ns.tolist(), commands.values['effort']))
+    host = EstimatorHost(scenario.estimator, vehicle, control_rate=scenario.control_rate,
+                         delays=scenario.delays)
+    order = np.argsort(odometry.stamp_ns, kind='stable')
+    stamps = odometry.stamp_ns[order]
+    hover = np.full(4, vehicle.hover_thrust)
+    k_hat, decided = [], []
+    for stamp, state in zip(stamps.tolist(), odometry.values['state'][order]):
+        wanted = stamp - lag * scenario.period_ns
+        if wanted < stamps[0]:
+            thrusts = hover
+        else:
+            assert wanted in command_at, f'no command stamped {wanted} ns in {bag}'
+            thrusts = command_at[wanted]
+        estimate = host.step(stamp, state, thrusts)
+        k_hat.append(estimate.k_hat)
+        decided.append(estimate.faulty)
+    return stamps, np.array(k_hat), np.array(decided, dtype=float)

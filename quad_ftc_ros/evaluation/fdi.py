@@ -166,10 +166,15 @@ FDI_TOPICS = (ESTIMATE_TOPIC, TRUTH_TOPIC)      # what bag_fdi_metrics reads
 def bag_fdi_metrics(bag, faults: Sequence) -> FdiMetrics | None:
     """The figures of a recorded run whose graph had a fault estimator, else None: its
     estimates from /quad/fault_estimate, the truth from /quad/fault_state (the injector's,
-    which the estimator never read); ``faults`` the run's scenario's."""
+    which the estimator never read); ``faults`` the run's scenario's. Each estimate is judged
+    on the truth stamped at or, the nearest, before it (on the wall clock the controller's
+    fallback adds commands between the steps, and the injector a fault state for each)."""
     if ESTIMATE_TOPIC not in bag.topics or TRUTH_TOPIC not in bag.topics:
         return None
     estimate, truth = bag[ESTIMATE_TOPIC], bag[TRUTH_TOPIC]
+    order = np.argsort(truth.stamp_ns, kind='stable')
+    at = np.searchsorted(truth.stamp_ns[order], estimate.stamp_ns, side='right') - 1
+    k_true = truth.values['position'][order][np.maximum(at, 0)]
     t = (estimate.stamp_ns - estimate.stamp_ns[0]) / 1e9
-    return fdi_metrics(t, faults, truth.values['position'], estimate.values['position'],
+    return fdi_metrics(t, faults, k_true, estimate.values['position'],
                        estimate.values['effort'], estimate.values['velocity'])

@@ -126,6 +126,11 @@ def node(name: str) -> NodeSpec:
     return BY_NAME[name]
 
 
+# On the wall clock the controller's stale-input fallback adds commands stamped between the
+# steps; the fault injector forwards each: these roles may hold more than one per step.
+FALLBACK_ROLES = ('effort', 'thrust_cmd', 'thrust_applied', 'fault_state')
+
+
 def per_step_roles(*, realtime: bool = False, optional: Iterable[str] = ()) -> list[str]:
     """Roles with one message per control step, in the loop's order: the plant's outputs, then
     those of the node that reads them, and so on round the loop; ``optional`` names the

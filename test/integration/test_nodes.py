@@ -214,3 +214,53 @@ def test_real_time_plant_starts_its_clock_on_the_first_command(start_node, probe
     assert node.proc.returncode == 0, node.output()
     spin_until(test.executor, lambda: len(test.received) >= 20, 2.0)
     assert len(test.received) == 20                  # 0.1 s of 5 ms steps, the first included
+
+
+def test_fault_estimator_on_the_wall_clock_waits_for_its_command_by_events(start_node, probe):
+    """The odometry of t_k is answered with the command of t_(k-1) once it has come; a later
+    command (stamped at or before the newest odometry) ends the wait at once, a fallback
+    stamped by the wall clock far from the odometry's stamps does not; a command that never
+    comes is given up ``command_wait`` after its odometry came, and each is said."""
+    import time
+
+    scenario = load_scenario('hover_fault_ekf')
+    params = node_parameters(scenario, CONFIG, 'unused', realtime=True)['fault_estimator']
+    params = {**params['ros__parameters'], 'command_lag': 1, 'command_wait': 2.0,
+              'min_subscribers': {'fault_estimate': 1, 'diagnostics': 0}}
+    node = start_node('quad_ftc_ros.ros.nodes.fault_estimator', params)
+    test = probe(Odometry, '/quad/odom_delayed', JointState, '/quad/fault_estimate')
+    commands = test.node.create_publisher(JointState, '/quad/thrust_cmd', CONTRACT_QOS)
+    test.wait_matched()
+    assert spin_until(test.executor, lambda: commands.get_subscription_count() > 0, 20.0)
+    hover = [CONFIG.vehicle.hover_thrust] * 4
+    state = np.zeros(STATE_SIZE)
+
+    def odometry(k):
+        return conversions.odometry_from_state(state, k * PERIOD)
+
+    def command(stamp_ns):
+        commands.publish(conversions.joint_state_from_thrusts(hover, stamp_ns))
+
+    def stamps():
+        return [conversions.ns_from_time(m.header.stamp) // PERIOD for m in test.received]
+
+    test.exchange(odometry(0), 1)                      # the first: on hover thrust
+    command(0)
+    test.exchange(odometry(1), 2)                      # its command had come
+    command(10**6 * 10**9)                             # a fallback on the wall clock
+    test.pub.publish(odometry(2))
+    assert not spin_until(test.executor, lambda: len(test.received) > 2, 1.0), \
+        'a fallback stamped past every odometry ended the wait for the command of t_1'
+    command(PERIOD)
+    assert spin_until(test.executor, lambda: len(test.received) == 3, 20.0)
+    command(3 * PERIOD)                                # the command of t_2 never comes
+    test.exchange(odometry(3), 4, timeout=20.0)        # the later one says so at once
+    test.exchange(odometry(4), 5, timeout=20.0)        # t_3's had come
+    published = time.monotonic()
+    test.pub.publish(odometry(5))                      # t_4's never comes, nor a later one
+    assert spin_until(test.executor, lambda: len(test.received) == 6, 30.0)
+    assert time.monotonic() - published >= 2.0, 'given up before command_wait'
+    assert stamps() == [0, 1, 2, 3, 4, 5]
+    assert 'no command stamped 0.010 s came before a later one' in node.output()
+    assert spin_until(test.executor, lambda: 'no command stamped 0.020 s within 2 s'
+                      in node.output(), 10.0), node.output()

@@ -15,7 +15,9 @@ tick, so that the command of t_(k-2) is the one that acted over [t_(k-1), t_k]),
 until a later command shows it will not come (DDS delivers one topic's messages in order) or
 ``command_wait`` has passed, and then takes the newest it has before it. A starved machine
 delivers late, not out of order: the wait is for the event, the timeout only for a command
-that never comes.
+that never comes. Only a command that answers odometry (stamped at or before the newest one
+here) is such a later command: the controller's stale-input fallback is stamped with the wall
+clock, which may be far from the odometry's stamps (a played bag's) and says nothing of order.
 
 An estimator that raises or returns something unusable has failed: the node keeps its last good
 estimate to the end of the run, says so once (its log and an ERROR status on /diagnostics,
@@ -74,7 +76,7 @@ class FaultEstimatorNode(QuadNode):
             self, 'wait_for_command', True, 'lockstep: the odometry of t is answered only once '
             'the command of the step before has come', read_only=True))
         self.command_wait = float(declare(
-            self, 'command_wait', 0.5, 'on the wall clock: the longest an odometry waits for '
+            self, 'command_wait', 2.0, 'on the wall clock: the longest an odometry waits for '
             'the command it pairs with (a later command ends the wait at once: that one will '
             'not come) before the newest before it is used [s]', low=0.0, read_only=True))
         self.command_lag = int(declare(
@@ -91,6 +93,8 @@ class FaultEstimatorNode(QuadNode):
         self.commands: dict[int, np.ndarray] = {}       # stamp -> commanded F1..F4
         self.held: deque[tuple[np.ndarray, int, float]] = deque()   # state, stamp, arrival
         self.first_stamp: int | None = None
+        self.newest_stamp: int | None = None                # of the odometry come so far
+        self.unpaired = 0          # wall clock: estimates made without their own command
         self.said_at: int | None = None                   # stamp of the last /diagnostics
         self.said: np.ndarray | None = None               # the decisions said then
         self.pub = self.publisher('fault_estimate', JointState)
@@ -142,6 +146,8 @@ class FaultEstimatorNode(QuadNode):
             return
         _, state, stamp = decoded
         self.health.received(stamp)
+        self.newest_stamp = stamp if self.newest_stamp is None else max(self.newest_stamp,
+                                                                          stamp)
         arrival = time.monotonic()
         if self.held or not self.estimate(state, stamp, arrival):
             self.held.append((state, stamp, arrival))
@@ -163,10 +169,19 @@ class FaultEstimatorNode(QuadNode):
         else:
             half = self.period_ns // 2
             near = [s for s in self.commands if abs(s - wanted) <= half]
-            passed = any(s > wanted + half for s in self.commands)   # it will not come now
+            passed = any(wanted + half < s <= self.newest_stamp + half   # it will not come
+                         for s in self.commands)
             if not near and not passed and time.monotonic() - arrival < self.command_wait:
                 return False, self.hover
             known = near or [s for s in self.commands if s <= wanted + half]
+            if not near:
+                self.unpaired += 1
+                self.get_logger().warn(
+                    f'odometry stamped {stamp / NS_PER_S:.3f} s: no command stamped '
+                    f'{wanted / NS_PER_S:.3f} s ' + ('came before a later one' if passed else
+                                                     f'within {self.command_wait:g} s')
+                    + f'; the newest before it is used ({self.unpaired} so far)',
+                    throttle_duration_sec=1.0)
             thrusts = self.commands[max(known)] if known else self.hover
             wanted = max(known, default=wanted)
         for old in [s for s in self.commands if s < wanted]:

@@ -179,7 +179,9 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
                           if no_plant else summarize(
                     bag, scenario, config, wall,
                     per_step_topics(realtime, topic_map, optional_roles(scenario)),
-                    {topic_map.name('markers'): markers_every}))
+                    {topic_map.name('markers'): markers_every},
+                    fallback_topics=tuple(topic_map.name(role) for role in graph.FALLBACK_ROLES)
+                    if realtime else ()))
                 failures = bag_failures(bag)
                 for failure in failures:
                     run_notice(failure)

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 import re
 import shutil
 
+import numpy as np
+
+from quad_ftc_ros.bags.reader import TopicData
 from quad_ftc_ros.bags.recover import needs_recovery, recover_bag
 from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_OK, QuadFtcError
 from quad_ftc_ros.core.params import ModelConfig
@@ -46,9 +50,14 @@ def keep_run_files(run_dir: Path, bag: Path) -> None:
 
 
 def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
-               topics: list[str], decimated: dict[str, int] | None = None) -> int:
+               topics: list[str], decimated: dict[str, int] | None = None, *,
+               fallback_topics: tuple[str, ...] = ()) -> int:
     """Check the bag holds one message per topic per step (and one per N steps on each
-    ``decimated`` topic -> N), then print the metrics from it."""
+    ``decimated`` topic -> N), then print the metrics from it.
+
+    ``fallback_topics`` (on the wall clock: the controller's outputs and what follows from
+    them) may hold more: the stale-input fallback, stamped by the wall clock between the
+    odometry's steps. Their messages stamped on a step are counted, the others said."""
     from quad_ftc_ros.bags.reader import decoded_messages, message_counts, read_bag
     from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics, FDI_TOPICS
     from quad_ftc_ros.evaluation.metrics import bag_metrics, METRIC_TOPICS
@@ -61,6 +70,12 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     counts = message_counts(bag)
     data = read_bag(bag, topics=list(METRIC_TOPICS))     # decode only what the metrics use
     recorded = data.recorded_counts() or {}
+    off_step = off_step_counts(bag, [t for t in fallback_topics if t in topics])
+    counts = {t: n - off_step.get(t, 0) for t, n in counts.items()}
+    for topic in set(off_step) & set(data.topics):     # the per-step figures: steps alone
+        data.topics[topic] = on_steps(data.topics[topic], data[METRIC_TOPICS[0]].stamp_ns)
+    recorded = {t: {**c, 'expected': c['received'] - off_step.get(t, 0)}
+                for t, c in recorded.items()}
     wrong = {t: counts.get(t, 0) for t in topics if counts.get(t, 0) != scenario.steps}
     if wrong:
         run_notice(f'bag {bag}: expected {scenario.steps} messages per topic, got '
@@ -73,7 +88,7 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
                                                     for t, n in short.items()))
         return EXIT_FAILED
     lost = {t: c for t, c in recorded.items() if t in topics
-            and not c['received'] == c['written'] == scenario.steps}
+            and not (c['received'] == c['written'] and c['expected'] == scenario.steps)}
     if lost or not recorded:
         run_notice(f'bag {bag}: node recorder received/wrote '
                    + (', '.join(f'{t} {c["received"]}/{c["written"]}'
@@ -97,10 +112,35 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
         if state_estimation is not None:
             print_metrics(f'state estimation ({scenario.state_estimator.name}), from the bag',
                           state_estimation)
-    print(f'bag: {bag} ({sum(counts.values())} messages: {scenario.steps} on each of the '
-          f'{len(topics)} per-step topics'
+    if any(off_step.values()):
+        print(', '.join(f'{n} on {t}' for t, n in off_step.items() if n)
+              + ' stamped between the steps: the stale-input fallback (the controller\'s log '
+              'says when)')
+    print(f'bag: {bag} ({sum(counts.values()) + sum(off_step.values())} messages: '
+          f'{scenario.steps} on each of the {len(topics)} per-step topics'
           + ''.join(f', {n} on {t}' for t, n in sparse.items()) + ')')
     return EXIT_OK
+
+
+def off_step_counts(bag: Path, topics: list[str]) -> dict[str, int]:
+    """Per topic, its messages whose stamps are on none of the odometry's steps."""
+    from quad_ftc_ros.bags.reader import read_bag
+    from quad_ftc_ros.evaluation.metrics import METRIC_TOPICS
+
+    if not topics:
+        return {}
+    odometry = METRIC_TOPICS[0]
+    data = read_bag(bag, topics=[odometry, *topics])
+    steps = data[odometry].stamp_ns
+    return {t: int(np.sum(~np.isin(data.topics[t].stamp_ns, steps)))
+            for t in topics if t in data.topics}
+
+
+def on_steps(topic: TopicData, steps: np.ndarray) -> TopicData:
+    """The messages of ``topic`` stamped on one of ``steps``."""
+    keep = np.isin(topic.stamp_ns, steps)
+    return dataclasses.replace(topic, log_ns=topic.log_ns[keep], stamp_ns=topic.stamp_ns[keep],
+                               values={k: v[keep] for k, v in topic.values.items()})
 
 
 def sensors_complete(bag: Path, counts: dict[str, int]) -> bool:
