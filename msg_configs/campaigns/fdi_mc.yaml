@@ -32,7 +32,7 @@ random:
   seed: 22
   vary:
     faults.0.rotor: {choice: [1, 2, 3]}       # rotor 4 fails as the second of a pair
-    faults.0.start: {uniform: [1.5, 4.0]}
+    faults.*.start: {uniform: [1.5, 4.0]}      # both rotors of a pair at one instant
     faults.0.k: {uniform: [0.6, 0.95]}
     plant.mass: {uniform: [0.585, 0.715]}
     delays.scale: {uniform: [0.0, 2.0]}

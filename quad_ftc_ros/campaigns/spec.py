@@ -320,6 +320,11 @@ def _assign(record: dict, path: str, value: Any, rate: float) -> None:
     """Set ``path`` in the record (to a copy of ``value``: runs share no mutable value);
     KeyError (with the reason) when it does not resolve."""
     value = copy.deepcopy(value)
+    if '.*' in path:        # every item of that list: a pair of faults at one drawn instant
+        head, rest = path.split('.*', 1)
+        for i in range(len(_list_at(record, head))):
+            _assign(record, f'{head}.{i}{rest}', value, rate)
+        return
     if path == SCALE:
         scale = as_float(value, 'campaign', SCALE)
         record['delays'] = {state: round(delay * scale * rate) / rate
@@ -349,6 +354,22 @@ def _assign(record: dict, path: str, value: Any, rate: float) -> None:
         target[last] = value
     else:
         raise KeyError(f'{".".join(parts[:-1])!r} is a value, not a mapping or list')
+
+
+def _list_at(record: dict, path: str) -> list:
+    """The list at ``path`` of the record; KeyError when there is none."""
+    target: Any = record
+    for depth, part in enumerate(path.split('.')):
+        where = '.'.join(path.split('.')[:depth + 1])
+        if isinstance(target, list):
+            target = _index(target, part, where)
+        elif isinstance(target, dict) and target.get(part) is not None:
+            target = target[part]
+        else:
+            raise KeyError(f'no {where!r} in the base scenario')
+    if not isinstance(target, list):
+        raise KeyError(f'{path!r} is not a list (a * stands for each of its entries)')
+    return target
 
 
 def _index_position(items: list, part: str, where: str) -> int:

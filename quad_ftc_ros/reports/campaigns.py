@@ -10,7 +10,7 @@ import numpy as np
 from quad_ftc_ros.campaigns import engine
 from quad_ftc_ros.campaigns.spec import load_campaign
 from quad_ftc_ros.core.params import ModelConfig
-from quad_ftc_ros.reports import campaign_figures, figures
+from quad_ftc_ros.reports import campaign_figures, figures, verdicts
 from quad_ftc_ros.reports.tables import render_table
 
 
@@ -71,7 +71,7 @@ def _survivability(figures_dir: Path, results_root: Path, config: ModelConfig):
     table = render_table(['law', *(f'delays x {sv:g}' for sv in scales)], rows, markdown=True)
     at_table = {name: lowest[name][1.0] for name in laws}
     weakest = min(at_table.values())
-    best = [f'`{name}`' for name in laws if at_table[name] == weakest]
+    best = [f'`{name}`' for name in verdicts.weakest_rotor_holders(at_table)]
     headline = ('**Where each law stops tracking, at the Table I delays:** every rotor tracks '
                 'down to k = ' + ', '.join(f'{at_table[name]:.2f} under `{name}`'
                                             for name in laws)

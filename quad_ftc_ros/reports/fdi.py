@@ -20,7 +20,7 @@ from quad_ftc_ros.core.estimators.registry import parse_estimator
 from quad_ftc_ros.core.params import config_dir, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS, Scenario
 from quad_ftc_ros.evaluation.fdi import result_fdi_metrics, THRESHOLDS
-from quad_ftc_ros.reports import figures
+from quad_ftc_ros.reports import figures, verdicts
 from quad_ftc_ros.reports.tables import ENVELOPE_HEADER, render_table
 
 FAULTY = [name for name in PAPER_SCENARIOS if name != 'nominal'] + ['hover_fault']
@@ -101,8 +101,12 @@ def _level(sensors) -> float:
     return round(sensors.get('noise', {}).get('x', 0.0) / LEVEL_1_X, 1)
 
 
+def _faults(faults) -> list[dict]:
+    return faults if isinstance(faults, list) else json.loads(faults)
+
+
 def _kind(faults) -> str:
-    faults = faults if isinstance(faults, list) else json.loads(faults)
+    faults = _faults(faults)
     return 'two rotors' if len(faults) > 1 else faults[0].get('kind', 'loe')
 
 
@@ -175,6 +179,8 @@ def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, l
     threshold = parse_estimator('ekf', 'report').params.threshold
     pairs = [r for r in tables['fdi_mc'] if _kind(r['faults']) == 'two rotors'
              and _level(r['sensors']) <= 1]
+    second = next(_faults(r['faults'])[1] for r in tables['fdi_mc']
+                  if _kind(r['faults']) == 'two rotors')
     pair_isolated = float(np.mean([r['isolated'] for r in pairs])) if pairs else math.nan
     pair_alarms = float(np.mean([r['false_alarm'] for r in pairs])) if pairs else math.nan
     text = (f'`fdi_mc`: {mc.size} runs ({mc_done["computed"]} computed in '
@@ -188,14 +194,18 @@ def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, l
                f'alarm (its threshold, a loss of {threshold:g}, is set for level 1); an '
                f'intermittent fault, healthy for half of each period, shows alarms in '
                f'{flapping:.0%} of its runs at level 1 or less (the rotor declared while it is '
-               f'healthy again). A loss below the threshold (k above {1 - threshold:g}) is never '
-               'declared, by design. With two rotors failing at once (the second, rotor 4, at '
-               f'k = 0.8), the first is isolated in {pair_isolated:.0%} of the runs at level 1 '
+               f'healthy again). With two rotors failing at the same instant (the second, '
+               f'rotor {second["rotor"]}, at k = {second["k"]:g}), the first is isolated in '
+               f'{pair_isolated:.0%} of the runs at level 1 '
                f'or less and a healthy rotor is declared in {pair_alarms:.0%}. The NEES of '
-               f'k_hat (median {nees:.2f} in the healthy runs) is far below 1: the filter is '
-               'conservative where the vehicle is healthy, since k_hat is clipped at 1 and so '
-               'errs by less than its σ says (an error censored at the bound), and its σ '
-               'carries the random walk that makes detection fast.')
+               f'k_hat (median {nees:.2f} in the healthy runs) is '
+               f'{verdicts.nees_reading(nees, band)}'
+               + (' (k_hat is clipped at 1, so where the vehicle is healthy it errs by less than '
+                  'its σ says: an error censored at the bound; and its σ carries the random '
+                  'walk that makes detection fast).' if nees < band[0] else '.')
+               + f' The threshold, a loss of {threshold:g} (`msg_configs/estimators/ekf.yaml`), '
+               'was chosen by hand on runs like these, and these are the runs it is judged on: '
+               'no run here is held out from its choice.')
     return '\n\n'.join([text, render_table(header, rows, markdown=True), targets,
                         verdict]), tables
 

@@ -8,10 +8,11 @@ from pathlib import Path
 
 from quad_ftc_ros.campaigns import laws
 from quad_ftc_ros.campaigns.laws import LawRun
+from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.params import ModelConfig
-from quad_ftc_ros.core.scenario import PAPER_SCENARIOS
+from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS
 from quad_ftc_ros.evaluation.metrics import RECOVERY_BAND
-from quad_ftc_ros.reports import figures
+from quad_ftc_ros.reports import figures, verdicts
 from quad_ftc_ros.reports.tables import (
     COMPARISON_HEADER,
     comparison_rows,
@@ -41,13 +42,18 @@ def laws_section(figures_dir: Path, out: Path, config: ModelConfig,
         path = figures.figure_states(series, figures_dir / f'laws_{name}.png',
                                      f'{name}: the control laws', panels)
         links.append(f'![{name}]({path.relative_to(out).as_posix()})')
+    told = parse_controller('aftsmc', 'report').params.detection_delay
+    hover = load_scenario(laws.HOVER_FAULT)
+    fault = hover.faults[0]
     return '\n\n'.join([
         '## Control laws compared',
         'The same scenarios flown by the three built-in laws (docs/CONTROLLERS.md): `ftsmc`, '
         'the paper\'s passive FT-SMC; `lqr`, LQR on the hover model; `aftsmc`, the active '
-        'FT-SMC, told of the fault one control period (5 ms) after it acts. In process, each '
+        f'FT-SMC, told of the fault {told * 1e3:g} ms after it acts (`detection_delay`). In '
+        'process, each '
         'law with its default parameters (`msg_configs/controllers/`); `hover_fault` is the '
-        'fault alone: hovering, rotor 1 at k = 0.7 from t = 1 s. Altitude dip: max |z - z_d|. '
+        f'fault alone: hovering, rotor {fault.rotor} at k = {fault.k:g} from t = '
+        f'{fault.start:g} s. Altitude dip: max |z - z_d|. '
         'Attitude peak: max |roll|, |pitch| after the fault starts (the Fig. 4 scenarios '
         'include the step\'s own tilt). Recovery: from the fault until x, y and z stay within '
         f'{RECOVERY_BAND * 100:g} cm of the reference.',
@@ -72,24 +78,16 @@ def _verdict(by: dict[tuple[str, str], LawRun], envelopes, bound: float) -> str:
     lower_dip = [n for n in faulty if dip(by['aftsmc', n]) < dip(by['ftsmc', n])]
     lower_cost = [n for n in faulty if by['aftsmc', n].cost < by['ftsmc', n].cost]
     active, passive = envelopes['aftsmc'], envelopes['ftsmc']
-    wider = [r for r in passive if active[r] < passive[r] - 1e-9]
-    narrower = [r for r in passive if active[r] > passive[r] + 1e-9]
+    wider = any(active[r] < passive[r] - 1e-9 for r in passive)
     shift = max(abs(active[r] - passive[r]) for r in passive)
     dips = ', '.join(f'`{n}` {dip(by["aftsmc", n]):.3f} m against {dip(by["ftsmc", n]):.3f} m'
                      for n in faulty)
-    transient = (dip(hover_a) < dip(hover_p) and hover_a.recovery_time < hover_p.recovery_time
-                 and hover_a.attitude_peak_deg < hover_p.attitude_peak_deg)
-    winner = ('the active law wins the fault transient' if transient else
-              'no clear win on the fault transient')
-    envelope_words = (
-        f'widens it on rotor(s) {", ".join(map(str, wider))}' if wider and not narrower else
-        f'narrows it on rotor(s) {", ".join(map(str, narrower))}' if narrower and not wider else
-        'leaves it where it was' if not wider and not narrower else 'changes it both ways')
-    buys = [what for what, bought in (('transients', transient), ('survivable faults', wider))
-            if bought]
-    knowing_buys = (' and '.join(buys) if buys else 'neither transients nor survivable faults')
-    if buys and not wider:
-        knowing_buys += ', not survivable faults'
+    won = verdicts.active_wins_transient((dip(hover_a), dip(hover_p)),
+                                         (hover_a.recovery_time, hover_p.recovery_time),
+                                         (hover_a.attitude_peak_deg, hover_p.attitude_peak_deg))
+    winner = verdicts.transient_words(won)
+    envelope_words = verdicts.envelope_change(active, passive)
+    knowing_buys = verdicts.what_knowing_buys(won, wider)
     lqr = by['lqr', 'paper_fig4_ftsmc']
     lqr_healthy, ftsmc_healthy = by['lqr', 'nominal'], by['ftsmc', 'nominal']
     lqr_dsf, lqr_inferior = by['lqr', 'paper_fig4_dsf'], by['lqr', 'delayed_inferior']
@@ -114,6 +112,7 @@ def _verdict(by: dict[tuple[str, str], LawRun], envelopes, bound: float) -> str:
         f'{ftsmc_healthy.metrics.axes["x"].settling_time:.2f} s), but under the Fig. 4 '
         f'fault it keeps a steady offset of {lqr.metrics.axes["x"].final_error:.2f} m in x '
         f'(no integral action), so it tracks only down to k = '
-        f'{max(envelopes["lqr"].values()):.2f}. With the Table I delays it stays stable '
-        f'(J {lqr_dsf.cost:.2f}; twice Table I: {lqr_inferior.cost:.2f}).',
+        f'{max(envelopes["lqr"].values()):.2f}. With the Table I delays '
+        f'{verdicts.still_tracks(lqr_dsf.tracks)} (J {lqr_dsf.cost:.2f}); at twice Table I '
+        f'{verdicts.still_tracks(lqr_inferior.tracks)} (J {lqr_inferior.cost:.2f}).',
     ])

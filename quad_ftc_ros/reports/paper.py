@@ -35,7 +35,7 @@ from quad_ftc_ros.evaluation.criteria import (
     YAW_LIMIT,
 )
 from quad_ftc_ros.evaluation.metrics import bag_metrics, RunMetrics
-from quad_ftc_ros.reports import figures
+from quad_ftc_ros.reports import figures, verdicts
 from quad_ftc_ros.reports.campaigns import campaigns_section
 from quad_ftc_ros.reports.fdi import fdi_section
 from quad_ftc_ros.reports.laws import laws_section
@@ -183,6 +183,11 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
     nominal, ftsmc = metrics['nominal'], metrics['paper_fig4_ftsmc']
     dsf, inferior = metrics['paper_fig4_dsf'], metrics['delayed_inferior']
     by_state = {c.state: c for c in curves}
+    paper = load_scenario('paper_fig4_ftsmc')
+    fault = paper.faults[0]
+    config = load_model_config()
+    the_fault = f'rotor {fault.rotor} at k = {fault.k:g} from t = {fault.start:g} s'
+    target = ', '.join(f'{getattr(paper.reference, axis):g} m' for axis in ('x', 'y'))
     min_k = {name: max(env.values()) for name, env in envelopes.items()}   # the worst rotor
 
     def settle(m):
@@ -192,11 +197,12 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         return max(m.axes['x'].overshoot, m.axes['y'].overshoot)
 
     # Claim 1: tracking under the LOE fault.
-    holds1 = (math.isfinite(settle(ftsmc)) and ftsmc.axes['x'].final_error < FINAL_ERROR_LIMIT
-              and ftsmc.axes['y'].final_error < FINAL_ERROR_LIMIT)
+    verdict1 = verdicts.tracking_claim(
+        settle(ftsmc), [ftsmc.axes['x'].final_error, ftsmc.axes['y'].final_error],
+        FINAL_ERROR_LIMIT)
     margin = min_k['paper_fig4_ftsmc'] - bound
     claim1 = (
-        f'**{"Holds" if holds1 else "Does not hold"}.** With rotor 1 at k = 0.75 from t = 2 s, x '
+        f'**{verdict1}.** With {the_fault}, x '
         f'and y settle within {settle(ftsmc):.2f} s (healthy: {settle(nominal):.2f} s), end '
         f'{max(ftsmc.axes["x"].final_error, ftsmc.axes["y"].final_error):.1e} m from the '
         f'target, and the altitude moves by at most {ftsmc.axes["z"].max_deviation:.3f} m '
@@ -207,13 +213,13 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         f'{margin:.3f} of what the thrust limit allows.')
 
     # Claim 2: delays degrade the FT-SMC.
-    worse_inferior = costs['delayed_inferior'] > costs['paper_fig4_ftsmc']
     degrading = _first_degrading(uniform)
     harmless = _last_harmless(uniform)
     unstable = [d for d, c in zip(uniform.delays, uniform.costs) if not c < 10 * uniform.costs[0]]
+    verdict2 = verdicts.delay_claim(costs['paper_fig4_ftsmc'], costs['delayed_inferior'],
+                                    harmless)
     claim2 = (
-        f'**{"Holds" if worse_inferior else "Does not hold"} for delays beyond Table I; '
-        f'{"not for every delay" if harmless > 0 else "and for any delay"}.** Twice the Table I '
+        f'**{verdict2}.** Twice the Table I '
         f'delays (`delayed_inferior`) raise J from '
         f'{costs["paper_fig4_ftsmc"]:.2f} to {costs["delayed_inferior"]:.2f}, the overshoot '
         f'from {overshoot(ftsmc):.2f} % to {overshoot(inferior):.2f} % and the peak tilt from '
@@ -226,14 +232,11 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
            if unstable else '') + '.')
 
     # Claim 3: Table I delays improve the transient over the undelayed FT-SMC.
-    better = costs['paper_fig4_dsf'] < costs['paper_fig4_ftsmc'] and settle(dsf) < settle(ftsmc)
-    paid = [what for what, higher in (
-        ('overshoot', overshoot(dsf) > overshoot(ftsmc)),
-        ('tilt', dsf.max_tilt_deg > ftsmc.max_tilt_deg)) if higher]
-    price = (f', at a price in {" and ".join(paid)}' if paid else
-             ', at no price in overshoot or tilt')
+    verdict3 = verdicts.dsf_claim(costs['paper_fig4_dsf'], costs['paper_fig4_ftsmc'],
+                                  settle(dsf), settle(ftsmc), overshoot(dsf), overshoot(ftsmc),
+                                  dsf.max_tilt_deg, ftsmc.max_tilt_deg)
     claim3 = (
-        f'**{"Holds" if better else "Does not hold"} for settling time and ITAE{price}.** With '
+        f'**{verdict3}.** With '
         f'Table I delays x and y settle in '
         f'{dsf.axes["x"].settling_time:.2f} s / {dsf.axes["y"].settling_time:.2f} s instead of '
         f'{ftsmc.axes["x"].settling_time:.2f} s / {ftsmc.axes["y"].settling_time:.2f} s, and J '
@@ -269,8 +272,9 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         'run\'s; the verdicts are '
         f'computed from them. Bags of this run: `{bag_dir}` (not kept in git).',
         'Vehicle OS4 (`msg_configs/vehicle.yaml`), gains `msg_configs/controllers/ftsmc.yaml`, '
-        'control 200 Hz, RK4 at 1 kHz. The fault of the Fig. 4 scenarios: rotor 1 (front) at '
-        'k = 0.75 from t = 2 s. Cost of a transient: J = ITAE_x + ITAE_y + ITAE_z + 100 '
+        f'control {paper.control_rate:g} Hz, RK4 at '
+        f'{paper.control_rate * config.substeps / 1000:g} kHz. The fault of the Fig. 4 '
+        f'scenarios: {the_fault}. Cost of a transient: J = ITAE_x + ITAE_y + ITAE_z + 100 '
         'integral(roll^2 + pitch^2) dt (`quad_ftc_ros/evaluation/criteria.py`).',
         '## The paper\'s claims, as measured',
         '1. *SMC holds tracking under loss-of-effectiveness faults.* ' + claim1,
@@ -298,7 +302,8 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         f'![uniform delay]({rel["uniform"]})',
         '## Fault envelope',
         f'The smallest k (step {ENVELOPE_STEP:g}) at which a single weak rotor still tracks the '
-        '{10 m, 10 m} step, the fault starting at t = 2 s. Tracks: the state stays finite, x '
+        f'{{{target}}} step, the fault starting at t = {fault.start:g} s. Tracks: the state '
+        'stays finite, x '
         f'and y end within {FINAL_ERROR_LIMIT:g} m and settle, altitude within '
         f'{ALTITUDE_LIMIT:g} m, yaw within {YAW_LIMIT:g} rad, tilt below {TILT_LIMIT_DEG:g} '
         'deg. Physical bound: at hover each rotor must give m g / 4, so k >= (m g / 4) / '

@@ -29,7 +29,7 @@ from quad_ftc_ros.evaluation.criteria import (
 )
 from quad_ftc_ros.evaluation.executor import evaluate_runs
 from quad_ftc_ros.evaluation.metrics import result_metrics
-from quad_ftc_ros.reports import figures
+from quad_ftc_ros.reports import figures, verdicts
 from quad_ftc_ros.reports.tables import render_table
 
 MASS_ERRORS = (-60, -50, -40, -30, -20, -10, 0, 10, 20, 30, 40, 50, 60)        # [%]
@@ -149,24 +149,24 @@ def _robustness(figures_dir: Path, config: ModelConfig) -> tuple[str, Path]:
                                         row_label='plant mass error [%]',
                                         column_label='plant inertia error (Ix, Iy, Iz) [%]')
     (_, healthy_mass, healthy_inertia), (_, fault_mass, fault_inertia) = words
+    fault_k = cases['Fig. 4 fault'].faults[0].k
     heavy_limit = (1.0 / nominal.hover_thrust * nominal.max_thrust - 1.0) * 100
-    fault_limit = (0.75 / nominal.hover_thrust * nominal.max_thrust - 1.0) * 100
-    def span(found, grid):
-        return 'the whole grid' if tuple(found) == (grid[0], grid[-1]) else 'a band'
+    fault_limit = (fault_k / nominal.hover_thrust * nominal.max_thrust - 1.0) * 100
+    verdict = verdicts.model_error_claim(healthy_mass, healthy_inertia, MASS_ERRORS,
+                                         INERTIA_ERRORS)
     text = (
-        f'**Holds over {span(healthy_inertia, INERTIA_ERRORS)} of inertia errors and '
-        f'{span(healthy_mass, MASS_ERRORS)} of mass errors (healthy).** The plant\'s mass '
+        f'**{verdict} (healthy).** The plant\'s mass '
         'and its three '
         f'inertias (scaled together) off the nominal model the controller is built on, on '
         f'the 10 m step. Healthy, FT-SMC tracks for mass errors from {healthy_mass[0]:+g} % to '
         f'{healthy_mass[1]:+g} % and inertia errors from {healthy_inertia[0]:+g} % to '
         f'{healthy_inertia[1]:+g} % (the grid\'s edges: {MASS_ERRORS[0]:+d} .. '
         f'{MASS_ERRORS[-1]:+d} %, {INERTIA_ERRORS[0]:+d} .. {INERTIA_ERRORS[-1]:+d} %); with '
-        f'the Fig. 4 fault (rotor 1 at k = 0.75) from {fault_mass[0]:+g} % to '
+        f'the Fig. 4 fault (rotor 1 at k = {fault_k:g}) from {fault_mass[0]:+g} % to '
         f'{fault_mass[1]:+g} % in mass and {fault_inertia[0]:+g} % to {fault_inertia[1]:+g} % '
         f'in inertia. What bounds the heavy side is thrust, not the law: hovering needs '
         f'm g / 4 per rotor, F_max allows a mass {heavy_limit:+.0f} % healthy and '
-        f'{fault_limit:+.0f} % with one rotor at k = 0.75, before any thrust is left to '
+        f'{fault_limit:+.0f} % with one rotor at k = {fault_k:g}, before any thrust is left to '
         'manoeuvre. The altitude integral absorbs the mass error; the sliding surfaces '
         'absorb the inertia error.')
     table = render_table(['case', 'mass error tracked (nominal inertia)',
@@ -206,9 +206,8 @@ def _noise(figures_dir: Path, config: ModelConfig) -> tuple[str, Path]:
               if mean['FT-SMC + DSF', gusts, level][1] < mean['FT-SMC', gusts, level][1]]
     total = 2 * len(NOISE_LEVELS)
     unit = mean['FT-SMC', False, 1.0][2], mean['FT-SMC + DSF', False, 1.0][2]
-    holds = len(lower) == total
     verdict = (
-        f'**{"Holds" if holds else "Holds only in part"} under noise: DSF has the lower J in '
+        f'**{verdicts.share_claim(len(lower), total)} under noise: DSF has the lower J in '
         f'{len(lower)} of {total} cells and settles faster in {len(faster)} of {total}.** '
         f'Noise level 1 is {BASE_NOISE["x"] * 100:g} cm on position, '
         f'{BASE_NOISE["vx"] * 100:g} cm/s on velocity, {BASE_NOISE["roll"] * 1000:g} mrad on '

@@ -213,11 +213,15 @@ def state_estimation_section(config: ModelConfig) -> str:
     envelope_table, envelope_text = envelopes(config, suite_from)
     faults_table, faults_text = sensor_faults(config, suite_from)
     fdi_table, fdi_text = fdi_on_estimates(config, suite_from)
+    imu, mocap = suite_from.suite.imu, suite_from.suite.mocap
     return '\n\n'.join([
         '## On the rig\'s sensors: the state estimator in the loop',
         'The paper\'s scenarios flown on what a lab\'s vehicle has instead of the true state: '
-        'a 1 kHz IMU (gyro 5 mrad/s and accelerometer 0.05 m/s^2 noise, biases) and a 100 Hz '
-        'motion capture (1 mm, 2 mrad, 12 ms late, 1 % of poses lost), the sensors of '
+        f'a {imu.rate / 1000:g} kHz IMU (gyro {imu.gyro_noise * 1000:g} mrad/s and '
+        f'accelerometer {imu.accel_noise:g} m/s^2 noise, biases) and a {mocap.rate:g} Hz '
+        f'motion capture ({mocap.position_noise * 1000:g} mm, '
+        f'{mocap.attitude_noise * 1000:g} mrad, {mocap.latency * 1000:g} ms late, '
+        f'{mocap.dropout:.0%} of poses lost), the sensors of '
         f'`{SUITE_SCENARIO}`, through the inertial EKF (docs/STATE_ESTIMATION.md); the DSF '
         'delays then act on its estimate. In process (the graph gives the same numbers: '
         f'tested, and the golden bag `{SUITE_SCENARIO}`).',

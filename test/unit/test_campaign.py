@@ -90,6 +90,29 @@ def test_delays_scale_and_a_new_law_with_its_own_defaults():
     assert c.runs()[0].run_id == 'c0'
 
 
+def test_a_star_sets_every_entry_of_a_list():
+    pair = [{'rotor': 1, 'k': 0.7, 'start': 2.0}, {'rotor': 4, 'k': 0.8, 'start': 2.0}]
+    c = campaign(grid={'faults': [pair, [pair[0]], []]},
+                 random={'n': 3, 'seed': 1, 'vary': {'faults.*.start': {'uniform': [0.5, 2.0]}}})
+    scenarios = [c.scenario(run) for run in c.runs()]
+    starts = [[f.start for f in s.faults] for s in scenarios]
+    assert [len(s) for s in starts] == [2, 2, 2, 1, 1, 1, 0, 0, 0]
+    assert all(len(set(s)) == 1 for s in starts[:3]) and len({s[0] for s in starts[:3]}) == 3
+    assert [s[0] for s in starts[3:6]] == [s[0] for s in starts[:3]]    # the same draws
+    with pytest.raises(ConfigError, match=r"c.yaml: random.vary.delays.\*.x: 'delays' is not "
+                                          r'a list'):
+        campaign(random={'n': 2, 'seed': 1, 'vary': {'delays.*.x': {'uniform': [0.0, 0.1]}}})
+
+
+def test_fdi_mc_fails_both_rotors_of_a_pair_at_one_instant():
+    c = load_campaign('fdi_mc')
+    pairs = [c.scenario(run) for run in c.runs() if len(run.record['faults']) == 2]
+    assert len(pairs) == 200
+    assert all(s.faults[0].start == s.faults[1].start for s in pairs)
+    assert len({s.faults[1].start for s in pairs}) == 40        # drawn, not the grid's 2 s
+    assert all(1.5 <= s.faults[0].start <= 4.0 for s in pairs)
+
+
 def test_the_bundled_campaigns_load():
     assert {'survivability', 'robustness_mc', 'fdi_mc', 'fdi_healthy',
             'fdi_stuck'} <= set(bundled_campaigns())
