@@ -4,7 +4,7 @@ a starved machine flies older commands than the ones the estimator pairs with (t
 no estimator on the commands can know. The graph test judges the pairing of stamps; this prints
 what it costs when the pace is lost.
 
-Per run of a hover, rotor 3 at k = 0.7 from 1 s (aftsmc on the EKF, 3 s, --realtime): which
+Per run of `fdi_realtime` (a hover, rotor 3 at k = 0.7 from 1 s, aftsmc on the EKF, 3 s): which
 command the plant flew over each step (told from the recorded states: the one of the recorded
 applied commands that integrates state k-1 into state k), the detection time, isolation,
 false alarm, k error and largest yaw. Start it beside other work (another graph, busy loops) to
@@ -25,20 +25,11 @@ import numpy as np
 
 from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.params import config_dir, load_model_config
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics
 
-SCENARIO = '''\
-name: fdi_realtime
-duration: 3.0
-reference: {x: 0.0, y: 0.0, z: 0.0}
-faults:
-  - {rotor: 3, k: 0.7, start: 1.0}
-controller: aftsmc
-estimator: ekf
-'''
 LOOK_BACK = 400        # periods searched for the command a step flew
 
 
@@ -69,8 +60,7 @@ def main() -> None:
     config = load_model_config()
     print(f'{runs} real-time runs of fdi_realtime (rotor 3 at k = 0.7 from 1 s), this machine')
     with tempfile.TemporaryDirectory() as tmp:
-        scenario_file = Path(tmp) / 'fdi_realtime.yaml'
-        scenario_file.write_text(SCENARIO)
+        scenario_file = config_dir() / 'scenarios' / 'fdi_realtime.yaml'
         scenario = load_scenario(str(scenario_file))
         for run in range(runs):
             bag = Path(tmp) / f'bag{run}'

@@ -8,6 +8,7 @@ from pathlib import Path
 import re
 import sys
 import tempfile
+import time
 from typing import Sequence
 
 from quad_ftc_ros.bags.diff import DEFAULT_TOLERANCE
@@ -24,6 +25,9 @@ from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.nodes.live import DEFAULT_PORT as LIVE_PORT
 from quad_ftc_ros.ros.run.params_files import DEFAULT_STEP_TIMEOUT, MARKERS_EVERY
 from quad_ftc_ros.ros.topics import DEFAULT_MAP
+
+RESULTS_DIR = Path('docs') / 'results'      # the page's numbers, one JSON file per section
+PAGE = Path('docs') / 'REPRODUCTION.md'
 
 FIG4_PAIR = ['paper_fig4_ftsmc', 'paper_fig4_dsf']
 
@@ -287,11 +291,38 @@ def cmd_sweep_delays(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    """Regenerate docs/REPRODUCTION.md and its figures from fresh bags and sweeps."""
+    """Measure the page's numbers from fresh bags and sweeps, save them, render the page."""
+    from quad_ftc_ros.reports.reproduction import render
     from quad_ftc_ros.ros.run.reproduce import reproduce
 
-    print(f'written {reproduce(args.out, args.bags)}')
+    _writable_page(args.out)
+    written = reproduce(args.results, args.bags, reuse=args.reuse)
+    print(f'numbers: {", ".join(str(p) for p in written)}')
+    print(f'written {render(args.results, args.out)}')
     return EXIT_OK
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Render the page and its figures from the saved numbers."""
+    from quad_ftc_ros.reports.reproduction import render
+
+    _writable_page(args.out)
+    started = time.monotonic()
+    page = render(args.results, args.out)
+    print(f'written {page} from {args.results} in {time.monotonic() - started:.1f} s')
+    return EXIT_OK
+
+
+def _page_arguments(parser: argparse.ArgumentParser, results: str) -> None:
+    parser.add_argument('--results', type=Path, default=RESULTS_DIR,
+                        help=f'{results} (default {RESULTS_DIR})')
+    parser.add_argument('--out', type=Path, default=PAGE, help=f'the page (default {PAGE}; '
+                        'its figures go beside it, in figures/)')
+
+
+def _writable_page(page: Path) -> None:
+    if not page.parent.is_dir():
+        raise QuadFtcError(f'--out {page}: no folder {page.parent}')
 
 
 def cmd_sweep_faults(args: argparse.Namespace) -> int:
@@ -491,12 +522,20 @@ def build_parser() -> argparse.ArgumentParser:
                         help='absolute tolerance on every value')
     replay.set_defaults(func=cmd_replay)
 
-    reproduce = commands.add_parser('reproduce', help='regenerate docs/REPRODUCTION.md: '
-                                    'figures, tables and verdicts from fresh runs')
-    reproduce.add_argument('--out', type=Path, default=Path('docs'), help='output folder')
+    reproduce = commands.add_parser('reproduce', help='measure everything docs/REPRODUCTION.md '
+                                    'states from fresh runs, save the numbers, render the page')
+    _page_arguments(reproduce, 'where the numbers go')
     reproduce.add_argument('--bags', type=Path, default=Path('bags'),
                            help='where the fresh bags go')
+    reproduce.add_argument('--reuse', type=Path, help='measure from the bags and campaign '
+                           'results of an earlier refresh (a reproduce-* folder under --bags) '
+                           'instead of recording new ones')
     reproduce.set_defaults(func=cmd_reproduce)
+
+    report = commands.add_parser('report', help='render docs/REPRODUCTION.md and its figures '
+                                 'from the saved numbers alone (seconds)')
+    _page_arguments(report, 'the saved numbers')
+    report.set_defaults(func=cmd_report)
 
     info = commands.add_parser('info', help='topics, types, counts and duration of a bag')
     info.add_argument('bag', type=Path, help='rosbag2 folder (or its .mcap file)')

@@ -9,19 +9,14 @@ from typing import Sequence
 import numpy as np
 
 from quad_ftc_ros.core.errors import QuadFtcError
+from quad_ftc_ros.reports import canvas
 
 DISTRIBUTION_METRICS = ('J', 'altitude_dip', 'settling_x', 'max_tilt_deg')
-
-
-def _plt():
-    from quad_ftc_ros.reports.figures import plt  # the Agg backend, chosen there
-    return plt
 
 
 def heat_map(columns: dict[str, list], rows_key: str, columns_key: str, metric: str,
              path: Path, title: str) -> Path:
     """``metric`` ('tracks': the fraction that tracks; else its median) over two keys."""
-    plt = _plt()
     columns = {**columns, rows_key: _binned(columns[rows_key]),
                columns_key: _binned(columns[columns_key])}
     row_values = sorted(dict.fromkeys(columns[rows_key]), key=_order)
@@ -35,7 +30,8 @@ def heat_map(columns: dict[str, list], rows_key: str, columns_key: str, metric: 
             if mask.any():
                 cell = values[mask]
                 grid[i, j] = cell.mean() if metric == 'tracks' else np.median(cell)
-    fig, ax = plt.subplots(figsize=(1.0 + 0.6 * len(column_values), 1.5 + 0.45 * len(row_values)))
+    fig, ax = canvas.subplots(figsize=(1.0 + 0.6 * len(column_values),
+                                       1.5 + 0.45 * len(row_values)))
     if metric == 'tracks':
         image = ax.imshow(grid, origin='lower', cmap='RdYlGn', vmin=0.0, vmax=1.0,
                           aspect='auto')
@@ -56,15 +52,14 @@ def heat_map(columns: dict[str, list], rows_key: str, columns_key: str, metric: 
     fig.colorbar(image, ax=ax, label=label)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+    canvas.close(fig)
     return path
 
 
 def distributions(columns: dict[str, list], group_key: str | None, path: Path,
                   title: str, metrics: Sequence[str] = DISTRIBUTION_METRICS) -> Path:
     """Histograms of ``metrics`` over the runs, one series per value of ``group_key``."""
-    plt = _plt()
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4.0 * len(metrics), 3.8))
+    fig, axes = canvas.subplots(1, len(metrics), figsize=(4.0 * len(metrics), 3.8))
     groups = (sorted(dict.fromkeys(columns[group_key]), key=_order) if group_key else [None])
     for ax, metric in zip(np.atleast_1d(axes), metrics):
         values = np.array(columns[metric], dtype=float)
@@ -87,7 +82,7 @@ def distributions(columns: dict[str, list], group_key: str | None, path: Path,
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+    canvas.close(fig)
     return path
 
 

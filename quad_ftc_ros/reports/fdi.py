@@ -52,28 +52,32 @@ def flown(scenario: Scenario, law: str, estimator: str | None) -> Scenario:
     return dataclasses.replace(scenario, estimator=parse_estimator(estimator, 'report'))
 
 
-def three_way(config: ModelConfig) -> tuple[str, dict]:
-    """The faulty paper scenarios and hover_fault flown the three ways; Markdown and, by
-    (scenario, way), (altitude dip, attitude peak, recovery, J, tracks, detection)."""
+def three_way(config: ModelConfig) -> dict:
+    """The faulty paper scenarios and hover_fault flown the three ways; by (scenario, way),
+    (altitude dip, attitude peak, recovery, J, tracks, EKF detection time)."""
     scenarios = [flown(load_scenario(name), law, estimator)
                  for name in FAULTY for law, estimator in WAYS]
     runs = fly(scenarios, config)
-    figures, rows = {}, []
+    figures = {}
     for scenario, run in zip(scenarios, runs):
         way = (scenario.controller.name, None if scenario.estimator is None
                else scenario.estimator.name)
         estimation = result_fdi_metrics(run.result)
         detection = math.nan if estimation is None else estimation.detection_time
-        dip = run.metrics.axes['z'].max_deviation
-        figures[scenario.name, way] = (dip, run.attitude_peak_deg, run.recovery_time, run.cost,
+        figures[scenario.name, way] = (run.metrics.axes['z'].max_deviation,
+                                       run.attitude_peak_deg, run.recovery_time, run.cost,
                                        run.tracks, detection)
-        rows.append([f'`{scenario.name}`', _label(*way), f'{dip:.3f}',
-                     f'{run.attitude_peak_deg:.2f}', f'{run.recovery_time:.2f}',
-                     f'{run.cost:.2f}', 'yes' if run.tracks else 'no',
-                     '-' if math.isnan(detection) else f'{detection * 1e3:.0f}'])
+    return figures
+
+
+def three_way_table(figures: dict) -> str:
+    rows = [[f'`{name}`', _label(*way), f'{dip:.3f}', f'{peak:.2f}', f'{recovery:.2f}',
+             f'{cost:.2f}', 'yes' if tracks else 'no',
+             '-' if math.isnan(detection) else f'{detection * 1e3:.0f}']
+            for (name, way), (dip, peak, recovery, cost, tracks, detection) in figures.items()]
     header = ['scenario', 'law', 'altitude dip [m]', 'attitude peak after the fault [deg]',
               'recovery (1 cm) [s]', 'J', 'tracks', 'EKF detection [ms]']
-    return render_table(header, rows, markdown=True), figures
+    return render_table(header, rows, markdown=True)
 
 
 def _three_way_verdict(figures: dict) -> str:
@@ -116,16 +120,45 @@ def _target_runs(runs: list[dict]) -> list[dict]:
             and r['faults.0.k'] <= 0.8]
 
 
-def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, list[dict]]]:
-    """Run fdi_mc, fdi_healthy and fdi_stuck into ``results_root``; the Markdown of the first
-    two (tables, targets, verdicts) and every campaign's rows by name."""
-    done = {}
-    tables = {}
+def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
+    """Run fdi_mc, fdi_healthy and fdi_stuck into ``results_root``: each campaign's size,
+    cost and description, and its rows with what the section reads of them."""
+    out = {}
     for name in ('fdi_mc', 'fdi_healthy', 'fdi_stuck'):
         campaign = load_campaign(str(config_dir() / 'campaigns' / f'{name}.yaml'))
         folder = results_root / name
-        done[name] = (campaign, engine.run_campaign(campaign, folder, config, resume=True))
-        tables[name] = engine.read_results(folder).to_pylist()
+        done = engine.run_campaign(campaign, folder, config, resume=True)
+        out[name] = {'size': campaign.size, 'description': campaign.description,
+                     'computed': done['computed'], 'wall': done['wall'],
+                     'workers': done['workers'],
+                     'rows': [_slim(row) for row in engine.read_results(folder).to_pylist()]}
+    return out
+
+
+ROW_KEYS = ('faults.0.k', 'faults.0.thrust', 'detection_time', 'convergence_time', 'isolated',
+            'false_alarm', 'k_error', 'nees', 'alarm_level', 'detection_at', 'tracks')
+
+
+def _slim(row: dict) -> dict:
+    """What the section reads of a campaign row: its faults and its noise level's x where
+    the campaign varies them, the FDI figures."""
+    out = {key: _plain(row[key]) for key in ROW_KEYS if key in row}
+    if 'faults' in row:
+        out['faults'] = _faults(row['faults'])
+    if 'sensors' in row:
+        sensors = row['sensors'] if isinstance(row['sensors'], dict) else \
+            json.loads(row['sensors'])
+        out['sensors'] = {'noise': {'x': sensors.get('noise', {}).get('x', 0.0)}}
+    return out
+
+
+def _plain(value):
+    return [float(v) for v in value] if isinstance(value, (list, tuple, np.ndarray)) else value
+
+
+def campaigns_text(campaigns: dict, threshold: float, band: tuple[float, float]) -> str:
+    """The Markdown of fdi_mc and fdi_healthy (tables, targets, verdicts) from their rows."""
+    tables = {name: c['rows'] for name, c in campaigns.items()}
     rows, by = [], {}
     for run in tables['fdi_mc']:
         by.setdefault((_kind(run['faults']), _level(run['sensors'])), []).append(run)
@@ -151,7 +184,6 @@ def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, l
     nees = float(np.median([r['nees'] for r in healthy]))
     median, p95 = float(np.median(detection)), float(np.percentile(detection, 95))
     settle, settle_p95 = float(np.median(convergence)), float(np.percentile(convergence, 95))
-    band = nees_band()
     met = [median <= TARGET_DETECTION[0] and p95 <= TARGET_DETECTION[1],
            settle <= TARGET_DETECTION[0] and settle_p95 <= TARGET_DETECTION[1],
            isolation >= TARGET_ISOLATION, alarms == 0, band[0] <= nees <= band[1],
@@ -169,23 +201,22 @@ def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, l
              f'median {nees:.2f}'),
             ('k_hat error (RMS, last 2 s of the run)', '<= 0.05', f'at most {k_error:.3f}')],
             met)], markdown=True)
-    mc, mc_done = done['fdi_mc']
+    mc = campaigns['fdi_mc']
     level_2 = [r for r in tables['fdi_mc'] if _level(r['sensors']) >= 2]
     noisy_alarms = np.mean([r['false_alarm'] for r in level_2]) if level_2 else math.nan
     noisy_levels = sorted({_level(r['sensors']) for r in level_2})
     intermittent = [r for r in tables['fdi_mc'] if _kind(r['faults']) == 'intermittent'
                     and _level(r['sensors']) <= 1]
     flapping = np.mean([r['false_alarm'] for r in intermittent]) if intermittent else math.nan
-    threshold = parse_estimator('ekf', 'report').params.threshold
     pairs = [r for r in tables['fdi_mc'] if _kind(r['faults']) == 'two rotors'
              and _level(r['sensors']) <= 1]
     second = next(_faults(r['faults'])[1] for r in tables['fdi_mc']
                   if _kind(r['faults']) == 'two rotors')
     pair_isolated = float(np.mean([r['isolated'] for r in pairs])) if pairs else math.nan
     pair_alarms = float(np.mean([r['false_alarm'] for r in pairs])) if pairs else math.nan
-    text = (f'`fdi_mc`: {mc.size} runs ({mc_done["computed"]} computed in '
-            f'{mc_done["wall"]:.0f} s on {mc_done["workers"]} workers); {mc.description} '
-            f'`fdi_healthy`: {len(healthy)} runs; {done["fdi_healthy"][0].description}')
+    text = (f'`fdi_mc`: {mc["size"]} runs ({mc["computed"]} computed in '
+            f'{mc["wall"]:.0f} s on {mc["workers"]} workers); {mc["description"]} '
+            f'`fdi_healthy`: {len(healthy)} runs; {campaigns["fdi_healthy"]["description"]}')
     verdict = (f'**{sum(met)} of {len(met)} targets met.** The EKF finds a loss of 20 % or more '
                f'in {median * 1e3:.0f} ms (median) at noise level 1 or less, with '
                f'{alarms} false alarm{"" if alarms == 1 else "s"} in {len(healthy)} healthy '
@@ -206,20 +237,21 @@ def campaigns(results_root: Path, config: ModelConfig) -> tuple[str, dict[str, l
                + f' The threshold, a loss of {threshold:g} (`msg_configs/estimators/ekf.yaml`), '
                'was chosen by hand on runs like these, and these are the runs it is judged on: '
                'no run here is held out from its choice.')
-    return '\n\n'.join([text, render_table(header, rows, markdown=True), targets,
-                        verdict]), tables
+    return '\n\n'.join([text, render_table(header, rows, markdown=True), targets, verdict])
 
 
-def envelopes(config: ModelConfig) -> tuple[str, dict]:
+def envelopes(config: ModelConfig) -> dict:
     """The fault envelope (smallest tracking k per rotor, on paper_fig4_ftsmc's step and fault
-    time) of the three ways; Markdown and the envelopes by way."""
+    time) of the three ways, by way."""
     base = load_scenario('paper_fig4_ftsmc')
     ks = k_grid()
-    by_way = {way: fault_envelope(flown(base, *way), ks=ks, config=config) for way in WAYS}
-    bound = physical_bound(config)
+    return {way: fault_envelope(flown(base, *way), ks=ks, config=config) for way in WAYS}
+
+
+def envelopes_table(by_way: dict, bound: float) -> str:
     rows = [[_label(*way), *(f'{env[r]:.2f}' for r in (1, 2, 3, 4)), f'{bound:.3f}']
             for way, env in by_way.items()]
-    return render_table(['law', *ENVELOPE_HEADER], rows, markdown=True), by_way
+    return render_table(['law', *ENVELOPE_HEADER], rows, markdown=True)
 
 
 def _envelope_verdict(by_way: dict, figures_by_run: dict) -> str:
@@ -236,41 +268,57 @@ def _envelope_verdict(by_way: dict, figures_by_run: dict) -> str:
                    for r in wider) + '.'))
 
 
-def trade_off(runs: list[dict], healthy: list[dict], threshold: float, figures_dir: Path,
-              out: Path) -> str:
+def trade_off_numbers(runs: list[dict], healthy: list[dict]) -> dict:
     """The decision threshold's trade-off from fdi_mc's threshold sweeps (evaluation.fdi):
-    detection of LOE k <= 0.8 at noise <= 1 against false alarms, per threshold."""
+    per threshold of THRESHOLDS, detection of LOE k <= 0.8 at noise <= 1 (median, 95th
+    percentile, share detected) and the share of runs with a false alarm."""
     quiet = [r for r in runs if _level(r['sensors']) <= 1]
     target = _target_runs(runs)
     # an intermittent fault's healthy half-periods count as false alarms by the definition;
     # the threshold's alarms are read on the other kinds
     steady = [r for r in quiet if _kind(r['faults']) != 'intermittent']
     detection = np.array([r['detection_at'] for r in target], dtype=float)
-    median = [float(np.median(column)) for column in detection.T]
     with np.errstate(invalid='ignore'):        # inf - inf where the 95th is never detected
         p95 = [float(np.nan_to_num(np.percentile(column, 95), nan=math.inf))
                for column in detection.T]
-    alarm_mc = [float(np.mean([r['alarm_level'] > h for r in steady])) for h in THRESHOLDS]
-    alarm_healthy = [float(np.mean([r['alarm_level'] > h for r in healthy]))
-                     for h in THRESHOLDS]
-    path = figures.figure_trade_off(
-        THRESHOLDS, {'LOE k <= 0.8, noise <= 1: median': median, '... 95th percentile': p95},
-        {f'fdi_mc, noise <= 1 ({len(steady)} runs)': alarm_mc,
-         f'fdi_healthy ({len(healthy)} runs)': alarm_healthy}, threshold,
-        figures_dir / 'fdi_trade_off.png')
+    return {'thresholds': list(THRESHOLDS), 'steady_runs': len(steady),
+            'healthy_runs': len(healthy),
+            'median': [float(np.median(column)) for column in detection.T], 'p95': p95,
+            'detected': [float(np.mean(np.isfinite(column))) for column in detection.T],
+            'alarm_mc': [float(np.mean([r['alarm_level'] > h for r in steady]))
+                         for h in THRESHOLDS],
+            'alarm_healthy': [float(np.mean([r['alarm_level'] > h for r in healthy]))
+                              for h in THRESHOLDS]}
+
+
+TRADE_OFF_PNG = 'fdi_trade_off.png'
+
+
+def trade_off_figure(sweep: dict, threshold: float, figures_dir: Path) -> Path:
+    return figures.figure_trade_off(
+        sweep['thresholds'], {'LOE k <= 0.8, noise <= 1: median': sweep['median'],
+                              '... 95th percentile': sweep['p95']},
+        {f'fdi_mc, noise <= 1 ({sweep["steady_runs"]} runs)': sweep['alarm_mc'],
+         f'fdi_healthy ({sweep["healthy_runs"]} runs)': sweep['alarm_healthy']}, threshold,
+        figures_dir / TRADE_OFF_PNG)
+
+
+def trade_off(sweep: dict, threshold: float, drawn: set[str]) -> str:
+    """The trade-off's table, figure link and verdict (``trade_off_numbers``)."""
+    thresholds, median, p95 = sweep['thresholds'], sweep['median'], sweep['p95']
+    alarm_mc, alarm_healthy = sweep['alarm_mc'], sweep['alarm_healthy']
     rows = [[f'{h:g}' + (' (in use)' if abs(h - threshold) < 1e-9 else ''),
              f'{m * 1e3:.0f}' if math.isfinite(m) else 'inf',
              f'{q * 1e3:.0f}' if math.isfinite(q) else 'inf',
-             f'{float(np.mean(np.isfinite(detection[:, i]))):.0%}',
-             f'{alarm_mc[i]:.0%}', f'{alarm_healthy[i]:.0%}']
-            for i, (h, m, q) in enumerate(zip(THRESHOLDS, median, p95))]
+             f'{sweep["detected"][i]:.0%}', f'{alarm_mc[i]:.0%}', f'{alarm_healthy[i]:.0%}']
+            for i, (h, m, q) in enumerate(zip(thresholds, median, p95))]
     table = render_table(['threshold', 'detection median [ms]', 'detection p95 [ms]',
                           'detected', 'fdi_mc runs with a false alarm',
                           'fdi_healthy runs with a false alarm'], rows, markdown=True)
-    clean = [i for i in range(len(THRESHOLDS)) if alarm_mc[i] == 0 and alarm_healthy[i] == 0]
+    clean = [i for i in range(len(thresholds)) if alarm_mc[i] == 0 and alarm_healthy[i] == 0]
     if clean:
         i = clean[0]
-        lowest = THRESHOLDS[i]
+        lowest = thresholds[i]
         where = ('that one' if abs(lowest - threshold) < 1e-9 else
                  'above it' if threshold > lowest else 'below it')
         verdict = (f'**The lowest threshold without a false alarm in either campaign at noise '
@@ -279,15 +327,15 @@ def trade_off(runs: list[dict], healthy: list[dict], threshold: float, figures_d
                    f'percentile); the threshold in use, {threshold:g}, is {where}.**')
     else:
         verdict = ('**No threshold up to '
-                   f'{THRESHOLDS[-1]:g} is free of false alarms at noise level 1 or less.**')
-    link = f'![trade-off]({path.relative_to(out).as_posix()})'
+                   f'{thresholds[-1]:g} is free of false alarms at noise level 1 or less.**')
     return '\n\n'.join([
         'Each run of `fdi_mc` records its threshold sweep: the largest loss 1 - k_hat held '
         'over the dwell on a rotor while it was healthy (a lower threshold would have raised '
         'a false alarm there), and the time to the first declaration of the faulty rotor at '
         'each threshold. So one campaign gives the whole trade-off (the EKF\'s test with '
         '`confidence` 0; a first declaration, not yet "stays declared").',
-        table, link, verdict])
+        table, *([f'![trade-off](figures/{TRADE_OFF_PNG})'] if TRADE_OFF_PNG in drawn else []),
+        verdict])
 
 
 def stuck(runs: list[dict], hover_thrust: float) -> str:
@@ -320,26 +368,35 @@ def stuck(runs: list[dict], hover_thrust: float) -> str:
         'filter (a thrust state), which this one does not have.')])
 
 
-def fdi_section(figures_dir: Path, out: Path, results_root: Path, config: ModelConfig) -> str:
-    """The whole section (figure links relative to ``out``)."""
+def measure_fdi(figures_dir: Path, results_root: Path, config: ModelConfig) -> dict:
+    """Fly the three ways and their envelopes, run the FDI campaigns into ``results_root``,
+    draw the trade-off into ``figures_dir``; the numbers."""
     print('fault estimation: three ways, envelopes, fdi_mc, fdi_healthy, fdi_stuck '
           '(in process, Dask)', flush=True)
-    table, figures_by_run = three_way(config)
-    envelope_table, by_way = envelopes(config)
-    text, tables = campaigns(results_root, config)
+    campaigns = run_campaigns(results_root, config)
     threshold = parse_estimator('ekf', 'report').params.threshold
+    sweep = trade_off_numbers(campaigns['fdi_mc']['rows'], campaigns['fdi_healthy']['rows'])
+    trade_off_figure(sweep, threshold, figures_dir)
+    return {'three_way': three_way(config), 'envelopes': envelopes(config),
+            'bound': physical_bound(config), 'campaigns': campaigns, 'threshold': threshold,
+            'trade_off': sweep, 'nees_band': nees_band(),
+            'hover_thrust': config.vehicle.hover_thrust}
+
+
+def render_fdi(r: dict, drawn: set[str]) -> str:
+    """The fault-estimation section from its numbers (``measure_fdi``)."""
+    figures_by_run, by_way, campaigns = r['three_way'], r['envelopes'], r['campaigns']
     return '\n\n'.join([
         '## Active fault tolerance without an oracle',
         'The passive FT-SMC, the active FT-SMC told the injector\'s exact fault one period late '
         '(the oracle), and the active FT-SMC on the effectiveness EKF (docs/ESTIMATORS.md), '
         'which sees only the delayed feedback and the commanded thrusts. In process (the graph '
         'gives the same numbers: tested, and the golden bag `hover_fault_ekf`).',
-        table, _three_way_verdict(figures_by_run),
+        three_way_table(figures_by_run), _three_way_verdict(figures_by_run),
         'Fault envelope of each (smallest k per rotor that still tracks, on '
         '`paper_fig4_ftsmc`\'s step and fault time):',
-        envelope_table, _envelope_verdict(by_way, figures_by_run),
-        '### The FDI campaigns', text,
-        '### The decision threshold', trade_off(tables['fdi_mc'], tables['fdi_healthy'],
-                                                threshold, figures_dir, out),
+        envelopes_table(by_way, r['bound']), _envelope_verdict(by_way, figures_by_run),
+        '### The FDI campaigns', campaigns_text(campaigns, r['threshold'], r['nees_band']),
+        '### The decision threshold', trade_off(r['trade_off'], r['threshold'], drawn),
         '### A stuck rotor (`fdi_stuck`)',
-        stuck(tables['fdi_stuck'], config.vehicle.hover_thrust)])
+        stuck(campaigns['fdi_stuck']['rows'], r['hover_thrust'])])

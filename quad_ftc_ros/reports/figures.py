@@ -3,25 +3,16 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
-import tempfile
 from typing import Sequence
 
-# matplotlib keeps its font cache under the user's home unless told otherwise: ours stays in
-# the temporary folder (nothing of ours in $HOME unless a user sets MPLCONFIGDIR).
-os.environ.setdefault('MPLCONFIGDIR', str(Path(tempfile.gettempdir()) / 'quad_ftc_ros' /
-                                          'matplotlib'))
-import matplotlib  # noqa: E402
+import numpy as np
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
-import numpy as np  # noqa: E402
-
-from quad_ftc_ros.bags.messages import efforts_from_wrench_rows  # noqa: E402
-from quad_ftc_ros.bags.reader import BagData, read_bag  # noqa: E402
-from quad_ftc_ros.core.controllers.registry import DEFAULT_LAW  # noqa: E402
-from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y, Z  # noqa: E402
+from quad_ftc_ros.bags.messages import efforts_from_wrench_rows
+from quad_ftc_ros.bags.reader import BagData, read_bag
+from quad_ftc_ros.core.controllers.registry import DEFAULT_LAW
+from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y, Z
+from quad_ftc_ros.reports import canvas
 
 STATE_UNITS = {'x': 'm', 'y': 'm', 'z': 'm', 'vx': 'm/s', 'vy': 'm/s', 'vz': 'm/s',
                'roll': 'rad', 'pitch': 'rad', 'yaw': 'rad', 'roll_rate': 'rad/s',
@@ -51,7 +42,7 @@ def _arm_length(bag: BagData) -> float:
 
 
 def _grid(title: str):
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    fig, axes = canvas.subplots(2, 2, figsize=(11, 7), sharex=True)
     fig.suptitle(title)
     return fig, axes.ravel()
 
@@ -61,7 +52,7 @@ def _save(fig, path: Path) -> Path:
         ax.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+    canvas.close(fig)
     return path
 
 
@@ -141,7 +132,8 @@ def figure_delays(bag: BagData, path: Path) -> Path | None:
         return None
     columns = 3
     rows = -(-len(delayed) // columns)
-    fig, axes = plt.subplots(rows, columns, figsize=(13, 2.6 * rows), sharex=True, squeeze=False)
+    fig, axes = canvas.subplots(rows, columns, figsize=(13, 2.6 * rows), sharex=True,
+                                squeeze=False)
     fig.suptitle(f'true vs delayed feedback: {bag_label(bag)}')
     true, seen = bag['/quad/odom'], bag['/quad/odom_delayed']
     for ax, name in zip(axes.ravel(), delayed):
@@ -178,7 +170,7 @@ def figure_delay_search(curves, path: Path) -> Path:
     """The cost J against each state's delay, Table I and the search optimum marked."""
     columns = 4
     rows = -(-len(curves) // columns)
-    fig, axes = plt.subplots(rows, columns, figsize=(14, 2.8 * rows), squeeze=False)
+    fig, axes = canvas.subplots(rows, columns, figsize=(14, 2.8 * rows), squeeze=False)
     fig.suptitle('Table I search: cost J against one state\'s delay, the others at Table I')
     for ax, curve in zip(axes.ravel(), curves):
         finite = np.isfinite(curve.costs)
@@ -198,7 +190,7 @@ def figure_delay_search(curves, path: Path) -> Path:
 
 def figure_uniform_delay(curve, path: Path) -> Path:
     """The cost J when every state has the same delay (plain latency)."""
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = canvas.subplots(figsize=(6, 4))
     finite = np.isfinite(curve.costs)
     ax.semilogy(curve.delays[finite] * 1000, curve.costs[finite], 'o-')
     ax.set_title('the same delay on every state (no DSF)')
@@ -211,7 +203,7 @@ def figure_tracking_maps(maps: Sequence[tuple[str, np.ndarray]], rows: Sequence[
                          columns: Sequence[float], path: Path, *, row_label: str,
                          column_label: str) -> Path:
     """Side-by-side maps of True (tracks) / False over a grid, one per (title, (R, C) bools)."""
-    fig, axes = plt.subplots(1, len(maps), figsize=(5.5 * len(maps), 4.5), squeeze=False)
+    fig, axes = canvas.subplots(1, len(maps), figsize=(5.5 * len(maps), 4.5), squeeze=False)
     for ax, (title, tracks) in zip(axes[0], maps):
         ax.imshow(np.asarray(tracks, dtype=float), origin='lower', cmap='RdYlGn', vmin=0,
                   vmax=1, aspect='auto')
@@ -223,14 +215,14 @@ def figure_tracking_maps(maps: Sequence[tuple[str, np.ndarray]], rows: Sequence[
         ax.grid(False)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+    canvas.close(fig)
     return path
 
 
 def figure_curves(x: Sequence[float], curves: dict[str, Sequence[float]], path: Path, *,
                   title: str, xlabel: str, ylabel: str) -> Path:
     """One line per named curve over ``x``."""
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = canvas.subplots(figsize=(7, 4.5))
     for label, values in curves.items():
         ax.plot(x, values, marker='o', label=label)
     ax.set_title(title)
@@ -244,15 +236,16 @@ def figure_rotor_fault(series: Sequence[tuple[str, object]], rotor: int, path: P
                        title: str) -> Path:
     """A rotor fault in process results: the rotor's commanded and applied thrust, and the
     position, one pair of lines per (label, Result)."""
-    fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    fig, axes = canvas.subplots(2, 1, figsize=(10, 7), sharex=True)
     fig.suptitle(title)
-    for label, result in series:
-        line, = axes[0].plot(result.t, result.thrust_cmd[:, rotor - 1], alpha=0.6,
-                             label=f'{label}: commanded')
-        axes[0].plot(result.t, result.thrust_applied[:, rotor - 1], color=line.get_color(),
+    for number, (label, result) in enumerate(series):
+        color = f'C{number}'         # the colour cycle's, one per series
+        axes[0].plot(result.t, result.thrust_cmd[:, rotor - 1], alpha=0.6, color=color,
+                     label=f'{label}: commanded')
+        axes[0].plot(result.t, result.thrust_applied[:, rotor - 1], color=color,
                      linestyle='--', label=f'{label}: applied')
         for index, name, style in ((X, 'x', '-'), (Y, 'y', ':'), (Z, 'z', '-.')):
-            axes[1].plot(result.t, result.state[:, index], color=line.get_color(),
+            axes[1].plot(result.t, result.state[:, index], color=color,
                          linestyle=style, label=f'{label}: {name}')
     axes[0].set_ylabel(f'rotor {rotor} thrust [N]')
     axes[1].set_ylabel('position [m]')
@@ -266,7 +259,7 @@ def figure_trade_off(thresholds: Sequence[float], detection: dict[str, Sequence[
                      alarms: dict[str, Sequence[float]], chosen: float, path: Path) -> Path:
     """A decision threshold's trade-off: detection times [s] (upper) and the share of runs
     with a false alarm (lower) over the threshold, the threshold in use marked."""
-    fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, axes = canvas.subplots(2, 1, figsize=(7, 6), sharex=True)
     for label, values in detection.items():
         axes[0].plot(thresholds, np.asarray(values) * 1e3, marker='o', label=label)
     for label, values in alarms.items():

@@ -1,17 +1,12 @@
-"""docs/REPRODUCTION.md: every figure, table and verdict, rendered from the paper scenarios'
-bags and fresh in-process studies (the Table I search, the fault envelopes, the control laws,
-the robustness studies: model errors, noise, wind, fault kinds) and campaigns. The verdict
-sentences are computed from those numbers, so the page says what this refresh measured.
-Recording the bags is the graph's (``quad-ftc reproduce``, quad_ftc_ros.ros.run.reproduce).
-"""
+"""The paper section of docs/REPRODUCTION.md: the paper scenarios' metrics from their bags, the
+paper's three claims, the Table I search, the same delay on every state and the fault
+envelope; measured (``measure_paper``) and rendered from the numbers (``render_paper``)
+apart (reports.reproduction)."""
 
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
-import shutil
-import time
 
 import numpy as np
 
@@ -25,7 +20,6 @@ from quad_ftc_ros.campaigns.sweeps import (
     uniform_delay_curve,
 )
 from quad_ftc_ros.core.closed_loop import simulate
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS
 from quad_ftc_ros.evaluation.criteria import (
     ALTITUDE_LIMIT,
@@ -36,11 +30,6 @@ from quad_ftc_ros.evaluation.criteria import (
 )
 from quad_ftc_ros.evaluation.metrics import bag_metrics, RunMetrics
 from quad_ftc_ros.reports import figures, verdicts
-from quad_ftc_ros.reports.campaigns import campaigns_section
-from quad_ftc_ros.reports.fdi import fdi_section
-from quad_ftc_ros.reports.laws import laws_section
-from quad_ftc_ros.reports.robustness import robustness_section
-from quad_ftc_ros.reports.state_estimation import state_estimation_section
 from quad_ftc_ros.reports.tables import (
     DELAY_SEARCH_HEADER,
     delay_search_rows,
@@ -125,69 +114,66 @@ def _envelope_summary(envelopes) -> str:
             f'With the Table I delays the controller {" and ".join(words)}.')
 
 
-def write_reproduction(out: Path, bag_dir: Path, *, started: float) -> Path:
-    """Everything of docs/REPRODUCTION.md from the paper scenarios' bags in ``bag_dir`` (one
-    folder per scenario of PAPER_SCENARIOS, recorded by the graph) and fresh in-process
-    studies and campaigns: figures into ``out/figures``, the page into
-    ``out/REPRODUCTION.md``. ``started``: the monotonic time the refresh began."""
-    config = load_model_config()
-    figures_dir = out / 'figures'
-    shutil.rmtree(figures_dir, ignore_errors=True)
-    figures_dir.mkdir(parents=True)
+FIGURES = {'fig4': 'fig4_ftsmc_vs_dsf.png', 'fig4_all': 'fig4_all_scenarios.png',
+           'fig5': 'fig5_ftsmc_vs_dsf.png', 'thrusts': 'thrusts_paper_fig4_dsf.png',
+           'delayed': 'delays_paper_fig4_dsf.png', 'search': 'delay_search.png',
+           'uniform': 'uniform_delay.png'}
+
+
+def measure_paper(bag_dir: Path, figures_dir: Path, config) -> dict:
+    """The paper section's numbers: the four paper scenarios' metrics from their bags in
+    ``bag_dir`` (one folder per scenario of PAPER_SCENARIOS, recorded by the graph), the Table I
+    search, the uniform delay and the fault envelopes (in process); its figures drawn into
+    ``figures_dir``."""
     bags = {name: read_bag(bag_dir / name) for name in PAPER_SCENARIOS}
     metrics = {name: bag_metrics(bag, config) for name, bag in bags.items()}
     costs = {name: transient_cost(simulate(load_scenario(name), config)) for name in bags}
-
-    fig4 = figures.figure_4([bags['paper_fig4_ftsmc'], bags['paper_fig4_dsf']],
-                            figures_dir / 'fig4_ftsmc_vs_dsf.png')
-    fig4_all = figures.figure_4(list(bags.values()), figures_dir / 'fig4_all_scenarios.png')
-    fig5 = figures.figure_5([bags['paper_fig4_ftsmc'], bags['paper_fig4_dsf']],
-                            figures_dir / 'fig5_ftsmc_vs_dsf.png')
-    thrusts = figures.figure_thrusts(bags['paper_fig4_dsf'],
-                                     figures_dir / 'thrusts_paper_fig4_dsf.png')
-    delayed = figures.figure_delays(bags['paper_fig4_dsf'],
-                                    figures_dir / 'delays_paper_fig4_dsf.png')
+    figures.figure_4([bags['paper_fig4_ftsmc'], bags['paper_fig4_dsf']],
+                     figures_dir / FIGURES['fig4'])
+    figures.figure_4(list(bags.values()), figures_dir / FIGURES['fig4_all'])
+    figures.figure_5([bags['paper_fig4_ftsmc'], bags['paper_fig4_dsf']],
+                     figures_dir / FIGURES['fig5'])
+    figures.figure_thrusts(bags['paper_fig4_dsf'], figures_dir / FIGURES['thrusts'])
+    figures.figure_delays(bags['paper_fig4_dsf'], figures_dir / FIGURES['delayed'])
 
     print('Table I search (in process)', flush=True)
     dsf = load_scenario('paper_fig4_dsf')
     curves = delay_search(dsf, config=config)
-    search_png = figures.figure_delay_search(curves, figures_dir / 'delay_search.png')
-    uniform = uniform_delay_curve(load_scenario('paper_fig4_ftsmc'), UNIFORM_DELAYS,
-                                  config=config)
-    uniform_png = figures.figure_uniform_delay(uniform, figures_dir / 'uniform_delay.png')
+    figures.figure_delay_search(curves, figures_dir / FIGURES['search'])
+    paper = load_scenario('paper_fig4_ftsmc')
+    uniform = uniform_delay_curve(paper, UNIFORM_DELAYS, config=config)
+    figures.figure_uniform_delay(uniform, figures_dir / FIGURES['uniform'])
 
     print('fault envelopes (in process)', flush=True)
     ks = k_grid()
     envelopes = {name: fault_envelope(load_scenario(name), ks=ks, config=config)
                  for name in ('paper_fig4_ftsmc', 'paper_fig4_dsf')}
-    bound = physical_bound(config)
-
-    laws = laws_section(figures_dir, out, config, envelopes['paper_fig4_ftsmc'], bound)
-    robustness = robustness_section(figures_dir, out, config)
-    campaigns = campaigns_section(figures_dir, out, bag_dir / 'campaigns', config)
-    estimation = fdi_section(figures_dir, out, bag_dir / 'campaigns', config)
-    state_estimation = state_estimation_section(config)
-    minutes = (time.monotonic() - started) / 60
-    text = _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, minutes, {
-        'fig4': fig4, 'fig4_all': fig4_all, 'fig5': fig5, 'thrusts': thrusts,
-        'delayed': delayed, 'search': search_png, 'uniform': uniform_png})
-    path = out / 'REPRODUCTION.md'
-    path.write_text('\n\n'.join([text, laws, robustness, campaigns, estimation,
-                                  state_estimation]) + '\n')
-    return path
+    fault = paper.faults[0]
+    return {'metrics': metrics, 'costs': costs, 'curves': curves, 'uniform': uniform,
+            'envelopes': envelopes, 'bound': physical_bound(config), 'bag_dir': str(bag_dir),
+            'fault': {'rotor': fault.rotor, 'k': fault.k, 'start': fault.start},
+            'target': [paper.reference.x, paper.reference.y],
+            'control_rate': paper.control_rate,
+            'integration_rate': paper.control_rate * config.substeps,
+            'limits': {'final_error': FINAL_ERROR_LIMIT, 'altitude': ALTITUDE_LIMIT,
+                       'yaw': YAW_LIMIT, 'tilt_deg': TILT_LIMIT_DEG},
+            'envelope_step': ENVELOPE_STEP}
 
 
-def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, minutes,
-              pngs) -> str:
-    rel = {key: p.relative_to(out).as_posix() for key, p in pngs.items() if p is not None}
+def render_paper(r: dict, drawn: set[str]) -> str:
+    """The paper section from its numbers (``measure_paper``, plus the refresh's ``minutes``
+    and ``cores``); ``drawn``: the figure files it has."""
+    metrics, costs, curves, uniform = r['metrics'], r['costs'], r['curves'], r['uniform']
+    envelopes, bound, bag_dir, minutes = r['envelopes'], r['bound'], r['bag_dir'], r['minutes']
+    rel = {key: f'figures/{name}' for key, name in FIGURES.items() if name in drawn}
+    FINAL_ERROR_LIMIT, ALTITUDE_LIMIT = r['limits']['final_error'], r['limits']['altitude']
+    YAW_LIMIT, TILT_LIMIT_DEG = r['limits']['yaw'], r['limits']['tilt_deg']
     nominal, ftsmc = metrics['nominal'], metrics['paper_fig4_ftsmc']
     dsf, inferior = metrics['paper_fig4_dsf'], metrics['delayed_inferior']
     by_state = {c.state: c for c in curves}
-    paper = load_scenario('paper_fig4_ftsmc')
-    fault = paper.faults[0]
-    config = load_model_config()
-    the_fault = f'rotor {fault.rotor} at k = {fault.k:g} from t = {fault.start:g} s'
-    target = ', '.join(f'{getattr(paper.reference, axis):g} m' for axis in ('x', 'y'))
+    fault = r['fault']
+    the_fault = f'rotor {fault["rotor"]} at k = {fault["k"]:g} from t = {fault["start"]:g} s'
+    target = ', '.join(f'{v:g} m' for v in r['target'])
     min_k = {name: max(env.values()) for name, env in envelopes.items()}   # the worst rotor
 
     def settle(m):
@@ -255,25 +241,28 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         'on the safe side, which speeds the response. The same could be had by retuning '
         'lam and K; the gains here are ours (`msg_configs/controllers/ftsmc.yaml`), since the '
         'paper '
-        'gives none.')
+        'gives none. They were set by hand on the paper\'s step, the runs they are judged on '
+        'here: no run of this page is held out from their choice.')
 
     search_rows = delay_search_rows(curves)
     uniform_rows = [[f'{d * 1000:.0f}', f'{c:.2f}'] for d, c in zip(uniform.delays,
                                                                        uniform.costs)]
     sections = [
         '# Reproducing the paper',
-        f'Generated by `quad-ftc reproduce` (one command; this run took {minutes:.1f} min on '
-        f'{os.cpu_count()} cores): it '
+        f'Measured by `quad-ftc reproduce` (one command; this run took {minutes:.1f} min on '
+        f'{r["cores"]} cores): it '
         'records the four paper scenarios through the ROS 2 graph, repeats the Table I search, '
         'the fault envelope, the control-law comparison and the robustness studies with the '
         'in-process loop, runs the bundled campaigns on Dask, flies the paper\'s scenarios on '
-        'the rig\'s simulated sensors, draws every figure below from '
-        'those bags, sweeps and campaigns, and writes this page. The numbers are this '
-        'run\'s; the verdicts are '
-        f'computed from them. Bags of this run: `{bag_dir}` (not kept in git).',
+        'the rig\'s simulated sensors, and saves every number this page states, with the '
+        'data of every figure, in `docs/results/` (one JSON file per section). '
+        '`quad-ftc report` renders this page and its figures from those files alone, in '
+        'seconds; every verdict is computed there from the numbers it states, and a test '
+        'requires this page to be that render, byte for byte. '
+        f'Bags of this run: `{bag_dir}` (not kept in git).',
         'Vehicle OS4 (`msg_configs/vehicle.yaml`), gains `msg_configs/controllers/ftsmc.yaml`, '
-        f'control {paper.control_rate:g} Hz, RK4 at '
-        f'{paper.control_rate * config.substeps / 1000:g} kHz. The fault of the Fig. 4 '
+        f'control {r["control_rate"]:g} Hz, RK4 at '
+        f'{r["integration_rate"] / 1000:g} kHz. The fault of the Fig. 4 '
         f'scenarios: {the_fault}. Cost of a transient: J = ITAE_x + ITAE_y + ITAE_z + 100 '
         'integral(roll^2 + pitch^2) dt (`quad_ftc_ros/evaluation/criteria.py`).',
         '## The paper\'s claims, as measured',
@@ -301,8 +290,10 @@ def _document(metrics, costs, curves, uniform, envelopes, bound, bag_dir, out, m
         render_table(['delay on every state [ms]', 'J'], uniform_rows, markdown=True),
         f'![uniform delay]({rel["uniform"]})',
         '## Fault envelope',
-        f'The smallest k (step {ENVELOPE_STEP:g}) at which a single weak rotor still tracks the '
-        f'{{{target}}} step, the fault starting at t = {fault.start:g} s. Tracks: the state '
+        f'The smallest k (step {r["envelope_step"]:g}) at which a single weak rotor still '
+        'tracks the '
+        f'{{{target}}} step, the fault starting at t = {fault["start"]:g} s. Tracks: the '
+        'state '
         'stays finite, x '
         f'and y end within {FINAL_ERROR_LIMIT:g} m and settle, altitude within '
         f'{ALTITUDE_LIMIT:g} m, yaw within {YAW_LIMIT:g} rad, tilt below {TILT_LIMIT_DEG:g} '

@@ -53,6 +53,7 @@ LAWS = ('ftsmc', 'aftsmc')
 WIND = 0.3                       # [N] along x, the steady wind
 WIND_KI = (0.0, 0.1, 0.2)        # [1/s^2] x/y integral gains compared
 WIND_HOVER = 30.0                # [s] long enough for the slowest integral to settle
+MODEL_ERRORS_PNG, NOISE_PNG = 'robustness_mass_inertia.png', 'dsf_under_noise.png'
 
 
 def with_plant_errors(scenario: Scenario, nominal, mass: float, inertia: float) -> Scenario:
@@ -84,16 +85,18 @@ def noise_figures(result: Result) -> tuple[float, float, float]:
     return transient_cost(result), settle, feedback_error
 
 
-def robustness_section(figures_dir: Path, out: Path, config: ModelConfig) -> str:
-    """Run the studies, draw their figures, return the Markdown (links relative to ``out``)."""
-    def link(name: str, path: Path) -> str:
-        return f'![{name}]({path.relative_to(out).as_posix()})'
-
+def measure_robustness(figures_dir: Path, config: ModelConfig) -> dict:
+    """Run the studies, draw their figures into ``figures_dir``; the numbers."""
     print('robustness: model errors, noise, fault kinds, wind (in process)', flush=True)
-    robustness, robustness_png = _robustness(figures_dir, config)
-    noise, noise_png = _noise(figures_dir, config)
-    kinds, kind_pngs = _fault_kinds(figures_dir, config)
-    wind = _wind(config)
+    return {'model_errors': _robustness(figures_dir, config), 'noise': _noise(figures_dir, config),
+            'kinds': _fault_kinds(figures_dir, config), 'wind': _wind(config)}
+
+
+def render_robustness(r: dict, drawn: set[str]) -> str:
+    """The robustness section from its numbers (``measure_robustness``)."""
+    def link(name: str, file: str) -> list[str]:
+        return [f'![{name}](figures/{file})'] if file in drawn else []
+
     return '\n\n'.join([
         '## Robustness: model errors, sensor noise, wind and other fault kinds',
         'The paper\'s world is ideal. Here its claims meet the scenario keys of the v2 contract '
@@ -103,13 +106,14 @@ def robustness_section(figures_dir: Path, out: Path, config: ModelConfig) -> str
         'In process, batched (`simulate_batch`), every random draw from the scenario\'s seed; '
         'tracking as in the fault envelope above.',
         '### "SMC is robust to model uncertainties"',
-        robustness, link('robustness', robustness_png),
+        _robustness_text(r['model_errors']), *link('robustness', MODEL_ERRORS_PNG),
         '### "DSF improves the transient", under sensor noise and gusts',
-        noise, link('noise', noise_png),
+        _noise_text(r['noise']), *link('noise', NOISE_PNG),
         '### Fault kinds',
-        kinds, *(link(kind, path) for kind, path in kind_pngs.items()),
+        _fault_kinds_text(r['kinds']),
+        *(line for kind in FAULT_KINDS for line in link(kind, f'fault_kind_{kind}.png')),
         '### A steady wind',
-        wind,
+        _wind_text(r['wind']),
     ])
 
 
@@ -126,11 +130,11 @@ def _contiguous(errors: Sequence[int], tracks: Sequence[bool]) -> tuple[float, f
     return errors[low], errors[high]
 
 
-def _robustness(figures_dir: Path, config: ModelConfig) -> tuple[str, Path]:
+def _robustness(figures_dir: Path, config: ModelConfig) -> dict:
     nominal = config.vehicle
     cases = {'healthy': load_scenario('nominal'),
              'Fig. 4 fault': load_scenario('paper_fig4_ftsmc')}
-    maps, words, rows = [], [], []
+    maps, found = [], {}
     for label, base in cases.items():
         grid = [with_plant_errors(base, nominal, m, i) for m in MASS_ERRORS
                 for i in INERTIA_ERRORS]
@@ -138,30 +142,39 @@ def _robustness(figures_dir: Path, config: ModelConfig) -> tuple[str, Path]:
                                          label=f'robustness ({label})')).reshape(
             len(MASS_ERRORS), len(INERTIA_ERRORS))
         maps.append((f'FT-SMC, {label}: tracks (green)', tracked))
-        mass = _contiguous(MASS_ERRORS, tracked[:, INERTIA_ERRORS.index(0)])
-        inertia = _contiguous(INERTIA_ERRORS, tracked[MASS_ERRORS.index(0), :])
-        rows.append([label, f'{mass[0]:+g} % .. {mass[1]:+g} %',
-                     f'{inertia[0]:+g} % .. {inertia[1]:+g} %',
-                     f'{tracked.mean() * 100:.0f} % of {tracked.size}'])
-        words.append((label, mass, inertia))
-    path = figures.figure_tracking_maps(maps, MASS_ERRORS, INERTIA_ERRORS,
-                                        figures_dir / 'robustness_mass_inertia.png',
-                                        row_label='plant mass error [%]',
-                                        column_label='plant inertia error (Ix, Iy, Iz) [%]')
-    (_, healthy_mass, healthy_inertia), (_, fault_mass, fault_inertia) = words
-    fault_k = cases['Fig. 4 fault'].faults[0].k
-    heavy_limit = (1.0 / nominal.hover_thrust * nominal.max_thrust - 1.0) * 100
-    fault_limit = (fault_k / nominal.hover_thrust * nominal.max_thrust - 1.0) * 100
-    verdict = verdicts.model_error_claim(healthy_mass, healthy_inertia, MASS_ERRORS,
-                                         INERTIA_ERRORS)
+        found[label] = {
+            'mass': _contiguous(MASS_ERRORS, tracked[:, INERTIA_ERRORS.index(0)]),
+            'inertia': _contiguous(INERTIA_ERRORS, tracked[MASS_ERRORS.index(0), :]),
+            'tracking': float(tracked.mean()), 'cells': int(tracked.size)}
+    figures.figure_tracking_maps(maps, MASS_ERRORS, INERTIA_ERRORS,
+                                 figures_dir / MODEL_ERRORS_PNG,
+                                 row_label='plant mass error [%]',
+                                 column_label='plant inertia error (Ix, Iy, Iz) [%]')
+    return {'cases': found, 'mass_grid': MASS_ERRORS, 'inertia_grid': INERTIA_ERRORS,
+            'fault_k': cases['Fig. 4 fault'].faults[0].k,
+            'hover_thrust': nominal.hover_thrust, 'max_thrust': nominal.max_thrust}
+
+
+def _robustness_text(r: dict) -> str:
+    mass_grid, inertia_grid, fault_k = r['mass_grid'], r['inertia_grid'], r['fault_k']
+    rows = [[label, f'{c["mass"][0]:+g} % .. {c["mass"][1]:+g} %',
+             f'{c["inertia"][0]:+g} % .. {c["inertia"][1]:+g} %',
+             f'{c["tracking"] * 100:.0f} % of {c["cells"]}'] for label, c in r['cases'].items()]
+    healthy, fault = r['cases']['healthy'], r['cases']['Fig. 4 fault']
+    healthy_mass, healthy_inertia = healthy['mass'], healthy['inertia']
+    fault_mass, fault_inertia = fault['mass'], fault['inertia']
+    heavy_limit = (1.0 / r['hover_thrust'] * r['max_thrust'] - 1.0) * 100
+    fault_limit = (fault_k / r['hover_thrust'] * r['max_thrust'] - 1.0) * 100
+    verdict = verdicts.model_error_claim(healthy_mass, healthy_inertia, mass_grid,
+                                         inertia_grid)
     text = (
         f'**{verdict} (healthy).** The plant\'s mass '
         'and its three '
         f'inertias (scaled together) off the nominal model the controller is built on, on '
         f'the 10 m step. Healthy, FT-SMC tracks for mass errors from {healthy_mass[0]:+g} % to '
         f'{healthy_mass[1]:+g} % and inertia errors from {healthy_inertia[0]:+g} % to '
-        f'{healthy_inertia[1]:+g} % (the grid\'s edges: {MASS_ERRORS[0]:+d} .. '
-        f'{MASS_ERRORS[-1]:+d} %, {INERTIA_ERRORS[0]:+d} .. {INERTIA_ERRORS[-1]:+d} %); with '
+        f'{healthy_inertia[1]:+g} % (the grid\'s edges: {mass_grid[0]:+d} .. '
+        f'{mass_grid[-1]:+d} %, {inertia_grid[0]:+d} .. {inertia_grid[-1]:+d} %); with '
         f'the Fig. 4 fault (rotor 1 at k = {fault_k:g}) from {fault_mass[0]:+g} % to '
         f'{fault_mass[1]:+g} % in mass and {fault_inertia[0]:+g} % to {fault_inertia[1]:+g} % '
         f'in inertia. What bounds the heavy side is thrust, not the law: hovering needs '
@@ -170,12 +183,12 @@ def _robustness(figures_dir: Path, config: ModelConfig) -> tuple[str, Path]:
         'manoeuvre. The altitude integral absorbs the mass error; the sliding surfaces '
         'absorb the inertia error.')
     table = render_table(['case', 'mass error tracked (nominal inertia)',
-                            'inertia error tracked (nominal mass)', 'grid cells that track'],
-                           rows, markdown=True)
-    return text + '\n\n' + table, path
+                          'inertia error tracked (nominal mass)', 'grid cells that track'],
+                         rows, markdown=True)
+    return text + '\n\n' + table
 
 
-def _noise(figures_dir: Path, config: ModelConfig) -> tuple[str, Path]:
+def _noise(figures_dir: Path, config: ModelConfig) -> dict:
     bases = {'FT-SMC': load_scenario('paper_fig4_ftsmc'), 'FT-SMC + DSF':
              load_scenario('paper_fig4_dsf')}
     cells = [(label, gusts, level, seed) for label in bases for gusts in (False, True)
@@ -186,34 +199,42 @@ def _noise(figures_dir: Path, config: ModelConfig) -> tuple[str, Path]:
     by: dict[tuple, list] = {}
     for (label, gusts, level, _), value in zip(cells, values):
         by.setdefault((label, gusts, level), []).append(value)
-    mean = {key: np.mean(np.array(v), axis=0) for key, v in by.items()}
-    rows, curves = [], {}
+    mean = {key: tuple(float(v) for v in np.mean(np.array(runs), axis=0))
+            for key, runs in by.items()}
+    curves = {f'{label}{", gusts" if gusts else ""}': [mean[label, gusts, level][0]
+                                                       for level in NOISE_LEVELS]
+              for gusts in (False, True) for label in bases}
+    figures.figure_curves(NOISE_LEVELS, curves, figures_dir / NOISE_PNG,
+                          title=f'J against sensor noise (mean of {len(NOISE_SEEDS)} seeds)',
+                          xlabel='noise level (x BASE_NOISE)', ylabel='J')
+    return {'mean': mean, 'levels': NOISE_LEVELS, 'seeds': len(NOISE_SEEDS),
+            'base_noise': BASE_NOISE, 'gust_std': GUSTS.gust_std[0], 'gust_tau': GUSTS.tau}
+
+
+def _noise_text(r: dict) -> str:
+    """(J, settling, fed-back x error) means by (law, gusts, level), in sentences and a table."""
+    mean, levels, base = r['mean'], r['levels'], r['base_noise']
+    rows = []
     for gusts in (False, True):
-        for level in NOISE_LEVELS:
+        for level in levels:
             plain, dsf = mean['FT-SMC', gusts, level], mean['FT-SMC + DSF', gusts, level]
             rows.append([f'{level:g}', 'yes' if gusts else 'no', f'{plain[0]:.2f}',
                          f'{dsf[0]:.2f}', f'{plain[1]:.2f}', f'{dsf[1]:.2f}',
                          f'{plain[2] * 1000:.1f} / {dsf[2] * 1000:.1f}'])
-        for label in bases:
-            curves[f'{label}{", gusts" if gusts else ""}'] = [
-                mean[label, gusts, level][0] for level in NOISE_LEVELS]
-    path = figures.figure_curves(NOISE_LEVELS, curves, figures_dir / 'dsf_under_noise.png',
-                                 title='J against sensor noise (mean of 5 seeds)',
-                                 xlabel='noise level (x BASE_NOISE)', ylabel='J')
-    lower = [(level, gusts) for gusts in (False, True) for level in NOISE_LEVELS
+    lower = [(level, gusts) for gusts in (False, True) for level in levels
              if mean['FT-SMC + DSF', gusts, level][0] < mean['FT-SMC', gusts, level][0]]
-    faster = [(level, gusts) for gusts in (False, True) for level in NOISE_LEVELS
+    faster = [(level, gusts) for gusts in (False, True) for level in levels
               if mean['FT-SMC + DSF', gusts, level][1] < mean['FT-SMC', gusts, level][1]]
-    total = 2 * len(NOISE_LEVELS)
+    total = 2 * len(levels)
     unit = mean['FT-SMC', False, 1.0][2], mean['FT-SMC + DSF', False, 1.0][2]
     verdict = (
         f'**{verdicts.share_claim(len(lower), total)} under noise: DSF has the lower J in '
         f'{len(lower)} of {total} cells and settles faster in {len(faster)} of {total}.** '
-        f'Noise level 1 is {BASE_NOISE["x"] * 100:g} cm on position, '
-        f'{BASE_NOISE["vx"] * 100:g} cm/s on velocity, {BASE_NOISE["roll"] * 1000:g} mrad on '
-        f'the angles and {BASE_NOISE["roll_rate"] * 1000:g} mrad/s on the rates (std); gusts '
-        f'{GUSTS.gust_std[0]:g} N std in x and y, tau {GUSTS.tau:g} s; each cell is the mean '
-        f'of {len(NOISE_SEEDS)} seeds. '
+        f'Noise level 1 is {base["x"] * 100:g} cm on position, '
+        f'{base["vx"] * 100:g} cm/s on velocity, {base["roll"] * 1000:g} mrad on '
+        f'the angles and {base["roll_rate"] * 1000:g} mrad/s on the rates (std); gusts '
+        f'{r["gust_std"]:g} N std in x and y, tau {r["gust_tau"]:g} s; each cell is the mean '
+        f'of {r["seeds"]} seeds. '
         f'Delaying a noisy signal filters nothing: at level 1 the fed-back x differs from the '
         f'true x it stands for by {unit[0] * 1000:.1f} mm (std) without DSF and '
         f'{unit[1] * 1000:.1f} mm with it, the noise itself. What DSF changes is the loop '
@@ -221,16 +242,14 @@ def _noise(figures_dir: Path, config: ModelConfig) -> tuple[str, Path]:
         'that survives noise: it does where J stays lower.')
     header = ['noise level', 'gusts', 'J FT-SMC', 'J DSF', 'settling FT-SMC [s]',
               'settling DSF [s]', 'fed-back x error std [mm] FT-SMC / DSF']
-    return verdict + '\n\n' + render_table(header, rows, markdown=True), path
+    return verdict + '\n\n' + render_table(header, rows, markdown=True)
 
 
-def _fault_kinds(figures_dir: Path, config: ModelConfig) -> tuple[str, dict[str, Path]]:
+def _fault_kinds(figures_dir: Path, config: ModelConfig) -> dict:
     base = load_scenario('paper_fig4_ftsmc')
-    rows, pngs = [], {}
     kinds = {**{kind: (kind, fault) for kind, fault in FAULT_KINDS.items()},
              'stuck_permanent': ('stuck for good', PERMANENT_STUCK)}
-    outcome: dict[tuple[str, str], str] = {}
-    kept: dict[tuple[str, str], tuple[bool, bool]] = {}
+    flights = []
     for kind, (label, fault) in kinds.items():
         series = []
         for law in LAWS:
@@ -239,27 +258,39 @@ def _fault_kinds(figures_dir: Path, config: ModelConfig) -> tuple[str, dict[str,
             with np.errstate(all='ignore'):
                 result = simulate(scenario, config)
             metrics = result_metrics(result)
-            failures = tracking_failures(result, metrics)
-            outcome[label, law] = f'no ({", ".join(failures)})' if failures else 'tracks'
-            kept[label, law] = _heading_and_altitude(metrics)
-            settle = max(metrics.axes['x'].settling_time, metrics.axes['y'].settling_time)
-            rows.append([label, law, outcome[label, law], f'{settle:.2f}',
-                         f'{metrics.axes["z"].max_deviation:.3f}',
-                         f'{metrics.axes["yaw"].max_deviation:.2f}',
-                         f'{metrics.max_tilt_deg:.1f}', f'{transient_cost(result):.2f}'])
+            flights.append({'label': label, 'law': law,
+                            'failures': list(tracking_failures(result, metrics)),
+                            'kept': _heading_and_altitude(metrics), 'metrics': metrics,
+                            'cost': transient_cost(result)})
             series.append((law, result))
         if kind in FAULT_KINDS:
-            pngs[kind] = figures.figure_rotor_fault(
+            figures.figure_rotor_fault(
                 series, fault.rotor, figures_dir / f'fault_kind_{kind}.png',
                 f'{kind} fault on rotor {fault.rotor}: {_describe(fault)}')
-    labels = [label for label, _ in kinds.values()]
-    stuck = kinds['stuck_permanent'][0]
+    return {'kinds': {label: fault for label, fault in kinds.values()}, 'flights': flights,
+            'stuck': kinds['stuck_permanent'][0]}
+
+
+def _fault_kinds_text(r: dict) -> str:
+    rows, outcome, kept = [], {}, {}
+    for flight in r['flights']:
+        label, law, metrics = flight['label'], flight['law'], flight['metrics']
+        failures = flight['failures']
+        outcome[label, law] = f'no ({", ".join(failures)})' if failures else 'tracks'
+        kept[label, law] = flight['kept']
+        settle = max(metrics.axes['x'].settling_time, metrics.axes['y'].settling_time)
+        rows.append([label, law, outcome[label, law], f'{settle:.2f}',
+                     f'{metrics.axes["z"].max_deviation:.3f}',
+                     f'{metrics.axes["yaw"].max_deviation:.2f}',
+                     f'{metrics.max_tilt_deg:.1f}', f'{flight["cost"]:.2f}'])
+    kinds, stuck = r['kinds'], r['stuck']
+    labels = list(kinds)
     lost = [label for label in labels if all(outcome[label, law] != 'tracks' for law in LAWS)]
     only_active = [label for label in labels if outcome[label, 'aftsmc'] == 'tracks'
                    and outcome[label, 'ftsmc'] != 'tracks']
     text = (
         'Each kind on rotor 1 of the Fig. 4 step, flown by the passive and the active FT-SMC: '
-        + '; '.join(f'{label}: {_describe(fault)}' for label, fault in kinds.values()) + '. '
+        + '; '.join(f'{label}: {_describe(fault)}' for label, fault in kinds.items()) + '. '
         + (f'Neither law tracks through: {", ".join(lost)} (why: the table\'s third '
            'column). ' if lost else 'Both laws track through every kind. ')
         + (f'Only the active law tracks through: {", ".join(only_active)}. ' if only_active
@@ -270,7 +301,7 @@ def _fault_kinds(figures_dir: Path, config: ModelConfig) -> tuple[str, dict[str,
         f'{_kept_words(kept[stuck, "aftsmc"], "the active law, told of the stuck thrust,")}.')
     header = ['fault', 'law', 'tracks', 'settling x/y [s]', 'altitude dip [m]',
               'yaw peak [rad]', 'max tilt [deg]', 'J']
-    return text + '\n\n' + render_table(header, rows, markdown=True), pngs
+    return text + '\n\n' + render_table(header, rows, markdown=True)
 
 
 def _heading_and_altitude(metrics) -> tuple[bool, bool]:
@@ -299,42 +330,50 @@ def _describe(fault: Fault) -> str:
     return f'{what}, from {fault.start:g} s{until}'
 
 
-def _wind(config: ModelConfig) -> str:
+def _wind(config: ModelConfig) -> dict:
     hover = dataclasses.replace(load_scenario('nominal'), name='steady wind, hover',
                                 duration=WIND_HOVER, reference=Reference(),
                                 disturbance=Disturbance(force=(WIND, 0.0, 0.0)))
     step = load_scenario('paper_fig4_ftsmc')
-    rows, offsets = [], {}
+    flights = []
     for ki in WIND_KI:
         law = parse_controller({'name': 'ftsmc', 'params': {'x': {'ki': ki}, 'y': {'ki': ki}}},
                                'reproduce')
         held = simulate(hover.with_controller(law), config)
-        offsets[ki] = float(abs(held.state[-1, X]))
         paper = simulate(step.with_controller(law), config)
-        metrics = result_metrics(paper)
         windy = simulate(dataclasses.replace(step, disturbance=hover.disturbance)
                          .with_controller(law), config)
-        rows.append([f'{ki:g}', f'{offsets[ki]:.3f}',
-                     f'{result_metrics(windy).axes["x"].final_error:.3f}',
-                     f'{metrics.axes["x"].settling_time:.2f} / '
-                     f'{metrics.axes["y"].settling_time:.2f}',
-                     f'{metrics.axes["x"].overshoot:.2f} / {metrics.axes["y"].overshoot:.2f}',
-                     f'{transient_cost(paper):.2f}'])
+        flights.append({'ki': ki, 'offset': float(abs(held.state[-1, X])),
+                        'windy_final_x': result_metrics(windy).axes['x'].final_error,
+                        'metrics': result_metrics(paper), 'cost': transient_cost(paper)})
     gains = parse_controller('ftsmc', 'reproduce').params.x
     predicted = WIND / config.vehicle.mass / (gains.switch_gain * gains.lam / gains.boundary)
-    best = min((ki for ki in WIND_KI if ki > 0), key=lambda ki: offsets[ki])
+    return {'flights': flights, 'predicted': predicted, 'wind': WIND, 'hover_time': WIND_HOVER}
+
+
+def _wind_text(r: dict) -> str:
+    wind, flights = r['wind'], r['flights']
+    rows = [[f'{f["ki"]:g}', f'{f["offset"]:.3f}', f'{f["windy_final_x"]:.3f}',
+             f'{f["metrics"].axes["x"].settling_time:.2f} / '
+             f'{f["metrics"].axes["y"].settling_time:.2f}',
+             f'{f["metrics"].axes["x"].overshoot:.2f} / {f["metrics"].axes["y"].overshoot:.2f}',
+             f'{f["cost"]:.2f}'] for f in flights]
+    offsets = {f['ki']: f['offset'] for f in flights}
+    best = min((ki for ki in offsets if ki > 0), key=lambda ki: offsets[ki])
     text = (
         f'Our FT-SMC gains have no integral action on x and y (ki = 0 in '
-        f'`msg_configs/controllers/ftsmc.yaml`), so a constant {WIND:g} N along x leaves the '
-        f'hovering vehicle {offsets[0.0]:.3f} m downwind after {WIND_HOVER:g} s (inside the '
-        f'boundary layer the surface balances F/m: e = (F/m) rho / (K lam) = '
-        f'{predicted:.3f} m). The remedy is a controller option, the x/y integral with the '
+        f'`msg_configs/controllers/ftsmc.yaml`), so a constant {wind:g} N along x leaves the '
+        f'hovering vehicle {offsets[0.0]:.3f} m downwind after {r["hover_time"]:g} s (inside '
+        f'the boundary layer the surface balances F/m: e = (F/m) rho / (K lam) = '
+        f'{r["predicted"]:.3f} m). The remedy is a controller option, the x/y integral with the '
         f'existing anti-windup (it runs only inside the boundary layer and is clamped): '
         f'`controller: {{name: ftsmc, params: {{x: {{ki: {best:g}}}, y: {{ki: {best:g}}}}}}}`, '
-        f'as in `msg_configs/scenarios/steady_wind_integral.yaml`. It brings the hover offset to '
+        f'as in `msg_configs/scenarios/steady_wind_integral.yaml` (the ki of least hover '
+        f'offset among {", ".join(f"{ki:g}" for ki in offsets if ki > 0)}: chosen on the '
+        f'windy hover it is judged on). It brings the hover offset to '
         f'{offsets[best]:.3f} m; its cost on the paper\'s step (no wind) is in the last three '
         'columns. The paper\'s scenarios keep their gains.')
-    header = ['x/y ki [1/s^2]', f'hover offset, {WIND:g} N [m]',
-              f'Fig. 4 final x error, {WIND:g} N [m]', 'Fig. 4 settling x / y [s]',
+    header = ['x/y ki [1/s^2]', f'hover offset, {wind:g} N [m]',
+              f'Fig. 4 final x error, {wind:g} N [m]', 'Fig. 4 settling x / y [s]',
               'Fig. 4 overshoot x / y [%]', 'Fig. 4 J']
     return text + '\n\n' + render_table(header, rows, markdown=True)

@@ -89,9 +89,12 @@ def what_knowing_buys(transient_won: bool, wider_envelope: bool) -> str:
     return ' and '.join(buys) + ('' if wider_envelope else ', not survivable faults')
 
 
-def still_tracks(tracks: bool) -> str:
-    """Whether a law under a condition still tracks (the tracking criterion)."""
-    return 'it still tracks' if tracks else 'it no longer tracks'
+def still_tracks(tracks: bool, tracked_before: bool) -> str:
+    """Whether a law under a condition tracks (the tracking criterion), against whether it
+    tracked without it."""
+    if tracks:
+        return 'it still tracks' if tracked_before else 'it tracks'
+    return 'it no longer tracks' if tracked_before else 'it does not track either'
 
 
 def nees_reading(nees: float, band: tuple[float, float]) -> str:

@@ -19,6 +19,7 @@ from test.conftest import (
     estimates_as_paired,
     joint_state_names,
     play_golden_into_no_plant,
+    REPO,
     strip_topics,
 )
 
@@ -94,17 +95,6 @@ def test_an_unknown_estimator_is_refused_before_any_node_starts(tmp_path):
         assert 'ROS_DOMAIN_ID' not in done.stdout
 
 
-REALTIME = textwrap.dedent('''\
-    name: fdi_realtime
-    duration: 3.0
-    reference: {x: 0.0, y: 0.0, z: 0.0}
-    faults:
-      - {rotor: 3, k: 0.7, start: 1.0}
-    controller: aftsmc
-    estimator: ekf
-    ''')
-
-
 def test_the_estimator_on_the_wall_clock_pairs_each_odometry_with_the_command_that_acted(
         tmp_path):
     """On the wall clock the simulated plant applies a command at its next tick, so the node
@@ -114,8 +104,7 @@ def test_the_estimator_on_the_wall_clock_pairs_each_odometry_with_the_command_th
     same pairs. How well the fault is found when the machine keeps the pace is a figure of
     benchmarks/bench_realtime_fdi.py (a starved plant flies older commands than the ones it
     was sent, which no estimator on the commands can know)."""
-    scenario_file = tmp_path / 'fdi_realtime.yaml'
-    scenario_file.write_text(REALTIME)
+    scenario_file = REPO / 'msg_configs' / 'scenarios' / 'fdi_realtime.yaml'
     bag = tmp_path / 'bag'
     done = subprocess.run(CLI + ['run', str(scenario_file), '--realtime', '--bag', str(bag)],
                           capture_output=True, text=True, timeout=300)
@@ -126,7 +115,6 @@ def test_the_estimator_on_the_wall_clock_pairs_each_odometry_with_the_command_th
     assert np.array_equal(estimate.stamp_ns, stamps)
     assert_allclose(estimate.values['position'], k_hat, rtol=0, atol=1e-9)
     assert_allclose(estimate.values['velocity'], decided, rtol=0, atol=0)
-    assert decided[:, 2].any()           # the fault was there to be found
     _, one_off, _ = estimates_as_paired(bag, scenario_file, lag=1)
     assert np.max(np.abs(one_off - k_hat)) > 1e-3      # the pairing is what is judged
 

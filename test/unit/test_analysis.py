@@ -9,28 +9,29 @@ import matplotlib.image
 import pytest
 
 from quad_ftc_ros.bags.reader import read_bag
-from quad_ftc_ros.reports import figures
+from quad_ftc_ros.reports import canvas, figures
 from quad_ftc_ros.ros.run.golden import golden_dir
 
 BAGS = [golden_dir() / 'paper_fig4_ftsmc', golden_dir() / 'paper_fig4_dsf']
 
 
-def test_plot_writes_the_paper_figures_with_four_panels_for_two_bags(tmp_path, monkeypatch):
-    panels = {}
-    save = figures._save
+def panels_and_labels(sketch: dict) -> tuple[int, list[str]]:
+    """A saved figure's visible panels and the labels of its first panel's lines."""
+    hidden = {call[0] for call in sketch['calls'] if call[1] == 'set_visible'}
+    axes = sketch['layout']['nrows'] * sketch['layout']['ncols']
+    return axes - len(hidden), [call[3]['label'] for call in sketch['calls']
+                                if call[0] == 0 and call[1] == 'plot']
 
-    def counting_save(fig, path):
-        panels[path.name] = (len([ax for ax in fig.axes if ax.get_visible()]),
-                             [ax.get_legend_handles_labels()[1] for ax in fig.axes][0])
-        return save(fig, path)
 
-    monkeypatch.setattr(figures, '_save', counting_save)
+def test_plot_writes_the_paper_figures_with_four_panels_for_two_bags(tmp_path):
+    canvas.SKETCHES.clear()
     written = figures.plot_bags(BAGS, tmp_path)
     names = {path.name for path in written}
     assert {'fig4_attitude_position.png', 'fig5_control_efforts.png',
             'thrusts_paper_fig4_ftsmc.png', 'delays_paper_fig4_dsf.png'} <= names
-    assert panels['fig4_attitude_position.png'] == (4, ['paper_fig4_ftsmc', 'paper_fig4_dsf'])
-    assert panels['fig5_control_efforts.png'][0] == 4
+    assert panels_and_labels(canvas.SKETCHES['fig4_attitude_position.png']) == \
+        (4, ['paper_fig4_ftsmc', 'paper_fig4_dsf'])
+    assert panels_and_labels(canvas.SKETCHES['fig5_control_efforts.png'])[0] == 4
     for path in written:
         image = matplotlib.image.imread(path)
         assert image.shape[0] > 400 and image.std() > 0.01, path.name

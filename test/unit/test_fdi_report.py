@@ -7,7 +7,13 @@ import json
 import math
 
 from quad_ftc_ros.evaluation.fdi import THRESHOLDS
-from quad_ftc_ros.reports.fdi import stuck, trade_off
+from quad_ftc_ros.reports.fdi import (
+    stuck,
+    trade_off,
+    trade_off_figure,
+    trade_off_numbers,
+    TRADE_OFF_PNG,
+)
 
 LEVEL_1 = json.dumps({'noise': {'x': 0.01}})
 
@@ -25,14 +31,17 @@ def test_the_trade_off_names_the_lowest_threshold_without_a_false_alarm(tmp_path
     runs = [row('loe', 0.07, 0.02), row('loe', 0.09, 0.03),
             row('intermittent', 0.25, 0.02)]          # its off-periods do not count
     healthy = [{'alarm_level': 0.05}, {'alarm_level': 0.11}]
-    text = trade_off(runs, healthy, 0.12, tmp_path, tmp_path)
-    assert (tmp_path / 'fdi_trade_off.png').stat().st_size > 0
+    sweep = trade_off_numbers(runs, healthy)
+    trade_off_figure(sweep, 0.12, tmp_path)
+    assert (tmp_path / TRADE_OFF_PNG).stat().st_size > 0
+    text = trade_off(sweep, 0.12, {TRADE_OFF_PNG})
+    assert f'![trade-off](figures/{TRADE_OFF_PNG})' in text
     assert 'without a false alarm in either campaign at noise level 1 or less is 0.12' in text
     assert 'the threshold in use, 0.12, is that one' in text
     line = next(r for r in text.splitlines() if r.startswith('| 0.1 |'))
     assert line.split('|')[5].strip() == '0%' and line.split('|')[6].strip() == '50%'
     assert 'without a false alarm in either campaign at noise level 1 or less is 0.14' in \
-        trade_off(runs, healthy + [{'alarm_level': 0.13}], 0.12, tmp_path, tmp_path)
+        trade_off(trade_off_numbers(runs, healthy + [{'alarm_level': 0.13}]), 0.12, set())
 
 
 def test_the_stuck_summary_splits_at_hover_thrust():

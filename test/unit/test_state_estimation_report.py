@@ -19,7 +19,8 @@ def rows(table: str) -> list[list[str]]:
 
 @pytest.mark.slow
 def test_the_sensor_fault_verdict_counts_what_its_table_shows():
-    table, sentence = state_estimation.sensor_faults(CONFIG, load_scenario('hover_fault_suite'))
+    table, sentence = state_estimation.sensor_faults_text(
+        state_estimation.sensor_faults(CONFIG, load_scenario('hover_fault_suite')))
     body = rows(table)
     faults = [row for row in body if row[0] != 'none']
     warned = sum(row[4] != '-' for row in faults)
@@ -34,21 +35,19 @@ def test_the_sensor_fault_verdict_counts_what_its_table_shows():
     assert 'mocap_frozen (2.015 s)' in frozen[4]
 
 
-def test_the_claims_verdict_compares_the_true_state_with_the_estimate(monkeypatch):
+def test_the_claims_verdict_compares_the_true_state_with_the_estimate():
     """With runs whose costs are swapped on the estimate, claim 3 turns."""
-    class Run:
-        def __init__(self, cost):
-            self.cost = cost
-    truth = {'nominal': Run(1.0), 'paper_fig4_ftsmc': Run(2.0), 'delayed_inferior': Run(3.0),
-             'paper_fig4_dsf': Run(1.5)}
-    estimate = {**truth, 'paper_fig4_dsf': Run(2.5)}
-    monkeypatch.setattr(state_estimation, 'transient_cost', lambda run: run.cost)
-    monkeypatch.setattr(state_estimation, '_settle', lambda run: run.cost)
-    monkeypatch.setattr(state_estimation, '_final', lambda run: 0.0)
-    monkeypatch.setattr(state_estimation, 'tracks', lambda run: True)
-    table, sentence = state_estimation.claims(truth, estimate)
+    def run(cost):
+        return {'cost': cost, 'settle': cost, 'final': 0.0, 'tracks': True}
+    truth = {'nominal': run(1.0), 'paper_fig4_ftsmc': run(2.0), 'delayed_inferior': run(3.0),
+             'paper_fig4_dsf': run(1.5)}
+    estimate = {**truth, 'paper_fig4_dsf': run(2.5)}
+    table, sentence = state_estimation.claims(truth, estimate, 0.05, 0.012)
     assert sentence.startswith('**On the estimate, 2 of the 3 claims come out as on the true '
                                'state.**')
     assert ('improve the transient (J and settling): does not hold on the estimate (holds on '
             'the true state)') in sentence
+    assert "the mocap's 12 ms" in sentence
     assert rows(table)[3] == ['`paper_fig4_dsf`', '1.50', '2.50', '1.50', '2.50', 'yes', 'yes']
+    _, same = state_estimation.claims(truth, truth, 0.05, 0.012)
+    assert same.startswith('**On the estimate, 3 of the 3 claims come out as on the true')

@@ -74,9 +74,11 @@ def test_the_envelope_change_and_what_knowing_buys():
         'neither transients nor survivable faults'
 
 
-def test_still_tracks():
-    assert verdicts.still_tracks(True) == 'it still tracks'
-    assert verdicts.still_tracks(False) == 'it no longer tracks'
+def test_still_tracks_against_the_run_without_the_condition():
+    assert verdicts.still_tracks(True, True) == 'it still tracks'
+    assert verdicts.still_tracks(False, True) == 'it no longer tracks'
+    assert verdicts.still_tracks(False, False) == 'it does not track either'
+    assert verdicts.still_tracks(True, False) == 'it tracks'
 
 
 def test_the_nees_reading_against_its_band():

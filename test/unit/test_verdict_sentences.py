@@ -1,0 +1,113 @@
+"""The reproduction page's computed sentences, fed numbers on both sides: each says what its
+numbers say (the verdict words alone are test_verdicts.py's)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from quad_ftc_ros.campaigns.sweeps import DelayCurve
+from quad_ftc_ros.reports import fdi, paper, state_estimation
+
+PASSIVE, ORACLE, EKF = fdi.WAYS
+
+
+def curve(state, costs, base):
+    return DelayCurve(state, np.array([0.0, 0.1, 0.2]), np.array(costs, dtype=float), base)
+
+
+def test_the_search_summary_says_where_table_i_is_the_optimum():
+    same = paper._search_summary([curve('x', [3.0, 2.0, 2.5], 0.1)])
+    assert 'equals Table I for: x.' in same and 'appears for: x.' in same
+    differ = paper._search_summary([curve('x', [3.0, 2.5, 2.0], 0.1)])
+    assert 'equals Table I for: none.' in differ and 'It differs for x (0.2 s against 0.1 s' \
+        in differ and 'appears for: none.' in differ
+    weak = paper._search_summary([curve('x', [2.0, 2.001, 2.0005], 0.1)])
+    assert 'For x the cost varies by less than 0.5%' in weak
+
+
+def test_the_envelope_summary_follows_the_rotors():
+    plain = {1: 0.6, 2: 0.6, 3: 0.6, 4: 0.6}
+    assert paper._envelope_summary({'paper_fig4_ftsmc': plain, 'paper_fig4_dsf': plain}) == \
+        'With the Table I delays the envelope is the same on every rotor.'
+    worse = paper._envelope_summary({'paper_fig4_ftsmc': plain,
+                                     'paper_fig4_dsf': {**plain, 1: 0.65}})
+    assert 'needs a stronger rotor (higher k) on rotor(s) 1: DSF buys' in worse
+    better = paper._envelope_summary({'paper_fig4_ftsmc': plain,
+                                      'paper_fig4_dsf': {**plain, 3: 0.55}})
+    assert better == 'With the Table I delays the controller tolerates a weaker one on ' \
+        'rotor(s) 3.'
+
+
+def three_ways(estimated_dip: float, estimated_tracks: bool = True) -> dict:
+    # (dip, peak, recovery, J, tracks, detection) by (scenario, way)
+    return {key: value for name in fdi.FAULTY for key, value in (
+        ((name, PASSIVE), (0.30, 5.0, 2.0, 10.0, True, float('nan'))),
+        ((name, ORACLE), (0.10, 4.0, 1.0, 9.0, True, float('nan'))),
+        ((name, EKF), (estimated_dip, 4.5, 1.5, 9.5, estimated_tracks, 0.03)))}
+
+
+def test_the_three_way_verdict_counts_the_gain_the_estimator_keeps():
+    kept = fdi._three_way_verdict(three_ways(0.15))
+    assert kept.startswith('**The active law on the EKF keeps 75% or more of the oracle\'s')
+    assert f'smaller dip in {len(fdi.FAULTY)} of {len(fdi.FAULTY)}' in kept
+    assert 'it tracks wherever the oracle does: yes' in kept
+    lost = fdi._three_way_verdict(three_ways(0.35, estimated_tracks=False))
+    assert 'smaller dip in 0 of' in lost and 'wherever the oracle does: no' in lost
+
+
+def test_the_envelope_verdict_of_the_estimator():
+    same = {1: 0.6, 2: 0.6, 3: 0.6, 4: 0.6}
+    runs = three_ways(0.15)
+    holds = fdi._envelope_verdict({PASSIVE: same, ORACLE: same, EKF: same}, runs)
+    assert ': yes.** The envelope is the same or wider' in holds
+    narrower = fdi._envelope_verdict({PASSIVE: same, ORACLE: same, EKF: {**same, 2: 0.7}},
+                                     runs)
+    assert ': no.** The envelope is narrower for rotor(s) 2 (0.70 against 0.60).' in narrower
+
+
+def test_the_estimate_envelope_sentence():
+    envelope = {1: 0.6, 2: 0.6, 3: 0.6, 4: 0.6}
+    r = {'truth': envelope, 'estimate': envelope, 'bound': 0.5, 'ks': (1.0, 0.6)}
+    assert 'the same as on the true state for every rotor' in state_estimation.envelopes_text(
+        r)[1]
+    _, narrower = state_estimation.envelopes_text({**r, 'estimate': {**envelope, 4: 0.65}})
+    assert 'narrower for rotor(s) 4 (0.65 against 0.60)' in narrower
+
+
+def test_detection_on_the_estimate_is_said_as_fast_or_slower():
+    def runs(late: float) -> dict:
+        return {(name, label): {'detection': 0.03 + (late if label == 'estimate' else 0.0),
+                                'isolated': True, 'false_alarm': False, 'k_error': 0.01,
+                                'tracks': True}
+                for name in state_estimation.FDI_SCENARIOS
+                for label in ('true state', 'estimate')}
+    assert 'is as fast as on the true state' in state_estimation.fdi_on_estimates_text(
+        runs(0.0))[1]
+    assert 'at most 15 ms slower' in state_estimation.fdi_on_estimates_text(runs(0.015))[1]
+
+
+def test_the_fault_kinds_sentence_names_what_neither_or_only_the_active_law_survives():
+    from quad_ftc_ros.core.faults import Fault
+    from quad_ftc_ros.evaluation.metrics import AxisMetrics, RunMetrics
+    from quad_ftc_ros.reports import robustness
+
+    axis = AxisMetrics(10.0, 1.0, 3.0, 1.0, 1.0, 0.01, 0.1)
+    metrics = RunMetrics({a: axis for a in ('x', 'y', 'z', 'yaw')}, 20.0, 0.0, np.zeros(4))
+    kinds = {'loe': Fault(rotor=1, k=0.75, start=2.0),
+             'stuck for good': Fault(rotor=1, kind='stuck', thrust=1.5, start=2.0)}
+
+    def flights(failing: dict) -> dict:
+        return {'kinds': kinds, 'stuck': 'stuck for good', 'flights': [
+            {'label': label, 'law': law, 'failures': failing.get((label, law), []),
+             'kept': (law == 'aftsmc', True), 'metrics': metrics, 'cost': 1.0}
+            for label in kinds for law in robustness.LAWS]}
+    both = robustness._fault_kinds_text(flights({}))
+    assert 'Both laws track through every kind.' in both
+    assert 'Knowing the fault never decides tracking here.' in both
+    assert 'the passive law keeps the altitude but not the heading' in both
+    assert 'the active law, told of the stuck thrust, keeps the heading and the altitude' in both
+    some = robustness._fault_kinds_text(flights({
+        ('stuck for good', 'ftsmc'): ['yaw'], ('stuck for good', 'aftsmc'): ['yaw'],
+        ('loe', 'ftsmc'): ['final error']}))
+    assert 'Neither law tracks through: stuck for good' in some
+    assert 'Only the active law tracks through: loe.' in some
