@@ -120,13 +120,21 @@ def _plain(value):
         return [_plain(v) for v in value]
     if isinstance(value, dict):
         return {str(k): _plain(v) for k, v in value.items()}
+    return plain_number(value, DIGITS)
+
+
+def plain_number(value, digits: int | None = None):
+    """A number as JSON has it (to ``digits`` significant digits if given; inf, -inf and nan
+    tagged ``{"float": "inf"}``); anything else as it is."""
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     if isinstance(value, (int, np.integer)):
         return int(value)
     if isinstance(value, (float, np.floating)):
         value = float(value)
-        return float(f'{value:.{DIGITS}g}') if math.isfinite(value) else {'float': str(value)}
+        if not math.isfinite(value):
+            return {'float': str(value)}
+        return value if digits is None else float(f'{value:.{digits}g}')
     return value
 
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +22,7 @@ from quad_ftc_ros.campaigns.sweeps import DelayCurve
 from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.faults import Fault
 from quad_ftc_ros.evaluation.metrics import AxisMetrics, RunMetrics
+from quad_ftc_ros.reports.canvas import plain_number
 
 RESULT_TYPES = {cls.__name__: cls for cls in (AxisMetrics, RunMetrics, DelayCurve, LawRun,
                                                     Fault)}
@@ -84,13 +84,8 @@ def tagged(value: Any) -> Any:
         if all(isinstance(k, str) for k in value):
             return {k: tagged(v) for k, v in value.items()}
         return {'items': [[tagged(k), tagged(v)] for k, v in value.items()]}
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        value = float(value)
-        return value if math.isfinite(value) else {'float': str(value)}
+    if isinstance(value, (bool, np.bool_, int, np.integer, float, np.floating)):
+        return plain_number(value)
     if value is None or isinstance(value, str):
         return value
     raise TypeError(f'{type(value).__name__} is not a result value')
