@@ -111,3 +111,29 @@ def test_the_fault_kinds_sentence_names_what_neither_or_only_the_active_law_surv
         ('loe', 'ftsmc'): ['final error']}))
     assert 'Neither law tracks through: stuck for good' in some
     assert 'Only the active law tracks through: loe.' in some
+
+
+def test_the_fdi_targets_met_follow_the_rows():
+    def run(kind, level, detection, **figures):
+        fault = {'rotor': 1, 'k': 0.7, 'start': 2.0, **({} if kind == 'loe' else {'kind': kind})}
+        faults = [fault, {'rotor': 4, 'k': 0.8, 'start': 2.0}] if kind == 'pair' else [fault]
+        return {'faults': faults, 'sensors': {'noise': {'x': 0.01 * level}}, 'faults.0.k': 0.7,
+                'detection_time': detection, 'convergence_time': detection, 'isolated': 1.0,
+                'false_alarm': False, 'k_error': 0.01, 'nees': 1.0, **figures}
+    rows = [run('loe', 1, 0.03), run('loe', 0, 0.05), run('intermittent', 1, 0.03),
+            run('pair', 1, 0.03), run('loe', 2, 0.03, false_alarm=True)]
+    healthy = [{'false_alarm': False, 'nees': 1.0, 'sensors': {'noise': {'x': 0.0}}}]
+
+    def text(mc, well):
+        campaigns = {'fdi_mc': {'size': len(mc), 'computed': len(mc), 'wall': 1.0,
+                                'workers': 2, 'description': 'mc.', 'rows': mc},
+                     'fdi_healthy': {'description': 'healthy.', 'rows': well}}
+        return fdi.campaigns_text(campaigns, 0.12, (0.12, 2.79))
+    assert '**6 of 6 targets met.**' in text(rows, healthy)
+    assert 'the nees of k_hat (median 1.00 in the healthy runs) is inside its 95 % band' in \
+        text(rows, healthy).lower()
+    slow = [{**r, 'detection_time': 0.4, 'convergence_time': 0.4} if r['faults.0.k'] else r
+            for r in rows]
+    assert '**4 of 6 targets met.**' in text(slow, healthy)       # detection, convergence
+    alarmed = [{**healthy[0], 'false_alarm': True, 'nees': 0.05}]
+    assert '**4 of 6 targets met.**' in text(rows, alarmed)       # false alarms, NEES
