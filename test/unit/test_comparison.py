@@ -10,6 +10,7 @@ import pytest
 from quad_ftc_ros.campaigns import laws
 from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.evaluation.metrics import RECOVERY_BAND
 from quad_ftc_ros.reports import laws as laws_report
 from quad_ftc_ros.reports.tables import comparison_rows
 
@@ -49,7 +50,7 @@ def test_the_verdict_is_computed_from_the_runs(runs):
             by[law, name] = dataclasses.replace(by[law, 'paper_fig4_ftsmc'], scenario=name)
     envelopes = {'ftsmc': {1: 0.65, 2: 0.64, 3: 0.64, 4: 0.65},
                  'aftsmc': {r: 0.64 for r in (1, 2, 3, 4)}, 'lqr': {r: 0.99 for r in (1, 2, 3, 4)}}
-    text = laws_report._verdict(by, envelopes, 0.628)
+    text = laws_report._verdict(by, envelopes, 0.628, RECOVERY_BAND)
     assert text.startswith('**Active against passive: the active law wins the fault transient; '
                            'the envelope moves by at most 0.01 in k.**')
     assert 'widens it on rotor(s) 1, 4' in text and 'tracks only down to k = 0.99' in text
