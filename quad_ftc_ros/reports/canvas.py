@@ -4,9 +4,9 @@ with the numbers it came from and drawn again from them (``quad-ftc report``). `
 draws the PNG at once and keeps the figure's calls in ``SKETCHES`` under its file name.
 
 Kept per call: the method, its arguments and keywords, where a line's array of more than
-``MOST_POINTS`` points is thinned to that many (every n-th, the same n for every array of one
-call) and numbers keep 6 significant digits; an axes or a value a call returned (an image for
-a colour bar) is named by its index."""
+``MOST_POINTS`` points is thinned to that many (every n-th and the last, the same n for every
+array of one call) and numbers keep 6 significant digits; an axes or a value a call returned
+(an image for a colour bar) is named by its index."""
 
 from __future__ import annotations
 
@@ -76,13 +76,11 @@ class Sketch(_Recorder):
         self.layout = {'nrows': nrows, 'ncols': ncols, **kwargs}
         self.axes = [Axes(self, i) for i in range(nrows * ncols)]
         self.calls: list[list] = []
-        self.returned = 0
 
     def record(self, target, name: str, args, kwargs):
         self.calls.append([target, name, *(_thinned(args, kwargs) if name in LINES else
                                            (_plain(list(args)), _plain(kwargs)))])
-        self.returned += 1
-        return Returned(self.returned - 1)
+        return Returned(len(self.calls) - 1)       # draw() keeps every call's return value
 
     def savefig(self, path, **kwargs) -> None:
         path = Path(path)

@@ -68,14 +68,16 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     from quad_ftc_ros.reports.tables import print_metrics
 
     counts = message_counts(bag)
-    data = read_bag(bag, topics=list(METRIC_TOPICS))     # decode only what the metrics use
+    fallback = [t for t in fallback_topics if t in topics]
+    # decode only what the metrics use, and the topics the fallback may add to
+    data = read_bag(bag, topics=list(dict.fromkeys([*METRIC_TOPICS, *fallback])))
     recorded = data.recorded_counts() or {}
-    off_step = off_step_counts(bag, [t for t in fallback_topics if t in topics])
+    steps = data[METRIC_TOPICS[0]].stamp_ns
+    off_step = {t: int(np.sum(~np.isin(data.topics[t].stamp_ns, steps)))
+                for t in fallback if t in data.topics}
     counts = {t: n - off_step.get(t, 0) for t, n in counts.items()}
-    for topic in set(off_step) & set(data.topics):     # the per-step figures: steps alone
-        data.topics[topic] = on_steps(data.topics[topic], data[METRIC_TOPICS[0]].stamp_ns)
-    recorded = {t: {**c, 'expected': c['received'] - off_step.get(t, 0)}
-                for t, c in recorded.items()}
+    for topic in off_step:                  # the per-step figures: the steps' messages alone
+        data.topics[topic] = on_steps(data.topics[topic], steps)
     wrong = {t: counts.get(t, 0) for t in topics if counts.get(t, 0) != scenario.steps}
     if wrong:
         run_notice(f'bag {bag}: expected {scenario.steps} messages per topic, got '
@@ -88,7 +90,7 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
                                                     for t, n in short.items()))
         return EXIT_FAILED
     lost = {t: c for t, c in recorded.items() if t in topics
-            and not (c['received'] == c['written'] and c['expected'] == scenario.steps)}
+            and not c['received'] == c['written'] == scenario.steps + off_step.get(t, 0)}
     if lost or not recorded:
         run_notice(f'bag {bag}: node recorder received/wrote '
                    + (', '.join(f'{t} {c["received"]}/{c["written"]}'
@@ -120,20 +122,6 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
           f'{scenario.steps} on each of the {len(topics)} per-step topics'
           + ''.join(f', {n} on {t}' for t, n in sparse.items()) + ')')
     return EXIT_OK
-
-
-def off_step_counts(bag: Path, topics: list[str]) -> dict[str, int]:
-    """Per topic, its messages whose stamps are on none of the odometry's steps."""
-    from quad_ftc_ros.bags.reader import read_bag
-    from quad_ftc_ros.evaluation.metrics import METRIC_TOPICS
-
-    if not topics:
-        return {}
-    odometry = METRIC_TOPICS[0]
-    data = read_bag(bag, topics=[odometry, *topics])
-    steps = data[odometry].stamp_ns
-    return {t: int(np.sum(~np.isin(data.topics[t].stamp_ns, steps)))
-            for t in topics if t in data.topics}
 
 
 def on_steps(topic: TopicData, steps: np.ndarray) -> TopicData:
