@@ -28,7 +28,7 @@ import time
 
 from quad_ftc_ros.campaigns import engine
 from quad_ftc_ros.campaigns.spec import load_campaign
-from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.vehicle import load_model_config
 
 ROUNDS = 5
 CHUNK = 100           # runs per task: two tasks for two workers

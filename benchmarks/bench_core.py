@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.evaluation.criteria import COST_SIGNALS, TRACKS_SIGNALS, transient_cost
 from quad_ftc_ros.evaluation.executor import evaluate_runs, MAX_CHUNK
 

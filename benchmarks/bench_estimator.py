@@ -19,8 +19,8 @@ from bench_core import best_wall_time, REPEATS
 from bench_v2_keys import graph_loop
 
 from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 
 ROUNDS = 3
 BATCH = 16

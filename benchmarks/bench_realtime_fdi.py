@@ -25,9 +25,10 @@ import numpy as np
 
 from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import config_dir, load_model_config
+from quad_ftc_ros.core.params import config_dir
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics
 
 LOOK_BACK = 400        # periods searched for the command a step flew

@@ -25,9 +25,9 @@ from bench_v2_keys import graph_loop
 import yaml
 
 from quad_ftc_ros.core.closed_loop import simulate
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.core.sensor_suite import SuiteModel
+from quad_ftc_ros.core.vehicle import load_model_config
 
 ROUNDS = 3
 BASE = 'hover_fault_suite'

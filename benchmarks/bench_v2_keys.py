@@ -29,9 +29,9 @@ import yaml
 from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
 from quad_ftc_ros.core.disturbance import Disturbance
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.core.sensors import SensorModel
+from quad_ftc_ros.core.vehicle import load_model_config
 
 ROUNDS = 3
 BATCH = 256

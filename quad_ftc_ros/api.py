@@ -17,11 +17,12 @@ from quad_ftc_ros.campaigns.spec import Campaign, load_campaign
 from quad_ftc_ros.core.closed_loop import Result, simulate, simulate_batch
 from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
 from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
-from quad_ftc_ros.core.params import load_model_config, ModelConfig, param, VehicleParams
+from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample
 from quad_ftc_ros.core.state_estimators.base import StateEstimate
+from quad_ftc_ros.core.vehicle import load_model_config, ModelConfig, VehicleParams
 from quad_ftc_ros.core.xp import BATCH, SCALAR
 from quad_ftc_ros.evaluation.criteria import tracks, transient_cost
 from quad_ftc_ros.evaluation.metrics import result_metrics, RunMetrics

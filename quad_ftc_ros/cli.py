@@ -48,8 +48,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     """Run a scenario in process, without ROS."""
     from quad_ftc_ros.core.closed_loop import check_memory, simulate
     from quad_ftc_ros.core.controllers.host import preflight
-    from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.core.scenario import load_scenario
+    from quad_ftc_ros.core.vehicle import DEFAULT_VEHICLE
     from quad_ftc_ros.evaluation.fdi import result_fdi_metrics
     from quad_ftc_ros.evaluation.metrics import result_metrics
     from quad_ftc_ros.evaluation.state_estimation import result_state_estimation_metrics
@@ -64,13 +64,16 @@ def cmd_sim(args: argparse.Namespace) -> int:
     if args.out is not None:
         _check_writable(args.out)
     check_memory(scenario)
-    config = load_model_config()
+    config = scenario.model_config()
+    vehicle_name = config.vehicle.name
     # as quad-ftc run does: a law that fails at its first step is refused before the run
     preflight(scenario.controller, config.vehicle, control_rate=scenario.control_rate,
               state=scenario.initial_state, reference=scenario.reference)
     result = simulate(scenario, config)
     print_metrics(f'{scenario.name}: {scenario.steps} steps, {scenario.duration:g} s simulated '
-                  f'(in process, {scenario.controller.name})', result_metrics(result))
+                  f'(in process, {scenario.controller.name}'
+                  + ('' if scenario.vehicle == DEFAULT_VEHICLE else f', vehicle {vehicle_name}')
+                  + ')', result_metrics(result))
     if args.out is not None:
         try:
             result.save(args.out)
@@ -171,7 +174,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if not args.bags:
         raise QuadFtcError('compare: give bags, or --laws to compare control laws')
     from quad_ftc_ros.bags.reader import read_bag
-    from quad_ftc_ros.core.params import load_model_config
+    from quad_ftc_ros.core.vehicle import load_model_config
     from quad_ftc_ros.evaluation.metrics import bag_metrics
     from quad_ftc_ros.reports.figures import bag_label
     from quad_ftc_ros.reports.tables import metrics_side_by_side
@@ -190,7 +193,7 @@ def _compare_laws(args: argparse.Namespace) -> int:
     """The scenarios flown by each law (in process), and each law's fault envelope."""
     from quad_ftc_ros.campaigns import laws
     from quad_ftc_ros.campaigns.sweeps import physical_bound
-    from quad_ftc_ros.core.params import load_model_config
+    from quad_ftc_ros.core.vehicle import load_model_config
     from quad_ftc_ros.reports.tables import (
         COMPARISON_HEADER,
         comparison_rows,
@@ -242,10 +245,9 @@ def cmd_bless(args: argparse.Namespace) -> int:
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a bag's inputs into one real node and compare its outputs."""
     from quad_ftc_ros.bags.diff import first_divergence
-    from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.ros.run.replay import replay_node
 
-    reports, failures = replay_node(args.bag, args.node, load_model_config(),
+    reports, failures = replay_node(args.bag, args.node, None,
                                     against=args.against, tolerance=args.tolerance)
     divergence = first_divergence(reports)
     against = args.against or args.bag
@@ -328,14 +330,17 @@ def _writable_page(page: Path) -> None:
 def cmd_sweep_faults(args: argparse.Namespace) -> int:
     """Smallest tracking LOE per rotor, in process."""
     from quad_ftc_ros.campaigns.sweeps import fault_envelope, k_grid, physical_bound
-    from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.core.scenario import load_scenario
     from quad_ftc_ros.reports.tables import ENVELOPE_HEADER, envelope_rows, render_table
 
-    config = load_model_config()
-    bound = physical_bound(config)
-    envelopes = {name: fault_envelope(load_scenario(name), ks=k_grid(args.step), config=config)
-                 for name in args.scenarios}
+    scenarios = [load_scenario(name) for name in args.scenarios]
+    bounds = {physical_bound(scenario.model_config()) for scenario in scenarios}
+    envelopes = {scenario.name: fault_envelope(scenario, ks=k_grid(args.step))
+                 for scenario in scenarios}
+    if len(bounds) > 1:
+        raise QuadFtcError('sweep-faults: these scenarios fly different vehicles (their '
+                           'physical bounds differ): sweep them one vehicle at a time')
+    bound = bounds.pop()
     print(f'physical bound: k >= (m g / 4) / F_max = {bound:.3f}')
     print(render_table(['scenario', *ENVELOPE_HEADER], envelope_rows(envelopes, bound)))
     return EXIT_OK
@@ -347,7 +352,6 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 
     from quad_ftc_ros.campaigns import engine
     from quad_ftc_ros.campaigns.spec import load_campaign
-    from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.reports.tables import CAMPAIGN_HEADER, campaign_rows, render_table
 
     campaign = load_campaign(args.file)
@@ -372,7 +376,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
               f'({_count(len(campaign.grid), "grid key")}, '
               f'{_count(campaign.draws, "draw")} per cell) -> {engine.results_dir(out)}',
               flush=True)
-        done = engine.run_campaign(campaign, out, load_model_config(), scheduler=args.scheduler,
+        done = engine.run_campaign(campaign, out, None, scheduler=args.scheduler,
                                    workers=args.workers, resume=args.resume, chunk=args.chunk,
                                    retry_errors=args.retry_errors)
         if done['computed']:

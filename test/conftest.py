@@ -27,6 +27,17 @@ os.environ['PYTHONUNBUFFERED'] = '1'
 REPO = Path(__file__).resolve().parents[1]
 # Every test of these folders starts real processes: DDS participants, nodes, graphs.
 SLOW_FOLDERS = ('integration', 'regression')
+# A vehicle the project does not ship: heavier than the OS4, shorter arms, its own thrust
+# limit, and an H rather than a square X (0.12 m forward, 0.2 m sideways), so that no symmetry
+# hides a wrong axis. Tests write it to a file of their own.
+H_FRAME = {
+    'name': 'test_h', 'mass': 0.9, 'inertia': [0.008, 0.012, 0.018],
+    'rotors': [{'position': [0.12, -0.2, 0.01], 'spin': 'ccw'},
+               {'position': [-0.12, 0.2, 0.01], 'spin': 'ccw'},
+               {'position': [0.12, 0.2, 0.01], 'spin': 'cw'},
+               {'position': [-0.12, -0.2, 0.01], 'spin': 'cw'}],
+    'torque_ratio': 0.02, 'thrust': {'command': 'newtons', 'max': 4.0},
+}
 
 
 def pytest_collection_modifyitems(items):
@@ -193,15 +204,17 @@ class ShmWatch:
                               if path.startswith('/dev/shm/') and 'fastrtps_' in path}
 
     def leftovers(self) -> set[str]:
-        """The files seen that still exist and no live process uses (call once the processes
-        have exited): a port segment that another ROS graph on the machine shares with ours
-        is that graph's, not a leftover of ours."""
-        from quad_ftc_ros.ros.run.shm import files_in_use
+        """The files seen that still exist and belong to nobody (call once the processes have
+        exited), judged as ``quad-ftc`` cleans them (ros.run.shm.zombie_files): a port segment
+        that another ROS graph on the machine shares with ours is that graph's, and so is the
+        port's semaphore while its segment is in use (it is opened only for a moment at a
+        time, so no process holds it between)."""
+        from quad_ftc_ros.ros.run.shm import zombie_files
 
         self.done.set()
         self.thread.join()
         left = {name for name in self.seen if (Path('/dev/shm') / name).exists()}
-        return left - files_in_use() if left else left
+        return left & {path.name for path in zombie_files(min_age=0.0)} if left else left
 
 
 def strip_topics(source: Path, target: Path, drop: list[str]) -> None:
@@ -280,8 +293,8 @@ def estimates_as_paired(bag: Path, scenario_file: Path, lag: int):
 
     from quad_ftc_ros.bags.reader import read_bag
     from quad_ftc_ros.core.estimators.host import EstimatorHost
-    from quad_ftc_ros.core.params import load_model_config
     from quad_ftc_ros.core.scenario import load_scenario
+    from quad_ftc_ros.core.vehicle import load_model_config
 
     scenario, vehicle = load_scenario(str(scenario_file)), load_model_config().vehicle
     data = read_bag(bag)

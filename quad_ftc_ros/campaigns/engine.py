@@ -20,7 +20,7 @@ import numpy as np
 from quad_ftc_ros.campaigns.spec import Campaign, Run
 from quad_ftc_ros.core.closed_loop import Result
 from quad_ftc_ros.core.errors import QuadFtcError
-from quad_ftc_ros.core.params import ModelConfig
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.criteria import run_status, tracks, TRACKS_SIGNALS, transient_cost
 from quad_ftc_ros.evaluation.executor import (
     as_finished,
@@ -231,7 +231,7 @@ def claim_output(campaign: Campaign, out: Path, *, resume: bool) -> None:
         raise QuadFtcError(f'--out {out}: cannot write there ({exc.strerror})') from None
 
 
-def run_campaign(campaign: Campaign, out: Path, config: ModelConfig, *,
+def run_campaign(campaign: Campaign, out: Path, config: ModelConfig | None, *,
                  scheduler: str | None = None, workers: int | None = None,
                  resume: bool = False, chunk: int | None = None,
                  retry_errors: bool = False) -> dict[str, Any]:

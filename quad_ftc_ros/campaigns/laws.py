@@ -11,8 +11,8 @@ from typing import Sequence
 from quad_ftc_ros.campaigns.sweeps import fault_envelope, k_grid
 from quad_ftc_ros.core.closed_loop import Result
 from quad_ftc_ros.core.controllers.registry import parse_controller
-from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.criteria import tracks, TRACKS_SIGNALS, transient_cost
 from quad_ftc_ros.evaluation.executor import evaluate_runs
 from quad_ftc_ros.evaluation.fdi import FDI_SIGNALS
@@ -64,7 +64,6 @@ def fly_laws(laws: Sequence[str], scenario_names: Sequence[str],
 def fly(scenarios: Sequence[Scenario], config: ModelConfig | None = None) -> list[LawRun]:
     """Each scenario flown by its own law, with the figures of each run, in order (each result
     with the signals of its figures and of its fault estimation)."""
-    config = load_model_config() if config is None else config
     return evaluate_runs(_law_run, scenarios, config, signals=TRACKS_SIGNALS + FDI_SIGNALS,
                          label='laws')
 

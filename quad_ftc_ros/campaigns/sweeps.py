@@ -13,8 +13,8 @@ import numpy as np
 from quad_ftc_ros.campaigns.spec import Campaign
 from quad_ftc_ros.core.closed_loop import Result
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import Scenario
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.criteria import COST_SIGNALS, tracks, TRACKS_SIGNALS, transient_cost
 from quad_ftc_ros.evaluation.executor import evaluate_runs
 
@@ -27,7 +27,7 @@ def fault_envelope(scenario: Scenario, *, ks: Sequence[float],
     """Smallest tracking k per rotor: walking ``ks`` down from healthy, the last k that tracks
     before the first that does not (nan if none does). A campaign: one loss-of-effectiveness
     fault (starting when the scenario's first does), its rotor and k on a grid."""
-    config = load_model_config() if config is None else config
+    config = scenario.model_config() if config is None else config
     ks = sorted((float(k) for k in ks), reverse=True)
     start = scenario.faults[0].start if scenario.faults else 0.0
     campaign = Campaign.of_scenario('fault envelope', scenario, fixed={'faults': [
@@ -105,7 +105,7 @@ def delay_search(scenario: Scenario, *, states: Sequence[str] = STATE_NAMES,
     """Vary one state's delay at a time around the base scenario; one curve per state.
 
     ``cost`` scores a run; ``signals`` are those it reads."""
-    config = load_model_config() if config is None else config
+    config = scenario.model_config() if config is None else config
     period = 1.0 / scenario.control_rate
     base = {state: float(scenario.delays[STATE_NAMES.index(state)]) for state in states}
     grids = grids or {state: np.union1d(delay_grid(state, period), [base[state]])
@@ -126,7 +126,7 @@ def delay_search(scenario: Scenario, *, states: Sequence[str] = STATE_NAMES,
 def uniform_delay_curve(scenario: Scenario, delays: Sequence[float], *,
                         config: ModelConfig | None = None) -> DelayCurve:
     """The cost of the same delay on every state: plain sensory latency, no DSF."""
-    config = load_model_config() if config is None else config
+    config = scenario.model_config() if config is None else config
     campaign = Campaign.of_scenario('uniform latency', scenario, grid={'delays': [
         {state: float(delay) for state in STATE_NAMES} for delay in delays]})
     costs = evaluate_runs(transient_cost, campaign.scenarios(), config, signals=COST_SIGNALS,

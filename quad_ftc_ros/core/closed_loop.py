@@ -33,7 +33,6 @@ from quad_ftc_ros.core.estimators.host import (
 from quad_ftc_ros.core.estimators.registry import EstimatorSpec
 from quad_ftc_ros.core.faults import FaultBatch, FaultState
 from quad_ftc_ros.core.model import STATE_NAMES, STATE_SIZE
-from quad_ftc_ros.core.params import load_model_config, ModelConfig, VehicleParams
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.randomness import BatchDraws, StepDraws
 from quad_ftc_ros.core.reference import Reference
@@ -47,6 +46,7 @@ from quad_ftc_ros.core.state_estimators.host import (
 )
 from quad_ftc_ros.core.state_estimators.registry import StateEstimatorSpec
 from quad_ftc_ros.core.timebase import NS_PER_S
+from quad_ftc_ros.core.vehicle import ModelConfig, VehicleParams
 from quad_ftc_ros.core.xp import BATCH, SCALAR
 
 # Every recorded signal and its width per step; 'telemetry' stands for the law's own signals.
@@ -163,7 +163,7 @@ def simulate(scenario: Scenario, config: ModelConfig | None = None) -> Result:
     step: from it on the host's fallback flies (as in the controller node), the run
     finishes, and ``Result.law_failure`` says who failed, when and how.
     """
-    config = load_model_config() if config is None else config
+    config = scenario.model_config() if config is None else config
     stamps = scenario.stamps_ns()
     schedule = scenario.fault_schedule()
     table = schedule.table(stamps)
@@ -230,7 +230,10 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
     recording is a third of the cost of a large batch. Each result's arrays are views into the
     batch's.
     """
-    config = load_model_config() if config is None else config
+    if any(s.vehicle != scenarios[0].vehicle for s in scenarios):
+        raise ValueError('a batch flies one vehicle: these scenarios name '
+                         f'{sorted({s.vehicle for s in scenarios})}')
+    config = scenarios[0].model_config() if config is None else config
     unknown = sorted(set(signals) - set(ALL_SIGNALS))
     if unknown:
         raise ValueError(f'batch: unknown signals {unknown}; known: {", ".join(ALL_SIGNALS)}')
@@ -294,7 +297,7 @@ def batch_vehicle(vehicles: Sequence[VehicleParams]) -> VehicleParams:
 def batch_key(scenario: Scenario) -> tuple:
     """Scenarios with equal keys can be stepped together in one batch."""
     return (scenario.steps, scenario.period_ns, scenario.controller, scenario.estimator,
-            scenario.suite.enabled)
+            scenario.suite.enabled, scenario.vehicle)
 
 
 def _column(values, b: int):

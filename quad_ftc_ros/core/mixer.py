@@ -1,4 +1,5 @@
-"""Eq. 13 as docs/PAPER.md resolves it: rotor thrusts from U1..U4, the exact inverse of eq. 2.
+"""Eq. 13 as docs/PAPER.md resolves it: rotor thrusts from U1..U4, the exact inverse of eq. 2
+on the vehicle's rotors (core.vehicle: F = U1/4 + P (U2, U3) + s_i (b/4d) U4).
 
 Saturation policy, when the exact inverse asks a rotor for less than 0 or more than F_max:
 
@@ -20,7 +21,7 @@ import functools
 import numpy as np
 
 from quad_ftc_ros.core.model import allocation
-from quad_ftc_ros.core.params import VehicleParams
+from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.core.xp import SCALAR
 
 
@@ -46,13 +47,10 @@ class MixResult:
 
 def mixing_matrix(vehicle: VehicleParams) -> np.ndarray:
     """M such that F = M @ U is the exact inverse of the eq. 2 allocation."""
+    layout = vehicle.layout
     yaw = vehicle.thrust_coeff / (4.0 * vehicle.drag_coeff)
-    return np.array([
-        [0.25, 0.0, -0.5, -yaw],
-        [0.25, -0.5, 0.0, yaw],
-        [0.25, 0.0, 0.5, -yaw],
-        [0.25, 0.5, 0.0, yaw],
-    ])
+    return np.array([[0.25, roll, pitch, spin * yaw]
+                     for (roll, pitch), spin in zip(layout.attitude, layout.spin)])
 
 
 def _largest_feasible_scale(base: list, part: list, upper: float, xp):
@@ -106,15 +104,17 @@ def mix(efforts, vehicle: VehicleParams, xp=SCALAR, *, effectiveness=None,
 def _allocate_within(efforts, vehicle: VehicleParams, upper: list, xp) -> MixResult:
     """Thrusts within [0, upper_i], rotor by rotor, by the priority of this module.
 
-    Rotors 1 and 3 carry the pitch pair and turn one way, 2 and 4 the roll pair and the other,
-    so a thrust set is G = attitude + c + sigma t, with c the collective per rotor, t the yaw
-    part and sigma = (-1, 1, -1, 1). Roll and pitch are scaled only as far as a pair's spread
-    must fit its rotors' limits; then c is chosen as close to U1/4 as those limits allow, and
-    t as close to the yaw demand as c leaves room for: yaw gives way first, then U1.
+    A thrust set is G = attitude + c + s t, with c the collective per rotor, t the yaw part
+    and s the rotors' spins; the two rotors of one spin share c + s t (rotors 1 and 3, and 2
+    and 4, on the plus frame). Roll and pitch are scaled only as far as a pair's spread must
+    fit its rotors' limits; then c is chosen as close to U1/4 as those limits allow, and t as
+    close to the yaw demand as c leaves room for: yaw gives way first, then U1.
     """
     u1, u2, u3, u4 = xp.unstack(efforts)
-    attitude = [-0.5 * u3, -0.5 * u2, 0.5 * u3, 0.5 * u2]
+    layout = vehicle.layout
+    attitude = layout.attitude_part(u2, u3)
     yaw_part = vehicle.thrust_coeff / (4.0 * vehicle.drag_coeff) * u4
+    (m0, m1), (p0, p1) = layout.same_spin
 
     def pair_scale(i: int, j: int):
         """Largest scale with (a_j - a_i) s <= upper_j."""
@@ -122,17 +122,18 @@ def _allocate_within(efforts, vehicle: VehicleParams, upper: list, xp) -> MixRes
         return xp.where(spread > upper[j], upper[j] / xp.where(spread > 0.0, spread, 1.0), 1.0)
 
     attitude_scale = xp.maximum(0.0, functools.reduce(xp.minimum, [
-        pair_scale(i, j) for i, j in ((0, 2), (2, 0), (1, 3), (3, 1))]))
+        pair_scale(i, j) for i, j in ((m0, m1), (m1, m0), (p0, p1), (p1, p0))]))
     a = [value * attitude_scale for value in attitude]
-    # c + t must fit rotors 2 and 4, c - t rotors 1 and 3.
-    plus_low, plus_high = xp.maximum(-a[1], -a[3]), xp.minimum(upper[1] - a[1], upper[3] - a[3])
-    minus_low, minus_high = (xp.maximum(-a[0], -a[2]),
-                             xp.minimum(upper[0] - a[0], upper[2] - a[2]))
+    # c + t must fit the clockwise rotors (2 and 4 of the plus frame), c - t the others.
+    plus_low = xp.maximum(-a[p0], -a[p1])
+    plus_high = xp.minimum(upper[p0] - a[p0], upper[p1] - a[p1])
+    minus_low = xp.maximum(-a[m0], -a[m1])
+    minus_high = xp.minimum(upper[m0] - a[m0], upper[m1] - a[m1])
     collective = xp.clip(u1 / 4.0, (plus_low + minus_low) / 2.0, (plus_high + minus_high) / 2.0)
     yaw = xp.clip(yaw_part, xp.maximum(plus_low - collective, collective - minus_high),
                   xp.minimum(plus_high - collective, collective - minus_low))
     thrusts = [xp.clip(a_i + collective + sign * yaw, 0.0, u_i)
-               for a_i, sign, u_i in zip(a, (-1.0, 1.0, -1.0, 1.0), upper)]
+               for a_i, sign, u_i in zip(a, layout.spin, upper)]
     yaw_scale = xp.where(yaw_part == 0.0, 1.0, yaw / xp.where(yaw_part == 0.0, 1.0, yaw_part))
     return MixResult(xp.stack(thrusts), yaw_scale, attitude_scale, 4.0 * collective - u1)
 
@@ -141,9 +142,10 @@ def _allocate(efforts, vehicle: VehicleParams, upper: float, xp) -> MixResult:
     """Thrusts within [0, upper] on every rotor for U1..U4, by the policy of this module."""
     u1, u2, u3, u4 = xp.unstack(efforts)
     # The columns of mixing_matrix(), written out: this runs once per control step.
-    attitude = [-0.5 * u3, -0.5 * u2, 0.5 * u3, 0.5 * u2]
+    layout = vehicle.layout
+    attitude = layout.attitude_part(u2, u3)
     yaw_part = vehicle.thrust_coeff / (4.0 * vehicle.drag_coeff) * u4
-    yaw = [-yaw_part, yaw_part, -yaw_part, yaw_part]
+    yaw = [yaw_part if spin > 0.0 else -yaw_part for spin in layout.spin]
     exact = [a + u1 / 4.0 + y for a, y in zip(attitude, yaw)]
     feasible = (functools.reduce(xp.minimum, exact) >= 0.0) & (
         functools.reduce(xp.maximum, exact) <= upper)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from quad_ftc_ros.core.params import VehicleParams
+from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.core.xp import SCALAR
 
 STATE_NAMES = ('x', 'vx', 'y', 'vy', 'z', 'vz',
@@ -20,25 +20,30 @@ ROTORS = 4
 
 
 def allocation(thrusts: np.ndarray, vehicle: VehicleParams) -> np.ndarray:
-    """Eq. 2: control efforts U1..U4 produced by the rotor thrusts F1..F4.
+    """Eq. 2 on the vehicle's rotors: control efforts U1..U4 produced by the thrusts F1..F4.
 
-    U1 = sum F [N]; U2 = F4 - F2 [N]; U3 = F3 - F1 [N]; U4 = (d/b)(F2 + F4 - F1 - F3) [N m].
+    U1 = sum F [N]; U2, U3 = roll and pitch moments / l [N]; U4 = (d/b) sum s_i F_i [N m]
+    (core.vehicle; for the paper's plus frame U2 = F4 - F2, U3 = F3 - F1,
+    U4 = (d/b)(F2 + F4 - F1 - F3)).
     """
-    f1, f2, f3, f4 = thrusts
+    layout = vehicle.layout
+    forces = list(thrusts)
     return np.array([
-        f1 + f2 + f3 + f4,
-        f4 - f2,
-        f3 - f1,
-        vehicle.drag_coeff / vehicle.thrust_coeff * (f2 + f4 - f1 - f3),
+        forces[0] + forces[1] + forces[2] + forces[3],
+        layout.roll_effort(forces),
+        layout.pitch_effort(forces),
+        vehicle.drag_coeff / vehicle.thrust_coeff * layout.signed_sum(forces),
     ])
 
 
 def residual_rotor_speed(thrusts, vehicle: VehicleParams, xp=SCALAR):
-    """Signed residual speed Omega_bar = Omega2 + Omega4 - Omega1 - Omega3 [rad/s]."""
-    f1, f2, f3, f4 = xp.unstack(thrusts)
+    """Signed residual speed Omega_bar = sum s_i Omega_i [rad/s] (Omega2 + Omega4 - Omega1 -
+    Omega3 on the plus frame), Omega_i = sqrt(F_i / b)."""
     sqrt, maximum, b = xp.sqrt, xp.maximum, vehicle.thrust_coeff
-    return (sqrt(maximum(f2, 0.0) / b) + sqrt(maximum(f4, 0.0) / b)
-            - sqrt(maximum(f1, 0.0) / b) - sqrt(maximum(f3, 0.0) / b))
+    forces = xp.unstack(thrusts)
+    (m0, m1), (p0, p1) = vehicle.layout.same_spin     # as Layout.signed_sum, written out
+    return (sqrt(maximum(forces[p0], 0.0) / b) + sqrt(maximum(forces[p1], 0.0) / b)
+            - sqrt(maximum(forces[m0], 0.0) / b) - sqrt(maximum(forces[m1], 0.0) / b))
 
 
 def dynamics(t: float, state: np.ndarray, thrusts: np.ndarray, vehicle: VehicleParams,

@@ -1,4 +1,4 @@
-"""Vehicle, rotor and controller parameters: frozen dataclasses loaded from YAML."""
+"""Parameters as frozen dataclasses read from YAML: the loader, the fields and their ranges."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ def config_dir() -> Path:
             candidates.insert(0, Path(prefix) / 'share' / PACKAGE / 'msg_configs')
     candidates.append(Path(__file__).resolve().parents[2] / 'msg_configs')
     for candidate in candidates:
-        if (candidate / 'vehicle.yaml').is_file():
+        if (candidate / 'vehicles' / 'os4.yaml').is_file():
             return candidate
     raise ConfigError('msg_configs', '', 'bundled configuration folder not found; '
                       'set QUAD_FTC_CONFIG_DIR')
@@ -226,6 +226,13 @@ def _field_value(default: Any, value: Any, source: str, dotted: str) -> Any:
         if not isinstance(value, str):
             raise ConfigError(source, dotted, f'expected a string, got {value!r}')
         return value
+    if isinstance(default, tuple):       # a fixed number of numbers (a ROS double array)
+        if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, '__len__'):
+            raise ConfigError(source, dotted, f'expected {len(default)} numbers, got {value!r}')
+        if len(value) != len(default):
+            raise ConfigError(source, dotted, f'expected {len(default)} numbers, got '
+                              f'{len(value)}')
+        return tuple(as_float(item, source, f'{dotted}[{i}]') for i, item in enumerate(value))
     return as_float(value, source, dotted)
 
 
@@ -240,83 +247,9 @@ def merged(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, An
     return out
 
 
-def _positive(instance: Any, names: tuple[str, ...]) -> tuple[str, str] | None:
-    for name in names:
-        value = getattr(instance, name)
-        if not value > 0.0:
-            return name, f'must be > 0, got {value!r}'
-    return None
-
-
-@dataclasses.dataclass(frozen=True)
-class VehicleParams:
-    """Rigid-body and rotor constants of the quadrotor (docs/PAPER.md, OS4 defaults)."""
-
-    mass: float = param(0.65, 'mass m [kg]', low=0.0)
-    arm_length: float = param(0.23, 'arm length l, centre to rotor axis [m]', low=0.0)
-    inertia_x: float = param(7.5e-3, 'roll inertia Ix [kg m^2]', low=0.0)
-    inertia_y: float = param(7.5e-3, 'pitch inertia Iy [kg m^2]', low=0.0)
-    inertia_z: float = param(1.3e-2, 'yaw inertia Iz [kg m^2]', low=0.0)
-    rotor_inertia: float = param(6.0e-5, 'rotor inertia Jr, gyroscopic term [kg m^2]', low=0.0)
-    thrust_coeff: float = param(3.13e-5, 'thrust coefficient b, F = b Omega^2 [N s^2]', low=0.0)
-    drag_coeff: float = param(7.5e-7, 'drag coefficient d, torque = d Omega^2 [N m s^2]',
-                              low=0.0)
-    gravity: float = param(9.81, 'gravity g [m/s^2]', low=0.0)
-    max_thrust: float = param(2.54, 'largest thrust of one rotor F_max [N]', low=0.0)
-
-    def validate(self) -> tuple[str, str] | None:
-        """Return (key, reason) of the first invalid field, or None."""
-        return _positive(self, tuple(f.name for f in dataclasses.fields(self)))
-
-    @property
-    def hover_thrust(self) -> float:
-        """Per-rotor thrust that holds the vehicle level [N]."""
-        return self.mass * self.gravity / 4.0
-
-
-@dataclasses.dataclass(frozen=True)
-class RotorParams:
-    """First-order DC-motor model of each rotor (eq. 4); ``enabled`` false means ideal rotors."""
-
-    enabled: bool = param(False, 'DC-motor model of each rotor (eq. 4); false: ideal rotors')
-    motor_inertia: float = param(6.0e-5, 'rotor and motor inertia J [kg m^2]', low=0.0)
-    torque_constant: float = param(4.3e-3, 'motor torque constant k_m [N m/A]', low=0.0)
-    resistance: float = param(0.67, 'motor resistance R [Ohm]', low=0.0)
-
-    def validate(self) -> tuple[str, str] | None:
-        """Return (key, reason) of the first invalid field, or None."""
-        return _positive(self, ('motor_inertia', 'torque_constant', 'resistance'))
-
-
-@dataclasses.dataclass(frozen=True)
-class ModelConfig:
-    """Everything physical: what a run needs besides its scenario (which picks the law)."""
-
-    vehicle: VehicleParams
-    rotor: RotorParams
-    substeps: int = 5   # RK4 steps per control period
-
-
-def load_model_config(directory: Path | None = None) -> ModelConfig:
-    """Load ``vehicle.yaml`` from ``directory`` (default: bundled)."""
-    directory = config_dir() if directory is None else Path(directory)
-    vehicle_file = directory / 'vehicle.yaml'
-    vehicle_data = load_yaml(vehicle_file)
-    source = str(vehicle_file)
-    _refuse_unknown(vehicle_data, ('vehicle', 'rotor', 'integration'), source)
-    vehicle = from_mapping(VehicleParams, vehicle_data.get('vehicle'), source, 'vehicle')
-    rotor = from_mapping(RotorParams, vehicle_data.get('rotor'), source, 'rotor')
-    integration = vehicle_data.get('integration') or {}
-    _refuse_unknown(integration, ('substeps',), source, 'integration')
-    substeps = integration.get('substeps', 5)
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ConfigError(source, 'integration.substeps', f'expected an integer >= 1, '
-                          f'got {substeps!r}')
-    return ModelConfig(vehicle, rotor, substeps)
-
-
-def _refuse_unknown(data: Mapping[str, Any], allowed: tuple[str, ...], source: str,
-                    prefix: str = '') -> None:
+def refuse_unknown(data: Mapping[str, Any], allowed: tuple[str, ...], source: str,
+                   prefix: str = '') -> None:
+    """Refuse (ConfigError) a key of ``data`` outside ``allowed``, or ``data`` not a mapping."""
     if not isinstance(data, Mapping):
         raise ConfigError(source, prefix, f'expected a mapping, got {type(data).__name__}')
     for key in data:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from quad_ftc_ros.core.model import (
@@ -13,8 +15,8 @@ from quad_ftc_ros.core.model import (
     rk4_step,
     STATE_SIZE,
 )
-from quad_ftc_ros.core.params import RotorParams, VehicleParams
 from quad_ftc_ros.core.rotor import limit_thrusts, MotorModel
+from quad_ftc_ros.core.vehicle import RotorParams, VehicleParams
 from quad_ftc_ros.core.xp import SCALAR
 
 
@@ -37,6 +39,9 @@ class Plant:
             raise ValueError('the motor model runs one vehicle at a time (rotor.enabled)')
         self.motors = MotorModel(rotor, vehicle) if rotor.enabled else None
         self.sampled: list = []      # (state, world acceleration) per IMU sample of a step
+        # The thrust each rotor produces when it lags its command (motor_time_constant > 0).
+        self.lagged = (np.full((4,) + self.state.shape[1:], vehicle.hover_thrust, dtype=float)
+                       if np.any(np.asarray(vehicle.motor_time_constant) > 0.0) else None)
 
     def step(self, thrusts: np.ndarray, period: float, force=None, *,
              samples: int = 0) -> np.ndarray:
@@ -51,6 +56,8 @@ class Plant:
         chunks = samples or 1
         per_chunk = self.substeps // chunks
         self.sampled = []
+        if self.lagged is not None:
+            return self._step_lagged(held, dt, chunks, per_chunk, force, samples)
         if self.motors is None:
             xp = self.xp
             accelerations = held_input_accelerations(
@@ -79,16 +86,43 @@ class Plant:
         self.state, self.motors.speeds = joint[:STATE_SIZE], joint[STATE_SIZE:]
         return self.state
 
+    def _step_lagged(self, held, dt: float, chunks: int, per_chunk: int, force,
+                     samples: int) -> np.ndarray:
+        """The rigid body under rotors whose thrust follows its command through a first-order
+        lag: each sub-step is flown on the lag's exact mean thrust over it."""
+        xp, vehicle = self.xp, self.vehicle
+        tau = vehicle.motor_time_constant
+        decay = np.exp(-dt / tau) if isinstance(tau, np.ndarray) else math.exp(-dt / tau)
+        mean_share = tau / dt * (1.0 - decay)    # mean of (F - command) over a sub-step / start
+        state = xp.unstack(self.state)
+        accelerations = None
+        for _ in range(chunks):
+            for _ in range(per_chunk):
+                mean = held + (self.lagged - held) * mean_share
+                accelerations = held_input_accelerations(
+                    vehicle, *xp.unstack(allocation(mean, vehicle)),
+                    residual_rotor_speed(mean, vehicle, xp), xp,
+                    force=None if force is None else xp.unstack(force))
+                state = rk4_rigid_body(accelerations, state, dt, 1)
+                self.lagged = held + (self.lagged - held) * decay
+            if samples:
+                self.sampled.append((xp.stack(state),
+                                     accelerations(*state[6::2], *state[7::2])[:3]))
+        self.state = xp.stack(state)
+        return self.state
+
     def _with_motors(self, t: float, joint: np.ndarray, voltage: np.ndarray,
                      force) -> np.ndarray:
         speeds = joint[STATE_SIZE:]
-        residual = float(speeds[1] + speeds[3] - speeds[0] - speeds[2])
+        residual = float(self.vehicle.layout.signed_sum(list(speeds)))
         body = dynamics(t, joint[:STATE_SIZE], self.motors.thrusts(speeds), self.vehicle,
                         rotor_speed_residual=residual, force=force)
         return np.concatenate([body, self.motors.speed_derivative(speeds, voltage)])
 
     def produced_thrusts(self, applied: np.ndarray) -> np.ndarray:
         """Thrust the rotors actually produce now for the applied command [N]."""
+        if self.lagged is not None:
+            return self.lagged.copy()
         if self.motors is None:
             return limit_thrusts(np.asarray(applied, dtype=float), self.vehicle)
         return self.motors.thrusts(self.motors.speeds)

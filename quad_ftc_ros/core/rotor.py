@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from quad_ftc_ros.core.params import RotorParams, VehicleParams
+from quad_ftc_ros.core.vehicle import RotorParams, VehicleParams
 
 
 def limit_thrusts(thrusts: np.ndarray, vehicle: VehicleParams) -> np.ndarray:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
@@ -21,10 +20,8 @@ from quad_ftc_ros.core.params import (
     as_float,
     bundled_names,
     config_dir,
-    load_model_config,
     load_yaml,
     resolve_config_file,
-    VehicleParams,
 )
 from quad_ftc_ros.core.randomness import MAX_SEED
 from quad_ftc_ros.core.reference import Reference
@@ -35,16 +32,26 @@ from quad_ftc_ros.core.state_estimators.registry import (
     StateEstimatorSpec,
 )
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns, windows_overlap
+from quad_ftc_ros.core.vehicle import (
+    DEFAULT_VEHICLE,
+    load_model_config,
+    ModelConfig,
+    VehicleParams,
+)
 
 KEYS = ('name', 'description', 'duration', 'control_rate', 'seed', 'initial_state',
         'reference', 'controller', 'faults', 'delays', 'sensors', 'disturbance', 'plant',
-        'estimator', 'state_estimator')
+        'estimator', 'state_estimator', 'vehicle')
 REQUIRED = ('name', 'duration')
 # The paper's four scenarios: the step healthy, under the Fig. 4 fault without and with the
 # Table I delays, and with twice those delays.
 PAPER_SCENARIOS = ('nominal', 'paper_fig4_ftsmc', 'delayed_inferior', 'paper_fig4_dsf')
 REFERENCE_KEYS = ('x', 'y', 'z', 'yaw')
-PLANT_KEYS = tuple(f.name for f in dataclasses.fields(VehicleParams))
+# The vehicle constants a scenario's ``plant`` may change for the plant alone (the geometry
+# and the thrust curve are the vehicle file's).
+PLANT_KEYS = ('mass', 'inertia_x', 'inertia_y', 'inertia_z', 'rotor_inertia', 'thrust_coeff',
+              'drag_coeff', 'gravity', 'max_thrust', 'motor_time_constant')
+MAY_BE_ZERO = ('rotor_inertia', 'motor_time_constant')
 DEFAULT_RATE = 200.0   # [Hz]
 RATE_RANGE = (1.0, 1e5)   # [Hz] of the control rate: outside it a run is no control loop
 
@@ -71,6 +78,7 @@ class Scenario:
     suite: SuiteModel = SuiteModel()         # (v3) the rig's sensors in simulation
     # (v3) None: the controller path sees the true state (through the v2 sensor model)
     state_estimator: StateEstimatorSpec | None = None
+    vehicle: str = DEFAULT_VEHICLE           # (v4) a bundled vehicle name or a file's path
 
     @property
     def run_seed(self) -> int:
@@ -139,7 +147,13 @@ class Scenario:
             out['estimator'] = self.estimator.record()
         if self.state_estimator is not None:
             out['state_estimator'] = self.state_estimator.record()
+        if self.vehicle != DEFAULT_VEHICLE:
+            out['vehicle'] = self.vehicle
         return out
+
+    def model_config(self) -> ModelConfig:
+        """The nominal vehicle of this scenario (the controller's; the plant adds ``plant``)."""
+        return load_model_config(self.vehicle)
 
     def state_sensors_record(self) -> dict[str, Any]:
         """The v2 measurement model of the true state (the delay node's ``sensors``)."""
@@ -195,8 +209,9 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
     initial = _initial_state(data.get('initial_state', {}), source)
     reference = _reference(data.get('reference', {}), source)
     plant = _plant(data.get('plant'), source)
-    max_thrust = dataclasses.replace(_nominal_vehicle(str(config_dir())),
-                                     **dict(plant)).max_thrust
+    vehicle = _vehicle(data.get('vehicle', DEFAULT_VEHICLE), source)
+    model = load_model_config(vehicle)
+    max_thrust = dataclasses.replace(model.vehicle, **dict(plant)).max_thrust
     faults = _faults(data.get('faults', []), source, max_thrust)
     _within_run(((f'faults[{i}]', f.start) for i, f in enumerate(faults)), duration, source)
     delays = _delays(data.get('delays', 'none'), rate, source)
@@ -209,7 +224,7 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
         _check_detection_delay(controller, estimator.name, source)
     sensors = _sensors(data.get('sensors'), source)
     suite = parse_suite(_mapping(data.get('sensors'), source, 'sensors'), source,
-                        control_rate=rate, substeps=_substeps(str(config_dir())))
+                        control_rate=rate, substeps=model.substeps)
     _within_run(((f'sensors.faults[{i}]', f.start) for i, f in enumerate(suite.faults)),
                 duration, source)
     state_estimator = None
@@ -222,7 +237,22 @@ def parse_scenario(data: Mapping[str, Any], source: str) -> Scenario:
                     seed=_seed(data.get('seed'), source),
                     sensors=sensors,
                     disturbance=_disturbance(data.get('disturbance'), source), plant=plant,
-                    estimator=estimator, suite=suite, state_estimator=state_estimator)
+                    estimator=estimator, suite=suite, state_estimator=state_estimator,
+                    vehicle=vehicle)
+
+
+def _vehicle(value: Any, source: str) -> str:
+    """The vehicle a scenario names: a bundled name as it is, a file as its absolute path
+    (so that a bag's record finds it from any folder); its file is read and checked here."""
+    if not isinstance(value, str) or not value:
+        raise ConfigError(source, 'vehicle', f'expected a vehicle name or a path, got {value!r}')
+    try:
+        path = resolve_config_file(value, 'vehicles', 'vehicle')
+        load_model_config(value)
+    except ConfigError as exc:
+        raise ConfigError(source, 'vehicle', f'{value!r}: {exc}') from None
+    named = path.parent == config_dir() / 'vehicles' and path.stem == value
+    return value if named else str(path.resolve())
 
 
 def _within_run(starts, duration: float, source: str) -> None:
@@ -266,19 +296,6 @@ def _default_detection_delay(directory: str, law: str) -> float | None:
     return getattr(parse_controller(law, 'defaults').params, 'detection_delay', None)
 
 
-@functools.lru_cache(maxsize=4)
-def _substeps(directory: str) -> int:
-    """The integration sub-steps per period of ``vehicle.yaml`` in ``directory``."""
-    return load_model_config(Path(directory)).substeps
-
-
-@functools.lru_cache(maxsize=4)
-def _nominal_vehicle(directory: str) -> VehicleParams:
-    """The vehicle of ``vehicle.yaml`` in ``directory`` (read once per process: campaigns
-    parse thousands of scenarios)."""
-    return load_model_config(Path(directory)).vehicle
-
-
 def _whole(value: float) -> bool:
     return abs(value - round(value)) < 1e-6
 
@@ -315,9 +332,9 @@ def _reference(value: Any, source: str) -> Reference:
 
 def parse_faults(value: Any, source: str, max_thrust: float | None = None) -> FaultSchedule:
     """A fault list in scenario syntax as a FaultSchedule (for nodes that take it as text);
-    stuck thrusts are checked against ``max_thrust`` (default: the bundled vehicle's)."""
+    stuck thrusts are checked against ``max_thrust`` (default: the bundled os4's)."""
     if max_thrust is None:
-        max_thrust = _nominal_vehicle(str(config_dir())).max_thrust
+        max_thrust = load_model_config().vehicle.max_thrust
     return FaultSchedule(_faults(value, source, max_thrust))
 
 
@@ -464,7 +481,9 @@ def _plant(value: Any, source: str) -> tuple[tuple[str, float], ...]:
             raise ConfigError(source, f'plant.{key}', f'unknown vehicle parameter (expected '
                               f'{", ".join(PLANT_KEYS)})')
         number = as_float(item, source, f'plant.{key}')
-        if not number > 0.0:
+        if key in MAY_BE_ZERO and not number >= 0.0:
+            raise ConfigError(source, f'plant.{key}', f'must be >= 0, got {number!r}')
+        if key not in MAY_BE_ZERO and not number > 0.0:
             raise ConfigError(source, f'plant.{key}', f'must be > 0, got {number!r}')
         overrides.append((key, number))
     return tuple(overrides)

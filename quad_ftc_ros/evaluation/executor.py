@@ -22,8 +22,8 @@ from quad_ftc_ros.core.closed_loop import batch_key, Result, simulate, simulate_
 from quad_ftc_ros.core.controllers.base import law_attribute
 from quad_ftc_ros.core.controllers.registry import law_factory
 from quad_ftc_ros.core.errors import QuadFtcError
-from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import Scenario
+from quad_ftc_ros.core.vehicle import ModelConfig
 
 CONNECT_TIMEOUT = 10.0        # [s] to reach a scheduler given by address
 # Runs per chunk: two chunks per worker (one computing while the other's results travel), at
@@ -43,7 +43,7 @@ def chunk_size(runs: int, workers: int) -> int:
 
 
 def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Scenario],
-                        config: ModelConfig, *, signals: Sequence[str],
+                        config: ModelConfig | None, *, signals: Sequence[str],
                         on_error: Callable[[Scenario, Exception], T] | None = None) -> list[T]:
     """``evaluate`` of every run, in order, in this process: scenarios of equal duration, rate
     and controller stepped together (``simulate_batch``); with the motor model on, the sensor
@@ -52,26 +52,27 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
 
     A batch that raises is run again one by one, so that one bad run does not take the others
     with it; a run whose simulation raises gives ``on_error(scenario, exception)`` (without
-    ``on_error`` the exception goes on)."""
+    ``on_error`` the exception goes on). ``config`` None: each run's own vehicle."""
     groups: dict[tuple, list[int]] = {}
     for index, scenario in enumerate(scenarios):
         groups.setdefault(batch_key(scenario), []).append(index)
     values: list = [None] * len(scenarios)
     for indices in groups.values():
         group = [scenarios[i] for i in indices]
+        group_config = group[0].model_config() if config is None else config
         batchable = law_attribute(law_factory(group[0].controller.name), 'supports_batch')
         results = None
-        if batchable and not config.rotor.enabled and not group[0].suite.enabled:
+        if batchable and not group_config.rotor.enabled and not group[0].suite.enabled:
             try:
                 with np.errstate(all='ignore'):      # a diverging run is judged, not reported
-                    results = simulate_batch(group, config, signals=signals)
+                    results = simulate_batch(group, group_config, signals=signals)
             except Exception:
                 if on_error is None:
                     raise
         for index, scenario, result in zip(indices, group, results or [None] * len(group)):
             try:
                 values[index] = evaluate(result if result is not None
-                                         else _simulate_judged(scenario, config))
+                                         else _simulate_judged(scenario, group_config))
             except Exception as exc:  # a simulation may fail in any way (memory included)
                 if on_error is None:
                     raise
@@ -96,7 +97,8 @@ def _simulate_judged(scenario: Scenario, config: ModelConfig) -> Result:
 
 
 def evaluate_runs(evaluate: Callable[[Result], T], scenarios: Sequence[Scenario],
-                  config: ModelConfig, *, signals: Sequence[str], workers: int | None = None,
+                  config: ModelConfig | None, *, signals: Sequence[str],
+                  workers: int | None = None,
                   label: str = 'sweep') -> list[T]:
     """``evaluate`` of the run of every scenario, in order: chunks (``chunk_size``) evaluated
     in process on the Dask workers of this machine; ``workers=1`` evaluates them here."""

@@ -9,7 +9,7 @@ import numpy as np
 
 from quad_ftc_ros.campaigns import engine
 from quad_ftc_ros.campaigns.spec import load_campaign
-from quad_ftc_ros.core.params import ModelConfig
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.reports import campaign_figures, figures, verdicts
 from quad_ftc_ros.reports.tables import render_table
 

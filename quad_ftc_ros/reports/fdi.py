@@ -17,8 +17,9 @@ from quad_ftc_ros.campaigns.laws import flown_by, fly
 from quad_ftc_ros.campaigns.spec import load_campaign
 from quad_ftc_ros.campaigns.sweeps import fault_envelope, k_grid, physical_bound
 from quad_ftc_ros.core.estimators.registry import parse_estimator
-from quad_ftc_ros.core.params import config_dir, ModelConfig
+from quad_ftc_ros.core.params import config_dir
 from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS, Scenario
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.fdi import result_fdi_metrics, THRESHOLDS
 from quad_ftc_ros.reports import figures, verdicts
 from quad_ftc_ros.reports.tables import ENVELOPE_HEADER, render_table

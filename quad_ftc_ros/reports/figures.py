@@ -37,7 +37,7 @@ def _arm_length(bag: BagData) -> float:
     vehicle = json.loads(bag.custom_data.get('quad_ftc_ros.vehicle', 'null'))
     if vehicle:
         return float(vehicle['arm_length'])
-    from quad_ftc_ros.core.params import load_model_config
+    from quad_ftc_ros.core.vehicle import load_model_config
     return load_model_config().vehicle.arm_length
 
 

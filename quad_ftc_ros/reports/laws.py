@@ -10,8 +10,8 @@ from pathlib import Path
 from quad_ftc_ros.campaigns import laws
 from quad_ftc_ros.campaigns.laws import LawRun
 from quad_ftc_ros.core.controllers.registry import parse_controller
-from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.metrics import RECOVERY_BAND
 from quad_ftc_ros.reports import figures, verdicts
 from quad_ftc_ros.reports.tables import (

@@ -260,7 +260,8 @@ def render_paper(r: dict, drawn: set[str]) -> str:
         'seconds; every verdict is computed there from the numbers it states, and a test '
         'requires this page to be that render, byte for byte. '
         f'Bags of this run: `{bag_dir}` (not kept in git).',
-        'Vehicle OS4 (`msg_configs/vehicle.yaml`), gains `msg_configs/controllers/ftsmc.yaml`, '
+        'Vehicle OS4 (`msg_configs/vehicles/os4.yaml`), gains '
+        '`msg_configs/controllers/ftsmc.yaml`, '
         f'control {r["control_rate"]:g} Hz, RK4 at '
         f'{r["integration_rate"] / 1000:g} kHz. The fault of the Fig. 4 '
         f'scenarios: {the_fault}. Cost of a transient: J = ITAE_x + ITAE_y + ITAE_z + 100 '

@@ -14,7 +14,7 @@ import shutil
 import tempfile
 import time
 
-from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.reports import canvas, results
 from quad_ftc_ros.reports.campaigns import measure_campaigns, render_campaigns
 from quad_ftc_ros.reports.fdi import measure_fdi, render_fdi

@@ -15,10 +15,10 @@ from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.disturbance import Disturbance
 from quad_ftc_ros.core.faults import Fault
 from quad_ftc_ros.core.model import STATE_NAMES, X
-from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 from quad_ftc_ros.core.sensors import SensorModel
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.criteria import (
     ALTITUDE_LIMIT,
     tracking_failures,

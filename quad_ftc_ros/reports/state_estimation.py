@@ -12,9 +12,9 @@ import numpy as np
 from quad_ftc_ros.campaigns.sweeps import fault_envelope, physical_bound
 from quad_ftc_ros.core.closed_loop import Result, simulate
 from quad_ftc_ros.core.controllers.fallback import FallbackParams
-from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS, Scenario
 from quad_ftc_ros.core.sensors import SensorModel
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.criteria import FINAL_ERROR_LIMIT, tracks, transient_cost
 from quad_ftc_ros.evaluation.fdi import result_fdi_metrics
 from quad_ftc_ros.evaluation.metrics import result_metrics

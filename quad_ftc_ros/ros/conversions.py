@@ -223,10 +223,14 @@ BODY_SIZE = (0.12, 0.12, 0.05)     # [m]
 ROTOR_DIAMETER = 0.12              # [m]
 
 
-def _rotor_offsets(arm_length: float) -> list[tuple[float, float, float]]:
-    """Rotor centres in base_link (FLU): 1 front, 2 right, 3 rear, 4 left."""
-    return [(arm_length, 0.0, 0.0), (0.0, -arm_length, 0.0), (-arm_length, 0.0, 0.0),
-            (0.0, arm_length, 0.0)]
+def _across(rotors: Sequence[tuple[float, float, float]]) -> list[tuple[int, int]]:
+    """The rotors in pairs across the centre (each with the one most nearly opposite it): the
+    two lines of the frame's arms (front-rear and right-left on the plus frame)."""
+    first = 0
+    opposite = min(range(1, len(rotors)), key=lambda j: sum(
+        a * b for a, b in zip(rotors[first][:2], rotors[j][:2])))
+    rest = [i for i in range(len(rotors)) if i not in (first, opposite)]
+    return [(first, opposite), (rest[0], rest[1])]
 
 
 def _marker(kind: int, marker_id: int, scale, rgba) -> Marker:
@@ -237,13 +241,15 @@ def _marker(kind: int, marker_id: int, scale, rgba) -> Marker:
     return msg
 
 
-def markers_message(arm_length: float) -> MarkerArray:
-    """The vehicle's MarkerArray with its fixed parts; ``markers_from_state`` fills it."""
-    offsets = _rotor_offsets(arm_length)
+def markers_message(rotors: Sequence[tuple[float, float, float]]) -> MarkerArray:
+    """The vehicle's MarkerArray with its fixed parts, the rotors at their positions in
+    base_link (the vehicle's ``rotor_x``, ``rotor_y``, ``rotor_z``); ``markers_from_state``
+    fills it."""
+    offsets = [tuple(float(v) for v in rotor) for rotor in rotors]
     body = _marker(Marker.CUBE, BODY, BODY_SIZE, (0.2, 0.2, 0.2, 1.0))
     arms = _marker(Marker.LINE_LIST, ARMS, (0.015, 0.0, 0.0), (0.5, 0.5, 0.5, 1.0))
-    arms.points = [Point(x=x, y=y, z=z) for x, y, z in (offsets[0], offsets[2], offsets[1],
-                                                        offsets[3])]
+    arms.points = [Point(x=x, y=y, z=z) for pair in _across(offsets)
+                   for x, y, z in (offsets[pair[0]], offsets[pair[1]])]
     rotors = _marker(Marker.SPHERE_LIST, ROTORS, (ROTOR_DIAMETER,) * 3, (1.0, 1.0, 1.0, 1.0))
     rotors.points = [Point(x=x, y=y, z=z) for x, y, z in offsets]
     rotors.colors = [ColorRGBA(a=1.0) for _ in offsets]
@@ -285,10 +291,10 @@ class MarkersCdr:
     message (tested).
     """
 
-    def __init__(self, arm_length: float) -> None:
+    def __init__(self, rotors: Sequence[tuple[float, float, float]]) -> None:
         from rclpy.serialization import serialize_message
 
-        msg = markers_message(arm_length)
+        msg = markers_message(rotors)
         sentinels: list[tuple[str, object]] = []
         counter = iter(range(1, 1000))
 

@@ -28,8 +28,8 @@ from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.controllers import registry
 from quad_ftc_ros.core.controllers.host import ControllerHost
 from quad_ftc_ros.core.controllers.registry import parse_controller
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.qos import CONTRACT_QOS
 from quad_ftc_ros.ros.run.replay import replay_node

@@ -13,8 +13,8 @@ from numpy.testing import assert_allclose
 
 from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.closed_loop import simulate
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from test.conftest import (
     estimates_as_paired,
     joint_state_names,

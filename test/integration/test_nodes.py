@@ -17,10 +17,10 @@ from sensor_msgs.msg import JointState
 from quad_ftc_ros.core.controllers.host import ControllerHost
 from quad_ftc_ros.core.delays import delay_vector, TABLE_I
 from quad_ftc_ros.core.model import STATE_SIZE
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.qos import CONTRACT_QOS
 from quad_ftc_ros.ros.run.params_files import node_parameters

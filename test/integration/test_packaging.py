@@ -57,7 +57,7 @@ def test_ament_index_finds_the_package_and_its_executables(installed_prefix):
     prefix, share = done.stdout.split()
     assert Path(prefix) == installed_prefix
     assert (Path(share) / 'package.xml').is_file()
-    assert (Path(share) / 'msg_configs' / 'vehicle.yaml').is_file()
+    assert (Path(share) / 'msg_configs' / 'vehicles' / 'os4.yaml').is_file()
     assert (Path(share) / 'msg_configs' / 'scenarios' / 'paper_fig4_dsf.yaml').is_file()
     for node in NODES:
         executable = Path(prefix) / 'lib' / 'quad_ftc_ros' / node

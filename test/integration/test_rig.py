@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from quad_ftc_ros.bags.reader import decoded_messages, read_bag
-from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros.run.domains import DomainLease
 from test.conftest import stop_process
 from test.integration.rig_standin import trajectory

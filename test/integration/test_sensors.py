@@ -15,8 +15,8 @@ from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.delays import TABLE_I
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.timebase import seconds_to_ns
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros.run.domains import DomainLease
 from quad_ftc_ros.ros.run.params_files import STALE_AFTER
 from quad_ftc_ros.ros.topics import load_topic_map, parse_topic_map

@@ -21,9 +21,10 @@ import yaml
 
 from quad_ftc_ros.bags.reader import decoded_messages, read_bag
 from quad_ftc_ros.core.closed_loop import simulate
-from quad_ftc_ros.core.params import load_model_config, load_yaml
+from quad_ftc_ros.core.params import load_yaml
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.qos import CONTRACT_QOS
 from test.conftest import spin_until, strip_topics

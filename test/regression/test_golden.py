@@ -14,8 +14,8 @@ import pytest
 
 from quad_ftc_ros.bags.diff import first_divergence
 from quad_ftc_ros.bags.reader import describe, read_bag
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.run.golden import (
     compare_with_golden,
@@ -40,7 +40,7 @@ def heavier_config(tmp_path_factory) -> dict:
     """Environment whose configuration is a copy with the mass 1 % higher."""
     folder = tmp_path_factory.mktemp('config') / 'msg_configs'
     shutil.copytree(REPO / 'msg_configs', folder)
-    vehicle = folder / 'vehicle.yaml'
+    vehicle = folder / 'vehicles' / 'os4.yaml'
     vehicle.write_text(vehicle.read_text().replace('mass: 0.65 ', 'mass: 0.6565 '))
     assert '0.6565' in vehicle.read_text()
     return {**os.environ, 'QUAD_FTC_CONFIG_DIR': str(folder)}

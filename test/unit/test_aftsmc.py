@@ -15,8 +15,8 @@ from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.faults import Fault
 from quad_ftc_ros.core.model import allocation, STATE_SIZE
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.evaluation.metrics import result_metrics
 
 CONFIG = load_model_config()

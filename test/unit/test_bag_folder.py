@@ -7,6 +7,7 @@ from rclpy.serialization import serialize_message
 
 from quad_ftc_ros.bags.folder import estimate_bag_bytes, MCAP_OVERHEAD, ROLE_BYTES
 from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample
+from quad_ftc_ros.core.vehicle import load_model_config, rotor_positions
 from quad_ftc_ros.ros import conversions, graph
 from quad_ftc_ros.ros.run.golden import golden_dir
 
@@ -28,7 +29,8 @@ def test_role_sizes_are_what_the_nodes_publish():
     }
     for role, msg in published.items():
         assert ROLE_BYTES[role] == len(serialize_message(msg)), role
-    assert ROLE_BYTES['markers'] == len(conversions.MarkersCdr(0.23).template)
+    rotors = rotor_positions(load_model_config().vehicle)
+    assert ROLE_BYTES['markers'] == len(conversions.MarkersCdr(rotors).template)
     assert set(ROLE_BYTES) == set(graph.ROLE_TYPES)
 
 

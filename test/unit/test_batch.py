@@ -13,11 +13,11 @@ from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.delays import delay_vector, LockstepDelays, StateDelayLine, TABLE_I
 from quad_ftc_ros.core.disturbance import Disturbance
 from quad_ftc_ros.core.faults import Fault
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.core.sensors import SensorModel
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.core.xp import BATCH
 
 CONFIG = load_model_config()

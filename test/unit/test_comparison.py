@@ -8,8 +8,8 @@ import math
 import pytest
 
 from quad_ftc_ros.campaigns import laws
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.evaluation.metrics import RECOVERY_BAND
 from quad_ftc_ros.reports import laws as laws_report
 from quad_ftc_ros.reports.tables import comparison_rows

@@ -14,8 +14,8 @@ from quad_ftc_ros.core.controllers.fallback import FallbackParams, StaleInput
 from quad_ftc_ros.core.controllers.host import ControllerHost, LawError, preflight
 from quad_ftc_ros.core.controllers.registry import known_laws, parse_controller
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 
 CONFIG = load_model_config()
 LAWS = 'test.plugins.quad_ftc_test_laws.quad_ftc_test_laws'

@@ -12,9 +12,10 @@ from quad_ftc_ros.core.controllers.fallback import FallbackParams
 from quad_ftc_ros.core.controllers.lqr import LqrParams
 from quad_ftc_ros.core.controllers.registry import known_laws, parse_controller
 from quad_ftc_ros.core.estimators.registry import ESTIMATORS, parse_estimator
-from quad_ftc_ros.core.params import describe_field, load_model_config
+from quad_ftc_ros.core.params import describe_field
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.state_estimators.registry import parse_state_estimator, STATE_ESTIMATORS
+from quad_ftc_ros.core.vehicle import load_model_config
 
 CONFIG = load_model_config()
 # Each parameter dataclass with the defaults its nodes declare.

@@ -12,7 +12,6 @@ from scipy.stats import chi2
 
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.estimators.ekf import EffectivenessEkf, EkfParams
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import parse_scenario
 from quad_ftc_ros.core.sensor_suite import ImuSample
 from quad_ftc_ros.core.state_estimators.ekf import (
@@ -22,6 +21,7 @@ from quad_ftc_ros.core.state_estimators.ekf import (
     InertialEkf,
     InertialEkfParams,
 )
+from quad_ftc_ros.core.vehicle import load_model_config
 
 CONFIG = load_model_config()
 VEHICLE = CONFIG.vehicle

@@ -15,9 +15,9 @@ from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.estimators import registry
 from quad_ftc_ros.core.estimators.registry import parse_estimator
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 from quad_ftc_ros.core.sensors import SensorModel
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.evaluation.fdi import fdi_metrics, result_fdi_metrics
 from quad_ftc_ros.evaluation.metrics import result_metrics
 

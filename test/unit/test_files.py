@@ -94,7 +94,7 @@ def test_a_run_too_long_to_keep_is_an_error_row_and_its_chunk_goes_on():
     import dataclasses
 
     from quad_ftc_ros.campaigns.engine import chunk_rows
-    from quad_ftc_ros.core.params import load_model_config
+    from quad_ftc_ros.core.vehicle import load_model_config
 
     short = dataclasses.replace(load_scenario('nominal'), duration=0.5)
     huge = dataclasses.replace(short, duration=1e9)

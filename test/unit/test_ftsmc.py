@@ -11,9 +11,9 @@ from quad_ftc_ros.core.controllers.ftsmc import sat, sign
 from quad_ftc_ros.core.controllers.host import ControllerHost
 from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.model import dynamics, PITCH, ROLL, STATE_SIZE, VX, VZ, X, YAW, Z
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 
 CONFIG = load_model_config()
 FTSMC = parse_controller('ftsmc', 'test')

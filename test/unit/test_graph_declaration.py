@@ -7,8 +7,8 @@ import importlib.metadata
 
 import pytest
 
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.run.composed import node_class
 from quad_ftc_ros.ros.run.params_files import node_parameters, nodes_of_run

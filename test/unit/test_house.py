@@ -118,7 +118,7 @@ assert [row['run_id'] for row in rows] == [run.run_id for run in runs]
 def test_reports_render_from_a_bag_without_ros(tmp_path):
     code = f'''
 from quad_ftc_ros.bags.reader import read_bag
-from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.evaluation.metrics import bag_metrics
 from quad_ftc_ros.reports import figures
 bag = read_bag({str(REPO / 'bags' / 'golden' / 'paper_fig4_dsf')!r})

@@ -13,8 +13,8 @@ from quad_ftc_ros.core.controllers.lqr import hover_model, Lqr, lqr_gains
 from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.mixer import mixing_matrix
 from quad_ftc_ros.core.model import dynamics, PITCH, ROLL, STATE_NAMES, STATE_SIZE, X, Y, YAW
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.core.vehicle import load_model_config
 
 VEHICLE = load_model_config().vehicle
 PARAMS = parse_controller('lqr', 'test').params

@@ -8,11 +8,14 @@ from visualization_msgs.msg import MarkerArray
 
 from quad_ftc_ros.bags import messages
 from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.core.vehicle import load_model_config, rotor_positions
 from quad_ftc_ros.ros import conversions
+
+OS4_ROTORS = rotor_positions(load_model_config().vehicle)
 
 
 def test_the_markers_bytes_are_the_markers_message():
-    cdr = conversions.MarkersCdr(0.23)
+    cdr = conversions.MarkersCdr(OS4_ROTORS)
     rng = np.random.default_rng(2)
     for k in range(20):
         state = rng.normal(scale=0.5, size=12)
@@ -21,7 +24,7 @@ def test_the_markers_bytes_are_the_markers_message():
         stamp = int(rng.integers(0, 2**60))            # within the int32 seconds of a stamp
         raw = cdr.fill(state, thrusts, 2.54, reference, stamp)
         message = conversions.markers_from_state(state, thrusts, 2.54, reference, stamp,
-                                                 conversions.markers_message(0.23))
+                                                 conversions.markers_message(OS4_ROTORS))
         wire = deserialize_message(serialize_message(message), MarkerArray)
         assert deserialize_message(raw, MarkerArray) == wire, k
         assert messages.header_stamp_ns(raw, messages.MARKERS_TYPE) == stamp
@@ -30,7 +33,7 @@ def test_the_markers_bytes_are_the_markers_message():
 def test_rotors_are_coloured_by_their_share_of_f_max_and_sit_on_the_arms():
     message = conversions.markers_from_state(np.zeros(12), [0.0, 2.54, 1.27, 5.0], 2.54,
                                              Reference(x=1.0), 0,
-                                             conversions.markers_message(0.23))
+                                             conversions.markers_message(OS4_ROTORS))
     body, arms, rotors, reference = message.markers
     assert [m.header.frame_id for m in message.markers] == ['world'] * 4
     assert [(c.r, c.b) for c in rotors.colors] == [(0.0, 1.0), (1.0, 0.0), (0.5, 0.5),
@@ -38,3 +41,15 @@ def test_rotors_are_coloured_by_their_share_of_f_max_and_sit_on_the_arms():
     assert [(p.x, p.y) for p in rotors.points] == [(0.23, 0.0), (0.0, -0.23), (-0.23, 0.0),
                                                    (0.0, 0.23)]
     assert len(arms.points) == 4 and reference.pose.position.x == 1.0
+
+
+def test_the_markers_draw_the_vehicles_own_geometry():
+    """An X frame's rotors sit where its file puts them, and its arms join the rotors across
+    the centre (PX4 quad-X: 1 front right with 2 rear left, 3 front left with 4 rear right)."""
+    x450 = load_model_config('rflymad_x450').vehicle
+    body, arms, rotors, _ = conversions.markers_message(rotor_positions(x450)).markers
+    assert [(p.x, p.y, p.z) for p in rotors.points] == rotor_positions(x450)
+    a = 0.159099
+    assert [(p.x, p.y) for p in arms.points] == [(a, -a), (-a, a), (a, a), (-a, -a)]
+    assert len(conversions.MarkersCdr(rotor_positions(x450)).template) == len(
+        conversions.MarkersCdr(OS4_ROTORS).template)

@@ -10,7 +10,7 @@ import pytest
 
 from quad_ftc_ros.core.mixer import mix, mixing_matrix
 from quad_ftc_ros.core.model import allocation
-from quad_ftc_ros.core.params import load_model_config
+from quad_ftc_ros.core.vehicle import load_model_config
 
 VEHICLE = load_model_config().vehicle
 

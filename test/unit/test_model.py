@@ -21,9 +21,9 @@ from quad_ftc_ros.core.model import (
     YAW_RATE,
     Z,
 )
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 
 CONFIG = load_model_config()
 VEHICLE = CONFIG.vehicle

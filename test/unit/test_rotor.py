@@ -8,8 +8,8 @@ import numpy as np
 from numpy.testing import assert_allclose
 
 from quad_ftc_ros.core.model import STATE_SIZE, Z
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.plant import Plant
+from quad_ftc_ros.core.vehicle import load_model_config
 
 CONFIG = load_model_config()
 

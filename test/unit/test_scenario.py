@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import bundled_scenarios, load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 
 GOOD = textwrap.dedent('''\
     name: t
@@ -77,6 +77,13 @@ BAD = [
      'controller.params.detection_delay', r'must be > 0 s'),
     ('unknown controller key', GOOD + 'controller: {name: lqr, gains: {}}\n',
      'controller.gains', 'unknown key'),
+    ('unknown vehicle', GOOD + 'vehicle: os5\n', 'vehicle', 'no such vehicle file or bundled'),
+    ('vehicle file missing', GOOD + 'vehicle: /nonexistent/x.yaml\n', 'vehicle',
+     'cannot read file'),
+    ('vehicle not a name', GOOD + 'vehicle: [os4]\n', 'vehicle', 'expected a vehicle name'),
+    ('a stuck thrust above the vehicle limit', GOOD.replace('delays: table1', 'delays: table1\n'
+     'vehicle: example_x').replace("{rotor: 2, k: 0.5", "{rotor: 2, kind: stuck, thrust: 5.5"),
+     'faults[0].thrust', r'within \[0, 5'),
 ]
 
 
@@ -111,11 +118,11 @@ def test_cli_reports_one_line_and_exit_status_2(tmp_path):
 def test_vehicle_parameters_come_from_yaml(tmp_path):
     config = load_model_config()
     assert config.vehicle.drag_coeff == 7.5e-7 and config.vehicle.mass == 0.65
-    bundled = Path(__file__).resolve().parents[2] / 'msg_configs'
-    (tmp_path / 'vehicle.yaml').write_text(
-        (bundled / 'vehicle.yaml').read_text().replace('mass: 0.65', 'mass: -1'))
-    with pytest.raises(ConfigError, match=r'vehicle.mass: must be > 0'):
-        load_model_config(tmp_path)
+    bundled = Path(__file__).resolve().parents[2] / 'msg_configs' / 'vehicles'
+    (tmp_path / 'os4.yaml').write_text(
+        (bundled / 'os4.yaml').read_text().replace('mass: 0.65', 'mass: -1'))
+    with pytest.raises(ConfigError, match=r'os4.yaml: mass: must be > 0'):
+        load_model_config(str(tmp_path / 'os4.yaml'))
 
 
 @pytest.mark.slow

@@ -11,10 +11,10 @@ import pytest
 
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample, SensorSuite
 from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros import conversions
 
 CONFIG = load_model_config()

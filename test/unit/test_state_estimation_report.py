@@ -6,8 +6,8 @@ import re
 
 import pytest
 
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.reports import state_estimation
 
 CONFIG = load_model_config()

@@ -12,8 +12,8 @@ from rosbags.typesys import get_typestore, Stores
 
 from quad_ftc_ros.bags.reader import bag_metadata
 from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_OK
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.run.golden import golden_dir
 from quad_ftc_ros.ros.run.summary import summarize

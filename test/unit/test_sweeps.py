@@ -11,8 +11,8 @@ import pytest
 from quad_ftc_ros.campaigns.sweeps import delay_search, fault_envelope, physical_bound
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.model import STATE_NAMES, X
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.evaluation.criteria import transient_cost
 
 CONFIG = load_model_config()

@@ -18,9 +18,10 @@ from quad_ftc_ros.core.controllers.fallback import FallbackParams
 from quad_ftc_ros.core.controllers.host import LawError
 from quad_ftc_ros.core.errors import ConfigError, plain
 from quad_ftc_ros.core.estimators.registry import ESTIMATORS
-from quad_ftc_ros.core.params import load_model_config, load_yaml
+from quad_ftc_ros.core.params import load_yaml
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS
+from quad_ftc_ros.core.vehicle import load_model_config
 
 CONFIG = load_model_config()
 PLUGINS = 'test.plugins.quad_ftc_test_laws.quad_ftc_test_laws'

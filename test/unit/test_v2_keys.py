@@ -19,11 +19,11 @@ from quad_ftc_ros.core.disturbance import Disturbance, Wind
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.faults import Fault, FaultBatch, FaultSchedule
 from quad_ftc_ros.core.model import dynamics, STATE_NAMES
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.randomness import StepDraws, uniforms
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 from quad_ftc_ros.core.sensors import SensorModel, Sensors
 from quad_ftc_ros.core.timebase import seconds_to_ns
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros.run.golden import golden_dir
 from quad_ftc_ros.ros.run.params_files import node_parameters
 

@@ -22,9 +22,10 @@ import functools
 
 from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
 from quad_ftc_ros.core.controllers.ftsmc import FtSmc, FtSmcParams
-from quad_ftc_ros.core.params import param, VehicleParams
+from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import seconds_to_ns
+from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.core.xp import SCALAR
 
 

@@ -37,9 +37,10 @@ from quad_ftc_ros.core.model import (
     YAW_RATE,
     Z,
 )
-from quad_ftc_ros.core.params import param, VehicleParams
+from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
+from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.core.xp import SCALAR
 
 CHANNELS = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')

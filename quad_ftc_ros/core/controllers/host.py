@@ -18,9 +18,9 @@ from quad_ftc_ros.core.controllers.registry import build_law, ControllerSpec
 from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
 from quad_ftc_ros.core.mixer import mix, MixResult
 from quad_ftc_ros.core.model import allocation
-from quad_ftc_ros.core.params import VehicleParams
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns, seconds_to_ns
+from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.core.xp import SCALAR
 
 

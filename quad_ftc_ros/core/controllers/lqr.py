@@ -46,8 +46,9 @@ from quad_ftc_ros.core.model import (
     YAW_RATE,
     Z,
 )
-from quad_ftc_ros.core.params import param, VehicleParams
+from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.reference import Reference
+from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.core.xp import SCALAR
 
 

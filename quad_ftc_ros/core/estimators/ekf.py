@@ -38,10 +38,10 @@ from quad_ftc_ros.core.model import (
     YAW,
     YAW_RATE,
 )
-from quad_ftc_ros.core.params import param, VehicleParams
+from quad_ftc_ros.core.params import param
+from quad_ftc_ros.core.vehicle import VehicleParams
 
 K_FLOOR = 0.02          # the model's k is kept above this (Omega = sqrt(k F / b) at k = 0)
-SPIN = np.array([-1.0, 1.0, -1.0, 1.0])   # rotor i's share of Omega_bar (eq. 2)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,6 +99,12 @@ class EffectivenessEkf:
         # from the angle samples, and one sample before each channel's newest.
         self.depth = max(self.lags) + 3
         self.dwell_steps = max(1, int(round(params.dwell * control_rate)))
+        # A rotor whose thrust lags its command (motor_time_constant tau): over one period
+        # the thrust is command + (start - command) * mean_share, and ends at
+        # command + (start - command) * decay, as the plant integrates it.
+        tau = vehicle.motor_time_constant
+        self.decay = math.exp(-self.dt / tau) if tau > 0.0 else 0.0
+        self.mean_share = tau / self.dt * (1.0 - self.decay) if tau > 0.0 else 0.0
         self.reset()
 
     def reset(self) -> None:
@@ -110,6 +116,7 @@ class EffectivenessEkf:
         # value of component c measured at step j: history[c][j]
         self.history: list[dict[int, float]] = [dict() for _ in STATE_NAMES]
         self.commands: dict[int, np.ndarray] = {}
+        self.lagged: np.ndarray | None = None     # the thrust commanded as the rotors make it
         self.faulty = np.zeros(4, dtype=bool)
         self.pending = np.zeros(4, dtype=int)      # steps a decision change has held
 
@@ -125,14 +132,26 @@ class EffectivenessEkf:
         p = self.params
         self.P += np.eye(4) * p.process_noise ** 2 * self.dt * (k - self.step)
         self._forget(self.step, k)
+        self.commands[k - 1] = self._as_produced(np.array(last_thrusts, dtype=float),
+                                                 k - self.step)
         self.step = k
-        self.commands[k - 1] = np.array(last_thrusts, dtype=float)
         for c, value in enumerate(state):
             self.history[c][k - self.lags[c]] = float(value)
         for component, output in CHANNELS:
             self._measure(k, component, output)
         self._decide()
         return self._estimate()
+
+    def _as_produced(self, command: np.ndarray, periods: int) -> np.ndarray:
+        """The mean thrust over the period of ``command`` of rotors that lag their commands
+        (the command itself when they do not); a gap of ``periods`` holds the command."""
+        if self.decay == 0.0:
+            return command
+        if self.lagged is None:
+            self.lagged = command.copy()          # settled on the first command heard
+        mean = command + (self.lagged - command) * self.mean_share
+        self.lagged = command + (self.lagged - command) * self.decay ** periods
+        return mean
 
     def _estimate(self) -> FaultEstimate:
         return FaultEstimate(self.k.copy(), np.sqrt(np.diag(self.P)), self.faulty.copy())
@@ -204,26 +223,28 @@ class EffectivenessEkf:
         each k_i: linear in the produced thrusts P_i = k_i F_i but for the gyroscopic term,
         through Omega_bar = sum of s_i sqrt(P_i / b)."""
         v = self.vehicle
+        layout = v.layout
         produced = np.maximum(k, K_FLOOR) * thrusts
         efforts = allocation(produced, v)
         omega = residual_rotor_speed(produced, v)
         predicted = held_input_accelerations(v, *efforts, omega)(*attitude, *rates)[output]
         droll, dpitch, _ = rates
         if output == 3:
-            by_thrust = np.array([0.0, -1.0, 0.0, 1.0]) * v.arm_length / v.inertia_x
+            by_thrust = np.array(layout.roll) * v.arm_length / v.inertia_x
             by_omega = -v.rotor_inertia * dpitch / v.inertia_x
         elif output == 4:
-            by_thrust = np.array([-1.0, 0.0, 1.0, 0.0]) * v.arm_length / v.inertia_y
+            by_thrust = np.array(layout.pitch) * v.arm_length / v.inertia_y
             by_omega = v.rotor_inertia * droll / v.inertia_y
         elif output == 5:
-            by_thrust = (np.array([-1.0, 1.0, -1.0, 1.0]) * v.drag_coeff / v.thrust_coeff
+            by_thrust = (np.array(layout.spin) * v.drag_coeff / v.thrust_coeff
                          / v.inertia_z)
             by_omega = 0.0
         else:
             roll, pitch, _ = attitude
             by_thrust = np.full(4, math.cos(roll) * math.cos(pitch) / v.mass)
             by_omega = 0.0
-        omega_by_thrust = SPIN / (2.0 * np.sqrt(v.thrust_coeff * np.maximum(produced, 1e-9)))
+        omega_by_thrust = np.array(layout.spin) / (
+            2.0 * np.sqrt(v.thrust_coeff * np.maximum(produced, 1e-9)))
         return predicted, (by_thrust + by_omega * omega_by_thrust) * thrusts
 
     def _decide(self) -> None:

@@ -13,7 +13,7 @@ import numpy as np
 from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
 from quad_ftc_ros.core.estimators.base import FaultEstimate
 from quad_ftc_ros.core.estimators.registry import build_estimator, EstimatorSpec
-from quad_ftc_ros.core.params import VehicleParams
+from quad_ftc_ros.core.vehicle import VehicleParams
 
 # The decisions an estimator may give per rotor: 0 healthy, 1 faulty.
 DECISIONS = (0, 1)

@@ -42,9 +42,10 @@ from quad_ftc_ros.core.frames import (
     quaternion_to_euler,
     rotation_matrix,
 )
-from quad_ftc_ros.core.params import param, VehicleParams
+from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.state_estimators.base import StateEstimate
 from quad_ftc_ros.core.timebase import NS_PER_S, seconds_to_ns
+from quad_ftc_ros.core.vehicle import VehicleParams
 
 I3 = np.eye(3)
 P, V, TH, BG, BA = (slice(3 * i, 3 * i + 3) for i in range(5))   # error-state blocks

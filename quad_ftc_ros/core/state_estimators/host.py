@@ -11,9 +11,9 @@ import numpy as np
 
 from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
 from quad_ftc_ros.core.model import STATE_SIZE
-from quad_ftc_ros.core.params import VehicleParams
 from quad_ftc_ros.core.state_estimators.base import StateEstimate
 from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS, StateEstimatorSpec
+from quad_ftc_ros.core.vehicle import VehicleParams
 
 # Position entries of the paper order: the controller falls back when their std is too large.
 POSITION = (0, 2, 4)

@@ -39,8 +39,8 @@ from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.estimators.host import EstimatorError, EstimatorHost
 from quad_ftc_ros.core.estimators.registry import ESTIMATORS, EstimatorSpec
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import VehicleParams
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
+from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.nodes.base import QuadNode
 from quad_ftc_ros.ros.nodes.gate import OutputGate

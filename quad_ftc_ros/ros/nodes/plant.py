@@ -34,13 +34,13 @@ from visualization_msgs.msg import MarkerArray
 
 from quad_ftc_ros.core.disturbance import Wind
 from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_OK
-from quad_ftc_ros.core.params import RotorParams, VehicleParams
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.randomness import MAX_SEED, StepDraws
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import parse_disturbance
 from quad_ftc_ros.core.sensor_suite import parse_suite, SensorSuite
 from quad_ftc_ros.core.timebase import ns_to_seconds, period_ns
+from quad_ftc_ros.core.vehicle import rotor_positions, RotorParams, VehicleParams
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.nodes.base import QuadNode
 from quad_ftc_ros.ros.nodes.gate import OutputGate
@@ -122,7 +122,7 @@ class PlantNode(QuadNode):
         # One message per publisher, filled again every step.
         self.odom_msg, self.clock_msg = conversions.odometry_from_state(initial, 0), Clock()
         self.disturbance_msg = conversions.wrench_from_force((0.0, 0.0, 0.0), 0)
-        self.markers_cdr = conversions.MarkersCdr(vehicle.arm_length)
+        self.markers_cdr = conversions.MarkersCdr(rotor_positions(vehicle))
         self.thrust_sub = self.subscription('thrust_applied', JointState, self.on_thrust)
         self.reference_sub = self.subscription('reference', PoseStamped, self.on_reference)
         self.gate = OutputGate(self, outputs)

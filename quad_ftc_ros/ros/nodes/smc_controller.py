@@ -46,9 +46,10 @@ from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.estimators.base import FaultEstimate
 from quad_ftc_ros.core.estimators.host import reported_effectiveness
 from quad_ftc_ros.core.estimators.registry import ORACLE
-from quad_ftc_ros.core.params import from_mapping, VehicleParams
+from quad_ftc_ros.core.params import from_mapping
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S
+from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.nodes.base import QuadNode
 from quad_ftc_ros.ros.nodes.gate import OutputGate

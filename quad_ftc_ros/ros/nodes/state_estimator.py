@@ -34,10 +34,10 @@ from sensor_msgs.msg import Imu, JointState
 
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.model import STATE_NAMES
-from quad_ftc_ros.core.params import VehicleParams
 from quad_ftc_ros.core.state_estimators.host import StateEstimatorError, StateEstimatorHost
 from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
+from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.nodes.base import QuadNode
 from quad_ftc_ros.ros.nodes.gate import OutputGate

@@ -18,8 +18,8 @@ from quad_ftc_ros.bags.diff import (
 )
 from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.errors import EXIT_OK
-from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.ros.run.launch import run_graph
 from quad_ftc_ros.ros.run.params_files import optional_roles
 from quad_ftc_ros.ros.topics import per_step_topics

@@ -14,9 +14,9 @@ from quad_ftc_ros.core.closed_loop import check_memory
 from quad_ftc_ros.core.controllers.host import preflight
 from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, QuadFtcError
 from quad_ftc_ros.core.estimators.host import EstimatorHost
-from quad_ftc_ros.core.params import load_model_config, ModelConfig
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
 from quad_ftc_ros.core.state_estimators.host import StateEstimatorHost
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.nodes.live import check_port as check_live_port
 from quad_ftc_ros.ros.nodes.live import HOST as LIVE_HOST
@@ -105,7 +105,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     scenario = load_scenario(scenario_name, controller=controller)
     # what the summary reads back from the bag: the state, efforts and thrusts, with stamps
     check_memory(scenario, bytes_per_step=SUMMARY_BYTES_PER_STEP, what="summary's arrays")
-    config = load_model_config() if config is None else config
+    config = scenario.model_config() if config is None else config
     if not step_timeout > 0.0:
         raise QuadFtcError(f'--step-timeout {step_timeout}: must be > 0 s')
     if markers_every < 0:

@@ -10,8 +10,8 @@ from typing import Any
 import yaml
 
 from quad_ftc_ros.core.estimators.registry import ORACLE
-from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import Scenario
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.topics import DEFAULT_MAP
 

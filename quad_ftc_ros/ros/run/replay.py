@@ -22,8 +22,8 @@ from quad_ftc_ros.bags.messages import failure_messages, stamp_of, values_of
 from quad_ftc_ros.bags.reader import BagData, raw_messages, read_bag, TopicData
 from quad_ftc_ros.core.controllers.host import preflight
 from quad_ftc_ros.core.errors import QuadFtcError
-from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import parse_scenario, Scenario
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.conversions import message_class
 from quad_ftc_ros.ros.run.domains import DomainLease, ros_environment
@@ -87,7 +87,7 @@ def sample_counts(bag_path: Path, inputs: list[str]) -> dict[str, list[int]]:
     return {t: [int(n) for n in sent[:, topics[t]]] for t in wanted}
 
 
-def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
+def replay_node(bag_path: Path, node: str, config: ModelConfig | None, *,
                 against: Path | None = None,
                 tolerance: float = DEFAULT_TOLERANCE) -> Replay:
     """Feed ``node`` the inputs recorded in ``bag_path``; compare its outputs with ``against``
@@ -101,6 +101,7 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig, *,
     for data in (bag, expected):
         _check_complete(data)
     scenario = scenario_from_bag(bag)
+    config = scenario.model_config() if config is None else config
     needs = graph.node(node).runs_with
     if needs and getattr(scenario, needs) is None:
         raise ReplayError(f'--node {node}: the run of {bag_path} had no '

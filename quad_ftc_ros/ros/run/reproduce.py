@@ -9,8 +9,8 @@ from pathlib import Path
 import time
 
 from quad_ftc_ros.core.errors import QuadFtcError
-from quad_ftc_ros.core.params import load_model_config
 from quad_ftc_ros.core.scenario import PAPER_SCENARIOS
+from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.reports.reproduction import measure
 from quad_ftc_ros.ros.run.golden import run_into_bag
 

@@ -12,8 +12,8 @@ import numpy as np
 from quad_ftc_ros.bags.reader import TopicData
 from quad_ftc_ros.bags.recover import needs_recovery, recover_bag
 from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_OK, QuadFtcError
-from quad_ftc_ros.core.params import ModelConfig
 from quad_ftc_ros.core.scenario import Scenario
+from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.ros.run.processes import run_notice
 from quad_ftc_ros.ros.topics import TopicMap
 
