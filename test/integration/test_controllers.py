@@ -373,7 +373,8 @@ def test_an_estimator_too_slow_for_the_wall_clock_is_one_line(plugin_laws, tmp_p
     scenario_file.write_text(SCENARIO + 'controller: aftsmc\nestimator: slow_estimator\n')
     done = cli('run', str(scenario_file), '--realtime', '--bag', str(tmp_path / 'bag'))
     assert done.returncode == 1, done.stdout + done.stderr
-    line = re.search(r"estimator 'slow_estimator' took ([\d.]+) ms of processor time per step, "
+    line = re.search(r"estimator 'slow_estimator' took ([\d.]+) ms of processor time per period "
+                     r"of input, "
                      r'the period is 5 ms: it cannot keep up on the wall clock',
                      done.stdout + done.stderr)
     assert line and float(line.group(1)) >= 50.0, done.stdout + done.stderr

@@ -197,7 +197,7 @@ class FaultEstimatorNode(QuadNode):
             return False
         if self.failure is None:
             try:
-                self.pace.timed(lambda: self.host.step(stamp, state, thrusts))
+                self.pace.timed(lambda: self.host.step(stamp, state, thrusts), stamp)
             except EstimatorError as exc:
                 self.fail(exc)
         estimate = self.host.last

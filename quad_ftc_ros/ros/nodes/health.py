@@ -68,33 +68,44 @@ class InputHealth:
 
 
 class StepPace:
-    """On the wall clock, whether a hosted plug-in keeps up: its mean step over the last
-    WINDOW steps must take less processor time than the control period, or its inputs back up
-    behind it (the graph's reliable topics keep every message) until the nodes that feed it
-    stall. Too slow, the node finishes with EXIT_FAILED and one line that says how slow. It
-    counts the node's own processor time (``time.thread_time``), not the wall clock: a machine
-    starved by other work is not the plug-in's fault. In lockstep the graph waits for it by
-    design, and nothing is checked."""
+    """On the wall clock, whether a hosted plug-in keeps up: over the last WINDOW steps it
+    must take less processor time than the input time those steps covered, or its inputs back
+    up behind it (the graph's reliable topics keep every message) until the nodes that feed it
+    stall. Too slow, the node finishes with EXIT_FAILED and one line that says how slow (per
+    control period of input). It counts the node's own processor time (``time.thread_time``),
+    not the wall clock: a machine starved by other work is not the plug-in's fault; and a step
+    that catches up on several periods of input after such a starved spell is given those
+    periods (its stamp's advance over the previous step's), not one. In lockstep the graph
+    waits for it by design, and nothing is checked."""
 
     WINDOW = 20
 
     def __init__(self, node: QuadNode, what: str, period_ns: int, *, wall_clock: bool) -> None:
         self.node, self.what, self.period_s = node, what, period_ns / 1e9
+        self.period_ns = period_ns
         self.wall_clock = wall_clock
-        self.times: list[float] = []
+        self.times: list[tuple[float, float]] = []     # (processor time [s], periods covered)
+        self.last_stamp: int | None = None
 
-    def timed(self, step: Callable[[], Any]) -> Any:
-        """``step()``, timed; the node is finished once the window's mean exceeds the period."""
+    def timed(self, step: Callable[[], Any], stamp_ns: int | None = None) -> Any:
+        """``step()``, timed; ``stamp_ns``: the input time it brings the plug-in to. The node
+        is finished once the window's processor time per period of input exceeds the period."""
         if not self.wall_clock:
             return step()
         start = time.thread_time()
         try:
             return step()
         finally:
-            self.times = [*self.times[-(self.WINDOW - 1):], time.thread_time() - start]
-            mean = sum(self.times) / len(self.times)
+            periods = 1.0
+            if stamp_ns is not None:
+                if self.last_stamp is not None:
+                    periods = max(1.0, (stamp_ns - self.last_stamp) / self.period_ns)
+                self.last_stamp = stamp_ns
+            self.times = [*self.times[-(self.WINDOW - 1):],
+                          (time.thread_time() - start, periods)]
+            mean = sum(cpu for cpu, _ in self.times) / sum(n for _, n in self.times)
             if len(self.times) == self.WINDOW and mean > self.period_s:
                 self.node.finish(EXIT_FAILED, f'{self.what} took {mean * 1e3:.3g} ms of '
-                                 f'processor time per step, the period is '
+                                 f'processor time per period of input, the period is '
                                  f'{self.period_s * 1e3:.3g} ms: it cannot keep up on the '
                                  'wall clock')

@@ -169,7 +169,7 @@ class StateEstimatorNode(QuadNode):
         refused = {f'{name}_invalid' for name, entries in taken.items() if None in entries}
         if self.failure is None:
             try:
-                self.pace.timed(lambda: self.host.step(stamp, imu, mocap))
+                self.pace.timed(lambda: self.host.step(stamp, imu, mocap), stamp)
             except StateEstimatorError as exc:
                 self.fail(exc)
         estimate = self.host.last
