@@ -21,6 +21,7 @@ from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 from quad_ftc_ros.core.vehicle import (
     command_from_thrust,
+    geometry_problem,
     load_model_config,
     parse_vehicle,
     thrust_from_command,
@@ -290,3 +291,21 @@ def test_the_x450_scenarios_fly_under_every_law(name, target, law):
     assert abs(final[4]) < height and np.isfinite(result.state).all()
     assert np.abs(final[[1, 3, 5]]).max() < 0.01         # settled: the vehicle is at rest
     assert result.thrust_cmd.max() <= result.config.vehicle.max_thrust + 1e-9
+
+
+def test_the_geometry_rules_hold_to_their_tolerance_and_bind_node_parameters():
+    """A centroid a micrometre off is off (the tolerance is 1e-9 of the arm); the arm length
+    is the rotors', spins are +-1, the command a known kind: in a file and in the parameters
+    a node is given alike (VehicleParams.validate)."""
+    x = [0.12, -0.12, 0.12, -0.12]
+    y = [-0.2, 0.2, 0.2, -0.2]
+    spin = [-1.0, -1.0, 1.0, 1.0]
+    assert geometry_problem(x, y, spin) is None
+    assert 'centroid' in geometry_problem([x[0] + 4e-6, *x[1:]], y, spin)
+    os4 = VehicleParams()
+    assert os4.validate() is None
+    assert dataclasses.replace(os4, arm_length=0.3).validate()[0] == 'arm_length'
+    assert dataclasses.replace(os4, rotor_spin=(-1.0, 0.5, -1.0, 1.0)).validate()[0] == \
+        'rotor_spin'
+    assert dataclasses.replace(os4, command='dshot').validate()[0] == 'command'
+    assert dataclasses.replace(os4, rotor_x=(0.23, 0.0, -0.23, 0.1)).validate()[0] == 'rotor_x'
