@@ -335,12 +335,12 @@ def cmd_sweep_faults(args: argparse.Namespace) -> int:
 
     scenarios = [load_scenario(name) for name in args.scenarios]
     bounds = {physical_bound(scenario.model_config()) for scenario in scenarios}
-    envelopes = {scenario.name: fault_envelope(scenario, ks=k_grid(args.step))
-                 for scenario in scenarios}
-    if len(bounds) > 1:
+    if len(bounds) > 1:         # refused before the sweep, not after it
         raise QuadFtcError('sweep-faults: these scenarios fly different vehicles (their '
                            'physical bounds differ): sweep them one vehicle at a time')
     bound = bounds.pop()
+    envelopes = {scenario.name: fault_envelope(scenario, ks=k_grid(args.step))
+                 for scenario in scenarios}
     print(f'physical bound: k >= (m g / 4) / F_max = {bound:.3f}')
     print(render_table(['scenario', *ENVELOPE_HEADER], envelope_rows(envelopes, bound)))
     return EXIT_OK

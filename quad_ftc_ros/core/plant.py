@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from quad_ftc_ros.core.model import (
@@ -16,7 +14,7 @@ from quad_ftc_ros.core.model import (
     STATE_SIZE,
 )
 from quad_ftc_ros.core.rotor import limit_thrusts, MotorModel
-from quad_ftc_ros.core.vehicle import RotorParams, VehicleParams
+from quad_ftc_ros.core.vehicle import lag_shares, RotorParams, VehicleParams
 from quad_ftc_ros.core.xp import SCALAR
 
 
@@ -91,9 +89,7 @@ class Plant:
         """The rigid body under rotors whose thrust follows its command through a first-order
         lag: each sub-step is flown on the lag's exact mean thrust over it."""
         xp, vehicle = self.xp, self.vehicle
-        tau = vehicle.motor_time_constant
-        decay = np.exp(-dt / tau) if isinstance(tau, np.ndarray) else math.exp(-dt / tau)
-        mean_share = tau / dt * (1.0 - decay)    # mean of (F - command) over a sub-step / start
+        decay, mean_share = lag_shares(vehicle.motor_time_constant, dt)
         state = xp.unstack(self.state)
         accelerations = None
         for _ in range(chunks):

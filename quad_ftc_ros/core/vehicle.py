@@ -24,6 +24,8 @@ import math
 from pathlib import Path
 from typing import Any, Mapping
 
+import numpy as np
+
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.params import (
     as_float,
@@ -162,6 +164,14 @@ def _sum(terms: tuple[tuple[int, float], ...], values):
     for index, coefficient in terms[1:]:
         total = total + coefficient * values[index]
     return total
+
+
+def lag_shares(tau, dt: float):
+    """A first-order thrust lag of time constant ``tau`` [s] over ``dt`` [s] under a held
+    command: (decay, mean_share), so that the thrust ends at command + (start - command) decay
+    and averages command + (start - command) mean_share. ``tau`` > 0, a float or an array."""
+    decay = np.exp(-dt / tau) if isinstance(tau, np.ndarray) else math.exp(-dt / tau)
+    return decay, tau / dt * (1.0 - decay)
 
 
 def rotor_positions(vehicle: VehicleParams) -> list[tuple[float, float, float]]:

@@ -39,7 +39,7 @@ from quad_ftc_ros.core.model import (
     YAW_RATE,
 )
 from quad_ftc_ros.core.params import param
-from quad_ftc_ros.core.vehicle import VehicleParams
+from quad_ftc_ros.core.vehicle import lag_shares, VehicleParams
 
 K_FLOOR = 0.02          # the model's k is kept above this (Omega = sqrt(k F / b) at k = 0)
 
@@ -102,9 +102,8 @@ class EffectivenessEkf:
         # A rotor whose thrust lags its command (motor_time_constant tau): over one period
         # the thrust is command + (start - command) * mean_share, and ends at
         # command + (start - command) * decay, as the plant integrates it.
-        tau = vehicle.motor_time_constant
-        self.decay = math.exp(-self.dt / tau) if tau > 0.0 else 0.0
-        self.mean_share = tau / self.dt * (1.0 - self.decay) if tau > 0.0 else 0.0
+        self.decay, self.mean_share = (lag_shares(vehicle.motor_time_constant, self.dt)
+                                       if vehicle.motor_time_constant > 0.0 else (0.0, 0.0))
         self.reset()
 
     def reset(self) -> None:
