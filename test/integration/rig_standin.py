@@ -62,6 +62,8 @@ def main(argv: list[str]) -> int:
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import Imu
 
+    from test.integration.standin_ready import wait_for_nodes
+
     seconds = float(argv[0])
     imu_hz, mocap_hz, latency = (float(v) for v in (argv[1:4] or (250.0, 120.0, 0.008)))
     imu_stops_at = float(argv[4]) if len(argv) > 4 else float('inf')
@@ -73,16 +75,12 @@ def main(argv: list[str]) -> int:
     imu_pub = node.create_publisher(Imu, '/imu/data', qos_profile_sensor_data)
     pose_pub = node.create_publisher(PoseStamped, '/vrpn_mocap/quad/pose',
                                      qos_profile_sensor_data)
-    # A real rig is usually running first; this one waits for the graph (the estimator and
-    # the recorder on each sensor, the delay node and the recorder on the estimate), then 1 s.
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and min(node.count_subscribers(topic) for topic in (
-            '/imu/data', '/vrpn_mocap/quad/pose', '/quad/odom_est')) < 2:
-        time.sleep(0.01)
-    time.sleep(1.0)
+    # the estimator and the recorder on each sensor (standin_ready)
+    wait_for_nodes(node, ('recorder', 'state_estimator', 'delay', 'fault_injector',
+                          'smc_controller'), {imu_pub: 2, pose_pub: 2})
     start_ns = node.get_clock().now().nanoseconds
     print(f'start {start_ns}', flush=True)
-    next_imu, next_pose, pending = 0.0, 0.0, []
+    next_imu, next_pose, pending, sent = 0.0, 0.0, [], []
     while True:
         now = (node.get_clock().now().nanoseconds - start_ns) / 1e9
         if now > seconds:
@@ -103,6 +101,7 @@ def main(argv: list[str]) -> int:
             a = msg.linear_acceleration
             a.x, a.y, a.z = values[3:]
             imu_pub.publish(msg)
+            sent.append(start_ns + int(now * 1e9))
             next_imu += (1.0 + 0.1 * rng.uniform(-1, 1)) / imu_hz
         if now >= next_pose:      # measured now, published after the latency
             s = trajectory(now)
@@ -117,6 +116,7 @@ def main(argv: list[str]) -> int:
         while pending and pending[0][0] <= now:
             pose_pub.publish(pending.pop(0)[1])
         time.sleep(0.0002)
+    print('imu ' + ' '.join(map(str, sent)), flush=True)
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

@@ -66,8 +66,11 @@ def test_the_rig_topic_map_estimates_the_stand_in_trajectory(tmp_path):
     imu, poses, estimate = data['/imu/data'], data['/vrpn_mocap/quad/pose'], data['/quad/odom_est']
     assert len(imu) >= 0.9 * 250 * SECONDS and len(poses) >= 0.9 * 120 * SECONDS
     assert len(estimate) >= 0.4 * 200 * SECONDS        # the timer, on a loaded machine too
-    # each estimate is stamped with the time of the newest IMU sample it used
-    assert np.all(np.isin(estimate.stamp_ns, imu.stamp_ns))
+    # each estimate is stamped with the time of the newest IMU sample it used (one the
+    # stand-in sent: best effort, the recorder may miss one the estimator had)
+    sent = np.array(next(line for line in rig.splitlines() if line.startswith('imu '))
+                    .split()[1:], dtype=np.int64)
+    assert np.all(np.isin(estimate.stamp_ns, sent)) and len(sent) >= len(imu)
     t = (estimate.stamp_ns - start) / 1e9
     truth = np.array([trajectory(s) for s in t])
     error = (estimate.values['state'] - truth)[t > 0.5]

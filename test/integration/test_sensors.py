@@ -48,14 +48,9 @@ from test.integration.mocap_trajectory import trajectory
 rclpy.init()
 node = rclpy.create_node('mocap')
 pub = node.create_publisher(Odometry, '/mocap/odom', qos_profile_sensor_data)
-# A real sensor is usually running first; this one waits for the graph (the delay node, the
-# controller, the fault injector and the recorder on each topic they read), then 1 s more.
-deadline = time.monotonic() + 30
-while time.monotonic() < deadline and min(
-        node.count_subscribers(topic) for topic in
-        ('/mocap/odom', '/quad/odom_delayed', '/quad/thrust_cmd')) < 2:
-    time.sleep(0.01)
-time.sleep(1.0)
+from test.integration.standin_ready import wait_for_nodes
+wait_for_nodes(node, ('recorder', 'delay', 'fault_injector', 'smc_controller'),
+               {{pub: 2}})                            # the delay node and the recorder
 start = time.monotonic()
 for k in range(int({SENSOR_SECONDS} * {SENSOR_RATE})):
     due = start + k / {SENSOR_RATE}
@@ -109,21 +104,24 @@ def test_delayed_odometry_is_the_sensor_delayed_per_table_i_by_header_stamps(moc
     recorded_k = np.abs(source.values['state'][:, :1] - samples[:, 0]).argmin(axis=1)
     assert_allclose(source.values['state'], samples[recorded_k], rtol=0, atol=1e-9)
     assert np.all(np.diff(recorded_k) > 0)
-    for stamp, released in zip(delayed.stamp_ns, delayed.values['state']):
+    # The node answers every sample it receives (stamp for stamp), so its answers' stamps are
+    # the samples it holds: each release is the newest of those at or before t - tau (before
+    # the first, the first). Which sample k a held stamp is: the recorder's, where it has that
+    # stamp; else one between the recorded samples around it.
+    held = np.asarray(delayed.stamp_ns)
+    assert np.all(np.diff(held) > 0)
+    for stamp, released in zip(held, delayed.values['state']):
         for i, name in enumerate(STATE_NAMES):
             # Integer nanoseconds, as the node computes: float64 has 256 ns steps at epoch times.
             wanted = int(stamp) - seconds_to_ns(TABLE_I[name])
-            # The newest sample at or before t - tau: one between the newest recorded at or
-            # before it and the next recorded, or one of the two before (lost on the way to
-            # the delay node). By count, not time: a sensor stalled by a busy machine leaves
-            # gaps of several periods. Before the first sample, the node releases its first.
-            newest = int(np.searchsorted(source.stamp_ns, wanted, side='right'))
-            if newest == 0:
-                low, high = 0, recorded_k[0] + 2
+            newest = held[max(0, int(np.searchsorted(held, wanted, side='right')) - 1)]
+            at = int(np.searchsorted(source.stamp_ns, newest))
+            if at < len(source) and source.stamp_ns[at] == newest:
+                low = high = recorded_k[at]
             else:
-                low = recorded_k[newest - 1] - 2
-                high = recorded_k[newest] - 1 if newest < len(source) else len(samples) - 1
-            candidates = samples[max(0, low):high + 1, i]
+                low = recorded_k[at - 1] + 1 if at > 0 else 0
+                high = recorded_k[at] - 1 if at < len(source) else len(samples) - 1
+            candidates = samples[low:high + 1, i]
             assert np.min(np.abs(candidates - released[i])) < 1e-9, (name, stamp)
     assert 'source /mocap/odom: ' in out and 'median' in out
 

@@ -5,9 +5,10 @@ connection per topic with its full message definition. ``roles`` picks the topic
 record. Log time is the message's header stamp (``log_time: stamp``, the lockstep default: sim
 time) or the receive time (``log_time: receive``). With ``expected_messages`` > 0 the recorder
 closes the bag and exits by itself once every topic of ``expected_roles`` has that many
-messages; with ``stop_after`` > 0, that many seconds after the first state (no plant); SIGINT
-or SIGTERM close it at any time. A chunk is flushed to disk every
-FLUSH_PERIOD seconds, so a killed recorder leaves a file that ``bags.recover`` can rebuild.
+messages stamped at the state's stamps (bags.tally: not the wall-clock fallback's); with
+``stop_after`` > 0, that many seconds after the first state (no plant); SIGINT or SIGTERM
+close it at any time. A chunk is flushed to disk every FLUSH_PERIOD seconds, so a killed
+recorder leaves a file that ``bags.recover`` can rebuild.
 ``metadata_json`` (an object) is stored in the bag's custom_data as ``quad_ftc_ros.<key>``, so
 a bag says what produced it. With ``live_port`` > 0 every recorded message is also served, as
 it is written, on a Foxglove WebSocket server at 127.0.0.1 (nodes.live).
@@ -41,6 +42,7 @@ from quad_ftc_ros.bags.messages import (
     STAMPED_TYPES,
 )
 from quad_ftc_ros.bags.recover import SIDECAR
+from quad_ftc_ros.bags.tally import StepTally
 from quad_ftc_ros.core.errors import ConfigError, EXIT_FAILED, EXIT_OK
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.conversions import message_class
@@ -136,6 +138,9 @@ class RecorderNode(QuadNode):
         self.written: dict[str, int] = {}
         self.expected_topics = [specs[r].name if r in specs else self.topic_map.name(r)
                                 for r in expected_roles if r] or [s.name for s in specs.values()]
+        # by step stamp: the wall clock's fallback messages between the steps do not count
+        self.tally = (StepTally(self.topic_map.name(self.first_role), self.expected_topics)
+                      if self.expected else None)
         self.first_input_at: float | None = None
         self.write_error: str | None = None       # once set, nothing more is written
         self.flushed = 0        # messages in the chunks on the disk at the last flush
@@ -176,7 +181,7 @@ class RecorderNode(QuadNode):
 
     def _callback(self, topic: str, connection, msgtype: str, is_state: bool,
                   is_diagnostics: bool, serve=None):
-        stamped = msgtype in STAMPED_TYPES and self.use_stamp
+        stamped = msgtype in STAMPED_TYPES
 
         def record(data: bytes) -> None:
             self.received[topic] += 1
@@ -185,7 +190,7 @@ class RecorderNode(QuadNode):
             if is_state and self.first_input_at is None:
                 self.first_input_at = time.monotonic()
             stamp = header_stamp_ns(data, msgtype) if stamped else None
-            log_time = stamp if stamp is not None else time.time_ns()
+            log_time = stamp if stamp is not None and self.use_stamp else time.time_ns()
             if serve is not None:
                 serve(data, log_time=log_time)
             if self.write_error is not None:
@@ -196,9 +201,11 @@ class RecorderNode(QuadNode):
                 self.write_failed(exc)
                 return
             self.written[topic] += 1
-            if self.expected and self.written[topic] == self.expected and self._complete():
-                self.finish(EXIT_OK, f'all {len(self.expected_topics)} topics have '
-                            f'{self.expected} messages')
+            if self.tally is not None:
+                self.tally.add(topic, stamp)
+                if self.written[topic] >= self.expected and self._complete():
+                    self.finish(EXIT_OK, f'all {len(self.expected_topics)} topics have '
+                                f'{self.expected} messages, one per step')
         return record
 
     def flush_chunk(self) -> None:
@@ -226,7 +233,7 @@ class RecorderNode(QuadNode):
                     'more; the bag is incomplete')
 
     def _complete(self) -> bool:
-        return all(self.written.get(t, 0) >= self.expected for t in self.expected_topics)
+        return self.tally is not None and self.tally.complete(self.expected)
 
     def failures_in(self, data: bytes) -> list[str]:
         """The plug-in failures a /diagnostics message reports (none in bytes unreadable)."""
