@@ -53,8 +53,9 @@ from quad_ftc_ros.core.xp import BATCH, SCALAR
 # 'fault_stuck' and 'disturbance' exist in runs with a stuck rotor or a disturbance.
 SIGNALS = {'state': STATE_SIZE, 'state_delayed': STATE_SIZE, 'effort': 4, 'thrust_cmd': 4,
            'thrust_applied': 4, 'fault_k': 4, 'fault_stuck': 4, 'disturbance': 3,
-           'fault_estimate': 4, 'fault_std': 4, 'fault_decision': 4}
-ESTIMATE_SIGNALS = ('fault_estimate', 'fault_std', 'fault_decision')   # with an estimator
+           'fault_estimate': 4, 'fault_std': 4, 'fault_decision': 4, 'fault_stuck_thrust': 4}
+# with an estimator, in the order of estimators.base.FaultEstimate's fields
+ESTIMATE_SIGNALS = ('fault_estimate', 'fault_std', 'fault_decision', 'fault_stuck_thrust')
 ALL_SIGNALS = (*SIGNALS, 'telemetry')
 
 
@@ -91,7 +92,8 @@ class Result:
     disturbance: np.ndarray | None = None   # (N, 3) force in world over [t_k, t_k+1] [N]
     fault_estimate: np.ndarray | None = None   # (N, 4) k_hat of the fault estimator, if one ran
     fault_std: np.ndarray | None = None        # (N, 4) its 1-sigma
-    fault_decision: np.ndarray | None = None   # (N, 4) 1 where it declared the rotor faulty
+    fault_decision: np.ndarray | None = None   # (N, 4) 0 healthy, 1 loss, 2 stuck
+    fault_stuck_thrust: np.ndarray | None = None   # (N, 4) [N] where declared stuck, else nan
     # The law's failure (LawError.failure's line) when it raised or gave a non-finite U for a
     # finite state: from that step on the host's fallback flew, as in the controller node.
     law_failure: str | None = None
@@ -131,7 +133,8 @@ class Result:
             optional['fault_stuck'] = self.fault_stuck
         if self.fault_estimate is not None:
             optional.update(fault_estimate=self.fault_estimate, fault_std=self.fault_std,
-                            fault_decision=self.fault_decision)
+                            fault_decision=self.fault_decision,
+                            fault_stuck_thrust=self.fault_stuck_thrust)
         for name in ('imu', 'mocap', 'state_estimate', 'state_std', 'sensor_warnings',
                      'stale'):
             if getattr(self, name) is not None:

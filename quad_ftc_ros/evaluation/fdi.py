@@ -7,7 +7,13 @@ For the run's first fault (rotor i from its ``start``, effectiveness k at the en
 - convergence time: from the onset to the first step from which k_hat_i stays below
   1 - (1 - k) / 2; inf when it never does;
 - isolation: rotor i is declared and no other rotor that is healthy then;
-- false alarm: some rotor declared while it is healthy (its Delta is 1), anywhere in the run;
+- misclassification: rotor i's decision at the end of its declaration within the fault is not
+  the fault's kind (1 loss for loe, ramp and intermittent; 2 stuck for a stuck thrust, or 1
+  when it is stuck at 0 N: a total loss); nan when rotor i is never declared during the fault;
+- false alarm: a declaration that begins while its rotor is healthy (its Delta is 1), anywhere
+  in the run (one begun while the rotor is faulty and held after the fault ended is not one);
+- late release: the longest a declaration begun during a fault was held after the rotor was
+  healthy again [s] (0 when none was);
 - k_hat error: RMS of k_hat - Delta over the last FINAL_WINDOW seconds, every rotor;
 - NEES: mean of ((k_hat - Delta) / std)^2 over the run and the rotors (1 when consistent).
 A run without a fault has only the false alarm, the error and the NEES (the others are nan).
@@ -46,6 +52,8 @@ class FdiMetrics:
     false_alarm: bool
     k_error: float
     nees: float
+    late_release: float = 0.0        # [s]
+    misclassified: float = math.nan  # 1.0 the wrong kind, 0.0 the right one, nan undecided
 
     def rows(self) -> list[tuple[str, str]]:
         """(label, value) pairs for a printed table."""
@@ -55,7 +63,10 @@ class FdiMetrics:
         return [('detection time', ms(self.detection_time)),
                 ('convergence time', ms(self.convergence_time)),
                 ('isolation', isolated),
+                ('kind', '-' if math.isnan(self.misclassified) else
+                 'wrong' if self.misclassified else 'right'),
                 ('false alarm', 'yes' if self.false_alarm else 'no'),
+                ('late release', ms(self.late_release)),
                 (f'k_hat error, last {FINAL_WINDOW:g} s (RMS)', f'{self.k_error:.4f}'),
                 ('NEES of k_hat', f'{self.nees:.2f}')]
 
@@ -77,19 +88,45 @@ def _first_fault(t: np.ndarray, faults: Sequence):
     return first, (t >= first.start) & (t < (math.inf if first.end is None else first.end))
 
 
+def declarations(declared: np.ndarray) -> list[tuple[int, int, int]]:
+    """Each declaration of a run as (rotor, first step, end step exclusive), from the N x 4
+    ``declared`` flags."""
+    out = []
+    for rotor in range(declared.shape[1]):
+        flags = np.concatenate([[False], declared[:, rotor], [False]]).astype(np.int8)
+        edges = np.diff(flags)
+        out += [(rotor, int(a), int(b)) for a, b in
+                zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0])]
+    return out
+
+
+def fault_code(fault) -> int:
+    """The decision a fault should get: 2 stuck, 1 a loss (a rotor stuck at 0 N is one)."""
+    return 2 if fault.kind == 'stuck' and fault.thrust > 0.0 else 1
+
+
 def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.ndarray,
                 std: np.ndarray, decision: np.ndarray) -> FdiMetrics:
     """The figures from the arrays of a run: ``truth`` the Delta that acted (N x 4),
-    ``k_hat``, ``std``, ``decision`` (N x 4) the estimator's; ``faults`` the scenario's."""
-    declared = np.asarray(decision) > 0.5
+    ``k_hat``, ``std``, ``decision`` (N x 4: 0 healthy, 1 loss, 2 stuck) the estimator's;
+    ``faults`` the scenario's."""
+    decision = np.asarray(decision)
+    declared = decision > 0.5
     healthy = np.asarray(truth) >= 1.0
-    false_alarm = bool(np.any(declared & healthy))
+    false_alarm, late_release = False, 0.0
+    period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    for rotor, begin, end in declarations(declared):
+        if healthy[begin, rotor]:
+            false_alarm = True
+        else:
+            late_release = max(late_release, period * float(np.sum(healthy[begin:end, rotor])))
     window = t >= t[-1] - FINAL_WINDOW + 1e-9
     k_error = float(np.sqrt(np.mean((k_hat[window] - truth[window]) ** 2)))
     nees = float(np.mean(((k_hat - truth) / np.maximum(std, 1e-9)) ** 2))
     first, during = _first_fault(t, faults)
     if first is None:
-        return FdiMetrics(math.nan, math.nan, math.nan, false_alarm, k_error, nees)
+        return FdiMetrics(math.nan, math.nan, math.nan, false_alarm, k_error, nees,
+                          late_release)
     rotor = first.rotor - 1
     onset = int(np.argmax(during)) if during.any() else len(t)
     stop = int(np.nonzero(during)[0][-1]) + 1 if during.any() else len(t)
@@ -101,7 +138,11 @@ def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.nd
     others = [i for i in range(4) if i != rotor]
     isolated = float(bool(np.any(declared[onset:stop, rotor])) and not np.any(
         declared[onset:stop][:, others] & healthy[onset:stop][:, others]))
-    return FdiMetrics(detection, convergence, isolated, false_alarm, k_error, nees)
+    codes = decision[onset:stop, rotor][declared[onset:stop, rotor]]
+    misclassified = (math.nan if len(codes) == 0 else
+                     float(int(round(float(codes[-1]))) != fault_code(first)))
+    return FdiMetrics(detection, convergence, isolated, false_alarm, k_error, nees,
+                      late_release, misclassified)
 
 
 def held_loss(k_hat: np.ndarray, dwell_steps: int) -> np.ndarray:

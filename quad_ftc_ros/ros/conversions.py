@@ -30,7 +30,8 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from quad_ftc_ros.bags.messages import CDR_STAMP, FAILURE_KEY, MARKERS_TYPE, ns_from_time
-from quad_ftc_ros.core.errors import QuadFtcError
+from quad_ftc_ros.core.errors import plain, QuadFtcError
+from quad_ftc_ros.core.estimators.base import DECISIONS, HEALTHY, KIND_NAMES, STUCK
 from quad_ftc_ros.core.frames import (
     euler_to_quaternion,
     ODOMETRY_FIELDS,
@@ -399,38 +400,49 @@ def failure_diagnostics(node: str, what: str, failure: str, stamp_ns: int,
 
 def fault_estimate_message(estimate, stamp_ns: int, out: JointState | None = None) -> JointState:
     """sensor_msgs/JointState for rotor_1..4: position = k_hat, effort = its 1-sigma,
-    velocity = 1 where the rotor is declared faulty, else 0."""
+    velocity = the decision code (0 healthy, 1 loss of effectiveness, 2 stuck)."""
     out = _rotor_joint_state(stamp_ns, out)
     out.position = [float(k) for k in estimate.k_hat]
     out.effort = [float(s) for s in estimate.std]
-    out.velocity = [1.0 if f else 0.0 for f in estimate.faulty]
+    out.velocity = [float(code) for code in estimate.decision]
     return out
 
 
 def fault_estimate_from_message(msg: JointState) -> tuple[int, np.ndarray, np.ndarray]:
-    """(stamp [ns], k_hat, declared faulty) of a fault_estimate_message; raises MessageError
-    if unusable."""
+    """(stamp [ns], k_hat, declared faulty, of either kind) of a fault_estimate_message;
+    raises MessageError if unusable."""
     if len(msg.position) != 4 or len(msg.velocity) != 4:
         raise MessageError(f'position and velocity have {len(msg.position)} and '
                            f'{len(msg.velocity)} entries, expected 4 each')
     k_hat = np.array(msg.position, dtype=float)
     if not np.all(np.isfinite(k_hat)) or np.any(k_hat < 0.0) or np.any(k_hat > 1.0):
         raise MessageError('position (k_hat) must be finite and within [0, 1]')
-    return ns_from_time(msg.header.stamp), k_hat, np.array(msg.velocity, dtype=float) > 0.5
+    codes = np.array(msg.velocity, dtype=float)
+    if not np.all(np.isin(codes, DECISIONS)):
+        raise MessageError(f'velocity (the decisions) {plain(codes)}: each must be one of '
+                           f'{", ".join(map(str, DECISIONS))}')
+    return ns_from_time(msg.header.stamp), k_hat, codes > HEALTHY
 
 
 def decision_diagnostics(node: str, estimate, stamp_ns: int) -> DiagnosticArray:
     """/diagnostics of an estimator's decisions: one status per rotor, OK or ERROR when
-    declared faulty, with k_hat and its 1-sigma as values."""
+    declared faulty, the kind in its message ('declared faulty: stuck'), k_hat and its 1-sigma
+    as values, and a stuck rotor's estimated thrust [N]."""
     msg = DiagnosticArray()
     msg.header.stamp = time_from_ns(stamp_ns)
-    msg.status = [DiagnosticStatus(
-        level=DiagnosticStatus.ERROR if faulty else DiagnosticStatus.OK,
-        name=f'{node}: {name}', hardware_id=name,
-        message='declared faulty' if faulty else 'healthy',
-        values=[KeyValue(key='k_hat', value=f'{k:.4f}'), KeyValue(key='std', value=f'{s:.4f}')])
-        for name, k, s, faulty in zip(ROTOR_NAMES, estimate.k_hat, estimate.std,
-                                      estimate.faulty)]
+    stuck = (np.full(4, np.nan) if estimate.stuck_thrust is None
+             else np.asarray(estimate.stuck_thrust, dtype=float))
+    msg.status = []
+    for name, k, s, code, thrust in zip(ROTOR_NAMES, estimate.k_hat, estimate.std,
+                                        estimate.decision, stuck):
+        values = [KeyValue(key='k_hat', value=f'{k:.4f}'), KeyValue(key='std', value=f'{s:.4f}')]
+        if code == STUCK:
+            values.append(KeyValue(key='stuck_thrust', value=f'{thrust:.4f}'))
+        msg.status.append(DiagnosticStatus(
+            level=DiagnosticStatus.ERROR if code else DiagnosticStatus.OK,
+            name=f'{node}: {name}', hardware_id=name,
+            message=f'declared faulty: {KIND_NAMES[int(code)]}' if code else 'healthy',
+            values=values))
     return msg
 
 

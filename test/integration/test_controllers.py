@@ -340,7 +340,8 @@ def test_an_estimator_that_fails_mid_run_is_held_and_every_command_says_so(
 
 
 NAN_DECISIONS = ("estimator 'nan_decisions' failed at 0.500 s: decisions [nan, nan, nan, nan] "
-                 'are not each one of 0, 1 (0 healthy, 1 faulty); its last good estimate was '
+                 'are not each one of 0, 1, 2 (0 healthy, 1 loss of effectiveness, 2 stuck); its '
+                 'last good estimate was '
                  'held from then on')
 
 

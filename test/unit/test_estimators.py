@@ -151,6 +151,44 @@ def test_the_metrics_count_from_the_onset_to_where_the_decision_stays():
     assert fdi_metrics(t, [fault], truth, k_hat, np.full((10, 4), 0.1), decision).false_alarm
 
 
+def test_a_declaration_held_after_its_fault_is_a_late_release_not_a_false_alarm():
+    t = np.arange(20) * 0.1
+    truth = np.ones((20, 4))
+    truth[3:8, 0] = 0.5                       # a fault from 0.3 s to 0.8 s
+    decision = np.zeros((20, 4))
+    decision[4:11, 0] = 1                     # declared during it, released 0.3 s after it
+    fault = dataclasses.replace(load_scenario('hover_fault').faults[0], start=0.3, end=0.8,
+                                k=0.5)
+    figures = fdi_metrics(t, [fault], truth, truth, np.full((20, 4), 0.1), decision)
+    assert not figures.false_alarm and figures.late_release == pytest.approx(0.3)
+    decision[14:16, 0] = 1                    # declared again while healthy
+    again = fdi_metrics(t, [fault], truth, truth, np.full((20, 4), 0.1), decision)
+    assert again.false_alarm and again.late_release == pytest.approx(0.3)
+    decision[:, 0] = 0
+    decision[2:5, 0] = 1                      # begun before the onset: a false alarm
+    early = fdi_metrics(t, [fault], truth, truth, np.full((20, 4), 0.1), decision)
+    assert early.false_alarm and early.late_release == 0.0
+
+
+@pytest.mark.parametrize('kind, thrust, code, wrong', [
+    ('loe', None, 1, 0.0), ('loe', None, 2, 1.0), ('stuck', 0.8, 2, 0.0),
+    ('stuck', 0.8, 1, 1.0), ('stuck', 0.0, 1, 0.0), ('stuck', 0.0, 2, 1.0)])
+def test_the_kind_of_a_declaration_is_judged_at_its_end(kind, thrust, code, wrong):
+    t = np.arange(10) * 0.1
+    truth = np.ones((10, 4))
+    truth[3:, 1] = 0.5
+    decision = np.zeros((10, 4))
+    decision[4:, 1] = 3 - code                # first the other kind, then the one judged
+    decision[7:, 1] = code
+    fault = dataclasses.replace(load_scenario('hover_fault').faults[0], rotor=2, start=0.3,
+                                k=0.5 if kind == 'loe' else 0.0, kind=kind, thrust=thrust)
+    figures = fdi_metrics(t, [fault], truth, truth, np.full((10, 4), 0.1), decision)
+    assert figures.misclassified == wrong
+    decision[:, 1] = 0
+    assert math.isnan(fdi_metrics(t, [fault], truth, truth, np.full((10, 4), 0.1),
+                                  decision).misclassified)
+
+
 def test_the_estimators_are_found_by_name_as_laws_are():
     assert registry.ESTIMATORS.known()[:2] == ['oracle', 'ekf']
     assert registry.ESTIMATORS.group == 'quad_ftc_ros.estimators'

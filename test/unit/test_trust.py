@@ -17,6 +17,7 @@ from quad_ftc_ros.core.controllers import registry as laws
 from quad_ftc_ros.core.controllers.fallback import FallbackParams
 from quad_ftc_ros.core.controllers.host import LawError
 from quad_ftc_ros.core.errors import ConfigError, plain
+from quad_ftc_ros.core.estimators.host import checked_estimate, EstimatorError
 from quad_ftc_ros.core.estimators.registry import ESTIMATORS
 from quad_ftc_ros.core.params import load_yaml
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
@@ -62,10 +63,30 @@ def test_nan_decisions_are_a_failure_not_a_false_alarm(test_plugins):
     result = simulate(scenario, CONFIG)
     assert result.failures == [
         "estimator 'nan_decisions' failed at 1.000 s: decisions [nan, nan, nan, nan] are not "
-        'each one of 0, 1 (0 healthy, 1 faulty); its last good estimate was held from then on']
+        'each one of 0, 1, 2 (0 healthy, 1 loss of effectiveness, 2 stuck); its last good '
+        'estimate was held from then on']
     assert not np.any(result.fault_decision)        # never read as declared
     rows = chunk_rows(([('run', scenario)], CONFIG))
     assert rows[0]['status'] == 'error' and 'decisions [nan' in rows[0]['error']
+
+
+def test_a_decision_is_a_code_and_a_stuck_one_carries_its_thrust():
+    k, std = np.array([1.0, 0.6, 1.0, 1.0]), np.full(4, 0.01)
+    as_bools = checked_estimate('x', 5, (k, std, [False, True, False, False]))
+    assert as_bools.decision.tolist() == [0, 1, 0, 0] and as_bools.faulty.tolist() == [
+        False, True, False, False] and np.isnan(as_bools.stuck_thrust).all()
+    stuck = checked_estimate('x', 5, (k, std, [0, 2, 0, 1], [9.0, 1.25, 9.0, 9.0]))
+    assert stuck.decision.tolist() == [0, 2, 0, 1]
+    assert np.isnan(stuck.stuck_thrust[[0, 2, 3]]).all() and stuck.stuck_thrust[1] == 1.25
+    with pytest.raises(EstimatorError, match=r'decisions \[0, 3, 0, 0\] are not each one of '
+                       r'0, 1, 2'):
+        checked_estimate('x', 5, (k, std, [0, 3, 0, 0]))
+    for thrust in (None, [np.nan] * 4, [0.0, -0.1, 0.0, 0.0]):
+        with pytest.raises(EstimatorError, match=r'stuck thrust .* of the rotors declared '
+                           r'stuck \(\[2\]\) is not finite and >= 0 N'):
+            checked_estimate('x', 5, (k, std, [0, 2, 0, 0]) + ((thrust,) if thrust else ()))
+    with pytest.raises(EstimatorError, match='of 4 rotors each'):
+        checked_estimate('x', 5, (k, std, [0, 0, 0, 0], [1.0]))
 
 
 def test_a_warning_given_as_a_string_is_a_failure(test_plugins):
@@ -350,6 +371,31 @@ def test_a_fault_estimate_message_is_named_even_when_preallocated_bare():
     msg = fault_estimate_message(HEALTHY, 5_000_000, out=JointState())
     assert list(msg.name) == list(ROTOR_NAMES) == ['rotor_1', 'rotor_2', 'rotor_3', 'rotor_4']
     assert msg.header.frame_id == 'base_link' and len(msg.position) == 4
+
+
+def test_the_decision_codes_go_over_the_topics_with_their_kind():
+    from quad_ftc_ros.ros.conversions import (
+        decision_diagnostics,
+        fault_estimate_from_message,
+        fault_estimate_message,
+        MessageError,
+    )
+
+    estimate = checked_estimate('mm', 5, (np.array([1.0, 0.5, 1.0, 0.9]), np.full(4, 0.01),
+                                          [0, 2, 0, 1], [np.nan, 0.75, np.nan, np.nan]))
+    msg = fault_estimate_message(estimate, 5_000_000)
+    assert list(msg.velocity) == [0.0, 2.0, 0.0, 1.0]
+    stamp, k_hat, declared = fault_estimate_from_message(msg)
+    assert stamp == 5_000_000 and declared.tolist() == [False, True, False, True]
+    msg.velocity = [0.0, 3.0, 0.0, 0.0]
+    with pytest.raises(MessageError, match=r'velocity \(the decisions\) \[0, 3, 0, 0\]: each '
+                       r'must be one of 0, 1, 2'):
+        fault_estimate_from_message(msg)
+    status = decision_diagnostics('fault_estimator', estimate, 5_000_000).status
+    assert [s.message for s in status] == ['healthy', 'declared faulty: stuck', 'healthy',
+                                           'declared faulty: loss of effectiveness']
+    assert {v.key: v.value for v in status[1].values}['stuck_thrust'] == '0.7500'
+    assert 'stuck_thrust' not in {v.key for v in status[3].values}
 
 
 def test_a_campaign_value_out_of_its_bounds_is_refused_when_the_file_is_read():

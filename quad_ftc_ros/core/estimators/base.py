@@ -2,8 +2,11 @@
 
 An estimator maps each control step's stamp, the feedback the controller is given (each state
 at its own delay, paper order) and the thrusts the controller commanded at the previous step to
-k_hat_1..k_hat_4 in [0, 1], one standard deviation each, and a per-rotor decision (healthy /
-faulty). It is given nothing a vehicle lacks: no fault state, no applied thrust, no true state.
+k_hat_1..k_hat_4 in [0, 1] (thrust produced over thrust commanded), one standard deviation
+each, and a per-rotor decision code: 0 healthy, 1 loss of effectiveness, 2 stuck (the thrust no
+longer follows the command; where a loss explains the data as well, 1), with the thrust of a
+rotor declared stuck. An estimator that tells no kinds returns 0 or 1 (or booleans). It is
+given nothing a vehicle lacks: no fault state, no applied thrust, no true state.
 It is built by a factory called as ``factory(vehicle, params, control_rate=..., delays=...)``
 (``delays``: the 12 delays [s] of the feedback it is given, which it needs to know when each
 component was measured); the factory carries ``Params``, a frozen dataclass with ``validate()``.
@@ -13,13 +16,25 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple, Protocol, runtime_checkable
 
+import numpy as np
+
+HEALTHY, LOSS, STUCK = 0, 1, 2         # the decision codes
+DECISIONS = (HEALTHY, LOSS, STUCK)
+KIND_NAMES = {HEALTHY: 'healthy', LOSS: 'loss of effectiveness', STUCK: 'stuck'}
+
 
 class FaultEstimate(NamedTuple):
     """One step's estimate."""
 
     k_hat: Any          # (4,) effectiveness of each rotor, in [0, 1]
     std: Any            # (4,) one standard deviation of each
-    faulty: Any         # (4,) bool: the rotor is declared faulty
+    decision: Any       # (4,) code: 0 healthy, 1 loss of effectiveness, 2 stuck
+    stuck_thrust: Any = None     # (4,) [N] of the rotors declared stuck, nan elsewhere
+
+    @property
+    def faulty(self):
+        """(4,) bool: the rotor is declared faulty, of either kind."""
+        return np.asarray(self.decision) > HEALTHY
 
 
 @runtime_checkable

@@ -11,13 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
-from quad_ftc_ros.core.estimators.base import FaultEstimate
+from quad_ftc_ros.core.estimators.base import DECISIONS, FaultEstimate, STUCK
 from quad_ftc_ros.core.estimators.registry import build_estimator, EstimatorSpec
 from quad_ftc_ros.core.vehicle import VehicleParams
 
-# The decisions an estimator may give per rotor: 0 healthy, 1 faulty.
-DECISIONS = (0, 1)
-HEALTHY = FaultEstimate(np.ones(4), np.zeros(4), np.zeros(4, dtype=bool))
+NO_THRUST = np.full(4, np.nan)
+HEALTHY = FaultEstimate(np.ones(4), np.zeros(4), np.zeros(4, dtype=np.int64), NO_THRUST)
 
 
 class EstimatorError(PluginError):
@@ -61,15 +60,22 @@ class EstimatorHost:
 
 def checked_estimate(name: str, stamp_ns: int, out) -> FaultEstimate:
     """A fault estimator's output as a FaultEstimate, or the EstimatorError that says what is
-    wrong with it: k_hat in [0, 1], std finite and >= 0, and a decision per rotor that is one
-    of DECISIONS (a NaN is not a decision: cast to bool it would read as faulty)."""
+    wrong with it: k_hat in [0, 1], std finite and >= 0, a decision per rotor that is one of
+    DECISIONS (a NaN is not a decision: cast to bool it would read as faulty), and for each
+    rotor declared stuck its thrust, finite and >= 0 [N] (nan elsewhere in the result)."""
     try:
-        k_hat, std, decision = (np.asarray(part, dtype=float) for part in out)
+        parts = tuple(out)
+        if len(parts) not in (3, 4):
+            raise ValueError(f'{len(parts)} parts')
+        k_hat, std, decision = (np.asarray(part, dtype=float) for part in parts[:3])
+        stuck = (NO_THRUST if len(parts) == 3 or parts[3] is None
+                 else np.asarray(parts[3], dtype=float))
     except (TypeError, ValueError) as exc:
-        raise EstimatorError(name, stamp_ns, 'expected (k_hat, std, faulty) of numbers, got '
-                             f'{type(out).__name__} ({exc})') from None
-    if k_hat.shape != (4,) or std.shape != (4,) or decision.shape != (4,):
-        raise EstimatorError(name, stamp_ns, 'expected k_hat, std and faulty of 4 rotors each')
+        raise EstimatorError(name, stamp_ns, 'expected (k_hat, std, decision[, stuck_thrust]) '
+                             f'of numbers, got {type(out).__name__} ({exc})') from None
+    if any(part.shape != (4,) for part in (k_hat, std, decision, stuck)):
+        raise EstimatorError(name, stamp_ns, 'expected k_hat, std, decision (and stuck_thrust) '
+                             'of 4 rotors each')
     if not (np.all(np.isfinite(k_hat)) and np.all(np.isfinite(std))):
         raise EstimatorError(name, stamp_ns, f'non-finite estimate {plain(k_hat)} '
                              f'(std {plain(std)})')
@@ -78,8 +84,16 @@ def checked_estimate(name: str, stamp_ns: int, out) -> FaultEstimate:
                              f'{plain(std)} negative')
     if not np.all(np.isin(decision, DECISIONS)):
         raise EstimatorError(name, stamp_ns, f'decisions {plain(decision)} are not each one '
-                             f'of {", ".join(map(str, DECISIONS))} (0 healthy, 1 faulty)')
-    return FaultEstimate(k_hat, std, decision.astype(bool))
+                             f'of {", ".join(map(str, DECISIONS))} (0 healthy, 1 loss of '
+                             'effectiveness, 2 stuck)')
+    stuck_rotors = decision == STUCK
+    thrust = stuck[stuck_rotors]
+    if not (np.all(np.isfinite(thrust)) and np.all(thrust >= 0.0)):
+        raise EstimatorError(name, stamp_ns, f'stuck thrust {plain(stuck)} of the rotors '
+                             f'declared stuck ({plain(np.flatnonzero(stuck_rotors) + 1)}) is not '
+                             'finite and >= 0 N')
+    return FaultEstimate(k_hat, std, decision.astype(np.int64),
+                         np.where(stuck_rotors, stuck, np.nan))
 
 
 class EstimatorBatch:

@@ -36,6 +36,7 @@ from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 
 from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.estimators.base import KIND_NAMES
 from quad_ftc_ros.core.estimators.host import EstimatorError, EstimatorHost
 from quad_ftc_ros.core.estimators.registry import ESTIMATORS, EstimatorSpec
 from quad_ftc_ros.core.model import STATE_NAMES
@@ -204,15 +205,16 @@ class FaultEstimatorNode(QuadNode):
         self.health.answered(stamp)
         self.pub.publish(conversions.fault_estimate_message(estimate, stamp,
                                                             out=self.estimate_msg))
-        changed = self.said is None or np.any(self.said != estimate.faulty)
+        changed = self.said is None or np.any(self.said != estimate.decision)
         if changed or stamp - self.said_at >= DIAGNOSTICS_PERIOD_NS:
             self.diagnostics_pub.publish(conversions.decision_diagnostics(
                 self.get_name(), estimate, stamp))
             if changed and self.said is not None:
-                rotors = [f'rotor_{i + 1}' for i in np.nonzero(estimate.faulty)[0]]
+                rotors = [f'rotor_{i + 1} ({KIND_NAMES[int(estimate.decision[i])]})'
+                          for i in np.nonzero(estimate.faulty)[0]]
                 self.get_logger().warn(f'at {stamp / NS_PER_S:.3f} s: declared faulty: '
                                        f'{", ".join(rotors) or "none"}')
-            self.said, self.said_at = estimate.faulty.copy(), stamp
+            self.said, self.said_at = np.array(estimate.decision), stamp
         return True
 
     def fail(self, exc: EstimatorError) -> None:
