@@ -44,10 +44,10 @@ def test_the_effectiveness_jacobian_is_the_derivative_of_the_prediction(output):
         thrusts = rng.uniform(1.0, 2.2, 4)
         attitude = tuple(rng.uniform(-0.3, 0.3, 3))
         rates = tuple(rng.uniform(-2.0, 2.0, 3))
-        _, jacobian = ekf._predict(k, thrusts, attitude, rates, output)
+        _, jacobian = ekf.predict(k, thrusts, attitude, rates, output)
         step = 1e-6
-        numeric = np.array([(ekf._predict(k + step * e, thrusts, attitude, rates, output)[0]
-                             - ekf._predict(k - step * e, thrusts, attitude, rates, output)[0])
+        numeric = np.array([(ekf.predict(k + step * e, thrusts, attitude, rates, output)[0]
+                             - ekf.predict(k - step * e, thrusts, attitude, rates, output)[0])
                             / (2 * step) for e in np.eye(4)])
         np.testing.assert_allclose(jacobian, numeric, rtol=1e-6, atol=1e-8)
 

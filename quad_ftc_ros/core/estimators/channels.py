@@ -1,0 +1,190 @@
+"""What a fault estimator can measure from the delayed feedback and the commanded thrusts: the
+mean angular accelerations of roll, pitch and yaw and the mean vertical acceleration over one
+control period, each with the paper model's prediction for a set of effectiveness factors and
+its derivative by each (docs/ESTIMATORS.md).
+
+Each is used at the time it describes: a component fed back with a delay of L periods gives,
+at step k, the acceleration over [t_(k-L-1), t_(k-L)], driven by the command of t_(k-L-1). The
+vertical channel needs the attitude of that period, which the (more delayed) angles give only
+after the fact: it is the newest angle sample carried forward with the rates measured since.
+Rotors that lag their commands (motor_time_constant) are predicted with the thrust they make.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from quad_ftc_ros.core.model import (
+    allocation,
+    held_input_accelerations,
+    PITCH,
+    PITCH_RATE,
+    residual_rotor_speed,
+    ROLL,
+    ROLL_RATE,
+    STATE_NAMES,
+    VZ,
+    YAW,
+    YAW_RATE,
+)
+from quad_ftc_ros.core.vehicle import lag_shares, VehicleParams
+
+K_FLOOR = 0.02          # the model's k is kept above this (Omega = sqrt(k F / b) at k = 0)
+# The measured channels: (the fed-back component whose difference is the acceleration, the
+# index of that acceleration among held_input_accelerations' six outputs).
+CHANNELS = ((ROLL_RATE, 3), (PITCH_RATE, 4), (YAW_RATE, 5), (VZ, 2))
+
+
+class Measurement(NamedTuple):
+    """One channel's acceleration over [t_(j-1), t_j] and what the model makes of it."""
+
+    step: int               # j, the step it ends at
+    measured: float         # from two consecutive samples [rad/s^2 or m/s^2]
+    thrusts: np.ndarray     # (4,) the thrusts over the period (as the rotors make them) [N]
+    attitude: tuple         # mean roll, pitch, yaw over it [rad]
+    rates: tuple            # mean Euler rates over it [rad/s]
+
+
+class FeedbackChannels:
+    """The histories of the feedback and the commands, by the step each value describes."""
+
+    def __init__(self, vehicle: VehicleParams, *, control_rate: float, delays) -> None:
+        self.vehicle = vehicle
+        self.dt = 1.0 / control_rate
+        self.period_ns = 1e9 / control_rate
+        self.lags = [int(round(float(d) * control_rate)) for d in delays]
+        if len(self.lags) != len(STATE_NAMES):
+            raise ValueError(f'delays: expected {len(STATE_NAMES)} values')
+        # How far back the histories reach: the vertical channel's attitude, carried forward
+        # from the angle samples, and one sample before each channel's newest.
+        self.depth = max(self.lags) + 3
+        # A rotor whose thrust lags its command (motor_time_constant tau): over one period
+        # the thrust is command + (start - command) * mean_share, and ends at
+        # command + (start - command) * decay, as the plant integrates it.
+        self.decay, self.mean_share = (lag_shares(vehicle.motor_time_constant, self.dt)
+                                       if vehicle.motor_time_constant > 0.0 else (0.0, 0.0))
+        self.clear()
+
+    def clear(self) -> None:
+        """No history."""
+        self.step = -1
+        self.first_stamp: int | None = None
+        # value of component c measured at step j: history[c][j]
+        self.history: list[dict[int, float]] = [dict() for _ in STATE_NAMES]
+        self.commands: dict[int, np.ndarray] = {}
+        self.lagged: np.ndarray | None = None     # the thrust commanded as the rotors make it
+
+    def advance(self, stamp_ns: int, state, last_thrusts) -> int | None:
+        """Take the step's feedback and command; return the step k, or None for a stamp
+        within the step already taken. The step is counted from the stamps, so that an
+        odometry lost on the wall clock leaves a gap (the channels that needed it wait for two
+        samples in a row again) instead of shifting every later one."""
+        if self.first_stamp is None:
+            self.first_stamp = stamp_ns
+        k = int(round((stamp_ns - self.first_stamp) / self.period_ns))
+        if k <= self.step:
+            return None
+        self._forget(self.step, k)
+        self.commands[k - 1] = self._as_produced(np.array(last_thrusts, dtype=float),
+                                                 k - self.step)
+        self.step = k
+        for c, value in enumerate(state):
+            self.history[c][k - self.lags[c]] = float(value)
+        return k
+
+    def measurement(self, k: int, component: int, output: int) -> Measurement | None:
+        """The mean acceleration over [t_(j-1), t_j] of ``component``, with j the newest
+        step it describes; None while a sample it needs is missing."""
+        j = k - self.lags[component]
+        values = self.history[component]
+        if j - 1 not in values or j not in values or j - 1 not in self.commands:
+            return None
+        rates = self._rates(j - 1, j)
+        attitude = self._attitude(k, j - 1, j) if output == 2 else (0.0, 0.0, 0.0)
+        if rates is None or attitude is None:
+            return None
+        return Measurement(j, (values[j] - values[j - 1]) / self.dt, self.commands[j - 1],
+                           attitude, rates)
+
+    def _as_produced(self, command: np.ndarray, periods: int) -> np.ndarray:
+        """The mean thrust over the period of ``command`` of rotors that lag their commands
+        (the command itself when they do not); a gap of ``periods`` holds the command."""
+        if self.decay == 0.0:
+            return command
+        if self.lagged is None:
+            self.lagged = command.copy()          # settled on the first command heard
+        mean = command + (self.lagged - command) * self.mean_share
+        self.lagged = command + (self.lagged - command) * self.decay ** periods
+        return mean
+
+    def _forget(self, last: int, k: int) -> None:
+        """Drop what no channel will read again from step ``k`` on: the steps before
+        ``k - depth`` (those of steps ``last + 1 .. k``, one per step without a gap)."""
+        for stale in range(max(last - self.depth, -self.depth - 1), k - self.depth):
+            for values in self.history:
+                values.pop(stale, None)
+            self.commands.pop(stale, None)
+
+    def _rates(self, first: int, last: int) -> tuple[float, float, float] | None:
+        """Mean Euler rates (roll, pitch, yaw) over [t_first, t_last], None if unknown."""
+        out = []
+        for c in (ROLL_RATE, PITCH_RATE, YAW_RATE):
+            values = self.history[c]
+            if first not in values or last not in values:
+                return None
+            out.append(0.5 * (values[first] + values[last]))
+        return tuple(out)
+
+    def _attitude(self, k: int, first: int, last: int) -> tuple[float, float, float] | None:
+        """Mean roll, pitch, yaw over [t_first, t_last]: each the newest angle sample at or
+        before the step, carried forward with the rates measured since (trapezoid)."""
+        out = []
+        for angle, rate in ((ROLL, ROLL_RATE), (PITCH, PITCH_RATE), (YAW, YAW_RATE)):
+            samples, rates = self.history[angle], self.history[rate]
+            newest = k - self.lags[angle]
+            ends = []
+            for step in (first, last):
+                base = min(step, newest)
+                if base not in samples:
+                    return None
+                value = samples[base]
+                for i in range(base, step):
+                    if i not in rates or i + 1 not in rates:
+                        return None
+                    value += 0.5 * self.dt * (rates[i] + rates[i + 1])
+                ends.append(value)
+            out.append(0.5 * (ends[0] + ends[1]))
+        return tuple(out)
+
+    def predict(self, k: np.ndarray, thrusts: np.ndarray, attitude, rates,
+                output: int) -> tuple[float, np.ndarray]:
+        """The model's acceleration ``output`` for effectiveness ``k``, and its derivative by
+        each k_i: linear in the produced thrusts P_i = k_i F_i but for the gyroscopic term,
+        through Omega_bar = sum of s_i sqrt(P_i / b)."""
+        v = self.vehicle
+        layout = v.layout
+        produced = np.maximum(k, K_FLOOR) * thrusts
+        efforts = allocation(produced, v)
+        omega = residual_rotor_speed(produced, v)
+        predicted = held_input_accelerations(v, *efforts, omega)(*attitude, *rates)[output]
+        droll, dpitch, _ = rates
+        if output == 3:
+            by_thrust = np.array(layout.roll) * v.arm_length / v.inertia_x
+            by_omega = -v.rotor_inertia * dpitch / v.inertia_x
+        elif output == 4:
+            by_thrust = np.array(layout.pitch) * v.arm_length / v.inertia_y
+            by_omega = v.rotor_inertia * droll / v.inertia_y
+        elif output == 5:
+            by_thrust = (np.array(layout.spin) * v.drag_coeff / v.thrust_coeff
+                         / v.inertia_z)
+            by_omega = 0.0
+        else:
+            roll, pitch, _ = attitude
+            by_thrust = np.full(4, math.cos(roll) * math.cos(pitch) / v.mass)
+            by_omega = 0.0
+        omega_by_thrust = np.array(layout.spin) / (
+            2.0 * np.sqrt(v.thrust_coeff * np.maximum(produced, 1e-9)))
+        return predicted, (by_thrust + by_omega * omega_by_thrust) * thrusts
