@@ -10,6 +10,7 @@ import textwrap
 
 import numpy as np
 from numpy.testing import assert_allclose
+import pytest
 
 from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.closed_loop import simulate
@@ -33,7 +34,7 @@ NOISY_GUSTY = textwrap.dedent('''\
       - {rotor: 2, k: 0.7, start: 1.0}
     delays: table1
     controller: aftsmc
-    estimator: {name: ekf, params: {threshold: 0.15}}
+    estimator: ESTIMATOR
     seed: 7
     sensors:
       noise: {x: 0.01, y: 0.01, z: 0.01, vx: 0.02, vy: 0.02, vz: 0.02, roll: 0.002,
@@ -44,14 +45,17 @@ NOISY_GUSTY = textwrap.dedent('''\
 TRUTH = ['/quad/fault_state', '/quad/thrust_applied', '/quad/odom']
 
 
-def test_the_estimator_in_the_graph_equals_the_library_and_replays_without_the_truth(tmp_path):
+@pytest.mark.parametrize('estimator', ['{name: ekf, params: {threshold: 0.15}}', 'mm'])
+def test_the_estimator_in_the_graph_equals_the_library_and_replays_without_the_truth(
+        tmp_path, estimator):
     scenario_file = tmp_path / 'fdi_check.yaml'
-    scenario_file.write_text(NOISY_GUSTY)
+    scenario_file.write_text(NOISY_GUSTY.replace('ESTIMATOR', estimator))
+    name = 'ekf' if 'ekf' in estimator else estimator
     bag = tmp_path / 'bag'
     done = subprocess.run(CLI + ['run', str(scenario_file), '--bag', str(bag)],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert 'fault estimation (ekf), from the bag' in done.stdout
+    assert f'fault estimation ({name}), from the bag' in done.stdout
     assert '800 on each of the 9 per-step topics' in done.stdout       # + the disturbance's
     data = read_bag(bag)
     result = simulate(load_scenario(str(scenario_file)), CONFIG)
@@ -84,7 +88,7 @@ def test_the_estimator_in_the_graph_equals_the_library_and_replays_without_the_t
 
 def test_an_unknown_estimator_is_refused_before_any_node_starts(tmp_path):
     scenario_file = tmp_path / 'bad.yaml'
-    scenario_file.write_text(NOISY_GUSTY.replace('name: ekf', 'name: kalman'))
+    scenario_file.write_text(NOISY_GUSTY.replace('ESTIMATOR', '{name: kalman}'))
     for command in ('run', 'sim'):
         done = subprocess.run(CLI + [command, str(scenario_file), '--bag', str(tmp_path / 'b')]
                               if command == 'run' else CLI + [command, str(scenario_file)],

@@ -28,6 +28,7 @@ DEFAULTS = {
     'aftsmc': parse_controller('aftsmc', 'test').params,
     'lqr': parse_controller('lqr', 'test').params,
     'estimator.ekf': parse_estimator('ekf', 'test').params,
+    'estimator.mm': parse_estimator('mm', 'test').params,
     'state_estimator.ekf': parse_state_estimator('ekf', 'test').params,
 }
 

@@ -1,6 +1,7 @@
 """Fault estimators by name: ``oracle`` (no estimator: an active law reads the injector's fault
-state after its detection delay), the built-in ``ekf``, and the plug-ins other packages install
-under the entry-point group ``quad_ftc_ros.estimators``, exactly as control laws (core.plugins).
+state after its detection delay), the built-ins ``ekf`` and ``mm``, and the plug-ins other
+packages install under the entry-point group ``quad_ftc_ros.estimators``, exactly as control
+laws (core.plugins).
 Defaults: ``msg_configs/estimators/<name>.yaml``."""
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ ORACLE = 'oracle'
 BUILTIN = {
     ORACLE: 'quad_ftc_ros.core.estimators.registry:Oracle',
     'ekf': 'quad_ftc_ros.core.estimators.ekf:EffectivenessEkf',
+    'mm': 'quad_ftc_ros.core.estimators.mm:MultipleModel',
 }
 ENTRY_POINT_GROUP = 'quad_ftc_ros.estimators'
 

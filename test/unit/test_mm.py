@@ -1,0 +1,177 @@
+"""The multiple-model estimator: its test's false-alarm rate against the rate it is set for,
+and each of its rules (the common mode, isolation of one and two rotors, the sign of a second
+loss, warm-up, release, kinds), each on the side it must hold and the side it must not."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.estimators.base import LOSS, STUCK
+from quad_ftc_ros.core.estimators.mm import healthy_threshold, MmParams, MultipleModel
+from quad_ftc_ros.core.model import STATE_NAMES
+from quad_ftc_ros.core.params import load_yaml
+from quad_ftc_ros.core.scenario import parse_scenario
+from quad_ftc_ros.core.vehicle import load_model_config
+from quad_ftc_ros.evaluation.fdi import result_fdi_metrics
+from test.conftest import REPO
+
+CONFIG = load_model_config()
+VEHICLE = CONFIG.vehicle
+PERIOD_NS = 5_000_000
+LEVEL_1 = {'x': 0.01, 'y': 0.01, 'z': 0.01, 'vx': 0.02, 'vy': 0.02, 'vz': 0.02, 'roll': 0.002,
+           'pitch': 0.002, 'yaw': 0.002, 'roll_rate': 0.01, 'pitch_rate': 0.01,
+           'yaw_rate': 0.01}
+
+
+def hover_noise(seconds: float, params: MmParams, seed: int = 1) -> MultipleModel:
+    """The estimator fed a hovering vehicle's feedback: white noise of level 1 on the rates
+    and velocities, the hover command: its model is exact, its noise Gaussian."""
+    estimator = MultipleModel(VEHICLE, params, control_rate=200.0, delays=np.zeros(12))
+    rng = np.random.default_rng(seed)
+    std = np.array([LEVEL_1[name] if name.endswith(('_rate', 'vx', 'vy', 'vz')) else 0.0
+                    for name in STATE_NAMES])
+    hover = np.full(4, VEHICLE.hover_thrust)
+    for k in range(int(seconds * 200)):
+        estimator.update(k * PERIOD_NS, rng.standard_normal(12) * std, hover)
+    return estimator
+
+
+def test_the_test_rejects_a_healthy_vehicle_at_the_rate_it_is_set_for():
+    """Known answer: on Gaussian residuals of an exact model, the share of blocks in which
+    healthy is rejected is false_alarm_rate x block (within a factor of 2)."""
+    rate = 0.5
+    estimator = hover_noise(200.0, MmParams(false_alarm_rate=rate, model_error=0.0))
+    seconds = (estimator.tested - estimator.warmup_blocks) * 0.05
+    measured = estimator.rejections / seconds
+    assert 0.5 * rate <= measured <= 2.0 * rate, (estimator.rejections, seconds)
+    # the noise is estimated from the data: 2 sigma^2 / dt^2 per block sum
+    variance, dof = estimator._noise()
+    np.testing.assert_allclose(variance, [8.0, 8.0, 8.0, 32.0], rtol=0.35)
+    assert dof > 20
+
+
+def test_a_lower_rate_raises_the_threshold_and_fewer_alarms():
+    low = hover_noise(100.0, MmParams(false_alarm_rate=0.01, model_error=0.0))
+    high = hover_noise(100.0, MmParams(false_alarm_rate=0.5, model_error=0.0))
+    assert low.rejections < high.rejections
+    assert healthy_threshold(0.0005, 3, np.inf) > healthy_threshold(0.025, 3, np.inf)
+    # a noise known from fewer blocks is trusted less
+    assert healthy_threshold(0.0005, 3, 10.0) > healthy_threshold(0.0005, 3, np.inf)
+
+
+def run(**changes):
+    record = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault.yaml'),
+              'duration': 3.0, 'estimator': 'mm', **changes}
+    return simulate(parse_scenario(record, 'test'), CONFIG)
+
+
+@pytest.mark.parametrize('rotor, k', [(1, 0.7), (2, 0.8), (3, 0.6), (4, 0.75)])
+def test_a_loss_is_found_on_its_rotor_with_its_size(rotor, k):
+    result = run(faults=[{'rotor': rotor, 'k': k, 'start': 1.0}])
+    figures = result_fdi_metrics(result)
+    assert figures.detection_time <= 0.1 and figures.isolated == 1.0, figures
+    assert not figures.false_alarm and figures.misclassified == 0.0
+    wanted = np.where(np.arange(4) == rotor - 1, k, 1.0)
+    np.testing.assert_allclose(result.fault_estimate[-1], wanted, atol=0.005)
+    assert result.fault_decision[-1].tolist() == [LOSS if i == rotor - 1 else 0
+                                                  for i in range(4)]
+
+
+def test_a_heavier_vehicle_is_the_common_mode_not_four_faults():
+    result = run(faults=[], plant={'mass': 1.15 * VEHICLE.mass})
+    assert not result.fault_decision.any()
+    lost = run(faults=[{'rotor': 2, 'k': 0.7, 'start': 1.0}], plant={'mass': 1.15 * VEHICLE.mass})
+    assert result_fdi_metrics(lost).isolated == 1.0
+    np.testing.assert_allclose(lost.fault_estimate[-1], [1.0, 0.7, 1.0, 1.0], atol=0.005)
+
+
+def test_two_rotors_failing_together_are_both_declared():
+    result = run(faults=[{'rotor': 1, 'k': 0.7, 'start': 1.0},
+                         {'rotor': 2, 'k': 0.75, 'start': 1.0}])
+    assert result.fault_decision[-1].tolist() == [LOSS, LOSS, 0, 0]
+    np.testing.assert_allclose(result.fault_estimate[-1], [0.7, 0.75, 1.0, 1.0], atol=0.005)
+
+
+def test_under_heavy_noise_a_second_rotor_needs_evidence_beyond_the_first_ones_model():
+    """Level 4: a loss of rotor 1 looks, but for the yaw channel, like rotor 3 making more;
+    once rotor 1 is declared, its model (not healthy) is what a block must reject."""
+    noise = {name: 4 * value for name, value in LEVEL_1.items()}
+    for seed in (1, 2):
+        result = run(duration=4.0, seed=seed, sensors={'noise': noise},
+                     faults=[{'rotor': 1, 'k': 0.7, 'start': 1.0}])
+        assert result.fault_decision[-1, 0] == LOSS
+        assert not result.fault_decision[:, 1:].any(), seed
+
+
+def test_nothing_is_declared_in_the_warmup():
+    result = run(faults=[{'rotor': 3, 'k': 0.6, 'start': 0.0}])
+    declared = np.flatnonzero(result.fault_decision[:, 2])
+    warmup = MmParams().warmup
+    assert declared[0] * 0.005 >= warmup and declared[0] * 0.005 <= warmup + 0.1
+    shorter = run(faults=[{'rotor': 3, 'k': 0.6, 'start': 0.0}],
+                  estimator={'name': 'mm', 'params': {'warmup': 0.2}})
+    assert np.flatnonzero(shorter.fault_decision[:, 2])[0] * 0.005 < warmup
+
+
+@pytest.mark.parametrize('blocks', [2, 6])
+def test_a_fault_that_ends_is_released_after_the_blocks_it_must_hold(blocks):
+    result = run(faults=[{'rotor': 4, 'k': 0.6, 'start': 1.0, 'end': 2.0}],
+                 estimator={'name': 'mm', 'params': {'release_blocks': blocks}})
+    figures = result_fdi_metrics(result)
+    assert not figures.false_alarm and figures.isolated == 1.0
+    # released no sooner than its blocks after the end (and the feedback's last block)
+    assert blocks * 0.05 - 0.01 <= figures.late_release <= blocks * 0.05 + 0.1, figures
+    assert not result.fault_decision[-1].any()
+
+
+def test_a_ramp_is_a_loss_once_its_thrust_settles_and_a_thrust_above_the_command_is_stuck():
+    ramp = run(duration=3.5, faults=[{'rotor': 4, 'kind': 'ramp', 'k': 0.7, 'ramp': 1.0,
+                                      'start': 1.0}])
+    assert ramp.fault_decision[-1].tolist() == [0, 0, 0, LOSS]
+    assert result_fdi_metrics(ramp).misclassified == 0.0
+    # a stuck thrust fitting better by any margin and ratio: the ramp reads as stuck
+    loose = run(duration=3.5, faults=[{'rotor': 4, 'kind': 'ramp', 'k': 0.7, 'ramp': 1.0,
+                                       'start': 1.0}],
+                estimator={'name': 'mm', 'params': {'kind_margin': 0.0, 'kind_ratio': 1.0}})
+    assert STUCK in loose.fault_decision[:, 3]
+
+
+def test_a_rotor_that_makes_more_than_its_command_is_stuck_with_its_thrust():
+    """Just past the onset (before the law has moved the command to its limit): the fit's
+    thrust above the command is what no loss does."""
+    estimator = MultipleModel(VEHICLE, MmParams(), control_rate=200.0, delays=np.zeros(12))
+    hover = np.full(4, VEHICLE.hover_thrust)
+    extra = 0.4                                          # [N] rotor 2 makes this much more
+    made = np.where(np.arange(4) == 1, 1.0 + extra / VEHICLE.hover_thrust, 1.0)
+    state = np.zeros(12)
+    rates = [STATE_NAMES.index(n) for n in ('roll_rate', 'pitch_rate', 'yaw_rate', 'vz')]
+    decision = None
+    for k in range(int(1.3 * 200)):
+        if k > 200:      # the model's own accelerations of the thrusts made (channels.predict)
+            for index, (_, output) in zip(rates, ((0, 3), (0, 4), (0, 5), (0, 2))):
+                acceleration, _ = estimator.predict(made, hover, (0.0, 0.0, 0.0),
+                                                    tuple(state[rates[:3]]), output)
+                state[index] += acceleration * 0.005
+        decision = estimator.update(k * PERIOD_NS, state, hover)
+    assert decision.decision.tolist() == [0, STUCK, 0, 0]
+    assert decision.stuck_thrust[1] == pytest.approx(VEHICLE.hover_thrust + extra, abs=0.01)
+
+
+@pytest.mark.parametrize('key, value', [('false_alarm_rate', 0.0), ('block', 0.0),
+                                        ('memory', 0.0), ('release_level', 0.0),
+                                        ('release_blocks', 0), ('kind_ratio', 0.5)])
+def test_bad_parameters_are_refused_where_the_scenario_is_read(key, value):
+    record = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault.yaml'),
+              'estimator': {'name': 'mm', 'params': {key: value}}}
+    with pytest.raises(ConfigError, match=f'estimator.params.{key}'):
+        parse_scenario(record, 'test')
+
+
+def test_the_bundled_defaults_are_the_class_defaults():
+    assert MmParams(**load_yaml(REPO / 'msg_configs' / 'estimators' / 'mm.yaml')) == MmParams()
+    assert dataclasses.fields(MmParams)
