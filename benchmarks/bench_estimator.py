@@ -1,8 +1,9 @@
 """What the fault estimator costs per control step, in process and in the graph, against the
 oracle it replaces, measured in one run on this machine.
 
-- in process: `simulate` of hover_fault (aftsmc on the oracle) and hover_fault_ekf (aftsmc on
-  the EKF), 20 s, 4000 steps, best of REPEATS; and BATCH EKF runs stepped together
+- in process: `simulate` of hover_fault (aftsmc on the oracle), hover_fault_ekf (aftsmc on
+  the EKF) and the same on `mm` (the multiple-model test), 20 s, 4000 steps, best of REPEATS;
+  and BATCH EKF runs stepped together
   (`simulate_batch`, one estimator per vehicle) against the same runs one by one;
 - in the graph: `quad-ftc run` of both (separate processes, and composed), the loop's wall
   time from the plant's log; median of ROUNDS interleaved rounds.
@@ -19,6 +20,7 @@ from bench_core import best_wall_time, REPEATS
 from bench_v2_keys import graph_loop
 
 from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
+from quad_ftc_ros.core.estimators.registry import parse_estimator
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.core.vehicle import load_model_config
 
@@ -37,6 +39,11 @@ def in_process(config) -> None:
         print(f'  {name:<18} {per_step[name]:>8.1f} us/step')
     print(f'  the EKF adds {per_step[PAIR[1]] - per_step[PAIR[0]]:.1f} us/step '
           f'({per_step[PAIR[1]] / per_step[PAIR[0]]:.2f}x)')
+    on_mm = dataclasses.replace(scenarios[PAIR[1]], estimator=parse_estimator('mm', 'bench'))
+    mm = best_wall_time(lambda: simulate(on_mm, config)) / on_mm.steps * 1e6
+    print(f'  {"the same on mm":<18} {mm:>8.1f} us/step: mm adds {mm - per_step[PAIR[0]]:.1f} '
+          f'us/step ({mm / per_step[PAIR[0]]:.2f}x the oracle, {mm / per_step[PAIR[1]]:.2f}x '
+          'the EKF)')
     ekf = dataclasses.replace(scenarios[PAIR[1]], duration=5.0)
     many = [dataclasses.replace(ekf, seed=seed, faults=(dataclasses.replace(
         ekf.faults[0], rotor=1 + seed % 4, k=0.6 + 0.02 * seed),)) for seed in range(BATCH)]

@@ -11,7 +11,7 @@ from quad_ftc_ros.campaigns import engine
 from quad_ftc_ros.campaigns.spec import load_campaign
 from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.reports import campaign_figures, figures, verdicts
-from quad_ftc_ros.reports.tables import render_table
+from quad_ftc_ros.reports.tables import computed_phrase, render_table
 
 SURVIVABILITY_PNG, ROBUSTNESS_PNG = 'survivability.png', 'robustness_mc_distributions.png'
 
@@ -85,10 +85,9 @@ def _survivability(figures_dir: Path, results_root: Path, config: ModelConfig) -
 def _survivability_text(r: dict) -> tuple[str, str]:
     laws, ks, scales, lowest = r['laws'], r['ks'], r['scales'], r['lowest']
     rows = [[f'`{name}`', *(f'{lowest[name][sv]:.2f}' for sv in scales)] for name in laws]
-    text = (f'{r["size"]} runs ({r["computed"]} computed in {r["wall"]:.1f} s on '
-            f'{r["workers"]} workers): {r["description"]} The table gives, per law and '
-            'delay scale, the smallest k at which every rotor still tracks (walking k down '
-            'from 1).')
+    text = (f'{r["size"]} runs ({computed_phrase(r)}): {r["description"]} The table gives, '
+            'per law and delay scale, the smallest k at which every rotor still tracks (walking '
+            'k down from 1).')
     table = render_table(['law', *(f'delays x {sv:g}' for sv in scales)], rows, markdown=True)
     at_table = {name: lowest[name][1.0] for name in laws}
     weakest = min(at_table.values())
@@ -136,8 +135,7 @@ def _robustness_text(r: dict) -> str:
     rows = [[f'`{name}`', str(s['runs']), f'{s["tracks"]:.0%}', f'{s["median_J"]:.2f}',
              f'{s["p90_J"]:.2f}', f'{s["p90_dip"]:.3f}', f'{s["median_settling_x"]:.2f}']
             for name, s in r['by_law'].items()]
-    text = (f'{r["size"]} runs ({r["computed"]} computed in {r["wall"]:.1f} s on '
-            f'{r["workers"]} workers): {r["description"]} Each law meets the same '
+    text = (f'{r["size"]} runs ({computed_phrase(r)}): {r["description"]} Each law meets the same '
             f'{r["draws"]} draws (seed {r["seed"]}).')
     table = render_table(['law', 'runs', 'tracks', 'median J', '90th percentile J',
                           '90th percentile altitude dip [m]', 'median settling x [s]'], rows,

@@ -22,7 +22,7 @@ from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS, Scenario
 from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.fdi import result_fdi_metrics, THRESHOLDS
 from quad_ftc_ros.reports import figures, verdicts
-from quad_ftc_ros.reports.tables import ENVELOPE_HEADER, render_table
+from quad_ftc_ros.reports.tables import computed_phrase, ENVELOPE_HEADER, render_table
 
 FAULTY = [name for name in PAPER_SCENARIOS if name != 'nominal'] + ['hover_fault']
 WAYS = (('ftsmc', None), ('aftsmc', None), ('aftsmc', 'ekf'))    # (law, estimator)
@@ -137,7 +137,8 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
 
 
 ROW_KEYS = ('faults.0.k', 'faults.0.thrust', 'detection_time', 'convergence_time', 'isolated',
-            'false_alarm', 'k_error', 'nees', 'alarm_level', 'detection_at', 'tracks')
+            'false_alarm', 'late_release', 'misclassified', 'k_error', 'nees', 'alarm_level',
+            'detection_at', 'tracks')
 
 
 def _slim(row: dict) -> dict:
@@ -209,14 +210,15 @@ def campaigns_text(campaigns: dict, threshold: float, band: tuple[float, float])
     intermittent = [r for r in tables['fdi_mc'] if _kind(r['faults']) == 'intermittent'
                     and _level(r['sensors']) <= 1]
     flapping = np.mean([r['false_alarm'] for r in intermittent]) if intermittent else math.nan
+    held = (float(np.median([r['late_release'] for r in intermittent])) if intermittent
+            else math.nan)
     pairs = [r for r in tables['fdi_mc'] if _kind(r['faults']) == 'two rotors'
              and _level(r['sensors']) <= 1]
     second = next(_faults(r['faults'])[1] for r in tables['fdi_mc']
                   if _kind(r['faults']) == 'two rotors')
     pair_isolated = float(np.mean([r['isolated'] for r in pairs])) if pairs else math.nan
     pair_alarms = float(np.mean([r['false_alarm'] for r in pairs])) if pairs else math.nan
-    text = (f'`fdi_mc`: {mc["size"]} runs ({mc["computed"]} computed in '
-            f'{mc["wall"]:.0f} s on {mc["workers"]} workers); {mc["description"]} '
+    text = (f'`fdi_mc`: {mc["size"]} runs ({computed_phrase(mc)}); {mc["description"]} '
             f'`fdi_healthy`: {len(healthy)} runs; {campaigns["fdi_healthy"]["description"]}')
     verdict = (f'**{sum(met)} of {len(met)} targets met.** The EKF finds a loss of 20 % or more '
                f'in {median * 1e3:.0f} ms (median) at noise level 1 or less, with '
@@ -224,9 +226,11 @@ def campaigns_text(campaigns: dict, threshold: float, band: tuple[float, float])
                f'runs; at noise levels {noisy_levels[0]:g} to {noisy_levels[-1]:g}, '
                f'{noisy_alarms:.0%} of the runs see a false '
                f'alarm (its threshold, a loss of {threshold:g}, is set for level 1); an '
-               f'intermittent fault, healthy for half of each period, shows alarms in '
-               f'{flapping:.0%} of its runs at level 1 or less (the rotor declared while it is '
-               f'healthy again). With two rotors failing at the same instant (the second, '
+               f'intermittent fault, healthy for half of each period, shows a declaration '
+               f'begun while the rotor was healthy in {flapping:.0%} of its runs at level 1 or '
+               f'less, and holds a declaration on after a faulty part ended for '
+               f'{held * 1e3:.0f} ms (median of each run\'s longest: a late release, not a '
+               f'false alarm). With two rotors failing at the same instant (the second, '
                f'rotor {second["rotor"]}, at k = {second["k"]:g}), the first is isolated in '
                f'{pair_isolated:.0%} of the runs at level 1 '
                f'or less and a healthy rotor is declared in {pair_alarms:.0%}. The NEES of '

@@ -31,6 +31,15 @@ def render_table(header: Sequence[str] | None, rows: Sequence[Sequence[str]], *,
                      for row in cells)
 
 
+def computed_phrase(campaign: dict) -> str:
+    """How a campaign's rows came to be: the ones computed now, in how long on how many
+    workers, or (none computed) all resumed from the rows of an earlier refresh."""
+    if campaign['computed'] == 0:
+        return f'all {campaign["size"]} resumed from the rows of an earlier refresh'
+    return (f'{campaign["computed"]} computed in {campaign["wall"]:.1f} s on '
+            f'{campaign["workers"]} workers')
+
+
 def print_metrics(title: str, metrics) -> None:
     """A RunMetrics as a titled two-column table."""
     print(title)

@@ -119,7 +119,8 @@ def test_the_fdi_targets_met_follow_the_rows():
         faults = [fault, {'rotor': 4, 'k': 0.8, 'start': 2.0}] if kind == 'pair' else [fault]
         return {'faults': faults, 'sensors': {'noise': {'x': 0.01 * level}}, 'faults.0.k': 0.7,
                 'detection_time': detection, 'convergence_time': detection, 'isolated': 1.0,
-                'false_alarm': False, 'k_error': 0.01, 'nees': 1.0, **figures}
+                'false_alarm': False, 'late_release': 0.0, 'k_error': 0.01, 'nees': 1.0,
+                **figures}
     rows = [run('loe', 1, 0.03), run('loe', 0, 0.05), run('intermittent', 1, 0.03),
             run('pair', 1, 0.03), run('loe', 2, 0.03, false_alarm=True)]
     healthy = [{'false_alarm': False, 'nees': 1.0, 'sensors': {'noise': {'x': 0.0}}}]
@@ -137,3 +138,12 @@ def test_the_fdi_targets_met_follow_the_rows():
     assert '**4 of 6 targets met.**' in text(slow, healthy)       # detection, convergence
     alarmed = [{**healthy[0], 'false_alarm': True, 'nees': 0.05}]
     assert '**4 of 6 targets met.**' in text(rows, alarmed)       # false alarms, NEES
+
+
+def test_a_campaign_says_whether_its_rows_were_computed_now_or_resumed():
+    from quad_ftc_ros.reports.tables import computed_phrase
+
+    assert computed_phrase({'size': 800, 'computed': 800, 'wall': 253.04, 'workers': 2}) == (
+        '800 computed in 253.0 s on 2 workers')
+    assert computed_phrase({'size': 800, 'computed': 0, 'wall': 0.0, 'workers': 0}) == (
+        'all 800 resumed from the rows of an earlier refresh')
