@@ -162,6 +162,28 @@ def test_a_rotor_that_makes_more_than_its_command_is_stuck_with_its_thrust():
     assert decision.stuck_thrust[1] == pytest.approx(VEHICLE.hover_thrust + extra, abs=0.01)
 
 
+def test_a_gap_in_the_feedback_is_passed_over_not_waited_for():
+    """On the wall clock a stretch of odometry may never come: the blocks it held are skipped,
+    and a fault after it is still found."""
+    estimator = MultipleModel(VEHICLE, MmParams(), control_rate=200.0, delays=np.zeros(12))
+    hover = np.full(4, VEHICLE.hover_thrust)
+    made = np.where(np.arange(4) == 0, 0.7, 1.0)
+    state = np.zeros(12)
+    rates = [STATE_NAMES.index(n) for n in ('roll_rate', 'pitch_rate', 'yaw_rate', 'vz')]
+    decision = None
+    for k in range(int(1.6 * 200)):
+        if 150 <= k < 175:
+            continue                          # 125 ms of feedback lost
+        if k > 250:
+            for index, output in zip(rates, (3, 4, 5, 2)):
+                acceleration, _ = estimator.predict(made, hover, (0.0, 0.0, 0.0),
+                                                    tuple(state[rates[:3]]), output)
+                state[index] += acceleration * 0.005
+        decision = estimator.update(k * PERIOD_NS, state, hover)
+    assert decision.decision.tolist() == [LOSS, 0, 0, 0]
+    assert estimator.tested >= int(1.6 * 200 / 10) - 4
+
+
 @pytest.mark.parametrize('key, value', [('false_alarm_rate', 0.0), ('block', 0.0),
                                         ('memory', 0.0), ('release_level', 0.0),
                                         ('release_blocks', 0), ('kind_ratio', 0.5)])

@@ -161,10 +161,15 @@ class MultipleModel(FeedbackChannels):
             self.last_command = np.array(last_thrusts, dtype=float)
             for c, (component, output) in enumerate(CHANNELS):
                 self._collect(k, c, component, output)
-            while self.done + 1 in self.blocks and \
-                    k >= (self.done + 2) * self.block_steps - 1 + self.lag:
+            # every channel has measured the block's last step: test it (a block the
+            # feedback skipped, on the wall clock, is passed over, not waited for)
+            while k >= (self.done + 2) * self.block_steps - 1 + self.lag:
                 self.done += 1
-                self._test(self.blocks.pop(self.done))
+                block = self.blocks.pop(self.done, None)
+                if block is None:
+                    self.previous_y = None     # the next block has no neighbour to differ from
+                else:
+                    self._test(block)
             for stale in [b for b in self.blocks if b <= self.done]:
                 del self.blocks[stale]
         return FaultEstimate(self.k_hat.copy(), self.std.copy(), self.decision.copy(),
