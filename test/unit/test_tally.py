@@ -1,6 +1,6 @@
 """The recorder's completion count: a step's answers, not the fallback's messages between steps."""
 
-from quad_ftc_ros.bags.tally import StepTally
+from quad_ftc_ros.bags.tally import KEEP, StepTally
 
 STATE, EFFORT = '/quad/odom', '/quad/control_effort'
 STEP = 5_000_000
@@ -40,3 +40,23 @@ def test_messages_without_a_stamp_count_as_they_come():
     tally.add(STATE, None)
     tally.add(EFFORT, None)
     assert tally.complete(1)
+
+
+def test_the_tally_stays_small_however_long_the_run():
+    tally = StepTally(STATE, [STATE, EFFORT])
+    for k in range(100_000):
+        tally.add(STATE, k * STEP)
+        tally.add(EFFORT, k * STEP)
+        if k % 10 == 0:
+            tally.add(EFFORT, k * STEP + 1_000)          # a fallback between the steps
+    assert tally.complete(100_000) and tally.on_step[EFFORT] == 100_000
+    assert len(tally.steps) == KEEP and sum(len(w) for w in tally.waiting.values()) <= 1
+    # an answer that comes after a fallback stamped later than it still counts
+    tally.add(STATE, 200_000 * STEP)
+    tally.add(EFFORT, 200_000 * STEP + 2_000_000)       # the fallback, before the answer
+    tally.add(EFFORT, 200_000 * STEP)
+    assert tally.on_step[EFFORT] == 100_001
+    tally.add(EFFORT, 200_001 * STEP + 2_000_000)       # ... and before its state
+    tally.add(EFFORT, 200_001 * STEP)
+    tally.add(STATE, 200_001 * STEP)
+    assert tally.on_step[EFFORT] == 100_002
