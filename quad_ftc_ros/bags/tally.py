@@ -23,7 +23,7 @@ class StepTally:
 
     def __init__(self, state_topic: str, topics: list[str]) -> None:
         self.state_topic = state_topic
-        self.steps: set[int] = set()                  # the state's stamps not yet passed [ns]
+        self.steps: set[int] = set()                  # the newest KEEP state stamps [ns]
         self.order: deque[int] = deque()              # ... oldest first
         self.on_step = dict.fromkeys(topics, 0)
         self.waiting: dict[str, set[int]] = {t: set() for t in topics}   # not yet steps

@@ -44,7 +44,6 @@ from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.vehicle import VehicleParams
 
 PAIRS = tuple(itertools.combinations(range(4), 2))
-SINGLES = tuple((i,) for i in range(4))
 ONES = np.ones(4)
 
 
@@ -127,12 +126,8 @@ class MultipleModel(FeedbackChannels):
         self.pair_level = float(stats.chi2.isf(self.alpha_block, 1))    # a pair, not a single
         # the block sums' least noise: two velocity samples' noise over dt, and a model error
         # that stays the same over the block
-        self.floor = np.array([
-            2.0 * (params.rate_noise_floor / self.dt) ** 2,
-            2.0 * (params.rate_noise_floor / self.dt) ** 2,
-            2.0 * (params.rate_noise_floor / self.dt) ** 2,
-            2.0 * (params.velocity_noise_floor / self.dt) ** 2]) + (
-            self.block_steps * params.model_error) ** 2
+        floors = np.array([params.rate_noise_floor] * 3 + [params.velocity_noise_floor])
+        self.floor = 2.0 * (floors / self.dt) ** 2 + (self.block_steps * params.model_error) ** 2
         self.lag = max(self.lags[component] for component, _ in CHANNELS)
         self.reset()
 
@@ -225,24 +220,25 @@ class MultipleModel(FeedbackChannels):
         stuck = tuple(int(i) for i in np.flatnonzero(self.decision == STUCK))
         declared = tuple(int(i) for i in np.flatnonzero(self.decision))
         losses = tuple(i for i in declared if i not in stuck)
+        baseline = hypothesis(*rows, losses, stuck)[0]      # the declared rotors' model
         if self.tested > self.warmup_blocks and len(declared) < 2:
-            self._detect(rows, declared, losses, stuck, dof)
+            self._detect(rows, declared, losses, stuck, baseline, dof)
         for i in declared:                      # released once it explains nothing
             without = tuple(j for j in losses if j != i)
             small = (hypothesis(*rows, without, tuple(j for j in stuck if j != i))[0]
-                     - hypothesis(*rows, losses, stuck)[0]) < self.release_level
+                     - baseline) < self.release_level
             self.quiet[i] = self.quiet[i] + 1 if small else 0
             if self.quiet[i] >= self.params.release_blocks:
                 self.decision[i], self.quiet[i] = HEALTHY, 0
         self._fit(rows)
 
     def _detect(self, rows, declared: tuple[int, ...], losses: tuple[int, ...],
-                stuck: tuple[int, ...], dof: float) -> None:
+                stuck: tuple[int, ...], baseline: float, dof: float) -> None:
         """Declare what the block shows beyond the rotors already declared: the model of
         those (healthy when none) is tested against the whole bank; every fault of the bank
         lies in the span of the channels, so that test is the model's whitened residual,
-        chi-square (F) with the channels less its parameters as degrees of freedom."""
-        baseline = hypothesis(*rows, losses, stuck)[0]
+        chi-square (F) with the channels less its parameters as degrees of freedom
+        (``baseline``: that model's residual)."""
         dims = len(rows[0]) - 1 - len(declared)
         if dims < 1 or baseline <= healthy_threshold(self.alpha_block, dims, dof):
             return
