@@ -39,12 +39,14 @@ ROW_SIGNALS = TRACKS_SIGNALS + FDI_SIGNALS     # what campaign_row reads of a re
 IDENTITY = 'campaign.json'    # which campaign wrote the folder
 # The columns of every row, after run_id and the varied keys (the metrics of `quad-ftc
 # compare`, J of the delay search and the fault sweep's criterion), then the fault
-# estimator's (evaluation.fdi; nan in a run without one; isolated, false_alarm and
-# misclassified 0 or 1, late_release in s; alarm_level and detection_at, a list over
+# estimator's (evaluation.fdi; nan in a run without one; isolated, isolated_all,
+# false_alarm and misclassified 0 or 1, late_release, kind_time and false_alarm_time in s,
+# parts and parts_ok counts; alarm_level and detection_at, a list over
 # evaluation.fdi.THRESHOLDS, its threshold sweep).
 ESTIMATION_METRICS = ('detection_time', 'convergence_time', 'isolated', 'false_alarm',
-                      'k_error', 'nees', 'late_release',
-                      'misclassified')             # evaluation.fdi.FdiMetrics
+                      'k_error', 'nees', 'late_release', 'misclassified', 'kind_time',
+                      'isolated_all', 'false_alarm_time', 'parts',
+                      'parts_ok')                  # evaluation.fdi.FdiMetrics
 FDI_METRICS = (*ESTIMATION_METRICS, 'alarm_level')
 METRICS = ('settling_x', 'settling_y', 'overshoot_x', 'overshoot_y', 'final_error_x',
            'final_error_y', 'altitude_dip', 'max_tilt_deg', 'attitude_peak_deg',

@@ -24,6 +24,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from quad_ftc_ros.core.closed_loop import available_memory
+from quad_ftc_ros.core.delays import NO_DELAY, TABLE_I
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.params import as_float, bundled_names, load_yaml, resolve_config_file
 from quad_ftc_ros.core.randomness import MAX_SEED
@@ -309,6 +310,7 @@ def _check_paths(campaign: Campaign) -> None:
             parse_scenario(record, f'{campaign.source} {section}.{path} = {value!r}')
 
 
+NAMED_DELAYS = {'none': NO_DELAY, 'table1': TABLE_I}     # the scenario's names of delays
 # The scenario keys that name a plug-in ({name, params}): a new name comes with its defaults.
 PLUGIN_KEYS = ('controller', 'estimator', 'state_estimator')
 # Mappings a path may create where the base has none (they are optional scenario keys).
@@ -327,8 +329,13 @@ def _assign(record: dict, path: str, value: Any, rate: float) -> None:
         return
     if path == SCALE:
         scale = as_float(value, 'campaign', SCALE)
+        delays = record['delays']
+        if isinstance(delays, str):             # 'table1' or 'none', as a scenario names them
+            if delays not in NAMED_DELAYS:
+                raise KeyError(f'cannot scale the delays {delays!r}')
+            delays = NAMED_DELAYS[delays]
         record['delays'] = {state: round(delay * scale * rate) / rate
-                            for state, delay in record['delays'].items()}
+                            for state, delay in delays.items()}
         return
     if path in PLUGIN_KEYS or path.removesuffix('.name') in PLUGIN_KEYS:
         key = path.split('.')[0]      # a new name comes with its own defaults

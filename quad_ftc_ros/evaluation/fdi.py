@@ -1,22 +1,30 @@
 """How well a fault estimator did in one run: detection and convergence times, isolation, false
 alarms, the error of k_hat and its consistency, from the in-process result and from a bag alike.
 
-For the run's first fault (rotor i from its ``start``, effectiveness k at the end of its ramp):
+For the run's first fault (rotor i from its ``start``, effectiveness k at the end of its ramp;
+its onset is its start, a ramp's the moment its loss reaches RAMP_ONSET_LOSS):
 - detection time: from the onset to the first step from which rotor i stays declared to the end
-  of the fault (or of the run); inf when it never does;
+  of the fault (or of the run); inf when it never does (0 when declared before a ramp's onset);
+- kind time: the same for a declaration of the fault's kind (the code fault_code gives);
 - convergence time: from the onset to the first step from which k_hat_i stays below
   1 - (1 - k) / 2; inf when it never does;
-- isolation: rotor i is declared and no other rotor that is healthy then;
+- isolation: rotor i is declared and no other rotor that is healthy then; all isolated: every
+  faulty rotor of the run (two failing at once) declared during its fault, and no healthy one;
 - misclassification: rotor i's decision at the end of its declaration within the fault is not
   the fault's kind (1 loss for loe, ramp and intermittent; 2 stuck for a stuck thrust, or 1
   when it is stuck at 0 N: a total loss); nan when rotor i is never declared during the fault;
 - false alarm: a declaration that begins while its rotor is healthy (its Delta is 1), anywhere
   in the run (one begun while the rotor is faulty and held after the fault ended is not one);
+  false alarm time: when the first began [s from the run's start], inf without one;
 - late release: the longest a declaration begun during a fault was held after the rotor was
   healthy again [s] (0 when none was);
+- parts, parts ok (an intermittent fault): its faulty and healthy parts (the healthy one after
+  it included) at least PART_WINDOW long, and of them those in which rotor i was declared
+  within PART_WINDOW of a faulty part's start, or released within PART_WINDOW of a healthy
+  part's start (nan for the other kinds);
 - k_hat error: RMS of k_hat - Delta over the last FINAL_WINDOW seconds, every rotor;
 - NEES: mean of ((k_hat - Delta) / std)^2 over the run and the rotors (1 when consistent).
-A run without a fault has only the false alarm, the error and the NEES (the others are nan).
+A run without a fault has only the false alarms, the error and the NEES (the others are nan).
 
 The decision threshold's trade-off (threshold_sweep): the test statistic is the loss 1 - k_hat
 held over the estimator's dwell (the least loss of its last ``dwell`` seconds: the EKF's test
@@ -36,6 +44,8 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 FINAL_WINDOW = 2.0       # [s] of the k_hat error
+RAMP_ONSET_LOSS = 0.1    # a ramp's onset: its loss 1 - Delta reaches this
+PART_WINDOW = 0.3        # [s] an intermittent part's declaration or release is timely within
 # The signals of a result that result_fdi_metrics and result_threshold_sweep read.
 FDI_SIGNALS = ('fault_k', 'fault_estimate', 'fault_std', 'fault_decision')
 # The thresholds on the held loss at which threshold_sweep gives a first declaration.
@@ -54,6 +64,11 @@ class FdiMetrics:
     nees: float
     late_release: float = 0.0        # [s]
     misclassified: float = math.nan  # 1.0 the wrong kind, 0.0 the right one, nan undecided
+    kind_time: float = math.nan      # [s] inf: never declared with its kind to the end
+    isolated_all: float = math.nan   # 1.0 every faulty rotor and no healthy one declared
+    false_alarm_time: float = math.inf   # [s] the first false alarm's start
+    parts: float = math.nan          # an intermittent fault's parts judged ...
+    parts_ok: float = math.nan       # ... and those declared or released in time
 
     def rows(self) -> list[tuple[str, str]]:
         """(label, value) pairs for a printed table."""
@@ -65,7 +80,11 @@ class FdiMetrics:
                 ('isolation', isolated),
                 ('kind', '-' if math.isnan(self.misclassified) else
                  'wrong' if self.misclassified else 'right'),
-                ('false alarm', 'yes' if self.false_alarm else 'no'),
+                ('kind time', ms(self.kind_time)),
+                ('false alarm', f'yes, from {self.false_alarm_time:.3f} s'
+                 if self.false_alarm else 'no'),
+                *([] if math.isnan(self.parts) else [
+                    ('intermittent parts in time', f'{self.parts_ok:.0f} of {self.parts:.0f}')]),
                 ('late release', ms(self.late_release)),
                 (f'k_hat error, last {FINAL_WINDOW:g} s (RMS)', f'{self.k_error:.4f}'),
                 ('NEES of k_hat', f'{self.nees:.2f}')]
@@ -113,11 +132,12 @@ def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.nd
     decision = np.asarray(decision)
     declared = decision > 0.5
     healthy = np.asarray(truth) >= 1.0
-    false_alarm, late_release = False, 0.0
+    false_alarm, late_release, false_alarm_time = False, 0.0, math.inf
     period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     for rotor, begin, end in declarations(declared):
         if healthy[begin, rotor]:
             false_alarm = True
+            false_alarm_time = min(false_alarm_time, float(t[begin]))
         else:
             late_release = max(late_release, period * float(np.sum(healthy[begin:end, rotor])))
     window = t >= t[-1] - FINAL_WINDOW + 1e-9
@@ -126,12 +146,18 @@ def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.nd
     first, during = _first_fault(t, faults)
     if first is None:
         return FdiMetrics(math.nan, math.nan, math.nan, false_alarm, k_error, nees,
-                          late_release)
+                          late_release, false_alarm_time=false_alarm_time)
     rotor = first.rotor - 1
     onset = int(np.argmax(during)) if during.any() else len(t)
     stop = int(np.nonzero(during)[0][-1]) + 1 if during.any() else len(t)
-    detected = _stays_from(declared[onset:stop, rotor])
-    detection = math.inf if detected is None else float(t[onset + detected] - first.start)
+    zero = onset_time(first)
+
+    def stays(flags: np.ndarray) -> float:
+        since = _stays_from(flags)
+        return math.inf if since is None else max(float(t[onset + since]) - zero, 0.0)
+
+    detection = stays(declared[onset:stop, rotor])
+    kind_time = stays(decision[onset:stop, rotor] == fault_code(first))
     k = 0.0 if first.kind == 'stuck' else first.k
     converged = _stays_from(k_hat[onset:stop, rotor] < 1.0 - (1.0 - k) / 2.0)
     convergence = math.inf if converged is None else float(t[onset + converged] - first.start)
@@ -141,8 +167,53 @@ def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.nd
     codes = decision[onset:stop, rotor][declared[onset:stop, rotor]]
     misclassified = (math.nan if len(codes) == 0 else
                      float(int(round(float(codes[-1]))) != fault_code(first)))
+    parts, parts_ok = (intermittent_parts(t, declared[:, rotor], healthy[:, rotor], onset)
+                       if first.kind == 'intermittent' else (math.nan, math.nan))
     return FdiMetrics(detection, convergence, isolated, false_alarm, k_error, nees,
-                      late_release, misclassified)
+                      late_release, misclassified, kind_time,
+                      _all_isolated(t, faults, declared, healthy), false_alarm_time,
+                      parts, parts_ok)
+
+
+def onset_time(fault) -> float:
+    """When a fault is judged from [s]: its start; a ramp's, when its loss reaches
+    RAMP_ONSET_LOSS (its start when it never does, a loss smaller than that)."""
+    if fault.kind != 'ramp' or fault.k >= 1.0 - RAMP_ONSET_LOSS:
+        return fault.start
+    return fault.start + fault.ramp * RAMP_ONSET_LOSS / (1.0 - fault.k)
+
+
+def _all_isolated(t: np.ndarray, faults: Sequence, declared: np.ndarray,
+                  healthy: np.ndarray) -> float:
+    """1.0 when every faulty rotor was declared during its fault and no rotor of no fault
+    while any fault acted."""
+    acting = np.zeros(len(t), dtype=bool)
+    for fault in faults:
+        during = (t >= fault.start) & (t < (math.inf if fault.end is None else fault.end))
+        if not np.any(declared[during, fault.rotor - 1]):
+            return 0.0
+        acting |= during
+    others = [i for i in range(4) if i not in {f.rotor - 1 for f in faults}]
+    return float(not np.any(declared[acting][:, others] & healthy[acting][:, others]))
+
+
+def intermittent_parts(t: np.ndarray, declared: np.ndarray, healthy: np.ndarray,
+                       onset: int) -> tuple[float, float]:
+    """(parts judged, parts in time) of an intermittent fault on one rotor from ``onset``
+    (module docstring): the parts are the runs of its truth, healthy or not, from the onset
+    to the run's end."""
+    flags = healthy[onset:].astype(np.int8)
+    edges = np.flatnonzero(np.diff(flags)) + 1
+    starts, ends = np.r_[0, edges] + onset, np.r_[edges, len(flags)] + onset
+    judged = ok = 0
+    for begin, end in zip(starts, ends):
+        if t[end - 1] - t[begin] < PART_WINDOW - 1e-9:
+            continue                # too short to be judged (the run ended in it)
+        judged += 1
+        within = t[begin:end] <= t[begin] + PART_WINDOW + 1e-9
+        seen = declared[begin:end][within]
+        ok += bool(np.any(~seen) if healthy[begin] else np.any(seen))
+    return float(judged), float(ok)
 
 
 def held_loss(k_hat: np.ndarray, dwell_steps: int) -> np.ndarray:

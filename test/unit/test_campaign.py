@@ -90,6 +90,18 @@ def test_delays_scale_and_a_new_law_with_its_own_defaults():
     assert c.runs()[0].run_id == 'c0'
 
 
+def test_delays_scale_acts_on_delays_the_set_names_table1():
+    """A base without delays, ``set: {delays: table1}``: the scale multiplies Table I (a name
+    the scenario reads, not a mapping yet)."""
+    c = campaign(base='hover_fault', set={'delays': 'table1'},
+                 grid={'delays.scale': [0.5, 2.0]}, random=None)
+    half, doubled = (dict(zip(STATE_NAMES, c.scenario(run).delays)) for run in c.runs())
+    assert half['x'] == 0.125 and doubled['x'] == 0.5 and doubled['roll'] == 0.09
+    none = campaign(base='hover_fault', set={'delays': 'none'}, grid={'delays.scale': [2.0]},
+                    random=None)
+    assert not none.scenario(none.runs()[0]).delays.any()
+
+
 def test_a_star_sets_every_entry_of_a_list():
     pair = [{'rotor': 1, 'k': 0.7, 'start': 2.0}, {'rotor': 4, 'k': 0.8, 'start': 2.0}]
     c = campaign(grid={'faults': [pair, [pair[0]], []]},

@@ -189,6 +189,88 @@ def test_the_kind_of_a_declaration_is_judged_at_its_end(kind, thrust, code, wron
                                   decision).misclassified)
 
 
+def test_the_kind_time_counts_to_where_the_right_kind_stays():
+    t = np.arange(10) * 0.1
+    truth = np.ones((10, 4))
+    decision = np.zeros((10, 4))
+    decision[4:, 1] = 1                       # a loss from 0.4 s, stuck for good from 0.7 s
+    decision[7:, 1] = 2
+    fault = dataclasses.replace(load_scenario('hover_fault').faults[0], rotor=2, start=0.3,
+                                k=0.0, kind='stuck', thrust=0.8)
+    figures = fdi_metrics(t, [fault], truth, truth, np.full((10, 4), 0.1), decision)
+    assert figures.detection_time == pytest.approx(0.1)
+    assert figures.kind_time == pytest.approx(0.4)
+    decision[9, 1] = 1                        # the kind lost at the end: never for good
+    assert fdi_metrics(t, [fault], truth, truth, np.full((10, 4), 0.1),
+                       decision).kind_time == math.inf
+
+
+def test_a_ramp_is_timed_from_where_its_loss_reaches_a_tenth():
+    t = np.arange(40) * 0.05
+    fault = dataclasses.replace(load_scenario('hover_fault').faults[0], rotor=1, start=0.5,
+                                k=0.5, kind='ramp', ramp=1.0)
+    truth = np.ones((40, 4))
+    truth[:, 0] = np.clip(1.0 - 0.5 * (t - 0.5), 0.5, 1.0)    # loss 0.1 at 0.7 s
+    decision = np.zeros((40, 4))
+    decision[18:, 0] = 1                      # from 0.9 s
+    figures = fdi_metrics(t, [fault], truth, truth, np.full((40, 4), 0.1), decision)
+    assert figures.detection_time == pytest.approx(0.2)
+    decision[12:, 0] = 1                      # from 0.6 s: before the onset, counted as 0
+    assert fdi_metrics(t, [fault], truth, truth, np.full((40, 4), 0.1),
+                       decision).detection_time == 0.0
+
+
+def test_two_rotors_failing_together_are_isolated_only_when_both_are_declared():
+    t = np.arange(10) * 0.1
+    truth = np.ones((10, 4))
+    truth[3:, [0, 3]] = 0.6
+    base = load_scenario('hover_fault').faults[0]
+    faults = [dataclasses.replace(base, rotor=1, start=0.3, k=0.6),
+              dataclasses.replace(base, rotor=4, start=0.3, k=0.6)]
+    decision = np.zeros((10, 4))
+    decision[5:, 0] = 1
+
+    def isolated_all() -> float:
+        return fdi_metrics(t, faults, truth, truth, np.full((10, 4), 0.1),
+                           decision).isolated_all
+    assert isolated_all() == 0.0 and fdi_metrics(t, faults, truth, truth,
+                                                 np.full((10, 4), 0.1), decision).isolated == 1.0
+    decision[6:, 3] = 1
+    assert isolated_all() == 1.0
+    decision[8:, 2] = 1                       # a healthy rotor as well
+    assert isolated_all() == 0.0
+
+
+def test_a_false_alarm_says_when_it_began():
+    t = np.arange(10) * 0.1
+    truth = np.ones((10, 4))
+    decision = np.zeros((10, 4))
+    figures = fdi_metrics(t, [], truth, truth, np.full((10, 4), 0.1), decision)
+    assert not figures.false_alarm and figures.false_alarm_time == math.inf
+    decision[6:8, 2] = decision[3, 1] = 1
+    assert fdi_metrics(t, [], truth, truth, np.full((10, 4), 0.1),
+                       decision).false_alarm_time == pytest.approx(0.3)
+
+
+def test_an_intermittent_faults_parts_are_each_judged_on_their_first_300_ms():
+    t = np.arange(100) * 0.01                 # 1 s; faulty 0.2-0.6, healthy 0.6-1.0
+    truth = np.ones((100, 4))
+    truth[20:60, 2] = 0.5
+    fault = dataclasses.replace(load_scenario('hover_fault').faults[0], rotor=3, start=0.2,
+                                end=0.6, k=0.5, kind='intermittent', period=0.8, duty=0.5)
+    decision = np.zeros((100, 4))
+
+    def parts(declared: slice) -> tuple[float, float]:
+        decision[:, 2] = 0
+        decision[declared, 2] = 1
+        figures = fdi_metrics(t, [fault], truth, truth, np.full((100, 4), 0.1), decision)
+        return figures.parts, figures.parts_ok
+    assert parts(slice(30, 75)) == (2.0, 2.0)     # declared 100 ms in, released 150 ms after
+    assert parts(slice(52, 75)) == (2.0, 1.0)     # declared 320 ms in: too late
+    assert parts(slice(30, 95)) == (2.0, 1.0)     # released 350 ms after: too late
+    assert parts(slice(0, 0)) == (2.0, 1.0)       # never declared: the healthy part is fine
+
+
 def test_the_estimators_are_found_by_name_as_laws_are():
     assert registry.ESTIMATORS.known()[:2] == ['oracle', 'ekf']
     assert registry.ESTIMATORS.group == 'quad_ftc_ros.estimators'

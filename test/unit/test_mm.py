@@ -9,9 +9,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.estimators.base import LOSS, STUCK
+from quad_ftc_ros.core.estimators.channels import FeedbackChannels
 from quad_ftc_ros.core.estimators.mm import healthy_threshold, MmParams, MultipleModel
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import load_yaml
@@ -23,6 +24,8 @@ from test.conftest import REPO
 CONFIG = load_model_config()
 VEHICLE = CONFIG.vehicle
 PERIOD_NS = 5_000_000
+# the model's accelerations of the thrusts made, as a plant
+PLANT = FeedbackChannels(VEHICLE, control_rate=200.0, delays=np.zeros(12))
 LEVEL_1 = {'x': 0.01, 'y': 0.01, 'z': 0.01, 'vx': 0.02, 'vy': 0.02, 'vz': 0.02, 'roll': 0.002,
            'pitch': 0.002, 'yaw': 0.002, 'roll_rate': 0.01, 'pitch_rate': 0.01,
            'yaw_rate': 0.01}
@@ -51,7 +54,7 @@ def test_the_test_rejects_a_healthy_vehicle_at_the_rate_it_is_set_for():
     assert 0.5 * rate <= measured <= 2.0 * rate, (estimator.rejections, seconds)
     # the noise is estimated from the data: 2 sigma^2 / dt^2 per block sum
     variance, dof = estimator._noise()
-    np.testing.assert_allclose(variance, [8.0, 8.0, 8.0, 32.0], rtol=0.35)
+    np.testing.assert_allclose(variance[:, 0], [8.0, 8.0, 8.0, 32.0], rtol=0.35)
     assert dof > 20
 
 
@@ -154,8 +157,8 @@ def test_a_rotor_that_makes_more_than_its_command_is_stuck_with_its_thrust():
     for k in range(int(1.3 * 200)):
         if k > 200:      # the model's own accelerations of the thrusts made (channels.predict)
             for index, (_, output) in zip(rates, ((0, 3), (0, 4), (0, 5), (0, 2))):
-                acceleration, _ = estimator.predict(made, hover, (0.0, 0.0, 0.0),
-                                                    tuple(state[rates[:3]]), output)
+                acceleration, _ = PLANT.predict(made, hover, (0.0, 0.0, 0.0),
+                                                tuple(state[rates[:3]]), output)
                 state[index] += acceleration * 0.005
         decision = estimator.update(k * PERIOD_NS, state, hover)
     assert decision.decision.tolist() == [0, STUCK, 0, 0]
@@ -176,8 +179,8 @@ def test_a_gap_in_the_feedback_is_passed_over_not_waited_for():
             continue                          # 125 ms of feedback lost
         if k > 250:
             for index, output in zip(rates, (3, 4, 5, 2)):
-                acceleration, _ = estimator.predict(made, hover, (0.0, 0.0, 0.0),
-                                                    tuple(state[rates[:3]]), output)
+                acceleration, _ = PLANT.predict(made, hover, (0.0, 0.0, 0.0),
+                                                tuple(state[rates[:3]]), output)
                 state[index] += acceleration * 0.005
         decision = estimator.update(k * PERIOD_NS, state, hover)
     assert decision.decision.tolist() == [LOSS, 0, 0, 0]
@@ -197,3 +200,26 @@ def test_bad_parameters_are_refused_where_the_scenario_is_read(key, value):
 def test_the_bundled_defaults_are_the_class_defaults():
     assert MmParams(**load_yaml(REPO / 'msg_configs' / 'estimators' / 'mm.yaml')) == MmParams()
     assert dataclasses.fields(MmParams)
+
+
+def test_a_batch_steps_one_estimator_with_the_numbers_of_each_run_alone():
+    """Vehicles of a batch with their own delays, noise, gusts and faults: one estimator for
+    all (its arrays' last axis the vehicle), each vehicle's estimate that of its run alone."""
+    base = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault.yaml'),
+            'duration': 2.5, 'estimator': 'mm'}
+    scenarios = []
+    for i in range(4):
+        noise = {n: (i % 3) * v for n, v in LEVEL_1.items()}
+        record = dict(base, seed=i, sensors={'noise': noise},
+                      delays={n: 0.005 * ((i * 7 + j * 3) % 5) for j, n in enumerate(LEVEL_1)},
+                      faults=[{'rotor': 1 + i, 'k': 0.6, 'start': 1.0}] if i else [])
+        if i % 2:
+            record['disturbance'] = {'gust': {'std': [0.2, 0.2, 0.05], 'tau': 1.0}}
+        scenarios.append(parse_scenario(record, f'vehicle {i}'))
+    together = simulate_batch(scenarios, CONFIG)
+    for scenario, batched in zip(scenarios, together):
+        alone = simulate(scenario, CONFIG)
+        np.testing.assert_allclose(batched.fault_estimate, alone.fault_estimate, atol=1e-9,
+                                   rtol=0)
+        assert np.array_equal(batched.fault_decision, alone.fault_decision), scenario.name
+    assert together[3].fault_decision[-1].tolist() == [0, 0, 0, LOSS]

@@ -3,8 +3,10 @@ mean angular accelerations of roll, pitch and yaw and the mean vertical accelera
 control period, each with the paper model's prediction for a set of effectiveness factors and
 its derivative by each (docs/ESTIMATORS.md).
 
-Each is used at the time it describes: a component fed back with a delay of L periods gives,
-at step k, the acceleration over [t_(k-L-1), t_(k-L)], driven by the command of t_(k-L-1). The
+Each is used at the time it describes: at step k a channel gives the acceleration over
+[t_(k-L-1), t_(k-L)], driven by the command of t_(k-L-1), with L periods the larger of its
+component's delay and the Euler rates' (every channel's prediction needs the rates of its
+time, so a channel waits for the most delayed of them). The
 vertical channel needs the attitude of that period, which the (more delayed) angles give only
 after the fact: it is the newest angle sample carried forward with the rates measured since.
 Rotors that lag their commands (motor_time_constant) are predicted with the thrust they make.
@@ -31,6 +33,7 @@ from quad_ftc_ros.core.model import (
     YAW_RATE,
 )
 from quad_ftc_ros.core.vehicle import lag_shares, VehicleParams
+from quad_ftc_ros.core.xp import BATCH
 
 K_FLOOR = 0.02          # the model's k is kept above this (Omega = sqrt(k F / b) at k = 0)
 # The measured channels: (the fed-back component whose difference is the acceleration, the
@@ -61,6 +64,9 @@ class FeedbackChannels:
         # How far back the histories reach: the vertical channel's attitude, carried forward
         # from the angle samples, and one sample before each channel's newest.
         self.depth = max(self.lags) + 3
+        # each channel's own delay: its component's, or the rates' it needs if they come later
+        rates = max(self.lags[c] for c in (ROLL_RATE, PITCH_RATE, YAW_RATE))
+        self.channel_lags = {c: max(self.lags[c], rates) for c, _ in CHANNELS}
         # A rotor whose thrust lags its command (motor_time_constant tau): over one period
         # the thrust is command + (start - command) * mean_share, and ends at
         # command + (start - command) * decay, as the plant integrates it.
@@ -98,7 +104,7 @@ class FeedbackChannels:
     def measurement(self, k: int, component: int, output: int) -> Measurement | None:
         """The mean acceleration over [t_(j-1), t_j] of ``component``, with j the newest
         step it describes; None while a sample it needs is missing."""
-        j = k - self.lags[component]
+        j = k - self.channel_lags[component]
         values = self.history[component]
         if j - 1 not in values or j not in values or j - 1 not in self.commands:
             return None
@@ -187,4 +193,161 @@ class FeedbackChannels:
             by_omega = 0.0
         omega_by_thrust = np.array(layout.spin) / (
             2.0 * np.sqrt(v.thrust_coeff * np.maximum(produced, 1e-9)))
+        return predicted, (by_thrust + by_omega * omega_by_thrust) * thrusts
+
+
+NO_STEP = np.iinfo(np.int64).min      # a ring slot that holds no step
+
+
+COMPONENTS = np.array([component for component, _ in CHANNELS])[:, None]
+OUTPUTS = tuple(output for _, output in CHANNELS)
+VERTICAL = OUTPUTS.index(2)
+
+
+class Channels(NamedTuple):
+    """The four channels' accelerations over [t_(j-1), t_j] for each vehicle of a batch, in
+    CHANNELS order (the first axis) and by vehicle (the last); where ``ok`` is False a sample
+    it needs is missing and the rest is meaningless."""
+
+    ok: np.ndarray          # (4, B) bool
+    step: np.ndarray        # (4, B) j, the step each ends at
+    measured: np.ndarray    # (4, B) [rad/s^2 or m/s^2]
+    thrusts: np.ndarray     # (4 rotors, 4, B) [N]
+    attitude: tuple         # 3 x (4, B) [rad]: the vertical channel's; 0 for the others
+    rates: tuple            # 3 x (4, B) [rad/s]
+
+
+class FeedbackBatch:
+    """FeedbackChannels for B vehicles stepped together, each with its own delays (12, B):
+    the same measurements, from histories kept in rings by step (a slot holds the step it was
+    written for, so a sample lost on the wall clock reads as missing) instead of dicts."""
+
+    def __init__(self, vehicle: VehicleParams, *, control_rate: float, delays) -> None:
+        self.vehicle = vehicle
+        self.dt = 1.0 / control_rate
+        self.period_ns = 1e9 / control_rate
+        delays = np.asarray(delays, dtype=float)
+        if delays.shape[:1] != (len(STATE_NAMES),):
+            raise ValueError(f'delays: expected {len(STATE_NAMES)} values')
+        self.lags = np.rint(delays.reshape(len(STATE_NAMES), -1) * control_rate).astype(np.int64)
+        self.vehicles = self.lags.shape[1]
+        self.columns = np.arange(self.vehicles)
+        self.depth = int(self.lags.max()) + 3         # as FeedbackChannels.depth
+        self.size = self.depth + 1                    # slots: steps k - depth .. k
+        rates = self.lags[[ROLL_RATE, PITCH_RATE, YAW_RATE]].max(axis=0)
+        self.lag_of_channel = np.maximum(self.lags[COMPONENTS[:, 0]], rates)   # (4, B)
+        self.decay, self.mean_share = (lag_shares(vehicle.motor_time_constant, self.dt)
+                                       if vehicle.motor_time_constant > 0.0 else (0.0, 0.0))
+        self.clear()
+
+    def clear(self) -> None:
+        """No history."""
+        self.step = -1
+        self.first_stamp: int | None = None
+        shape = (len(STATE_NAMES), self.size, self.vehicles)
+        self.values = np.zeros(shape)
+        self.held = np.full(shape, NO_STEP)
+        self.commands = np.zeros((self.size, 4, self.vehicles))
+        self.command_step = np.full(self.size, NO_STEP)
+        self.lagged: np.ndarray | None = None
+
+    def advance(self, stamp_ns: int, state: np.ndarray, last_thrusts: np.ndarray) -> int | None:
+        """FeedbackChannels.advance for (12, B) feedback and (4, B) thrusts."""
+        if self.first_stamp is None:
+            self.first_stamp = stamp_ns
+        k = int(round((stamp_ns - self.first_stamp) / self.period_ns))
+        if k <= self.step:
+            return None
+        slot = (k - 1) % self.size
+        self.commands[slot] = self._as_produced(last_thrusts, k - self.step)
+        self.command_step[slot] = k - 1
+        self.step = k
+        steps = k - self.lags
+        rows = np.arange(len(STATE_NAMES))[:, None]
+        self.values[rows, steps % self.size, self.columns] = state
+        self.held[rows, steps % self.size, self.columns] = steps
+        return k
+
+    def _as_produced(self, command: np.ndarray, periods: int) -> np.ndarray:
+        if self.decay == 0.0:
+            return command
+        if self.lagged is None:
+            self.lagged = command.copy()
+        mean = command + (self.lagged - command) * self.mean_share
+        self.lagged = command + (self.lagged - command) * self.decay ** periods
+        return mean
+
+    def _has(self, component: int, steps: np.ndarray) -> np.ndarray:
+        return self.held[component, steps % self.size, self.columns] == steps
+
+    def _value(self, component: int, steps: np.ndarray) -> np.ndarray:
+        return self.values[component, steps % self.size, self.columns]
+
+    def channels(self, k: int) -> Channels:
+        """FeedbackChannels.measurement of every channel and vehicle at step ``k``."""
+        j = k - self.lag_of_channel
+        first = j - 1
+        ok = (self._has(COMPONENTS, first) & self._has(COMPONENTS, j)
+              & (self.command_step[first % self.size] == first))
+        rates = []
+        for c in (ROLL_RATE, PITCH_RATE, YAW_RATE):
+            ok &= self._has(c, first) & self._has(c, j)
+            rates.append(0.5 * (self._value(c, first) + self._value(c, j)))
+        vertical, vertical_ok = self._attitude(k, first[VERTICAL], j[VERTICAL])
+        ok[VERTICAL] &= vertical_ok
+        attitude = []
+        for angle in vertical:
+            part = np.zeros(j.shape)
+            part[VERTICAL] = angle
+            attitude.append(part)
+        measured = (self._value(COMPONENTS, j) - self._value(COMPONENTS, first)) / self.dt
+        thrusts = np.moveaxis(self.commands[first % self.size, :, self.columns], -1, 0)
+        return Channels(ok, j, measured, thrusts, tuple(attitude), tuple(rates))
+
+    def _attitude(self, k: int, first: np.ndarray, last: np.ndarray) -> tuple[tuple, np.ndarray]:
+        """FeedbackChannels._attitude: the newest angle sample carried forward with the rates,
+        over as many periods as each vehicle's angle is older than the step."""
+        ok = np.ones(self.vehicles, dtype=bool)
+        out = []
+        for angle, rate in ((ROLL, ROLL_RATE), (PITCH, PITCH_RATE), (YAW, YAW_RATE)):
+            newest = k - self.lags[angle]
+            ends = []
+            for step in (first, last):
+                base = np.minimum(step, newest)
+                ok &= self._has(angle, base)
+                value = self._value(angle, base)
+                span = step - base
+                for t in range(int(span.max())):
+                    i = base + t
+                    active = t < span
+                    ok &= ~active | (self._has(rate, i) & self._has(rate, i + 1))
+                    value = value + np.where(active, 0.5 * self.dt * (
+                        self._value(rate, i) + self._value(rate, i + 1)), 0.0)
+                ends.append(value)
+            out.append(0.5 * (ends[0] + ends[1]))
+        return tuple(out), ok
+
+    def predict(self, thrusts: np.ndarray, attitude, rates) -> tuple[np.ndarray, np.ndarray]:
+        """FeedbackChannels.predict of healthy rotors for every channel of ``channels``:
+        thrusts (4 rotors, 4, B), attitude and rates 3 x (4, B); the accelerations (4, B) and
+        their derivatives by each k_i (4 rotors, 4, B)."""
+        v = self.vehicle
+        layout = v.layout
+        efforts = allocation(thrusts, v)
+        omega = residual_rotor_speed(thrusts, v, BATCH)
+        outputs = held_input_accelerations(v, *efforts, omega, BATCH)(*attitude, *rates)
+        predicted = np.stack([outputs[output][c] for c, output in enumerate(OUTPUTS)])
+        roll, pitch, _ = attitude
+        droll, dpitch, _ = rates
+        by_thrust = np.empty(thrusts.shape)
+        by_thrust[:, 0] = np.reshape(layout.roll, (4, 1)) * (v.arm_length / v.inertia_x)
+        by_thrust[:, 1] = np.reshape(layout.pitch, (4, 1)) * (v.arm_length / v.inertia_y)
+        by_thrust[:, 2] = np.reshape(layout.spin, (4, 1)) * (v.drag_coeff / v.thrust_coeff
+                                                              / v.inertia_z)
+        by_thrust[:, 3] = np.cos(roll[VERTICAL]) * np.cos(pitch[VERTICAL]) / v.mass
+        by_omega = np.zeros(droll.shape)
+        by_omega[0] = -v.rotor_inertia * dpitch[0] / v.inertia_x
+        by_omega[1] = v.rotor_inertia * droll[1] / v.inertia_y
+        omega_by_thrust = np.reshape(layout.spin, (4, 1, 1)) / (
+            2.0 * np.sqrt(v.thrust_coeff * np.maximum(thrusts, 1e-9)))
         return predicted, (by_thrust + by_omega * omega_by_thrust) * thrusts

@@ -12,7 +12,7 @@ import numpy as np
 
 from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
 from quad_ftc_ros.core.estimators.base import DECISIONS, FaultEstimate, STUCK
-from quad_ftc_ros.core.estimators.registry import build_estimator, EstimatorSpec
+from quad_ftc_ros.core.estimators.registry import build_estimator, ESTIMATORS, EstimatorSpec
 from quad_ftc_ros.core.vehicle import VehicleParams
 
 NO_THRUST = np.full(4, np.nan)
@@ -34,8 +34,10 @@ class EstimatorHost:
         if not spec.runs:
             raise ConfigError('estimator', spec.name, 'the oracle is not an estimator to run')
         self.spec = spec
+        delays = np.asarray(delays, dtype=float)
+        self.vehicles = delays.shape[1] if delays.ndim == 2 else None   # None: one, (4,) out
         self.estimator = build_estimator(spec, vehicle, control_rate=control_rate,
-                                         delays=np.asarray(delays, dtype=float))
+                                         delays=delays)
         for method in ('update', 'reset'):
             if not callable(getattr(self.estimator, method, None)):
                 raise ConfigError('estimator', spec.name, f'it has no {method}() method')
@@ -54,28 +56,31 @@ class EstimatorHost:
         except Exception as exc:  # a plug-in may raise anything
             raise EstimatorError(self.spec.name, stamp_ns, f'update raised '
                                  f'{type(exc).__name__}: {exc}') from None
-        self.last = checked_estimate(self.spec.name, stamp_ns, out)
+        self.last = checked_estimate(self.spec.name, stamp_ns, out, self.vehicles)
         return self.last
 
 
-def checked_estimate(name: str, stamp_ns: int, out) -> FaultEstimate:
+def checked_estimate(name: str, stamp_ns: int, out, vehicles: int | None = None) -> FaultEstimate:
     """A fault estimator's output as a FaultEstimate, or the EstimatorError that says what is
     wrong with it: k_hat in [0, 1], std finite and >= 0, a decision per rotor that is one of
     DECISIONS (a NaN is not a decision: cast to bool it would read as faulty), and for each
-    rotor declared stuck its thrust, finite and >= 0 [N] (nan elsewhere in the result)."""
+    rotor declared stuck its thrust, finite and >= 0 [N] (nan elsewhere in the result); each
+    part (4,), or (4, ``vehicles``) from an estimator of a batch."""
+    shape = (4,) if vehicles is None else (4, vehicles)
     try:
         parts = tuple(out)
         if len(parts) not in (3, 4):
             raise ValueError(f'{len(parts)} parts')
         k_hat, std, decision = (np.asarray(part, dtype=float) for part in parts[:3])
-        stuck = (NO_THRUST if len(parts) == 3 or parts[3] is None
+        stuck = (np.full(shape, np.nan) if len(parts) == 3 or parts[3] is None
                  else np.asarray(parts[3], dtype=float))
     except (TypeError, ValueError) as exc:
         raise EstimatorError(name, stamp_ns, 'expected (k_hat, std, decision[, stuck_thrust]) '
                              f'of numbers, got {type(out).__name__} ({exc})') from None
-    if any(part.shape != (4,) for part in (k_hat, std, decision, stuck)):
-        raise EstimatorError(name, stamp_ns, 'expected k_hat, std, decision (and stuck_thrust) '
-                             'of 4 rotors each')
+    if any(part.shape != shape for part in (k_hat, std, decision, stuck)):
+        each = 'of 4 rotors each' + ('' if vehicles is None else f' of {vehicles} vehicles')
+        raise EstimatorError(name, stamp_ns, 'expected k_hat, std, decision (and '
+                             f'stuck_thrust) {each}')
     if not (np.all(np.isfinite(k_hat)) and np.all(np.isfinite(std))):
         raise EstimatorError(name, stamp_ns, f'non-finite estimate {plain(k_hat)} '
                              f'(std {plain(std)})')
@@ -97,16 +102,25 @@ def checked_estimate(name: str, stamp_ns: int, out) -> FaultEstimate:
 
 
 class EstimatorBatch:
-    """One estimator per vehicle of a batch (an estimator runs one vehicle), stepped together:
-    ``step(stamp, state (12, B), last_thrusts (4, B))``; ``last`` holds (4, B) arrays. The
-    first that fails raises its EstimatorError (a batch that raises is run again one by one,
-    as for a law)."""
+    """The estimator of a batch of vehicles, stepped together: ``step(stamp, state (12, B),
+    last_thrusts (4, B))``; ``last`` holds (4, B) arrays. An estimator whose factory
+    ``batches`` is built once with delays (12, B) and steps them all as arrays; any other, one
+    per vehicle. The first that fails raises its EstimatorError (a batch that raises is run
+    again one by one, as for a law)."""
 
     def __init__(self, spec: EstimatorSpec, vehicle: VehicleParams, *, control_rate: float,
                  delays) -> None:
         delays = np.asarray(delays, dtype=float)         # (12, B)
+        self.vehicles = delays.shape[1]
+        self.together = getattr(ESTIMATORS.factory(spec.name), 'batches', False) is True
+        if self.together:
+            self.hosts = [EstimatorHost(spec, vehicle, control_rate=control_rate,
+                                        delays=delays)]
+            self.last = FaultEstimate(*(np.repeat(np.asarray(part)[:, None], self.vehicles, 1)
+                                        for part in HEALTHY))
+            return
         self.hosts = [EstimatorHost(spec, vehicle, control_rate=control_rate,
-                                    delays=delays[:, b]) for b in range(delays.shape[1])]
+                                    delays=delays[:, b]) for b in range(self.vehicles)]
         self.last = self._stacked()
 
     def _stacked(self) -> FaultEstimate:
@@ -115,7 +129,10 @@ class EstimatorBatch:
 
     def step(self, stamp_ns: int, state, last_thrusts) -> FaultEstimate:
         # the law's first thrusts are one hover command (4,) for every vehicle
-        last_thrusts = np.broadcast_to(np.reshape(last_thrusts, (4, -1)), (4, len(self.hosts)))
+        last_thrusts = np.broadcast_to(np.reshape(last_thrusts, (4, -1)), (4, self.vehicles))
+        if self.together:
+            self.last = self.hosts[0].step(stamp_ns, state, last_thrusts)
+            return self.last
         for b, host in enumerate(self.hosts):
             host.step(stamp_ns, state[:, b], last_thrusts[:, b])
         self.last = self._stacked()

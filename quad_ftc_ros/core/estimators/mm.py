@@ -1,7 +1,7 @@
 """mm: a multiple-model fault estimator with fault kinds and a stated false-alarm rate, from
 the delayed feedback and the commanded thrusts alone (docs/ESTIMATORS.md derives it).
 
-Residuals: the four channels of channels.FeedbackChannels (roll, pitch and yaw angular
+Residuals: the four channels of channels.FeedbackBatch (roll, pitch and yaw angular
 accelerations, vertical acceleration), each measured minus predicted for a healthy vehicle,
 with the derivative J_i of the prediction by each rotor's effectiveness. They are summed over
 blocks of ``block`` seconds: a block's sum of accelerations from velocity differences is the
@@ -39,7 +39,8 @@ import numpy as np
 from scipy import stats
 
 from quad_ftc_ros.core.estimators.base import FaultEstimate, HEALTHY, LOSS, STUCK
-from quad_ftc_ros.core.estimators.channels import CHANNELS, FeedbackChannels
+from quad_ftc_ros.core.estimators.channels import FeedbackBatch, NO_STEP
+from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.vehicle import VehicleParams
 
@@ -83,14 +84,22 @@ class MmParams:
         return None
 
 
-def healthy_threshold(alpha_block: float, dims: int, dof: float) -> float:
+def healthy_threshold(alpha_block: float, dims, dof):
     """The level the healthy hypothesis's whitened residual sum of squares (``dims`` degrees
-    of freedom: the channels less the common mode) exceeds with probability ``alpha_block``
-    under a healthy vehicle: chi-square for a known noise, dims x F(dims, dof) for one
-    estimated with ``dof`` degrees of freedom."""
-    if not math.isfinite(dof):
-        return float(stats.chi2.isf(alpha_block, dims))
-    return dims * float(stats.f.isf(alpha_block, dims, dof))
+    of freedom: the channels less the common mode and the declared rotors' parameters)
+    exceeds with probability ``alpha_block`` under a healthy vehicle: chi-square for a known
+    noise (``dof`` inf), dims x F(dims, dof) for one estimated with ``dof`` degrees of
+    freedom; inf where no degree of freedom is left. Floats or arrays of them."""
+    dims, dof = np.broadcast_arrays(np.asarray(dims), np.asarray(dof, dtype=float))
+    out = np.full(dims.shape, math.inf)
+    estimated = (dims >= 1) & np.isfinite(dof)
+    known = (dims >= 1) & ~estimated
+    if known.any():
+        out[known] = stats.chi2.isf(alpha_block, dims[known])
+    if estimated.any():
+        out[estimated] = dims[estimated] * stats.f.isf(alpha_block, dims[estimated],
+                                                       dof[estimated])
+    return out if out.ndim else float(out)
 
 
 def fit(y: np.ndarray, columns: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
@@ -106,15 +115,18 @@ def fit(y: np.ndarray, columns: np.ndarray) -> tuple[float, np.ndarray, np.ndarr
     return float(residual @ residual), theta, cov
 
 
-class MultipleModel(FeedbackChannels):
+class MultipleModel(FeedbackBatch):
     """The factory the estimator host calls:
-    ``MultipleModel(vehicle, params, control_rate=, delays=)``."""
+    ``MultipleModel(vehicle, params, control_rate=, delays=)``; with delays (12, B) it is one
+    estimator for B vehicles (``batches``), updated with (12, B) feedback and (4, B) thrusts."""
 
     Params = MmParams
+    batches = True
 
     def __init__(self, vehicle: VehicleParams, params: MmParams, *, control_rate: float,
                  delays) -> None:
         self.params = params
+        self.single = np.ndim(delays) == 1
         super().__init__(vehicle, control_rate=control_rate, delays=delays)
         self.block_steps = max(1, int(round(params.block * control_rate)))
         block_s = self.block_steps * self.dt
@@ -127,122 +139,171 @@ class MultipleModel(FeedbackChannels):
         # the block sums' least noise: two velocity samples' noise over dt, and a model error
         # that stays the same over the block
         floors = np.array([params.rate_noise_floor] * 3 + [params.velocity_noise_floor])
-        self.floor = 2.0 * (floors / self.dt) ** 2 + (self.block_steps * params.model_error) ** 2
-        self.lag = max(self.lags[component] for component, _ in CHANNELS)
+        self.floor = (2.0 * (floors / self.dt) ** 2
+                      + (self.block_steps * params.model_error) ** 2)[:, None]
+        self.lag = self.lag_of_channel.max(axis=0)
+        # blocks in the making at once: those the most delayed channel has yet to finish
+        self.slots = self.depth // self.block_steps + 8
         self.reset()
 
     def reset(self) -> None:
         """Healthy; no history, no noise estimate."""
         self.clear()
-        self.blocks: dict[int, dict] = {}
-        self.done = -1                          # the last block tested
-        self.previous_y: np.ndarray | None = None
-        self.square_sum = np.zeros(4)           # forgotten sums of the blocks' differences^2
-        self.weight = np.zeros(4)               # ... and of their weights, per channel
-        self.weight_sq = np.zeros(4)
-        self.tested = 0                         # blocks tested
-        self.rejections = 0                     # ... of which healthy was rejected
-        self.decision = np.zeros(4, dtype=np.int64)
-        self.quiet = np.zeros(4, dtype=int)     # blocks in a row a declared loss was small
-        self.window: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []   # the fit's blocks
-        self.k_hat, self.std = ONES.copy(), np.full(4, 0.0)
-        self.stuck = np.full(4, np.nan)
-        self.last_command = np.zeros(4)
+        b = self.vehicles
+        self.block_id = np.full((self.slots, b), NO_STEP)   # the block each slot holds
+        self.block_y = np.zeros((self.slots, 4, b))         # channel sums of the residual
+        self.block_j = np.zeros((self.slots, 4, 4, b))      # ... of its derivative by k_i
+        self.block_g = np.zeros((self.slots, 4, 4, b))      # ... by the thrust of rotor i
+        self.block_n = np.zeros((self.slots, 4, b), dtype=np.int64)
+        self.done = np.full(b, -1)                          # the last block tested
+        self.previous_y = np.full((4, b), np.nan)           # the last block's sums
+        self.square_sum = np.zeros((4, b))      # forgotten sums of the blocks' differences^2
+        self.weight = np.zeros((4, b))          # ... and of their weights, per channel
+        self.weight_sq = np.zeros((4, b))
+        self.tested = np.zeros(b, dtype=np.int64)       # blocks tested
+        self.rejections = np.zeros(b, dtype=np.int64)   # ... of which healthy was rejected
+        self.decision = np.zeros((4, b), dtype=np.int64)
+        self.quiet = np.zeros((4, b), dtype=np.int64)   # blocks in a row a loss was small
+        self.window: list[list] = [[] for _ in range(b)]    # each vehicle's fit's blocks
+        self.k_hat, self.std = np.ones((4, b)), np.zeros((4, b))
+        self.stuck = np.full((4, b), np.nan)
+        self.last_command = np.zeros((4, b))
 
     def update(self, stamp_ns: int, state, last_thrusts) -> FaultEstimate:
         """The estimate of this step (module docstring)."""
-        k = self.advance(stamp_ns, state, last_thrusts)
+        state = np.asarray(state, dtype=float).reshape(len(STATE_NAMES), -1)
+        thrusts = np.broadcast_to(np.asarray(last_thrusts, dtype=float).reshape(4, -1),
+                                  (4, self.vehicles))
+        k = self.advance(stamp_ns, state, thrusts)
         if k is not None:
-            self.last_command = np.array(last_thrusts, dtype=float)
-            for c, (component, output) in enumerate(CHANNELS):
-                self._collect(k, c, component, output)
+            self.last_command = thrusts.copy()
+            self._collect(k)
             # every channel has measured the block's last step: test it (a block the
             # feedback skipped, on the wall clock, is passed over, not waited for)
-            while k >= (self.done + 2) * self.block_steps - 1 + self.lag:
-                self.done += 1
-                block = self.blocks.pop(self.done, None)
-                if block is None:
-                    self.previous_y = None     # the next block has no neighbour to differ from
-                else:
-                    self._test(block)
-            for stale in [b for b in self.blocks if b <= self.done]:
-                del self.blocks[stale]
-        return FaultEstimate(self.k_hat.copy(), self.std.copy(), self.decision.copy(),
-                             self.stuck.copy())
+            while True:
+                due = k >= (self.done + 2) * self.block_steps - 1 + self.lag
+                if not due.any():
+                    break
+                self.done[due] += 1
+                self._test(np.flatnonzero(due))
+        out = (self.k_hat.copy(), self.std.copy(), self.decision.copy(), self.stuck.copy())
+        return FaultEstimate(*(part[:, 0] for part in out) if self.single else out)
 
-    def _collect(self, k: int, c: int, component: int, output: int) -> None:
-        seen = self.measurement(k, component, output)
-        if seen is None:
-            return
-        predicted, jacobian = self.predict(ONES, seen.thrusts, seen.attitude, seen.rates,
-                                           output)
+    def _collect(self, k: int) -> None:
+        """Add each channel's residual of step ``k`` to the block of the step it describes."""
+        seen = self.channels(k)
         index = seen.step // self.block_steps
-        if index <= self.done:
+        channel, vehicle = np.nonzero(seen.ok & (index > self.done))
+        if not channel.size:
             return
-        block = self.blocks.setdefault(index, {
-            'y': np.zeros(4), 'J': np.zeros((4, 4)), 'G': np.zeros((4, 4)),
-            'n': np.zeros(4, dtype=int)})
-        block['y'][c] += seen.measured - predicted
-        block['J'][c] += jacobian
-        block['G'][c] += jacobian / np.maximum(seen.thrusts, 1e-6)
-        block['n'][c] += 1
+        predicted, jacobian = self.predict(seen.thrusts, seen.attitude, seen.rates)
+        index = index[channel, vehicle]
+        slot = index % self.slots
+        fresh = self.block_id[slot, vehicle] != index       # a block's first sample
+        if fresh.any():
+            s, b = slot[fresh], vehicle[fresh]
+            self.block_id[s, b] = index[fresh]
+            for sums in (self.block_y, self.block_j, self.block_g, self.block_n):
+                sums[s, ..., b] = 0
+        thrusts = seen.thrusts[:, channel, vehicle]
+        jacobian = jacobian[:, channel, vehicle]
+        self.block_y[slot, channel, vehicle] += (seen.measured - predicted)[channel, vehicle]
+        self.block_j[slot, channel, :, vehicle] += jacobian.T
+        self.block_g[slot, channel, :, vehicle] += (jacobian / np.maximum(thrusts, 1e-6)).T
+        self.block_n[slot, channel, vehicle] += 1
 
-    def _noise(self) -> tuple[np.ndarray, float]:
-        """The block sums' noise variance per channel and its degrees of freedom (the fewest
-        of the channels')."""
-        if not np.all(self.weight > 0.0):
-            return self.floor, math.inf
+    def _noise(self, cols=None) -> tuple[np.ndarray, np.ndarray]:
+        """The block sums' noise variance per channel (4, n) and its degrees of freedom (the
+        fewest of the channels') of the vehicles ``cols`` (all by default)."""
+        cols = self.columns if cols is None else cols
+        weight, weight_sq = self.weight[:, cols], self.weight_sq[:, cols]
+        known = np.all(weight > 0.0, axis=0)
+        weight, weight_sq = np.where(known, weight, 1.0), np.where(known, weight_sq, 1.0)
         # consecutive blocks share a velocity sample: their difference has 3x the variance
-        estimate = self.square_sum / self.weight / 3.0
-        dof = float(np.min(self.weight ** 2 / self.weight_sq))
-        return np.maximum(estimate, self.floor), dof
+        estimate = np.maximum(self.square_sum[:, cols] / weight / 3.0, self.floor)
+        dof = np.min(weight ** 2 / weight_sq, axis=0)
+        return np.where(known, estimate, self.floor), np.where(known, dof, math.inf)
 
-    def _test(self, block: dict) -> None:
-        """One block's test, release and fit (module docstring)."""
-        full = block['n'] == self.block_steps
-        if not full.any():
+    def _test(self, cols: np.ndarray) -> None:
+        """The test of the block ``done`` of each vehicle of ``cols``: the noise, then healthy
+        against the bank for all at once, then release and fit one by one for the vehicles
+        with a rotor declared or healthy rejected (module docstring)."""
+        slot = self.done[cols] % self.slots
+        present = self.block_id[slot, cols] == self.done[cols]
+        self.previous_y[:, cols[~present]] = np.nan     # no neighbour to differ from
+        cols, slot = cols[present], slot[present]
+        self.block_id[slot, cols] = NO_STEP
+        full = self.block_n[slot, :, cols].T == self.block_steps       # (4, n)
+        some = full.any(axis=0)
+        cols, slot, full = cols[some], slot[some], full[:, some]
+        if not cols.size:
             return
-        y = block['y']
-        if self.previous_y is not None:
-            both = full & np.isfinite(self.previous_y)
-            diff = np.where(both, y - self.previous_y, 0.0)
-            self.square_sum = np.where(both, self.noise_forget * self.square_sum + diff ** 2,
-                                       self.square_sum)
-            self.weight = np.where(both, self.noise_forget * self.weight + 1.0, self.weight)
-            self.weight_sq = np.where(both, self.noise_forget ** 2 * self.weight_sq + 1.0,
-                                      self.weight_sq)
-        self.previous_y = np.where(full, y, np.nan)
-        self.tested += 1
-        variance, dof = self._noise()
-        scale = 1.0 / np.sqrt(variance[full])
-        rows = (y[full] * scale, block['J'][full] * scale[:, None],
-                block['G'][full] * scale[:, None])
-        stuck = tuple(int(i) for i in np.flatnonzero(self.decision == STUCK))
-        declared = tuple(int(i) for i in np.flatnonzero(self.decision))
+        y = self.block_y[slot, :, cols].T
+        previous = self.previous_y[:, cols]
+        both = full & np.isfinite(previous)
+        diff = np.where(both, y - previous, 0.0)
+        forget = self.noise_forget
+        self.square_sum[:, cols] = np.where(both, forget * self.square_sum[:, cols] + diff ** 2,
+                                            self.square_sum[:, cols])
+        self.weight[:, cols] = np.where(both, forget * self.weight[:, cols] + 1.0,
+                                        self.weight[:, cols])
+        self.weight_sq[:, cols] = np.where(both, forget ** 2 * self.weight_sq[:, cols] + 1.0,
+                                           self.weight_sq[:, cols])
+        self.previous_y[:, cols] = np.where(full, y, np.nan)
+        self.tested[cols] += 1
+        variance, dof = self._noise(cols)
+        scale = np.where(full, 1.0 / np.sqrt(variance), 0.0)      # a row not full: left out
+        y = (y * scale).T                                         # (n, 4)
+        jac = self.block_j[slot, :, :, cols] * scale.T[:, :, None]    # (n, 4 channels, 4)
+        by_thrust = self.block_g[slot, :, :, cols] * scale.T[:, :, None]
+        # healthy: a common mode on every rotor, for all at once
+        common = jac.sum(axis=2)
+        normal = np.sum(common ** 2, axis=1)
+        c = np.sum(common * y, axis=1) / np.where(normal > 0.0, normal, 1.0)
+        healthy = np.sum((y - common * c[:, None]) ** 2, axis=1)
+        warm = self.tested[cols] > self.warmup_blocks
+        declared = np.count_nonzero(self.decision[:, cols], axis=0)
+        # the level of each vehicle's test: its channels less the common mode and the
+        # declared rotors' parameters
+        threshold = healthy_threshold(self.alpha_block, full.sum(axis=0) - 1 - declared, dof)
+        alone = (declared > 0) | (warm & (healthy > threshold))
+        calm = cols[~alone]
+        self.k_hat[:, calm], self.std[:, calm], self.stuck[:, calm] = 1.0, 0.0, np.nan
+        for n in np.flatnonzero(alone):
+            rows = full[:, n]
+            self._test_one(int(cols[n]), (y[n, rows], jac[n, rows], by_thrust[n, rows]),
+                           float(threshold[n]), float(healthy[n]))
+
+    def _test_one(self, b: int, rows, threshold: float, healthy: float) -> None:
+        """Vehicle b's block beyond the healthy test: detection, release and fit."""
+        decision = self.decision[:, b]
+        stuck = tuple(int(i) for i in np.flatnonzero(decision == STUCK))
+        declared = tuple(int(i) for i in np.flatnonzero(decision))
         losses = tuple(i for i in declared if i not in stuck)
-        baseline = hypothesis(*rows, losses, stuck)[0]      # the declared rotors' model
-        if self.tested > self.warmup_blocks and len(declared) < 2:
-            self._detect(rows, declared, losses, stuck, baseline, dof)
+        # the declared rotors' model
+        baseline = hypothesis(*rows, losses, stuck)[0] if declared else healthy
+        if self.tested[b] > self.warmup_blocks and len(declared) < 2:
+            self._detect(b, rows, declared, losses, stuck, baseline, threshold)
         for i in declared:                      # released once it explains nothing
             without = tuple(j for j in losses if j != i)
             small = (hypothesis(*rows, without, tuple(j for j in stuck if j != i))[0]
                      - baseline) < self.release_level
-            self.quiet[i] = self.quiet[i] + 1 if small else 0
-            if self.quiet[i] >= self.params.release_blocks:
-                self.decision[i], self.quiet[i] = HEALTHY, 0
-        self._fit(rows)
+            self.quiet[i, b] = self.quiet[i, b] + 1 if small else 0
+            if self.quiet[i, b] >= self.params.release_blocks:
+                self.decision[i, b], self.quiet[i, b] = HEALTHY, 0
+        self._fit(b, rows)
 
-    def _detect(self, rows, declared: tuple[int, ...], losses: tuple[int, ...],
-                stuck: tuple[int, ...], baseline: float, dof: float) -> None:
+    def _detect(self, b: int, rows, declared: tuple[int, ...], losses: tuple[int, ...],
+                stuck: tuple[int, ...], baseline: float, threshold: float) -> None:
         """Declare what the block shows beyond the rotors already declared: the model of
         those (healthy when none) is tested against the whole bank; every fault of the bank
         lies in the span of the channels, so that test is the model's whitened residual,
         chi-square (F) with the channels less its parameters as degrees of freedom
-        (``baseline``: that model's residual)."""
-        dims = len(rows[0]) - 1 - len(declared)
-        if dims < 1 or baseline <= healthy_threshold(self.alpha_block, dims, dof):
+        (``baseline``: that model's residual, ``threshold`` its level, inf with no degree of
+        freedom left)."""
+        if baseline <= threshold:
             return
-        self.rejections += 1                    # the model of the declared rotors rejected
+        self.rejections[b] += 1                 # the model of the declared rotors rejected
         others = [i for i in range(4) if i not in declared]
         gain = {(i,): baseline - hypothesis(*rows, losses + (i,), stuck)[0] for i in others}
         single = max(gain, key=gain.get)
@@ -252,59 +313,60 @@ class MultipleModel(FeedbackChannels):
             best = max(pairs, key=pairs.get)
             if pairs[best] - gain[single] > self.pair_level:
                 chosen = best
-        self.decision[list(chosen)] = LOSS
+        self.decision[list(chosen), b] = LOSS
         if not declared:
-            self.window = []                    # the fit starts at the declaration
+            self.window[b] = []                 # the fit starts at the declaration
 
-    def _fit(self, rows: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+    def _fit(self, b: int, rows) -> None:
         """k_hat, its std and each declared rotor's kind from the last ``memory`` seconds of
         blocks since it was declared."""
-        declared = tuple(int(i) for i in np.flatnonzero(self.decision))
-        self.k_hat, self.std, self.stuck = ONES.copy(), np.zeros(4), np.full(4, np.nan)
+        declared = tuple(int(i) for i in np.flatnonzero(self.decision[:, b]))
+        self.k_hat[:, b], self.std[:, b], self.stuck[:, b] = 1.0, 0.0, np.nan
         if not declared:
-            self.window = []
+            self.window[b] = []
             return
-        self.window = (self.window + [rows])[-self.window_blocks:]
-        y, J, G = (np.concatenate(part) for part in zip(*self.window))
+        self.window[b] = (self.window[b] + [rows])[-self.window_blocks:]
+        y, jac, by_thrust = (np.concatenate(part) for part in zip(*self.window[b]))
         if len(declared) == 1:
-            self._single(declared[0], y, J, G)
+            self._single(b, declared[0], y, jac, by_thrust)
             return
         # a pair keeps each rotor's kind: two losses, or a loss beside a stuck rotor
-        stuck = tuple(i for i in declared if self.decision[i] == STUCK)
+        stuck = tuple(i for i in declared if self.decision[i, b] == STUCK)
         losses = tuple(i for i in declared if i not in stuck)
-        _, theta, cov = hypothesis(y, J, G, losses, stuck)
+        _, theta, cov = hypothesis(y, jac, by_thrust, losses, stuck)
         for n, i in enumerate(losses):
-            self._loss(i, theta, cov, 1 + n)
+            self._loss(b, i, theta, cov, 1 + n)
         for n, i in enumerate(stuck):
-            self._stuck(i, float(theta[1 + len(losses) + n]))
+            self._stuck(b, i, float(theta[1 + len(losses) + n]))
 
-    def _loss(self, i: int, theta: np.ndarray, cov: np.ndarray, at: int) -> float:
+    def _loss(self, b: int, i: int, theta: np.ndarray, cov: np.ndarray, at: int) -> float:
         """k_hat and std of rotor i from a fit whose parameter ``at`` is its loss; returns its
         thrust relative to the others' (above 1: more than a loss allows)."""
         scale = 1.0 + theta[0]
         relative = (1.0 + theta[0] + theta[at]) / scale
-        self.std[i] = math.sqrt(max(cov[at, at], 0.0)) / abs(scale)
-        self.k_hat[i] = min(max(relative, 0.0), 1.0)
-        self.decision[i] = LOSS
+        self.std[i, b] = math.sqrt(max(cov[at, at], 0.0)) / abs(scale)
+        self.k_hat[i, b] = min(max(relative, 0.0), 1.0)
+        self.decision[i, b] = LOSS
         return relative
 
-    def _stuck(self, i: int, thrust: float) -> None:
-        self.decision[i] = STUCK
-        self.stuck[i] = max(thrust, 0.0)
-        command = self.last_command[i]
-        self.k_hat[i] = min(max(self.stuck[i] / command, 0.0), 1.0) if command > 0.0 else 0.0
+    def _stuck(self, b: int, i: int, thrust: float) -> None:
+        self.decision[i, b] = STUCK
+        self.stuck[i, b] = max(thrust, 0.0)
+        command = self.last_command[i, b]
+        self.k_hat[i, b] = min(max(self.stuck[i, b] / command, 0.0), 1.0) if command > 0.0 else 0.0
 
-    def _single(self, i: int, y: np.ndarray, J: np.ndarray, G: np.ndarray) -> None:
+    def _single(self, b: int, i: int, y: np.ndarray, jac: np.ndarray,
+                by_thrust: np.ndarray) -> None:
         """One declared rotor: a loss, or stuck when its thrust is above its command or a
         stuck thrust fits the window better (module docstring)."""
-        loss_rss, theta, cov = hypothesis(y, J, G, (i,), ())
-        relative = self._loss(i, theta, cov, 1)
-        stuck_rss, stuck, _ = hypothesis(y, J, G, (), (i,))
-        above = relative - 1.0 > 3.0 * self.std[i]          # more thrust than commanded
+        loss_rss, theta, cov = hypothesis(y, jac, by_thrust, (i,), ())
+        relative = self._loss(b, i, theta, cov, 1)
+        stuck_rss, stuck, _ = hypothesis(y, jac, by_thrust, (), (i,))
+        above = relative - 1.0 > 3.0 * self.std[i, b]         # more thrust than commanded
         better = (loss_rss - stuck_rss > self.params.kind_margin
                   and stuck_rss * self.params.kind_ratio < loss_rss)
         if (above or better) and stuck[1] > 0.0:
-            self._stuck(i, float(stuck[1]))
+            self._stuck(b, i, float(stuck[1]))
 
 
 def hypothesis(y: np.ndarray, J: np.ndarray, G: np.ndarray, losses: tuple[int, ...],
