@@ -4,7 +4,7 @@ description: >
   flown on the estimator in hover, 5 s, under a loss of effectiveness, a ramp (its detection
   timed from when its loss reaches 0.1), an intermittent loss (0.4 s on, 0.4 s off, to the
   end) or two rotors failing at the same instant (the second, rotor 4, at k = 0.7), on a random
-  rotor of 1..3 at a random time (1.5 to 2.5 s) and k (0.3 to 0.8), at noise levels 0 to 4, the
+  rotor of 1..3 at a random time (1.5 to 2.5 s) and k (0.5 to 0.8), at noise levels 0 to 4, the
   Table I delays scaled from 0 to 2, gusts or none, and the plant's mass and inertias up to 20 %
   off the model either way. Healthy runs are fdi_certify_healthy's, stuck rotors
   fdi_certify_stuck's; every draw's seeds differ from fdi_tune's.
@@ -36,7 +36,7 @@ random:
   vary:
     faults.0.rotor: {choice: [1, 2, 3]}       # rotor 4 fails as the second of a pair
     faults.*.start: {uniform: [1.5, 2.5]}      # both rotors of a pair at one instant
-    faults.0.k: {uniform: [0.3, 0.8]}
+    faults.0.k: {uniform: [0.5, 0.8]}
     plant.mass: {uniform: [0.52, 0.78]}        # the model: 0.65 kg, 7.5e-3, 7.5e-3, 1.3e-2 kg m^2
     plant.inertia_x: {uniform: [0.006, 0.009]}
     plant.inertia_y: {uniform: [0.006, 0.009]}

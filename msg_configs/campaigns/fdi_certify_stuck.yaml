@@ -1,9 +1,10 @@
 name: fdi_certify_stuck
 description: >
   A stuck rotor, certified: fdi_certify's flight with a random rotor of 1..4 stuck from a random
-  time (1.5 to 2.5 s) at a thrust at least 0.3 N from the hover command (1.59 N; closer, nothing
-  tells it from a healthy rotor), at noise levels 0 to 4, the Table I delays scaled from 0 to 2,
-  gusts or none, and the plant's mass and inertias up to 20 % off the model either way.
+  time (1.5 to 2.5 s) at a thrust of 0.6 to 2.3 N, at noise levels 0 to 4, the Table I delays
+  scaled from 0 to 2, gusts or none, and the plant's mass and inertias up to 20 % off the model
+  either way. A run counts where its thrust is at least 0.3 N from its plant's hover thrust
+  (1.27 to 1.91 N; closer, nothing tells a stuck rotor from a healthy one).
 base: hover_fault_ekf
 set:
   duration: 5.0

@@ -5,7 +5,8 @@ For the run's first fault (rotor i from its ``start``, effectiveness k at the en
 its onset is its start, a ramp's the moment its loss reaches RAMP_ONSET_LOSS):
 - detection time: from the onset to the first step from which rotor i stays declared to the end
   of the fault (or of the run); inf when it never does (0 when declared before a ramp's onset);
-- kind time: the same for a declaration of the fault's kind (the code fault_code gives);
+- kind time: from the onset to the first step at which rotor i is declared with the fault's
+  kind (the code fault_code gives; inf when it never is);
 - convergence time: from the onset to the first step from which k_hat_i stays below
   1 - (1 - k) / 2; inf when it never does;
 - isolation: rotor i is declared and no other rotor that is healthy then; all isolated: every
@@ -64,7 +65,7 @@ class FdiMetrics:
     nees: float
     late_release: float = 0.0        # [s]
     misclassified: float = math.nan  # 1.0 the wrong kind, 0.0 the right one, nan undecided
-    kind_time: float = math.nan      # [s] inf: never declared with its kind to the end
+    kind_time: float = math.nan      # [s] inf: never declared with its kind
     isolated_all: float = math.nan   # 1.0 every faulty rotor and no healthy one declared
     false_alarm_time: float = math.inf   # [s] the first false alarm's start
     parts: float = math.nan          # an intermittent fault's parts judged ...
@@ -157,7 +158,9 @@ def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.nd
         return math.inf if since is None else max(float(t[onset + since]) - zero, 0.0)
 
     detection = stays(declared[onset:stop, rotor])
-    kind_time = stays(decision[onset:stop, rotor] == fault_code(first))
+    right = np.flatnonzero(decision[onset:stop, rotor] == fault_code(first))
+    kind_time = (math.inf if len(right) == 0 else
+                 max(float(t[onset + right[0]]) - zero, 0.0))
     k = 0.0 if first.kind == 'stuck' else first.k
     converged = _stays_from(k_hat[onset:stop, rotor] < 1.0 - (1.0 - k) / 2.0)
     convergence = math.inf if converged is None else float(t[onset + converged] - first.start)

@@ -25,7 +25,8 @@ from quad_ftc_ros.reports import figures, verdicts
 from quad_ftc_ros.reports.tables import computed_phrase, ENVELOPE_HEADER, render_table
 
 FAULTY = [name for name in PAPER_SCENARIOS if name != 'nominal'] + ['hover_fault']
-WAYS = (('ftsmc', None), ('aftsmc', None), ('aftsmc', 'ekf'))    # (law, estimator)
+WAYS = (('ftsmc', None), ('aftsmc', None), ('aftsmc', 'ekf'),
+        ('aftsmc', 'mm'))                      # (law, estimator)
 LEVEL_1_X = 0.01           # [m] the position std of noise level 1 (docs/SCENARIOS.md)
 TARGET_DETECTION = (0.150, 0.300)     # [s] median and 95th percentile
 TARGET_ISOLATION = 0.99

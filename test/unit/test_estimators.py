@@ -189,18 +189,18 @@ def test_the_kind_of_a_declaration_is_judged_at_its_end(kind, thrust, code, wron
                                   decision).misclassified)
 
 
-def test_the_kind_time_counts_to_where_the_right_kind_stays():
+def test_the_kind_time_counts_to_the_first_declaration_of_the_right_kind():
     t = np.arange(10) * 0.1
     truth = np.ones((10, 4))
     decision = np.zeros((10, 4))
-    decision[4:, 1] = 1                       # a loss from 0.4 s, stuck for good from 0.7 s
+    decision[4:, 1] = 1                       # a loss from 0.4 s, stuck from 0.7 s
     decision[7:, 1] = 2
     fault = dataclasses.replace(load_scenario('hover_fault').faults[0], rotor=2, start=0.3,
                                 k=0.0, kind='stuck', thrust=0.8)
     figures = fdi_metrics(t, [fault], truth, truth, np.full((10, 4), 0.1), decision)
     assert figures.detection_time == pytest.approx(0.1)
     assert figures.kind_time == pytest.approx(0.4)
-    decision[9, 1] = 1                        # the kind lost at the end: never for good
+    decision[7:, 1] = 1                       # a loss to the end: never the right kind
     assert fdi_metrics(t, [fault], truth, truth, np.full((10, 4), 0.1),
                        decision).kind_time == math.inf
 

@@ -100,6 +100,15 @@ def test_two_rotors_failing_together_are_both_declared():
     np.testing.assert_allclose(result.fault_estimate[-1], [0.7, 0.75, 1.0, 1.0], atol=0.005)
 
 
+def test_two_opposite_rotors_losing_alike_are_two_losses_not_the_other_two_making_more():
+    """Rotors 2 and 4 (one spin, opposite) at the same k: a common loss with rotors 1 and 3
+    making more fits as well; a pair is two losses."""
+    result = run(faults=[{'rotor': 2, 'k': 0.7, 'start': 1.0},
+                         {'rotor': 4, 'k': 0.7, 'start': 1.0}])
+    assert result.fault_decision[-1].tolist() == [0, LOSS, 0, LOSS]
+    np.testing.assert_allclose(result.fault_estimate[-1], [1.0, 0.7, 1.0, 0.7], atol=0.005)
+
+
 def test_under_heavy_noise_a_second_rotor_needs_evidence_beyond_the_first_ones_model():
     """Level 4: a loss of rotor 1 looks, but for the yaw channel, like rotor 3 making more;
     once rotor 1 is declared, its model (not healthy) is what a block must reject."""

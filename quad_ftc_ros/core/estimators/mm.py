@@ -309,9 +309,15 @@ class MultipleModel(FeedbackBatch):
         single = max(gain, key=gain.get)
         chosen = single
         if not declared:                        # two at once, if they fit better by enough
-            pairs = {p: baseline - hypothesis(*rows, p, stuck)[0] for p in PAIRS}
-            best = max(pairs, key=pairs.get)
-            if pairs[best] - gain[single] > self.pair_level:
+            pairs = {}
+            for pair in PAIRS:
+                rss, theta, _ = hypothesis(*rows, pair, stuck)
+                # two losses, each rotor making less: equal losses of two opposite rotors
+                # fit as well as a common loss with the other two making more
+                if np.all(theta[1:] < 0.0):
+                    pairs[pair] = baseline - rss
+            best = max(pairs, key=pairs.get, default=None)
+            if best is not None and pairs[best] - gain[single] > self.pair_level:
                 chosen = best
         self.decision[list(chosen), b] = LOSS
         if not declared:

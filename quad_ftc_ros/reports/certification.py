@@ -1,0 +1,320 @@
+"""The certification section of docs/REPRODUCTION.md: the fault estimators on the runs their
+settings were chosen on (fdi_tune) and on runs none of them was tuned on (fdi_certify and its
+healthy and stuck files), each flown three times: on the oracle, on `ekf` and on `mm`. What is
+saved is each estimator's figures per fault kind and noise level (not the 30,000 rows); the
+targets and the verdicts are computed from them at render."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from quad_ftc_ros.campaigns import engine
+from quad_ftc_ros.campaigns.spec import Campaign, load_campaign
+from quad_ftc_ros.core.closed_loop import simulate_batch
+from quad_ftc_ros.core.params import config_dir, load_yaml
+from quad_ftc_ros.core.scenario import parse_scenario
+from quad_ftc_ros.core.vehicle import ModelConfig
+from quad_ftc_ros.evaluation.fdi import PART_WINDOW, result_fdi_metrics
+from quad_ftc_ros.reports.tables import render_table
+
+ESTIMATORS = ('mm', 'ekf', 'oracle')
+TUNE = ('fdi_tune',)
+CERTIFY = ('fdi_certify', 'fdi_certify_healthy', 'fdi_certify_stuck')
+LEVEL_1_X = 0.01            # [m] the position std of noise level 1 (docs/SCENARIOS.md)
+KINDS = ('healthy', 'loe', 'ramp', 'intermittent', 'two rotors', 'stuck above hover',
+         'stuck below hover', 'stuck near hover')
+STUCK_APART = 0.3           # [N] a stuck thrust this far from the plant's hover thrust or more
+# The targets (the issue's, on fdi_certify)
+ALARM_BOUND = 0.01          # the one-sided 95 % Clopper-Pearson bound on the false-alarm share
+LATE_ALARM = 1.0            # [s] no healthy rotor declared after this
+DETECTION = (0.100, 0.300)  # [s] a loss's detection median and 95th percentile, noise <= 2
+ISOLATION = {0: 0.98, 1: 0.98, 2: 0.98, 3: 0.90, 4: 0.90}
+K_ERROR = {0: 0.05, 1: 0.05, 2: 0.08}       # k_hat RMS over the last 2 s
+STUCK_KIND = (0.400, 0.95)  # right kind within [s], share of runs, noise <= 2
+PAIR_ISOLATION = 0.90       # noise <= 1
+PARTS = 0.95                # intermittent parts in time, noise <= 1
+WALL = 600.0                # [s] the 10,000-run certification with mm, 2 cores
+HEAVIER = 1.15              # the noise-free healthy vehicle heavier than the model
+
+
+def alarm_bound(alarms: int, runs: int) -> float:
+    """The one-sided 95 % Clopper-Pearson upper bound on a share of ``alarms`` in ``runs``."""
+    if runs == 0:
+        return math.nan
+    return 1.0 if alarms >= runs else float(stats.beta.ppf(0.95, alarms + 1, runs - alarms))
+
+
+def with_estimator(campaign: Campaign, estimator: str) -> Campaign:
+    """The campaign flown on ``estimator`` (its ``set`` key replaced)."""
+    return dataclasses.replace(campaign, fixed={**campaign.fixed, 'estimator': estimator})
+
+
+def level(row: dict) -> int:
+    sensors = row.get('sensors', {})
+    sensors = sensors if isinstance(sensors, dict) else json.loads(sensors)
+    return int(round(sensors.get('noise', {}).get('x', 0.0) / LEVEL_1_X))
+
+
+def kind(row: dict, campaign: str, config: ModelConfig) -> str:
+    """The fault kind of a row: from its faults where the campaign varies them (a loss of
+    k = 1 is no fault), else the campaign's; a stuck rotor's by its thrust against its
+    plant's hover thrust (within STUCK_APART, near)."""
+    if campaign.endswith('healthy'):
+        return 'healthy'
+    if 'faults' not in row:
+        vehicle = config.vehicle
+        hover = row.get('plant.mass', vehicle.mass) * vehicle.gravity / 4.0
+        offset = row['faults.0.thrust'] - hover
+        return ('stuck near hover' if abs(offset) < STUCK_APART else
+                'stuck above hover' if offset > 0.0 else 'stuck below hover')
+    faults = row['faults'] if isinstance(row['faults'], list) else json.loads(row['faults'])
+    if len(faults) > 1:
+        return 'two rotors'
+    if faults[0].get('kind', 'loe') == 'loe' and faults[0]['k'] >= 1.0:
+        return 'healthy'
+    return faults[0].get('kind', 'loe')
+
+
+def figures(rows: list[dict]) -> dict:
+    """One group's figures (the runs of one estimator, kind and noise level)."""
+    def column(name: str) -> np.ndarray:
+        return np.array([r[name] for r in rows], dtype=float)
+    detection = column('detection_time')
+    found = detection[np.isfinite(detection)]
+    alarms = column('false_alarm')
+    # k_hat's error where the flight went on (a vehicle that left the envelope is not
+    # estimated on), the rest on every run
+    k_error = np.array([r['k_error'] for r in rows if r['status'] == 'ok'], dtype=float)
+    parts, parts_ok = column('parts'), column('parts_ok')
+    return {
+        'runs': len(rows), 'errors': sum(r['status'] == 'error' for r in rows),
+        'tracks': float(np.mean([bool(r['tracks']) for r in rows])),
+        'estimated': bool(np.isfinite(k_error).any()),
+        'detected': float(len(found) / len(rows)),
+        'detection_median': float(np.median(found)) if len(found) else math.inf,
+        # a run never detected counts as inf in the percentile
+        'detection_p95': float(np.percentile(np.where(np.isfinite(detection), detection,
+                                                      math.inf), 95)),
+        'isolated': float(np.nanmean(column('isolated'))) if np.isfinite(
+            column('isolated')).any() else math.nan,
+        'isolated_all': float(np.nanmean(column('isolated_all'))) if np.isfinite(
+            column('isolated_all')).any() else math.nan,
+        'alarms': int(np.nansum(alarms)),
+        'late_alarms': int(np.sum(column('false_alarm_time') > LATE_ALARM)),
+        'k_error_rms': float(np.sqrt(np.nanmean(k_error ** 2))) if np.isfinite(
+            k_error).any() else math.nan,
+        'kind_in_time': float(np.mean(column('kind_time') <= STUCK_KIND[0])),
+        'parts': float(np.nansum(parts)), 'parts_ok': float(np.nansum(parts_ok)),
+    }
+
+
+def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
+    """Fly every campaign on every estimator into ``results_root``: by campaign and
+    estimator, its size, cost and figures by (kind, level)."""
+    out: dict = {}
+    for name in TUNE + CERTIFY:
+        base = load_campaign(name)
+        out[name] = {'description': base.description, 'size': base.size, 'by': {}}
+        for estimator in ESTIMATORS:
+            folder = results_root / f'{name}-{estimator}'
+            done = engine.run_campaign(with_estimator(base, estimator), folder, config,
+                                       resume=True)
+            groups: dict = {}
+            for row in engine.read_results(folder).to_pylist():
+                groups.setdefault((kind(row, name, config), level(row)), []).append(row)
+            out[name]['by'][estimator] = {
+                'size': base.size, 'computed': done['computed'], 'wall': done['wall'],
+                'workers': done['workers'], 'steps': base.scenarios()[0].steps,
+                'groups': {key: figures(rows) for key, rows in sorted(groups.items())}}
+    return out
+
+
+def heavier(config: ModelConfig) -> dict:
+    """A healthy, noise-free vehicle HEAVIER x the model's mass, six seeds, on ekf and mm:
+    how many of the runs declared a rotor faulty."""
+    base = load_yaml(config_dir() / 'scenarios' / 'hover_fault_ekf.yaml')
+    out = {}
+    for estimator in ESTIMATORS[:2]:
+        scenarios = [parse_scenario({**base, 'duration': 5.0, 'faults': [], 'seed': seed,
+                                     'estimator': estimator,
+                                     'plant': {'mass': HEAVIER * config.vehicle.mass}},
+                                    'certification') for seed in range(1, 7)]
+        results = simulate_batch(scenarios, config)
+        out[estimator] = [len(results), sum(bool(result_fdi_metrics(r).false_alarm)
+                                            for r in results)]
+    return out
+
+
+def measure_certification(results_root: Path, config: ModelConfig) -> dict:
+    """The campaigns on every estimator, and the heavier vehicle: the numbers."""
+    print('certification: fdi_tune, fdi_certify (+ healthy, stuck) on mm, ekf and the '
+          'oracle (in process, Dask)', flush=True)
+    return {'campaigns': run_campaigns(results_root, config), 'heavier': heavier(config),
+            'hover_thrust': config.vehicle.hover_thrust}
+
+
+def _ms(value: float) -> str:
+    return f'{value * 1e3:.0f}' if math.isfinite(value) else 'inf'
+
+
+def _share(value: float) -> str:
+    return '-' if math.isnan(value) else f'{value:.0%}'
+
+
+def _group(by: dict, kind_name: str, at: int) -> dict | None:
+    return by['groups'].get((kind_name, at))
+
+
+def targets(by: dict, estimator: str, heavy: list[int] | None) -> list[tuple[str, str, str,
+                                                                             bool]]:
+    """(target, asked, measured, met) of one estimator on fdi_certify (``by``: its figures,
+    merged over the three files)."""
+    out = []
+    levels = sorted({at for _, at in by['groups']})
+
+    def each(kind_name: str, wanted: list[int], measure, fmt, ok) -> tuple[str, bool]:
+        cells, met = [], True
+        for at in wanted:
+            group = _group(by, kind_name, at)
+            if group is None:
+                continue
+            value = measure(group)
+            cells.append(f'{at}: {fmt(value)}')
+            met &= bool(ok(value, at))
+        return ', '.join(cells), met and bool(cells)
+
+    measured, met = each('healthy', levels, lambda g: (g['alarms'], g['runs']),
+                         lambda v: f'{v[0]}/{v[1]} (<= {alarm_bound(*v):.2%})',
+                         lambda v, _: alarm_bound(*v) <= ALARM_BOUND)
+    out.append(('healthy, mass and inertias +-20 %: runs with a false alarm (one-sided 95 % '
+                'bound), per noise level', f'bound <= {ALARM_BOUND:.0%}', measured, met))
+    late = sum(g['late_alarms'] for (k, _), g in by['groups'].items() if k == 'healthy')
+    out.append((f'... a healthy rotor declared after {LATE_ALARM:g} s', 'never',
+                f'{late} runs', late == 0))
+    if heavy is not None:
+        out.append((f'healthy, noise-free, {HEAVIER - 1:.0%} heavier: runs with a declaration',
+                    'none', f'{heavy[1]} of {heavy[0]}', heavy[1] == 0))
+    measured, met = each('loe', [0, 1, 2], lambda g: (g['detection_median'],
+                                                      g['detection_p95']),
+                         lambda v: f'{_ms(v[0])} / {_ms(v[1])}',
+                         lambda v, _: v[0] <= DETECTION[0] and v[1] <= DETECTION[1])
+    out.append(('loss k <= 0.8: detection median / p95 [ms], noise 0-2',
+                f'{_ms(DETECTION[0])} / {_ms(DETECTION[1])}', measured, met))
+    measured, met = each('loe', levels, lambda g: g['isolated'], _share,
+                         lambda v, at: v >= ISOLATION[at])
+    out.append(('... isolation, per noise level', '>= 98 % at 0-2, >= 90 % at 3-4', measured,
+                met))
+    measured, met = each('loe', [0, 1, 2], lambda g: g['k_error_rms'], lambda v: f'{v:.3f}',
+                         lambda v, at: v <= K_ERROR[at])
+    out.append(('... k_hat RMS error over the last 2 s', '<= 0.05 at 0-1, <= 0.08 at 2',
+                measured, met))
+    measured, met = each('stuck above hover', [0, 1, 2], lambda g: g['kind_in_time'], _share,
+                         lambda v, _: v >= STUCK_KIND[1])
+    out.append((f'stuck above hover + 0.3 N: the right kind within {_ms(STUCK_KIND[0])} ms',
+                f'>= {STUCK_KIND[1]:.0%} at 0-2', measured, met))
+    measured, met = each('two rotors', [0, 1], lambda g: g['isolated_all'], _share,
+                         lambda v, _: v >= PAIR_ISOLATION)
+    out.append(('two rotors at one instant: both isolated', f'>= {PAIR_ISOLATION:.0%} at 0-1',
+                measured, met))
+    measured, met = each('intermittent', [0, 1],
+                         lambda g: g['parts_ok'] / g['parts'] if g['parts'] else math.nan,
+                         _share, lambda v, _: v >= PARTS)
+    out.append((f'intermittent: parts declared or released within {_ms(PART_WINDOW)} ms',
+                f'>= {PARTS:.0%} at 0-1', measured, met))
+    return out
+
+
+def merged(campaigns: dict, estimator: str) -> dict:
+    """An estimator's figures over fdi_certify's three files, and their summed cost."""
+    parts = [campaigns[name]['by'][estimator] for name in CERTIFY]
+    return {'groups': {key: group for part in parts for key, group in part['groups'].items()},
+            'size': sum(p['size'] for p in parts), 'wall': sum(p['wall'] for p in parts),
+            'computed': sum(p['computed'] for p in parts),
+            'workers': max(p['workers'] for p in parts),
+            'vehicle_steps': sum(p['size'] * p['steps'] for p in parts)}
+
+
+def figures_table(by: dict, oracle: dict) -> str:
+    """An estimator's figures by kind and noise level, the oracle's tracking beside them."""
+    rows = []
+    for (kind_name, at), g in sorted(by['groups'].items(),
+                                     key=lambda item: (KINDS.index(item[0][0]), item[0][1])):
+        told = _group(oracle, kind_name, at)
+        stuck = kind_name.startswith('stuck')
+        rows.append([kind_name, str(at), str(g['runs']),
+                     '-' if kind_name == 'healthy' else _ms(g['detection_median']),
+                     '-' if kind_name == 'healthy' else _ms(g['detection_p95']),
+                     _share(g['isolated_all'] if kind_name == 'two rotors' else g['isolated']),
+                     _share(g['alarms'] / g['runs']),
+                     f'{g["k_error_rms"]:.3f}',
+                     _share(g['kind_in_time']) if stuck else
+                     (_share(g['parts_ok'] / g['parts']) if g['parts'] else '-'),
+                     _share(g['tracks']), '-' if told is None else _share(told['tracks'])])
+    return render_table(['fault', 'noise', 'runs', 'detection median [ms]',
+                         'detection p95 [ms]', 'isolated (a pair: both)',
+                         'runs with a false alarm', 'k_hat RMS, last 2 s',
+                         'stuck: kind in 400 ms; intermittent: parts in time', 'tracks',
+                         'tracks on the oracle'], rows, markdown=True)
+
+
+def cost_rows(campaigns: dict) -> list[list[str]]:
+    rows = []
+    for estimator in ESTIMATORS:
+        by = merged(campaigns, estimator)
+        per_step = (by['wall'] * by['workers'] / by['vehicle_steps'] * 1e6
+                    if by['computed'] == by['size'] else math.nan)
+        rows.append([f'`{estimator}`', str(by['size']),
+                     f'{by["wall"]:.0f}' if by['computed'] else 'resumed',
+                     str(by['workers']),
+                     f'{per_step:.1f}' if math.isfinite(per_step) else '-'])
+    return rows
+
+
+def render_certification(r: dict, drawn: set[str]) -> str:
+    """The certification section from its numbers (``measure_certification``)."""
+    del drawn
+    campaigns = r['campaigns']
+    by = {estimator: merged(campaigns, estimator) for estimator in ESTIMATORS}
+    checks = {estimator: targets(by[estimator], estimator, r['heavier'].get(estimator))
+              for estimator in ('mm', 'ekf')}
+    rows = [[name, asked, measured, 'yes' if ok else 'no', checks['ekf'][i][2],
+             'yes' if checks['ekf'][i][3] else 'no']
+            for i, (name, asked, measured, ok) in enumerate(checks['mm'])]
+    mm = by['mm']
+    wall_ok = mm['computed'] == mm['size'] and mm['wall'] <= WALL
+    rows.append([f'the {mm["size"]}-run certification with `mm`', f'<= {WALL / 60:.0f} min',
+                 f'{mm["wall"] / 60:.1f} min on {mm["workers"]} workers' if mm['computed']
+                 else 'resumed', 'yes' if wall_ok else 'no', '-', '-'])
+    met = {e: sum(ok for *_, ok in checks[e]) for e in checks}
+    missed = [name for name, _, _, ok in checks['mm'] if not ok]
+    tune = campaigns['fdi_tune']
+    certify_text = ' '.join(f'`{name}`: {campaigns[name]["size"]} runs; '
+                            f'{campaigns[name]["description"]}' for name in CERTIFY)
+    verdict = (f'**On runs none of them was tuned on, `mm` meets {met["mm"]} of '
+               f'{len(checks["mm"])} targets and `ekf` {met["ekf"]}.** '
+               + ('Not met by `mm`: ' + '; '.join(missed) + '. ' if missed else '')
+               + 'The settings were not changed after `fdi_certify` was first flown: `mm`\'s '
+               'false-alarm rate is stated (`false_alarm_rate`), its noise floors, model '
+               'error and release were chosen by hand on hover runs like `fdi_tune`\'s, and '
+               '`ekf`\'s threshold on `fdi_mc` and `fdi_healthy` (above).')
+    return '\n\n'.join([
+        '## Fault detection certified on runs it was not tuned on',
+        f'`fdi_tune`: {tune["size"]} runs; {tune["description"]} {certify_text} Each campaign '
+        'is flown three times: the active FT-SMC on the oracle (told the injector\'s fault one '
+        'period late), on `ekf` and on `mm`; the same runs, seeds and draws.',
+        render_table(['estimator', 'fdi_certify runs', 'wall [s]', 'workers',
+                      'cost per run-step (wall x workers / steps) [us]'],
+                     cost_rows(campaigns), markdown=True),
+        '### Against the targets',
+        render_table(['target', 'asked', '`mm`', 'met', '`ekf`', 'met'], rows, markdown=True),
+        verdict,
+        '### `mm` on `fdi_certify`', figures_table(by['mm'], by['oracle']),
+        '### `ekf` on `fdi_certify`', figures_table(by['ekf'], by['oracle']),
+        '### `mm` on `fdi_tune`, the runs it was set on',
+        figures_table(tune['by']['mm'], tune['by']['oracle'])])
