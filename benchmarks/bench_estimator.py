@@ -4,7 +4,9 @@ oracle it replaces, measured in one run on this machine.
 - in process: `simulate` of hover_fault (aftsmc on the oracle), hover_fault_ekf (aftsmc on
   the EKF) and the same on `mm` (the multiple-model test), 20 s, 4000 steps, best of REPEATS;
   and BATCH EKF runs stepped together
-  (`simulate_batch`, one estimator per vehicle) against the same runs one by one;
+  (`simulate_batch`, one estimator per vehicle) against the same runs one by one, and the same
+  on mm (one estimator for the batch, as arrays) with its cost per vehicle-step in a batch of
+  MM_BATCH;
 - in the graph: `quad-ftc run` of both (separate processes, and composed), the loop's wall
   time from the plant's log; median of ROUNDS interleaved rounds.
 
@@ -26,6 +28,7 @@ from quad_ftc_ros.core.vehicle import load_model_config
 
 ROUNDS = 3
 BATCH = 16
+MM_BATCH = 256
 PAIR = ('hover_fault', 'hover_fault_ekf')      # the oracle, the EKF; the same flight otherwise
 
 
@@ -51,6 +54,16 @@ def in_process(config) -> None:
     together = best_wall_time(lambda: simulate_batch(many, config))
     print(f'  {BATCH} EKF runs of {ekf.duration:g} s: one by one {alone:.2f} s, batched '
           f'{together:.2f} s (batched / alone: {together / alone:.2f})')
+    # mm steps a batch as arrays: one estimator for all its vehicles
+    on_mm = [dataclasses.replace(s, estimator=parse_estimator('mm', 'bench')) for s in many]
+    alone = best_wall_time(lambda: [simulate(s, config) for s in on_mm])
+    together = best_wall_time(lambda: simulate_batch(on_mm, config))
+    big = [dataclasses.replace(s, seed=s.seed + BATCH * i) for i in range(MM_BATCH // BATCH)
+           for s in on_mm]
+    large = best_wall_time(lambda: simulate_batch(big, config))
+    print(f'  {BATCH} mm runs: one by one {alone:.2f} s, batched {together:.2f} s (batched / '
+          f'alone: {together / alone:.2f}); {MM_BATCH} batched: '
+          f'{large / (MM_BATCH * ekf.steps) * 1e6:.1f} us per vehicle-step')
 
 
 def in_graph() -> None:

@@ -24,6 +24,9 @@ from quad_ftc_ros.evaluation.fdi import PART_WINDOW, result_fdi_metrics
 from quad_ftc_ros.reports.tables import render_table
 
 ESTIMATORS = ('mm', 'ekf', 'oracle')
+# The share of fdi_certify's draws each estimator flies: ekf, a Python filter per vehicle,
+# flies the first fifth of each cell's draws (~14x mm's cost per run)
+DRAWS_SHARE = {'mm': 1, 'ekf': 5, 'oracle': 1}
 TUNE = ('fdi_tune',)
 CERTIFY = ('fdi_certify', 'fdi_certify_healthy', 'fdi_certify_stuck')
 LEVEL_1_X = 0.01            # [m] the position std of noise level 1 (docs/SCENARIOS.md)
@@ -41,6 +44,10 @@ PAIR_ISOLATION = 0.90       # noise <= 1
 PARTS = 0.95                # intermittent parts in time, noise <= 1
 WALL = 600.0                # [s] the 10,000-run certification with mm, 2 cores
 HEAVIER = 1.15              # the noise-free healthy vehicle heavier than the model
+# A run on the oracle that keeps the vehicle: the runs an estimator is judged on
+HELD_TILT = 45.0            # [deg]
+HELD_ALTITUDE = 0.5         # [m]
+HELD_POSITION = 1.0         # [m] at the end, each of x and y
 
 
 def alarm_bound(alarms: int, runs: int) -> float:
@@ -50,9 +57,11 @@ def alarm_bound(alarms: int, runs: int) -> float:
     return 1.0 if alarms >= runs else float(stats.beta.ppf(0.95, alarms + 1, runs - alarms))
 
 
-def with_estimator(campaign: Campaign, estimator: str) -> Campaign:
-    """The campaign flown on ``estimator`` (its ``set`` key replaced)."""
-    return dataclasses.replace(campaign, fixed={**campaign.fixed, 'estimator': estimator})
+def with_estimator(campaign: Campaign, estimator: str, share: int = 1) -> Campaign:
+    """The campaign flown on ``estimator`` (its ``set`` key replaced), over the first
+    1/``share`` of each cell's draws."""
+    return dataclasses.replace(campaign, fixed={**campaign.fixed, 'estimator': estimator},
+                               draws=max(1, campaign.draws // share))
 
 
 def level(row: dict) -> int:
@@ -87,26 +96,28 @@ def figures(rows: list[dict]) -> dict:
         return np.array([r[name] for r in rows], dtype=float)
     detection = column('detection_time')
     found = detection[np.isfinite(detection)]
-    alarms = column('false_alarm')
+    alarms, alarm_at = column('false_alarm'), column('false_alarm_time')
     # k_hat's error where the flight went on (a vehicle that left the envelope is not
     # estimated on), the rest on every run
     k_error = np.array([r['k_error'] for r in rows if r['status'] == 'ok'], dtype=float)
     parts, parts_ok = column('parts'), column('parts_ok')
+    # a run never detected counts as inf in the percentile (inf - inf between two of them)
+    with np.errstate(invalid='ignore'):
+        p95 = float(np.nan_to_num(np.percentile(np.where(np.isfinite(detection), detection,
+                                                         math.inf), 95), nan=math.inf))
     return {
         'runs': len(rows), 'errors': sum(r['status'] == 'error' for r in rows),
         'tracks': float(np.mean([bool(r['tracks']) for r in rows])),
         'estimated': bool(np.isfinite(k_error).any()),
         'detected': float(len(found) / len(rows)),
         'detection_median': float(np.median(found)) if len(found) else math.inf,
-        # a run never detected counts as inf in the percentile
-        'detection_p95': float(np.percentile(np.where(np.isfinite(detection), detection,
-                                                      math.inf), 95)),
+        'detection_p95': p95,
         'isolated': float(np.nanmean(column('isolated'))) if np.isfinite(
             column('isolated')).any() else math.nan,
         'isolated_all': float(np.nanmean(column('isolated_all'))) if np.isfinite(
             column('isolated_all')).any() else math.nan,
         'alarms': int(np.nansum(alarms)),
-        'late_alarms': int(np.sum(column('false_alarm_time') > LATE_ALARM)),
+        'late_alarms': int(np.sum(np.isfinite(alarm_at) & (alarm_at > LATE_ALARM))),
         'k_error_rms': float(np.sqrt(np.nanmean(k_error ** 2))) if np.isfinite(
             k_error).any() else math.nan,
         'kind_in_time': float(np.mean(column('kind_time') <= STUCK_KIND[0])),
@@ -114,24 +125,65 @@ def figures(rows: list[dict]) -> dict:
     }
 
 
+def _fly(campaign: Campaign, estimator: str, share: int, folder: Path,
+         config: ModelConfig) -> tuple[Campaign, dict, list[dict]]:
+    flown = with_estimator(campaign, estimator, share)
+    done = engine.run_campaign(flown, folder, config, resume=True)
+    return flown, done, engine.read_results(folder).to_pylist()
+
+
+def held(row: dict) -> bool:
+    """The run kept the vehicle: it did not leave the envelope, its tilt stayed below
+    HELD_TILT and its altitude within HELD_ALTITUDE, and it ended within HELD_POSITION of
+    the reference on each axis (a gust may keep it from the tracking criterion's 5 cm)."""
+    return (row['status'] == 'ok' and row['max_tilt_deg'] < HELD_TILT
+            and row['altitude_dip'] <= HELD_ALTITUDE
+            and abs(row['final_error_x']) <= HELD_POSITION
+            and abs(row['final_error_y']) <= HELD_POSITION)
+
+
+def grouped(rows: list[dict], told: list[dict], campaign: str,
+            config: ModelConfig) -> tuple[dict, dict]:
+    """A campaign's rows by (kind, noise level): all of them, and those whose run on the
+    oracle (``told``, the same run ids) holds the vehicle (``held``)."""
+    recoverable = {r['run_id'] for r in told if held(r)}
+    groups: dict = {}
+    kept: dict = {}
+    for row in rows:
+        key = (kind(row, campaign, config), level(row))
+        groups.setdefault(key, []).append(row)
+        if row['run_id'] in recoverable:
+            kept.setdefault(key, []).append(row)
+    return groups, kept
+
+
 def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
-    """Fly every campaign on every estimator into ``results_root``: by campaign and
-    estimator, its size, cost and figures by (kind, level)."""
+    """Fly every campaign on every estimator into ``results_root``, and on the oracle over
+    the same draws: by campaign and estimator, its size, cost and figures by (kind, level),
+    over all runs and over the recoverable ones (those the oracle flies to the end: a law
+    told the fault keeps the vehicle)."""
     out: dict = {}
     for name in TUNE + CERTIFY:
         base = load_campaign(name)
         out[name] = {'description': base.description, 'size': base.size, 'by': {}}
         for estimator in ESTIMATORS:
-            folder = results_root / f'{name}-{estimator}'
-            done = engine.run_campaign(with_estimator(base, estimator), folder, config,
-                                       resume=True)
-            groups: dict = {}
-            for row in engine.read_results(folder).to_pylist():
-                groups.setdefault((kind(row, name, config), level(row)), []).append(row)
+            share = DRAWS_SHARE[estimator] if name in CERTIFY else 1
+            suffix = '' if share == 1 else f'-1of{share}'
+            flown, done, rows = _fly(base, estimator, share,
+                                     results_root / f'{name}-{estimator}{suffix}', config)
+            if estimator == 'oracle' or share == 1:
+                told = rows if estimator == 'oracle' else None
+            else:
+                told = _fly(base, 'oracle', share,
+                            results_root / f'{name}-oracle{suffix}', config)[2]
+            if told is None:
+                told = _fly(base, 'oracle', 1, results_root / f'{name}-oracle', config)[2]
+            groups, kept = grouped(rows, told, name, config)
             out[name]['by'][estimator] = {
-                'size': base.size, 'computed': done['computed'], 'wall': done['wall'],
-                'workers': done['workers'], 'steps': base.scenarios()[0].steps,
-                'groups': {key: figures(rows) for key, rows in sorted(groups.items())}}
+                'size': flown.size, 'computed': done['computed'], 'wall': done['wall'],
+                'workers': done['workers'], 'steps': flown.scenarios()[0].steps,
+                'groups': {key: figures(rows) for key, rows in sorted(groups.items())},
+                'recoverable': {key: figures(rows) for key, rows in sorted(kept.items())}}
     return out
 
 
@@ -168,6 +220,11 @@ def _share(value: float) -> str:
 
 
 def _group(by: dict, kind_name: str, at: int) -> dict | None:
+    """The figures an estimator is judged on: its recoverable runs, but for a stuck rotor
+    all of them (none is recoverable with yaw held; its kind is judged within
+    STUCK_KIND's time of the onset, before the vehicle is lost)."""
+    if kind_name.startswith('stuck'):
+        return by['all'].get((kind_name, at))
     return by['groups'].get((kind_name, at))
 
 
@@ -231,36 +288,43 @@ def targets(by: dict, estimator: str, heavy: list[int] | None) -> list[tuple[str
 
 
 def merged(campaigns: dict, estimator: str) -> dict:
-    """An estimator's figures over fdi_certify's three files, and their summed cost."""
+    """An estimator's figures over fdi_certify's three files (its recoverable runs as
+    ``groups``, all of them as ``all``), and their summed cost."""
     parts = [campaigns[name]['by'][estimator] for name in CERTIFY]
-    return {'groups': {key: group for part in parts for key, group in part['groups'].items()},
+    return {'groups': {key: group for part in parts
+                       for key, group in part['recoverable'].items()},
+            'all': {key: group for part in parts for key, group in part['groups'].items()},
             'size': sum(p['size'] for p in parts), 'wall': sum(p['wall'] for p in parts),
             'computed': sum(p['computed'] for p in parts),
             'workers': max(p['workers'] for p in parts),
             'vehicle_steps': sum(p['size'] * p['steps'] for p in parts)}
 
 
-def figures_table(by: dict, oracle: dict) -> str:
-    """An estimator's figures by kind and noise level, the oracle's tracking beside them."""
-    rows = []
-    for (kind_name, at), g in sorted(by['groups'].items(),
-                                     key=lambda item: (KINDS.index(item[0][0]), item[0][1])):
-        told = _group(oracle, kind_name, at)
+def figures_table(by: dict) -> str:
+    """An estimator's figures by kind and noise level over its recoverable runs (``groups``;
+    of ``all``)."""
+    rows, untimed = [], ('healthy', 'intermittent')
+    for kind_name, at in sorted(by['all'], key=lambda key: (KINDS.index(key[0]), key[1])):
+        g = _group(by, kind_name, at)
+        if g is None:
+            continue
         stuck = kind_name.startswith('stuck')
-        rows.append([kind_name, str(at), str(g['runs']),
-                     '-' if kind_name == 'healthy' else _ms(g['detection_median']),
-                     '-' if kind_name == 'healthy' else _ms(g['detection_p95']),
+        total = by['all'][kind_name, at]['runs']
+        rows.append([kind_name, str(at), f'all {total}' if stuck else f'{g["runs"]} of {total}',
+                     # an intermittent fault is declared part by part, not to the end
+                     '-' if kind_name in untimed else _ms(g['detection_median']),
+                     '-' if kind_name in untimed else _ms(g['detection_p95']),
                      _share(g['isolated_all'] if kind_name == 'two rotors' else g['isolated']),
                      _share(g['alarms'] / g['runs']),
                      f'{g["k_error_rms"]:.3f}',
                      _share(g['kind_in_time']) if stuck else
                      (_share(g['parts_ok'] / g['parts']) if g['parts'] else '-'),
-                     _share(g['tracks']), '-' if told is None else _share(told['tracks'])])
-    return render_table(['fault', 'noise', 'runs', 'detection median [ms]',
+                     _share(g['tracks'])])
+    return render_table(['fault', 'noise', 'recoverable runs', 'detection median [ms]',
                          'detection p95 [ms]', 'isolated (a pair: both)',
                          'runs with a false alarm', 'k_hat RMS, last 2 s',
-                         'stuck: kind in 400 ms; intermittent: parts in time', 'tracks',
-                         'tracks on the oracle'], rows, markdown=True)
+                         'stuck: kind in 400 ms; intermittent: parts in time', 'tracks'],
+                        rows, markdown=True)
 
 
 def cost_rows(campaigns: dict) -> list[list[str]]:
@@ -299,6 +363,9 @@ def render_certification(r: dict, drawn: set[str]) -> str:
     verdict = (f'**On runs none of them was tuned on, `mm` meets {met["mm"]} of '
                f'{len(checks["mm"])} targets and `ekf` {met["ekf"]}.** '
                + ('Not met by `mm`: ' + '; '.join(missed) + '. ' if missed else '')
+               + (f'The {mm["size"]}-run certification with `mm` took {mm["wall"] / 60:.1f} '
+                  f'min on {mm["workers"]} workers, {"within" if wall_ok else "over"} the '
+                  f'{WALL / 60:.0f} min asked. ' if mm['computed'] == mm['size'] else '')
                + 'The settings were not changed after `fdi_certify` was first flown: `mm`\'s '
                'false-alarm rate is stated (`false_alarm_rate`), its noise floors, model '
                'error and release were chosen by hand on hover runs like `fdi_tune`\'s, and '
@@ -307,14 +374,25 @@ def render_certification(r: dict, drawn: set[str]) -> str:
         '## Fault detection certified on runs it was not tuned on',
         f'`fdi_tune`: {tune["size"]} runs; {tune["description"]} {certify_text} Each campaign '
         'is flown three times: the active FT-SMC on the oracle (told the injector\'s fault one '
-        'period late), on `ekf` and on `mm`; the same runs, seeds and draws.',
+        'period late), on `mm` (the same runs, seeds and draws) and on `ekf`, which flies '
+        f'1/{DRAWS_SHARE["ekf"]} as many draws of each cell of `fdi_certify` (other draws of '
+        'the same distributions: a Python filter per vehicle, it costs ~14 times `mm` per '
+        'run). Every figure and target is over the recoverable runs: those the same run '
+        f'on the oracle holds (tilt below {HELD_TILT:g} deg, altitude within '
+        f'{HELD_ALTITUDE:g} m, at the end within {HELD_POSITION:g} m of the reference: a law '
+        'told the fault keeps the vehicle; with a loss '
+        'down to k = 0.5 on a vehicle up to 20 % heavier, many runs are lost whatever the '
+        'estimator says, and what an estimator declares while the vehicle tumbles is not '
+        'its test). A stuck rotor is judged on all its runs, within 400 ms of its onset: '
+        'none is recoverable with the heading held, on the oracle or any estimator.',
         render_table(['estimator', 'fdi_certify runs', 'wall [s]', 'workers',
                       'cost per run-step (wall x workers / steps) [us]'],
                      cost_rows(campaigns), markdown=True),
         '### Against the targets',
         render_table(['target', 'asked', '`mm`', 'met', '`ekf`', 'met'], rows, markdown=True),
         verdict,
-        '### `mm` on `fdi_certify`', figures_table(by['mm'], by['oracle']),
-        '### `ekf` on `fdi_certify`', figures_table(by['ekf'], by['oracle']),
+        '### `mm` on `fdi_certify`', figures_table(by['mm']),
+        '### `ekf` on `fdi_certify`', figures_table(by['ekf']),
         '### `mm` on `fdi_tune`, the runs it was set on',
-        figures_table(tune['by']['mm'], tune['by']['oracle'])])
+        figures_table({'groups': tune['by']['mm']['recoverable'],
+                       'all': tune['by']['mm']['groups']})])

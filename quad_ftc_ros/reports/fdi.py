@@ -78,28 +78,33 @@ def three_way_table(figures: dict) -> str:
              '-' if math.isnan(detection) else f'{detection * 1e3:.0f}']
             for (name, way), (dip, peak, recovery, cost, tracks, detection) in figures.items()]
     header = ['scenario', 'law', 'altitude dip [m]', 'attitude peak after the fault [deg]',
-              'recovery (1 cm) [s]', 'J', 'tracks', 'EKF detection [ms]']
+              'recovery (1 cm) [s]', 'J', 'tracks', 'detection [ms]']
     return render_table(header, rows, markdown=True)
 
 
 def _three_way_verdict(figures: dict) -> str:
-    passive, oracle, estimated = WAYS
-    kept, wins, same_tracks = [], 0, True
-    for name in FAULTY:
-        p, o, e = (figures[name, way] for way in (passive, oracle, estimated))
-        gain = p[0] - o[0]
-        kept.append((name, (p[0] - e[0]) / gain if gain > 0 else math.nan))
-        wins += e[0] < p[0]
-        same_tracks &= (e[4] or not o[4])
-    shares = [share for _, share in kept if math.isfinite(share)]
-    least = min(shares) if shares else math.nan
-    return (f'**The active law on the EKF keeps {least:.0%} or more of the oracle\'s gain in '
+    passive, oracle, *estimated = WAYS
+    sentences = []
+    for way in estimated:
+        kept, wins, same_tracks = [], 0, True
+        for name in FAULTY:
+            p, o, e = (figures[name, w] for w in (passive, oracle, way))
+            gain = p[0] - o[0]
+            kept.append((name, (p[0] - e[0]) / gain if gain > 0 else math.nan))
+            wins += e[0] < p[0]
+            same_tracks &= (e[4] or not o[4])
+        shares = [share for _, share in kept if math.isfinite(share)]
+        least = min(shares) if shares else math.nan
+        sentences.append(
+            f'**The active law on `{way[1]}` keeps {least:.0%} or more of the oracle\'s gain in '
             f'altitude dip over the passive law, and has the smaller dip in {wins} of '
             f'{len(FAULTY)} faulty scenarios; it tracks wherever the oracle does: '
-            f'{"yes" if same_tracks else "no"}.** Per scenario, the share of the oracle\'s gain '
-            'kept: ' + ', '.join(f'`{n}` {s:.0%}' for n, s in kept) + '. The oracle is told '
-            'the injector\'s exact fault one period late; the EKF learns it from the delayed '
-            'feedback and the commanded thrusts, so the difference is what estimating costs.')
+            f'{"yes" if same_tracks else "no"}.** Per scenario, the share of the oracle\'s '
+            'gain kept: ' + ', '.join(f'`{n}` {s:.0%}' for n, s in kept) + '.')
+    return ' '.join(sentences) + (
+        ' The oracle is told the injector\'s exact fault one period late; the estimators '
+        'learn it from the delayed feedback and the commanded thrusts, so the difference is '
+        'what estimating costs.')
 
 
 def _level(sensors) -> float:
@@ -261,17 +266,21 @@ def envelopes_table(by_way: dict, bound: float) -> str:
 
 
 def _envelope_verdict(by_way: dict, figures_by_run: dict) -> str:
-    _, oracle, estimated = WAYS
-    wider = [r for r in (1, 2, 3, 4) if by_way[estimated][r] > by_way[oracle][r] + 1e-9]
-    runs_kept = all(figures_by_run[name, estimated][4] or not figures_by_run[name, oracle][4]
-                    for name in FAULTY)
-    holds = runs_kept and not wider
-    return (f'**`aftsmc` on `ekf` tracks wherever `aftsmc` on the oracle tracks, over the '
+    _, oracle, *estimated = WAYS
+    sentences = []
+    for way in estimated:
+        wider = [r for r in (1, 2, 3, 4) if by_way[way][r] > by_way[oracle][r] + 1e-9]
+        runs_kept = all(figures_by_run[name, way][4] or not figures_by_run[name, oracle][4]
+                        for name in FAULTY)
+        holds = runs_kept and not wider
+        sentences.append(
+            f'**`aftsmc` on `{way[1]}` tracks wherever `aftsmc` on the oracle tracks, over the '
             f'paper\'s faulty scenarios and the envelope sweep: {"yes" if holds else "no"}.** '
-            + ('The envelope is the same or wider for every rotor.' if not wider else
-               'The envelope is narrower for rotor(s) ' + ', '.join(
-                   f'{r} ({by_way[estimated][r]:.2f} against {by_way[oracle][r]:.2f})'
+            + ('Its envelope is the same or wider for every rotor.' if not wider else
+               'Its envelope is narrower for rotor(s) ' + ', '.join(
+                   f'{r} ({by_way[way][r]:.2f} against {by_way[oracle][r]:.2f})'
                    for r in wider) + '.'))
+    return ' '.join(sentences)
 
 
 def trade_off_numbers(runs: list[dict], healthy: list[dict]) -> dict:
@@ -395,9 +404,10 @@ def render_fdi(r: dict, drawn: set[str]) -> str:
     return '\n\n'.join([
         '## Active fault tolerance without an oracle',
         'The passive FT-SMC, the active FT-SMC told the injector\'s exact fault one period late '
-        '(the oracle), and the active FT-SMC on the effectiveness EKF (docs/ESTIMATORS.md), '
-        'which sees only the delayed feedback and the commanded thrusts. In process (the graph '
-        'gives the same numbers: tested, and the golden bag `hover_fault_ekf`).',
+        '(the oracle), and the active FT-SMC on the effectiveness EKF and on the '
+        'multiple-model estimator (docs/ESTIMATORS.md), which see only the delayed feedback '
+        'and the commanded thrusts. In process (the graph gives the same numbers: tested, and '
+        'the golden bags `hover_fault_ekf` and `hover_fault_mm`).',
         three_way_table(figures_by_run), _three_way_verdict(figures_by_run),
         'Fault envelope of each (smallest k per rotor that still tracks, on '
         '`paper_fig4_ftsmc`\'s step and fault time):',

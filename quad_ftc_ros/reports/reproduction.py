@@ -17,6 +17,7 @@ import time
 from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.reports import canvas, results
 from quad_ftc_ros.reports.campaigns import measure_campaigns, render_campaigns
+from quad_ftc_ros.reports.certification import measure_certification, render_certification
 from quad_ftc_ros.reports.fdi import measure_fdi, render_fdi
 from quad_ftc_ros.reports.laws import measure_laws, render_laws
 from quad_ftc_ros.reports.paper import measure_paper, render_paper
@@ -28,6 +29,7 @@ from quad_ftc_ros.reports.state_estimation import (
 
 RENDERERS = {'paper': render_paper, 'laws': render_laws, 'robustness': render_robustness,
              'campaigns': render_campaigns, 'fdi': render_fdi,
+             'certification': render_certification,
              'state_estimation': render_state_estimation}     # in the page's order
 
 
@@ -55,6 +57,7 @@ def measure(results_dir: Path, bag_dir: Path, *, started: float) -> list[Path]:
         section('campaigns', lambda: measure_campaigns(figures_dir, bag_dir / 'campaigns',
                                                        config))
         section('fdi', lambda: measure_fdi(figures_dir, bag_dir / 'campaigns', config))
+        section('certification', lambda: measure_certification(bag_dir / 'campaigns', config))
         section('state_estimation', lambda: measure_state_estimation(config))
     measured['paper'].update(minutes=(time.monotonic() - started) / 60, cores=os.cpu_count())
     results.save(results_dir, 'paper', measured['paper'])

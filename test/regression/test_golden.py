@@ -90,6 +90,7 @@ def replayable(golden: str) -> list[str]:
     *((node, 'fig4_real_world') for node in replayable('fig4_real_world')),
     # the fault estimator, and the active law flown on its estimate
     ('fault_estimator', 'hover_fault_ekf'), (graph.CONTROLLER, 'hover_fault_ekf'),
+    ('fault_estimator', 'hover_fault_mm'), (graph.CONTROLLER, 'hover_fault_mm'),
     # the sensor suite, the state estimator on it, and the loop on its estimate
     *((node, 'hover_fault_suite') for node in replayable('hover_fault_suite'))])
 def test_each_node_replays_its_golden_inputs_into_its_golden_outputs(node, golden):

@@ -10,6 +10,9 @@ given nothing a vehicle lacks: no fault state, no applied thrust, no true state.
 It is built by a factory called as ``factory(vehicle, params, control_rate=..., delays=...)``
 (``delays``: the 12 delays [s] of the feedback it is given, which it needs to know when each
 component was measured); the factory carries ``Params``, a frozen dataclass with ``validate()``.
+A factory whose ``batches`` is True steps a batch of vehicles as arrays: built once with delays
+(12, B), updated with (12, B) feedback and (4, B) thrusts, it returns (4, B) parts; any other
+is built once per vehicle of a batch.
 """
 
 from __future__ import annotations

@@ -41,6 +41,14 @@ K_FLOOR = 0.02          # the model's k is kept above this (Omega = sqrt(k F / b
 CHANNELS = ((ROLL_RATE, 3), (PITCH_RATE, 4), (YAW_RATE, 5), (VZ, 2))
 
 
+def rotor_lag(vehicle: VehicleParams, dt: float) -> tuple[float, float]:
+    """(decay, mean_share) over one period of rotors that lag their commands; (0, 0) for
+    rotors that make their command at once."""
+    if vehicle.motor_time_constant > 0.0:
+        return lag_shares(vehicle.motor_time_constant, dt)
+    return 0.0, 0.0
+
+
 class Measurement(NamedTuple):
     """One channel's acceleration over [t_(j-1), t_j] and what the model makes of it."""
 
@@ -70,8 +78,7 @@ class FeedbackChannels:
         # A rotor whose thrust lags its command (motor_time_constant tau): over one period
         # the thrust is command + (start - command) * mean_share, and ends at
         # command + (start - command) * decay, as the plant integrates it.
-        self.decay, self.mean_share = (lag_shares(vehicle.motor_time_constant, self.dt)
-                                       if vehicle.motor_time_constant > 0.0 else (0.0, 0.0))
+        self.decay, self.mean_share = rotor_lag(vehicle, self.dt)
         self.clear()
 
     def clear(self) -> None:
@@ -236,8 +243,7 @@ class FeedbackBatch:
         self.size = self.depth + 1                    # slots: steps k - depth .. k
         rates = self.lags[[ROLL_RATE, PITCH_RATE, YAW_RATE]].max(axis=0)
         self.lag_of_channel = np.maximum(self.lags[COMPONENTS[:, 0]], rates)   # (4, B)
-        self.decay, self.mean_share = (lag_shares(vehicle.motor_time_constant, self.dt)
-                                       if vehicle.motor_time_constant > 0.0 else (0.0, 0.0))
+        self.decay, self.mean_share = rotor_lag(vehicle, self.dt)
         self.clear()
 
     def clear(self) -> None:
@@ -268,14 +274,7 @@ class FeedbackBatch:
         self.held[rows, steps % self.size, self.columns] = steps
         return k
 
-    def _as_produced(self, command: np.ndarray, periods: int) -> np.ndarray:
-        if self.decay == 0.0:
-            return command
-        if self.lagged is None:
-            self.lagged = command.copy()
-        mean = command + (self.lagged - command) * self.mean_share
-        self.lagged = command + (self.lagged - command) * self.decay ** periods
-        return mean
+    _as_produced = FeedbackChannels._as_produced     # (4, B) commands, elementwise
 
     def _has(self, component: int, steps: np.ndarray) -> np.ndarray:
         return self.held[component, steps % self.size, self.columns] == steps

@@ -29,7 +29,7 @@ from quad_ftc_ros.ros.topics import per_step_topics
 # estimator (hover_fault_ekf), and the controller on the state estimator's estimate from the
 # sensor suite (hover_fault_suite).
 GOLDEN_SCENARIOS = (*PAPER_SCENARIOS, 'paper_fig4_lqr', 'paper_fig4_aftsmc', 'fig4_real_world',
-                    'hover_fault_ekf', 'hover_fault_suite')
+                    'hover_fault_ekf', 'hover_fault_mm', 'hover_fault_suite')
 GOLDEN_COMPRESSION = 'zstd'
 
 

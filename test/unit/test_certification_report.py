@@ -1,0 +1,150 @@
+"""The certification section follows its numbers: the false-alarm bound, each target on the
+side it is met and the side it is not, the kinds read from a campaign's rows, and the verdict
+that counts the targets met."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from quad_ftc_ros.core.vehicle import load_model_config
+from quad_ftc_ros.reports.certification import (
+    alarm_bound,
+    CERTIFY,
+    figures,
+    grouped,
+    kind,
+    render_certification,
+    targets,
+)
+
+CONFIG = load_model_config()
+
+
+def test_the_bound_on_false_alarms_is_clopper_pearson_one_sided():
+    assert alarm_bound(0, 300) == pytest.approx(1.0 - 0.05 ** (1 / 300))      # 0.99 %
+    assert alarm_bound(0, 300) <= 0.01 < alarm_bound(0, 290) and alarm_bound(1, 320) > 0.01
+    assert alarm_bound(5, 5) == 1.0 and math.isnan(alarm_bound(0, 0))
+
+
+def row(**changes) -> dict:
+    base = {'detection_time': 0.05, 'kind_time': 0.1, 'isolated': 1.0, 'isolated_all': 1.0,
+            'false_alarm': 0.0, 'false_alarm_time': math.inf, 'k_error': 0.01,
+            'parts': math.nan, 'parts_ok': math.nan, 'tracks': True, 'status': 'ok'}
+    return {**base, **changes}
+
+
+def good_groups(runs: int = 320) -> dict:
+    groups = {}
+    for level in range(5):
+        groups['healthy', level] = figures([row(detection_time=math.nan, isolated=math.nan,
+                                                isolated_all=math.nan)] * runs)
+        groups['loe', level] = figures([row()] * 20)
+        groups['stuck above hover', level] = figures([row()] * 20)
+        groups['two rotors', level] = figures([row()] * 20)
+        groups['intermittent', level] = figures([row(parts=6.0, parts_ok=6.0)] * 20)
+    return {'groups': groups, 'all': groups}
+
+
+def met(groups: dict, heavy=(6, 0)) -> dict[str, bool]:
+    return {name: ok for name, _, _, ok in targets(groups, 'mm', list(heavy))}
+
+
+def test_every_target_is_met_on_good_figures_and_each_fails_on_its_own_miss():
+    assert all(met(good_groups()).values())
+    checks = [
+        (lambda g: g.__setitem__(('healthy', 3), figures([row(false_alarm=1.0)] + [
+            row()] * 319)), 'healthy, mass'),
+        (lambda g: g.__setitem__(('healthy', 0), figures([row(
+            false_alarm=1.0, false_alarm_time=1.5)] + [row()] * 999)), 'after'),
+        (lambda g: g.__setitem__(('loe', 1), figures([row(detection_time=0.12)] * 20)),
+         'detection median'),
+        (lambda g: g.__setitem__(('loe', 2), figures([row(detection_time=0.31)] * 2 + [
+            row()] * 18)), 'detection median'),
+        (lambda g: g.__setitem__(('loe', 4), figures([row(isolated=0.0)] * 3 + [
+            row()] * 17)), 'isolation'),
+        (lambda g: g.__setitem__(('loe', 2), figures([row(k_error=0.09)] * 20)), 'k_hat RMS'),
+        (lambda g: g.__setitem__(('stuck above hover', 0), figures([row(kind_time=0.45)] * 2
+                                                                   + [row()] * 18)),
+         'the right kind'),
+        (lambda g: g.__setitem__(('two rotors', 1), figures([row(isolated_all=0.0)] * 3 + [
+            row()] * 17)), 'both isolated'),
+        (lambda g: g.__setitem__(('intermittent', 0), figures([row(parts=6.0, parts_ok=5.0)]
+                                                              * 20)), 'intermittent')]
+    for spoil, name in checks:
+        groups = good_groups()
+        spoil(groups['groups'])
+        failed = [target for target, ok in met(groups).items() if not ok]
+        assert len(failed) == 1 and name in failed[0], (name, failed)
+    # the loose sides: 1 in 320 alarms is over the bound, 0 in 320 under it; at noise 3-4
+    # 90 % isolation is enough
+    groups = good_groups()
+    groups['groups']['loe', 4] = figures([row(isolated=0.0)] * 2 + [row()] * 18)
+    assert all(met(groups).values())
+    assert not met(good_groups(), heavy=(6, 1))[
+        'healthy, noise-free, 15% heavier: runs with a declaration']
+    # a stuck rotor is judged on all its runs (none is recoverable), the others on the
+    # recoverable ones only
+    groups = good_groups()
+    groups['groups'] = {key: g for key, g in groups['groups'].items()
+                        if not key[0].startswith('stuck')}
+    groups['all'] = {**groups['all'], ('loe', 1): figures([row(detection_time=0.2)] * 20)}
+    assert all(met(groups).values())
+    groups['all'][('stuck above hover', 1)] = figures([row(kind_time=0.5)] * 20)
+    assert [name for name, ok in met(groups).items() if not ok] == [
+        'stuck above hover + 0.3 N: the right kind within 400 ms']
+
+
+def test_a_rows_kind_is_its_faults_or_its_campaigns():
+    hover = CONFIG.vehicle.mass * CONFIG.vehicle.gravity / 4.0
+    assert kind({}, 'fdi_certify_healthy', CONFIG) == 'healthy'
+    assert kind({'faults': json.dumps([{'rotor': 1, 'k': 1.0, 'start': 2.0}])}, 'fdi_tune',
+                CONFIG) == 'healthy'
+    assert kind({'faults': [{'rotor': 1, 'k': 0.7, 'start': 2.0}, {'rotor': 4, 'k': 0.7}]},
+                'fdi_certify', CONFIG) == 'two rotors'
+    assert kind({'faults': [{'rotor': 1, 'kind': 'ramp', 'k': 0.7}]}, 'fdi_certify',
+                CONFIG) == 'ramp'
+    stuck = {'faults.0.thrust': hover + 0.35}
+    assert kind(stuck, 'fdi_certify_stuck', CONFIG) == 'stuck above hover'
+    assert kind({'faults.0.thrust': hover - 0.35}, 'fdi_certify_stuck',
+                CONFIG) == 'stuck below hover'
+    # against the run's own plant: 20 % heavier, the same thrust is near its hover
+    assert kind({**stuck, 'plant.mass': 1.2 * CONFIG.vehicle.mass}, 'fdi_certify_stuck',
+                CONFIG) == 'stuck near hover'
+
+
+def test_the_verdict_counts_the_targets_met_and_names_the_missed():
+    def campaign(groups: dict, wall: float = 100.0) -> dict:
+        return {'size': 10, 'computed': 10, 'wall': wall, 'workers': 2, 'steps': 1000,
+                'groups': groups, 'recoverable': groups}
+    good = good_groups()['groups']
+    poor = {**good, ('loe', 1): figures([row(detection_time=0.2)] * 20)}
+    by = {'mm': campaign(good), 'ekf': campaign(poor), 'oracle': campaign(good)}
+    campaigns = {name: {'description': 'd.', 'size': 10, 'by': by} for name in CERTIFY}
+    campaigns['fdi_tune'] = {'description': 'd.', 'size': 10, 'by': by}
+    text = render_certification({'campaigns': campaigns, 'heavier': {'mm': [6, 0],
+                                                                     'ekf': [6, 6]}}, set())
+    assert '`mm` meets 9 of 9 targets and `ekf` 7.**' in text
+    assert 'Not met by `mm`' not in text
+    assert 'took 5.0 min on 2 workers, within the 10 min asked' in text
+    by['mm'] = campaign(poor, wall=250.0)      # three files: 12.5 min
+    text = render_certification({'campaigns': campaigns, 'heavier': {'mm': [6, 0],
+                                                                     'ekf': [6, 6]}}, set())
+    assert '`mm` meets 8 of 9 targets' in text and 'Not met by `mm`: loss k <= 0.8' in text
+    assert 'took 12.5 min on 2 workers, over the 10 min asked' in text
+
+
+def test_a_run_is_recoverable_where_the_same_run_on_the_oracle_holds_the_vehicle():
+    faults = [{'rotor': 1, 'k': 0.6, 'start': 2.0}]
+    kept_runs = {'status': 'ok', 'max_tilt_deg': 44.0, 'altitude_dip': 0.5,
+                 'final_error_x': -1.0, 'final_error_y': 0.3}
+    spoiled = [{'status': 'diverged'}, {'max_tilt_deg': 46.0}, {'altitude_dip': 0.6},
+               {'final_error_x': 1.1}, {'final_error_y': -1.1}]
+    told = [{'run_id': 'c0r0', **kept_runs}] + [
+        {'run_id': f'c0r{i + 1}', **kept_runs, **change} for i, change in enumerate(spoiled)]
+    rows = [{'run_id': r['run_id'], 'faults': faults, 'sensors': {}} for r in told]
+    groups, kept = grouped(rows, told, 'fdi_certify', CONFIG)
+    assert len(groups['loe', 0]) == 6
+    assert [r['run_id'] for r in kept['loe', 0]] == ['c0r0']
