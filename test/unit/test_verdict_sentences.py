@@ -8,7 +8,7 @@ import numpy as np
 from quad_ftc_ros.campaigns.sweeps import DelayCurve
 from quad_ftc_ros.reports import fdi, paper, state_estimation
 
-PASSIVE, ORACLE, EKF = fdi.WAYS
+PASSIVE, ORACLE, EKF, MM = fdi.WAYS
 
 
 def curve(state, costs, base):
@@ -39,30 +39,38 @@ def test_the_envelope_summary_follows_the_rotors():
 
 
 def three_ways(estimated_dip: float, estimated_tracks: bool = True) -> dict:
-    # (dip, peak, recovery, J, tracks, detection) by (scenario, way)
+    # (dip, peak, recovery, J, tracks, detection) by (scenario, way); mm keeps the whole gain
     return {key: value for name in fdi.FAULTY for key, value in (
         ((name, PASSIVE), (0.30, 5.0, 2.0, 10.0, True, float('nan'))),
         ((name, ORACLE), (0.10, 4.0, 1.0, 9.0, True, float('nan'))),
-        ((name, EKF), (estimated_dip, 4.5, 1.5, 9.5, estimated_tracks, 0.03)))}
+        ((name, EKF), (estimated_dip, 4.5, 1.5, 9.5, estimated_tracks, 0.03)),
+        ((name, MM), (0.10, 4.0, 1.0, 9.0, True, 0.05)))}
 
 
-def test_the_three_way_verdict_counts_the_gain_the_estimator_keeps():
+def test_the_three_way_verdict_counts_the_gain_each_estimator_keeps():
     kept = fdi._three_way_verdict(three_ways(0.15))
-    assert kept.startswith('**The active law on the EKF keeps 75% or more of the oracle\'s')
+    assert kept.startswith('**The active law on `ekf` keeps 75% or more of the oracle\'s')
     assert f'smaller dip in {len(fdi.FAULTY)} of {len(fdi.FAULTY)}' in kept
     assert 'it tracks wherever the oracle does: yes' in kept
+    assert '**The active law on `mm` keeps 100% or more of the oracle\'s' in kept
     lost = fdi._three_way_verdict(three_ways(0.35, estimated_tracks=False))
     assert 'smaller dip in 0 of' in lost and 'wherever the oracle does: no' in lost
+    assert f'`mm` keeps 100% or more of the oracle\'s gain in altitude dip over the passive ' \
+        f'law, and has the smaller dip in {len(fdi.FAULTY)} of' in lost
 
 
-def test_the_envelope_verdict_of_the_estimator():
+def test_the_envelope_verdict_of_each_estimator():
     same = {1: 0.6, 2: 0.6, 3: 0.6, 4: 0.6}
     runs = three_ways(0.15)
-    holds = fdi._envelope_verdict({PASSIVE: same, ORACLE: same, EKF: same}, runs)
-    assert ': yes.** The envelope is the same or wider' in holds
-    narrower = fdi._envelope_verdict({PASSIVE: same, ORACLE: same, EKF: {**same, 2: 0.7}},
-                                     runs)
-    assert ': no.** The envelope is narrower for rotor(s) 2 (0.70 against 0.60).' in narrower
+    holds = fdi._envelope_verdict({PASSIVE: same, ORACLE: same, EKF: same, MM: same}, runs)
+    assert holds.count(': yes.** Its envelope is the same or wider') == 2
+    narrower = fdi._envelope_verdict({PASSIVE: same, ORACLE: same, EKF: {**same, 2: 0.7},
+                                      MM: same}, runs)
+    assert '`aftsmc` on `ekf` tracks wherever `aftsmc` on the oracle tracks, over the ' \
+        'paper\'s faulty scenarios and the envelope sweep: no.** Its envelope is narrower ' \
+        'for rotor(s) 2 (0.70 against 0.60).' in narrower
+    assert '`aftsmc` on `mm` tracks wherever `aftsmc` on the oracle tracks, over the ' \
+        'paper\'s faulty scenarios and the envelope sweep: yes.**' in narrower
 
 
 def test_the_estimate_envelope_sentence():
