@@ -16,7 +16,7 @@ import tempfile
 from quad_ftc_ros.campaigns import engine
 from quad_ftc_ros.campaigns.spec import load_campaign
 from quad_ftc_ros.core.vehicle import load_model_config
-from quad_ftc_ros.reports.certification import CERTIFY, DRAWS_SHARE, with_estimator
+from quad_ftc_ros.reports.certification import CERTIFY, DRAWS_SHARE, steps, with_estimator
 
 
 def main() -> None:
@@ -24,17 +24,17 @@ def main() -> None:
     print(f'fdi_certify ({", ".join(CERTIFY)}) on {os.cpu_count()} cores')
     with tempfile.TemporaryDirectory(prefix='quad-ftc-bench-') as tmp:
         for estimator in ('mm', 'oracle', 'ekf'):
-            runs = wall = steps = 0.0
+            runs = wall = run_steps = 0.0
             workers = 1
             for name in CERTIFY:
                 flown = with_estimator(load_campaign(name), estimator, DRAWS_SHARE[estimator])
                 done = engine.run_campaign(flown, Path(tmp) / f'{name}-{estimator}', config)
                 runs += done['computed']
                 wall += done['wall']
-                steps += done['computed'] * flown.scenarios()[0].steps
+                run_steps += done['computed'] * steps(flown)
                 workers = done['workers']
             print(f'  {estimator:<7} {runs:>6.0f} runs in {wall:7.1f} s ({runs / wall:6.1f} '
-                  f'runs/s, {wall * workers / steps * 1e6:6.1f} us per run-step on {workers} '
+                  f'runs/s, {wall * workers / run_steps * 1e6:6.1f} us per run-step on {workers} '
                   f'workers)' + (f'; target <= 600 s: {"met" if wall <= 600 else "missed"}'
                                  if estimator == 'mm' else ''), flush=True)
 

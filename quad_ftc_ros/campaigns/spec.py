@@ -24,7 +24,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from quad_ftc_ros.core.closed_loop import available_memory
-from quad_ftc_ros.core.delays import NO_DELAY, TABLE_I
+from quad_ftc_ros.core.delays import NAMED_DELAYS
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.params import as_float, bundled_names, load_yaml, resolve_config_file
 from quad_ftc_ros.core.randomness import MAX_SEED
@@ -310,7 +310,6 @@ def _check_paths(campaign: Campaign) -> None:
             parse_scenario(record, f'{campaign.source} {section}.{path} = {value!r}')
 
 
-NAMED_DELAYS = {'none': NO_DELAY, 'table1': TABLE_I}     # the scenario's names of delays
 # The scenario keys that name a plug-in ({name, params}): a new name comes with its defaults.
 PLUGIN_KEYS = ('controller', 'estimator', 'state_estimator')
 # Mappings a path may create where the base has none (they are optional scenario keys).

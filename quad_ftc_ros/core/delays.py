@@ -22,6 +22,7 @@ TABLE_I = {
     'yaw': 0.005, 'yaw_rate': 0.0,
 }
 NO_DELAY = {name: 0.0 for name in STATE_NAMES}
+NAMED_DELAYS = {'none': NO_DELAY, 'table1': TABLE_I}     # what a scenario's delays may name
 
 
 def delay_vector(delays: Mapping[str, float]) -> np.ndarray:

@@ -10,7 +10,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from quad_ftc_ros.core.controllers.registry import ControllerSpec, parse_controller
-from quad_ftc_ros.core.delays import delay_vector, NO_DELAY, TABLE_I
+from quad_ftc_ros.core.delays import delay_vector, NAMED_DELAYS
 from quad_ftc_ros.core.disturbance import Disturbance
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.estimators.registry import EstimatorSpec, parse_estimator
@@ -490,10 +490,8 @@ def _plant(value: Any, source: str) -> tuple[tuple[str, float], ...]:
 
 
 def _delays(value: Any, rate: float, source: str) -> np.ndarray:
-    if value == 'none':
-        table: Mapping[str, Any] = NO_DELAY
-    elif value == 'table1':
-        table = TABLE_I
+    if isinstance(value, str) and value in NAMED_DELAYS:
+        table: Mapping[str, Any] = NAMED_DELAYS[value]
     elif isinstance(value, Mapping):
         table = value
     else:

@@ -105,7 +105,12 @@ def _first_fault(t: np.ndarray, faults: Sequence):
     first = min(faults, key=lambda f: f.start, default=None)
     if first is None:
         return None, None
-    return first, (t >= first.start) & (t < (math.inf if first.end is None else first.end))
+    return first, _acting(t, first)
+
+
+def _acting(t: np.ndarray, fault) -> np.ndarray:
+    """The steps of ``t`` a fault acts over, as a mask."""
+    return (t >= fault.start) & (t < (math.inf if fault.end is None else fault.end))
 
 
 def declarations(declared: np.ndarray) -> list[tuple[int, int, int]]:
@@ -192,7 +197,7 @@ def _all_isolated(t: np.ndarray, faults: Sequence, declared: np.ndarray,
     while any fault acted."""
     acting = np.zeros(len(t), dtype=bool)
     for fault in faults:
-        during = (t >= fault.start) & (t < (math.inf if fault.end is None else fault.end))
+        during = _acting(t, fault)
         if not np.any(declared[during, fault.rotor - 1]):
             return 0.0
         acting |= during

@@ -90,6 +90,12 @@ def kind(row: dict, campaign: str, config: ModelConfig) -> str:
     return faults[0].get('kind', 'loe')
 
 
+def mean_where_known(values: np.ndarray) -> float:
+    """The mean of the values that are not nan; nan when none is."""
+    known = values[~np.isnan(values)]
+    return float(known.mean()) if len(known) else math.nan
+
+
 def figures(rows: list[dict]) -> dict:
     """One group's figures (the runs of one estimator, kind and noise level)."""
     def column(name: str) -> np.ndarray:
@@ -112,24 +118,19 @@ def figures(rows: list[dict]) -> dict:
         'detected': float(len(found) / len(rows)),
         'detection_median': float(np.median(found)) if len(found) else math.inf,
         'detection_p95': p95,
-        'isolated': float(np.nanmean(column('isolated'))) if np.isfinite(
-            column('isolated')).any() else math.nan,
-        'isolated_all': float(np.nanmean(column('isolated_all'))) if np.isfinite(
-            column('isolated_all')).any() else math.nan,
+        'isolated': mean_where_known(column('isolated')),
+        'isolated_all': mean_where_known(column('isolated_all')),
         'alarms': int(np.nansum(alarms)),
         'late_alarms': int(np.sum(np.isfinite(alarm_at) & (alarm_at > LATE_ALARM))),
-        'k_error_rms': float(np.sqrt(np.nanmean(k_error ** 2))) if np.isfinite(
-            k_error).any() else math.nan,
+        'k_error_rms': math.sqrt(mean_where_known(k_error ** 2)),
         'kind_in_time': float(np.mean(column('kind_time') <= STUCK_KIND[0])),
         'parts': float(np.nansum(parts)), 'parts_ok': float(np.nansum(parts_ok)),
     }
 
 
-def _fly(campaign: Campaign, estimator: str, share: int, folder: Path,
-         config: ModelConfig) -> tuple[Campaign, dict, list[dict]]:
-    flown = with_estimator(campaign, estimator, share)
-    done = engine.run_campaign(flown, folder, config, resume=True)
-    return flown, done, engine.read_results(folder).to_pylist()
+def steps(campaign: Campaign) -> int:
+    """A campaign's steps per run (they share the duration and rate: a batch)."""
+    return campaign.scenario(campaign.runs()[0]).steps
 
 
 def held(row: dict) -> bool:
@@ -166,22 +167,25 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
     for name in TUNE + CERTIFY:
         base = load_campaign(name)
         out[name] = {'description': base.description, 'size': base.size, 'by': {}}
+        flights: dict = {}          # (estimator, share) -> (campaign, what was done, rows)
+
+        def fly(estimator: str, share: int) -> tuple[Campaign, dict, list[dict]]:
+            if (estimator, share) not in flights:
+                flown = with_estimator(base, estimator, share)
+                folder = results_root / (f'{name}-{estimator}'
+                                         + ('' if share == 1 else f'-1of{share}'))
+                done = engine.run_campaign(flown, folder, config, resume=True)
+                flights[estimator, share] = (flown, done,
+                                             engine.read_results(folder).to_pylist())
+            return flights[estimator, share]
+
         for estimator in ESTIMATORS:
             share = DRAWS_SHARE[estimator] if name in CERTIFY else 1
-            suffix = '' if share == 1 else f'-1of{share}'
-            flown, done, rows = _fly(base, estimator, share,
-                                     results_root / f'{name}-{estimator}{suffix}', config)
-            if estimator == 'oracle' or share == 1:
-                told = rows if estimator == 'oracle' else None
-            else:
-                told = _fly(base, 'oracle', share,
-                            results_root / f'{name}-oracle{suffix}', config)[2]
-            if told is None:
-                told = _fly(base, 'oracle', 1, results_root / f'{name}-oracle', config)[2]
-            groups, kept = grouped(rows, told, name, config)
+            flown, done, rows = fly(estimator, share)
+            groups, kept = grouped(rows, fly('oracle', share)[2], name, config)
             out[name]['by'][estimator] = {
                 'size': flown.size, 'computed': done['computed'], 'wall': done['wall'],
-                'workers': done['workers'], 'steps': flown.scenarios()[0].steps,
+                'workers': done['workers'], 'steps': steps(flown),
                 'groups': {key: figures(rows) for key, rows in sorted(groups.items())},
                 'recoverable': {key: figures(rows) for key, rows in sorted(kept.items())}}
     return out
@@ -207,8 +211,7 @@ def measure_certification(results_root: Path, config: ModelConfig) -> dict:
     """The campaigns on every estimator, and the heavier vehicle: the numbers."""
     print('certification: fdi_tune, fdi_certify (+ healthy, stuck) on mm, ekf and the '
           'oracle (in process, Dask)', flush=True)
-    return {'campaigns': run_campaigns(results_root, config), 'heavier': heavier(config),
-            'hover_thrust': config.vehicle.hover_thrust}
+    return {'campaigns': run_campaigns(results_root, config), 'heavier': heavier(config)}
 
 
 def _ms(value: float) -> str:

@@ -39,6 +39,17 @@ K_FLOOR = 0.02          # the model's k is kept above this (Omega = sqrt(k F / b
 # The measured channels: (the fed-back component whose difference is the acceleration, the
 # index of that acceleration among held_input_accelerations' six outputs).
 CHANNELS = ((ROLL_RATE, 3), (PITCH_RATE, 4), (YAW_RATE, 5), (VZ, 2))
+COMPONENTS = np.array([component for component, _ in CHANNELS])[:, None]
+OUTPUTS = tuple(output for _, output in CHANNELS)
+VERTICAL = OUTPUTS.index(2)
+
+
+def channel_lags(lags) -> np.ndarray:
+    """Each channel's delay [periods], CHANNELS order, from the 12 components' (12,) or
+    (12, B): its component's, or the Euler rates' where they come later (its model needs the
+    rates of its own time)."""
+    lags = np.asarray(lags)
+    return np.maximum(lags[COMPONENTS[:, 0]], lags[[ROLL_RATE, PITCH_RATE, YAW_RATE]].max(axis=0))
 
 
 def rotor_lag(vehicle: VehicleParams, dt: float) -> tuple[float, float]:
@@ -72,9 +83,8 @@ class FeedbackChannels:
         # How far back the histories reach: the vertical channel's attitude, carried forward
         # from the angle samples, and one sample before each channel's newest.
         self.depth = max(self.lags) + 3
-        # each channel's own delay: its component's, or the rates' it needs if they come later
-        rates = max(self.lags[c] for c in (ROLL_RATE, PITCH_RATE, YAW_RATE))
-        self.channel_lags = {c: max(self.lags[c], rates) for c, _ in CHANNELS}
+        self.channel_lags = dict(zip(COMPONENTS[:, 0].tolist(),
+                                     channel_lags(self.lags).tolist()))
         # A rotor whose thrust lags its command (motor_time_constant tau): over one period
         # the thrust is command + (start - command) * mean_share, and ends at
         # command + (start - command) * decay, as the plant integrates it.
@@ -95,9 +105,7 @@ class FeedbackChannels:
         within the step already taken. The step is counted from the stamps, so that an
         odometry lost on the wall clock leaves a gap (the channels that needed it wait for two
         samples in a row again) instead of shifting every later one."""
-        if self.first_stamp is None:
-            self.first_stamp = stamp_ns
-        k = int(round((stamp_ns - self.first_stamp) / self.period_ns))
+        k = self._step_of(stamp_ns)
         if k <= self.step:
             return None
         self._forget(self.step, k)
@@ -121,6 +129,12 @@ class FeedbackChannels:
             return None
         return Measurement(j, (values[j] - values[j - 1]) / self.dt, self.commands[j - 1],
                            attitude, rates)
+
+    def _step_of(self, stamp_ns: int) -> int:
+        """The step of a stamp, counted from the first one."""
+        if self.first_stamp is None:
+            self.first_stamp = stamp_ns
+        return int(round((stamp_ns - self.first_stamp) / self.period_ns))
 
     def _as_produced(self, command: np.ndarray, periods: int) -> np.ndarray:
         """The mean thrust over the period of ``command`` of rotors that lag their commands
@@ -206,10 +220,6 @@ class FeedbackChannels:
 NO_STEP = np.iinfo(np.int64).min      # a ring slot that holds no step
 
 
-COMPONENTS = np.array([component for component, _ in CHANNELS])[:, None]
-OUTPUTS = tuple(output for _, output in CHANNELS)
-VERTICAL = OUTPUTS.index(2)
-
 
 class Channels(NamedTuple):
     """The four channels' accelerations over [t_(j-1), t_j] for each vehicle of a batch, in
@@ -241,8 +251,7 @@ class FeedbackBatch:
         self.columns = np.arange(self.vehicles)
         self.depth = int(self.lags.max()) + 3         # as FeedbackChannels.depth
         self.size = self.depth + 1                    # slots: steps k - depth .. k
-        rates = self.lags[[ROLL_RATE, PITCH_RATE, YAW_RATE]].max(axis=0)
-        self.lag_of_channel = np.maximum(self.lags[COMPONENTS[:, 0]], rates)   # (4, B)
+        self.lag_of_channel = channel_lags(self.lags)      # (4, B)
         self.decay, self.mean_share = rotor_lag(vehicle, self.dt)
         self.clear()
 
@@ -259,9 +268,7 @@ class FeedbackBatch:
 
     def advance(self, stamp_ns: int, state: np.ndarray, last_thrusts: np.ndarray) -> int | None:
         """FeedbackChannels.advance for (12, B) feedback and (4, B) thrusts."""
-        if self.first_stamp is None:
-            self.first_stamp = stamp_ns
-        k = int(round((stamp_ns - self.first_stamp) / self.period_ns))
+        k = self._step_of(stamp_ns)
         if k <= self.step:
             return None
         slot = (k - 1) % self.size
@@ -274,6 +281,7 @@ class FeedbackBatch:
         self.held[rows, steps % self.size, self.columns] = steps
         return k
 
+    _step_of = FeedbackChannels._step_of
     _as_produced = FeedbackChannels._as_produced     # (4, B) commands, elementwise
 
     def _has(self, component: int, steps: np.ndarray) -> np.ndarray:

@@ -45,7 +45,6 @@ from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.vehicle import VehicleParams
 
 PAIRS = tuple(itertools.combinations(range(4), 2))
-ONES = np.ones(4)
 
 
 @dataclasses.dataclass(frozen=True)
