@@ -74,6 +74,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
                   f'(in process, {scenario.controller.name}'
                   + ('' if scenario.vehicle == DEFAULT_VEHICLE else f', vehicle {vehicle_name}')
                   + ')', result_metrics(result))
+    print(scenario.recoverability(config.vehicle).line())
     if args.out is not None:
         try:
             result.save(args.out)

@@ -32,7 +32,12 @@ from quad_ftc_ros.evaluation.executor import (
     Progress,
 )
 from quad_ftc_ros.evaluation.fdi import FDI_SIGNALS, result_fdi_metrics, result_threshold_sweep
-from quad_ftc_ros.evaluation.metrics import attitude_peak, recovery_time, result_metrics
+from quad_ftc_ros.evaluation.metrics import (
+    attitude_peak,
+    hold_time,
+    recovery_time,
+    result_metrics,
+)
 
 RESULTS = 'results.parquet'   # the dataset folder under --out
 ROW_SIGNALS = TRACKS_SIGNALS + FDI_SIGNALS     # what campaign_row reads of a result
@@ -42,7 +47,8 @@ IDENTITY = 'campaign.json'    # which campaign wrote the folder
 # estimator's (evaluation.fdi; nan in a run without one; isolated, isolated_all,
 # false_alarm and misclassified 0 or 1, late_release, kind_time and false_alarm_time in s,
 # parts and parts_ok counts; alarm_level and detection_at, a list over
-# evaluation.fdi.THRESHOLDS, its threshold sweep).
+# evaluation.fdi.THRESHOLDS, its threshold sweep); then tracks, status, error and
+# recoverable (core.recoverability: yes, without_yaw or no).
 ESTIMATION_METRICS = ('detection_time', 'convergence_time', 'isolated', 'false_alarm',
                       'k_error', 'nees', 'late_release', 'misclassified', 'kind_time',
                       'isolated_all', 'false_alarm_time', 'parts',
@@ -50,7 +56,7 @@ ESTIMATION_METRICS = ('detection_time', 'convergence_time', 'isolated', 'false_a
 FDI_METRICS = (*ESTIMATION_METRICS, 'alarm_level')
 METRICS = ('settling_x', 'settling_y', 'overshoot_x', 'overshoot_y', 'final_error_x',
            'final_error_y', 'altitude_dip', 'max_tilt_deg', 'attitude_peak_deg',
-           'recovery_time', 'J', *FDI_METRICS)
+           'recovery_time', 'hold_time', 'J', *FDI_METRICS)
 
 
 def campaign_row(result: Result) -> dict[str, Any]:
@@ -64,7 +70,8 @@ def campaign_row(result: Result) -> dict[str, Any]:
                'final_error_x': x.final_error, 'final_error_y': y.final_error,
                'altitude_dip': z.max_deviation, 'max_tilt_deg': metrics.max_tilt_deg,
                'attitude_peak_deg': attitude_peak(result),
-               'recovery_time': recovery_time(result), 'J': transient_cost(result)}
+               'recovery_time': recovery_time(result), 'hold_time': hold_time(result),
+               'J': transient_cost(result)}
         estimation, sweep = result_fdi_metrics(result), result_threshold_sweep(result)
         row.update({name: math.nan if estimation is None else getattr(estimation, name)
                     for name in ESTIMATION_METRICS})
@@ -73,13 +80,15 @@ def campaign_row(result: Result) -> dict[str, Any]:
         row['detection_at'] = None if sweep is None else list(sweep.detection_at)
         row['tracks'] = bool(tracks(result, metrics))
         row['status'], row['error'] = run_status(result, metrics)
+    row['recoverable'] = result.scenario.recoverability(result.config.vehicle).label
     return row
 
 
-def error_row(error: str) -> dict[str, Any]:
-    """The row of a run that gave no result: every metric nan, status ``error``."""
+def error_row(error: str, recoverable: str | None = None) -> dict[str, Any]:
+    """The row of a run that gave no result: every metric nan, status ``error``;
+    ``recoverable`` its label where its scenario is known (it is from physics alone)."""
     return {**{name: math.nan for name in METRICS}, 'detection_at': None, 'tracks': False,
-            'status': 'error', 'error': error}
+            'status': 'error', 'error': error, 'recoverable': recoverable}
 
 
 def failure_line(exc: BaseException) -> str:
@@ -94,8 +103,16 @@ def chunk_rows(task: tuple[list[tuple[str, Any]], ModelConfig]) -> list[dict[str
     runs, config = task
     rows = evaluate_in_process(
         campaign_row, [scenario for _, scenario in runs], config, signals=ROW_SIGNALS,
-        on_error=lambda scenario, exc: error_row(f'the simulation raised {failure_line(exc)}'))
+        on_error=lambda scenario, exc: error_row(
+            f'the simulation raised {failure_line(exc)}',
+            _recoverable(scenario, config)))
     return [{'run_id': run_id, **row} for (run_id, _), row in zip(runs, rows)]
+
+
+def _recoverable(scenario, config: ModelConfig | None) -> str:
+    """A run's label (core.recoverability) on the campaign's vehicle, or the scenario's own."""
+    nominal = (scenario.model_config() if config is None else config).vehicle
+    return scenario.recoverability(nominal).label
 
 
 def results_dir(out: Path) -> Path:
@@ -161,8 +178,21 @@ def _schema(campaign: Campaign, runs: Sequence[Run]):
     fields += [pa.field(name, pa.float64()) for name in METRICS]
     fields += [pa.field('detection_at', pa.list_(pa.float64())),
                pa.field('tracks', pa.bool_()), pa.field('status', pa.string()),
-               pa.field('error', pa.string())]
+               pa.field('error', pa.string()), pa.field('recoverable', pa.string())]
     return pa.schema(fields)
+
+
+def _check_columns(folder: Path, schema) -> None:
+    """Refuse to resume into parts written with other columns (by an earlier version): the
+    dataset would read as the first part's columns and lose the others'."""
+    import pyarrow.parquet as pq
+
+    for part in sorted(folder.glob('*.parquet')):
+        missing = [name for name in schema.names if name not in pq.read_schema(part).names]
+        if missing:
+            raise QuadFtcError(f'--out {folder.parent}: {part.name} has no column '
+                               f'{", ".join(missing)} (written by an earlier version); '
+                               'choose another folder or remove this one')
 
 
 def _write_part(folder: Path, schema, chunk: list[Run], rows: list[dict]) -> Path:
@@ -258,6 +288,7 @@ def run_campaign(campaign: Campaign, out: Path, config: ModelConfig | None, *,
         return summary
     schema = _schema(campaign, runs)
     folder = results_dir(out)
+    _check_columns(folder, schema)
     with (dask_client(scheduler) if scheduler is not None else
           contextlib.nullcontext(local_client(workers or os.cpu_count() or 1))) as client:
         count = len(client.scheduler_info()['workers']) or 1
@@ -279,9 +310,11 @@ def run_campaign(campaign: Campaign, out: Path, config: ModelConfig | None, *,
 
 def _lost_chunk(task, exc: BaseException) -> list[dict[str, Any]]:
     """The rows of a chunk whose task failed on its worker: an error row for each run."""
-    runs, _ = task
+    runs, config = task
     return [{'run_id': run_id, **error_row(f'its chunk failed on the worker: '
-                                           f'{failure_line(exc)}')} for run_id, _ in runs]
+                                           f'{failure_line(exc)}',
+                                           _recoverable(scenario, config))}
+            for run_id, scenario in runs]
 
 
 def read_results(out: Path):

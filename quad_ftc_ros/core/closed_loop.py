@@ -124,7 +124,9 @@ class Result:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The arrays under the names ``--out`` saves them with; ``disturbance`` (N x 6: force
-        x y z, then the zero torque, as on /quad/disturbance) and ``fault_stuck`` when set."""
+        x y z, then the zero torque, as on /quad/disturbance) and ``fault_stuck`` when set;
+        ``recoverable`` the run's label as a code (2 yes, 1 without yaw, 0 no:
+        core.recoverability)."""
         optional = {}
         if self.disturbance is not None:
             optional['disturbance'] = np.hstack([self.disturbance,
@@ -147,6 +149,7 @@ class Result:
             'final_state': self.final_state, 'state_names': np.array(STATE_NAMES),
             'controller': np.array(self.scenario.controller.name),
             'reference': self.scenario.reference.as_array(),
+            'recoverable': np.array(self.scenario.recoverability(self.config.vehicle).code),
             **({} if self.law_failure is None else {'law_failure': np.array(self.law_failure)}),
             **({} if self.estimator_failure is None else
                {'estimator_failure': np.array(self.estimator_failure)}),

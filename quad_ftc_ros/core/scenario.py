@@ -24,6 +24,7 @@ from quad_ftc_ros.core.params import (
     resolve_config_file,
 )
 from quad_ftc_ros.core.randomness import MAX_SEED
+from quad_ftc_ros.core.recoverability import Recoverability, recoverability
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.sensor_suite import parse_suite, SUITE_KEYS, SuiteModel
 from quad_ftc_ros.core.sensors import SensorModel
@@ -94,6 +95,11 @@ class Scenario:
     def plant_vehicle(self, nominal: VehicleParams) -> VehicleParams:
         """The vehicle the plant simulates: the nominal one with ``plant`` overrides."""
         return dataclasses.replace(nominal, **dict(self.plant)) if self.plant else nominal
+
+    def recoverability(self, nominal: VehicleParams) -> Recoverability:
+        """Whether anything could hold the plant under this scenario's faults, from physics
+        alone (core.recoverability)."""
+        return recoverability(self.plant_vehicle(nominal), self.faults, self.duration)
 
     @property
     def period_ns(self) -> int:

@@ -1,7 +1,9 @@
 """Transient metrics of a run, computed the same way from the in-process result and from bags.
 
 Recovery time: from the first fault's start until x, y and z are back, for good, within
-RECOVERY_BAND of the reference (0 if they never left).
+RECOVERY_BAND of the reference (0 if they never left). Hold time: from the first fault's start
+until the vehicle first leaves the ball it must stay in to count as held (HOLD_RADIUS of the
+reference horizontally, HOLD_ALTITUDE vertically; inf if it stays to the end).
 """
 
 from __future__ import annotations
@@ -14,12 +16,16 @@ import numpy as np
 from quad_ftc_ros.bags.messages import efforts_from_wrench_rows
 from quad_ftc_ros.core.closed_loop import Result
 from quad_ftc_ros.core.model import PITCH, ROLL, X, Y, YAW, Z
-from quad_ftc_ros.core.scenario import Scenario
+from quad_ftc_ros.core.recoverability import Recoverability, recoverability
+from quad_ftc_ros.core.scenario import parse_faults, Scenario
+from quad_ftc_ros.core.vehicle import VehicleParams
 
 AXES = {'x': X, 'y': Y, 'z': Z, 'yaw': YAW}
 SETTLING_BAND = 0.02      # 2 % of the step
 SATURATION_TOL = 1e-9     # [N] a commanded thrust this close to 0 or F_max is saturated
 RECOVERY_BAND = 0.01      # [m]
+HOLD_RADIUS = 1.0         # [m] horizontal distance from the reference
+HOLD_ALTITUDE = 0.5       # [m] from the reference altitude
 
 
 @dataclasses.dataclass(frozen=True)
@@ -130,6 +136,22 @@ def recovery_time(result: Result, band: float = RECOVERY_BAND) -> float:
     return float(result.t[outside[-1] + 1] - onset)
 
 
+def hold_time(result: Result) -> float:
+    """Seconds from the first fault's start until the vehicle first leaves the hold ball
+    (module docstring; a non-finite state has left it): inf if it never does, nan without a
+    fault or with one that starts after the run."""
+    onset = _fault_onset(result.scenario)
+    if onset is None or not result.t[-1] >= onset:
+        return math.nan
+    reference = result.scenario.reference
+    x, y, z = result.state[:, [X, Y, Z]].T
+    with np.errstate(invalid='ignore'):
+        inside = ((np.hypot(x - reference.x, y - reference.y) <= HOLD_RADIUS)
+                  & (np.abs(z - reference.z) <= HOLD_ALTITUDE))
+    left = np.nonzero(~inside & (result.t >= onset))[0]
+    return math.inf if len(left) == 0 else float(result.t[left[0]] - onset)
+
+
 def attitude_peak(result: Result) -> float:
     """max |roll|, |pitch| after the first fault starts [deg] (nan without a fault, or with
     one that starts after the run)."""
@@ -157,3 +179,22 @@ def bag_metrics(bag, config) -> RunMetrics:
                        np.array([reference.get(k, 0.0) for k in ('x', 'y', 'z', 'yaw')]),
                        efforts_from_wrench_rows(wrench.values['wrench'], vehicle['arm_length']),
                        thrust_cmd.values['effort'], vehicle['max_thrust'])
+
+
+def bag_recoverability(bag) -> Recoverability | None:
+    """A recorded run's label (core.recoverability) from the bag's own metadata: the nominal
+    vehicle, the scenario's plant overrides, faults and duration; None where the bag has
+    neither record."""
+    import json
+
+    vehicle = json.loads(bag.custom_data.get('quad_ftc_ros.vehicle', 'null'))
+    record = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null'))
+    if not vehicle or not record:
+        return None
+    known = {field.name for field in dataclasses.fields(VehicleParams)}
+    nominal = VehicleParams(**{key: tuple(value) if isinstance(value, list) else value
+                               for key, value in vehicle.items() if key in known})
+    plant = dataclasses.replace(nominal, **record.get('plant', {}))
+    faults = parse_faults(record.get('faults', []), f'{bag.path} metadata',
+                          plant.max_thrust).faults
+    return recoverability(plant, faults, float(record['duration']))

@@ -18,6 +18,7 @@ from quad_ftc_ros.campaigns import engine
 from quad_ftc_ros.campaigns.spec import Campaign, load_campaign
 from quad_ftc_ros.core.closed_loop import simulate_batch
 from quad_ftc_ros.core.params import config_dir, load_yaml
+from quad_ftc_ros.core.recoverability import LABELS
 from quad_ftc_ros.core.scenario import parse_scenario
 from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.fdi import PART_WINDOW, result_fdi_metrics
@@ -107,6 +108,9 @@ def figures(rows: list[dict]) -> dict:
     # estimated on), the rest on every run
     k_error = np.array([r['k_error'] for r in rows if r['status'] == 'ok'], dtype=float)
     parts, parts_ok = column('parts'), column('parts_ok')
+    isolated = column('isolated')
+    # by the run's label (core.recoverability): whether the heading could be held at all
+    labels = np.array([r.get('recoverable') for r in rows], dtype=object)
     # a run never detected counts as inf in the percentile (inf - inf between two of them)
     with np.errstate(invalid='ignore'):
         p95 = float(np.nan_to_num(np.percentile(np.where(np.isfinite(detection), detection,
@@ -125,6 +129,9 @@ def figures(rows: list[dict]) -> dict:
         'k_error_rms': math.sqrt(mean_where_known(k_error ** 2)),
         'kind_in_time': float(np.mean(column('kind_time') <= STUCK_KIND[0])),
         'parts': float(np.nansum(parts)), 'parts_ok': float(np.nansum(parts_ok)),
+        'labels': {label: {'runs': int(np.sum(labels == label)),
+                           'isolated': mean_where_known(isolated[labels == label])}
+                   for label in LABELS if np.any(labels == label)},
     }
 
 
@@ -147,13 +154,13 @@ def grouped(rows: list[dict], told: list[dict], campaign: str,
             config: ModelConfig) -> tuple[dict, dict]:
     """A campaign's rows by (kind, noise level): all of them, and those whose run on the
     oracle (``told``, the same run ids) holds the vehicle (``held``)."""
-    recoverable = {r['run_id'] for r in told if held(r)}
+    holds = {r['run_id'] for r in told if held(r)}
     groups: dict = {}
     kept: dict = {}
     for row in rows:
         key = (kind(row, campaign, config), level(row))
         groups.setdefault(key, []).append(row)
-        if row['run_id'] in recoverable:
+        if row['run_id'] in holds:
             kept.setdefault(key, []).append(row)
     return groups, kept
 
@@ -161,8 +168,8 @@ def grouped(rows: list[dict], told: list[dict], campaign: str,
 def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
     """Fly every campaign on every estimator into ``results_root``, and on the oracle over
     the same draws: by campaign and estimator, its size, cost and figures by (kind, level),
-    over all runs and over the recoverable ones (those the oracle flies to the end: a law
-    told the fault keeps the vehicle)."""
+    over all runs and over the held ones (those the oracle holds: a law told the fault keeps
+    the vehicle)."""
     out: dict = {}
     for name in TUNE + CERTIFY:
         base = load_campaign(name)
@@ -187,7 +194,7 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
                 'size': flown.size, 'computed': done['computed'], 'wall': done['wall'],
                 'workers': done['workers'], 'steps': steps(flown),
                 'groups': {key: figures(rows) for key, rows in sorted(groups.items())},
-                'recoverable': {key: figures(rows) for key, rows in sorted(kept.items())}}
+                'held': {key: figures(rows) for key, rows in sorted(kept.items())}}
     return out
 
 
@@ -223,9 +230,9 @@ def _share(value: float) -> str:
 
 
 def _group(by: dict, kind_name: str, at: int) -> dict | None:
-    """The figures an estimator is judged on: its recoverable runs, but for a stuck rotor
-    all of them (none is recoverable with yaw held; its kind is judged within
-    STUCK_KIND's time of the onset, before the vehicle is lost)."""
+    """The figures an estimator is judged on: its held runs, but for a stuck rotor all of
+    them (its kind is judged within STUCK_KIND's time of the onset, before the vehicle is
+    lost)."""
     if kind_name.startswith('stuck'):
         return by['all'].get((kind_name, at))
     return by['groups'].get((kind_name, at))
@@ -291,11 +298,10 @@ def targets(by: dict, estimator: str, heavy: list[int] | None) -> list[tuple[str
 
 
 def merged(campaigns: dict, estimator: str) -> dict:
-    """An estimator's figures over fdi_certify's three files (its recoverable runs as
-    ``groups``, all of them as ``all``), and their summed cost."""
+    """An estimator's figures over fdi_certify's three files (its held runs as ``groups``,
+    all of them as ``all``), and their summed cost."""
     parts = [campaigns[name]['by'][estimator] for name in CERTIFY]
-    return {'groups': {key: group for part in parts
-                       for key, group in part['recoverable'].items()},
+    return {'groups': {key: group for part in parts for key, group in part['held'].items()},
             'all': {key: group for part in parts for key, group in part['groups'].items()},
             'size': sum(p['size'] for p in parts), 'wall': sum(p['wall'] for p in parts),
             'computed': sum(p['computed'] for p in parts),
@@ -304,8 +310,8 @@ def merged(campaigns: dict, estimator: str) -> dict:
 
 
 def figures_table(by: dict) -> str:
-    """An estimator's figures by kind and noise level over its recoverable runs (``groups``;
-    of ``all``)."""
+    """An estimator's figures by kind and noise level over its held runs (``groups``; of
+    ``all``)."""
     rows, untimed = [], ('healthy', 'intermittent')
     for kind_name, at in sorted(by['all'], key=lambda key: (KINDS.index(key[0]), key[1])):
         g = _group(by, kind_name, at)
@@ -323,11 +329,64 @@ def figures_table(by: dict) -> str:
                      _share(g['kind_in_time']) if stuck else
                      (_share(g['parts_ok'] / g['parts']) if g['parts'] else '-'),
                      _share(g['tracks'])])
-    return render_table(['fault', 'noise', 'recoverable runs', 'detection median [ms]',
+    return render_table(['fault', 'noise', 'held runs', 'detection median [ms]',
                          'detection p95 [ms]', 'isolated (a pair: both)',
                          'runs with a false alarm', 'k_hat RMS, last 2 s',
                          'stuck: kind in 400 ms; intermittent: parts in time', 'tracks'],
                         rows, markdown=True)
+
+
+def _isolated(group: dict | None, label: str) -> str:
+    part = (group or {}).get('labels', {}).get(label)
+    return '-' if part is None else f'{_share(part["isolated"])} of {part["runs"]}'
+
+
+def heading_rows(by: dict) -> list[list[str]]:
+    """Per noise level, the share of held loss runs isolated by `mm` and `ekf`, split by
+    the run's label."""
+    levels = sorted(at for k, at in by['mm']['groups'] if k == 'loe')
+    return [[str(at), *(_isolated(by[e]['groups'].get(('loe', at)), label)
+                        for label in ('yes', 'without_yaw') for e in ('mm', 'ekf'))]
+            for at in levels]
+
+
+def isolation_by_heading(by: dict, estimator: str) -> str:
+    """Where an estimator's loss isolation misses lie: in runs that could hold the heading
+    or in runs that could not, and whether it meets the target on the former."""
+    misses = dict.fromkeys(('yes', 'without_yaw', 'no'), 0)
+    short, judged = [], 0
+    for (kind_name, at), group in sorted(by['groups'].items()):
+        if kind_name != 'loe':
+            continue
+        for label, part in group['labels'].items():
+            if not math.isnan(part['isolated']):
+                misses[label] += round(part['runs'] * (1.0 - part['isolated']))
+        yes = group['labels'].get('yes')
+        judged += yes is not None
+        if yes is not None and yes['isolated'] < ISOLATION[at]:
+            short.append(f'{at} ({yes["isolated"]:.1%} of {yes["runs"]})')
+    total = sum(misses.values())
+    text = (f'Of `{estimator}`\'s {total} held loss runs not isolated, '
+            f'{misses["without_yaw"]} could not hover holding the heading and '
+            f'{misses["yes"]} could')
+    if not judged:
+        return text + '; none of them could hold the heading.'
+    return text + ('; where the heading could be held it meets the isolation target at every '
+                   'noise level.' if not short else
+                   '; where the heading could be held it still misses the isolation target '
+                   'at noise ' + ', '.join(short) + '.')
+
+
+def stuck_sentence(by: dict) -> str:
+    """How many stuck-rotor runs could hover holding the heading, only with it turning, or
+    not at all (their labels)."""
+    groups = [g for (kind_name, _), g in by['all'].items() if kind_name.startswith('stuck')]
+    counts = {label: sum(g['labels'].get(label, {}).get('runs', 0) for g in groups)
+              for label in LABELS}
+    return (f'A stuck rotor is judged on all its runs, within {_ms(STUCK_KIND[0])} ms of its '
+            f'onset: of its {sum(counts.values())} runs {counts["yes"]} could hover holding '
+            f'the heading, {counts["without_yaw"]} only with it turning and {counts["no"]} not '
+            'at all.')
 
 
 def cost_rows(campaigns: dict) -> list[list[str]]:
@@ -380,22 +439,28 @@ def render_certification(r: dict, drawn: set[str]) -> str:
         'period late), on `mm` (the same runs, seeds and draws) and on `ekf`, which flies '
         f'1/{DRAWS_SHARE["ekf"]} as many draws of each cell of `fdi_certify` (other draws of '
         'the same distributions: a Python filter per vehicle, it costs ~14 times `mm` per '
-        'run). Every figure and target is over the recoverable runs: those the same run '
-        f'on the oracle holds (tilt below {HELD_TILT:g} deg, altitude within '
-        f'{HELD_ALTITUDE:g} m, at the end within {HELD_POSITION:g} m of the reference: a law '
-        'told the fault keeps the vehicle; with a loss '
-        'down to k = 0.5 on a vehicle up to 20 % heavier, many runs are lost whatever the '
-        'estimator says, and what an estimator declares while the vehicle tumbles is not '
-        'its test). A stuck rotor is judged on all its runs, within 400 ms of its onset: '
-        'none is recoverable with the heading held, on the oracle or any estimator.',
+        'run). Every figure and target is over the held runs: those the same run on the '
+        f'oracle holds (tilt below {HELD_TILT:g} deg, altitude within {HELD_ALTITUDE:g} m, '
+        f'at the end within {HELD_POSITION:g} m of the reference: a law told the fault keeps '
+        'the vehicle; with a loss down to k = 0.5 on a vehicle up to 20 % heavier, many runs '
+        'are lost whatever the estimator says, and what an estimator declares while the '
+        'vehicle tumbles is not its test). ' + stuck_sentence(by['mm']),
         render_table(['estimator', 'fdi_certify runs', 'wall [s]', 'workers',
                       'cost per run-step (wall x workers / steps) [us]'],
                      cost_rows(campaigns), markdown=True),
         '### Against the targets',
         render_table(['target', 'asked', '`mm`', 'met', '`ekf`', 'met'], rows, markdown=True),
         verdict,
+        '### Loss isolation and the heading',
+        'Each run\'s label (docs/SCENARIOS.md, Recoverability) says from physics alone whether '
+        'its vehicle could still hover holding its heading (`yes`) or only with the heading '
+        'turning (`without_yaw`). The held loss runs by label:',
+        render_table(['noise', '`yes`: `mm` isolated', '`ekf` isolated',
+                      '`without_yaw`: `mm` isolated', '`ekf` isolated'],
+                     heading_rows(by), markdown=True),
+        ' '.join(isolation_by_heading(by[e], e) for e in ('mm', 'ekf')),
         '### `mm` on `fdi_certify`', figures_table(by['mm']),
         '### `ekf` on `fdi_certify`', figures_table(by['ekf']),
         '### `mm` on `fdi_tune`, the runs it was set on',
-        figures_table({'groups': tune['by']['mm']['recoverable'],
+        figures_table({'groups': tune['by']['mm']['held'],
                        'all': tune['by']['mm']['groups']})])

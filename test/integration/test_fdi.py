@@ -56,6 +56,8 @@ def test_the_estimator_in_the_graph_equals_the_library_and_replays_without_the_t
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
     assert f'fault estimation ({name}), from the bag' in done.stdout
+    assert ('recoverable: yes (from 1.000 s: rotor 2 loe k 0.7; a level hover holding the '
+            'heading is attainable)') in done.stdout                 # from the bag's record
     assert '800 on each of the 9 per-step topics' in done.stdout       # + the disturbance's
     data = read_bag(bag)
     result = simulate(load_scenario(str(scenario_file)), CONFIG)

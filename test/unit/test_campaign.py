@@ -210,3 +210,20 @@ def test_a_random_key_of_a_choice_keeps_its_values_types():
     assert names == {'ftsmc', 'aftsmc'}
     counts = np.array([sum(run.values['controller.name'] == n for run in runs) for n in names])
     assert counts.min() >= 15
+
+
+def test_resuming_into_parts_with_other_columns_is_refused(tmp_path):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from quad_ftc_ros.campaigns.engine import claim_output, results_dir, run_campaign
+    from quad_ftc_ros.core.errors import QuadFtcError
+
+    c = campaign()
+    out = tmp_path / 'out'
+    claim_output(c, out, resume=False)
+    # a part an earlier version wrote: one run's row without the recoverable column
+    pq.write_table(pa.table({'run_id': ['c0r0'], 'status': ['ok']}),
+                   results_dir(out) / 'part-c0r0-old.parquet')
+    with pytest.raises(QuadFtcError, match='no column .*recoverable.* earlier version'):
+        run_campaign(c, out, None, resume=True)

@@ -15,8 +15,10 @@ from quad_ftc_ros.reports.certification import (
     CERTIFY,
     figures,
     grouped,
+    isolation_by_heading,
     kind,
     render_certification,
+    stuck_sentence,
     targets,
 )
 
@@ -85,8 +87,7 @@ def test_every_target_is_met_on_good_figures_and_each_fails_on_its_own_miss():
     assert all(met(groups).values())
     assert not met(good_groups(), heavy=(6, 1))[
         'healthy, noise-free, 15% heavier: runs with a declaration']
-    # a stuck rotor is judged on all its runs (none is recoverable), the others on the
-    # recoverable ones only
+    # a stuck rotor is judged on all its runs, the others on the held ones only
     groups = good_groups()
     groups['groups'] = {key: g for key, g in groups['groups'].items()
                         if not key[0].startswith('stuck')}
@@ -118,7 +119,7 @@ def test_a_rows_kind_is_its_faults_or_its_campaigns():
 def test_the_verdict_counts_the_targets_met_and_names_the_missed():
     def campaign(groups: dict, wall: float = 100.0) -> dict:
         return {'size': 10, 'computed': 10, 'wall': wall, 'workers': 2, 'steps': 1000,
-                'groups': groups, 'recoverable': groups}
+                'groups': groups, 'held': groups}
     good = good_groups()['groups']
     poor = {**good, ('loe', 1): figures([row(detection_time=0.2)] * 20)}
     by = {'mm': campaign(good), 'ekf': campaign(poor), 'oracle': campaign(good)}
@@ -136,7 +137,7 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
     assert 'took 12.5 min on 2 workers, over the 10 min asked' in text
 
 
-def test_a_run_is_recoverable_where_the_same_run_on_the_oracle_holds_the_vehicle():
+def test_a_run_is_held_where_the_same_run_on_the_oracle_holds_the_vehicle():
     faults = [{'rotor': 1, 'k': 0.6, 'start': 2.0}]
     kept_runs = {'status': 'ok', 'max_tilt_deg': 44.0, 'altitude_dip': 0.5,
                  'final_error_x': -1.0, 'final_error_y': 0.3}
@@ -148,3 +149,41 @@ def test_a_run_is_recoverable_where_the_same_run_on_the_oracle_holds_the_vehicle
     groups, kept = grouped(rows, told, 'fdi_certify', CONFIG)
     assert len(groups['loe', 0]) == 6
     assert [r['run_id'] for r in kept['loe', 0]] == ['c0r0']
+
+
+def test_the_isolation_misses_are_placed_by_the_heading_on_both_sides():
+    # noise 0: every miss where the heading cannot be held; the `yes` runs all isolated
+    spun = [row(recoverable='yes')] * 90 + [row(recoverable='without_yaw')] * 8 + [
+        row(recoverable='without_yaw', isolated=0.0)] * 2
+    by = {'groups': {('loe', 0): figures(spun), ('healthy', 0): figures([row()] * 5)}}
+    assert figures(spun)['labels'] == {'yes': {'runs': 90, 'isolated': 1.0},
+                                       'without_yaw': {'runs': 10, 'isolated': 0.8}}
+    text = isolation_by_heading(by, 'mm')
+    assert text.startswith("Of `mm`'s 2 held loss runs not isolated, 2 could not hover "
+                           'holding the heading and 0 could; where the heading could be held '
+                           'it meets the isolation target at every noise level.'), text
+    # two misses among 90 `yes` runs at noise 1: 97.8 %, under the 98 %
+    by['groups']['loe', 1] = figures([row(recoverable='yes')] * 88 + [
+        row(recoverable='yes', isolated=0.0)] * 2)
+    text = isolation_by_heading(by, 'mm')
+    assert '4 held loss runs not isolated, 2 could not hover holding the heading and 2 ' \
+           'could' in text
+    assert text.endswith('it still misses the isolation target at noise 1 (97.8% of 90).'), text
+    # at noise 3 a `yes` share of 90 % is enough
+    by['groups']['loe', 1] = figures([row(recoverable='yes')] * 90)
+    by['groups']['loe', 3] = figures([row(recoverable='yes')] * 9 + [
+        row(recoverable='yes', isolated=0.0)])
+    assert isolation_by_heading(by, 'mm').endswith('at every noise level.')
+    # with no run that could hold the heading, nothing is said to be met there
+    spun_only = {'groups': {('loe', 0): figures([row(recoverable='without_yaw')] * 5)}}
+    assert isolation_by_heading(spun_only, 'mm').endswith('none of them could hold the heading.')
+
+
+def test_the_stuck_sentence_counts_the_labels():
+    by = {'all': {('stuck above hover', 0): figures([row(recoverable='without_yaw')] * 3),
+                  ('stuck near hover', 1): figures([row(recoverable='yes')]
+                                                   + [row(recoverable='no')] * 2),
+                  ('loe', 0): figures([row(recoverable='yes')] * 7)}}
+    assert stuck_sentence(by) == ('A stuck rotor is judged on all its runs, within 400 ms of '
+                                  'its onset: of its 6 runs 1 could hover holding the '
+                                  'heading, 3 only with it turning and 2 not at all.')

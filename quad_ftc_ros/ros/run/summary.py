@@ -60,7 +60,7 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     odometry's steps. Their messages stamped on a step are counted, the others said."""
     from quad_ftc_ros.bags.reader import decoded_messages, message_counts, read_bag
     from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics, FDI_TOPICS
-    from quad_ftc_ros.evaluation.metrics import bag_metrics, METRIC_TOPICS
+    from quad_ftc_ros.evaluation.metrics import bag_metrics, bag_recoverability, METRIC_TOPICS
     from quad_ftc_ros.evaluation.state_estimation import (
         bag_state_estimation_metrics,
         STATE_ESTIMATION_TOPICS,
@@ -100,6 +100,9 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     print_metrics(f'{scenario.name}: {scenario.duration:g} s simulated in {wall:.1f} s wall '
                   f'(real-time factor {scenario.duration / wall:.1f}), from the bag',
                   bag_metrics(data, config))
+    label = bag_recoverability(data)
+    if label is not None:
+        print(label.line())
     if scenario.estimator is not None:
         estimation = bag_fdi_metrics(read_bag(bag, topics=list(FDI_TOPICS)), scenario.faults)
         if estimation is not None:
