@@ -22,6 +22,7 @@ from quad_ftc_ros.core.recoverability import LABELS
 from quad_ftc_ros.core.scenario import parse_scenario
 from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.fdi import PART_WINDOW, result_fdi_metrics
+from quad_ftc_ros.evaluation.metrics import HOLD_ALTITUDE, HOLD_RADIUS
 from quad_ftc_ros.reports.tables import render_table
 
 ESTIMATORS = ('mm', 'ekf', 'oracle')
@@ -49,6 +50,14 @@ HEAVIER = 1.15              # the noise-free healthy vehicle heavier than the mo
 HELD_TILT = 45.0            # [deg]
 HELD_ALTITUDE = 0.5         # [m]
 HELD_POSITION = 1.0         # [m] at the end, each of x and y
+# The laws judged on whether anything could have saved the vehicle, over fdi_certify's and
+# fdi_certify_stuck's faulty runs: (row name, law, what it is told)
+LAW_FLIGHTS = (('passive FT-SMC', 'ftsmc', 'oracle'),
+               ('active FT-SMC, oracle', 'aftsmc', 'oracle'),
+               ('active FT-SMC on `mm`', 'aftsmc', 'mm'),
+               ('active FT-SMC on `ekf`', 'aftsmc', 'ekf'))
+FAULTY = ('fdi_certify', 'fdi_certify_stuck')
+HOLDS = 0.5                 # the share of without_yaw runs the active law on mm is to hold
 
 
 def alarm_bound(alarms: int, runs: int) -> float:
@@ -198,6 +207,44 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
     return out
 
 
+def flight(name: str, law: str, estimator: str) -> tuple[Campaign, str]:
+    """A certification campaign flown by ``law`` on ``estimator`` (the active law's flights
+    are run_campaigns' own, folder and all), over its draw share; and its folder's name."""
+    base = load_campaign(name)
+    share = DRAWS_SHARE[estimator]
+    if law == 'aftsmc':
+        return (with_estimator(base, estimator, share),
+                f'{name}-{estimator}' + ('' if share == 1 else f'-1of{share}'))
+    flown = dataclasses.replace(with_estimator(base, estimator, share),
+                                fixed={**base.fixed, 'estimator': estimator, 'controller': law})
+    return flown, f'{name}-{law}' + ('' if share == 1 else f'-1of{share}')
+
+
+def outcome(rows: list[dict]) -> dict:
+    """What a law did with runs of one label: how many, the share that tracks, the share
+    held to the end (never left the hold ball: evaluation.metrics.hold_time) and the median
+    time to leave it [s] of those that left."""
+    hold = np.array([r['hold_time'] for r in rows], dtype=float)
+    left = hold[np.isfinite(hold)]
+    return {'runs': len(rows), 'tracks': float(np.mean([bool(r['tracks']) for r in rows])),
+            'held': float(np.mean(np.isinf(hold))),
+            'leaves_after': float(np.median(left)) if len(left) else math.nan}
+
+
+def law_outcomes(results_root: Path, config: ModelConfig) -> dict:
+    """Each of LAW_FLIGHTS over the faulty certification runs, by the runs' label."""
+    out = {}
+    for key, law, estimator in LAW_FLIGHTS:
+        by_label: dict = {}
+        for name in FAULTY:
+            flown, folder = flight(name, law, estimator)
+            engine.run_campaign(flown, results_root / folder, config, resume=True)
+            for row in engine.read_results(results_root / folder).to_pylist():
+                by_label.setdefault(row['recoverable'], []).append(row)
+        out[key] = {label: outcome(rows) for label, rows in by_label.items()}
+    return out
+
+
 def heavier(config: ModelConfig) -> dict:
     """A healthy, noise-free vehicle HEAVIER x the model's mass, six seeds, on ekf and mm:
     how many of the runs declared a rotor faulty."""
@@ -218,7 +265,8 @@ def measure_certification(results_root: Path, config: ModelConfig) -> dict:
     """The campaigns on every estimator, and the heavier vehicle: the numbers."""
     print('certification: fdi_tune, fdi_certify (+ healthy, stuck) on mm, ekf and the '
           'oracle (in process, Dask)', flush=True)
-    return {'campaigns': run_campaigns(results_root, config), 'heavier': heavier(config)}
+    return {'campaigns': run_campaigns(results_root, config), 'heavier': heavier(config),
+            'laws': law_outcomes(results_root, config)}
 
 
 def _ms(value: float) -> str:
@@ -389,6 +437,36 @@ def stuck_sentence(by: dict) -> str:
             'at all.')
 
 
+def law_rows(laws: dict) -> list[list[str]]:
+    """One row per law flight: tracking where the heading could be held, holding where it
+    could not, and where nothing could."""
+    def cell(label: str, part: dict | None) -> str:
+        if part is None:
+            return '-'
+        if label == 'yes':
+            return f'{_share(part["tracks"])} of {part["runs"]}'
+        after = part['leaves_after']
+        return (f'{_share(part["held"])} of {part["runs"]}'
+                + ('' if math.isnan(after) else f'; the others leave after {after:.2f} s'))
+    return [[key, *(cell(label, laws[key].get(label)) for label in ('yes', 'without_yaw', 'no'))]
+            for key in laws]
+
+
+def holds_verdict(laws: dict) -> str:
+    """The without_yaw runs' verdict: the active law on mm against HOLDS, beside the oracle
+    and the passive law."""
+    part = {key: laws[key].get('without_yaw') for key in laws}
+    mm = part.get('active FT-SMC on `mm`')
+    if mm is None:
+        return 'No faulty run could hover only with the heading turning.'
+    met = mm['held'] >= HOLDS
+    return (f'**Over the {mm["runs"]} faulty runs that could hover only with the heading '
+            f'turning, the active FT-SMC on `mm` holds {_share(mm["held"])} to the end '
+            f'({"meeting" if met else "short of"} the {HOLDS:.0%} asked)**; told the fault '
+            f'(the oracle) it holds {_share(part["active FT-SMC, oracle"]["held"])}, the passive '
+            f'law {_share(part["passive FT-SMC"]["held"])}.')
+
+
 def cost_rows(campaigns: dict) -> list[list[str]]:
     rows = []
     for estimator in ESTIMATORS:
@@ -459,6 +537,16 @@ def render_certification(r: dict, drawn: set[str]) -> str:
                       '`without_yaw`: `mm` isolated', '`ekf` isolated'],
                      heading_rows(by), markdown=True),
         ' '.join(isolation_by_heading(by[e], e) for e in ('mm', 'ekf')),
+        '### Whether anything could have saved the vehicle',
+        'Each law over the faulty runs of `fdi_certify` and `fdi_certify_stuck` (`ekf`: its '
+        f'1/{DRAWS_SHARE["ekf"]} of the draws), by the runs\' label: where the heading could '
+        'be held, the share that tracks; where it could only turn, and where nothing could '
+        'hold the vehicle level, the share held to the end of the run (never farther than '
+        f'{HOLD_RADIUS:g} m from the reference horizontally or {HOLD_ALTITUDE:g} m vertically; '
+        'the runs end 2.5 to 3.5 s after the onset) and when the others left.',
+        render_table(['law', '`yes`: tracks', '`without_yaw`: held to the end',
+                      '`no`: held to the end'], law_rows(r['laws']), markdown=True),
+        holds_verdict(r['laws']),
         '### `mm` on `fdi_certify`', figures_table(by['mm']),
         '### `ekf` on `fdi_certify`', figures_table(by['ekf']),
         '### `mm` on `fdi_tune`, the runs it was set on',

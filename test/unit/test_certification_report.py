@@ -15,8 +15,11 @@ from quad_ftc_ros.reports.certification import (
     CERTIFY,
     figures,
     grouped,
+    holds_verdict,
     isolation_by_heading,
     kind,
+    law_rows,
+    outcome,
     render_certification,
     stuck_sentence,
     targets,
@@ -126,13 +129,15 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
     campaigns = {name: {'description': 'd.', 'size': 10, 'by': by} for name in CERTIFY}
     campaigns['fdi_tune'] = {'description': 'd.', 'size': 10, 'by': by}
     text = render_certification({'campaigns': campaigns, 'heavier': {'mm': [6, 0],
-                                                                     'ekf': [6, 6]}}, set())
+                                                                     'ekf': [6, 6]},
+                                 'laws': {}}, set())
     assert '`mm` meets 9 of 9 targets and `ekf` 7.**' in text
     assert 'Not met by `mm`' not in text
     assert 'took 5.0 min on 2 workers, within the 10 min asked' in text
     by['mm'] = campaign(poor, wall=250.0)      # three files: 12.5 min
     text = render_certification({'campaigns': campaigns, 'heavier': {'mm': [6, 0],
-                                                                     'ekf': [6, 6]}}, set())
+                                                                     'ekf': [6, 6]},
+                                 'laws': {}}, set())
     assert '`mm` meets 8 of 9 targets' in text and 'Not met by `mm`: loss k <= 0.8' in text
     assert 'took 12.5 min on 2 workers, over the 10 min asked' in text
 
@@ -187,3 +192,29 @@ def test_the_stuck_sentence_counts_the_labels():
     assert stuck_sentence(by) == ('A stuck rotor is judged on all its runs, within 400 ms of '
                                   'its onset: of its 6 runs 1 could hover holding the '
                                   'heading, 3 only with it turning and 2 not at all.')
+
+
+def test_what_a_law_did_with_each_label_and_the_verdict_on_both_sides():
+    def run(hold, tracks=False):
+        return {'hold_time': hold, 'tracks': tracks}
+    spun = outcome([run(math.inf)] * 3 + [run(0.5), run(1.5)])
+    assert spun == {'runs': 5, 'tracks': 0.0, 'held': 0.6, 'leaves_after': 1.0}
+    assert math.isnan(outcome([run(math.inf, True)])['leaves_after'])
+    laws = {'passive FT-SMC': {'yes': outcome([run(0.2)] * 4), 'without_yaw': outcome(
+                [run(0.4)] * 5)},
+            'active FT-SMC, oracle': {'yes': outcome([run(math.inf, True)] * 4),
+                                      'without_yaw': outcome([run(math.inf)] * 5)},
+            'active FT-SMC on `mm`': {'yes': outcome([run(math.inf, True)] * 3 + [run(0.1)]),
+                                      'without_yaw': spun}}
+    assert law_rows(laws)[2] == ['active FT-SMC on `mm`', '75% of 4',
+                                 '60% of 5; the others leave after 1.00 s', '-']
+    assert law_rows(laws)[1][2] == '100% of 5'
+    text = holds_verdict(laws)
+    assert text.startswith('**Over the 5 faulty runs that could hover only with the heading '
+                           'turning, the active FT-SMC on `mm` holds 60% to the end (meeting '
+                           'the 50% asked)**'), text
+    assert text.endswith('it holds 100%, the passive law 0%.')
+    laws['active FT-SMC on `mm`']['without_yaw'] = outcome([run(math.inf)] * 2 + [run(1.0)] * 3)
+    assert '40% to the end (short of the 50% asked)' in holds_verdict(laws)
+    laws['active FT-SMC on `mm`'].pop('without_yaw')
+    assert holds_verdict(laws) == 'No faulty run could hover only with the heading turning.'
