@@ -22,7 +22,7 @@ from quad_ftc_ros.core.recoverability import LABELS
 from quad_ftc_ros.core.scenario import parse_scenario
 from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.fdi import PART_WINDOW, result_fdi_metrics
-from quad_ftc_ros.evaluation.metrics import HOLD_ALTITUDE, HOLD_RADIUS
+from quad_ftc_ros.evaluation.metrics import HOLD_ALTITUDE, HOLD_RADIUS, hold_time
 from quad_ftc_ros.reports.tables import render_table
 
 ESTIMATORS = ('mm', 'ekf', 'oracle')
@@ -58,6 +58,9 @@ LAW_FLIGHTS = (('passive FT-SMC', 'ftsmc', 'oracle'),
                ('active FT-SMC on `ekf`', 'aftsmc', 'ekf'))
 FAULTY = ('fdi_certify', 'fdi_certify_stuck')
 HOLDS = 0.5                 # the share of without_yaw runs the active law on mm is to hold
+# The stuck-rotor case (hover_stuck): the active law on mm is to stay in the hold ball this
+# many times as long as the passive law, at least this long [s], and this share of the oracle's
+STUCK_CASE = (2.0, 1.5, 0.9)
 
 
 def alarm_bound(alarms: int, runs: int) -> float:
@@ -245,6 +248,39 @@ def law_outcomes(results_root: Path, config: ModelConfig) -> dict:
     return out
 
 
+def stuck_case(config: ModelConfig) -> dict:
+    """hover_stuck flown by each of LAW_FLIGHTS: how long each stays in the hold ball after
+    the onset [s] (to the end: the run's time after it), and on a fault estimator when the
+    stuck rotor was first declared stuck, at what thrust, when that was released, and how
+    many times any rotor's decision changed after the onset."""
+    base = load_yaml(config_dir() / 'scenarios' / 'hover_stuck.yaml')
+    out = {}
+    for key, law, estimator in LAW_FLIGHTS:
+        scenario = parse_scenario({**base, 'controller': law, 'estimator': estimator},
+                                  'hover_stuck')
+        result = simulate_batch([scenario], config)[0]
+        fault = scenario.faults[0]
+        held_for = hold_time(result)
+        case = {'hold': min(held_for, scenario.duration - fault.start)}
+        if result.fault_decision is not None:
+            after = result.t >= fault.start
+            decision = result.fault_decision[after]
+            stuck = np.nonzero(decision[:, fault.rotor - 1] == 2)[0]
+            first = int(stuck[0]) if len(stuck) else None
+            released = (None if first is None else
+                        np.nonzero(decision[first:, fault.rotor - 1] != 2)[0])
+            case.update(
+                declared=math.nan if first is None else float(result.t[after][first]
+                                                              - fault.start),
+                thrust=(math.nan if first is None else
+                        float(result.fault_stuck_thrust[after][first, fault.rotor - 1])),
+                released=(math.nan if first is None or not len(released) else
+                          float(result.t[after][first + released[0]] - fault.start)),
+                changes=int(np.sum(np.any(np.diff(decision, axis=0) != 0, axis=1))))
+        out[key] = case
+    return out
+
+
 def heavier(config: ModelConfig) -> dict:
     """A healthy, noise-free vehicle HEAVIER x the model's mass, six seeds, on ekf and mm:
     how many of the runs declared a rotor faulty."""
@@ -266,7 +302,7 @@ def measure_certification(results_root: Path, config: ModelConfig) -> dict:
     print('certification: fdi_tune, fdi_certify (+ healthy, stuck) on mm, ekf and the '
           'oracle (in process, Dask)', flush=True)
     return {'campaigns': run_campaigns(results_root, config), 'heavier': heavier(config),
-            'laws': law_outcomes(results_root, config)}
+            'laws': law_outcomes(results_root, config), 'stuck_case': stuck_case(config)}
 
 
 def _ms(value: float) -> str:
@@ -467,6 +503,29 @@ def holds_verdict(laws: dict) -> str:
             f'law {_share(part["passive FT-SMC"]["held"])}.')
 
 
+def stuck_case_text(case: dict) -> str:
+    """The stuck-rotor case: each law's time in the hold ball, the target on the active law
+    on mm, and what mm declared."""
+    passive, told = case['passive FT-SMC']['hold'], case['active FT-SMC, oracle']['hold']
+    mm = case['active FT-SMC on `mm`']
+    twice, least, share = STUCK_CASE
+    met = mm['hold'] >= twice * passive and mm['hold'] >= least and mm['hold'] >= share * told
+    times = ', '.join(f'{key} {c["hold"]:.2f} s' for key, c in case.items())
+    declared = ('never declares rotor 4 stuck' if math.isnan(mm['declared']) else
+                f'declares the rotor stuck {_ms(mm["declared"])} ms after the onset, at '
+                f'{mm["thrust"]:.2f} N, '
+                + ('and holds that to the end' if math.isnan(mm['released']) else
+                   f'and releases it {_ms(mm["released"])} ms after the onset')
+                + f'; its decisions change {mm["changes"]} times after the onset')
+    return (f'**Rotor 4 stuck at 2.1 N in hover (`hover_stuck`), time in the hold ball after '
+            f'the onset: {times}. The active law on `mm` '
+            + ('meets' if met else 'does not meet')
+            + f' the target (at least {twice:g} times the passive law\'s, {least:g} s and '
+            f'{share:.0%} of the oracle\'s).** `mm` {declared}. An active law on a fault '
+            'estimator is given k_hat, not a stuck rotor\'s thrust; told the fault, the same '
+            'law takes the stuck thrust out of the allocation and the mixer gives up yaw first.')
+
+
 def cost_rows(campaigns: dict) -> list[list[str]]:
     rows = []
     for estimator in ESTIMATORS:
@@ -547,6 +606,7 @@ def render_certification(r: dict, drawn: set[str]) -> str:
         render_table(['law', '`yes`: tracks', '`without_yaw`: held to the end',
                       '`no`: held to the end'], law_rows(r['laws']), markdown=True),
         holds_verdict(r['laws']),
+        stuck_case_text(r['stuck_case']),
         '### `mm` on `fdi_certify`', figures_table(by['mm']),
         '### `ekf` on `fdi_certify`', figures_table(by['ekf']),
         '### `mm` on `fdi_tune`, the runs it was set on',

@@ -21,11 +21,15 @@ from quad_ftc_ros.reports.certification import (
     law_rows,
     outcome,
     render_certification,
+    stuck_case_text,
     stuck_sentence,
     targets,
 )
 
 CONFIG = load_model_config()
+CASE = {'passive FT-SMC': {'hold': 0.7}, 'active FT-SMC, oracle': {'hold': 5.0},
+        'active FT-SMC on `mm`': {'hold': 0.7, 'declared': math.nan, 'thrust': math.nan,
+                                  'released': math.nan, 'changes': 0}}
 
 
 def test_the_bound_on_false_alarms_is_clopper_pearson_one_sided():
@@ -130,14 +134,14 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
     campaigns['fdi_tune'] = {'description': 'd.', 'size': 10, 'by': by}
     text = render_certification({'campaigns': campaigns, 'heavier': {'mm': [6, 0],
                                                                      'ekf': [6, 6]},
-                                 'laws': {}}, set())
+                                 'laws': {}, 'stuck_case': CASE}, set())
     assert '`mm` meets 9 of 9 targets and `ekf` 7.**' in text
     assert 'Not met by `mm`' not in text
     assert 'took 5.0 min on 2 workers, within the 10 min asked' in text
     by['mm'] = campaign(poor, wall=250.0)      # three files: 12.5 min
     text = render_certification({'campaigns': campaigns, 'heavier': {'mm': [6, 0],
                                                                      'ekf': [6, 6]},
-                                 'laws': {}}, set())
+                                 'laws': {}, 'stuck_case': CASE}, set())
     assert '`mm` meets 8 of 9 targets' in text and 'Not met by `mm`: loss k <= 0.8' in text
     assert 'took 12.5 min on 2 workers, over the 10 min asked' in text
 
@@ -218,3 +222,23 @@ def test_what_a_law_did_with_each_label_and_the_verdict_on_both_sides():
     assert '40% to the end (short of the 50% asked)' in holds_verdict(laws)
     laws['active FT-SMC on `mm`'].pop('without_yaw')
     assert holds_verdict(laws) == 'No faulty run could hover only with the heading turning.'
+
+
+def test_the_stuck_case_against_its_target_on_both_sides():
+    case = {'passive FT-SMC': {'hold': 0.7}, 'active FT-SMC, oracle': {'hold': 5.0},
+            'active FT-SMC on `mm`': {'hold': 4.5, 'declared': 0.045, 'thrust': 2.05,
+                                      'released': math.nan, 'changes': 1}}
+    text = stuck_case_text(case)
+    assert ('passive FT-SMC 0.70 s, active FT-SMC, oracle 5.00 s, active FT-SMC on `mm` '
+            '4.50 s. The active law on `mm` meets the target') in text, text
+    assert ('`mm` declares the rotor stuck 45 ms after the onset, at 2.05 N, and holds that to '
+            'the end; its decisions change 1 times') in text
+    for hold in (4.4, 1.39):        # under 90 % of the oracle's; twice the passive but < 1.5 s
+        case['active FT-SMC on `mm`']['hold'] = hold
+        assert 'does not meet the target' in stuck_case_text(case), hold
+    case['passive FT-SMC']['hold'] = 2.3     # 4.5 s is under twice 2.3 s
+    case['active FT-SMC on `mm`'].update(hold=4.5, released=0.345)
+    text = stuck_case_text(case)
+    assert 'does not meet the target' in text and 'releases it 345 ms after the onset' in text
+    case['active FT-SMC on `mm`']['declared'] = math.nan
+    assert '`mm` never declares rotor 4 stuck.' in stuck_case_text(case)
