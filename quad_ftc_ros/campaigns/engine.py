@@ -80,7 +80,7 @@ def campaign_row(result: Result) -> dict[str, Any]:
         row['detection_at'] = None if sweep is None else list(sweep.detection_at)
         row['tracks'] = bool(tracks(result, metrics))
         row['status'], row['error'] = run_status(result, metrics)
-    row['recoverable'] = result.scenario.recoverability(result.config.vehicle).label
+    row['recoverable'] = _recoverable(result.scenario, result.config)
     return row
 
 

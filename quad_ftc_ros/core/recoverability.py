@@ -65,7 +65,8 @@ def thrust_range(vehicle: VehicleParams) -> tuple[float, float]:
 
 def hover_label(vehicle: VehicleParams, bounds: Sequence[tuple[float, float]]) -> str:
     """The label of a vehicle whose rotor i gives a thrust in ``bounds[i]`` [N]."""
-    low, high = (np.array(side) - BOUND_TOL * sign for side, sign in zip(zip(*bounds), (1, -1)))
+    low = np.array([side[0] for side in bounds]) - BOUND_TOL
+    high = np.array([side[1] for side in bounds]) + BOUND_TOL
     weight = vehicle.mass * vehicle.gravity
     level = np.array([np.ones(4), vehicle.rotor_y, vehicle.rotor_x])   # lift, roll, pitch / F
     balances = np.vstack([level, vehicle.rotor_spin])

@@ -16,6 +16,7 @@ import numpy as np
 from quad_ftc_ros.bags.messages import efforts_from_wrench_rows
 from quad_ftc_ros.core.closed_loop import Result
 from quad_ftc_ros.core.model import PITCH, ROLL, X, Y, YAW, Z
+from quad_ftc_ros.core.params import from_mapping
 from quad_ftc_ros.core.recoverability import Recoverability, recoverability
 from quad_ftc_ros.core.scenario import parse_faults, Scenario
 from quad_ftc_ros.core.vehicle import VehicleParams
@@ -166,13 +167,19 @@ def attitude_peak(result: Result) -> float:
 METRIC_TOPICS = ('/quad/odom', '/quad/control_effort', '/quad/thrust_cmd')
 
 
-def bag_metrics(bag, config) -> RunMetrics:
-    """Figures of a recorded run; vehicle and reference come from the bag's own metadata."""
+def bag_record(bag, key: str):
+    """What the run stored in the bag's metadata as ``quad_ftc_ros.<key>`` (the recorder's
+    metadata_json), None where it did not."""
     import json
 
-    vehicle = json.loads(bag.custom_data.get('quad_ftc_ros.vehicle', 'null')) or {
+    return json.loads(bag.custom_data.get(f'quad_ftc_ros.{key}', 'null'))
+
+
+def bag_metrics(bag, config) -> RunMetrics:
+    """Figures of a recorded run; vehicle and reference come from the bag's own metadata."""
+    vehicle = bag_record(bag, 'vehicle') or {
         'arm_length': config.vehicle.arm_length, 'max_thrust': config.vehicle.max_thrust}
-    scenario = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null'))
+    scenario = bag_record(bag, 'scenario')
     reference = (scenario or {}).get('reference', {})
     odom, wrench, thrust_cmd = (bag[topic] for topic in METRIC_TOPICS)
     return run_metrics((odom.stamp_ns - odom.stamp_ns[0]) / 1e9, odom.values['state'],
@@ -184,17 +191,14 @@ def bag_metrics(bag, config) -> RunMetrics:
 def bag_recoverability(bag) -> Recoverability | None:
     """A recorded run's label (core.recoverability) from the bag's own metadata: the nominal
     vehicle, the scenario's plant overrides, faults and duration; None where the bag has
-    neither record."""
-    import json
-
-    vehicle = json.loads(bag.custom_data.get('quad_ftc_ros.vehicle', 'null'))
-    record = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null'))
+    neither record. Vehicle fields the bag has and this version does not are left out."""
+    vehicle, record = bag_record(bag, 'vehicle'), bag_record(bag, 'scenario')
     if not vehicle or not record:
         return None
+    source = f'{bag.path} metadata'
     known = {field.name for field in dataclasses.fields(VehicleParams)}
-    nominal = VehicleParams(**{key: tuple(value) if isinstance(value, list) else value
-                               for key, value in vehicle.items() if key in known})
+    nominal = from_mapping(VehicleParams, {key: value for key, value in vehicle.items()
+                                           if key in known}, source, 'vehicle')
     plant = dataclasses.replace(nominal, **record.get('plant', {}))
-    faults = parse_faults(record.get('faults', []), f'{bag.path} metadata',
-                          plant.max_thrust).faults
+    faults = parse_faults(record.get('faults', []), source, plant.max_thrust).faults
     return recoverability(plant, faults, float(record['duration']))

@@ -191,8 +191,7 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
         def fly(estimator: str, share: int) -> tuple[Campaign, dict, list[dict]]:
             if (estimator, share) not in flights:
                 flown = with_estimator(base, estimator, share)
-                folder = results_root / (f'{name}-{estimator}'
-                                         + ('' if share == 1 else f'-1of{share}'))
+                folder = results_root / flight_folder(name, estimator, share)
                 done = engine.run_campaign(flown, folder, config, resume=True)
                 flights[estimator, share] = (flown, done,
                                              engine.read_results(folder).to_pylist())
@@ -210,17 +209,22 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
     return out
 
 
+def flight_folder(name: str, flown_by: str, share: int) -> str:
+    """The folder under the results root of campaign ``name`` flown by ``flown_by`` (an
+    estimator under the active law, or a law) over 1/``share`` of its draws."""
+    return f'{name}-{flown_by}' + ('' if share == 1 else f'-1of{share}')
+
+
 def flight(name: str, law: str, estimator: str) -> tuple[Campaign, str]:
     """A certification campaign flown by ``law`` on ``estimator`` (the active law's flights
     are run_campaigns' own, folder and all), over its draw share; and its folder's name."""
     base = load_campaign(name)
     share = DRAWS_SHARE[estimator]
     if law == 'aftsmc':
-        return (with_estimator(base, estimator, share),
-                f'{name}-{estimator}' + ('' if share == 1 else f'-1of{share}'))
+        return with_estimator(base, estimator, share), flight_folder(name, estimator, share)
     flown = dataclasses.replace(with_estimator(base, estimator, share),
                                 fixed={**base.fixed, 'estimator': estimator, 'controller': law})
-    return flown, f'{name}-{law}' + ('' if share == 1 else f'-1of{share}')
+    return flown, flight_folder(name, law, share)
 
 
 def outcome(rows: list[dict]) -> dict:
@@ -260,8 +264,7 @@ def stuck_case(config: ModelConfig) -> dict:
                                   'hover_stuck')
         result = simulate_batch([scenario], config)[0]
         fault = scenario.faults[0]
-        held_for = hold_time(result)
-        case = {'hold': min(held_for, scenario.duration - fault.start)}
+        case = {'hold': min(hold_time(result), scenario.duration - fault.start)}
         if result.fault_decision is not None:
             after = result.t >= fault.start
             decision = result.fault_decision[after]

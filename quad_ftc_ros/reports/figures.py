@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Sequence
 
@@ -12,6 +11,7 @@ from quad_ftc_ros.bags.messages import efforts_from_wrench_rows
 from quad_ftc_ros.bags.reader import BagData, read_bag
 from quad_ftc_ros.core.controllers.registry import DEFAULT_LAW
 from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y, Z
+from quad_ftc_ros.evaluation.metrics import bag_record
 from quad_ftc_ros.reports import canvas
 
 STATE_UNITS = {'x': 'm', 'y': 'm', 'z': 'm', 'vx': 'm/s', 'vy': 'm/s', 'vz': 'm/s',
@@ -22,7 +22,7 @@ STATE_UNITS = {'x': 'm', 'y': 'm', 'z': 'm', 'vx': 'm/s', 'vy': 'm/s', 'vz': 'm/
 def bag_label(bag: BagData) -> str:
     """The scenario name stored in the bag (with its law, unless the default), else the
     folder name."""
-    scenario = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null'))
+    scenario = bag_record(bag, 'scenario')
     if not scenario:
         return bag.path.name
     law = (scenario.get('controller') or {}).get('name', DEFAULT_LAW)
@@ -34,7 +34,7 @@ def _time(topic) -> np.ndarray:
 
 
 def _arm_length(bag: BagData) -> float:
-    vehicle = json.loads(bag.custom_data.get('quad_ftc_ros.vehicle', 'null'))
+    vehicle = bag_record(bag, 'vehicle')
     if vehicle:
         return float(vehicle['arm_length'])
     from quad_ftc_ros.core.vehicle import load_model_config
@@ -125,7 +125,7 @@ def figure_thrusts(bag: BagData, path: Path) -> Path:
 
 def figure_delays(bag: BagData, path: Path) -> Path | None:
     """True vs delayed value of every delayed state component (None when nothing is delayed)."""
-    scenario = json.loads(bag.custom_data.get('quad_ftc_ros.scenario', 'null')) or {}
+    scenario = bag_record(bag, 'scenario') or {}
     delays = scenario.get('delays', {})
     delayed = [name for name in STATE_NAMES if delays.get(name, 0.0) > 0.0]
     if not delayed:
