@@ -84,6 +84,8 @@ setup(
         'pyarrow',
         # the live view (quad-ftc run --live): a Foxglove WebSocket server
         'foxglove-sdk',
+        # PX4 flight logs (quad-ftc import): PX4's own ULog reader
+        'pyulog',
     ],
     # colcon and its ROS extensions: the tests build a workspace with them; ruff and
     # import-linter: the tests run the linter and the layer contract (pyproject.toml).

@@ -4,10 +4,12 @@ A control law needs ``LawInputs`` (what the host gives it each step besides the 
 reference), ``LawOutput`` (what it may return instead of a bare U1..U4), ``Reference``,
 ``VehicleParams``, ``param`` (a parameter with its unit, range and description) and the array
 namespaces ``SCALAR`` (one vehicle, floats) and ``BATCH`` (numpy arrays, one column per
-vehicle). A state estimator is given ``ImuSample`` and ``MocapSample`` lists and returns a
-``StateEstimate``. A script needs ``load_scenario``, ``simulate``, ``simulate_batch``, the
-campaigns (``load_campaign``, ``run_campaign``, ``read_results``) and the verdicts on a run
-(``tracks``, ``transient_cost``, ``result_metrics``).
+vehicle). A fault estimator returns a ``FaultEstimate`` (k_hat, its 1-sigma, the decision codes
+``HEALTHY``, ``LOSS``, ``STUCK`` and a stuck rotor's thrust [N]). A state estimator is given
+``ImuSample`` and ``MocapSample`` lists and returns a ``StateEstimate``. A script needs
+``load_scenario``, ``simulate``, ``simulate_batch``, the campaigns (``load_campaign``,
+``run_campaign``, ``read_results``) and the verdicts on a run (``tracks``, ``transient_cost``,
+``result_metrics``).
 
 Everything here stays importable under these names; the modules behind them may move.
 """
@@ -17,6 +19,7 @@ from quad_ftc_ros.campaigns.spec import Campaign, load_campaign
 from quad_ftc_ros.core.closed_loop import Result, simulate, simulate_batch
 from quad_ftc_ros.core.controllers.base import LawInputs, LawOutput
 from quad_ftc_ros.core.errors import ConfigError, QuadFtcError
+from quad_ftc_ros.core.estimators.base import FaultEstimate, HEALTHY, LOSS, STUCK
 from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
@@ -28,10 +31,11 @@ from quad_ftc_ros.evaluation.criteria import tracks, transient_cost
 from quad_ftc_ros.evaluation.metrics import result_metrics, RunMetrics
 
 __all__ = [
-    'BATCH', 'Campaign', 'ConfigError', 'ImuSample', 'LawInputs', 'LawOutput', 'load_campaign',
+    'BATCH', 'Campaign', 'ConfigError', 'FaultEstimate', 'HEALTHY', 'ImuSample', 'LawInputs',
+    'LawOutput', 'load_campaign', 'LOSS',
     'load_model_config', 'load_scenario', 'MocapSample', 'ModelConfig', 'param', 'QuadFtcError',
     'read_results', 'Reference', 'Result', 'result_metrics', 'run_campaign', 'RunMetrics',
-    'SCALAR', 'Scenario', 'simulate', 'simulate_batch', 'StateEstimate', 'tracks',
+    'SCALAR', 'Scenario', 'simulate', 'simulate_batch', 'StateEstimate', 'STUCK', 'tracks',
     'transient_cost',
     'VehicleParams',
 ]

@@ -55,7 +55,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     from quad_ftc_ros.evaluation.state_estimation import result_state_estimation_metrics
     from quad_ftc_ros.reports.tables import print_metrics
 
-    scenario = load_scenario(args.scenario, controller=args.controller)
+    scenario = load_scenario(args.scenario, controller=args.controller,
+                             estimator=args.estimator, state_estimator=args.state_estimator)
     if args.out is not None and args.out.suffix != '.npz':
         raise QuadFtcError(f'--out {args.out}: expected a .npz file name')
     if args.out is not None and (args.out.is_dir() or not args.out.parent.is_dir()):
@@ -100,6 +101,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                      compression=args.compression, step_timeout=args.step_timeout,
                      topics=args.topics, no_plant=args.no_plant, domain=args.domain,
                      composed=args.composed, controller=args.controller,
+                     estimator=args.estimator, state_estimator=args.state_estimator,
                      markers_every=args.markers_every, live=args.live)
 
 
@@ -143,6 +145,20 @@ def cmd_recover(args: argparse.Namespace) -> int:
     counts = recover_bag(args.bag)
     folder = args.bag.parent if args.bag.suffix == '.mcap' else args.bag
     print(f'recovered {sum(counts.values())} messages into {folder} (marked incomplete): '
+          + ', '.join(f'{topic} {count}' for topic, count in counts.items()))
+    return EXIT_OK
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    """A PX4 flight log (ULog) as a bag of the graph's topics."""
+    from quad_ftc_ros.bags.flight_log import import_log
+    from quad_ftc_ros.core.vehicle import load_model_config
+
+    if not args.log.is_file():
+        raise QuadFtcError(f'{args.log}: no such file')
+    vehicle = load_model_config(args.vehicle).vehicle
+    counts = import_log(args.log, vehicle, args.bag)
+    print(f'imported {args.log} ({vehicle.name}) into {args.bag}: '
           + ', '.join(f'{topic} {count}' for topic, count in counts.items()))
     return EXIT_OK
 
@@ -423,6 +439,10 @@ def _count(number: int, noun: str) -> str:
 
 CONTROLLER_HELP = ('control law instead of the scenario\'s: ftsmc, lqr, aftsmc or an installed '
                    'plug-in (its default parameters)')
+ESTIMATOR_HELP = ("fault estimator instead of the scenario's: mm, ekf, oracle (none runs) or an "
+                  'installed plug-in (its default parameters)')
+STATE_ESTIMATOR_HELP = ("state estimator instead of the scenario's (its default parameters; the "
+                        'scenario needs the sensor suite)')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -435,6 +455,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('scenario', help='bundled scenario name or path to a scenario YAML file')
     sim.add_argument('--out', type=Path, help='save every signal to this .npz file')
     sim.add_argument('--controller', metavar='LAW', help=CONTROLLER_HELP)
+    sim.add_argument('--estimator', metavar='NAME', help=ESTIMATOR_HELP)
+    sim.add_argument('--state-estimator', metavar='NAME', help=STATE_ESTIMATOR_HELP)
     sim.set_defaults(func=cmd_sim)
 
     run = commands.add_parser('run', help='run a scenario through the ROS 2 graph, record a bag')
@@ -446,6 +468,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--compression', choices=('none', 'zstd'), default='none',
                      help='MCAP chunk compression of the bag')
     run.add_argument('--controller', metavar='LAW', help=CONTROLLER_HELP)
+    run.add_argument('--estimator', metavar='NAME', help=ESTIMATOR_HELP)
+    run.add_argument('--state-estimator', metavar='NAME', help=STATE_ESTIMATOR_HELP)
     run.add_argument('--markers-every', type=int, default=MARKERS_EVERY, metavar='N',
                      help='the plant publishes /quad/markers (3D view) every N-th step; 0: '
                           f'never (default {MARKERS_EVERY}: 20 Hz at 200 Hz)')
@@ -582,6 +606,15 @@ def build_parser() -> argparse.ArgumentParser:
     campaign.add_argument('--axes', nargs=2, metavar='KEY', help='the two varied keys of the '
                           'heat map (default: the first two)')
     campaign.set_defaults(func=cmd_campaign)
+
+    imported = commands.add_parser('import', help='a PX4 flight log (ULog) as a bag: /imu, '
+                                   '/quad/odom, /quad/thrust_cmd and its fault label, on the '
+                                   "log's clock")
+    imported.add_argument('log', type=Path, help='PX4 ULog file (.ulg)')
+    imported.add_argument('--vehicle', required=True, help='vehicle file (a bundled name or a '
+                          'path) whose thrust curve turns the PWM into newtons')
+    imported.add_argument('--bag', type=Path, required=True, help='new bag folder')
+    imported.set_defaults(func=cmd_import)
 
     recover = commands.add_parser('recover', help='rebuild a bag whose recorder was killed')
     recover.add_argument('bag', type=Path, help='rosbag2 folder without metadata.yaml')

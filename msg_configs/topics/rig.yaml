@@ -23,6 +23,7 @@ topics:
   disturbance:    {name: /quad/disturbance, type: geometry_msgs/msg/WrenchStamped, qos: contract}
   diagnostics:    {name: /diagnostics, type: diagnostic_msgs/msg/DiagnosticArray, qos: contract}
   fault_estimate: {name: /quad/fault_estimate, type: sensor_msgs/msg/JointState, qos: contract}
+  fault_stuck_thrust: {name: /quad/fault_stuck_thrust, type: sensor_msgs/msg/JointState, qos: contract}
   imu:            {name: /imu/data, type: sensor_msgs/msg/Imu, qos: sensor_data}
   mocap:          {name: /vrpn_mocap/quad/pose, type: geometry_msgs/msg/PoseStamped, qos: sensor_data}
   sensors_sent:   {name: /quad/sensors_sent, type: sensor_msgs/msg/JointState, qos: contract}

@@ -17,6 +17,7 @@ topics:
   disturbance:    {name: /quad/disturbance, type: geometry_msgs/msg/WrenchStamped, qos: contract}
   diagnostics:    {name: /diagnostics, type: diagnostic_msgs/msg/DiagnosticArray, qos: contract}
   fault_estimate: {name: /quad/fault_estimate, type: sensor_msgs/msg/JointState, qos: contract}
+  fault_stuck_thrust: {name: /quad/fault_stuck_thrust, type: sensor_msgs/msg/JointState, qos: contract}
   # (v3) the sensor suite (the plant, with sensors.imu / sensors.mocap) and the state estimator
   imu:            {name: /imu, type: sensor_msgs/msg/Imu, qos: contract}
   mocap:          {name: /mocap/pose, type: geometry_msgs/msg/PoseStamped, qos: contract}

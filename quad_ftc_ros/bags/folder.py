@@ -16,8 +16,8 @@ from quad_ftc_ros.core.errors import QuadFtcError
 ROLE_BYTES = {'clock': 12, 'state_in': 724, 'state_delayed': 724, 'effort': 76,
               'thrust_cmd': 132, 'thrust_applied': 132, 'fault_state': 132, 'markers': 1192,
               'reference': 0, 'disturbance': 72, 'diagnostics': 0,
-              'fault_estimate': 168, 'imu': 324, 'mocap': 84, 'sensors_sent': 84,
-              'state_estimate': 724}
+              'fault_estimate': 168, 'fault_stuck_thrust': 0, 'imu': 324, 'mocap': 84,
+              'sensors_sent': 84, 'state_estimate': 724}
 MCAP_OVERHEAD = 48     # [B] per message: its record header and its entry in the chunk index
 ZSTD_RATIO = 0.25      # compressed / raw, on the safe side (the golden bags: 0.18)
 

@@ -28,7 +28,7 @@ from quad_ftc_ros.core.estimators.host import (
     EstimatorBatch,
     EstimatorError,
     EstimatorHost,
-    reported_effectiveness,
+    reported_fault,
 )
 from quad_ftc_ros.core.estimators.registry import EstimatorSpec
 from quad_ftc_ros.core.faults import FaultBatch, FaultState
@@ -417,7 +417,7 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                     estimator_failure = exc
             estimate = estimating.last          # this step's, or the last good one
             if host.active:
-                reported = (reported_effectiveness(estimate), None, estimate.faulty)
+                reported = reported_fault(estimate)
             for name, value in zip(ESTIMATE_SIGNALS, estimate):
                 rows[name][k * keep[name]] = value
         if failure is None:

@@ -175,11 +175,19 @@ def bundled_scenarios() -> list[str]:
     return bundled_names('scenarios')
 
 
-def load_scenario(name_or_path: str, *, controller: str | None = None) -> Scenario:
+def load_scenario(name_or_path: str, *, controller: str | None = None,
+                  estimator: str | None = None, state_estimator: str | None = None) -> Scenario:
     """Load and validate a scenario given by bundled name or path; ``controller`` names a law
-    that replaces the scenario's (with that law's default parameters)."""
+    that replaces the scenario's (with that law's default parameters), ``estimator`` and
+    ``state_estimator`` a fault and a state estimator that replace its keys (with their
+    default parameters; an error names the option)."""
     path = resolve_config_file(name_or_path, 'scenarios', 'scenario')
-    scenario = parse_scenario(load_yaml(path), str(path))
+    replaced = {key: name for key, name in (('estimator', estimator),
+                                            ('state_estimator', state_estimator))
+                if name is not None}
+    source = str(path) + ''.join(f' with --{key.replace("_", "-")} {name}'
+                                 for key, name in replaced.items())
+    scenario = parse_scenario({**load_yaml(path), **replaced}, source)
     if controller is not None:
         scenario = scenario.with_controller(parse_controller(controller, '--controller'))
     return scenario

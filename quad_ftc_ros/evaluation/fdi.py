@@ -24,7 +24,10 @@ its onset is its start, a ramp's the moment its loss reaches RAMP_ONSET_LOSS):
   within PART_WINDOW of a faulty part's start, or released within PART_WINDOW of a healthy
   part's start (nan for the other kinds);
 - k_hat error: RMS of k_hat - Delta over the last FINAL_WINDOW seconds, every rotor;
-- NEES: mean of ((k_hat - Delta) / std)^2 over the run and the rotors (1 when consistent).
+- NEES: mean of ((k_hat - Delta) / std)^2 over the steps and rotors whose estimate states an
+  uncertainty (std > 0; an estimate of exactly 1 with no uncertainty, mm's healthy rotor, says
+  nothing to weigh) and is an effectiveness (not declared stuck: a stuck rotor's k_hat is its
+  thrust over its command); 1 when consistent, nan (printed "-") when no step has one.
 A run without a fault has only the false alarms, the error and the NEES (the others are nan).
 
 The decision threshold's trade-off (threshold_sweep): the test statistic is the loss 1 - k_hat
@@ -43,6 +46,8 @@ from typing import Sequence
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
+
+from quad_ftc_ros.core.estimators.base import STUCK
 
 FINAL_WINDOW = 2.0       # [s] of the k_hat error
 RAMP_ONSET_LOSS = 0.1    # a ramp's onset: its loss 1 - Delta reaches this
@@ -88,7 +93,7 @@ class FdiMetrics:
                     ('intermittent parts in time', f'{self.parts_ok:.0f} of {self.parts:.0f}')]),
                 ('late release', ms(self.late_release)),
                 (f'k_hat error, last {FINAL_WINDOW:g} s (RMS)', f'{self.k_error:.4f}'),
-                ('NEES of k_hat', f'{self.nees:.2f}')]
+                ('NEES of k_hat', '-' if math.isnan(self.nees) else f'{self.nees:.2f}')]
 
 
 def _stays_from(flags: np.ndarray) -> int | None:
@@ -148,7 +153,9 @@ def fdi_metrics(t: np.ndarray, faults: Sequence, truth: np.ndarray, k_hat: np.nd
             late_release = max(late_release, period * float(np.sum(healthy[begin:end, rotor])))
     window = t >= t[-1] - FINAL_WINDOW + 1e-9
     k_error = float(np.sqrt(np.mean((k_hat[window] - truth[window]) ** 2)))
-    nees = float(np.mean(((k_hat - truth) / np.maximum(std, 1e-9)) ** 2))
+    weighed = (np.asarray(std) > 0.0) & (decision != STUCK)
+    nees = (float(np.mean(((k_hat - truth)[weighed] / np.asarray(std)[weighed]) ** 2))
+            if weighed.any() else math.nan)
     first, during = _first_fault(t, faults)
     if first is None:
         return FdiMetrics(math.nan, math.nan, math.nan, false_alarm, k_error, nees,

@@ -23,6 +23,7 @@ from quad_ftc_ros.core.scenario import parse_scenario
 from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.fdi import PART_WINDOW, result_fdi_metrics
 from quad_ftc_ros.evaluation.metrics import HOLD_ALTITUDE, HOLD_RADIUS, hold_time
+from quad_ftc_ros.reports.figures import figure_hold
 from quad_ftc_ros.reports.tables import render_table
 
 ESTIMATORS = ('mm', 'ekf', 'oracle')
@@ -57,10 +58,13 @@ LAW_FLIGHTS = (('passive FT-SMC', 'ftsmc', 'oracle'),
                ('active FT-SMC on `mm`', 'aftsmc', 'mm'),
                ('active FT-SMC on `ekf`', 'aftsmc', 'ekf'))
 FAULTY = ('fdi_certify', 'fdi_certify_stuck')
+TOLD = 'active FT-SMC, oracle'      # the law told the fault, that the others are held to
 HOLDS = 0.5                 # the share of without_yaw runs the active law on mm is to hold
+HOLD_FOR = 5.0              # [s] after the onset, in the hold ball
 # The stuck-rotor case (hover_stuck): the active law on mm is to stay in the hold ball this
 # many times as long as the passive law, at least this long [s], and this share of the oracle's
 STUCK_CASE = (2.0, 1.5, 0.9)
+STUCK_PNG = 'certification_hover_stuck.png'
 
 
 def alarm_bound(alarms: int, runs: int) -> float:
@@ -216,53 +220,80 @@ def flight_folder(name: str, flown_by: str, share: int) -> str:
 
 
 def flight(name: str, law: str, estimator: str) -> tuple[Campaign, str]:
-    """A certification campaign flown by ``law`` on ``estimator`` (the active law's flights
-    are run_campaigns' own, folder and all), over its draw share; and its folder's name."""
+    """A certification campaign flown by ``law`` on ``estimator`` over the estimator's draw
+    share, each run long enough to be held HOLD_FOR after the latest onset; and its folder's
+    name (the same draws and seeds as the estimators' certification, flown longer)."""
     base = load_campaign(name)
     share = DRAWS_SHARE[estimator]
-    if law == 'aftsmc':
-        return with_estimator(base, estimator, share), flight_folder(name, estimator, share)
-    flown = dataclasses.replace(with_estimator(base, estimator, share),
-                                fixed={**base.fixed, 'estimator': estimator, 'controller': law})
-    return flown, flight_folder(name, law, share)
+    duration = float(base.fixed['duration'])
+    latest = max(float(spec['uniform'][1]) for key, spec in base.vary.items()
+                 if key.endswith('.start'))
+    flown = dataclasses.replace(with_estimator(base, estimator, share), fixed={
+        **base.fixed, 'estimator': estimator, 'controller': law,
+        'duration': max(duration, latest + HOLD_FOR)})
+    return flown, flight_folder(name, f'{law}-{estimator}-{flown.fixed["duration"]:g}s', share)
 
 
 def outcome(rows: list[dict]) -> dict:
     """What a law did with runs of one label: how many, the share that tracks, the share
-    held to the end (never left the hold ball: evaluation.metrics.hold_time) and the median
-    time to leave it [s] of those that left."""
+    held HOLD_FOR after the onset (in the hold ball that long: evaluation.metrics.hold_time)
+    and the median time to leave it [s] of those that left sooner."""
     hold = np.array([r['hold_time'] for r in rows], dtype=float)
-    left = hold[np.isfinite(hold)]
+    left = hold[hold < HOLD_FOR]
     return {'runs': len(rows), 'tracks': float(np.mean([bool(r['tracks']) for r in rows])),
-            'held': float(np.mean(np.isinf(hold))),
+            'held': float(np.mean(hold >= HOLD_FOR)),
             'leaves_after': float(np.median(left)) if len(left) else math.nan}
 
 
+def why_lost(rows: list[dict], told_held: set) -> dict:
+    """Of the runs a law on a fault estimator did not hold to the end: how many, how many of
+    them the same law told the fault held (``told_held``: their (campaign, run_id)), and of
+    those why not, by the estimator's figures: the faulty rotor not isolated (never declared,
+    or a healthy rotor declared beside it), declared with the wrong kind, or found rightly and
+    lost all the same."""
+    lost = [r for r in rows if r['hold_time'] < HOLD_FOR]
+    saved = [r for r in lost if (r['campaign'], r['run_id']) in told_held]
+    missed = [r for r in saved if r['isolated'] != 1.0]
+    wrong = [r for r in saved if r['isolated'] == 1.0 and r['misclassified'] == 1.0]
+    return {'lost': len(lost), 'told_held': len(saved), 'not_isolated': len(missed),
+            'wrong_kind': len(wrong), 'found': len(saved) - len(missed) - len(wrong)}
+
+
 def law_outcomes(results_root: Path, config: ModelConfig) -> dict:
-    """Each of LAW_FLIGHTS over the faulty certification runs, by the runs' label."""
-    out = {}
+    """Each of LAW_FLIGHTS over the faulty certification runs, by the runs' label; for the
+    active law on a fault estimator, why it lost the runs it did not hold (why_lost)."""
+    out, flown_rows = {}, {}
     for key, law, estimator in LAW_FLIGHTS:
         by_label: dict = {}
         for name in FAULTY:
             flown, folder = flight(name, law, estimator)
             engine.run_campaign(flown, results_root / folder, config, resume=True)
             for row in engine.read_results(results_root / folder).to_pylist():
-                by_label.setdefault(row['recoverable'], []).append(row)
+                by_label.setdefault(row['recoverable'], []).append({**row, 'campaign': name})
+        flown_rows[key] = by_label
         out[key] = {label: outcome(rows) for label, rows in by_label.items()}
+    told = {(r['campaign'], r['run_id']) for rows in flown_rows[TOLD].values() for r in rows
+            if r['hold_time'] >= HOLD_FOR}
+    for key, law, estimator in LAW_FLIGHTS:     # flown on the oracle's own runs
+        if law == 'aftsmc' and estimator != 'oracle' and DRAWS_SHARE[estimator] == 1:
+            for label, rows in flown_rows[key].items():
+                out[key][label]['why'] = why_lost(rows, told)
     return out
 
 
-def stuck_case(config: ModelConfig) -> dict:
+def stuck_case(config: ModelConfig, figures_dir: Path | None = None) -> dict:
     """hover_stuck flown by each of LAW_FLIGHTS: how long each stays in the hold ball after
     the onset [s] (to the end: the run's time after it), and on a fault estimator when the
     stuck rotor was first declared stuck, at what thrust, when that was released, and how
-    many times any rotor's decision changed after the onset."""
+    many times any rotor's decision changed after the onset; the trajectories drawn into
+    ``figures_dir`` (STUCK_PNG) when given."""
     base = load_yaml(config_dir() / 'scenarios' / 'hover_stuck.yaml')
-    out = {}
+    out, series = {}, []
     for key, law, estimator in LAW_FLIGHTS:
         scenario = parse_scenario({**base, 'controller': law, 'estimator': estimator},
                                   'hover_stuck')
         result = simulate_batch([scenario], config)[0]
+        series.append((key, result))
         fault = scenario.faults[0]
         case = {'hold': min(hold_time(result), scenario.duration - fault.start)}
         if result.fault_decision is not None:
@@ -281,6 +312,9 @@ def stuck_case(config: ModelConfig) -> dict:
                           float(result.t[after][first + released[0]] - fault.start)),
                 changes=int(np.sum(np.any(np.diff(decision, axis=0) != 0, axis=1))))
         out[key] = case
+    if figures_dir is not None:
+        figure_hold(series, scenario.faults[0].start, HOLD_RADIUS, HOLD_ALTITUDE,
+                    figures_dir / STUCK_PNG, 'hover_stuck: rotor 4 stuck at 2.1 N from 1 s')
     return out
 
 
@@ -300,12 +334,14 @@ def heavier(config: ModelConfig) -> dict:
     return out
 
 
-def measure_certification(results_root: Path, config: ModelConfig) -> dict:
-    """The campaigns on every estimator, and the heavier vehicle: the numbers."""
+def measure_certification(figures_dir: Path, results_root: Path, config: ModelConfig) -> dict:
+    """The campaigns on every estimator, the heavier vehicle, the laws and the stuck rotor:
+    the numbers and the stuck rotor's figure."""
     print('certification: fdi_tune, fdi_certify (+ healthy, stuck) on mm, ekf and the '
           'oracle (in process, Dask)', flush=True)
     return {'campaigns': run_campaigns(results_root, config), 'heavier': heavier(config),
-            'laws': law_outcomes(results_root, config), 'stuck_case': stuck_case(config)}
+            'laws': law_outcomes(results_root, config),
+            'stuck_case': stuck_case(config, figures_dir)}
 
 
 def _ms(value: float) -> str:
@@ -499,11 +535,22 @@ def holds_verdict(laws: dict) -> str:
     if mm is None:
         return 'No faulty run could hover only with the heading turning.'
     met = mm['held'] >= HOLDS
-    return (f'**Over the {mm["runs"]} faulty runs that could hover only with the heading '
-            f'turning, the active FT-SMC on `mm` holds {_share(mm["held"])} to the end '
-            f'({"meeting" if met else "short of"} the {HOLDS:.0%} asked)**; told the fault '
-            f'(the oracle) it holds {_share(part["active FT-SMC, oracle"]["held"])}, the passive '
-            f'law {_share(part["passive FT-SMC"]["held"])}.')
+    verdict = (f'**Over the {mm["runs"]} faulty runs that could hover only with the heading '
+               f'turning, the active FT-SMC on `mm` holds {_share(mm["held"])} for '
+               f'{HOLD_FOR:g} s '
+               f'({"meeting" if met else "short of"} the {HOLDS:.0%} asked)**; told the fault '
+               f'(the oracle) it holds {_share(part[TOLD]["held"])}, the passive law '
+               f'{_share(part["passive FT-SMC"]["held"])}.')
+    why = mm.get('why')
+    if not why or not why['lost']:
+        return verdict
+    return (f'{verdict} Of the {why["lost"]} it does not hold, the oracle holds '
+            f'{why["told_held"]}' + (
+                f': in {why["not_isolated"]} of those `mm` did not isolate the faulty rotor '
+                f'(never declared it, or declared a healthy one beside it), in '
+                f'{why["wrong_kind"]} it gave the right rotor the wrong kind, and in '
+                f'{why["found"]} it found rotor and kind and the law lost the vehicle all the '
+                'same.' if why['told_held'] else '.'))
 
 
 def stuck_case_text(case: dict) -> str:
@@ -519,14 +566,16 @@ def stuck_case_text(case: dict) -> str:
                 f'{mm["thrust"]:.2f} N, '
                 + ('and holds that to the end' if math.isnan(mm['released']) else
                    f'and releases it {_ms(mm["released"])} ms after the onset')
-                + f'; its decisions change {mm["changes"]} times after the onset')
+                + f'; its decisions change {mm["changes"]} '
+                + ('time' if mm['changes'] == 1 else 'times') + ' after the onset')
     return (f'**Rotor 4 stuck at 2.1 N in hover (`hover_stuck`), time in the hold ball after '
             f'the onset: {times}. The active law on `mm` '
             + ('meets' if met else 'does not meet')
             + f' the target (at least {twice:g} times the passive law\'s, {least:g} s and '
-            f'{share:.0%} of the oracle\'s).** `mm` {declared}. An active law on a fault '
-            'estimator is given k_hat, not a stuck rotor\'s thrust; told the fault, the same '
-            'law takes the stuck thrust out of the allocation and the mixer gives up yaw first.')
+            f'{share:.0%} of the oracle\'s).** `mm` {declared}. On a fault estimator the '
+            'active law is given the estimated thrust of a rotor declared stuck, as the oracle '
+            'gives it the injector\'s: it takes that thrust out of the allocation, and the mixer '
+            'gives up yaw first.')
 
 
 def cost_rows(campaigns: dict) -> list[list[str]]:
@@ -543,8 +592,8 @@ def cost_rows(campaigns: dict) -> list[list[str]]:
 
 
 def render_certification(r: dict, drawn: set[str]) -> str:
-    """The certification section from its numbers (``measure_certification``)."""
-    del drawn
+    """The certification section from its numbers (``measure_certification``) and the
+    figures ``drawn`` from them."""
     campaigns = r['campaigns']
     by = {estimator: merged(campaigns, estimator) for estimator in ESTIMATORS}
     checks = {estimator: targets(by[estimator], estimator, r['heavier'].get(estimator))
@@ -601,15 +650,18 @@ def render_certification(r: dict, drawn: set[str]) -> str:
         ' '.join(isolation_by_heading(by[e], e) for e in ('mm', 'ekf')),
         '### Whether anything could have saved the vehicle',
         'Each law over the faulty runs of `fdi_certify` and `fdi_certify_stuck` (`ekf`: its '
-        f'1/{DRAWS_SHARE["ekf"]} of the draws), by the runs\' label: where the heading could '
-        'be held, the share that tracks; where it could only turn, and where nothing could '
-        'hold the vehicle level, the share held to the end of the run (never farther than '
-        f'{HOLD_RADIUS:g} m from the reference horizontally or {HOLD_ALTITUDE:g} m vertically; '
-        'the runs end 2.5 to 3.5 s after the onset) and when the others left.',
-        render_table(['law', '`yes`: tracks', '`without_yaw`: held to the end',
-                      '`no`: held to the end'], law_rows(r['laws']), markdown=True),
+        f'1/{DRAWS_SHARE["ekf"]} of the draws), their draws and seeds flown for at least '
+        f'{HOLD_FOR:g} s after the onset, by the runs\' label: where the heading could be '
+        'held, the share that tracks; where it could only turn, and where nothing could hold '
+        f'the vehicle level, the share held for {HOLD_FOR:g} s (never farther than '
+        f'{HOLD_RADIUS:g} m from the reference horizontally or {HOLD_ALTITUDE:g} m vertically) '
+        'and when the others left.',
+        render_table(['law', '`yes`: tracks', f'`without_yaw`: held {HOLD_FOR:g} s',
+                      f'`no`: held {HOLD_FOR:g} s'], law_rows(r['laws']), markdown=True),
         holds_verdict(r['laws']),
         stuck_case_text(r['stuck_case']),
+        *([f'![hover_stuck: each law after the onset](figures/{STUCK_PNG})']
+          if STUCK_PNG in drawn else []),
         '### `mm` on `fdi_certify`', figures_table(by['mm']),
         '### `ekf` on `fdi_certify`', figures_table(by['ekf']),
         '### `mm` on `fdi_tune`, the runs it was set on',

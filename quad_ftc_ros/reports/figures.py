@@ -41,6 +41,38 @@ def _arm_length(bag: BagData) -> float:
     return load_model_config().vehicle.arm_length
 
 
+def figure_hold(series: Sequence[tuple[str, object]], onset: float, radius: float,
+                altitude: float, path: Path, title: str) -> Path:
+    """How each run (label, Result) keeps its reference after a fault: horizontal distance
+    and altitude error against the hold ball's bounds, tilt and heading rate."""
+    fig, axes = canvas.subplots(4, 1, figsize=(9, 9), sharex=True)
+    fig.suptitle(title)
+    for label, result in series:
+        target = result.scenario.reference
+        state = result.state
+        axes[0].plot(result.t, np.hypot(state[:, X] - target.x, state[:, Y] - target.y),
+                     label=label)
+        axes[1].plot(result.t, state[:, Z] - target.z, label=label)
+        axes[2].plot(result.t, np.degrees(np.arccos(np.clip(
+            np.cos(state[:, ROLL]) * np.cos(state[:, PITCH]), -1.0, 1.0))), label=label)
+        axes[3].plot(result.t, state[:, STATE_NAMES.index('yaw_rate')], label=label)
+    axes[0].axhline(radius, color='grey', linestyle='--', label=f'hold: {radius:g} m')
+    for bound in (altitude, -altitude):
+        axes[1].axhline(bound, color='grey', linestyle='--')
+    for ax in axes:
+        ax.axvline(onset, color='k', linestyle=':', alpha=0.5)
+    axes[0].set_ylim(0.0, 2.0 * radius)
+    axes[1].set_ylim(-2.0 * altitude, 2.0 * altitude)
+    axes[2].set_ylim(0.0, 90.0)
+    axes[0].set_ylabel('horizontal distance [m]')
+    axes[1].set_ylabel('altitude error [m]')
+    axes[2].set_ylabel('tilt [deg]')
+    axes[3].set_ylabel('yaw rate [rad/s]')
+    axes[3].set_xlabel('time [s]')
+    axes[0].legend(fontsize=8)
+    return _save(fig, path)
+
+
 def _grid(title: str):
     fig, axes = canvas.subplots(2, 2, figsize=(11, 7), sharex=True)
     fig.suptitle(title)

@@ -57,7 +57,8 @@ def measure(results_dir: Path, bag_dir: Path, *, started: float) -> list[Path]:
         section('campaigns', lambda: measure_campaigns(figures_dir, bag_dir / 'campaigns',
                                                        config))
         section('fdi', lambda: measure_fdi(figures_dir, bag_dir / 'campaigns', config))
-        section('certification', lambda: measure_certification(bag_dir / 'campaigns', config))
+        section('certification', lambda: measure_certification(figures_dir,
+                                                               bag_dir / 'campaigns', config))
         section('state_estimation', lambda: measure_state_estimation(config))
     measured['paper'].update(minutes=(time.monotonic() - started) / 60, cores=os.cpu_count())
     results.save(results_dir, 'paper', measured['paper'])

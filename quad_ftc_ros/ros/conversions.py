@@ -31,7 +31,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from quad_ftc_ros.bags.messages import CDR_STAMP, FAILURE_KEY, MARKERS_TYPE, ns_from_time
 from quad_ftc_ros.core.errors import plain, QuadFtcError
-from quad_ftc_ros.core.estimators.base import DECISIONS, HEALTHY, KIND_NAMES, STUCK
+from quad_ftc_ros.core.estimators.base import DECISIONS, KIND_NAMES, STUCK
 from quad_ftc_ros.core.frames import (
     euler_to_quaternion,
     ODOMETRY_FIELDS,
@@ -409,8 +409,8 @@ def fault_estimate_message(estimate, stamp_ns: int, out: JointState | None = Non
 
 
 def fault_estimate_from_message(msg: JointState) -> tuple[int, np.ndarray, np.ndarray]:
-    """(stamp [ns], k_hat, declared faulty, of either kind) of a fault_estimate_message;
-    raises MessageError if unusable."""
+    """(stamp [ns], k_hat, the decision codes) of a fault_estimate_message; raises
+    MessageError if unusable."""
     if len(msg.position) != 4 or len(msg.velocity) != 4:
         raise MessageError(f'position and velocity have {len(msg.position)} and '
                            f'{len(msg.velocity)} entries, expected 4 each')
@@ -421,7 +421,27 @@ def fault_estimate_from_message(msg: JointState) -> tuple[int, np.ndarray, np.nd
     if not np.all(np.isin(codes, DECISIONS)):
         raise MessageError(f'velocity (the decisions) {plain(codes)}: each must be one of '
                            f'{", ".join(map(str, DECISIONS))}')
-    return ns_from_time(msg.header.stamp), k_hat, codes > HEALTHY
+    return ns_from_time(msg.header.stamp), k_hat, codes.astype(np.int64)
+
+
+def stuck_thrust_message(stuck, stamp_ns: int, out: JointState | None = None) -> JointState:
+    """sensor_msgs/JointState for rotor_1..4: effort = the estimated thrust [N] of each rotor
+    declared stuck, nan elsewhere (published with each estimate that declares one)."""
+    out = _rotor_joint_state(stamp_ns, out)
+    out.effort = [float(f) for f in stuck]
+    return out
+
+
+def stuck_thrust_from_message(msg: JointState) -> tuple[int, np.ndarray]:
+    """(stamp [ns], the stuck thrusts [N], nan where not stuck) of a stuck_thrust_message;
+    raises MessageError if unusable."""
+    if len(msg.effort) != 4:
+        raise MessageError(f'effort has {len(msg.effort)} entries, expected 4')
+    stuck = np.array(msg.effort, dtype=float)
+    if np.any(np.isinf(stuck)) or np.any(stuck < 0.0) or np.all(np.isnan(stuck)):
+        raise MessageError(f'effort (stuck thrusts) {plain(stuck)}: each must be >= 0 N or '
+                           'nan, and one a thrust')
+    return ns_from_time(msg.header.stamp), stuck
 
 
 def decision_diagnostics(node: str, estimate, stamp_ns: int) -> DiagnosticArray:

@@ -28,6 +28,8 @@ ROLE_TYPES = {
     'disturbance': 'geometry_msgs/msg/WrenchStamped',
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
     'fault_estimate': 'sensor_msgs/msg/JointState',
+    # (v4) beside an estimate that declares a rotor stuck: its thrust
+    'fault_stuck_thrust': 'sensor_msgs/msg/JointState',
     # (v3) the sensor suite and the state estimator
     'imu': 'sensor_msgs/msg/Imu',
     'mocap': 'geometry_msgs/msg/PoseStamped',
@@ -98,13 +100,14 @@ NODES = (
              state_estimated_inputs=('state_estimate',)),
     NodeSpec('fault_estimator', 'quad_ftc_ros.ros.nodes.fault_estimator', 'FaultEstimatorNode',
              inputs=('state_delayed', 'thrust_cmd'), outputs=(),
-             optional_outputs=('fault_estimate',), event_outputs=('diagnostics',),
-             runs_with='estimator'),
+             optional_outputs=('fault_estimate',),
+             event_outputs=('diagnostics', 'fault_stuck_thrust'), runs_with='estimator'),
     NodeSpec('fault_injector', 'quad_ftc_ros.ros.nodes.fault_injector', 'FaultInjectorNode',
              inputs=('thrust_cmd',), outputs=('thrust_applied', 'fault_state')),
     NodeSpec('smc_controller', 'quad_ftc_ros.ros.nodes.smc_controller', 'ControllerNode',
              inputs=('state_delayed', 'reference'), outputs=('effort', 'thrust_cmd'),
-             active_inputs=('fault_state',), estimated_inputs=('fault_estimate',),
+             active_inputs=('fault_state',),
+             estimated_inputs=('fault_estimate', 'fault_stuck_thrust'),
              event_outputs=('diagnostics',)),
     NodeSpec('plant', 'quad_ftc_ros.ros.nodes.plant', 'PlantNode',
              inputs=('thrust_applied', 'reference'), outputs=('clock', 'state_in'),
@@ -115,6 +118,8 @@ BY_NAME = {node.name: node for node in NODES}
 RECORDER = 'recorder'
 PLANT = 'plant'
 CONTROLLER = 'smc_controller'
+# Roles published when something happens, not every step (a replay sends them by stamp).
+EVENT_ROLES = tuple(dict.fromkeys(role for spec in NODES for role in spec.event_outputs))
 # The nodes a replay can drive: every one with per-step outputs.
 REPLAYABLE = tuple(node.name for node in NODES if node.outputs or node.optional_outputs)
 

@@ -4,6 +4,8 @@ from a bag without the truth topics gives the same output)."""
 
 from __future__ import annotations
 
+import json
+import math
 import subprocess
 import sys
 import textwrap
@@ -11,11 +13,14 @@ import textwrap
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
+import yaml
 
 from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.params import config_dir, load_yaml
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.core.vehicle import load_model_config
+from quad_ftc_ros.evaluation.metrics import hold_time
 from test.conftest import (
     estimates_as_paired,
     joint_state_names,
@@ -164,3 +169,61 @@ def test_a_golden_bag_played_into_the_no_plant_graph_is_diagnosed_as_recorded(tm
     produced = np.array([estimate_at[stamp] * command_at[stamp] for stamp, _ in last])
     error = np.abs(produced - 0.7 * np.array([thrust for _, thrust in last]))
     assert np.mean(error < 1e-3) >= 0.97, np.max(error)
+
+
+@pytest.mark.parametrize('estimator', ['mm', 'oracle'])
+def test_the_active_law_allocates_around_a_stuck_rotor_in_the_graph_as_in_the_library(
+        tmp_path, estimator):
+    """hover_stuck, the relaxed hover: on mm the estimator's stuck thrust goes over
+    /quad/fault_stuck_thrust on every step that declares rotor 4 stuck, on the oracle the
+    injector's over /quad/fault_state; the controller allocates around it, the heading turns,
+    the position holds, and graph and library agree to 1e-9; the controller replays from the
+    bag alone."""
+    base = load_yaml(config_dir() / 'scenarios' / 'hover_stuck.yaml')
+    scenario_file = tmp_path / 'stuck.yaml'
+    scenario_file.write_text(yaml.safe_dump({**base, 'name': 'stuck', 'duration': 3.0,
+                                             'estimator': estimator}))
+    bag = tmp_path / 'bag'
+    done = subprocess.run(CLI + ['run', str(scenario_file), '--bag', str(bag)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert 'recoverable: without yaw (from 1.000 s: rotor 4 stuck at 2.1 N' in done.stdout
+    data = read_bag(bag)
+    result = simulate(load_scenario(str(scenario_file)), CONFIG)
+    if estimator == 'mm':
+        declared = np.any(result.fault_decision == 2, axis=1)
+        assert declared.sum() > 300 and np.all(result.fault_decision[declared, 3] == 2)
+        stuck = data['/quad/fault_stuck_thrust']
+        assert_allclose(stuck.stamp_ns, data['/quad/fault_estimate'].stamp_ns[declared])
+        assert_allclose(stuck.values['effort'], result.fault_stuck_thrust[declared], rtol=0,
+                        atol=1e-9)
+    else:
+        declared = result.t > 1.0 + 0.0075         # told one control period late
+        assert '/quad/fault_stuck_thrust' not in data.topics or not len(
+            data['/quad/fault_stuck_thrust'])
+    assert_allclose(data['/quad/thrust_cmd'].values['effort'], result.thrust_cmd, rtol=0,
+                    atol=1e-9)
+    assert_allclose(data['/quad/odom'].values['state'][:, :6], result.state[:, :6], rtol=0,
+                    atol=1e-9)
+    assert np.all(result.thrust_cmd[declared, 3] == 0.0)     # around rotor 4, not with it
+    assert hold_time(result) == math.inf and abs(result.state[-1, 11]) > 5.0   # it turns
+    replayed = subprocess.run(CLI + ['replay', str(bag), '--node', 'smc_controller',
+                                     '--against', str(bag)],
+                              capture_output=True, text=True, timeout=300)
+    assert replayed.returncode == 0, replayed.stdout + replayed.stderr
+    assert '(max abs diff 0)' in replayed.stdout, replayed.stdout
+
+
+def test_an_estimator_named_on_the_command_line_replaces_the_scenarios_in_the_bag(tmp_path):
+    scenario_file = tmp_path / 'fdi_check.yaml'
+    scenario_file.write_text(NOISY_GUSTY.replace('ESTIMATOR', 'ekf'))
+    bag = tmp_path / 'bag'
+    done = subprocess.run(CLI + ['run', str(scenario_file), '--estimator', 'mm', '--bag',
+                                 str(bag)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert 'fault estimation (mm), from the bag' in done.stdout
+    data = read_bag(bag)
+    assert json.loads(data.custom_data['quad_ftc_ros.scenario'])['estimator']['name'] == 'mm'
+    result = simulate(load_scenario(str(scenario_file), estimator='mm'), CONFIG)
+    assert_allclose(data['/quad/fault_estimate'].values['position'], result.fault_estimate,
+                    rtol=0, atol=1e-9)

@@ -16,10 +16,13 @@ from sensor_msgs.msg import JointState
 
 from quad_ftc_ros.core.controllers.host import ControllerHost
 from quad_ftc_ros.core.delays import delay_vector, TABLE_I
+from quad_ftc_ros.core.estimators.base import FaultEstimate
+from quad_ftc_ros.core.estimators.host import reported_fault
 from quad_ftc_ros.core.model import STATE_SIZE
+from quad_ftc_ros.core.params import config_dir, load_yaml
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.reference import Reference
-from quad_ftc_ros.core.scenario import load_scenario
+from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros import conversions
 from quad_ftc_ros.ros.qos import CONTRACT_QOS
@@ -264,3 +267,49 @@ def test_fault_estimator_on_the_wall_clock_waits_for_its_command_by_events(start
     assert 'no command stamped 0.010 s came before a later one' in node.output()
     assert spin_until(test.executor, lambda: 'no command stamped 0.020 s within 2 s'
                       in node.output(), 10.0), node.output()
+
+
+def test_controller_on_an_estimator_allocates_around_a_stuck_rotor_once_its_thrust_came(
+        start_node, probe):
+    """In lockstep the active law flown on an estimator answers an estimate that declares a
+    rotor stuck only once that stamp's /quad/fault_stuck_thrust has come, and allocates
+    around that thrust (the stuck rotor commanded nothing), as the library does."""
+    scenario = parse_scenario({**load_yaml(config_dir() / 'scenarios' / 'hover_stuck.yaml'),
+                               'estimator': 'mm'}, 'hover_stuck on mm')
+    params = node_parameters(scenario, CONFIG, 'unused', realtime=False)
+    controller_params = params['smc_controller']['ros__parameters']
+    controller_params.update(min_subscribers={'effort': 0, 'thrust_cmd': 0, 'diagnostics': 0})
+    start_node('quad_ftc_ros.ros.nodes.smc_controller', controller_params)
+    test = probe(Odometry, '/quad/odom_delayed', JointState, '/quad/thrust_cmd')
+    estimates = test.node.create_publisher(JointState, '/quad/fault_estimate', CONTRACT_QOS)
+    stuck_pub = test.node.create_publisher(JointState, '/quad/fault_stuck_thrust', CONTRACT_QOS)
+    test.wait_matched()
+    assert spin_until(test.executor, lambda: estimates.get_subscription_count() > 0
+                      and stuck_pub.get_subscription_count() > 0, 20.0)
+    library = ControllerHost(scenario.controller, CONFIG.vehicle, control_rate=200.0)
+    healthy = FaultEstimate(np.ones(4), np.zeros(4), np.zeros(4, dtype=int),
+                            np.full(4, np.nan))
+    stuck = FaultEstimate(np.array([1.0, 1.0, 1.0, 0.0]), np.zeros(4), np.array([0, 0, 0, 2]),
+                          np.array([np.nan, np.nan, np.nan, 2.1]))
+    for k in range(4):
+        estimate = healthy if k < 2 else stuck
+        state = sample_state(k)
+        estimates.publish(conversions.fault_estimate_message(estimate, k * PERIOD))
+        if k == 2:
+            test.pub.publish(conversions.odometry_from_state(state, k * PERIOD))
+            assert not spin_until(test.executor, lambda: len(test.received) > k, 1.0), \
+                'a stuck rotor was declared and its thrust had not come: no answer yet'
+            stuck_pub.publish(conversions.stuck_thrust_message(estimate.stuck_thrust,
+                                                               k * PERIOD))
+            assert spin_until(test.executor, lambda: len(test.received) > k, 10.0)
+            out = test.received[k]
+        else:
+            if k == 3:
+                stuck_pub.publish(conversions.stuck_thrust_message(estimate.stuck_thrust,
+                                                                   k * PERIOD))
+            out = test.exchange(conversions.odometry_from_state(state, k * PERIOD), k + 1)
+        measured = conversions.state_from_odometry(conversions.odometry_from_state(state, 0))
+        expected = library.step(k * PERIOD, measured, scenario.reference,
+                                *reported_fault(estimate)).thrusts
+        assert_allclose(out.effort, expected, rtol=0, atol=1e-12, err_msg=f'step {k}')
+    assert out.effort[3] == 0.0 and out.effort[1] > 0.0     # around rotor 4, not with it

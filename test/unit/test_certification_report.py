@@ -24,6 +24,7 @@ from quad_ftc_ros.reports.certification import (
     stuck_case_text,
     stuck_sentence,
     targets,
+    why_lost,
 )
 
 CONFIG = load_model_config()
@@ -204,6 +205,8 @@ def test_what_a_law_did_with_each_label_and_the_verdict_on_both_sides():
     spun = outcome([run(math.inf)] * 3 + [run(0.5), run(1.5)])
     assert spun == {'runs': 5, 'tracks': 0.0, 'held': 0.6, 'leaves_after': 1.0}
     assert math.isnan(outcome([run(math.inf, True)])['leaves_after'])
+    edge = outcome([run(5.0), run(4.99)])            # held 5 s after the onset, or not
+    assert edge['held'] == 0.5 and edge['leaves_after'] == 4.99
     laws = {'passive FT-SMC': {'yes': outcome([run(0.2)] * 4), 'without_yaw': outcome(
                 [run(0.4)] * 5)},
             'active FT-SMC, oracle': {'yes': outcome([run(math.inf, True)] * 4),
@@ -215,11 +218,11 @@ def test_what_a_law_did_with_each_label_and_the_verdict_on_both_sides():
     assert law_rows(laws)[1][2] == '100% of 5'
     text = holds_verdict(laws)
     assert text.startswith('**Over the 5 faulty runs that could hover only with the heading '
-                           'turning, the active FT-SMC on `mm` holds 60% to the end (meeting '
+                           'turning, the active FT-SMC on `mm` holds 60% for 5 s (meeting '
                            'the 50% asked)**'), text
     assert text.endswith('it holds 100%, the passive law 0%.')
     laws['active FT-SMC on `mm`']['without_yaw'] = outcome([run(math.inf)] * 2 + [run(1.0)] * 3)
-    assert '40% to the end (short of the 50% asked)' in holds_verdict(laws)
+    assert '40% for 5 s (short of the 50% asked)' in holds_verdict(laws)
     laws['active FT-SMC on `mm`'].pop('without_yaw')
     assert holds_verdict(laws) == 'No faulty run could hover only with the heading turning.'
 
@@ -232,7 +235,10 @@ def test_the_stuck_case_against_its_target_on_both_sides():
     assert ('passive FT-SMC 0.70 s, active FT-SMC, oracle 5.00 s, active FT-SMC on `mm` '
             '4.50 s. The active law on `mm` meets the target') in text, text
     assert ('`mm` declares the rotor stuck 45 ms after the onset, at 2.05 N, and holds that to '
-            'the end; its decisions change 1 times') in text
+            'the end; its decisions change 1 time after') in text
+    case['active FT-SMC on `mm`']['changes'] = 19
+    assert 'its decisions change 19 times after' in stuck_case_text(case)
+    case['active FT-SMC on `mm`']['changes'] = 1
     for hold in (4.4, 1.39):        # under 90 % of the oracle's; twice the passive but < 1.5 s
         case['active FT-SMC on `mm`']['hold'] = hold
         assert 'does not meet the target' in stuck_case_text(case), hold
@@ -242,3 +248,28 @@ def test_the_stuck_case_against_its_target_on_both_sides():
     assert 'does not meet the target' in text and 'releases it 345 ms after the onset' in text
     case['active FT-SMC on `mm`']['declared'] = math.nan
     assert '`mm` never declares rotor 4 stuck.' in stuck_case_text(case)
+
+
+def test_why_the_active_law_on_mm_lost_a_run_is_said_by_what_mm_declared():
+    def run(run_id, hold, isolated=1.0, misclassified=0.0):
+        return {'campaign': 'fdi_certify', 'run_id': run_id, 'hold_time': hold,
+                'isolated': isolated, 'misclassified': misclassified, 'tracks': False}
+    rows = [run(0, math.inf), run(1, 0.5, isolated=0.0), run(2, 0.6, misclassified=1.0),
+            run(3, 0.7), run(4, 0.8), run(5, 0.9, isolated=math.nan)]
+    told = {('fdi_certify', i) for i in (0, 1, 2, 3, 5)}       # the oracle lost run 4
+    why = why_lost(rows, told)
+    assert why == {'lost': 5, 'told_held': 4, 'not_isolated': 2, 'wrong_kind': 1, 'found': 1}
+    assert why_lost(rows, {('fdi_certify_stuck', 1)})['told_held'] == 0   # another campaign
+    laws = {'passive FT-SMC': {'without_yaw': outcome([run(0, 0.4)])},
+            'active FT-SMC, oracle': {'without_yaw': outcome([run(0, math.inf)])},
+            'active FT-SMC on `mm`': {'without_yaw': {**outcome(rows), 'why': why}}}
+    text = holds_verdict(laws)
+    assert text.endswith('Of the 5 it does not hold, the oracle holds 4: in 2 of those `mm` '
+                         'did not isolate the faulty rotor (never declared it, or declared a '
+                         'healthy one beside it), in 1 it gave the right rotor the wrong kind, '
+                         'and in 1 it found rotor and kind and the law lost the vehicle all '
+                         'the same.'), text
+    laws['active FT-SMC on `mm`']['without_yaw']['why'] = why_lost(rows, set())
+    assert holds_verdict(laws).endswith('Of the 5 it does not hold, the oracle holds 0.')
+    laws['active FT-SMC on `mm`']['without_yaw']['why'] = why_lost(rows[:1], told)
+    assert holds_verdict(laws).endswith('the passive law 0%.')       # none lost: nothing more

@@ -14,12 +14,15 @@ from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
 from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.estimators import registry
+from quad_ftc_ros.core.estimators.base import FaultEstimate
+from quad_ftc_ros.core.estimators.host import reported_fault
 from quad_ftc_ros.core.estimators.registry import parse_estimator
+from quad_ftc_ros.core.params import config_dir, load_yaml
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 from quad_ftc_ros.core.sensors import SensorModel
 from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.evaluation.fdi import fdi_metrics, result_fdi_metrics
-from quad_ftc_ros.evaluation.metrics import result_metrics
+from quad_ftc_ros.evaluation.metrics import hold_time, result_metrics
 
 CONFIG = load_model_config()
 LEVEL_1 = {'x': 0.01, 'y': 0.01, 'z': 0.01, 'vx': 0.02, 'vy': 0.02, 'vz': 0.02,
@@ -360,3 +363,65 @@ def test_runs_flown_side_by_side_keep_their_fault_estimates():
     runs = fly([base, dataclasses.replace(base, seed=5)], CONFIG)     # one batch of two
     for run in runs:
         assert result_fdi_metrics(run.result).isolated == 1.0
+
+
+def test_an_active_law_is_given_a_stuck_rotors_thrust_only_where_it_is_declared_stuck():
+    estimate = FaultEstimate(np.array([1.0, 0.6, 0.3, 0.9]), np.zeros(4), np.array([0, 1, 2, 0]),
+                             np.array([1.2, np.nan, 2.1, 0.4]))    # 1.2, 0.4: not declared
+    k, stuck, decided = reported_fault(estimate)
+    assert k.tolist() == [1.0, 0.6, 0.3, 1.0] and decided.tolist() == [False, True, True, False]
+    assert np.isnan(stuck[[0, 1, 3]]).all() and stuck[2] == 2.1
+    for none_stuck in (estimate._replace(decision=np.array([0, 1, 0, 0])),
+                       estimate._replace(stuck_thrust=None)):
+        assert reported_fault(none_stuck)[1] is None      # mixed as on losses alone
+    batch = FaultEstimate(np.ones((4, 2)), np.zeros((4, 2)), np.array([[0, 0]] * 3 + [[2, 0]]),
+                          np.full((4, 2), 2.1))
+    assert np.isnan(reported_fault(batch)[1]).sum() == 7
+
+
+def hover_stuck(law: str, estimator: str | None = None, **changes):
+    record = load_yaml(config_dir() / 'scenarios' / 'hover_stuck.yaml')
+    return parse_scenario({**record, 'controller': law, **changes,
+                           **({'estimator': estimator} if estimator else {})}, 'hover_stuck')
+
+
+def test_the_active_law_on_mm_holds_a_stuck_rotor_as_long_as_told_it():
+    """Rotor 4 stuck at 2.1 N in hover (issue's target): on mm the active law stays in the hold
+    ball at least twice as long as the passive law, at least 1.5 s and at least 90 % as long as
+    on the oracle, with rotor 4 declared stuck throughout."""
+    runs = [simulate(scenario, CONFIG) for scenario in (
+        hover_stuck('ftsmc'), hover_stuck('aftsmc'), hover_stuck('aftsmc', 'mm'))]
+    passive, told, on_mm = (hold_time(r) for r in runs)
+    assert passive < 1.0 and on_mm >= max(2.0 * passive, 1.5, 0.9 * min(told, 5.0))
+    decision = runs[2].fault_decision[runs[2].t >= 1.1]
+    assert np.all(decision[:, 3] == 2) and not decision[:, :3].any()
+
+
+def test_a_batch_with_a_stuck_rotor_beside_a_loss_equals_each_run_alone():
+    scenarios = [hover_stuck('aftsmc', 'mm', duration=2.0),
+                 hover_stuck('aftsmc', 'mm', duration=2.0,
+                             faults=[{'rotor': 2, 'k': 0.6, 'start': 1.0}])]
+    for batched, scenario in zip(simulate_batch(scenarios, CONFIG), scenarios):
+        alone = simulate(scenario, CONFIG)
+        for name in ('fault_decision', 'fault_stuck_thrust', 'thrust_cmd', 'state'):
+            np.testing.assert_allclose(getattr(batched, name), getattr(alone, name), rtol=0,
+                                       atol=1e-9, err_msg=name)
+    assert (batched.fault_decision[:, 1] == 1).any() and (alone.fault_decision != 2).all()
+
+
+def test_the_nees_weighs_only_estimates_that_state_an_uncertainty_of_an_effectiveness():
+    t = np.arange(4) * 0.1
+    truth = np.array([[1.0, 1.0, 1.0, 1.0], [1.0, 0.5, 1.0, 0.0], [1.0, 0.5, 1.0, 0.0],
+                      [1.0, 0.5, 1.0, 0.0]])
+    k_hat = np.array([[1.0, 1.0, 1.0, 1.0], [1.0, 0.6, 1.0, 0.4], [1.0, 0.4, 1.0, 0.4],
+                      [1.0, 0.5, 1.0, 0.4]])
+    std = np.zeros((4, 4))
+    std[1:, 1] = 0.1                               # rotor 2: a loss with its 1-sigma
+    std[1:, 3] = 1e-3                              # rotor 4: declared stuck, k_hat a ratio
+    decision = np.zeros((4, 4))
+    decision[1:, 1], decision[1:, 3] = 1, 2
+    assert fdi_metrics(t, [], truth, k_hat, std, decision).nees == pytest.approx(2.0 / 3.0)
+    decision[1:, 3] = 1                            # read as a loss: its error counts
+    assert fdi_metrics(t, [], truth, k_hat, std, decision).nees > 1e4
+    none = fdi_metrics(t, [], truth, k_hat, np.zeros((4, 4)), decision)
+    assert math.isnan(none.nees) and ('NEES of k_hat', '-') in none.rows()

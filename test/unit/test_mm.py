@@ -174,6 +174,34 @@ def test_a_rotor_that_makes_more_than_its_command_is_stuck_with_its_thrust():
     assert decision.stuck_thrust[1] == pytest.approx(VEHICLE.hover_thrust + extra, abs=0.01)
 
 
+def test_a_stuck_rotor_commanded_nothing_stays_stuck_with_its_thrust():
+    """An active law told of a stuck rotor commands it nothing and allocates around it: the
+    stuck thrust is fitted by the model's derivative at no less than the hover thrust, not at
+    the zero command, so the rotor stays declared with its thrust (with J_i / F_i, zero at a
+    zero command, a stuck thrust explained nothing and the rotor was released)."""
+    estimator = MultipleModel(VEHICLE, MmParams(), control_rate=200.0, delays=np.zeros(12))
+    hover = np.full(4, VEHICLE.hover_thrust)
+    state = np.zeros(12)
+    rates = [STATE_NAMES.index(n) for n in ('roll_rate', 'pitch_rate', 'yaw_rate', 'vz')]
+    command, codes = hover, []
+    for k in range(int(2.5 * 200)):
+        made = command if k <= 200 else np.where(np.arange(4) == 1, 2.1, command)
+        for index, output in zip(rates, (3, 4, 5, 2)):
+            acceleration, _ = PLANT.predict(np.ones(4), made, (0.0, 0.0, 0.0),
+                                            tuple(state[rates[:3]]), output)
+            state[index] += acceleration * 0.005
+        decision = estimator.update(k * PERIOD_NS, state, command)
+        codes.append(decision.decision.tolist())
+        if decision.decision[1] == STUCK:   # level, its weight: 2.1 N on rotor 4 as well
+            command = np.array([(4 * VEHICLE.hover_thrust - 4.2) / 2, 0.0,
+                                (4 * VEHICLE.hover_thrust - 4.2) / 2, 2.1])
+    first = codes.index([0, STUCK, 0, 0])
+    assert first < 200 + 20 and all(c == [0, STUCK, 0, 0] for c in codes[first:])
+    # within 1.5 %: the rotor speed's gyroscopic part is linearised at the hover thrust, and
+    # the vehicle still rolls at 0.7 rad/s from before the law balanced it
+    assert decision.stuck_thrust[1] == pytest.approx(2.1, abs=0.035)
+
+
 def test_a_gap_in_the_feedback_is_passed_over_not_waited_for():
     """On the wall clock a stretch of odometry may never come: the blocks it held are skipped,
     and a fault after it is still found."""

@@ -137,3 +137,18 @@ def test_sim_out_saves_every_array(tmp_path):
         assert arrays[name].shape[0] == 4000, name
     assert arrays['state'].shape == (4000, 12)
     assert 'settling' in done.stdout
+
+
+def test_an_estimator_option_replaces_the_scenarios_and_a_bad_one_names_the_option(capsys):
+    from quad_ftc_ros.cli import main
+
+    scenario = load_scenario('hover_fault', estimator='mm')
+    assert scenario.estimator.name == 'mm' and load_scenario('hover_fault').estimator is None
+    assert load_scenario('hover_fault_mm', estimator='oracle').estimator is None
+    assert main(['sim', 'hover_fault', '--controller', 'aftsmc', '--estimator', 'mm']) == 0
+    assert 'fault estimation (mm)' in capsys.readouterr().out
+    for option, name, says in (('--estimator', 'bogus', "unknown estimator"),
+                               ('--state-estimator', 'ekf', 'sensors.imu: missing')):
+        assert main(['sim', 'hover_fault', option, name]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and f'with {option} {name}: ' in err and says in err

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+import re
 
 import numpy as np
 import pytest
@@ -379,14 +380,26 @@ def test_the_decision_codes_go_over_the_topics_with_their_kind():
         fault_estimate_from_message,
         fault_estimate_message,
         MessageError,
+        stuck_thrust_from_message,
+        stuck_thrust_message,
     )
 
     estimate = checked_estimate('mm', 5, (np.array([1.0, 0.5, 1.0, 0.9]), np.full(4, 0.01),
                                           [0, 2, 0, 1], [np.nan, 0.75, np.nan, np.nan]))
     msg = fault_estimate_message(estimate, 5_000_000)
     assert list(msg.velocity) == [0.0, 2.0, 0.0, 1.0]
-    stamp, k_hat, declared = fault_estimate_from_message(msg)
-    assert stamp == 5_000_000 and declared.tolist() == [False, True, False, True]
+    stamp, k_hat, codes = fault_estimate_from_message(msg)
+    assert stamp == 5_000_000 and codes.tolist() == [0, 2, 0, 1]
+    # the stuck rotor's thrust, beside the estimate that declares it
+    stuck = stuck_thrust_message(estimate.stuck_thrust, 5_000_000)
+    assert stuck_thrust_from_message(stuck)[0] == 5_000_000
+    assert np.isnan(stuck_thrust_from_message(stuck)[1][[0, 2, 3]]).all()
+    assert stuck_thrust_from_message(stuck)[1][1] == 0.75
+    for effort, why in (([np.nan] * 4, 'one a thrust'), ([np.nan, -0.1, np.nan, np.nan], '>= 0'),
+                        ([np.nan, np.inf, np.nan, np.nan], '>= 0'), ([0.75] * 3, '3 entries')):
+        stuck.effort = effort
+        with pytest.raises(MessageError, match=re.escape(why)):
+            stuck_thrust_from_message(stuck)
     msg.velocity = [0.0, 3.0, 0.0, 0.0]
     with pytest.raises(MessageError, match=r'velocity \(the decisions\) \[0, 3, 0, 0\]: each '
                        r'must be one of 0, 1, 2'):

@@ -10,7 +10,8 @@ the values they had right after the step at which the new effectiveness began to
 they absorbed of the fault since then is not compensated twice.
 
 Flown on a fault estimator instead (``inputs.decided`` set), it is given k_hat for the rotors
-declared faulty and 1 for the others, every step: the integrals are carried over at each change
+declared faulty and 1 for the others, and the estimated thrust of a rotor declared stuck, every
+step: the integrals are carried over at each change
 of a decision and never reset while k_hat moves (an estimate has no onset to go back to).
 """
 

@@ -338,6 +338,15 @@ class FeedbackBatch:
         """FeedbackChannels.predict of healthy rotors for every channel of ``channels``:
         thrusts (4 rotors, 4, B), attitude and rates 3 x (4, B); the accelerations (4, B) and
         their derivatives by each k_i (4 rotors, 4, B)."""
+        predicted, by_thrust, by_speed = self.predict_parts(thrusts, attitude, rates)
+        return predicted, (by_thrust + by_speed / (
+            2.0 * np.sqrt(self.vehicle.thrust_coeff * np.maximum(thrusts, 1e-9)))) * thrusts
+
+    def predict_parts(self, thrusts: np.ndarray, attitude, rates
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The accelerations of ``predict``, linear in each rotor's thrust F_i (its part, 4
+        rotors x (4, B)) but for the gyroscopic term, which is linear in its speed sqrt(F_i /
+        b) (that part, the same shape)."""
         v = self.vehicle
         layout = v.layout
         efforts = allocation(thrusts, v)
@@ -355,6 +364,4 @@ class FeedbackBatch:
         by_omega = np.zeros(droll.shape)
         by_omega[0] = -v.rotor_inertia * dpitch[0] / v.inertia_x
         by_omega[1] = v.rotor_inertia * droll[1] / v.inertia_y
-        omega_by_thrust = np.reshape(layout.spin, (4, 1, 1)) / (
-            2.0 * np.sqrt(v.thrust_coeff * np.maximum(thrusts, 1e-9)))
-        return predicted, (by_thrust + by_omega * omega_by_thrust) * thrusts
+        return predicted, by_thrust, by_omega * np.reshape(layout.spin, (4, 1, 1))

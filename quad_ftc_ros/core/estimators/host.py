@@ -139,7 +139,15 @@ class EstimatorBatch:
         return self.last
 
 
-def reported_effectiveness(estimate: FaultEstimate) -> np.ndarray:
-    """What an active law is given from an estimate: k_hat for the rotors declared faulty,
-    1 for the others."""
-    return np.where(estimate.faulty, estimate.k_hat, 1.0)
+def reported_fault(estimate: FaultEstimate) -> tuple:
+    """What an active law is given from an estimate, (k, stuck, decided): k_hat for the rotors
+    declared faulty and 1 for the others; the estimated thrust [N] of the rotors declared stuck
+    and nan elsewhere (None when no rotor of any vehicle is: the law mixes as on losses alone);
+    the rotors declared faulty."""
+    faulty = estimate.faulty
+    stuck = None
+    if estimate.stuck_thrust is not None:
+        declared = np.asarray(estimate.decision) == STUCK
+        if declared.any():
+            stuck = np.where(declared, estimate.stuck_thrust, np.nan)
+    return np.where(faulty, estimate.k_hat, 1.0), stuck, faulty

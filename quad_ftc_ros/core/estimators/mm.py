@@ -195,7 +195,14 @@ class MultipleModel(FeedbackBatch):
         channel, vehicle = np.nonzero(seen.ok & (index > self.done))
         if not channel.size:
             return
-        predicted, jacobian = self.predict(seen.thrusts, seen.attitude, seen.rates)
+        predicted, linear, by_speed = self.predict_parts(seen.thrusts, seen.attitude, seen.rates)
+        thrusts, coeff = np.maximum(seen.thrusts, 1e-9), self.vehicle.thrust_coeff
+        jacobian = (linear + by_speed / (2.0 * np.sqrt(coeff * thrusts))) * seen.thrusts
+        # A stuck thrust s is fitted as s G, G the model's derivative by the thrust: taken at
+        # no less than the hover thrust, not at the command (which an active law told of a
+        # stuck rotor drives to zero, where J_i / F_i is 0 and the speed's part unbounded)
+        by_thrust = linear + by_speed / (2.0 * np.sqrt(
+            coeff * np.maximum(thrusts, self.vehicle.hover_thrust)))
         index = index[channel, vehicle]
         slot = index % self.slots
         fresh = self.block_id[slot, vehicle] != index       # a block's first sample
@@ -204,11 +211,10 @@ class MultipleModel(FeedbackBatch):
             self.block_id[s, b] = index[fresh]
             for sums in (self.block_y, self.block_j, self.block_g, self.block_n):
                 sums[s, ..., b] = 0
-        thrusts = seen.thrusts[:, channel, vehicle]
-        jacobian = jacobian[:, channel, vehicle]
+        jacobian, by_thrust = jacobian[:, channel, vehicle], by_thrust[:, channel, vehicle]
         self.block_y[slot, channel, vehicle] += (seen.measured - predicted)[channel, vehicle]
         self.block_j[slot, channel, :, vehicle] += jacobian.T
-        self.block_g[slot, channel, :, vehicle] += (jacobian / np.maximum(thrusts, 1e-6)).T
+        self.block_g[slot, channel, :, vehicle] += by_thrust.T
         self.block_n[slot, channel, vehicle] += 1
 
     def _noise(self, cols=None) -> tuple[np.ndarray, np.ndarray]:

@@ -3,13 +3,15 @@
 controller is given and what it commands, nothing else.
 
 Reads /quad/odom_delayed and /quad/thrust_cmd; publishes /quad/fault_estimate (JointState:
-position = k_hat, effort = its 1-sigma, velocity = 1 where declared faulty) every step with the
-stamp of the odometry it answers, and /diagnostics (one status per rotor, OK or ERROR when
-declared faulty) on every change of a decision and every 1 s of stamp time. The estimate of t_k
-uses the odometry of t_k and the command of t_(k-1), the one held over the step before: in
-lockstep (``wait_for_command``) the node holds the odometry of t_k until that command has come
-(the first odometry has none before it and uses hover thrust, as the in-process loop does). On
-the wall clock it takes the command stamped ``command_lag`` periods
+position = k_hat, effort = its 1-sigma, velocity = the decision code: 0 healthy, 1 loss, 2
+stuck) every step with the stamp of the odometry it answers, before it, on a step that declares
+a rotor stuck, /quad/fault_stuck_thrust (effort = each stuck rotor's estimated thrust [N], nan
+elsewhere; what an active law allocates around), and /diagnostics (one status per rotor, OK or
+ERROR when declared faulty) on every change of a decision and every 1 s of stamp time. The
+estimate of t_k uses the odometry of t_k and the command of t_(k-1), the one held over the step
+before: in lockstep (``wait_for_command``) the node holds the odometry of t_k until that
+command has come (the first odometry has none before it and uses hover thrust, as the
+in-process loop does). On the wall clock it takes the command stamped ``command_lag`` periods
 before the odometry (2 on the real-time simulated plant, which applies a command at its next
 tick, so that the command of t_(k-2) is the one that acted over [t_(k-1), t_k]), waiting for it
 until a later command shows it will not come (DDS delivers one topic's messages in order) or
@@ -36,7 +38,7 @@ from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.core.estimators.base import KIND_NAMES
+from quad_ftc_ros.core.estimators.base import KIND_NAMES, STUCK
 from quad_ftc_ros.core.estimators.host import EstimatorError, EstimatorHost
 from quad_ftc_ros.core.estimators.registry import ESTIMATORS, EstimatorSpec
 from quad_ftc_ros.core.model import STATE_NAMES
@@ -99,9 +101,12 @@ class FaultEstimatorNode(QuadNode):
         self.said_at: int | None = None                   # stamp of the last /diagnostics
         self.said: np.ndarray | None = None               # the decisions said then
         self.pub = self.publisher('fault_estimate', JointState)
+        self.stuck_pub = self.publisher('fault_stuck_thrust', JointState)
         self.diagnostics_pub = self.publisher('diagnostics', DiagnosticArray)
         self.estimate_msg = JointState()     # named rotor_1..4 by its first message
+        self.stuck_msg = JointState()
         self.gate = OutputGate(self, {'fault_estimate': self.pub,
+                                      'fault_stuck_thrust': self.stuck_pub,
                                       'diagnostics': self.diagnostics_pub})
         self.odom_sub = self.subscription('state_delayed', Odometry,
                                           lambda data: self.gate.submit(self.on_odom, data),
@@ -203,6 +208,9 @@ class FaultEstimatorNode(QuadNode):
                 self.fail(exc)
         estimate = self.host.last
         self.health.answered(stamp)
+        if np.any(np.asarray(estimate.decision) == STUCK):
+            self.stuck_pub.publish(conversions.stuck_thrust_message(
+                estimate.stuck_thrust, stamp, out=self.stuck_msg))
         self.pub.publish(conversions.fault_estimate_message(estimate, stamp,
                                                             out=self.estimate_msg))
         changed = self.said is None or np.any(self.said != estimate.decision)

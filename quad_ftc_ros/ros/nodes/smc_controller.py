@@ -43,8 +43,8 @@ from quad_ftc_ros.core.controllers.registry import (
     law_factory,
 )
 from quad_ftc_ros.core.errors import ConfigError
-from quad_ftc_ros.core.estimators.base import FaultEstimate
-from quad_ftc_ros.core.estimators.host import reported_effectiveness
+from quad_ftc_ros.core.estimators.base import FaultEstimate, STUCK
+from quad_ftc_ros.core.estimators.host import reported_fault
 from quad_ftc_ros.core.estimators.registry import ORACLE
 from quad_ftc_ros.core.params import from_mapping
 from quad_ftc_ros.core.reference import Reference
@@ -113,10 +113,13 @@ class ControllerNode(QuadNode):
         self.held: deque[tuple[np.ndarray, int, bool]] = deque()   # state, stamp, stale
         self.estimate_stale = False        # the newest odometry's covariance said so
         self.estimated = self.estimator != ORACLE
-        self.estimates: deque[tuple[int, np.ndarray, np.ndarray]] = deque()
+        self.estimates: deque[tuple[int, np.ndarray, np.ndarray]] = deque()  # k_hat, codes
+        self.stuck_thrusts: dict[int, np.ndarray] = {}      # stamp -> estimated stuck thrusts
         if self.host.active and self.estimated:
             self.fault_sub = self.subscription('fault_estimate', JointState, functools.partial(
                 self.on_report, conversions.fault_estimate_from_message, self.estimates))
+            self.stuck_sub = self.subscription('fault_stuck_thrust', JointState,
+                                               self.on_stuck_thrust)
         elif self.host.active:
             self.fault_sub = self.subscription('fault_state', JointState, functools.partial(
                 self.on_report, conversions.fault_state_from_message, self.faults))
@@ -196,6 +199,17 @@ class ControllerNode(QuadNode):
         while self.held and self.control(*self.held[0]):
             self.held.popleft()
 
+    def on_stuck_thrust(self, msg: JointState) -> None:
+        """The estimated thrusts of the rotors declared stuck at a stamp; held odometry may
+        now go."""
+        report = self.convert(conversions.stuck_thrust_from_message, msg,
+                              self.stuck_sub.topic_name)
+        if report is None:
+            return
+        self.stuck_thrusts[report[0]] = report[1]
+        while self.held and self.control(*self.held[0]):
+            self.held.popleft()
+
     def on_odom(self, data: bytes) -> None:
         """One control step for the measured state of this stamp."""
         decoded = self.odometry(data, self.odom_sub.topic_name)
@@ -241,8 +255,9 @@ class ControllerNode(QuadNode):
 
     def estimate_of(self, stamp: int) -> tuple[bool, tuple]:
         """(ready, (k, stuck, decided)): an estimator's estimate of ``stamp`` as the active law
-        is given it, k_hat where declared faulty and 1 elsewhere; in lockstep it waits for
-        that stamp's, on the wall clock it takes the newest."""
+        is given it (core.estimators.host.reported_fault), with the stuck thrusts of its stamp
+        where it declares a rotor stuck; in lockstep it waits for that stamp's, on the wall
+        clock it takes the newest (and the newest stuck thrusts before it)."""
         while len(self.estimates) > 1 and self.estimates[1][0] <= stamp:
             self.estimates.popleft()
         known = self.estimates and (self.estimates[0][0] == stamp or not self.wait_for_fault)
@@ -250,8 +265,14 @@ class ControllerNode(QuadNode):
             if self.wait_for_fault:
                 return False, ()
             return True, (np.ones(4), None, np.zeros(4, dtype=bool))
-        _, k_hat, faulty = self.estimates[0]
-        return True, (reported_effectiveness(FaultEstimate(k_hat, None, faulty)), None, faulty)
+        at, k_hat, decision = self.estimates[0]
+        if np.any(decision == STUCK) and at not in self.stuck_thrusts and self.wait_for_fault:
+            return False, ()
+        known = sorted(s for s in self.stuck_thrusts if s <= at)
+        for old in known[:-1] if known else ():     # the newest at or before it stays
+            del self.stuck_thrusts[old]
+        stuck = self.stuck_thrusts[known[-1]] if known else None
+        return True, reported_fault(FaultEstimate(k_hat, None, decision, stuck))
 
     def control(self, state: np.ndarray, stamp: int, stale: bool = False) -> bool:
         """Answer the odometry of ``stamp``; False when its fault report has not come yet.

@@ -91,18 +91,21 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
               compression: str = 'none', step_timeout: float = DEFAULT_STEP_TIMEOUT,
               topics: str = DEFAULT_MAP, no_plant: bool = False,
               domain: int | None = None, composed: bool = False,
-              controller: str | None = None, markers_every: int = MARKERS_EVERY,
+              controller: str | None = None, estimator: str | None = None,
+              state_estimator: str | None = None, markers_every: int = MARKERS_EVERY,
               live: int | None = None) -> int:
     """Run a scenario through the ROS 2 graph; return the exit status (0, 1, 2 or 130).
 
     ``no_plant`` (wall clock only) leaves the state to an outside source on the map's
     ``state_in`` topic and records for the scenario's duration from its first message.
     ``composed`` hosts every node in one process on one executor instead of one each.
-    ``controller`` names a law that replaces the scenario's; the plant publishes its markers
+    ``controller``, ``estimator`` and ``state_estimator`` name a law and estimators that
+    replace the scenario's (core.scenario.load_scenario); the plant publishes its markers
     every ``markers_every``-th step (0: never). ``live``: a port of 127.0.0.1 on which the
     recorder serves the run's topics to Foxglove while it records them (nodes.live).
     """
-    scenario = load_scenario(scenario_name, controller=controller)
+    scenario = load_scenario(scenario_name, controller=controller, estimator=estimator,
+                             state_estimator=state_estimator)
     # what the summary reads back from the bag: the state, efforts and thrusts, with stamps
     check_memory(scenario, bytes_per_step=SUMMARY_BYTES_PER_STEP, what="summary's arrays")
     config = scenario.model_config() if config is None else config

@@ -66,11 +66,13 @@ def node_io(node: str, active: bool = False, optional: tuple[str, ...] = (), *,
     and the default topic map; ``active``: the controller hosts an active law; ``optional``:
     the optional roles the scenario enables; ``estimated``: a fault estimator runs,
     ``state_estimated``: a state estimator. The sensor suite's sample topics come first (a
-    step's samples go out before its announcement)."""
+    step's samples go out before its announcement), then the event topics it reads (a stuck
+    rotor's thrust goes out before the estimate that declares it)."""
     spec = graph.node(node)
     reads = spec.reads(active=active, estimated=estimated, state_estimated=state_estimated)
     per_step = graph.per_step_roles(optional=optional)
-    inputs = [DEFAULT_TOPICS.name(role) for role in reads if role in graph.SAMPLE_ROLES] + [
+    inputs = [DEFAULT_TOPICS.name(role) for role in reads
+              if role in graph.SAMPLE_ROLES + graph.EVENT_ROLES] + [
         DEFAULT_TOPICS.name(role) for role in reads if role in per_step]
     return inputs, [DEFAULT_TOPICS.name(role) for role in spec.writes(optional=optional)]
 
@@ -85,6 +87,17 @@ def sample_counts(bag_path: Path, inputs: list[str]) -> dict[str, list[int]]:
     sent_topic = DEFAULT_TOPICS.name('sensors_sent')
     sent = read_bag(bag_path, topics=[sent_topic])[sent_topic].values['position']
     return {t: [int(n) for n in sent[:, topics[t]]] for t in wanted}
+
+
+def event_counts(bag: BagData, inputs: list[str], per_step: str) -> dict[str, list[int]]:
+    """Per step, how many messages of each event topic among ``inputs`` were stamped after
+    the step before and at most at this step's stamp (of the per-step topic ``per_step``); a
+    topic the bag lacks (recorded before it existed) has none."""
+    events = {DEFAULT_TOPICS.name(role) for role in graph.EVENT_ROLES}
+    steps = bag.topics[per_step].stamp_ns
+    return {t: np.diff(np.searchsorted(bag.topics[t].stamp_ns, steps, side='right'),
+                       prepend=0).tolist()
+            for t in inputs if t in events and t in bag.topics}
 
 
 def replay_node(bag_path: Path, node: str, config: ModelConfig | None, *,
@@ -113,10 +126,14 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig | None, *,
                               state_estimated=scenario.state_estimator is not None)
     reference = DEFAULT_TOPICS.name('reference')
     recorded = raw_messages(bag_path, inputs + [reference])
+    events = {DEFAULT_TOPICS.name(role) for role in graph.EVENT_ROLES}
     samples = sample_counts(bag_path, inputs)
-    missing = [t for t in inputs if t not in recorded or not recorded[t][1] and t not in samples]
+    missing = [t for t in inputs if t not in events
+               and (t not in recorded or not recorded[t][1] and t not in samples)]
     if missing:
         raise ReplayError(f'{bag_path}: no {", ".join(missing)} to replay into {node}')
+    samples.update(event_counts(bag, inputs, next(t for t in inputs if t not in samples
+                                                  and t not in events)))
     with tempfile.TemporaryDirectory(prefix=f'quad-ftc-replay-{node}-') as tmp:
         run_dir = Path(tmp)
         params = node_parameters(scenario, config, run_dir / 'unused', realtime=False)[node]
