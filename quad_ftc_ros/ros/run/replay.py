@@ -124,9 +124,11 @@ def replay_node(bag_path: Path, node: str, config: ModelConfig | None, *,
     inputs, outputs = node_io(node, active, optional_roles(scenario),
                               estimated=scenario.estimator is not None,
                               state_estimated=scenario.state_estimator is not None)
+    events = {DEFAULT_TOPICS.name(role) for role in graph.EVENT_ROLES}
+    # an event topic the bag lacks (recorded before it existed) has nothing to send
+    inputs = [t for t in inputs if t not in events or t in bag.topics]
     reference = DEFAULT_TOPICS.name('reference')
     recorded = raw_messages(bag_path, inputs + [reference])
-    events = {DEFAULT_TOPICS.name(role) for role in graph.EVENT_ROLES}
     samples = sample_counts(bag_path, inputs)
     missing = [t for t in inputs if t not in events
                and (t not in recorded or not recorded[t][1] and t not in samples)]
