@@ -338,9 +338,14 @@ class FeedbackBatch:
         """FeedbackChannels.predict of healthy rotors for every channel of ``channels``:
         thrusts (4 rotors, 4, B), attitude and rates 3 x (4, B); the accelerations (4, B) and
         their derivatives by each k_i (4 rotors, 4, B)."""
-        predicted, by_thrust, by_speed = self.predict_parts(thrusts, attitude, rates)
-        return predicted, (by_thrust + by_speed / (
-            2.0 * np.sqrt(self.vehicle.thrust_coeff * np.maximum(thrusts, 1e-9)))) * thrusts
+        predicted, linear, by_speed = self.predict_parts(thrusts, attitude, rates)
+        return predicted, self.by_thrust(linear, by_speed, thrusts) * thrusts
+
+    def by_thrust(self, linear: np.ndarray, by_speed: np.ndarray, at: np.ndarray) -> np.ndarray:
+        """The derivative of predict_parts' accelerations by each rotor's thrust, taken at the
+        thrusts ``at``."""
+        return linear + by_speed / (2.0 * np.sqrt(self.vehicle.thrust_coeff
+                                                  * np.maximum(at, 1e-9)))
 
     def predict_parts(self, thrusts: np.ndarray, attitude, rates
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -196,13 +196,12 @@ class MultipleModel(FeedbackBatch):
         if not channel.size:
             return
         predicted, linear, by_speed = self.predict_parts(seen.thrusts, seen.attitude, seen.rates)
-        thrusts, coeff = np.maximum(seen.thrusts, 1e-9), self.vehicle.thrust_coeff
-        jacobian = (linear + by_speed / (2.0 * np.sqrt(coeff * thrusts))) * seen.thrusts
+        jacobian = self.by_thrust(linear, by_speed, seen.thrusts) * seen.thrusts
         # A stuck thrust s is fitted as s G, G the model's derivative by the thrust: taken at
         # no less than the hover thrust, not at the command (which an active law told of a
         # stuck rotor drives to zero, where J_i / F_i is 0 and the speed's part unbounded)
-        by_thrust = linear + by_speed / (2.0 * np.sqrt(
-            coeff * np.maximum(thrusts, self.vehicle.hover_thrust)))
+        by_thrust = self.by_thrust(linear, by_speed,
+                                   np.maximum(seen.thrusts, self.vehicle.hover_thrust))
         index = index[channel, vehicle]
         slot = index % self.slots
         fresh = self.block_id[slot, vehicle] != index       # a block's first sample

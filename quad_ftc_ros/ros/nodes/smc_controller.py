@@ -196,6 +196,10 @@ class ControllerNode(QuadNode):
         if report is None:
             return
         reports.append(report)
+        self.release_held()
+
+    def release_held(self) -> None:
+        """Answer the held odometry, oldest first, as far as its fault reports allow."""
         while self.held and self.control(*self.held[0]):
             self.held.popleft()
 
@@ -207,8 +211,7 @@ class ControllerNode(QuadNode):
         if report is None:
             return
         self.stuck_thrusts[report[0]] = report[1]
-        while self.held and self.control(*self.held[0]):
-            self.held.popleft()
+        self.release_held()
 
     def on_odom(self, data: bytes) -> None:
         """One control step for the measured state of this stamp."""
