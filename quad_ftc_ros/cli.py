@@ -163,6 +163,56 @@ def cmd_import(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_fdi(args: argparse.Namespace) -> int:
+    """A fault estimator over a bag's odometry and commands, in process, scored against the
+    bag's fault label when it has one."""
+    import json
+    import time
+
+    from quad_ftc_ros.bags.reader import bag_folder, read_bag
+    from quad_ftc_ros.core.estimators.registry import parse_estimator
+    from quad_ftc_ros.core.vehicle import load_model_config
+    from quad_ftc_ros.evaluation import flight_fdi
+    from quad_ftc_ros.reports.tables import print_metrics
+
+    if args.bag_out is not None and args.bag_out.exists():
+        raise QuadFtcError(f'--bag {args.bag_out}: already exists (give a new folder)')
+    spec = parse_estimator(args.estimator, '--estimator')
+    if not spec.runs:
+        raise QuadFtcError(f'--estimator {spec.name}: the oracle estimates nothing; give an '
+                           'estimator (mm, ekf or a plug-in)')
+    bag = read_bag(bag_folder(args.bag), [flight_fdi.ODOMETRY, flight_fdi.COMMANDS,
+                                          flight_fdi.LABEL])
+    record = json.loads(bag.custom_data.get(flight_fdi.RECORD_KEY, '{}'))
+    vehicle_name = args.vehicle or record.get('vehicle')
+    if vehicle_name is None:
+        raise QuadFtcError(f'{args.bag}: its record names no vehicle (a bag of quad-ftc '
+                           'import does): give --vehicle')
+    vehicle = load_model_config(vehicle_name).vehicle
+    inputs = flight_fdi.grid_inputs(bag, args.rate)
+    began = time.perf_counter()
+    estimates = flight_fdi.run_estimator(inputs, spec, vehicle)
+    took = time.perf_counter() - began
+    print(f'{spec.name} on {args.bag} ({vehicle.name}): {len(inputs.stamps)} steps at '
+          f'{inputs.rate:g} Hz (the odometry at {inputs.source_rate:.1f} Hz, interpolated), '
+          f'{took:.2f} s')
+    label = flight_fdi.bag_label(bag)
+    if label is None:
+        print(f'no fault label ({flight_fdi.LABEL}): estimates not scored')
+    else:
+        print_metrics(f'against the label ({flight_fdi.LABEL})',
+                      flight_fdi.score(estimates, label))
+    if args.bag_out is not None:
+        from quad_ftc_ros.ros.run.fdi import write_estimates
+
+        counts = write_estimates(args.bag_out, estimates, {
+            'bag': str(args.bag), 'estimator': spec.name, 'vehicle': vehicle.name,
+            'rate': inputs.rate})
+        print(f'estimates written to {args.bag_out}: '
+              + ', '.join(f'{topic} {count}' for topic, count in counts.items()))
+    return EXIT_OK
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     """Figures of one or more bags, or of a campaign's results folder."""
     from quad_ftc_ros.campaigns import engine
@@ -615,6 +665,17 @@ def build_parser() -> argparse.ArgumentParser:
                           'path) whose thrust curve turns the PWM into newtons')
     imported.add_argument('--bag', type=Path, required=True, help='new bag folder')
     imported.set_defaults(func=cmd_import)
+
+    fdi = commands.add_parser('fdi', help="a fault estimator over a bag's odometry and "
+                              'commands in process, scored against its fault label')
+    fdi.add_argument('bag', type=Path, help='bag folder (e.g. of quad-ftc import)')
+    fdi.add_argument('--estimator', required=True, help='fault estimator: mm, ekf or a plug-in')
+    fdi.add_argument('--vehicle', help="vehicle file (default: the one the bag's record names)")
+    fdi.add_argument('--rate', type=float, help="the estimator's rate [Hz] (default: the "
+                     "odometry's median rate)")
+    fdi.add_argument('--bag', dest='bag_out', type=Path, help='new bag folder for '
+                     '/quad/fault_estimate, /quad/fault_stuck_thrust and /diagnostics')
+    fdi.set_defaults(func=cmd_fdi)
 
     recover = commands.add_parser('recover', help='rebuild a bag whose recorder was killed')
     recover.add_argument('bag', type=Path, help='rosbag2 folder without metadata.yaml')

@@ -124,6 +124,8 @@ def read_bag(path: Path, topics: list[str] | None = None) -> BagData:
 def _collect(reader, topics: list[str] | None, rows: dict[str, dict]) -> None:
     """Every message of ``topics`` (default all) as log time, stamp and values, by topic."""
     connections = [c for c in reader.connections if topics is None or c.topic in topics]
+    if not connections:
+        return                  # rosbags reads every connection when given none
     for connection in connections:
         rows.setdefault(connection.topic, {'msgtype': connection.msgtype, 'log': [],
                                            'stamp': [], 'values': {}})
