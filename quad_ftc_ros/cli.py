@@ -213,6 +213,28 @@ def cmd_fdi(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_identify(args: argparse.Namespace) -> int:
+    """What a flight log's healthy hover tells of its vehicle; a vehicle file of it."""
+    from quad_ftc_ros.core.params import load_yaml, resolve_config_file
+    from quad_ftc_ros.core.vehicle import load_model_config
+    from quad_ftc_ros.evaluation.identify import identify, vehicle_file
+    from quad_ftc_ros.reports.tables import print_metrics
+
+    if not args.log.is_file():
+        raise QuadFtcError(f'{args.log}: no such file')
+    if args.out is not None and args.out.exists():
+        raise QuadFtcError(f'--out {args.out}: already exists (give a new file)')
+    vehicle = load_model_config(args.vehicle).vehicle
+    ident = identify(args.log, vehicle)
+    print_metrics(f'{args.log.name}: {vehicle.name} identified from its hover', ident)
+    if args.out is not None:
+        source = load_yaml(resolve_config_file(args.vehicle, 'vehicles', 'vehicle'))
+        args.out.write_text(vehicle_file(ident, source))
+        load_model_config(str(args.out))            # what was written reads back
+        print(f'vehicle file written to {args.out}')
+    return EXIT_OK
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     """Figures of one or more bags, or of a campaign's results folder."""
     from quad_ftc_ros.campaigns import engine
@@ -665,6 +687,15 @@ def build_parser() -> argparse.ArgumentParser:
                           'path) whose thrust curve turns the PWM into newtons')
     imported.add_argument('--bag', type=Path, required=True, help='new bag folder')
     imported.set_defaults(func=cmd_import)
+
+    identified = commands.add_parser('identify', help="what a flight log's healthy hover "
+                                     'tells of its vehicle (thrust scale, inertias, drag), '
+                                     'with 95 % intervals')
+    identified.add_argument('log', type=Path, help='PX4 ULog file (.ulg)')
+    identified.add_argument('--vehicle', required=True, help='vehicle file to start from (a '
+                            'bundled name or a path)')
+    identified.add_argument('--out', type=Path, help='new vehicle file of the fits (.yaml)')
+    identified.set_defaults(func=cmd_identify)
 
     fdi = commands.add_parser('fdi', help="a fault estimator over a bag's odometry and "
                               'commands in process, scored against its fault label')

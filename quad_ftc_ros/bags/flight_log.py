@@ -89,6 +89,25 @@ def read_log(path: Path) -> ULog:
     return log
 
 
+def read_log_of(path: Path, vehicle: VehicleParams) -> ULog:
+    """read_log of a log whose motors the vehicle's thrust curve can read: PWM commands and
+    the vehicle's rotor count."""
+    if vehicle.command != 'pwm':
+        raise FlightLogError(f'{path}: vehicle {vehicle.name} takes thrusts in newtons and a PX4 '
+                             "log's motors PWM: give a vehicle with a PWM thrust curve "
+                             '(thrust.command: pwm)')
+    log = read_log(path)
+    rotors = len(vehicle.rotor_x)
+    count = rotor_count(log)
+    if count is None:
+        raise FlightLogError(f'{path}: its parameters give no rotor count (CA_ROTOR_COUNT or a '
+                             'multicopter MAV_TYPE)')
+    if count != rotors:
+        raise FlightLogError(f'{path}: a vehicle with {count} rotors; {vehicle.name} has '
+                             f'{rotors}')
+    return log
+
+
 def rotor_count(log: ULog) -> int | None:
     """The log's rotor count from its parameters (CA_ROTOR_COUNT, else MAV_TYPE); None when
     they do not say."""
@@ -162,25 +181,13 @@ def import_log(path: Path, vehicle: VehicleParams, bag: Path) -> dict[str, int]:
     """Write the bag of the log at ``path`` for ``vehicle`` (module docstring); the messages
     per topic."""
     path, bag = Path(path), Path(bag)
-    if vehicle.command != 'pwm':
-        raise FlightLogError(f'{path}: vehicle {vehicle.name} takes thrusts in newtons and a PX4 '
-                             "log's motors PWM: give a vehicle with a PWM thrust curve "
-                             '(thrust.command: pwm)')
-    log = read_log(path)
+    log = read_log_of(path, vehicle)
     rotors = len(vehicle.rotor_x)
-    count = rotor_count(log)
-    if count is None:
-        raise FlightLogError(f'{path}: its parameters give no rotor count (CA_ROTOR_COUNT or a '
-                             'multicopter MAV_TYPE)')
-    if count != rotors:
-        raise FlightLogError(f'{path}: a vehicle with {count} rotors; {vehicle.name} has '
-                             f'{rotors}')
     if bag.exists():
         raise FlightLogError(f'{bag}: already exists (give a new folder for the bag)')
     store = get_typestore(Stores.ROS2_JAZZY)
-    messages = {'imu': _imu(store, _data(log, 'sensor_combined')),
-                'state_in': _odometry(store, log),
-                'thrust_cmd': _thrusts(store, _data(log, 'actuator_outputs'), vehicle, rotors)}
+    messages = {'imu': _imu(store, log), 'state_in': _odometry(store, log),
+                'thrust_cmd': _thrusts(store, log, vehicle)}
     fault = label(log)
     if fault is not None:
         messages['fault_state'] = _fault_states(store, fault, rotors)
@@ -216,12 +223,27 @@ def _vector(store, values):
     return store.types['geometry_msgs/msg/Vector3'](*(float(v) for v in values))
 
 
-def _imu(store, data: dict) -> list[tuple[int, object]]:
+def imu_arrays(log: ULog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The log's IMU: stamps [ns], body rates [rad/s] and specific force [m/s^2], FLU."""
+    data = _data(log, 'sensor_combined')
+    return (_ns(data['timestamp']),
+            frd_to_flu(_columns(data, [f'gyro_rad[{i}]' for i in range(3)])),
+            frd_to_flu(_columns(data, [f'accelerometer_m_s2[{i}]' for i in range(3)])))
+
+
+def thrust_arrays(log: ULog, vehicle: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
+    """The motors' commands: stamps [ns] and thrusts [N] through the vehicle's curve (0 N
+    below its pwm_min, PX4's disarmed output: the ESC does not turn the motor)."""
+    data = _data(log, 'actuator_outputs')
+    pwm = _columns(data, [f'output[{i}]' for i in range(len(vehicle.rotor_x))])
+    return (_ns(data['timestamp']),
+            np.where(pwm < vehicle.pwm_min, 0.0, thrust_from_command(vehicle, pwm)))
+
+
+def _imu(store, log: ULog) -> list[tuple[int, object]]:
     Imu = store.types['sensor_msgs/msg/Imu']
     Quaternion = store.types['geometry_msgs/msg/Quaternion']
-    stamps = _ns(data['timestamp'])
-    gyro = frd_to_flu(_columns(data, [f'gyro_rad[{i}]' for i in range(3)]))
-    accel = frd_to_flu(_columns(data, [f'accelerometer_m_s2[{i}]' for i in range(3)]))
+    stamps, gyro, accel = imu_arrays(log)
     unknown = np.zeros(9)
     unknown[0] = -1.0
     return [(int(t), Imu(header=_header(store, int(t), 'base_link'),
@@ -270,12 +292,10 @@ def _joint_state(store, stamp: int, rotors: int, position=(), effort=()):
         effort=np.asarray(effort, dtype=float))
 
 
-def _thrusts(store, data: dict, vehicle: VehicleParams, rotors: int) -> list[tuple[int, object]]:
-    pwm = _columns(data, [f'output[{i}]' for i in range(rotors)])
-    # below pwm_min (PX4's disarmed output, 900 us) the ESC does not turn the motor
-    thrust = np.where(pwm < vehicle.pwm_min, 0.0, thrust_from_command(vehicle, pwm))
-    return [(int(t), _joint_state(store, int(t), rotors, effort=f))
-            for t, f in zip(_ns(data['timestamp']), thrust)]
+def _thrusts(store, log: ULog, vehicle: VehicleParams) -> list[tuple[int, object]]:
+    stamps, thrust = thrust_arrays(log, vehicle)
+    return [(int(t), _joint_state(store, int(t), len(vehicle.rotor_x), effort=f))
+            for t, f in zip(stamps, thrust)]
 
 
 def _fault_states(store, fault: dict, rotors: int) -> list[tuple[int, object]]:
