@@ -16,8 +16,8 @@ itself began after its last healthy one (the label is sampled every ~100 ms):
 - false alarms: declarations begun in the hover, from takeoff (the record's) + HOVER_AFTER to the
   last healthy sample; their count and the first's time;
 - detection: the first declaration of a labelled motor after the last healthy sample;
-- isolated: every labelled motor declared at DECLARED_BY and at every step from then to
-  HELD_TO, and no other motor declared from the last healthy sample to HELD_TO;
+- held: every labelled motor declared at DECLARED_BY and at every step from then to HELD_TO;
+- isolated: held, and no other motor declared from the last healthy sample to HELD_TO;
 - kind: the labelled motor's decision at DECLARED_BY (a loss, or stuck: at zero thrust both
   describe a total loss);
 - k_hat: the labelled motor's mean k_hat over K_WINDOW, against the label's k.
@@ -93,7 +93,8 @@ class FlightScore:
     false_alarms: int
     first_false_alarm: float    # [s] from takeoff; nan without one
     detection: float            # nan when never declared after the last healthy sample
-    isolated: bool
+    held: bool                  # the labelled motors declared from DECLARED_BY to HELD_TO
+    isolated: bool              # held, and no other motor declared
     others: tuple[int, ...]     # 1-based motors declared that the label does not name
     kind: int                   # the decision code of the labelled motor at DECLARED_BY
     k_hat: float                # its mean k_hat over K_WINDOW
@@ -206,10 +207,11 @@ def score(estimates: Estimates, label: Label) -> FlightScore:
     held = (t >= DECLARED_BY) & (t <= HELD_TO)
     window = after & (t <= HELD_TO)
     others = tuple(m + 1 for m in range(4) if m not in motors and declared[window, m].any())
-    isolated = bool(held.any() and declared[np.ix_(held, motors)].all() and not others)
+    kept = bool(held.any() and declared[np.ix_(held, motors)].all())
+    isolated = kept and not others
     at = int(np.searchsorted(t, DECLARED_BY))
     kind = int(estimates.decision[min(at, len(t) - 1), motors[0]])
     averaged = (t >= K_WINDOW[0]) & (t <= K_WINDOW[1])
     k_hat = float(np.mean(estimates.k_hat[averaged, motors[0]])) if averaged.any() else math.nan
-    return FlightScore(len(alarms), first_alarm, detection, isolated, others, kind, k_hat,
+    return FlightScore(len(alarms), first_alarm, detection, kept, isolated, others, kind, k_hat,
                        label.k[0], tuple(m + 1 for m in motors))

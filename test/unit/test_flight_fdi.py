@@ -83,6 +83,7 @@ def test_a_motor_found_in_time_held_and_alone_meets_the_targets():
 def test_isolation_asks_the_motor_by_130_ms_held_to_150_and_no_other(declared, isolated):
     got = score(estimates(declared), LABEL)
     assert got.isolated is isolated
+    assert got.held is (isolated or 1 in declared)
     assert (1 in declared and 2 in got.others) is (
         1 in declared and not isolated and declared[0] == FOUND[0])
 

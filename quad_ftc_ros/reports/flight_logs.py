@@ -1,0 +1,185 @@
+"""The section "On PX4 flight logs (RflyMAD)": the fault estimators on logs of a real autopilot
+(data/rflymad), and what the logs' hover tells of the vehicle. Measured by
+``measure_flight_logs`` (each shipped HIL log imported, ``mm`` and ``ekf`` run over it by
+evaluation.flight_fdi, the vehicle identified from each hover by evaluation.identify), rendered
+by ``render_flight_logs`` from those numbers alone."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+import tempfile
+import time
+
+from quad_ftc_ros.bags.flight_log import import_log
+from quad_ftc_ros.bags.reader import read_bag
+from quad_ftc_ros.core.estimators.base import KIND_NAMES
+from quad_ftc_ros.core.estimators.registry import parse_estimator
+from quad_ftc_ros.core.vehicle import load_model_config
+from quad_ftc_ros.evaluation import flight_fdi
+from quad_ftc_ros.evaluation.identify import identify
+from quad_ftc_ros.reports.tables import render_table
+from quad_ftc_ros.reports.verdicts import share_claim
+
+VEHICLE = 'rflymad_x450'
+ESTIMATORS = ('mm', 'ekf')
+LOGS = 'data/rflymad'
+FAST_ENOUGH = 10.0      # [s] import + fdi of one 22 s log, asked
+
+
+def logs_folder() -> Path:
+    """The shipped logs (of a source checkout: measuring runs from one)."""
+    return Path(__file__).resolve().parents[2] / LOGS
+
+
+def measure_flight_logs() -> dict:
+    """Every number the section states."""
+    vehicle = load_model_config(VEHICLE).vehicle
+    logs = sorted(logs_folder().glob('hil_*.ulg'))
+    scores, seconds, identified = {}, {}, {}
+    with tempfile.TemporaryDirectory(prefix='quad-ftc-logs-') as tmp:
+        for path in logs:
+            began = time.perf_counter()
+            bag_path = Path(tmp) / path.stem
+            import_log(path, vehicle, bag_path)
+            bag = read_bag(bag_path)
+            inputs = flight_fdi.grid_inputs(bag)
+            label = flight_fdi.bag_label(bag)
+            scores[path.name] = {}
+            for name in ESTIMATORS:
+                run = flight_fdi.run_estimator(inputs, parse_estimator(name, 'report'), vehicle)
+                scores[path.name][name] = dataclasses.asdict(flight_fdi.score(run, label))
+                if name == 'mm':
+                    seconds[path.name] = time.perf_counter() - began
+            ident = identify(path, vehicle)
+            identified[path.name] = {
+                'fits': [dataclasses.asdict(fit) for fit in ident.fits],
+                'lag_residuals': {f'{lag * 1e3:g}': res
+                                  for lag, res in ident.lag_residuals.items()},
+                'lag_pinned': ident.lag_pinned, 'lag': ident.vehicle.motor_time_constant}
+        # mm on the vehicle the first log's hover gives
+        first = identify(logs[0], vehicle).vehicle
+        on_identified = {}
+        for path in logs:
+            bag = read_bag(Path(tmp) / path.stem)
+            run = flight_fdi.run_estimator(flight_fdi.grid_inputs(bag),
+                                           parse_estimator('mm', 'report'), first)
+            on_identified[path.name] = dataclasses.asdict(
+                flight_fdi.score(run, flight_fdi.bag_label(bag)))
+    return {'scores': scores, 'seconds': seconds, 'identified': identified,
+            'identified_from': logs[0].name, 'on_identified': on_identified,
+            'targets': {'declared_by': flight_fdi.DECLARED_BY, 'held_to': flight_fdi.HELD_TO,
+                        'k_window': list(flight_fdi.K_WINDOW), 'k_max': flight_fdi.K_MAX,
+                        'hover_after': flight_fdi.HOVER_AFTER}}
+
+
+def _ms(seconds: float) -> str:
+    return '-' if seconds != seconds else f'{seconds * 1e3:.0f}'
+
+
+def score_row(log: str, name: str, s: dict) -> list[str]:
+    others = ', '.join(str(m) for m in s['others']) or 'none'
+    return [f'`{log}`', f'`{name}`', str(s['false_alarms']), _ms(s['detection']),
+            'yes' if s['held'] else 'no', others, KIND_NAMES[s['kind']],
+            f'{s["k_hat"]:.2f} ({s["label_k"]:.1f})']
+
+
+HEADER = ['log', 'estimator', 'false alarms in the hover', 'motor 1 declared [ms]',
+          'held 130-150 ms', 'other motors declared', 'kind at 130 ms', 'k_hat 100-150 ms (label)']
+
+
+def targets_text(scores: dict, t: dict) -> str:
+    """The issue's four targets for ``mm`` on the logs, each met on how many."""
+    runs = [by['mm'] for by in scores.values()]
+    total = len(runs)
+    quiet = sum(s['false_alarms'] == 0 for s in runs)
+    held = sum(s['held'] for s in runs)
+    low = sum(s['k_hat'] <= t['k_max'] for s in runs)
+    alone = sum(not s['others'] for s in runs)
+    worst_k = max(s['k_hat'] for s in runs)
+    named = sorted({m for s in runs for m in s['others']})
+    return '\n'.join([
+        f'- No motor declared from takeoff + {t["hover_after"]:g} s to the label\'s last '
+        f'healthy sample: **{share_claim(quiet, total)}** ({quiet} of {total} logs).',
+        f'- Motor 1 declared by {t["declared_by"] * 1e3:.0f} ms after the label\'s first '
+        f'faulty sample and held to {t["held_to"] * 1e3:.0f} ms: **{share_claim(held, total)}** '
+        f'({held} of {total}).',
+        f'- Its mean k_hat over {t["k_window"][0] * 1e3:.0f}-{t["k_window"][1] * 1e3:.0f} ms '
+        f'at most {t["k_max"]:g}: **{share_claim(low, total)}** ({low} of {total}; at most '
+        f'{worst_k:.2f}).',
+        f'- No other motor declared from the last healthy sample to {t["held_to"] * 1e3:.0f} '
+        f'ms: **{share_claim(alone, total)}** ({alone} of {total}'
+        + (f'; declared besides: motor {", ".join(map(str, named))}' if named else '') + ').'])
+
+
+def met(runs: list[dict], k_max: float) -> tuple[int, int]:
+    """Of ``runs``, how many meet the k_hat target and how many isolate motor 1 alone."""
+    return (sum(s['k_hat'] <= k_max for s in runs), sum(s['isolated'] for s in runs))
+
+
+def identified_text(file_runs: list[dict], identified_runs: list[dict], k_max: float) -> str:
+    """Whether the identified vehicle helps ``mm``: the k_hat and isolation targets met on it
+    against on the vehicle file."""
+    (k_file, alone_file), (k_fit, alone_fit) = (met(file_runs, k_max),
+                                                met(identified_runs, k_max))
+    total = len(file_runs)
+    if (k_fit, alone_fit) == (k_file, alone_file):
+        verdict = 'no better and no worse'
+    elif k_fit >= k_file and alone_fit >= alone_file:
+        verdict = 'better'
+    elif k_fit <= k_file and alone_fit <= alone_file:
+        verdict = 'worse'
+    else:
+        verdict = 'better on one target and worse on the other'
+    return (f'On it `mm` is **{verdict}**: k_hat at most {k_max:g} on {k_fit} of {total} logs '
+            f'({k_file} on the vehicle file), motor 1 isolated alone on {alone_fit} '
+            f'({alone_file}).')
+
+
+def fits_table(identified: dict) -> str:
+    names = [fit['name'] for fit in next(iter(identified.values()))['fits']]
+    rows = []
+    for name in names:
+        cells = []
+        for entry in identified.values():
+            fit = next(f for f in entry['fits'] if f['name'] == name)
+            cells.append(f'{fit["value"]:.3g} ({fit["low"]:.3g}-{fit["high"]:.3g})')
+        given = next(f for f in next(iter(identified.values()))['fits']
+                     if f['name'] == name)['given']
+        rows.append([name, f'{given:.3g}', *cells])
+    lags = ['motor lag [ms] (least residual; pinned down?)', '-',
+            *(f'{e["lag"] * 1e3:g} ({"yes" if e["lag_pinned"] else "no"})'
+              for e in identified.values())]
+    return render_table(['fit', 'vehicle file', *(f'`{log}`' for log in identified)],
+                        [*rows, lags], markdown=True)
+
+
+def render_flight_logs(r: dict, drawn: set[str]) -> str:
+    """The section from its numbers (``measure_flight_logs``)."""
+    rows = [score_row(log, name, s) for log, by in r['scores'].items()
+            for name, s in by.items()]
+    slowest = max(r['seconds'].values())
+    on_identified = [score_row(log, 'mm', s) for log, s in r['on_identified'].items()]
+    return '\n\n'.join([
+        '## On PX4 flight logs (RflyMAD)',
+        'Four hover logs of RflyMAD (Le et al., IJRR 2024; PX4 on a real flight controller, the '
+        f'X450 simulated; `{LOGS}`), motor 1 losing effectiveness about 3 s before each ends, '
+        'imported by `quad-ftc import` and run through the fault estimators by `quad-ftc fdi` '
+        f'on the vehicle file `{VEHICLE}` (its mass, inertia and curve assumed, the hover '
+        'thrust set to the weight). The estimators are as certified on the simulator: '
+        'nothing was tuned on a log. Times are from the label\'s first faulty sample (it is '
+        'sampled every ~100 ms; the vehicle responds 14-46 ms before it).',
+        render_table(HEADER, rows, markdown=True),
+        '### The targets, `mm`', targets_text(r['scores'], r['targets']),
+        f'Import and `fdi` with `mm` of one log: at most {slowest:.1f} s on a 2-core machine '
+        f'({"met" if slowest <= FAST_ENOUGH else "not met"}: at most {FAST_ENOUGH:g} s asked).',
+        '### What the hover tells of the vehicle (`quad-ftc identify`)',
+        'Each fit with its 95 % interval (least squares on residuals taken as white: '
+        'optimistic). The inertias and the drag come from the angular acceleration against the '
+        'commanded moments; a closed-loop hover moves the PWMs by a few microseconds, and the '
+        'motor lag trades against the inertias.',
+        fits_table(r['identified']),
+        f'`mm` on the vehicle the hover of `{r["identified_from"]}` gives:',
+        render_table(HEADER, on_identified, markdown=True),
+        identified_text([by['mm'] for by in r['scores'].values()],
+                        list(r['on_identified'].values()), r['targets']['k_max'])])

@@ -1,0 +1,70 @@
+"""The section on PX4 flight logs: its verdicts computed from the numbers they state, each on
+both sides."""
+
+from __future__ import annotations
+
+import pytest
+
+from quad_ftc_ros.reports.flight_logs import identified_text, render_flight_logs, targets_text
+
+TARGETS = {'declared_by': 0.13, 'held_to': 0.15, 'k_window': [0.1, 0.15], 'k_max': 0.4,
+           'hover_after': 2.0}
+
+
+def run(false_alarms=0, held=True, k_hat=0.2, others=(), detection=0.02) -> dict:
+    return {'false_alarms': false_alarms, 'first_false_alarm': float('nan'),
+            'detection': detection, 'held': held, 'isolated': held and not others,
+            'others': others, 'kind': 1, 'k_hat': k_hat, 'label_k': 0.0, 'motors': (1,)}
+
+
+def logs(*runs) -> dict:
+    return {f'log{i}.ulg': {'mm': r, 'ekf': run(false_alarms=3)} for i, r in enumerate(runs)}
+
+
+def test_every_target_met_on_every_log_holds():
+    text = targets_text(logs(run(), run()), TARGETS)
+    assert text.count('**Holds**') == 4 and '(2 of 2 logs)' in text and 'at most 0.20' in text
+
+
+@pytest.mark.parametrize('bad, line', [
+    (run(false_alarms=1), 'last healthy sample: **Holds only in part** (1 of 2 logs)'),
+    (run(held=False), 'held to 150 ms: **Holds only in part** (1 of 2)'),
+    (run(k_hat=0.41), 'at most 0.4: **Holds only in part** (1 of 2; at most 0.41)'),
+    (run(others=(2,)), 'to 150 ms: **Holds only in part** (1 of 2; declared besides: motor 2)'),
+])
+def test_a_target_missed_on_one_log_holds_only_in_part(bad, line):
+    text = targets_text(logs(run(), bad), TARGETS)
+    assert line in text and text.count('**Holds**') == 3, text
+
+
+def test_a_target_missed_on_every_log_does_not_hold():
+    assert '**Does not hold** (0 of 2; declared besides: motor 2, 4)' in targets_text(
+        logs(run(others=(2,)), run(others=(4,))), TARGETS)
+
+
+@pytest.mark.parametrize('fitted, verdict', [
+    ([run(), run(others=(2,))], 'no better and no worse'),
+    ([run(), run()], 'better'),
+    ([run(k_hat=0.5), run(others=(2,))], 'worse'),
+    ([run(k_hat=0.5), run()], 'better on one target and worse on the other'),
+])
+def test_whether_the_identified_vehicle_helps(fitted, verdict):
+    text = identified_text([run(), run(others=(2,))], fitted, 0.4)
+    assert f'**{verdict}**' in text, text
+
+
+def test_the_section_renders_its_numbers():
+    fit = {'name': 'thrust coefficient Ct', 'unit': 'N s^2', 'value': 1.47e-5, 'low': 1.44e-5,
+           'high': 1.51e-5, 'given': 1.49e-5, 'residual': 0.6}
+    r = {'scores': logs(run(), run(others=(2,))), 'seconds': {'log0.ulg': 4.2, 'log1.ulg': 5.1},
+         'identified': {'log0.ulg': {'fits': [fit], 'lag_residuals': {'0': 0.9},
+                                     'lag_pinned': True, 'lag': 0.0}},
+         'identified_from': 'log0.ulg', 'on_identified': {'log0.ulg': run(), 'log1.ulg': run()},
+         'targets': TARGETS}
+    page = render_flight_logs(r, set())
+    assert '## On PX4 flight logs (RflyMAD)' in page
+    assert 'at most 5.1 s on a 2-core machine (met: at most 10 s asked)' in page
+    r['seconds']['log1.ulg'] = 10.2
+    assert '(not met: at most 10 s asked)' in render_flight_logs(r, set())
+    assert '| `log1.ulg` | `mm` | 0 | 20 | yes | 2 | loss of effectiveness | 0.20 (0.0) |' in page
+    assert '1.47e-05 (1.44e-05-1.51e-05)' in page and '0 (yes)' in page
