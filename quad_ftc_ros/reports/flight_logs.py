@@ -15,8 +15,10 @@ from quad_ftc_ros.bags.flight_log import import_log
 from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.estimators.base import KIND_NAMES
 from quad_ftc_ros.core.estimators.registry import parse_estimator
+from quad_ftc_ros.core.state_estimators.registry import parse_state_estimator
 from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.evaluation import flight_fdi
+from quad_ftc_ros.evaluation.flight_state import PoseStream, run_on_log
 from quad_ftc_ros.evaluation.identify import identify
 from quad_ftc_ros.reports.tables import render_table
 from quad_ftc_ros.reports.verdicts import share_claim
@@ -25,6 +27,8 @@ VEHICLE = 'rflymad_x450'
 ESTIMATORS = ('mm', 'ekf')
 LOGS = 'data/rflymad'
 FAST_ENOUGH = 10.0      # [s] import + fdi of one 22 s log, asked
+SIL_LOG = 'sil_hover_motor1_k0.4.ulg'       # the one with the simulator's ground truth
+POSE_STREAM = PoseStream()                  # the motion capture made from it
 
 
 def logs_folder() -> Path:
@@ -66,7 +70,12 @@ def measure_flight_logs() -> dict:
                                            parse_estimator('mm', 'report'), first)
             on_identified[path.name] = dataclasses.asdict(
                 flight_fdi.score(run, flight_fdi.bag_label(bag)))
-    return {'scores': scores, 'seconds': seconds, 'identified': identified,
+    sil = logs_folder() / SIL_LOG
+    own, ekf2 = run_on_log(sil, parse_state_estimator('ekf', 'report'), vehicle,
+                           stream=POSE_STREAM)
+    state = {'log': SIL_LOG, 'stream': dataclasses.asdict(POSE_STREAM),
+             'ekf': dataclasses.asdict(own), 'ekf2': dataclasses.asdict(ekf2)}
+    return {'scores': scores, 'seconds': seconds, 'identified': identified, 'state': state,
             'identified_from': logs[0].name, 'on_identified': on_identified,
             'targets': {'declared_by': flight_fdi.DECLARED_BY, 'held_to': flight_fdi.HELD_TO,
                         'k_window': list(flight_fdi.K_WINDOW), 'k_max': flight_fdi.K_MAX,
@@ -154,6 +163,39 @@ def fits_table(identified: dict) -> str:
                         [*rows, lags], markdown=True)
 
 
+def times_better(own: float, reference: float) -> str:
+    """How an error compares with the reference's: 'N.N x smaller', 'N.N x larger' or 'as
+    large'."""
+    if own == reference:
+        return 'as large'
+    return (f'{reference / own:.1f}x smaller' if own < reference
+            else f'{own / reference:.1f}x larger')
+
+
+def state_text(state: dict) -> str:
+    """The inertial EKF on the SIL log against the ground truth, EKF2 beside it."""
+    stream, own, ekf2 = state['stream'], state['ekf'], state['ekf2']
+    rows = [[f'`{name}`', f'{e["position_rms"] * 1e3:.1f} / {e["position_peak"] * 1e3:.1f}',
+             f'{e["velocity_rms"] * 1e3:.1f}',
+             f'{e["attitude_rms"] * 1e3:.2f} / {e["attitude_peak"] * 1e3:.2f}',
+             ', '.join(f'`{w}` {n}' for w, n in e['warned'].items()) or 'none']
+            for name, e in (('ekf', own), ('EKF2 (PX4, reference)', ekf2))]
+    table = render_table(['estimator', 'position RMS / peak [mm]', 'velocity RMS [mm/s]',
+                          'attitude RMS / peak [mrad]', 'sensor warnings [steps]'], rows,
+                         markdown=True)
+    return '\n\n'.join([
+        f'The inertial EKF (`ekf`, docs/STATE_ESTIMATION.md) on `{state["log"]}`\'s own IMU '
+        f'(`sensor_combined`) and a pose stream made from the simulator\'s ground truth '
+        f'({stream["rate"]:g} Hz, {stream["latency"] * 1e3:g} ms late, '
+        f'{stream["position_noise"] * 1e3:g} mm and {stream["attitude_noise"] * 1e3:g} mrad of '
+        'noise; the truth\'s position is logged at ~10 Hz and interpolated), stepped at 250 Hz, '
+        'judged against the ground truth over the hover (largest axis); PX4\'s EKF2 beside it '
+        'for reference (its own sensors, no motion capture).', table,
+        f'Its position error is {times_better(own["position_rms"], ekf2["position_rms"])} '
+        'than EKF2\'s, its attitude error '
+        f'{times_better(own["attitude_rms"], ekf2["attitude_rms"])}.'])
+
+
 def render_flight_logs(r: dict, drawn: set[str]) -> str:
     """The section from its numbers (``measure_flight_logs``)."""
     rows = [score_row(log, name, s) for log, by in r['scores'].items()
@@ -182,4 +224,5 @@ def render_flight_logs(r: dict, drawn: set[str]) -> str:
         f'`mm` on the vehicle the hover of `{r["identified_from"]}` gives:',
         render_table(HEADER, on_identified, markdown=True),
         identified_text([by['mm'] for by in r['scores'].values()],
-                        list(r['on_identified'].values()), r['targets']['k_max'])])
+                        list(r['on_identified'].values()), r['targets']['k_max']),
+        '### The state estimator on a SIL log', state_text(r['state'])])
