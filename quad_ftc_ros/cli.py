@@ -203,11 +203,13 @@ def cmd_fdi(args: argparse.Namespace) -> int:
         print_metrics(f'against the label ({flight_fdi.LABEL})',
                       flight_fdi.score(estimates, label))
     if args.bag_out is not None:
-        from quad_ftc_ros.ros.run.fdi import write_estimates
+        from quad_ftc_ros.ros.run.fdi import fdi_scenario, write_estimates
 
-        counts = write_estimates(args.bag_out, estimates, {
-            'bag': str(args.bag), 'estimator': spec.name, 'vehicle': vehicle.name,
-            'rate': inputs.rate})
+        counts = write_estimates(
+            args.bag_out, estimates, inputs,
+            {'bag': str(args.bag), 'estimator': spec.name, 'vehicle': vehicle_name,
+             'rate': inputs.rate},
+            fdi_scenario(args.bag_out.name, vehicle_name, spec.name, inputs))
         print(f'estimates written to {args.bag_out}: '
               + ', '.join(f'{topic} {count}' for topic, count in counts.items()))
     return EXIT_OK
@@ -703,7 +705,7 @@ def build_parser() -> argparse.ArgumentParser:
     fdi.add_argument('--estimator', required=True, help='fault estimator: mm, ekf or a plug-in')
     fdi.add_argument('--vehicle', help="vehicle file (default: the one the bag's record names)")
     fdi.add_argument('--rate', type=float, help="the estimator's rate [Hz] (default: the "
-                     "odometry's median rate)")
+                     "odometry's median period, to the microsecond)")
     fdi.add_argument('--bag', dest='bag_out', type=Path, help='new bag folder for '
                      '/quad/fault_estimate, /quad/fault_stuck_thrust and /diagnostics')
     fdi.set_defaults(func=cmd_fdi)

@@ -4,11 +4,12 @@ its decisions scored against a flight log's fault label.
 The estimators are discrete-time at a fixed control rate. A flight log's samples are not: PX4's
 rate loop logs every ~3.95 ms with ±0.5 ms of jitter and drops about one sample in ten (a gap of
 up to 41 ms in the RflyMAD logs). So the estimator is stepped on a uniform grid at ``rate``
-(default: the odometry's median rate), from the first odometry sample: the state linearly
-interpolated between the two samples around each grid stamp (yaw unwrapped), and as the
-command of the period before each stamp the newest /quad/thrust_cmd at or before the stamp
-before it (the command a controller had given then). The estimator reads only these two
-topics: a bag's label and record are read for the score, never for the estimates.
+(default: the odometry's median period, to the microsecond), from the first odometry sample:
+the state linearly interpolated between the two samples around each grid stamp (yaw
+unwrapped), and as the command of the period before each stamp the newest /quad/thrust_cmd at
+or before the stamp before it (the command a controller had given then). The estimator reads
+only these two topics: a bag's label and record are read for the score, never for the
+estimates.
 
 The score (``score``) follows a flight log's label (/quad/fault_state: the effectiveness of
 each motor per label sample). Times are from the label's first faulty sample; the fault
@@ -36,7 +37,7 @@ from quad_ftc_ros.core.estimators.base import FaultEstimate, KIND_NAMES
 from quad_ftc_ros.core.estimators.host import EstimatorBatch
 from quad_ftc_ros.core.estimators.registry import EstimatorSpec
 from quad_ftc_ros.core.model import YAW
-from quad_ftc_ros.core.timebase import NS_PER_S
+from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.core.vehicle import VehicleParams
 
 ODOMETRY, COMMANDS, LABEL = '/quad/odom', '/quad/thrust_cmd', '/quad/fault_state'
@@ -131,7 +132,7 @@ class FlightScore:
 
 def grid_inputs(bag: BagData, rate: float | None = None) -> GridInputs:
     """The estimator's inputs on a uniform grid at ``rate`` [Hz] (default: the odometry's
-    median rate, to 1 Hz); BagError when a topic is missing or too short."""
+    median period to the microsecond); BagError when a topic is missing or too short."""
     odometry, commands = bag[ODOMETRY], bag[COMMANDS]
     if len(odometry) < 2 or len(commands) < 1:
         raise BagError(f'{bag.path}: {ODOMETRY} has {len(odometry)} messages and {COMMANDS} '
@@ -140,13 +141,14 @@ def grid_inputs(bag: BagData, rate: float | None = None) -> GridInputs:
     if np.any(np.diff(t) <= 0):
         raise BagError(f'{bag.path}: {ODOMETRY} stamps do not increase (at '
                        f'{t[int(np.argmax(np.diff(t) <= 0))] / NS_PER_S:.6f} s)')
-    source_rate = NS_PER_S / float(np.median(np.diff(t)))
-    if rate is None:
-        rate = float(round(source_rate))
+    median = float(np.median(np.diff(t)))
+    source_rate = NS_PER_S / median
+    if rate is None:        # a whole number of microseconds per period
+        rate = NS_PER_S / (1000.0 * max(round(median / 1000.0), 1))
     if not (math.isfinite(rate) and rate > 0.0):
         raise BagError(f'{bag.path}: grid rate {rate} Hz: expected a positive rate')
-    stamps = (t[0] + np.arange(int((t[-1] - t[0]) * rate / NS_PER_S) + 1)
-              * (NS_PER_S / rate)).astype(np.int64)
+    period = period_ns(rate)        # whole nanoseconds: a node pairs stamps exactly
+    stamps = t[0] + np.arange((t[-1] - t[0]) // period + 1, dtype=np.int64) * period
     state = np.array(odometry.values['state'], dtype=float)
     state[:, YAW] = np.unwrap(state[:, YAW])
     grid_state = np.column_stack([np.interp(stamps, t, state[:, c])

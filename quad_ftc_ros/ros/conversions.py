@@ -57,6 +57,41 @@ def _typestore():
     return get_typestore(Stores.ROS2_JAZZY)
 
 
+# rosidl's primitive type names -> numpy dtypes, for rosbags' arrays of them
+PRIMITIVE_DTYPES = {'double': np.float64, 'float': np.float32, 'int8': np.int8,
+                    'uint8': np.uint8, 'octet': np.uint8, 'int16': np.int16,
+                    'uint16': np.uint16, 'int32': np.int32, 'uint32': np.uint32,
+                    'int64': np.int64, 'uint64': np.uint64, 'boolean': np.bool_}
+
+
+def cdr_bytes(msg, msgtype: str) -> bytes:
+    """A message's CDR bytes as a bag stores them, serialized by rosbags (rclpy's serializer
+    pads after an empty sequence of doubles, which rosbags' reader does not take)."""
+    store = _typestore()
+    return bytes(store.serialize_cdr(_as_rosbags(msg, msgtype, store), msgtype))
+
+
+def _as_rosbags(msg, msgtype: str, store):
+    """An rclpy message as rosbags' object of ``msgtype`` (``pkg/msg/Name``), field by field."""
+    fields = {}
+    for name, kind in msg.get_fields_and_field_types().items():
+        value = getattr(msg, name)
+        many = kind.startswith('sequence<') or kind.endswith(']')
+        inner = kind[len('sequence<'):-1] if kind.startswith('sequence<') else kind.split('[')[0]
+        if '/' in inner:
+            package, type_name = inner.split('/')
+            nested = f'{package}/msg/{type_name}'
+            fields[name] = ([_as_rosbags(item, nested, store) for item in value] if many
+                            else _as_rosbags(value, nested, store))
+        elif many and inner in PRIMITIVE_DTYPES:
+            fields[name] = np.asarray(value, dtype=PRIMITIVE_DTYPES[inner])
+        elif isinstance(value, bytes) and not many:
+            fields[name] = value[0]             # an octet or byte: rclpy's bytes of length 1
+        else:
+            fields[name] = list(value) if many else value
+    return store.types[msgtype](**fields)
+
+
 class MessageError(ValueError):
     """A message that cannot be used: names the field and why."""
 

@@ -153,10 +153,12 @@ def test_the_grid_interpolates_the_state_and_holds_the_command_of_the_period_bef
     assert got.commands[10, 0] == (got.stamps[9] // 10_000_000)
 
 
-def test_the_grid_rate_defaults_to_the_odometrys_median_rate():
+def test_the_grid_period_defaults_to_the_odometrys_median_to_the_microsecond():
     stamps = (np.arange(100) * 3.95e6).astype(np.int64)
     got = grid_inputs(bag_of(stamps, np.zeros((100, 12)), [0], [[1.0] * 4]))
-    assert got.rate == 253.0 and got.source_rate == pytest.approx(1e3 / 3.95)
+    assert got.rate == pytest.approx(1e3 / 3.95, rel=1e-12)       # 3.950 ms, to the us
+    assert got.source_rate == pytest.approx(1e3 / 3.95)
+    assert np.all(np.diff(got.stamps) == 3_950_000)
 
 
 # -- on RflyMAD's HIL logs --------------------------------------------------------------------

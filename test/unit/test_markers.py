@@ -53,3 +53,26 @@ def test_the_markers_draw_the_vehicles_own_geometry():
     assert [(p.x, p.y) for p in arms.points] == [(a, -a), (-a, a), (a, a), (-a, -a)]
     assert len(conversions.MarkersCdr(rotor_positions(x450)).template) == len(
         conversions.MarkersCdr(OS4_ROTORS).template)
+
+
+def test_cdr_bytes_are_what_a_bag_reader_takes_where_rclpys_are_not():
+    import pytest
+    from rosbags.serde import SerdeError
+    from rosbags.typesys import get_typestore, Stores
+
+    from quad_ftc_ros.core.estimators.base import FaultEstimate
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    thrust = conversions.joint_state_from_thrusts([1.0, 2.0, 3.0, 4.0], 5_000_000)
+    with pytest.raises(SerdeError):          # rclpy pads after the empty position, velocity
+        store.deserialize_cdr(serialize_message(thrust), 'sensor_msgs/msg/JointState')
+    back = store.deserialize_cdr(conversions.cdr_bytes(thrust, 'sensor_msgs/msg/JointState'),
+                                 'sensor_msgs/msg/JointState')
+    assert list(back.effort) == [1.0, 2.0, 3.0, 4.0] and back.name == conversions.ROTOR_NAMES
+    assert back.header.stamp.nanosec == 5_000_000 and back.header.frame_id == 'base_link'
+    estimate = FaultEstimate(np.array([0.5, 1, 1, 1]), np.zeros(4), np.array([1, 0, 0, 0]))
+    status = store.deserialize_cdr(conversions.cdr_bytes(
+        conversions.decision_diagnostics('n', estimate, 7), 'diagnostic_msgs/msg/DiagnosticArray'),
+        'diagnostic_msgs/msg/DiagnosticArray').status
+    assert [s.level for s in status] == [2, 0, 0, 0]          # a byte, as an int
+    assert status[0].message == 'declared faulty: loss of effectiveness'
