@@ -27,3 +27,14 @@ def test_a_file_younger_than_the_minimum_age_is_never_taken(tmp_path):
     (tmp_path / 'fastrtps_young').write_bytes(b'\0')
     assert zombie_files(tmp_path) == []
     assert [p.name for p in zombie_files(tmp_path, min_age=0.0)] == ['fastrtps_young']
+
+
+def test_the_clean_up_says_what_happened_and_names_a_kill_only_when_there_was_one():
+    from quad_ftc_ros.ros.run.processes import cleanup_notice
+
+    quiet = cleanup_notice(15, [])
+    assert quiet == 'removed 15 Fast DDS shared-memory files that no live process used'
+    assert 'kill' not in quiet
+    assert cleanup_notice(1, ['plant']) == ('removed 1 Fast DDS shared-memory file that no '
+                                            'live process used (the run killed plant at its '
+                                            'end)')

@@ -31,7 +31,13 @@ from quad_ftc_ros.ros.run.params_files import (
     source_roles,
     write_params_file,
 )
-from quad_ftc_ros.ros.run.processes import COMPOSED, ProcessGroup, run_notice, supervise
+from quad_ftc_ros.ros.run.processes import (
+    cleanup_notice,
+    COMPOSED,
+    ProcessGroup,
+    run_notice,
+    supervise,
+)
 from quad_ftc_ros.ros.run.shm import clean_zombie_segments
 from quad_ftc_ros.ros.run.summary import (
     keep_run_files,
@@ -205,7 +211,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     recover_if_needed(bag)
     removed = clean_zombie_segments()
     if removed:
-        run_notice(f'removed {len(removed)} shared-memory files left by killed processes')
+        run_notice(cleanup_notice(len(removed), group.killed))
     keep_run_files(run_dir, bag)
     if deferred is not None:
         raise deferred

@@ -39,6 +39,7 @@ class ProcessGroup:
         self.params_file, self.run_dir, self.env, self.nodes = params_file, run_dir, env, nodes
         self.composed = composed
         self.processes: dict[str, subprocess.Popen] = {}
+        self.killed: list[str] = []         # what stop() had to SIGKILL
 
     def log_path(self, name: str) -> Path:
         """Where a node's stdout and stderr go."""
@@ -71,12 +72,21 @@ class ProcessGroup:
         """SIGINT every node still running, then SIGKILL what outlives the grace."""
         self.interrupt()
         deadline = time.monotonic() + STOP_GRACE
-        for proc in self.processes.values():
+        for name, proc in self.processes.items():
             try:
                 proc.wait(timeout=max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
+                self.killed.append(name)
+
+
+def cleanup_notice(removed: int, killed: list[str]) -> str:
+    """What the run says of the Fast DDS files it removed after it: what happened, not a
+    guess at who left them."""
+    return (f'removed {removed} Fast DDS shared-memory file{"s" if removed != 1 else ""} '
+            'that no live process used' + (f' (the run killed {", ".join(killed)} at its end)'
+                                           if killed else ''))
 
 
 def exit_report(group: ProcessGroup, name: str, code: int) -> tuple[str, list[str]]:
