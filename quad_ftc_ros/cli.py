@@ -474,7 +474,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
             print(f'{_count(done["computed"], "run")} on {_count(done["workers"], "worker")} in '
                   f'{done["wall"]:.1f} s ({done["computed"] / done["wall"]:.1f} runs/s, '
                   f'{done["simulated"] / done["wall"]:.0f} simulated s per s)'
-                  + (f'; {done["skipped"]} already there' if done['skipped'] else ''))
+                  + (f'; {done["skipped"]} already there' if done['skipped'] else '')
+                  + f'; Dask\'s scratch space: {", ".join(done["scratch"])}')
         else:
             print(f'nothing to do: all {done["runs"]} runs are in {engine.results_dir(out)}')
     table = engine.read_results(out)

@@ -298,12 +298,16 @@ def run_campaign(campaign: Campaign, out: Path, config: ModelConfig | None, *,
                  for chunk in chunks]
         progress = Progress(len(todo), f'campaign {campaign.name}')
         client.run(prepare_worker)
+        # where the workers keep their scratch space (Dask's, the system temp folder's
+        # dask-scratch-space unless configured): said, since it is outside --out
+        scratch = sorted({str(Path(path).parent) for path in client.run(
+            lambda dask_worker: dask_worker.local_directory).values()})
         started = time.monotonic()         # the workers are ready: from the first task on
         for i, rows in as_finished(client, chunk_rows, tasks, failed=_lost_chunk):
             _write_part(folder, schema, chunks[i], rows)
             progress.advance(len(chunks[i]))
     wall = time.monotonic() - started
-    summary.update(computed=len(todo), workers=count, wall=wall,
+    summary.update(computed=len(todo), workers=count, wall=wall, scratch=scratch,
                    simulated=sum(scenarios[run.run_id].duration for run in todo))
     return summary
 

@@ -127,6 +127,8 @@ def test_a_local_campaign_equals_each_run_alone_and_round_trips_its_scenarios(
     assert done.returncode == 0, done.stdout + done.stderr
     assert '12 runs on 2 workers' in done.stdout and 'median J' in done.stdout
     assert 'campaign small: 12/12 runs' in done.stderr and 'runs/s' in done.stderr
+    scratch = done.stdout.split("Dask's scratch space: ")[1].split('\n')[0]
+    assert Path(scratch).is_dir(), done.stdout          # named, and where it is
     got = rows(out)
     campaign = load_campaign(str(path))
     assert set(got) == {run.run_id for run in campaign.runs()}
