@@ -121,7 +121,8 @@ class FlightScore:
             (f'kind at {ms}', KIND_NAMES[self.kind]),
             (f'k_hat over {K_WINDOW[0] * 1e3:.0f}-{K_WINDOW[1] * 1e3:.0f} ms',
              f'{self.k_hat:.2f} (label {self.label_k:.2f})'),
-            ('targets met', 'yes' if self.meets_targets else 'no'),
+            (f'targets met (no false alarm, isolated, k_hat <= {K_MAX:g}: a total loss)',
+             'yes' if self.meets_targets else 'no'),
         ]
 
     @property
