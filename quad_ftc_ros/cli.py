@@ -693,7 +693,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     identified = commands.add_parser('identify', help="what a flight log's healthy hover "
                                      'tells of its vehicle (thrust scale, inertias, drag), '
-                                     'with 95 % intervals')
+                                     'with 95 %% intervals')
     identified.add_argument('log', type=Path, help='PX4 ULog file (.ulg)')
     identified.add_argument('--vehicle', required=True, help='vehicle file to start from (a '
                             'bundled name or a path)')

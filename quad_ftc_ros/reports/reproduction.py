@@ -68,17 +68,18 @@ def measure(results_dir: Path, bag_dir: Path, *, started: float) -> list[Path]:
     return [results_dir / f'{name}.json' for name in measured]
 
 
-def render(results_dir: Path, out: Path) -> Path:
-    """The page ``out`` and its figures (``out``'s folder / figures) from the numbers under
-    ``results_dir`` alone."""
+def render(results_dir: Path, out: Path, *, draw: bool = True) -> Path:
+    """The page ``out`` and its figures (``out``'s folder / figures; ``draw`` False: the page
+    alone, its text is the same) from the numbers under ``results_dir`` alone."""
     loaded = {name: results.load(results_dir, name) for name in RENDERERS}
     figures_dir = out.parent / 'figures'
-    shutil.rmtree(figures_dir, ignore_errors=True)
-    figures_dir.mkdir(parents=True)
+    if draw:
+        shutil.rmtree(figures_dir, ignore_errors=True)
+        figures_dir.mkdir(parents=True)
     texts = []
     for name, render_section in RENDERERS.items():
         data = loaded[name]
-        for file, sketch in data.get('figures', {}).items():
+        for file, sketch in data.get('figures', {}).items() if draw else ():
             canvas.draw(sketch, figures_dir / file)
         texts.append(render_section(data, set(data.get('figures', {}))))
     out.write_text('\n\n'.join(texts) + '\n')

@@ -189,6 +189,7 @@ def test_a_worker_killed_mid_campaign_still_gives_every_row_once(campaign_file, 
     wait_for(lambda: len(list(results_dir(out).glob('*.parquet'))) >= 2, 120, 'two parts')
     kill(doomed)
     parts_at_the_kill = len(list(results_dir(out).glob('*.parquet')))
+    worker()                      # a worker that joins mid-campaign takes its share too
     output, _ = run.communicate(timeout=300)
     assert run.returncode == 0, output
     assert parts_at_the_kill < 24                     # it was killed mid-way...

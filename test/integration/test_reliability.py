@@ -401,18 +401,21 @@ def test_soak_twenty_runs_lose_nothing_and_leave_nothing(tmp_path):
     scenario = tmp_path / 'short.yaml'
     scenario.write_text(SHORT.format(duration=1.0))
     domains, seen, left = [], [], set()
-    for i in range(20):
-        bag = tmp_path / f'bag{i}'
-        run = Run(str(scenario), '--bag', str(bag))
-        watch = ShmWatch([run.proc.pid])
-        domains.append(run.domain)
-        assert run.wait() == 0, run.text()
+    for pair in range(10):                 # two at a time: twenty runs, less wall time
+        bags = [tmp_path / f'bag{2 * pair + i}' for i in range(2)]
+        runs = [Run(str(scenario), '--bag', str(bag)) for bag in bags]
+        watch = ShmWatch([run.proc.pid for run in runs])
+        domains += [run.domain for run in runs]
+        for run in runs:
+            assert run.wait() == 0, run.text()
         left |= watch.leftovers()
         seen.append(bool(watch.seen))
-        data = read_bag(bag)
-        assert all(len(data[t]) == 200 for t in PER_STEP_TOPICS), data.counts()
-        recorded = data.recorded_counts()
-        assert all(recorded[t] == {'received': 200, 'written': 200} for t in PER_STEP_TOPICS)
+        for bag in bags:
+            data = read_bag(bag)
+            assert all(len(data[t]) == 200 for t in PER_STEP_TOPICS), data.counts()
+            recorded = data.recorded_counts()
+            assert all(recorded[t] == {'received': 200, 'written': 200}
+                       for t in PER_STEP_TOPICS)
     time.sleep(0.5)
     assert all(processes_on_domain(d) == [] for d in set(domains))
     assert all(seen)                                         # each watch saw its run

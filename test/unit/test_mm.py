@@ -31,16 +31,19 @@ LEVEL_1 = {'x': 0.01, 'y': 0.01, 'z': 0.01, 'vx': 0.02, 'vy': 0.02, 'vz': 0.02, 
            'yaw_rate': 0.01}
 
 
-def hover_noise(seconds: float, params: MmParams, seed: int = 1) -> MultipleModel:
-    """The estimator fed a hovering vehicle's feedback: white noise of level 1 on the rates
-    and velocities, the hover command: its model is exact, its noise Gaussian."""
-    estimator = MultipleModel(VEHICLE, params, control_rate=200.0, delays=np.zeros(12))
+def hover_noise(seconds: float, params: MmParams, seed: int = 1,
+                vehicles: int = 10) -> MultipleModel:
+    """The estimator of ``vehicles`` hovering vehicles (a batch, ``seconds`` of flight in all)
+    fed their feedback: white noise of level 1 on the rates and velocities, the hover command:
+    its model is exact, its noise Gaussian."""
+    estimator = MultipleModel(VEHICLE, params, control_rate=200.0,
+                              delays=np.zeros((12, vehicles)))
     rng = np.random.default_rng(seed)
     std = np.array([LEVEL_1[name] if name.endswith(('_rate', 'vx', 'vy', 'vz')) else 0.0
-                    for name in STATE_NAMES])
-    hover = np.full(4, VEHICLE.hover_thrust)
-    for k in range(int(seconds * 200)):
-        estimator.update(k * PERIOD_NS, rng.standard_normal(12) * std, hover)
+                    for name in STATE_NAMES])[:, None]
+    hover = np.full((4, vehicles), VEHICLE.hover_thrust)
+    for k in range(int(seconds * 200 / vehicles)):
+        estimator.update(k * PERIOD_NS, rng.standard_normal((12, vehicles)) * std, hover)
     return estimator
 
 
@@ -49,19 +52,19 @@ def test_the_test_rejects_a_healthy_vehicle_at_the_rate_it_is_set_for():
     healthy is rejected is false_alarm_rate x block (within a factor of 2)."""
     rate = 0.5
     estimator = hover_noise(200.0, MmParams(false_alarm_rate=rate, model_error=0.0))
-    seconds = (estimator.tested - estimator.warmup_blocks) * 0.05
-    measured = estimator.rejections / seconds
+    seconds = np.sum(estimator.tested - estimator.warmup_blocks) * 0.05
+    measured = estimator.rejections.sum() / seconds
     assert 0.5 * rate <= measured <= 2.0 * rate, (estimator.rejections, seconds)
     # the noise is estimated from the data: 2 sigma^2 / dt^2 per block sum
     variance, dof = estimator._noise()
-    np.testing.assert_allclose(variance[:, 0], [8.0, 8.0, 8.0, 32.0], rtol=0.35)
-    assert dof > 20
+    np.testing.assert_allclose(variance.mean(axis=1), [8.0, 8.0, 8.0, 32.0], rtol=0.35)
+    assert np.all(dof > 20)
 
 
 def test_a_lower_rate_raises_the_threshold_and_fewer_alarms():
     low = hover_noise(100.0, MmParams(false_alarm_rate=0.01, model_error=0.0))
     high = hover_noise(100.0, MmParams(false_alarm_rate=0.5, model_error=0.0))
-    assert low.rejections < high.rejections
+    assert low.rejections.sum() < high.rejections.sum()
     assert healthy_threshold(0.0005, 3, np.inf) > healthy_threshold(0.025, 3, np.inf)
     # a noise known from fewer blocks is trusted less
     assert healthy_threshold(0.0005, 3, 10.0) > healthy_threshold(0.0005, 3, np.inf)

@@ -44,12 +44,12 @@ def test_a_number_changed_in_the_results_changes_the_page_where_it_stands(tmp_pa
     copy = tmp_path / 'results'
     shutil.copytree(RESULTS, copy)
     paper = json.loads((copy / 'paper.json').read_text())
-    before = render(copy, tmp_path / 'before.md').read_text()
+    before = render(copy, tmp_path / 'before.md', draw=False).read_text()
     assert '**Holds for settling time and ITAE' in before or \
         '**Does not hold for settling time' in before
     paper['costs']['paper_fig4_dsf'] = 987.65       # DSF's J, far above the plain law's
     (copy / 'paper.json').write_text(json.dumps(paper))
-    after = render(copy, tmp_path / 'after.md').read_text()
+    after = render(copy, tmp_path / 'after.md', draw=False).read_text()
     assert '987.65' not in before and '987.65' in after
     changed = [line for line, old in zip(after.splitlines(), before.splitlines()) if line != old]
     assert changed and all('987.65' in line or 'Does not hold for settling time' in line
