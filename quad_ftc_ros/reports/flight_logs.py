@@ -29,6 +29,7 @@ LOGS = 'data/rflymad'
 FAST_ENOUGH = 10.0      # [s] import + fdi of one 22 s log, asked
 SIL_LOG = 'sil_hover_motor1_k0.4.ulg'       # the one with the simulator's ground truth
 POSE_STREAM = PoseStream()                  # the motion capture made from it
+STATE_RATE = 250.0                          # [Hz] the state estimator steps at
 
 
 def logs_folder() -> Path:
@@ -72,8 +73,8 @@ def measure_flight_logs() -> dict:
                 flight_fdi.score(run, flight_fdi.bag_label(bag)))
     sil = logs_folder() / SIL_LOG
     own, ekf2 = run_on_log(sil, parse_state_estimator('ekf', 'report'), vehicle,
-                           stream=POSE_STREAM)
-    state = {'log': SIL_LOG, 'stream': dataclasses.asdict(POSE_STREAM),
+                           control_rate=STATE_RATE, stream=POSE_STREAM)
+    state = {'log': SIL_LOG, 'stream': dataclasses.asdict(POSE_STREAM), 'rate': STATE_RATE,
              'ekf': dataclasses.asdict(own), 'ekf2': dataclasses.asdict(ekf2)}
     return {'scores': scores, 'seconds': seconds, 'identified': identified, 'state': state,
             'identified_from': logs[0].name, 'on_identified': on_identified,
@@ -188,7 +189,8 @@ def state_text(state: dict) -> str:
         f'(`sensor_combined`) and a pose stream made from the simulator\'s ground truth '
         f'({stream["rate"]:g} Hz, {stream["latency"] * 1e3:g} ms late, '
         f'{stream["position_noise"] * 1e3:g} mm and {stream["attitude_noise"] * 1e3:g} mrad of '
-        'noise; the truth\'s position is logged at ~10 Hz and interpolated), stepped at 250 Hz, '
+        'noise; the truth\'s position is logged at ~10 Hz and interpolated), stepped at '
+        f'{state["rate"]:g} Hz, '
         'judged against the ground truth over the hover (largest axis); PX4\'s EKF2 beside it '
         'for reference (its own sensors, no motion capture).', table,
         f'Its position error is {times_better(own["position_rms"], ekf2["position_rms"])} '

@@ -53,6 +53,10 @@ def test_whether_the_identified_vehicle_helps(fitted, verdict):
     assert f'**{verdict}**' in text, text
 
 
+STATE = {'position_rms': 0.003, 'velocity_rms': 0.016, 'attitude_rms': 0.0006,
+         'position_peak': 0.01, 'attitude_peak': 0.002, 'warned': {'mocap_lost': 3}}
+
+
 def test_the_section_renders_its_numbers():
     fit = {'name': 'thrust coefficient Ct', 'unit': 'N s^2', 'value': 1.47e-5, 'low': 1.44e-5,
            'high': 1.51e-5, 'given': 1.49e-5, 'residual': 0.6}
@@ -60,7 +64,9 @@ def test_the_section_renders_its_numbers():
          'identified': {'log0.ulg': {'fits': [fit], 'lag_residuals': {'0': 0.9},
                                      'lag_pinned': True, 'lag': 0.0}},
          'identified_from': 'log0.ulg', 'on_identified': {'log0.ulg': run(), 'log1.ulg': run()},
-         'targets': TARGETS}
+         'targets': TARGETS, 'state': {'log': 'sil.ulg', 'rate': 250.0, 'stream': {
+             'rate': 50.0, 'latency': 0.01, 'position_noise': 0.001, 'attitude_noise': 0.002,
+             'seed': 0}, 'ekf': STATE, 'ekf2': {**STATE, 'position_rms': 0.03, 'warned': {}}}}
     page = render_flight_logs(r, set())
     assert '## On PX4 flight logs (RflyMAD)' in page
     assert 'at most 5.1 s on a 2-core machine (met: at most 10 s asked)' in page
@@ -68,3 +74,5 @@ def test_the_section_renders_its_numbers():
     assert '(not met: at most 10 s asked)' in render_flight_logs(r, set())
     assert '| `log1.ulg` | `mm` | 0 | 20 | yes | 2 | loss of effectiveness | 0.20 (0.0) |' in page
     assert '1.47e-05 (1.44e-05-1.51e-05)' in page and '0 (yes)' in page
+    assert 'stepped at 250 Hz' in page and '| `ekf` | 3.0 / 10.0 | 16.0 |' in page
+    assert 'Its position error is 10.0x smaller than EKF2\'s, its attitude error as large' in page
