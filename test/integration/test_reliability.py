@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 from pathlib import Path
 import re
@@ -540,13 +541,19 @@ def test_four_runs_and_a_campaign_at_once_give_the_bags_of_single_runs(tmp_path)
     runs = [Run(str(path), '--bag', str(tmp_path / f'together{i}'))
             for i, path in enumerate(scenarios)]
     shm = ShmWatch([run.proc.pid for run in runs])
-    assert len({run.domain for run in runs}) == 4               # no domain collision
     for i, run in enumerate(runs):
         assert run.wait(timeout=300) == 0, run.text()
         together = read_bag(tmp_path / f'together{i}')
         reports = diff_recordings(alone[i].topics, together.topics, PER_STEP_TOPICS, 0.0)
         assert first_divergence(reports) is None, (i, first_divergence(reports))
         assert max(r.max_abs_diff for r in reports) == 0.0
+    # no domain collision: runs that were alive at once had their own (on a starved machine a
+    # run can end before the next has started; its domain is then free again)
+    for a, b in itertools.combinations(runs, 2):
+        if a.domain == b.domain:
+            began = [run.when('ROS_DOMAIN_ID=') for run in (a, b)]
+            ended = [run.lines[-1][0] for run in (a, b)]      # its summary: after the release
+            assert ended[0] < began[1] or ended[1] < began[0], (a.domain, began, ended)
     output, _ = sweep.communicate(timeout=300)
     assert sweep.returncode == 0, output
     assert len(pq.read_table(results_dir(tmp_path / 'c')).column('run_id')) == 6
