@@ -154,8 +154,6 @@ def cmd_import(args: argparse.Namespace) -> int:
     from quad_ftc_ros.bags.flight_log import import_log
     from quad_ftc_ros.core.vehicle import load_model_config
 
-    if not args.log.is_file():
-        raise QuadFtcError(f'{args.log}: no such file')
     vehicle = load_model_config(args.vehicle).vehicle
     counts = import_log(args.log, vehicle, args.bag)
     print(f'imported {args.log} ({vehicle.name}) into {args.bag}: '
@@ -222,8 +220,6 @@ def cmd_identify(args: argparse.Namespace) -> int:
     from quad_ftc_ros.evaluation.identify import identify, vehicle_file
     from quad_ftc_ros.reports.tables import print_metrics
 
-    if not args.log.is_file():
-        raise QuadFtcError(f'{args.log}: no such file')
     if args.out is not None and args.out.exists():
         raise QuadFtcError(f'--out {args.out}: already exists (give a new file)')
     vehicle = load_model_config(args.vehicle).vehicle

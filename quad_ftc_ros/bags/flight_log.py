@@ -62,6 +62,8 @@ class FlightLogError(QuadFtcError):
 def check_whole(path: Path) -> None:
     """FlightLogError unless ``path`` is a ULog whose last message ends where the file does
     (pyulog stops silently at a message cut short)."""
+    if not path.is_file():
+        raise FlightLogError(f'{path}: no such file')
     data = path.read_bytes()
     if not data.startswith(ULOG_MAGIC):
         raise FlightLogError(f'{path}: not a ULog file (no ULog header)')
@@ -92,11 +94,11 @@ def read_log(path: Path) -> ULog:
 def read_log_of(path: Path, vehicle: VehicleParams) -> ULog:
     """read_log of a log whose motors the vehicle's thrust curve can read: PWM commands and
     the vehicle's rotor count."""
+    log = read_log(path)
     if vehicle.command != 'pwm':
         raise FlightLogError(f'{path}: vehicle {vehicle.name} takes thrusts in newtons and a PX4 '
                              "log's motors PWM: give a vehicle with a PWM thrust curve "
                              '(thrust.command: pwm)')
-    log = read_log(path)
     rotors = len(vehicle.rotor_x)
     count = rotor_count(log)
     if count is None:

@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+from quad_ftc_ros.bags.flight_log import RECORD_KEY, TOPICS
 from quad_ftc_ros.bags.reader import BagData, BagError
 from quad_ftc_ros.core.estimators.base import FaultEstimate, KIND_NAMES
 from quad_ftc_ros.core.estimators.host import EstimatorBatch
@@ -40,8 +41,8 @@ from quad_ftc_ros.core.model import YAW
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.core.vehicle import VehicleParams
 
-ODOMETRY, COMMANDS, LABEL = '/quad/odom', '/quad/thrust_cmd', '/quad/fault_state'
-RECORD_KEY = 'quad_ftc_ros.flight_log'       # bags.flight_log's record of the log
+# the default topic map's topics, as a flight log's bag names them
+ODOMETRY, COMMANDS, LABEL = (TOPICS[role] for role in ('state_in', 'thrust_cmd', 'fault_state'))
 HOVER_AFTER = 2.0           # [s] after takeoff the hover's false alarms are counted from
 DECLARED_BY = 0.130         # [s] after the label's first faulty sample: the motor is declared
 HELD_TO = 0.150             # [s] ... and held to this

@@ -61,6 +61,25 @@ SOURCE = 'node fault_estimator parameters'
 DIAGNOSTICS_PERIOD_NS = NS_PER_S     # the decisions are said again every 1 s of stamp time
 
 
+class DecisionCadence:
+    """When the decisions go out on /diagnostics: at the first estimate, at each change of a
+    decision, and again every DIAGNOSTICS_PERIOD_NS of stamp time."""
+
+    def __init__(self) -> None:
+        self.decisions: np.ndarray | None = None      # those said last
+        self.stamp: int | None = None                 # ... at this stamp
+
+    def due(self, decision, stamp: int) -> tuple[bool, bool]:
+        """(whether to say ``decision`` now, whether it changes decisions said before); the
+        caller that says it calls ``said``."""
+        first = self.decisions is None
+        changed = not first and bool(np.any(self.decisions != decision))
+        return first or changed or stamp - self.stamp >= DIAGNOSTICS_PERIOD_NS, changed
+
+    def said(self, decision, stamp: int) -> None:
+        self.decisions, self.stamp = np.array(decision), stamp
+
+
 class FaultEstimatorNode(QuadNode):
     """A fault estimator between the feedback, the commands and an active law."""
 
@@ -98,8 +117,7 @@ class FaultEstimatorNode(QuadNode):
         self.first_stamp: int | None = None
         self.newest_stamp: int | None = None                # of the odometry come so far
         self.unpaired = 0          # wall clock: estimates made without their own command
-        self.said_at: int | None = None                   # stamp of the last /diagnostics
-        self.said: np.ndarray | None = None               # the decisions said then
+        self.cadence = DecisionCadence()                  # of /diagnostics
         self.pub = self.publisher('fault_estimate', JointState)
         self.stuck_pub = self.publisher('fault_stuck_thrust', JointState)
         self.diagnostics_pub = self.publisher('diagnostics', DiagnosticArray)
@@ -213,16 +231,16 @@ class FaultEstimatorNode(QuadNode):
                 estimate.stuck_thrust, stamp, out=self.stuck_msg))
         self.pub.publish(conversions.fault_estimate_message(estimate, stamp,
                                                             out=self.estimate_msg))
-        changed = self.said is None or np.any(self.said != estimate.decision)
-        if changed or stamp - self.said_at >= DIAGNOSTICS_PERIOD_NS:
+        due, changed = self.cadence.due(estimate.decision, stamp)
+        if due:
             self.diagnostics_pub.publish(conversions.decision_diagnostics(
                 self.get_name(), estimate, stamp))
-            if changed and self.said is not None:
+            if changed:
                 rotors = [f'rotor_{i + 1} ({KIND_NAMES[int(estimate.decision[i])]})'
                           for i in np.nonzero(estimate.faulty)[0]]
                 self.get_logger().warn(f'at {stamp / NS_PER_S:.3f} s: declared faulty: '
                                        f'{", ".join(rotors) or "none"}')
-            self.said, self.said_at = np.array(estimate.decision), stamp
+            self.cadence.said(estimate.decision, stamp)
         return True
 
     def fail(self, exc: EstimatorError) -> None:

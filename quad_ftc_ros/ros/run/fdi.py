@@ -17,7 +17,7 @@ from quad_ftc_ros.core.estimators.base import STUCK
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.evaluation.flight_fdi import Estimates, GridInputs
 from quad_ftc_ros.ros import conversions
-from quad_ftc_ros.ros.nodes.fault_estimator import DIAGNOSTICS_PERIOD_NS
+from quad_ftc_ros.ros.nodes.fault_estimator import DecisionCadence
 from quad_ftc_ros.ros.topics import DEFAULT_TOPICS
 
 ROLES = ('state_delayed', 'thrust_cmd', 'fault_estimate', 'fault_stuck_thrust', 'diagnostics')
@@ -63,7 +63,7 @@ def _write(writer, specs, estimates: Estimates, inputs: GridInputs, record: dict
         writer.write(connections[role], stamp, conversions.cdr_bytes(msg, specs[role].type))
         counts[role] += 1
 
-    said, said_at = None, 0
+    cadence = DecisionCadence()
     after = np.vstack([inputs.commands[1:], inputs.commands[-1:]])
     for i, stamp in enumerate(int(s) for s in estimates.stamps):
         write('state_delayed', stamp, conversions.odometry_from_state(inputs.state[i], stamp))
@@ -73,10 +73,9 @@ def _write(writer, specs, estimates: Estimates, inputs: GridInputs, record: dict
             write('fault_stuck_thrust', stamp,
                   conversions.stuck_thrust_message(estimate.stuck_thrust, stamp))
         write('fault_estimate', stamp, conversions.fault_estimate_message(estimate, stamp))
-        if said is None or np.any(said != estimate.decision) \
-                or stamp - said_at >= DIAGNOSTICS_PERIOD_NS:
+        if cadence.due(estimate.decision, stamp)[0]:
             write('diagnostics', stamp, conversions.decision_diagnostics(NODE, estimate, stamp))
-            said, said_at = np.array(estimate.decision), stamp
+            cadence.said(estimate.decision, stamp)
     writer.set_custom_data('quad_ftc_ros.fdi', json.dumps(record, sort_keys=True))
     writer.set_custom_data('quad_ftc_ros.scenario', json.dumps(scenario, sort_keys=True))
     writer.close()
