@@ -210,6 +210,9 @@ def cmd_fdi(args: argparse.Namespace) -> int:
             fdi_scenario(args.bag_out.name, vehicle_name, spec.name, inputs))
         print(f'estimates written to {args.bag_out}: '
               + ', '.join(f'{topic} {count}' for topic, count in counts.items()))
+    if estimates.failure is not None:
+        print(f'quad-ftc fdi: {estimates.failure}', file=sys.stderr)
+        return EXIT_FAILED
     return EXIT_OK
 
 

@@ -35,7 +35,7 @@ import numpy as np
 from quad_ftc_ros.bags.flight_log import RECORD_KEY, TOPICS
 from quad_ftc_ros.bags.reader import BagData, BagError
 from quad_ftc_ros.core.estimators.base import FaultEstimate, KIND_NAMES
-from quad_ftc_ros.core.estimators.host import EstimatorBatch
+from quad_ftc_ros.core.estimators.host import EstimatorBatch, EstimatorError
 from quad_ftc_ros.core.estimators.registry import EstimatorSpec
 from quad_ftc_ros.core.model import YAW
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
@@ -70,6 +70,7 @@ class Estimates:
     std: np.ndarray             # (N, 4)
     decision: np.ndarray        # (N, 4) int codes
     stuck_thrust: np.ndarray    # (N, 4) [N], nan where not declared stuck
+    failure: str | None = None  # the estimator's failure, its last good estimate held since
 
     def at(self, i: int) -> FaultEstimate:
         """The estimate of step ``i``."""
@@ -165,14 +166,21 @@ def grid_inputs(bag: BagData, rate: float | None = None) -> GridInputs:
 
 def run_estimator(inputs: GridInputs, spec: EstimatorSpec, vehicle: VehicleParams) -> Estimates:
     """Step the estimator of ``spec`` over the grid (no delay: a log's feedback is as the
-    autopilot had it); EstimatorError names the step it failed at. A batch of one vehicle:
-    an estimator that batches steps faster as arrays (mm: 3.5 s against 5.2 s over a 22 s
-    log), to the same estimates."""
+    autopilot had it). An estimator that fails is not stepped again: its last good estimate
+    is held to the end and ``failure`` says so, as in a run. A batch of one vehicle: an
+    estimator that batches steps faster as arrays (mm: 3.5 s against 5.2 s over a 22 s log),
+    to the same estimates."""
     batch = EstimatorBatch(spec, vehicle, control_rate=inputs.rate, delays=np.zeros((12, 1)))
-    rows = [batch.step(int(stamp), state[:, None], command[:, None])
-            for stamp, state, command in zip(inputs.stamps, inputs.state, inputs.commands)]
+    rows, failure = [], None
+    for stamp, state, command in zip(inputs.stamps, inputs.state, inputs.commands):
+        if failure is None:
+            try:
+                batch.step(int(stamp), state[:, None], command[:, None])
+            except EstimatorError as exc:
+                failure = exc.failure
+        rows.append(batch.last)
     return Estimates(inputs.stamps, *(np.array([row[part][:, 0] for row in rows])
-                                      for part in range(4)))
+                                      for part in range(4)), failure=failure)
 
 
 def bag_label(bag: BagData) -> Label | None:

@@ -261,3 +261,25 @@ def test_fdi_on_a_bag_without_odometry_or_vehicle_or_into_a_bag_that_exists(scor
                      'rflymad_x450']) == 2
     err = capsys.readouterr().err
     assert 'no topic /quad/odom' in err and len(err.strip().splitlines()) == 1
+
+
+def test_an_estimator_that_fails_mid_log_is_held_and_fdi_says_so_exit_1(monkeypatch, tmp_path,
+                                                                       capsys):
+    from quad_ftc_ros.core.estimators.registry import ESTIMATORS
+
+    monkeypatch.setattr(ESTIMATORS, 'plugins', lambda: {
+        'late_raise_estimator':
+            'test.plugins.quad_ftc_test_laws.quad_ftc_test_laws:LateRaiseEstimator'})
+    ESTIMATORS.cache_clear()
+    try:
+        status = cli.main(['fdi', str(REPO / 'bags' / 'golden' / 'hover_fault_mm'),
+                           '--estimator', 'late_raise_estimator', '--vehicle', 'os4',
+                           '--bag', str(tmp_path / 'out')])
+    finally:
+        ESTIMATORS.cache_clear()
+    failure = ("estimator 'late_raise_estimator' failed at 0.500 s: update raised "
+               'RuntimeError: covariance not positive definite; its last good estimate was '
+               'held from then on')
+    assert status == 1 and capsys.readouterr().err == f'quad-ftc fdi: {failure}\n'
+    written = read_bag(tmp_path / 'out')['/quad/fault_estimate']   # every step, held
+    assert len(written) == 4000 and np.all(written.values['position'] == 1.0)
