@@ -133,7 +133,12 @@ def test_controller_answers_each_state_and_the_fault_schedule_is_applied(mocap_r
     applied = data['/quad/thrust_applied']
     answered = np.isin(delayed.stamp_ns, commands.stamp_ns)
     assert answered.all()
-    assert len(data['/quad/control_effort']) == len(commands)
+    # U1..U4 and F1..F4 go out together, one stamp each; the wall clock that ends the recording
+    # may fall between the two publishes of the last answer, so either topic may hold one more.
+    effort_stamps = np.asarray(data['/quad/control_effort'].stamp_ns)
+    both = min(len(effort_stamps), len(commands))
+    assert abs(len(effort_stamps) - len(commands)) <= 1
+    assert np.array_equal(effort_stamps[:both], np.asarray(commands.stamp_ns)[:both])
     origin = commands.stamp_ns[0]           # faults count from the first command
     effort = dict(zip(commands.stamp_ns, commands.values['effort']))
     faulted = healthy = 0
