@@ -20,7 +20,6 @@ from quad_ftc_ros.core.errors import (
     EXIT_OK,
     QuadFtcError,
 )
-from quad_ftc_ros.core.scenario import PAPER_SCENARIOS
 from quad_ftc_ros.ros import graph
 from quad_ftc_ros.ros.nodes.live import DEFAULT_PORT as LIVE_PORT
 from quad_ftc_ros.ros.run.params_files import DEFAULT_STEP_TIMEOUT, MARKERS_EVERY
@@ -259,20 +258,49 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """Metrics of several bags side by side, or of control laws on the same scenarios."""
+    modes = [option for option, given in (('bags', args.bags), ('--laws', args.laws),
+                                          ('--estimators', args.estimators),
+                                          ('--state-estimators', args.state_estimators))
+             if given]
+    if len(modes) > 1:
+        raise QuadFtcError(f'compare: {" and ".join(modes)}: give one of them')
     if args.laws:
         return _compare_laws(args)
+    if args.estimators or args.state_estimators:
+        return _compare_estimators(args)
+    if args.scenarios is not None:
+        raise QuadFtcError('compare: --scenarios is for --laws, --estimators or '
+                           '--state-estimators')
     if not args.bags:
-        raise QuadFtcError('compare: give bags, or --laws to compare control laws')
-    from quad_ftc_ros.bags.reader import read_bag
+        raise QuadFtcError('compare: give bags, or --laws, --estimators or --state-estimators')
+    from quad_ftc_ros.bags.reader import decoded_messages, read_bag
+    from quad_ftc_ros.core.scenario import DEFAULT_RATE
     from quad_ftc_ros.core.vehicle import load_model_config
-    from quad_ftc_ros.evaluation.metrics import bag_metrics
+    from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics, ESTIMATE_TOPIC
+    from quad_ftc_ros.evaluation.metrics import bag_faults, bag_metrics, bag_record
+    from quad_ftc_ros.evaluation.state_estimation import bag_state_estimation_metrics
     from quad_ftc_ros.reports.figures import bag_label
     from quad_ftc_ros.reports.tables import metrics_side_by_side
 
     config = load_model_config()
     bags = [read_bag(path) for path in args.bags]
-    print(metrics_side_by_side([bag_label(bag) for bag in bags],
-                               [bag_metrics(bag, config) for bag in bags]))
+    labels = [bag_label(bag) for bag in bags]
+    print(metrics_side_by_side(labels, [bag_metrics(bag, config) for bag in bags]))
+    # the estimators' figures, of the bags that recorded an estimate
+    fdi = {label: bag_fdi_metrics(bag, bag_faults(bag)) for label, bag in zip(labels, bags)
+           if ESTIMATE_TOPIC in bag.topics}
+    fdi = {label: metrics for label, metrics in fdi.items() if metrics is not None}
+    if fdi:
+        print('\nfault estimation')
+        print(metrics_side_by_side(list(fdi), list(fdi.values())))
+    state = {label: bag_state_estimation_metrics(
+        bag, 1.0 / float((bag_record(bag, 'scenario') or {}).get('control_rate', DEFAULT_RATE)),
+        decoded_messages(path, '/diagnostics'))
+        for label, bag, path in zip(labels, bags, args.bags) if '/quad/odom_est' in bag.topics}
+    state = {label: metrics for label, metrics in state.items() if metrics is not None}
+    if state:
+        print('\nstate estimation')
+        print(metrics_side_by_side(list(state), list(state.values())))
     for bag in bags:           # a run whose law failed flew the fallback: its figures say so
         for failure in bag.failures:
             print(f'{bag_label(bag)}: {failure}')
@@ -292,7 +320,7 @@ def _compare_laws(args: argparse.Namespace) -> int:
         render_table,
     )
 
-    runs = laws.fly_laws(args.laws, args.scenarios)
+    runs = laws.fly_laws(args.laws, args.scenarios or laws.SCENARIOS)
     print(render_table(COMPARISON_HEADER, comparison_rows(runs)))
     failed = [(run, failure) for run in runs for failure in run.result.failures]
     if args.envelope:
@@ -303,6 +331,32 @@ def _compare_laws(args: argparse.Namespace) -> int:
                            envelope_rows(envelopes, physical_bound(config))))
     for run, failure in failed:
         print(f'quad-ftc compare: {run.scenario}: {failure}', file=sys.stderr)
+    return EXIT_FAILED if failed else EXIT_OK
+
+
+def _compare_estimators(args: argparse.Namespace) -> int:
+    """The scenarios flown with each fault or state estimator (in process), and their costs."""
+    from quad_ftc_ros.campaigns import estimators
+    from quad_ftc_ros.reports import tables
+
+    if args.estimators:
+        comparison = estimators.compare_fault_estimators(
+            args.estimators, args.scenarios or estimators.FAULT_SCENARIOS)
+        print(tables.render_table(tables.FAULT_ESTIMATOR_HEADER,
+                                  tables.fault_estimator_rows(comparison.runs)))
+        baseline = f'the baseline: the same flights with `{estimators.ORACLE}`'
+    else:
+        comparison = estimators.compare_state_estimators(
+            args.state_estimators, args.scenarios or estimators.STATE_SCENARIOS)
+        print(tables.render_table(tables.STATE_ESTIMATOR_HEADER,
+                                  tables.state_estimator_rows(comparison.runs)))
+        baseline = 'the baseline: the same flights on the true state'
+    print(f'\ncost, each estimator\'s flights one after another in this process ({baseline})')
+    print(tables.render_table(tables.COST_HEADER, tables.cost_rows(comparison.costs)))
+    failed = [(run, failure) for run in comparison.runs for failure in run.failures]
+    for run, failure in failed:
+        print(f'quad-ftc compare: {run.scenario} with {run.estimator}: {failure}',
+              file=sys.stderr)
     return EXIT_FAILED if failed else EXIT_OK
 
 
@@ -591,9 +645,16 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument('bags', nargs='*', type=Path, help='rosbag2 folders')
     compare.add_argument('--laws', nargs='+', metavar='LAW',
                          help='compare these laws in process instead (e.g. ftsmc lqr aftsmc)')
-    compare.add_argument('--scenarios', nargs='+', default=[*PAPER_SCENARIOS, 'hover_fault'],
-                         help='scenarios each law flies (default: the paper\'s four and '
-                              'hover_fault)')
+    compare.add_argument('--estimators', nargs='+', metavar='NAME',
+                         help='compare these fault estimators in process instead (e.g. ekf '
+                              'mm): detection, isolation, kind, false alarms, k_hat, cost')
+    compare.add_argument('--state-estimators', nargs='+', metavar='NAME',
+                         help='compare these state estimators in process instead (e.g. '
+                              'ekf): errors, warnings, fallback time, cost')
+    compare.add_argument('--scenarios', nargs='+',
+                         help="scenarios each flies (default: the paper's four and hover_fault "
+                              "for --laws, the paper's four for --estimators, "
+                              'hover_fault_suite for --state-estimators)')
     compare.add_argument('--envelope', action='store_true',
                          help='also the fault envelope of each law (about a minute)')
     compare.set_defaults(func=cmd_compare)

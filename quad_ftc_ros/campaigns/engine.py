@@ -38,6 +38,7 @@ from quad_ftc_ros.evaluation.metrics import (
     recovery_time,
     result_metrics,
 )
+from quad_ftc_ros.evaluation.state_estimation import result_state_estimation_metrics
 
 RESULTS = 'results.parquet'   # the dataset folder under --out
 ROW_SIGNALS = TRACKS_SIGNALS + FDI_SIGNALS     # what campaign_row reads of a result
@@ -48,15 +49,20 @@ IDENTITY = 'campaign.json'    # which campaign wrote the folder
 # false_alarm and misclassified 0 or 1, late_release, kind_time and false_alarm_time in s,
 # parts and parts_ok counts; alarm_level and detection_at, a list over
 # evaluation.fdi.THRESHOLDS, its threshold sweep); then tracks, status, error and
-# recoverable (core.recoverability: yes, without_yaw or no).
+# recoverable (core.recoverability: yes, without_yaw or no). The state estimator's errors
+# (evaluation.state_estimation; nan in a run on the true state) come after the fault
+# estimator's: RMS from its settling on, the largest axis, in m, m/s, rad and rad/s, and
+# stale_time, the seconds the controller flew its fallback.
 ESTIMATION_METRICS = ('detection_time', 'convergence_time', 'isolated', 'false_alarm',
                       'k_error', 'nees', 'late_release', 'misclassified', 'kind_time',
                       'isolated_all', 'false_alarm_time', 'parts',
                       'parts_ok')                  # evaluation.fdi.FdiMetrics
 FDI_METRICS = (*ESTIMATION_METRICS, 'alarm_level')
+STATE_METRICS = {'est_position_rms': 'position', 'est_velocity_rms': 'velocity',
+                 'est_attitude_rms': 'attitude', 'est_rate_rms': 'angle rates'}
 METRICS = ('settling_x', 'settling_y', 'overshoot_x', 'overshoot_y', 'final_error_x',
            'final_error_y', 'altitude_dip', 'max_tilt_deg', 'attitude_peak_deg',
-           'recovery_time', 'hold_time', 'J', *FDI_METRICS)
+           'recovery_time', 'hold_time', 'J', *FDI_METRICS, *STATE_METRICS, 'stale_time')
 
 
 def campaign_row(result: Result) -> dict[str, Any]:
@@ -76,6 +82,10 @@ def campaign_row(result: Result) -> dict[str, Any]:
         row.update({name: math.nan if estimation is None else getattr(estimation, name)
                     for name in ESTIMATION_METRICS})
         row['alarm_level'] = math.nan if sweep is None else sweep.alarm_level
+        state = result_state_estimation_metrics(result)
+        row.update({name: math.nan if state is None else state.largest(group)[0]
+                    for name, group in STATE_METRICS.items()})
+        row['stale_time'] = math.nan if state is None else state.stale_time
         row = {key: float(value) for key, value in row.items()}
         row['detection_at'] = None if sweep is None else list(sweep.detection_at)
         row['tracks'] = bool(tracks(result, metrics))

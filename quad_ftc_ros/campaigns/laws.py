@@ -11,7 +11,7 @@ from typing import Sequence
 from quad_ftc_ros.campaigns.sweeps import fault_envelope, k_grid
 from quad_ftc_ros.core.closed_loop import Result
 from quad_ftc_ros.core.controllers.registry import parse_controller
-from quad_ftc_ros.core.scenario import load_scenario, Scenario
+from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS, Scenario
 from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.evaluation.criteria import tracks, TRACKS_SIGNALS, transient_cost
 from quad_ftc_ros.evaluation.executor import evaluate_runs
@@ -24,6 +24,7 @@ from quad_ftc_ros.evaluation.metrics import (
 )
 
 LAWS = ('ftsmc', 'lqr', 'aftsmc')
+SCENARIOS = (*PAPER_SCENARIOS, 'hover_fault')    # what compare --laws flies by default
 HOVER_FAULT = 'hover_fault'
 ENVELOPE_SCENARIO = 'paper_fig4_ftsmc'
 

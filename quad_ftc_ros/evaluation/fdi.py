@@ -296,7 +296,8 @@ def bag_fdi_metrics(bag, faults: Sequence) -> FdiMetrics | None:
     which the estimator never read); ``faults`` the run's scenario's. Each estimate is judged
     on the truth stamped at or, the nearest, before it (on the wall clock the controller's
     fallback adds commands between the steps, and the injector a fault state for each)."""
-    if ESTIMATE_TOPIC not in bag.topics or TRUTH_TOPIC not in bag.topics:
+    if (ESTIMATE_TOPIC not in bag.topics or TRUTH_TOPIC not in bag.topics
+            or not len(bag[ESTIMATE_TOPIC])):       # an oracle's graph estimates nothing
         return None
     estimate, truth = bag[ESTIMATE_TOPIC], bag[TRUTH_TOPIC]
     order = np.argsort(truth.stamp_ns, kind='stable')

@@ -202,3 +202,10 @@ def bag_recoverability(bag) -> Recoverability | None:
     plant = dataclasses.replace(nominal, **record.get('plant', {}))
     faults = parse_faults(record.get('faults', []), source, plant.max_thrust).faults
     return recoverability(plant, faults, float(record['duration']))
+
+
+def bag_faults(bag) -> list:
+    """The faults a recorded run's scenario record schedules (none without a record)."""
+    vehicle, record = bag_record(bag, 'vehicle') or {}, bag_record(bag, 'scenario') or {}
+    max_thrust = {**vehicle, **record.get('plant', {})}.get('max_thrust', math.inf)
+    return parse_faults(record.get('faults', []), f'{bag.path} metadata', max_thrust).faults

@@ -47,6 +47,12 @@ class StateEstimationMetrics:
             rows.append(('sensor warnings', 'none'))
         return rows
 
+    def largest(self, group: str) -> tuple[float, float]:
+        """(RMS, peak) of a GROUPS group (position, velocity, attitude, angle rates) on its
+        worst axis, in SI units: each the largest of the group's three."""
+        index = next(index for label, index, _, _ in GROUPS if label == group)
+        return float(self.rms[list(index)].max()), float(self.peak[list(index)].max())
+
     def of(self, name: str) -> tuple[float, float]:
         """(RMS, peak) of one state by name."""
         i = STATE_NAMES.index(name)

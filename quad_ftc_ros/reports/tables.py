@@ -4,6 +4,7 @@ computed."""
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -15,6 +16,12 @@ COMPARISON_HEADER = ['law', 'scenario', 'settling 2 % x / y [s]', 'overshoot x /
 DELAY_SEARCH_HEADER = ['state', 'Table I [s]', 'search optimum [s]', 'J at 0', 'J at Table I',
                        'J at optimum', 'shape of J(tau)']
 CAMPAIGN_HEADER = ['key', 'value', 'runs', 'tracks', 'median J']
+FAULT_ESTIMATOR_HEADER = ['estimator', 'scenario', 'detection [ms]', 'isolated', 'kind',
+                          'false alarm', 'k_hat error, last 2 s (RMS)', 'NEES of k_hat']
+STATE_ESTIMATOR_HEADER = ['estimator', 'scenario', 'position RMS / peak [mm]',
+                          'velocity RMS / peak [mm/s]', 'attitude RMS / peak [mrad]',
+                          'rate RMS / peak [mrad/s]', 'warnings (time raised [s])', 'fallback [s]']
+COST_HEADER = ['estimator', 'steps', 'wall time per step [us]', 'x the baseline']
 
 
 def render_table(header: Sequence[str] | None, rows: Sequence[Sequence[str]], *,
@@ -47,9 +54,11 @@ def print_metrics(title: str, metrics) -> None:
 
 
 def metrics_side_by_side(labels: Sequence[str], metrics: Sequence) -> str:
-    """Several runs' RunMetrics as columns, one row per figure."""
+    """Several runs' metrics (each with ``rows()``) as columns, one row per figure any of
+    them has ('-' where one lacks it)."""
     tables = [dict(m.rows()) for m in metrics]
-    rows = [[key, *(table.get(key, '-') for table in tables)] for key in tables[0]]
+    keys = dict.fromkeys(key for table in tables for key in table)
+    rows = [[key, *(table.get(key, '-') for table in tables)] for key in keys]
     return render_table(['', *labels], rows)
 
 
@@ -73,6 +82,46 @@ def comparison_rows(runs: Sequence) -> list[list[str]]:
                      f'{run.recovery_time:.2f}', f'{run.cost:.2f}',
                      'yes' if run.tracks else 'no'])
     return rows
+
+
+def fault_estimator_rows(runs: Sequence) -> list[list[str]]:
+    """One row of FAULT_ESTIMATOR_HEADER per EstimatorRun (campaigns.estimators); '-' where
+    the run has no fault to detect, isolate or classify."""
+    def ms(value: float) -> str:
+        return '-' if math.isnan(value) else 'never' if math.isinf(value) else f'{value * 1e3:.0f}'
+
+    def flag(value: float, yes: str = 'yes', no: str = 'no') -> str:
+        return '-' if math.isnan(value) else yes if value else no
+    rows = []
+    for run in runs:
+        m = run.fdi
+        rows.append([f'`{run.estimator}`', f'`{run.scenario}`', ms(m.detection_time),
+                     flag(m.isolated), flag(m.misclassified, 'wrong', 'right'),
+                     f'yes, from {m.false_alarm_time:.3f} s' if m.false_alarm else 'no',
+                     f'{m.k_error:.4f}', '-' if math.isnan(m.nees) else f'{m.nees:.3g}'])
+    return rows
+
+
+def state_estimator_rows(runs: Sequence) -> list[list[str]]:
+    """One row of STATE_ESTIMATOR_HEADER per EstimatorRun: each group's RMS and peak on its
+    worst axis, each sensor warning with the time it was raised, the fallback's time."""
+    rows = []
+    for run in runs:
+        m = run.state
+        groups = [m.largest(group) for group in ('position', 'velocity', 'attitude',
+                                                  'angle rates')]
+        raised = ', '.join(f'{name} {span:.3f}' for name, (_, span) in m.warnings.items())
+        rows.append([f'`{run.estimator}`', f'`{run.scenario}`',
+                     *(f'{rms * 1e3:.2f} / {peak * 1e3:.2f}' for rms, peak in groups),
+                     raised or 'none', f'{m.stale_time:.3f}'])
+    return rows
+
+
+def cost_rows(costs: Sequence) -> list[list[str]]:
+    """One row of COST_HEADER per Cost (campaigns.estimators), the first the baseline's."""
+    base = costs[0].per_step
+    return [[f'`{cost.estimator}`', str(cost.steps), f'{cost.per_step * 1e6:.0f}',
+             f'{cost.per_step / base:.2f}'] for cost in costs]
 
 
 def delay_search_rows(curves: Sequence) -> list[list[str]]:
