@@ -264,6 +264,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
              if given]
     if len(modes) > 1:
         raise QuadFtcError(f'compare: {" and ".join(modes)}: give one of them')
+    if args.plot is not None and not (args.estimators or args.state_estimators):
+        raise QuadFtcError('compare: --plot is for --estimators or --state-estimators')
     if args.laws:
         return _compare_laws(args)
     if args.estimators or args.state_estimators:
@@ -353,6 +355,15 @@ def _compare_estimators(args: argparse.Namespace) -> int:
         baseline = 'the baseline: the same flights on the true state'
     print(f'\ncost, each estimator\'s flights one after another in this process ({baseline})')
     print(tables.render_table(tables.COST_HEADER, tables.cost_rows(comparison.costs)))
+    if args.plot is not None:
+        from quad_ftc_ros.reports.figures import figure_fault_estimates, figure_state_errors
+
+        args.plot.mkdir(parents=True, exist_ok=True)
+        draw = figure_fault_estimates if args.estimators else figure_state_errors
+        for scenario in dict.fromkeys(run.scenario for run in comparison.runs):
+            path = args.plot / f'compare_estimators_{scenario}.png'
+            draw([run for run in comparison.runs if run.scenario == scenario], path)
+            print(f'figure: {path}')
     failed = [(run, failure) for run in comparison.runs for failure in run.failures]
     for run, failure in failed:
         print(f'quad-ftc compare: {run.scenario} with {run.estimator}: {failure}',
@@ -651,6 +662,9 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument('--state-estimators', nargs='+', metavar='NAME',
                          help='compare these state estimators in process instead (e.g. '
                               'ekf): errors, warnings, fallback time, cost')
+    compare.add_argument('--plot', type=Path, metavar='DIR',
+                         help='with --estimators or --state-estimators: a figure per scenario '
+                              'into DIR (k_hat, or the state errors, of each estimator overlaid)')
     compare.add_argument('--scenarios', nargs='+',
                          help="scenarios each flies (default: the paper's four and hover_fault "
                               "for --laws, the paper's four for --estimators, "

@@ -14,11 +14,14 @@ import functools
 import time
 from typing import Sequence
 
+import numpy as np
+
 from quad_ftc_ros.core.estimators.registry import ORACLE
 from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS, Scenario
 from quad_ftc_ros.evaluation.executor import evaluate_in_process
 from quad_ftc_ros.evaluation.fdi import FDI_SIGNALS, FdiMetrics, result_fdi_metrics
 from quad_ftc_ros.evaluation.state_estimation import (
+    angle_wrapped,
     result_state_estimation_metrics,
     StateEstimationMetrics,
 )
@@ -37,6 +40,10 @@ class EstimatorRun:
     fdi: FdiMetrics | None                      # None: no fault estimator ran
     state: StateEstimationMetrics | None        # None: no state estimator ran
     failures: tuple[str, ...]                   # the plug-ins' failures in the run
+    t: np.ndarray                               # (N,) [s] of the traces below
+    k_hat: np.ndarray | None                    # (N, 4) the fault estimate, per rotor
+    k_true: np.ndarray                          # (N, 4) the injector's effectiveness
+    error: np.ndarray | None                    # (N, 12) state estimate - true state, SI
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,8 +74,11 @@ class Comparison:
 
 
 def _evaluate(label: str, result) -> EstimatorRun:
+    error = (None if result.state_estimate is None
+             else angle_wrapped(result.state_estimate - result.state))
     return EstimatorRun(label, result.scenario.name, result_fdi_metrics(result),
-                        result_state_estimation_metrics(result), tuple(result.failures))
+                        result_state_estimation_metrics(result), tuple(result.failures),
+                        result.t, result.fault_estimate, result.fault_k, error)
 
 
 def _fly(scenarios: list[Scenario], label: str) -> tuple[list[EstimatorRun], Cost]:

@@ -59,13 +59,18 @@ class StateEstimationMetrics:
         return float(self.rms[i]), float(self.peak[i])
 
 
+def angle_wrapped(error: np.ndarray) -> np.ndarray:
+    """(N, 12) state differences with the angles' wrapped into [-pi, pi) (a copy)."""
+    error = np.array(error, dtype=float)
+    for i in (6, 8, 10):
+        error[:, i] = (error[:, i] + np.pi) % (2 * np.pi) - np.pi
+    return error
+
+
 def estimation_errors(t: np.ndarray, estimate: np.ndarray, truth: np.ndarray
                       ) -> tuple[np.ndarray, np.ndarray]:
     """(RMS, peak) of estimate - truth per state from SETTLE on (angles wrapped)."""
-    error = estimate - truth
-    for i in (6, 8, 10):
-        error[:, i] = (error[:, i] + np.pi) % (2 * np.pi) - np.pi
-    after = error[t >= SETTLE]
+    after = angle_wrapped(estimate - truth)[t >= SETTLE]
     return np.sqrt(np.mean(after ** 2, axis=0)), np.max(np.abs(after), axis=0)
 
 

@@ -12,6 +12,7 @@ from quad_ftc_ros.bags.reader import BagData, read_bag
 from quad_ftc_ros.core.controllers.registry import DEFAULT_LAW
 from quad_ftc_ros.core.model import PITCH, ROLL, STATE_NAMES, X, Y, Z
 from quad_ftc_ros.evaluation.metrics import bag_record
+from quad_ftc_ros.evaluation.state_estimation import GROUPS as STATE_GROUPS
 from quad_ftc_ros.reports import canvas
 
 STATE_UNITS = {'x': 'm', 'y': 'm', 'z': 'm', 'vx': 'm/s', 'vy': 'm/s', 'vz': 'm/s',
@@ -303,4 +304,35 @@ def figure_trade_off(thresholds: Sequence[float], detection: dict[str, Sequence[
     axes[0].set_title('the decision threshold: detection against false alarms')
     axes[1].set_ylabel('runs with a false alarm [%]')
     axes[1].set_xlabel('threshold on the loss 1 - k_hat held over the dwell')
+    return _save(fig, path)
+
+
+def figure_fault_estimates(runs: Sequence, path: Path) -> Path:
+    """One scenario's k_hat per rotor, one line per estimator (EstimatorRun), over the
+    injector's effectiveness."""
+    fig, axes = _grid(f'{runs[0].scenario}: fault estimates')
+    for rotor, ax in enumerate(axes):
+        ax.plot(runs[0].t, runs[0].k_true[:, rotor], color='black', linestyle='--',
+                label='injected')
+        for number, run in enumerate(runs):
+            ax.plot(run.t, run.k_hat[:, rotor], color=f'C{number}', label=run.estimator)
+        ax.set_ylabel(f'rotor {rotor + 1} effectiveness k')
+        ax.legend(fontsize=7)
+    for ax in axes[2:]:
+        ax.set_xlabel('time [s]')
+    return _save(fig, path)
+
+
+def figure_state_errors(runs: Sequence, path: Path) -> Path:
+    """One scenario's state-estimation error per group, on its worst axis at each step, one
+    line per estimator (EstimatorRun)."""
+    fig, axes = _grid(f'{runs[0].scenario}: state-estimation error, the worst axis')
+    for ax, (label, index, unit, scale) in zip(axes, STATE_GROUPS):
+        for number, run in enumerate(runs):
+            ax.plot(run.t, np.abs(run.error[:, list(index)]).max(axis=1) * scale,
+                    color=f'C{number}', label=run.estimator)
+        ax.set_ylabel(f'{label} error [{unit}]')
+        ax.legend(fontsize=7)
+    for ax in axes[2:]:
+        ax.set_xlabel('time [s]')
     return _save(fig, path)

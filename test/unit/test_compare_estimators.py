@@ -25,6 +25,8 @@ from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics, result_fdi_metrics
 from quad_ftc_ros.evaluation.metrics import bag_faults
 from quad_ftc_ros.evaluation.state_estimation import result_state_estimation_metrics
+from quad_ftc_ros.reports import canvas
+from quad_ftc_ros.reports.figures import figure_fault_estimates, figure_state_errors
 from quad_ftc_ros.reports.tables import (
     cost_rows,
     fault_estimator_rows,
@@ -123,6 +125,8 @@ def cli(*args: str) -> subprocess.CompletedProcess:
     (['--laws', 'ftsmc', '--estimators', 'mm'], '--laws and --estimators: give one of them'),
     (['bags/golden/nominal', '--state-estimators', 'ekf'], 'bags and --state-estimators'),
     (['bags/golden/nominal', '--scenarios', 'nominal'], '--scenarios is for --laws'),
+    (['bags/golden/nominal', '--plot', 'figures'], '--plot is for --estimators'),
+    (['--laws', 'ftsmc', '--plot', 'figures'], '--plot is for --estimators'),
     (['--estimators', 'bogus', '--scenarios', 'nominal'], "'bogus': unknown estimator"),
 ])
 def test_a_compare_that_cannot_be_is_one_line_and_exit_2(args, message):
@@ -144,3 +148,39 @@ def test_compare_of_bags_shows_the_estimators_figures_where_the_bags_have_them()
     header, *rows = state.strip().splitlines()
     assert header.split() == ['hover_fault_suite']
     assert rows[0].startswith('position error RMS / peak [mm]')
+
+
+def test_the_figures_draw_each_estimators_own_trace(fault_comparison, tmp_path):
+    _, comparison = fault_comparison
+    runs = [run for run in comparison.runs if run.scenario == 'hover_fault']
+    path = figure_fault_estimates(runs, tmp_path / 'faults.png')
+    lines = [call for call in canvas.SKETCHES[path.name]['calls'] if call[1] == 'plot']
+    assert path.is_file() and len(lines) == 4 * (1 + len(runs))   # injected + each, per rotor
+    for rotor in range(4):
+        injected, *drawn = [call for call in lines if call[0] == rotor]
+        assert injected[3]['label'] == 'injected'
+        np.testing.assert_allclose(injected[2][1], runs[0].k_true[:, rotor], rtol=1e-5)
+        for call, run in zip(drawn, runs):
+            assert call[3]['label'] == run.estimator
+            np.testing.assert_allclose(call[2][1], run.k_hat[:, rotor], rtol=1e-5, atol=1e-9)
+
+
+def test_the_state_error_figure_draws_the_worst_axis_of_each_group(tmp_path):
+    file = shortened(tmp_path, 'hover_fault_suite', 1.2)
+    (run,) = compare_state_estimators(['ekf'], [file]).runs
+    result = simulate(load_scenario(file))
+    np.testing.assert_allclose(run.error[:, 0], result.state_estimate[:, 0] - result.state[:, 0])
+    path = figure_state_errors([run], tmp_path / 'errors.png')
+    lines = [call for call in canvas.SKETCHES[path.name]['calls'] if call[1] == 'plot']
+    position = np.abs(run.error[:, [0, 2, 4]]).max(axis=1) * 1e3
+    np.testing.assert_allclose(lines[0][2][1], position, rtol=1e-5, atol=1e-9)
+    assert [call[0] for call in lines] == [0, 1, 2, 3]
+
+
+def test_compare_plot_writes_a_figure_per_scenario(tmp_path):
+    file = shortened(tmp_path, 'hover_fault', 1.5)
+    done = cli('compare', '--estimators', 'mm', '--scenarios', file, '--plot',
+               str(tmp_path / 'figures'))
+    assert done.returncode == 0, done.stderr
+    path = tmp_path / 'figures' / 'compare_estimators_hover_fault.png'
+    assert f'figure: {path}' in done.stdout and path.is_file()
