@@ -298,12 +298,12 @@ def test_the_ekf_counts_steps_by_their_stamps():
         return ekf
 
     every, gapped = fed(set()), fed({250})
-    np.testing.assert_allclose(every.k, result.fault_estimate[-1], atol=1e-12)
-    assert gapped.step == every.step and abs(gapped.k[1] - 0.7) < 0.01
+    np.testing.assert_allclose(every.k_hat, result.fault_estimate[-1], atol=1e-12)
+    assert gapped.step == every.step and abs(gapped.k_hat[1] - 0.7) < 0.01
     assert np.trace(gapped.P) != np.trace(every.P)
     again = gapped.update(gapped.step * period + 1000, result.state_delayed[-1],
                           result.thrust_cmd[-1])
-    np.testing.assert_array_equal(again.k_hat, gapped.k)
+    np.testing.assert_array_equal(again.k_hat, gapped.k_hat)
 
 
 def test_a_runs_threshold_sweep_predicts_what_each_threshold_would_have_declared():

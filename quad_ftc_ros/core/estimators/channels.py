@@ -35,7 +35,7 @@ from quad_ftc_ros.core.model import (
 from quad_ftc_ros.core.vehicle import lag_shares, VehicleParams
 from quad_ftc_ros.core.xp import BATCH
 
-K_FLOOR = 0.02          # the model's k is kept above this (Omega = sqrt(k F / b) at k = 0)
+K_FLOOR = 0.02          # the model's k_hat is kept above this (Omega = sqrt(k F / b) at 0)
 # The measured channels: (the fed-back component whose difference is the acceleration, the
 # index of that acceleration among held_input_accelerations' six outputs).
 CHANNELS = ((ROLL_RATE, 3), (PITCH_RATE, 4), (YAW_RATE, 5), (VZ, 2))
@@ -186,14 +186,14 @@ class FeedbackChannels:
             out.append(0.5 * (ends[0] + ends[1]))
         return tuple(out)
 
-    def predict(self, k: np.ndarray, thrusts: np.ndarray, attitude, rates,
+    def predict(self, k_hat: np.ndarray, thrusts: np.ndarray, attitude, rates,
                 output: int) -> tuple[float, np.ndarray]:
-        """The model's acceleration ``output`` for effectiveness ``k``, and its derivative by
-        each k_i: linear in the produced thrusts P_i = k_i F_i but for the gyroscopic term,
-        through Omega_bar = sum of s_i sqrt(P_i / b)."""
+        """The model's acceleration ``output`` for the effectiveness factors ``k_hat``, and
+        its derivative by each of them: linear in the produced thrusts P_i = k_i F_i but for
+        the gyroscopic term, through Omega_bar = sum of s_i sqrt(P_i / b)."""
         v = self.vehicle
         layout = v.layout
-        produced = np.maximum(k, K_FLOOR) * thrusts
+        produced = np.maximum(k_hat, K_FLOOR) * thrusts
         efforts = allocation(produced, v)
         omega = residual_rotor_speed(produced, v)
         predicted = held_input_accelerations(v, *efforts, omega)(*attitude, *rates)[output]

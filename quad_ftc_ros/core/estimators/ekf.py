@@ -1,13 +1,14 @@
 """ekf: an extended Kalman filter of the four rotors' effectiveness factors, from the delayed
 feedback and the commanded thrusts alone (docs/ESTIMATORS.md derives it).
 
-State: k = (k_1..k_4), each a random walk (``process_noise`` [1/sqrt(s)]). Measurements: the
+State: k_hat = (k_1..k_4), the effectiveness factors, each a random walk (``process_noise``
+[1/sqrt(s)]); ``step`` is always a control step's index, never an effectiveness. Measurements: the
 mean angular accelerations of roll, pitch and yaw over one control period, from two consecutive
 Euler-rate samples, and the mean vertical acceleration, from two consecutive vz samples. Each
 is predicted by the paper's model (eq. 1, 2: the rotors produce k_i F_i of the commanded F_i,
 gyroscopic and yaw-drag terms included) for the thrust commanded over that period, so each is
-used at the time it describes: a component fed back with a delay of L periods gives, at step k,
-the acceleration over [t_(k-L-1), t_(k-L)], driven by the command of t_(k-L-1). The vertical
+used at the time it describes: a component fed back with a delay of L periods gives, at step
+n, the acceleration over [t_(n-L-1), t_(n-L)], driven by the command of t_(n-L-1). The vertical
 channel needs the attitude of that period, which the (more delayed) angles give only after the
 fact: it is the newest angle sample carried forward with the rates measured since.
 
@@ -77,7 +78,7 @@ class EffectivenessEkf(FeedbackChannels):
     def reset(self) -> None:
         """Healthy, sure of it to ``initial_std``; no history."""
         self.clear()
-        self.k = np.ones(4)
+        self.k_hat = np.ones(4)
         self.P = np.eye(4) * self.params.initial_std ** 2
         self.faulty = np.zeros(4, dtype=bool)
         self.pending = np.zeros(4, dtype=int)      # steps a decision change has held
@@ -85,38 +86,38 @@ class EffectivenessEkf(FeedbackChannels):
     def update(self, stamp_ns: int, state, last_thrusts) -> FaultEstimate:
         """The estimate of this step (module docstring)."""
         last = self.step
-        k = self.advance(stamp_ns, state, last_thrusts)
-        if k is None:                # a stamp within the step already answered
+        step = self.advance(stamp_ns, state, last_thrusts)
+        if step is None:             # a stamp within the step already answered
             return self._estimate()
         p = self.params
-        self.P += np.eye(4) * p.process_noise ** 2 * self.dt * (k - last)
+        self.P += np.eye(4) * p.process_noise ** 2 * self.dt * (step - last)
         for component, output in CHANNELS:
-            self._measure(k, component, output)
+            self._measure(step, component, output)
         self._decide()
         return self._estimate()
 
     def _estimate(self) -> FaultEstimate:
-        return FaultEstimate(self.k.copy(), np.sqrt(np.diag(self.P)), self.faulty.copy())
+        return FaultEstimate(self.k_hat.copy(), np.sqrt(np.diag(self.P)), self.faulty.copy())
 
-    def _measure(self, k: int, component: int, output: int) -> None:
+    def _measure(self, step: int, component: int, output: int) -> None:
         """One scalar update with the channel's acceleration (channels.FeedbackChannels)."""
-        seen = self.measurement(k, component, output)
+        seen = self.measurement(step, component, output)
         if seen is None:
             return
-        predicted, jacobian = self.predict(self.k, seen.thrusts, seen.attitude, seen.rates,
+        predicted, jacobian = self.predict(self.k_hat, seen.thrusts, seen.attitude, seen.rates,
                                            output)
         noise = (self.params.velocity_noise if output == 2 else self.params.rate_noise)
         variance = 2.0 * (noise / self.dt) ** 2 + self.params.model_error ** 2
         innovation_variance = float(jacobian @ self.P @ jacobian) + variance
         gain = self.P @ jacobian / innovation_variance
-        self.k = np.clip(self.k + gain * (seen.measured - predicted), 0.0, 1.0)
+        self.k_hat = np.clip(self.k_hat + gain * (seen.measured - predicted), 0.0, 1.0)
         self.P = self.P - np.outer(gain, jacobian @ self.P)
         self.P = 0.5 * (self.P + self.P.T)
 
     def _decide(self) -> None:
         """Declare or release each rotor once the test has held for ``dwell``."""
         p = self.params
-        loss = 1.0 - self.k
+        loss = 1.0 - self.k_hat
         std = np.sqrt(np.maximum(np.diag(self.P), 0.0))
         declare = (loss > p.threshold) & (loss - p.threshold > p.confidence * std)
         release = loss < p.release

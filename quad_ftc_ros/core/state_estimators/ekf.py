@@ -74,7 +74,8 @@ class InertialEkfParams:
     history: float = param(0.25, 'how far back a pose may be fused [s]', low=0.0)
     mocap_timeout: float = param(0.05, 'no pose fused for this long raises mocap_lost [s]',
                                  low=0.0)
-    imu_timeout: float = param(0.02, 'no IMU sample for this long raises imu_lost [s]',
+    imu_timeout: float = param(0.02, 'no IMU sample for this long of stamp time (the '
+                               'samples\' clock) raises imu_lost [s]',
                                low=0.0)
     lost_accel: float = param(10.0, 'without an IMU sample the held estimate allows this '
                               'acceleration: its position std grows as a t^2 / 2 [m/s^2]',

@@ -10,7 +10,8 @@ never published, so it is never counted), with every sample of the step in stamp
 estimate is the in-process loop's to the last bit. On the wall clock without announcements
 (a rig) a steady timer at the control rate feeds what has come and stamps the estimate with the
 newest IMU sample's time, the time it describes; when no IMU sample has come for
-``imu_timeout`` it publishes nothing (the controller's stale-input fallback takes over) and says
+``wall_imu_timeout`` seconds of the wall clock (the estimator's own ``imu_timeout`` counts
+stamp time) it publishes nothing (the controller's stale-input fallback takes over) and says
 ``imu_lost``. A sample that cannot be used (a NaN, a non-unit quaternion, a pose in another
 frame) is counted, refused (a throttled log line naming the topic and field, and the warning
 ``imu_invalid`` or ``mocap_invalid`` for the step), and not given to the estimator.
@@ -89,9 +90,10 @@ class StateEstimatorNode(QuadNode):
         self.mocap: list = []
         self.steps: list[tuple[int, int, int]] = []   # announcements not answered yet
         self.warnings: tuple[str, ...] = ()
-        self.imu_timeout = float(declare(
-            self, 'imu_timeout', 0.05, 'without announcements: no IMU sample for this long '
-            'says imu_lost and publishes nothing [s]', low=0.0, read_only=True))
+        self.wall_imu_timeout = float(declare(
+            self, 'wall_imu_timeout', 0.05, 'without announcements: no IMU sample for this '
+            'long on the wall clock says imu_lost and publishes nothing [s]', low=0.0,
+            read_only=True))
         self.last_imu_at: float | None = None      # [s] monotonic
         self.said_at: int | None = None
         self.pub = self.publisher('state_estimate', Odometry)
@@ -153,7 +155,7 @@ class StateEstimatorNode(QuadNode):
         samples = [s for s in self.imu if s is not None]
         if not samples:
             if (self.last_imu_at is not None and 'imu_lost' not in self.warnings
-                    and time.monotonic() - self.last_imu_at > self.imu_timeout):
+                    and time.monotonic() - self.last_imu_at > self.wall_imu_timeout):
                 self.say_warnings(self.get_clock().now().nanoseconds,
                                   tuple(sorted({*self.warnings, 'imu_lost'})))
             return
