@@ -69,8 +69,14 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
 
     counts = message_counts(bag)
     fallback = [t for t in fallback_topics if t in topics]
-    # decode only what the metrics use, and the topics the fallback may add to
-    data = read_bag(bag, topics=list(dict.fromkeys([*METRIC_TOPICS, *fallback])))
+    # Read once: what every figure below uses (the estimators' too), and the topics the
+    # fallback may add to. The tracking figures take the steps' messages alone; the fault
+    # estimation judges each estimate on the truth as recorded (bag_fdi_metrics).
+    wanted = [*METRIC_TOPICS, *fallback,
+              *(FDI_TOPICS if scenario.estimator is not None else ()),
+              *(STATE_ESTIMATION_TOPICS if scenario.state_estimator is not None else ())]
+    recorded_data = read_bag(bag, topics=list(dict.fromkeys(wanted)))
+    data = dataclasses.replace(recorded_data, topics=dict(recorded_data.topics))
     recorded = data.recorded_counts() or {}
     steps = data[METRIC_TOPICS[0]].stamp_ns
     off_step = {t: int(np.sum(~np.isin(data.topics[t].stamp_ns, steps)))
@@ -104,7 +110,7 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     if label is not None:
         print(label.line())
     if scenario.estimator is not None:
-        estimation = bag_fdi_metrics(read_bag(bag, topics=list(FDI_TOPICS)), scenario.faults)
+        estimation = bag_fdi_metrics(recorded_data, scenario.faults)
         if estimation is not None:
             print_metrics(f'fault estimation ({scenario.estimator.name}), from the bag',
                           estimation)
@@ -112,8 +118,7 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
         return EXIT_FAILED
     if scenario.state_estimator is not None:
         state_estimation = bag_state_estimation_metrics(
-            read_bag(bag, topics=list(STATE_ESTIMATION_TOPICS)), scenario.period_ns / 1e9,
-            decoded_messages(bag, '/diagnostics'))
+            recorded_data, scenario.period_ns / 1e9, decoded_messages(bag, '/diagnostics'))
         if state_estimation is not None:
             print_metrics(f'state estimation ({scenario.state_estimator.name}), from the bag',
                           state_estimation)
