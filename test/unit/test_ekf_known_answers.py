@@ -78,7 +78,7 @@ PRIOR, PRIOR_STD = np.array([0.6, 0.75, 0.8, 0.7]), 0.05
 
 def primed(ekf: EffectivenessEkf) -> EffectivenessEkf:
     """The filter started from PRIOR instead of a healthy vehicle."""
-    ekf.k, ekf.P = PRIOR.copy(), np.eye(4) * PRIOR_STD ** 2
+    ekf.k_hat, ekf.P = PRIOR.copy(), np.eye(4) * PRIOR_STD ** 2
     return ekf
 
 
