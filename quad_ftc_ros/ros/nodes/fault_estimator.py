@@ -45,9 +45,9 @@ from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.ros import conversions
-from quad_ftc_ros.ros.nodes.base import QuadNode
 from quad_ftc_ros.ros.nodes.gate import OutputGate
 from quad_ftc_ros.ros.nodes.health import InputHealth, StepPace
+from quad_ftc_ros.ros.nodes.hosted import Cadence, HostedEstimatorNode
 from quad_ftc_ros.ros.nodes.main import run_node
 from quad_ftc_ros.ros.nodes.parameters import (
     declare,
@@ -58,30 +58,11 @@ from quad_ftc_ros.ros.nodes.parameters import (
 )
 
 SOURCE = 'node fault_estimator parameters'
-DIAGNOSTICS_PERIOD_NS = NS_PER_S     # the decisions are said again every 1 s of stamp time
-
-
-class DecisionCadence:
-    """When the decisions go out on /diagnostics: at the first estimate, at each change of a
-    decision, and again every DIAGNOSTICS_PERIOD_NS of stamp time."""
-
-    def __init__(self) -> None:
-        self.decisions: np.ndarray | None = None      # those said last
-        self.stamp: int | None = None                 # ... at this stamp
-
-    def due(self, decision, stamp: int) -> tuple[bool, bool]:
-        """(whether to say ``decision`` now, whether it changes decisions said before); the
-        caller that says it calls ``said``."""
-        first = self.decisions is None
-        changed = not first and bool(np.any(self.decisions != decision))
-        return first or changed or stamp - self.stamp >= DIAGNOSTICS_PERIOD_NS, changed
-
-    def said(self, decision, stamp: int) -> None:
-        self.decisions, self.stamp = np.array(decision), stamp
-
-
-class FaultEstimatorNode(QuadNode):
+class FaultEstimatorNode(HostedEstimatorNode):
     """A fault estimator between the feedback, the commands and an active law."""
+
+    failure_error = EstimatorError
+    failure_names = ('estimator', 'estimator')
 
     def __init__(self) -> None:
         super().__init__('fault_estimator')
@@ -111,13 +92,12 @@ class FaultEstimatorNode(QuadNode):
             raise ConfigError(SOURCE, exc.key, exc.reason) from None
         self.period_ns = period_ns(rate)
         self.hover = np.full(4, vehicle.hover_thrust)
-        self.failure: EstimatorError | None = None
         self.commands: dict[int, np.ndarray] = {}       # stamp -> commanded F1..F4
         self.held: deque[tuple[np.ndarray, int, float]] = deque()   # state, stamp, arrival
         self.first_stamp: int | None = None
         self.newest_stamp: int | None = None                # of the odometry come so far
         self.unpaired = 0          # wall clock: estimates made without their own command
-        self.cadence = DecisionCadence()                  # of /diagnostics
+        self.cadence = Cadence()                          # of /diagnostics
         self.pub = self.publisher('fault_estimate', JointState)
         self.stuck_pub = self.publisher('fault_stuck_thrust', JointState)
         self.diagnostics_pub = self.publisher('diagnostics', DiagnosticArray)
@@ -219,13 +199,7 @@ class FaultEstimatorNode(QuadNode):
         ready, thrusts = self.command_before(stamp, arrival)
         if not ready:
             return False
-        if self.failure is None:
-            try:
-                self.pace.timed(lambda: self.host.step(stamp, state, thrusts), stamp)
-            except EstimatorError as exc:
-                self.fail(exc)
-        estimate = self.host.last
-        self.health.answered(stamp)
+        estimate = self.step_host(stamp, state, thrusts)
         if np.any(np.asarray(estimate.decision) == STUCK):
             self.stuck_pub.publish(conversions.stuck_thrust_message(
                 estimate.stuck_thrust, stamp, out=self.stuck_msg))
@@ -242,11 +216,6 @@ class FaultEstimatorNode(QuadNode):
                                        f'{", ".join(rotors) or "none"}')
             self.cadence.said(estimate.decision, stamp)
         return True
-
-    def fail(self, exc: EstimatorError) -> None:
-        """The estimator failed: say so once; its last good estimate holds from now on."""
-        self.failure = exc
-        self.say_failure(exc, 'estimator', 'estimator', 'its last good estimate holds from now on')
 
 
 def main(args=None) -> int:

@@ -40,9 +40,9 @@ from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns
 from quad_ftc_ros.core.vehicle import VehicleParams
 from quad_ftc_ros.ros import conversions
-from quad_ftc_ros.ros.nodes.base import QuadNode
 from quad_ftc_ros.ros.nodes.gate import OutputGate
 from quad_ftc_ros.ros.nodes.health import InputHealth, StepPace
+from quad_ftc_ros.ros.nodes.hosted import Cadence, HostedEstimatorNode
 from quad_ftc_ros.ros.nodes.main import run_node
 from quad_ftc_ros.ros.nodes.parameters import (
     declare,
@@ -53,11 +53,13 @@ from quad_ftc_ros.ros.nodes.parameters import (
 )
 
 SOURCE = 'node state_estimator parameters'
-DIAGNOSTICS_PERIOD_NS = NS_PER_S     # the warnings are said again every 1 s of stamp time
 
 
-class StateEstimatorNode(QuadNode):
+class StateEstimatorNode(HostedEstimatorNode):
     """A state estimator between the rig's sensors and the delay node."""
+
+    failure_error = StateEstimatorError
+    failure_names = ('state estimator', 'state_estimator')
 
     def __init__(self) -> None:
         super().__init__('state_estimator')
@@ -83,7 +85,6 @@ class StateEstimatorNode(QuadNode):
         except ConfigError as exc:
             raise ConfigError(SOURCE, exc.key, exc.reason) from None
         self.period_ns = period_ns(rate)
-        self.failure: StateEstimatorError | None = None
         # What came and was not given to the estimator yet, in arrival order (DDS keeps it
         # within a topic): a sample, or None for one refused (it still counts).
         self.imu: list = []
@@ -95,7 +96,7 @@ class StateEstimatorNode(QuadNode):
             'long on the wall clock says imu_lost and publishes nothing [s]', low=0.0,
             read_only=True))
         self.last_imu_at: float | None = None      # [s] monotonic
-        self.said_at: int | None = None
+        self.cadence = Cadence()                          # of /diagnostics
         self.pub = self.publisher('state_estimate', Odometry)
         self.diagnostics_pub = self.publisher('diagnostics', DiagnosticArray)
         self.estimate_msg = Odometry(child_frame_id=conversions.BODY_FRAME)
@@ -169,13 +170,7 @@ class StateEstimatorNode(QuadNode):
         imu, mocap = (sorted((s for s in taken[name] if s is not None),
                              key=lambda s: s.stamp_ns) for name in ('imu', 'mocap'))
         refused = {f'{name}_invalid' for name, entries in taken.items() if None in entries}
-        if self.failure is None:
-            try:
-                self.pace.timed(lambda: self.host.step(stamp, imu, mocap), stamp)
-            except StateEstimatorError as exc:
-                self.fail(exc)
-        estimate = self.host.last
-        self.health.answered(stamp)
+        estimate = self.step_host(stamp, imu, mocap)
         self.pub.publish(conversions.odometry_from_estimate(estimate.state, estimate.std, stamp,
                                                             out=self.estimate_msg))
         self.say_warnings(stamp, tuple(sorted({*estimate.warnings, *refused})))
@@ -193,9 +188,9 @@ class StateEstimatorNode(QuadNode):
                 self.get_logger().info(f'at {stamp / NS_PER_S:.3f} s: sensor warning over: '
                                        f'{", ".join(ended)}')
             self.warnings = warnings
-        if changed or self.said_at is None or stamp - self.said_at >= DIAGNOSTICS_PERIOD_NS:
+        if self.cadence.due(warnings, stamp)[0]:
             self.diagnostics_pub.publish(self.warnings_message(stamp))
-            self.said_at = stamp
+            self.cadence.said(warnings, stamp)
 
     def warnings_message(self, stamp: int) -> DiagnosticArray:
         array = DiagnosticArray()
@@ -207,12 +202,6 @@ class StateEstimatorNode(QuadNode):
             values=[KeyValue(key=w, value='raised') for w in self.warnings])
         array.status = [status]
         return array
-
-    def fail(self, exc: StateEstimatorError) -> None:
-        """The estimator failed: say so once; its last good estimate holds from now on."""
-        self.failure = exc
-        self.say_failure(exc, 'state estimator', 'state_estimator',
-                         'its last good estimate holds from now on')
 
 
 def main(args=None) -> int:

@@ -17,7 +17,7 @@ from quad_ftc_ros.core.estimators.base import STUCK
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.evaluation.flight_fdi import Estimates, GridInputs
 from quad_ftc_ros.ros import conversions
-from quad_ftc_ros.ros.nodes.fault_estimator import DecisionCadence
+from quad_ftc_ros.ros.nodes.hosted import Cadence
 from quad_ftc_ros.ros.topics import DEFAULT_TOPICS
 
 ROLES = ('state_delayed', 'thrust_cmd', 'fault_estimate', 'fault_stuck_thrust', 'diagnostics')
@@ -63,7 +63,7 @@ def _write(writer, specs, estimates: Estimates, inputs: GridInputs, record: dict
         writer.write(connections[role], stamp, conversions.cdr_bytes(msg, specs[role].type))
         counts[role] += 1
 
-    cadence = DecisionCadence()
+    cadence = Cadence()
     after = np.vstack([inputs.commands[1:], inputs.commands[-1:]])
     for i, stamp in enumerate(int(s) for s in estimates.stamps):
         write('state_delayed', stamp, conversions.odometry_from_state(inputs.state[i], stamp))
