@@ -22,6 +22,7 @@ from quad_ftc_ros.core.closed_loop import batch_key, Result, simulate, simulate_
 from quad_ftc_ros.core.controllers.base import law_attribute
 from quad_ftc_ros.core.controllers.registry import law_factory
 from quad_ftc_ros.core.errors import QuadFtcError
+from quad_ftc_ros.core.estimators.host import steps_batches
 from quad_ftc_ros.core.scenario import Scenario
 from quad_ftc_ros.core.vehicle import ModelConfig
 
@@ -33,6 +34,12 @@ CONNECT_TIMEOUT = 10.0        # [s] to reach a scheduler given by address
 # worker for 20 s runs at 200 Hz.
 MIN_CHUNK = 16
 MAX_CHUNK = 1024
+# Fewer runs than this in a group go one by one: the batch core's cost per step (~1 ms for
+# any number of vehicles) is then more than what it saves (measured: 3 s runs of
+# paper_fig4_ftsmc batched in 1.45x the time of one by one at 8, 0.75x at 16). A fault
+# estimator that steps batches as arrays (mm) costs as much per step for one vehicle as for
+# many, so its groups are batched from two runs on.
+MIN_BATCH = 12
 
 T = TypeVar('T')
 
@@ -47,7 +54,8 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
                         on_error: Callable[[Scenario, Exception], T] | None = None) -> list[T]:
     """``evaluate`` of every run, in order, in this process: scenarios of equal duration, rate
     and controller stepped together (``simulate_batch``); with the motor model on, the sensor
-    suite, or a law that does not run batches (a plug-in may not), one by one. Only
+    suite, a law that does not run batches (a plug-in may not), or fewer than MIN_BATCH of
+    them (unless their estimator steps batches as arrays), one by one. Only
     ``signals``, those ``evaluate`` reads, are kept.
 
     A batch that raises is run again one by one, so that one bad run does not take the others
@@ -60,7 +68,8 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
     for indices in groups.values():
         group = [scenarios[i] for i in indices]
         group_config = group[0].model_config() if config is None else config
-        batchable = law_attribute(law_factory(group[0].controller.name), 'supports_batch')
+        batchable = (law_attribute(law_factory(group[0].controller.name), 'supports_batch')
+                     and (len(group) >= MIN_BATCH or steps_batches(group[0].estimator)))
         results = None
         if batchable and not group_config.rotor.enabled and not group[0].suite.enabled:
             try:

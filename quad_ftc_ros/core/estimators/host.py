@@ -101,6 +101,12 @@ def checked_estimate(name: str, stamp_ns: int, out, vehicles: int | None = None)
                          np.where(stuck_rotors, stuck, np.nan))
 
 
+def steps_batches(spec: EstimatorSpec | None) -> bool:
+    """Whether the estimator of ``spec`` steps a batch of vehicles as arrays (``batches``
+    on its factory: one estimator for all); None, the oracle, estimates nothing."""
+    return spec is not None and getattr(ESTIMATORS.factory(spec.name), 'batches', False) is True
+
+
 class EstimatorBatch:
     """The estimator of a batch of vehicles, stepped together: ``step(stamp, state (12, B),
     last_thrusts (4, B))``; ``last`` holds (4, B) arrays. An estimator whose factory
@@ -112,7 +118,7 @@ class EstimatorBatch:
                  delays) -> None:
         delays = np.asarray(delays, dtype=float)         # (12, B)
         self.vehicles = delays.shape[1]
-        self.together = getattr(ESTIMATORS.factory(spec.name), 'batches', False) is True
+        self.together = steps_batches(spec)
         if self.together:
             self.hosts = [EstimatorHost(spec, vehicle, control_rate=control_rate,
                                         delays=delays)]
