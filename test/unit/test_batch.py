@@ -127,3 +127,33 @@ def test_lockstep_delays_equal_the_stamp_search():
         state = rng.normal(size=12)
         search.push(k * period, state)
         np.testing.assert_array_equal(lockstep.push_release(state), search.release(k * period))
+
+
+def test_the_executor_batches_a_group_from_min_batch_runs_or_when_its_estimator_batches(
+        monkeypatch):
+    """A group below MIN_BATCH goes one by one (the batch core costs more than it saves
+    there), unless its fault estimator steps batches as arrays; either way each value is the
+    run's own."""
+    from quad_ftc_ros.evaluation import executor
+
+    batched: list[int] = []
+    real = executor.simulate_batch
+
+    def recording(group, *args, **kwargs):
+        batched.append(len(group))
+        return real(group, *args, **kwargs)
+
+    monkeypatch.setattr(executor, 'simulate_batch', recording)
+    base = dataclasses.replace(load_scenario('hover_fault'), duration=0.2, faults=())
+    runs = [dataclasses.replace(base, seed=seed) for seed in range(executor.MIN_BATCH)]
+    finals = executor.evaluate_in_process(lambda r: r.state[-1], runs[:-1], CONFIG,
+                                          signals=('state',))
+    assert batched == []                                   # one fewer: one by one
+    for run, final in zip(runs, finals):
+        assert_allclose(final, simulate(run, CONFIG).state[-1], rtol=0, atol=1e-9)
+    executor.evaluate_in_process(lambda r: r.state[-1], runs, CONFIG, signals=('state',))
+    assert batched == [executor.MIN_BATCH]
+    on_mm = [dataclasses.replace(run, estimator=load_scenario('hover_fault_mm').estimator)
+             for run in runs[:2]]
+    executor.evaluate_in_process(lambda r: r.state[-1], on_mm, CONFIG, signals=('state',))
+    assert batched == [executor.MIN_BATCH, 2]
