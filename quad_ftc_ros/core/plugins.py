@@ -14,10 +14,33 @@ import importlib
 from importlib.metadata import entry_points
 from typing import Any, Mapping
 
-from quad_ftc_ros.core.errors import ConfigError
+from quad_ftc_ros.core.errors import ConfigError, PluginError
 from quad_ftc_ros.core.params import config_dir, from_mapping, load_yaml, merged
 
 SPEC_KEYS = ('name', 'params')
+HOSTED_METHODS = ('update', 'reset')      # what every host calls on its plug-in
+
+
+def hosted(plugin, kind: str, name: str):
+    """A built plug-in as its host takes it (the laws', the fault and the state estimators'
+    alike): refused in one line unless it has every method of HOSTED_METHODS."""
+    for method in HOSTED_METHODS:
+        if not callable(getattr(plugin, method, None)):
+            raise ConfigError(kind, name, f'it has no {method}() method')
+    return plugin
+
+
+def updated(error: type[PluginError], name: str, stamp_ns: int, update, *args,
+            own=lambda: True):
+    """``update(stamp_ns, *args)``; whatever it raises becomes ``error``, naming the plug-in
+    and the stamp, unless ``own()`` says the failure is not the plug-in's (then it goes on
+    as it was raised)."""
+    try:
+        return update(stamp_ns, *args)
+    except Exception as exc:  # a plug-in may raise anything
+        if not own():
+            raise
+        raise error(name, stamp_ns, f'update raised {type(exc).__name__}: {exc}') from None
 
 
 @dataclasses.dataclass(frozen=True)

@@ -18,6 +18,7 @@ from quad_ftc_ros.core.controllers.registry import build_law, ControllerSpec
 from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
 from quad_ftc_ros.core.mixer import mix, MixResult
 from quad_ftc_ros.core.model import allocation
+from quad_ftc_ros.core.plugins import hosted, updated
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns, seconds_to_ns
 from quad_ftc_ros.core.vehicle import VehicleParams
@@ -55,13 +56,11 @@ class ControllerHost:
         if fallback.thrust * vehicle.hover_thrust > vehicle.max_thrust:
             raise ConfigError('controller host', 'fallback.thrust',
                               f'{fallback.thrust!r} x hover thrust exceeds F_max')
-        self.law = build_law(spec, vehicle, control_rate=control_rate, xp=xp)
+        self.law = hosted(build_law(spec, vehicle, control_rate=control_rate, xp=xp),
+                          'controller', spec.name)
         if xp is not SCALAR and not law_attribute(self.law, 'supports_batch'):
             raise ConfigError('controller', spec.name, 'does not run batches '
                               '(supports_batch is not set)')
-        for method in ('update', 'reset'):
-            if not callable(getattr(self.law, method, None)):
-                raise ConfigError('controller', spec.name, f'the law has no {method}() method')
         self.telemetry = dict(law_attribute(self.law, 'telemetry'))
         self.period_ns = period_ns(control_rate)
         self.detection_delay_ns = seconds_to_ns(law_attribute(self.law, 'detection_delay'))
@@ -90,14 +89,10 @@ class ControllerHost:
         """One control step; ``fault_k``/``stuck``: the fault state reported for the stamp
         ``stamp_ns - detection_delay`` (active laws only; None: healthy), or with ``decided``
         (the rotors a fault estimator declared) the estimate of this stamp."""
-        try:
-            out = self.law.update(stamp_ns, state, reference,
-                                  LawInputs(self.last_thrusts, fault_k, stuck, decided))
-        except Exception as exc:  # a plug-in may raise anything
-            if self.xp is SCALAR and not np.all(np.isfinite(state)):
-                raise            # math on a diverged state, not the law's fault
-            raise LawError(self.spec.name, stamp_ns,
-                           f'update raised {type(exc).__name__}: {exc}') from None
+        # math on a diverged state is not the law's fault
+        out = updated(LawError, self.spec.name, stamp_ns, self.law.update, state, reference,
+                      LawInputs(self.last_thrusts, fault_k, stuck, decided),
+                      own=lambda: self.xp is not SCALAR or bool(np.all(np.isfinite(state))))
         if not isinstance(out, LawOutput):      # a law may return the efforts alone
             out = LawOutput(out)
         if self.xp is SCALAR:

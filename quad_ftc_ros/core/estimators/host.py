@@ -13,6 +13,7 @@ import numpy as np
 from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
 from quad_ftc_ros.core.estimators.base import DECISIONS, FaultEstimate, STUCK
 from quad_ftc_ros.core.estimators.registry import build_estimator, ESTIMATORS, EstimatorSpec
+from quad_ftc_ros.core.plugins import hosted, updated
 from quad_ftc_ros.core.vehicle import VehicleParams
 
 NO_THRUST = np.full(4, np.nan)
@@ -36,11 +37,8 @@ class EstimatorHost:
         self.spec = spec
         delays = np.asarray(delays, dtype=float)
         self.vehicles = delays.shape[1] if delays.ndim == 2 else None   # None: one, (4,) out
-        self.estimator = build_estimator(spec, vehicle, control_rate=control_rate,
-                                         delays=delays)
-        for method in ('update', 'reset'):
-            if not callable(getattr(self.estimator, method, None)):
-                raise ConfigError('estimator', spec.name, f'it has no {method}() method')
+        self.estimator = hosted(build_estimator(spec, vehicle, control_rate=control_rate,
+                                                delays=delays), 'estimator', spec.name)
         self.reset()
 
     def reset(self) -> None:
@@ -51,11 +49,8 @@ class EstimatorHost:
     def step(self, stamp_ns: int, state, last_thrusts) -> FaultEstimate:
         """The estimate of this step; EstimatorError when the estimator raised or gave
         something unusable (``last`` keeps the previous, good, estimate)."""
-        try:
-            out = self.estimator.update(stamp_ns, state, last_thrusts)
-        except Exception as exc:  # a plug-in may raise anything
-            raise EstimatorError(self.spec.name, stamp_ns, f'update raised '
-                                 f'{type(exc).__name__}: {exc}') from None
+        out = updated(EstimatorError, self.spec.name, stamp_ns, self.estimator.update, state,
+                      last_thrusts)
         self.last = checked_estimate(self.spec.name, stamp_ns, out, self.vehicles)
         return self.last
 

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from quad_ftc_ros.core.errors import ConfigError, plain, PluginError
+from quad_ftc_ros.core.errors import plain, PluginError
 from quad_ftc_ros.core.model import STATE_SIZE
+from quad_ftc_ros.core.plugins import hosted, updated
 from quad_ftc_ros.core.state_estimators.base import StateEstimate
 from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS, StateEstimatorSpec
 from quad_ftc_ros.core.vehicle import VehicleParams
@@ -34,11 +35,9 @@ class StateEstimatorHost:
                  control_rate: float, initial_state) -> None:
         self.spec = spec
         self.initial_state = np.asarray(initial_state, dtype=float)
-        self.estimator = STATE_ESTIMATORS.build(spec, vehicle, control_rate=control_rate,
-                                                initial_state=self.initial_state.copy())
-        for method in ('update', 'reset'):
-            if not callable(getattr(self.estimator, method, None)):
-                raise ConfigError('state estimator', spec.name, f'it has no {method}() method')
+        self.estimator = hosted(STATE_ESTIMATORS.build(
+            spec, vehicle, control_rate=control_rate, initial_state=self.initial_state.copy()),
+            'state estimator', spec.name)
         self.reset()
 
     def reset(self) -> None:
@@ -51,11 +50,8 @@ class StateEstimatorHost:
         something unusable: ``last`` then keeps the previous estimate with an infinite std,
         no longer an estimate to fly on (the controller falls back, as on a stale one)."""
         try:
-            try:
-                out = self.estimator.update(stamp_ns, imu, mocap)
-            except Exception as exc:  # a plug-in may raise anything
-                raise StateEstimatorError(self.spec.name, stamp_ns, f'update raised '
-                                          f'{type(exc).__name__}: {exc}') from None
+            out = updated(StateEstimatorError, self.spec.name, stamp_ns, self.estimator.update,
+                          imu, mocap)
             self.last = checked_state_estimate(self.spec.name, stamp_ns, out)
         except StateEstimatorError:
             self.last = self.last._replace(std=np.full(STATE_SIZE, np.inf))
