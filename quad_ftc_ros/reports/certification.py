@@ -344,6 +344,11 @@ def measure_certification(figures_dir: Path, results_root: Path, config: ModelCo
             'stuck_case': stuck_case(config, figures_dir)}
 
 
+def runs_count(n: int) -> str:
+    """'1 run', '0 runs', '35 runs'."""
+    return f'{n} run' + ('' if n == 1 else 's')
+
+
 def _ms(value: float) -> str:
     return f'{value * 1e3:.0f}' if math.isfinite(value) else 'inf'
 
@@ -386,7 +391,7 @@ def targets(by: dict, estimator: str, heavy: list[int] | None) -> list[tuple[str
                 'bound), per noise level', f'bound <= {ALARM_BOUND:.0%}', measured, met))
     late = sum(g['late_alarms'] for (k, _), g in by['groups'].items() if k == 'healthy')
     out.append((f'... a healthy rotor declared after {LATE_ALARM:g} s', 'never',
-                f'{late} runs', late == 0))
+                runs_count(late), late == 0))
     if heavy is not None:
         out.append((f'healthy, noise-free, {HEAVIER - 1:.0%} heavier: runs with a declaration',
                     'none', f'{heavy[1]} of {heavy[0]}', heavy[1] == 0))

@@ -21,6 +21,7 @@ from quad_ftc_ros.reports.certification import (
     law_rows,
     outcome,
     render_certification,
+    runs_count,
     stuck_case_text,
     stuck_sentence,
     targets,
@@ -273,3 +274,7 @@ def test_why_the_active_law_on_mm_lost_a_run_is_said_by_what_mm_declared():
     assert holds_verdict(laws).endswith('Of the 5 it does not hold, the oracle holds 0.')
     laws['active FT-SMC on `mm`']['without_yaw']['why'] = why_lost(rows[:1], told)
     assert holds_verdict(laws).endswith('the passive law 0%.')       # none lost: nothing more
+
+
+def test_a_count_of_runs_is_said_in_the_singular_only_for_one():
+    assert [runs_count(n) for n in (0, 1, 2, 35)] == ['0 runs', '1 run', '2 runs', '35 runs']
