@@ -56,6 +56,18 @@ def uninstall(distribution: str) -> None:
     state_registry.STATE_ESTIMATORS.cache_clear()
 
 
+def installed_and_flown(doc: str, title: str, package: str, folder: Path) -> list[str]:
+    """The walkthrough's commands run as written (the first installs ``package`` from
+    examples/), the package uninstalled after: the outputs of the sim, run and compare."""
+    commands = walkthrough(doc, title)
+    assert commands[0] == f'.venv/bin/pip install examples/{package}'
+    try:
+        _, *outputs = run_as_written(commands, folder)
+    finally:
+        uninstall(package.replace('_', '-'))
+    return outputs
+
+
 def table_row(output: str, *cells: str) -> list[str]:
     """The row of a printed table that begins with ``cells``."""
     for line in output.splitlines():
@@ -65,12 +77,8 @@ def table_row(output: str, *cells: str) -> list[str]:
 
 
 def test_the_fault_estimator_example_installs_and_flies_as_its_walkthrough_says(examples):
-    commands = walkthrough('ESTIMATORS.md', 'Write a fault estimator')
-    assert commands[0] == '.venv/bin/pip install examples/quad_ftc_residual_fdi'
-    try:
-        _, sim, run, compare = run_as_written(commands, examples)
-    finally:
-        uninstall('quad-ftc-residual-fdi')
+    sim, run, compare = installed_and_flown('ESTIMATORS.md', 'Write a fault estimator',
+                                            'quad_ftc_residual_fdi', examples)
     # rotor 1 loses 30 % at 1 s: found, isolated, no false alarm, k_hat converged
     estimation = sim.split('fault estimation (residual)', 1)[1]
     assert re.search(r'isolation\s+yes', estimation) and re.search(r'false alarm\s+no', estimation)
@@ -85,12 +93,8 @@ def test_the_fault_estimator_example_installs_and_flies_as_its_walkthrough_says(
 
 
 def test_the_state_estimator_example_installs_and_flies_as_its_walkthrough_says(examples):
-    commands = walkthrough('STATE_ESTIMATION.md', 'Write a state estimator')
-    assert commands[0] == '.venv/bin/pip install examples/quad_ftc_complementary'
-    try:
-        _, sim, run, compare = run_as_written(commands, examples)
-    finally:
-        uninstall('quad-ftc-complementary')
+    sim, run, compare = installed_and_flown('STATE_ESTIMATION.md', 'Write a state estimator',
+                                            'quad_ftc_complementary', examples)
     estimation = sim.split('state estimation (complementary)', 1)[1]
     position = re.search(r'position error RMS / peak \[mm\]\s+(.*)', estimation).group(1)
     rms = [float(v) for v in position.split('/')[0].split()]
