@@ -43,7 +43,7 @@ class ResidualParams:
     threshold: float = 0.15    # fitted loss from which a rotor is declared
     release: float = 0.08      # ... and under which a declared rotor is released
     dwell: float = 0.03        # [s] the fit stays past either this long before the decision turns
-    noise: float = 0.02        # [1 N] a step's loss times its thrust: its noise, for sigma
+    noise: float = 0.02        # [N] noise of one step's solved loss times its thrust (sigma)
 
     def validate(self) -> tuple[str, str] | None:
         """(key, reason) of the first bad value, or None: quad_ftc_ros says it in one line."""
