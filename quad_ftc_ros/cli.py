@@ -280,7 +280,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from quad_ftc_ros.core.vehicle import load_model_config
     from quad_ftc_ros.evaluation.fdi import bag_fdi_metrics, ESTIMATE_TOPIC
     from quad_ftc_ros.evaluation.metrics import bag_faults, bag_metrics, bag_record
-    from quad_ftc_ros.evaluation.state_estimation import bag_state_estimation_metrics
+    from quad_ftc_ros.evaluation.state_estimation import (
+        bag_state_estimation_metrics,
+        DIAGNOSTICS_TOPIC,
+    )
     from quad_ftc_ros.reports.figures import bag_label
     from quad_ftc_ros.reports.tables import metrics_side_by_side
 
@@ -297,7 +300,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         print(metrics_side_by_side(list(fdi), list(fdi.values())))
     state = {label: bag_state_estimation_metrics(
         bag, 1.0 / float((bag_record(bag, 'scenario') or {}).get('control_rate', DEFAULT_RATE)),
-        decoded_messages(path, '/diagnostics'))
+        decoded_messages(path, DIAGNOSTICS_TOPIC))
         for label, bag, path in zip(labels, bags, args.bags) if '/quad/odom_est' in bag.topics}
     state = {label: metrics for label, metrics in state.items() if metrics is not None}
     if state:

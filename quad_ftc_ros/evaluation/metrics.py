@@ -200,12 +200,14 @@ def bag_recoverability(bag) -> Recoverability | None:
     nominal = from_mapping(VehicleParams, {key: value for key, value in vehicle.items()
                                            if key in known}, source, 'vehicle')
     plant = dataclasses.replace(nominal, **record.get('plant', {}))
-    faults = parse_faults(record.get('faults', []), source, plant.max_thrust).faults
-    return recoverability(plant, faults, float(record['duration']))
+    return recoverability(plant, bag_faults(bag, plant.max_thrust), float(record['duration']))
 
 
-def bag_faults(bag) -> list:
-    """The faults a recorded run's scenario record schedules (none without a record)."""
+def bag_faults(bag, max_thrust: float | None = None) -> list:
+    """The faults a recorded run's scenario record schedules (none without a record),
+    checked against ``max_thrust`` [N] (None: the recorded vehicle's, with the scenario's
+    plant overrides; no bound without one)."""
     vehicle, record = bag_record(bag, 'vehicle') or {}, bag_record(bag, 'scenario') or {}
-    max_thrust = {**vehicle, **record.get('plant', {})}.get('max_thrust', math.inf)
+    if max_thrust is None:
+        max_thrust = {**vehicle, **record.get('plant', {})}.get('max_thrust', math.inf)
     return parse_faults(record.get('faults', []), f'{bag.path} metadata', max_thrust).faults

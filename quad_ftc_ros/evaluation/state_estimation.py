@@ -19,8 +19,10 @@ SETTLE = 0.5       # [s] from the start, left out of the errors
 # State groups as the tables show them: label, paper-order indices, unit, scale to it.
 GROUPS = (('position', (0, 2, 4), 'mm', 1e3), ('velocity', (1, 3, 5), 'mm/s', 1e3),
           ('attitude', (6, 8, 10), 'mrad', 1e3), ('angle rates', (7, 9, 11), 'mrad/s', 1e3))
-# The topics bag_state_estimation_metrics reads.
-STATE_ESTIMATION_TOPICS = ('/quad/odom', '/quad/odom_est', '/diagnostics')
+# The topics bag_state_estimation_metrics reads as arrays; the warnings it is given are
+# DIAGNOSTICS_TOPIC's messages (bags.reader.decoded_messages).
+STATE_ESTIMATION_TOPICS = ('/quad/odom', '/quad/odom_est')
+DIAGNOSTICS_TOPIC = '/diagnostics'
 STATUS_NAME = 'state_estimator: sensors'
 
 

@@ -9,6 +9,8 @@ from typing import Sequence
 
 import numpy as np
 
+from quad_ftc_ros.evaluation.state_estimation import GROUPS as STATE_GROUPS
+
 ENVELOPE_HEADER = ['rotor 1', 'rotor 2', 'rotor 3', 'rotor 4', 'physical bound']
 COMPARISON_HEADER = ['law', 'scenario', 'settling 2 % x / y [s]', 'overshoot x / y [%]',
                      'altitude dip [m]', 'attitude peak after the fault [deg]',
@@ -108,8 +110,7 @@ def state_estimator_rows(runs: Sequence) -> list[list[str]]:
     rows = []
     for run in runs:
         m = run.state
-        groups = [m.largest(group) for group in ('position', 'velocity', 'attitude',
-                                                  'angle rates')]
+        groups = [m.largest(label) for label, *_ in STATE_GROUPS]
         raised = ', '.join(f'{name} {span:.3f}' for name, (_, span) in m.warnings.items())
         rows.append([f'`{run.estimator}`', f'`{run.scenario}`',
                      *(f'{rms * 1e3:.2f} / {peak * 1e3:.2f}' for rms, peak in groups),

@@ -20,19 +20,18 @@ class Cadence:
     and again every DIAGNOSTICS_PERIOD_NS of stamp time."""
 
     def __init__(self) -> None:
-        self.value: Any = None          # what was said last
-        self.stamp: int | None = None   # ... at this stamp
+        self.value: tuple | None = None     # what was said last, as a tuple
+        self.stamp: int | None = None       # ... at this stamp
 
     def due(self, value, stamp: int) -> tuple[bool, bool]:
         """(whether to say ``value`` now, whether it changes what was said before); the
-        caller that says it calls ``said``."""
+        caller that says it calls ``said``. ``value``: a sequence (decisions, warning names)."""
         first = self.stamp is None
-        changed = not first and not np.array_equal(np.asarray(self.value, dtype=object),
-                                                   np.asarray(value, dtype=object))
+        changed = not first and self.value != tuple(np.asarray(value).tolist())
         return first or changed or stamp - self.stamp >= DIAGNOSTICS_PERIOD_NS, changed
 
     def said(self, value, stamp: int) -> None:
-        self.value, self.stamp = np.array(value, dtype=object), stamp
+        self.value, self.stamp = tuple(np.asarray(value).tolist()), stamp
 
 
 class HostedEstimatorNode(QuadNode):

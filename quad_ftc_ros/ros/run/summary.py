@@ -63,6 +63,7 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
     from quad_ftc_ros.evaluation.metrics import bag_metrics, bag_recoverability, METRIC_TOPICS
     from quad_ftc_ros.evaluation.state_estimation import (
         bag_state_estimation_metrics,
+        DIAGNOSTICS_TOPIC,
         STATE_ESTIMATION_TOPICS,
     )
     from quad_ftc_ros.reports.tables import print_metrics
@@ -118,7 +119,7 @@ def summarize(bag: Path, scenario: Scenario, config: ModelConfig, wall: float,
         return EXIT_FAILED
     if scenario.state_estimator is not None:
         state_estimation = bag_state_estimation_metrics(
-            recorded_data, scenario.period_ns / 1e9, decoded_messages(bag, '/diagnostics'))
+            recorded_data, scenario.period_ns / 1e9, decoded_messages(bag, DIAGNOSTICS_TOPIC))
         if state_estimation is not None:
             print_metrics(f'state estimation ({scenario.state_estimator.name}), from the bag',
                           state_estimation)
