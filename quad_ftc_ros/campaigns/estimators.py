@@ -16,6 +16,7 @@ from typing import Sequence
 
 import numpy as np
 
+from quad_ftc_ros.core.errors import QuadFtcError
 from quad_ftc_ros.core.estimators.registry import ORACLE
 from quad_ftc_ros.core.scenario import load_scenario, PAPER_SCENARIOS, Scenario
 from quad_ftc_ros.evaluation.executor import evaluate_in_process
@@ -92,12 +93,16 @@ def _fly(scenarios: list[Scenario], label: str) -> tuple[list[EstimatorRun], Cos
 def compare_fault_estimators(names: Sequence[str], scenario_names: Sequence[str] = FAULT_SCENARIOS
                              ) -> Comparison:
     """Each scenario flown with each fault estimator (the scenario's law and everything else
-    kept), and the oracle's flights for the cost baseline."""
+    kept), and the oracle's flights for the cost baseline; the oracle itself is refused (it
+    estimates nothing: it is the baseline)."""
+    if ORACLE in names:
+        raise QuadFtcError(f'--estimators {ORACLE}: the oracle estimates nothing (it is the cost '
+                           'baseline); give estimators (mm, ekf or a plug-in)')
     runs, costs = [], []
     for name in (ORACLE, *names):
         flown, cost = _fly([load_scenario(s, estimator=name) for s in scenario_names], name)
         costs.append(cost)
-        if name != ORACLE or ORACLE in names:
+        if name != ORACLE:
             runs.extend(flown)
     return Comparison(runs, costs)
 

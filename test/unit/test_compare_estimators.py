@@ -128,6 +128,7 @@ def cli(*args: str) -> subprocess.CompletedProcess:
     (['bags/golden/nominal', '--plot', 'figures'], '--plot is for --estimators'),
     (['--laws', 'ftsmc', '--plot', 'figures'], '--plot is for --estimators'),
     (['--estimators', 'bogus', '--scenarios', 'nominal'], "'bogus': unknown estimator"),
+    (['--estimators', 'oracle', 'mm'], '--estimators oracle: the oracle estimates nothing'),
 ])
 def test_a_compare_that_cannot_be_is_one_line_and_exit_2(args, message):
     done = cli('compare', *args)
