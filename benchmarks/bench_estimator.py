@@ -3,10 +3,9 @@ oracle it replaces, measured in one run on this machine.
 
 - in process: `simulate` of hover_fault (aftsmc on the oracle), hover_fault_ekf (aftsmc on
   the EKF) and the same on `mm` (the multiple-model test), 20 s, 4000 steps, best of REPEATS;
-  and BATCH EKF runs stepped together
-  (`simulate_batch`, one estimator per vehicle) against the same runs one by one, and the same
-  on mm (one estimator for the batch, as arrays) with its cost per vehicle-step in a batch of
-  MM_BATCH;
+  and BATCH runs stepped together (`simulate_batch`; ekf and mm each one estimator for the
+  batch, as arrays) against the same runs one by one, with the cost per vehicle-step in a
+  batch of LARGE;
 - in the graph: `quad-ftc run` of both (separate processes, and composed), the loop's wall
   time from the plant's log; median of ROUNDS interleaved rounds.
 
@@ -28,7 +27,7 @@ from quad_ftc_ros.core.vehicle import load_model_config
 
 ROUNDS = 3
 BATCH = 16
-MM_BATCH = 256
+LARGE = 256
 PAIR = ('hover_fault', 'hover_fault_ekf')      # the oracle, the EKF; the same flight otherwise
 
 
@@ -50,20 +49,19 @@ def in_process(config) -> None:
     ekf = dataclasses.replace(scenarios[PAIR[1]], duration=5.0)
     many = [dataclasses.replace(ekf, seed=seed, faults=(dataclasses.replace(
         ekf.faults[0], rotor=1 + seed % 4, k=0.6 + 0.02 * seed),)) for seed in range(BATCH)]
-    alone = best_wall_time(lambda: [simulate(s, config) for s in many])
-    together = best_wall_time(lambda: simulate_batch(many, config))
-    print(f'  {BATCH} EKF runs of {ekf.duration:g} s: one by one {alone:.2f} s, batched '
-          f'{together:.2f} s (batched / alone: {together / alone:.2f})')
-    # mm steps a batch as arrays: one estimator for all its vehicles
-    on_mm = [dataclasses.replace(s, estimator=parse_estimator('mm', 'bench')) for s in many]
-    alone = best_wall_time(lambda: [simulate(s, config) for s in on_mm])
-    together = best_wall_time(lambda: simulate_batch(on_mm, config))
-    big = [dataclasses.replace(s, seed=s.seed + BATCH * i) for i in range(MM_BATCH // BATCH)
-           for s in on_mm]
-    large = best_wall_time(lambda: simulate_batch(big, config))
-    print(f'  {BATCH} mm runs: one by one {alone:.2f} s, batched {together:.2f} s (batched / '
-          f'alone: {together / alone:.2f}); {MM_BATCH} batched: '
-          f'{large / (MM_BATCH * ekf.steps) * 1e6:.1f} us per vehicle-step')
+    for name in ('ekf', 'mm'):
+        on = [dataclasses.replace(s, estimator=parse_estimator(name, 'bench')) for s in many]
+        alone = best_wall_time(lambda: [simulate(s, config) for s in on])
+        together = best_wall_time(lambda: simulate_batch(on, config))
+        big = [dataclasses.replace(s, seed=s.seed + BATCH * i) for i in range(LARGE // BATCH)
+               for s in on]
+        large = best_wall_time(lambda: simulate_batch(big, config))
+        per_alone = alone / (BATCH * ekf.steps) * 1e6
+        per_large = large / (LARGE * ekf.steps) * 1e6
+        print(f'  {BATCH} {name} runs of {ekf.duration:g} s: one by one {alone:.2f} s, batched '
+              f'{together:.2f} s (batched / alone: {together / alone:.2f}); {LARGE} batched: '
+              f'{per_large:.1f} us per vehicle-step against {per_alone:.1f} one by one '
+              f'({per_alone / per_large:.1f}x faster per vehicle)')
 
 
 def in_graph() -> None:

@@ -335,7 +335,7 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     first step whose law fails the host's fallback flies to the end (a batch raises it), and
     from the first whose estimator fails its last good estimate is held.
 
-    With a fault ``estimator`` (one per vehicle of a batch), the estimate of step k comes from
+    With a fault ``estimator`` (host.EstimatorBatch in a batch), the estimate of step k comes from
     that step's feedback and the thrusts commanded at step k - 1, and an active law is given
     it instead of the injector's fault state: k_hat where a rotor is declared faulty, 1
     elsewhere; a batch whose estimator fails raises it, as for a law.

@@ -37,9 +37,12 @@ MAX_CHUNK = 1024
 # Fewer runs than this in a group go one by one: the batch core's cost per step (~1 ms for
 # any number of vehicles) is then more than what it saves (measured: 3 s runs of
 # paper_fig4_ftsmc batched in 1.45x the time of one by one at 8, 0.75x at 16). A fault
-# estimator that steps batches as arrays (mm) costs as much per step for one vehicle as for
-# many, so its groups are batched from two runs on.
+# estimator that steps batches as arrays (ekf, mm) costs nearly as much per step for one
+# vehicle as for many, so its groups are batched from ARRAY_BATCH runs on (2 s runs of
+# hover_fault_ekf, one by one / batched: ekf 0.28 at 2, 1.10 at 4, 1.04 at 6, 1.52 at 8; mm
+# 0.54, 1.02, 1.71, 3.81).
 MIN_BATCH = 12
+ARRAY_BATCH = 6
 
 T = TypeVar('T')
 
@@ -55,7 +58,7 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
     """``evaluate`` of every run, in order, in this process: scenarios of equal duration, rate
     and controller stepped together (``simulate_batch``); with the motor model on, the sensor
     suite, a law that does not run batches (a plug-in may not), or fewer than MIN_BATCH of
-    them (unless their estimator steps batches as arrays), one by one. Only
+    them (ARRAY_BATCH when their estimator steps batches as arrays), one by one. Only
     ``signals``, those ``evaluate`` reads, are kept.
 
     A batch that raises is run again one by one, so that one bad run does not take the others
@@ -69,7 +72,8 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
         group = [scenarios[i] for i in indices]
         group_config = group[0].model_config() if config is None else config
         batchable = (law_attribute(law_factory(group[0].controller.name), 'supports_batch')
-                     and (len(group) >= MIN_BATCH or steps_batches(group[0].estimator)))
+                     and len(group) >= (ARRAY_BATCH if steps_batches(group[0].estimator)
+                                        else MIN_BATCH))
         results = None
         if batchable and not group_config.rotor.enabled and not group[0].suite.enabled:
             try:

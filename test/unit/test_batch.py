@@ -129,11 +129,11 @@ def test_lockstep_delays_equal_the_stamp_search():
         np.testing.assert_array_equal(lockstep.push_release(state), search.release(k * period))
 
 
-def test_the_executor_batches_a_group_from_min_batch_runs_or_when_its_estimator_batches(
+def test_the_executor_batches_from_min_batch_runs_or_array_batch_when_the_estimator_batches(
         monkeypatch):
     """A group below MIN_BATCH goes one by one (the batch core costs more than it saves
-    there), unless its fault estimator steps batches as arrays; either way each value is the
-    run's own."""
+    there), and below ARRAY_BATCH when its fault estimator steps batches as arrays; either way
+    each value is the run's own."""
     from quad_ftc_ros.evaluation import executor
 
     batched: list[int] = []
@@ -153,7 +153,12 @@ def test_the_executor_batches_a_group_from_min_batch_runs_or_when_its_estimator_
         assert_allclose(final, simulate(run, CONFIG).state[-1], rtol=0, atol=1e-9)
     executor.evaluate_in_process(lambda r: r.state[-1], runs, CONFIG, signals=('state',))
     assert batched == [executor.MIN_BATCH]
-    on_mm = [dataclasses.replace(run, estimator=load_scenario('hover_fault_mm').estimator)
-             for run in runs[:2]]
-    executor.evaluate_in_process(lambda r: r.state[-1], on_mm, CONFIG, signals=('state',))
-    assert batched == [executor.MIN_BATCH, 2]
+    for name in ('hover_fault_mm', 'hover_fault_ekf'):
+        on_array = [dataclasses.replace(run, estimator=load_scenario(name).estimator)
+                    for run in runs[:executor.ARRAY_BATCH]]
+        executor.evaluate_in_process(lambda r: r.state[-1], on_array[:-1], CONFIG,
+                                     signals=('state',))
+        assert batched == [executor.MIN_BATCH], name         # one fewer: one by one
+        executor.evaluate_in_process(lambda r: r.state[-1], on_array, CONFIG, signals=('state',))
+        assert batched == [executor.MIN_BATCH, executor.ARRAY_BATCH], name
+        batched.pop()

@@ -100,7 +100,7 @@ def test_the_scenario_key_and_its_errors():
             parse_scenario({**base, 'estimator': value}, 's')
 
 
-def test_a_batch_runs_one_estimator_per_vehicle_and_equals_each_run_alone():
+def test_a_batch_steps_one_ekf_as_arrays_and_equals_each_run_alone():
     base = dataclasses.replace(load_scenario('paper_fig4_aftsmc_ekf'), duration=3.0)
     scenarios = [dataclasses.replace(
         base, seed=seed, faults=(dataclasses.replace(base.faults[0], rotor=rotor, k=k,
@@ -118,23 +118,54 @@ def test_a_batch_runs_one_estimator_per_vehicle_and_equals_each_run_alone():
         assert result_fdi_metrics(batched).isolated == 1.0
 
 
-def test_a_failing_estimator_in_a_batch_raises_and_each_run_alone_holds_its_estimate():
+def test_the_ekf_of_a_batch_is_each_vehicles_filter_alone_through_gaps_and_a_rotor_lag():
+    """EkfBatch against one EffectivenessEkf per vehicle on the feedback of three faulty runs
+    with their own delays, with a rotor lag, a stamp answered twice and 30 ms of feedback lost:
+    every estimate, std and decision equal, step by step (and each vehicle declares its own
+    rotor, so the updates are not all skipped)."""
+    from quad_ftc_ros.core.estimators.ekf import EffectivenessEkf, EkfBatch, EkfParams
+    vehicle = dataclasses.replace(CONFIG.vehicle, motor_time_constant=0.02)
+    runs = [ekf_run('hover_fault', rotor=rotor, k=0.6, duration=2.0, level=1.0, seed=rotor)
+            for rotor in (1, 3, 4)]
+    delays = np.stack([run.scenario.delays * scale for run, scale in zip(runs, (1.0, 0.5, 2.0))],
+                      axis=1)
+    params = dataclasses.replace(EkfParams(), confidence=1.0)
+    batch = EffectivenessEkf(vehicle, params, control_rate=200.0, delays=delays)
+    assert isinstance(batch, EkfBatch)
+    alone = [EffectivenessEkf(vehicle, params, control_rate=200.0, delays=delays[:, b])
+             for b in range(3)]
+    period = runs[0].scenario.period_ns
+    last = np.full((4, 3), vehicle.hover_thrust)
+    for k in range(runs[0].scenario.steps):
+        state = np.stack([run.state_delayed[k] for run in runs], axis=1)
+        stamps = [] if 200 <= k < 206 else [k * period] + ([k * period + 1000] if k == 50 else [])
+        for stamp in stamps:
+            got = batch.update(stamp, state, last)
+            for b, ekf in enumerate(alone):
+                one = ekf.update(stamp, state[:, b], last[:, b])
+                for part, mine in zip(one[:3], got[:3]):
+                    np.testing.assert_allclose(np.asarray(mine)[:, b], part, rtol=0, atol=1e-9,
+                                               err_msg=f'step {k}')
+        last = np.stack([run.thrust_cmd[k] for run in runs], axis=1)
+    assert got.decision[:, 0].tolist() == [True, False, False, False]
+    assert got.decision[:, 1].tolist() == [False, False, True, False]
+    assert got.decision[:, 2].tolist() == [False, False, False, True]
+
+
+def test_a_failing_estimator_in_a_batch_raises_and_each_run_alone_holds_its_estimate(
+        monkeypatch):
+    from quad_ftc_ros.core.estimators.ekf import EkfBatch
     from quad_ftc_ros.core.estimators.host import EstimatorError
     scenario = dataclasses.replace(load_scenario('hover_fault_ekf'), duration=0.5)
-    original = registry.ESTIMATORS.factory('ekf').update
-
-    def failing(self, stamp_ns, state, last_thrusts):
-        if stamp_ns >= 200_000_000:
-            raise RuntimeError('diverged')
-        return original(self, stamp_ns, state, last_thrusts)
-    cls = registry.ESTIMATORS.factory('ekf')
-    cls.update = failing
-    try:
-        with pytest.raises(EstimatorError, match='diverged'):
-            simulate_batch([scenario, scenario], CONFIG)
-        alone = simulate(scenario, CONFIG)
-    finally:
-        cls.update = original
+    for cls in (registry.ESTIMATORS.factory('ekf'), EkfBatch):      # one vehicle; a batch
+        def failing(self, stamp_ns, state, last_thrusts, original=cls.update):
+            if stamp_ns >= 200_000_000:
+                raise RuntimeError('diverged')
+            return original(self, stamp_ns, state, last_thrusts)
+        monkeypatch.setattr(cls, 'update', failing)
+    with pytest.raises(EstimatorError, match='diverged'):
+        simulate_batch([scenario, scenario], CONFIG)
+    alone = simulate(scenario, CONFIG)
     assert alone.estimator_failure is not None and 'at 0.200 s' in alone.estimator_failure
 
 
@@ -360,7 +391,7 @@ def test_a_campaign_chunk_of_estimator_runs_has_the_rows_of_each_run_alone():
 def test_runs_flown_side_by_side_keep_their_fault_estimates():
     from quad_ftc_ros.campaigns.laws import fly
     base = dataclasses.replace(load_scenario('hover_fault_ekf'), duration=2.0)
-    runs = fly([base, dataclasses.replace(base, seed=5)], CONFIG)     # one batch of two
+    runs = fly([base, dataclasses.replace(base, seed=5)], CONFIG)
     for run in runs:
         assert result_fdi_metrics(run.result).isolated == 1.0
 

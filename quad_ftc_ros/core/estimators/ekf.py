@@ -14,8 +14,9 @@ fact: it is the newest angle sample carried forward with the rates measured sinc
 
 Decision: a rotor is declared faulty once 1 - k_hat exceeds ``threshold`` by ``confidence``
 standard deviations for ``dwell`` seconds, and healthy again once 1 - k_hat stays below
-``release`` for as long. The filter runs one vehicle; a batch runs one per vehicle
-(host.EstimatorBatch).
+``release`` for as long. Built with delays (12,) it is the filter of one vehicle
+(EffectivenessEkf); with delays (12, B), the same filter for B vehicles stepped as arrays
+(EkfBatch: k_hat (4, B), P (B, 4, 4)), each vehicle's numbers those of its filter alone.
 """
 
 from __future__ import annotations
@@ -25,7 +26,13 @@ import dataclasses
 import numpy as np
 
 from quad_ftc_ros.core.estimators.base import FaultEstimate
-from quad_ftc_ros.core.estimators.channels import CHANNELS, FeedbackChannels
+from quad_ftc_ros.core.estimators.channels import (
+    CHANNELS,
+    FeedbackBatch,
+    FeedbackChannels,
+    K_FLOOR,
+    OUTPUTS,
+)
 from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.vehicle import VehicleParams
 
@@ -62,11 +69,37 @@ class EkfParams:
         return None
 
 
+def measurement_variance(params: EkfParams, output: int, dt: float) -> float:
+    """The variance of one channel's acceleration: two fed-back samples' noise over a period,
+    and what the model misses."""
+    noise = params.velocity_noise if output == 2 else params.rate_noise
+    return 2.0 * (noise / dt) ** 2 + params.model_error ** 2
+
+
+def decide(params: EkfParams, dwell_steps: int, loss, std, faulty, pending):
+    """(faulty, pending) after one step of the test: a rotor (or a (4, B) batch of them)
+    changes its decision once the change has been wanted for ``dwell_steps`` steps."""
+    declare = (loss > params.threshold) & (loss - params.threshold > params.confidence * std)
+    release = loss < params.release
+    wants = np.where(faulty, ~release, declare)
+    pending = np.where(wants != faulty, pending + 1, 0)
+    flip = pending >= dwell_steps
+    return np.where(flip, wants, faulty), np.where(flip, 0, pending)
+
+
 class EffectivenessEkf(FeedbackChannels):
     """The factory the estimator host calls:
-    ``EffectivenessEkf(vehicle, params, control_rate=, delays=)``."""
+    ``EffectivenessEkf(vehicle, params, control_rate=, delays=)``; with delays (12, B) it
+    builds the EkfBatch of B vehicles (``batches``)."""
 
     Params = EkfParams
+    batches = True
+
+    def __new__(cls, vehicle: VehicleParams, params: EkfParams, *, control_rate: float,
+                delays):
+        if np.ndim(delays) == 2:
+            return EkfBatch(vehicle, params, control_rate=control_rate, delays=delays)
+        return super().__new__(cls)
 
     def __init__(self, vehicle: VehicleParams, params: EkfParams, *, control_rate: float,
                  delays) -> None:
@@ -106,8 +139,7 @@ class EffectivenessEkf(FeedbackChannels):
             return
         predicted, jacobian = self.predict(self.k_hat, seen.thrusts, seen.attitude, seen.rates,
                                            output)
-        noise = (self.params.velocity_noise if output == 2 else self.params.rate_noise)
-        variance = 2.0 * (noise / self.dt) ** 2 + self.params.model_error ** 2
+        variance = measurement_variance(self.params, output, self.dt)
         innovation_variance = float(jacobian @ self.P @ jacobian) + variance
         gain = self.P @ jacobian / innovation_variance
         self.k_hat = np.clip(self.k_hat + gain * (seen.measured - predicted), 0.0, 1.0)
@@ -116,15 +148,67 @@ class EffectivenessEkf(FeedbackChannels):
 
     def _decide(self) -> None:
         """Declare or release each rotor once the test has held for ``dwell``."""
-        p = self.params
-        loss = 1.0 - self.k_hat
         std = np.sqrt(np.maximum(np.diag(self.P), 0.0))
-        declare = (loss > p.threshold) & (loss - p.threshold > p.confidence * std)
-        release = loss < p.release
-        wants = np.where(self.faulty, ~release, declare)
-        changing = wants != self.faulty
-        self.pending = np.where(changing, self.pending + 1, 0)
-        flip = self.pending >= self.dwell_steps
-        self.faulty = np.where(flip, wants, self.faulty)
-        self.pending = np.where(flip, 0, self.pending)
+        self.faulty, self.pending = decide(self.params, self.dwell_steps, 1.0 - self.k_hat,
+                                           std, self.faulty, self.pending)
 
+
+class EkfBatch(FeedbackBatch):
+    """EffectivenessEkf of B vehicles, each with its own delays (12, B), stepped as arrays:
+    the same scalar updates, channel after channel, each on every vehicle whose channel
+    measured this step (the others keep their filter as it was)."""
+
+    Params = EkfParams
+
+    def __init__(self, vehicle: VehicleParams, params: EkfParams, *, control_rate: float,
+                 delays) -> None:
+        self.params = params
+        self.dwell_steps = max(1, int(round(params.dwell * control_rate)))
+        super().__init__(vehicle, control_rate=control_rate, delays=delays)
+        self.variance = np.array([measurement_variance(params, output, self.dt)
+                                  for output in OUTPUTS])
+        self.reset()
+
+    def reset(self) -> None:
+        """Healthy, sure of it to ``initial_std``; no history."""
+        self.clear()
+        b = self.vehicles
+        self.k_hat = np.ones((4, b))
+        self.P = np.repeat(np.eye(4)[None] * self.params.initial_std ** 2, b, axis=0)
+        self.faulty = np.zeros((4, b), dtype=bool)
+        self.pending = np.zeros((4, b), dtype=int)
+
+    def update(self, stamp_ns: int, state, last_thrusts) -> FaultEstimate:
+        """The estimates of this step, (4, B) each."""
+        last = self.step
+        step = self.advance(stamp_ns, np.asarray(state, dtype=float),
+                            np.asarray(last_thrusts, dtype=float))
+        if step is None:
+            return self._estimate()
+        self.P += np.eye(4) * self.params.process_noise ** 2 * self.dt * (step - last)
+        seen = self.channels(step)
+        for c in range(len(CHANNELS)):
+            self._measure(seen, c)
+        std = np.sqrt(np.maximum(np.diagonal(self.P, axis1=1, axis2=2).T, 0.0))
+        self.faulty, self.pending = decide(self.params, self.dwell_steps, 1.0 - self.k_hat,
+                                           std, self.faulty, self.pending)
+        return self._estimate()
+
+    def _estimate(self) -> FaultEstimate:
+        std = np.sqrt(np.diagonal(self.P, axis1=1, axis2=2).T)
+        return FaultEstimate(self.k_hat.copy(), std.copy(), self.faulty.copy())
+
+    def _measure(self, seen, c: int) -> None:
+        """Channel ``c``'s scalar update of every vehicle that measured it."""
+        thrusts = seen.thrusts                                  # (4 rotors, 4, B)
+        produced = np.maximum(self.k_hat, K_FLOOR)[:, None, :] * thrusts
+        predicted, linear, by_speed = self.predict_parts(produced, seen.attitude, seen.rates)
+        jacobian = (self.by_thrust(linear, by_speed, produced) * thrusts)[:, c].T   # (B, 4)
+        p_j = np.einsum('bij,bj->bi', self.P, jacobian)
+        gain = p_j / (np.einsum('bi,bi->b', jacobian, p_j) + self.variance[c])[:, None]
+        innovation = seen.measured[c] - predicted[c]
+        ok = seen.ok[c]
+        k_hat = np.clip(self.k_hat + gain.T * innovation, 0.0, 1.0)
+        P = self.P - gain[:, :, None] * np.einsum('bj,bji->bi', jacobian, self.P)[:, None, :]
+        self.k_hat = np.where(ok, k_hat, self.k_hat)
+        self.P = np.where(ok[:, None, None], 0.5 * (P + np.swapaxes(P, 1, 2)), self.P)
