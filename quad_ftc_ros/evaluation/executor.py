@@ -40,9 +40,9 @@ MAX_CHUNK = 1024
 # estimator that steps batches as arrays (ekf, mm) costs nearly as much per step for one
 # vehicle as for many, so its groups are batched from ARRAY_BATCH runs on (2 s runs of
 # hover_fault_ekf, one by one / batched: ekf 0.28 at 2, 1.10 at 4, 1.04 at 6, 1.52 at 8; mm
-# 0.54, 1.02, 1.71, 3.81).
+# 0.54, 1.02, 1.71, 3.81; the paper's four 20 s scenarios on mm, 1 / 0.66 at 4).
 MIN_BATCH = 12
-ARRAY_BATCH = 6
+ARRAY_BATCH = 4
 
 T = TypeVar('T')
 

@@ -22,6 +22,7 @@ from quad_ftc_ros.reports.fdi import measure_fdi, render_fdi
 from quad_ftc_ros.reports.flight_logs import measure_flight_logs, render_flight_logs
 from quad_ftc_ros.reports.laws import measure_laws, render_laws
 from quad_ftc_ros.reports.paper import measure_paper, render_paper
+from quad_ftc_ros.reports.rig import measure_rig, render_rig
 from quad_ftc_ros.reports.robustness import measure_robustness, render_robustness
 from quad_ftc_ros.reports.state_estimation import (
     measure_state_estimation,
@@ -31,7 +32,7 @@ from quad_ftc_ros.reports.state_estimation import (
 RENDERERS = {'paper': render_paper, 'laws': render_laws, 'robustness': render_robustness,
              'campaigns': render_campaigns, 'fdi': render_fdi,
              'certification': render_certification,
-             'state_estimation': render_state_estimation,
+             'state_estimation': render_state_estimation, 'rig': render_rig,
              'flight_logs': render_flight_logs}     # in the page's order
 
 
@@ -62,6 +63,7 @@ def measure(results_dir: Path, bag_dir: Path, *, started: float) -> list[Path]:
         section('certification', lambda: measure_certification(figures_dir,
                                                                bag_dir / 'campaigns', config))
         section('state_estimation', lambda: measure_state_estimation(config))
+        section('rig', lambda: measure_rig(bag_dir / 'campaigns', config))
         section('flight_logs', measure_flight_logs)
     measured['paper'].update(minutes=(time.monotonic() - started) / 60, cores=os.cpu_count())
     results.save(results_dir, 'paper', measured['paper'])
