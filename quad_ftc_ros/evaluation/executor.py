@@ -22,7 +22,7 @@ from quad_ftc_ros.core.closed_loop import batch_key, Result, simulate, simulate_
 from quad_ftc_ros.core.controllers.base import law_attribute
 from quad_ftc_ros.core.controllers.registry import law_factory
 from quad_ftc_ros.core.errors import QuadFtcError
-from quad_ftc_ros.core.estimators.host import steps_batches
+from quad_ftc_ros.core.estimators.host import array_batch_from
 from quad_ftc_ros.core.scenario import Scenario
 from quad_ftc_ros.core.vehicle import ModelConfig
 
@@ -37,10 +37,9 @@ MAX_CHUNK = 1024
 # Fewer runs than this in a group go one by one: the batch core's cost per step (~1 ms for
 # any number of vehicles) is then more than what it saves (measured: 3 s runs of
 # paper_fig4_ftsmc batched in 1.45x the time of one by one at 8, 0.75x at 16). A fault
-# estimator that steps batches as arrays (ekf, mm) costs nearly as much per step for one
-# vehicle as for many, so its groups are batched from ARRAY_BATCH runs on (2 s runs of
-# hover_fault_ekf, one by one / batched: ekf 0.28 at 2, 1.10 at 4, 1.04 at 6, 1.52 at 8; mm
-# 0.54, 1.02, 1.71, 3.81; the paper's four 20 s scenarios on mm, 1 / 0.66 at 4).
+# estimator that steps batches as arrays costs less per vehicle the more vehicles it steps at
+# once, so its groups are batched from as few runs as its factory's ``batch_from`` says (ekf 8,
+# mm 4: measured there), ARRAY_BATCH for one that says none.
 MIN_BATCH = 12
 ARRAY_BATCH = 4
 
@@ -58,7 +57,8 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
     """``evaluate`` of every run, in order, in this process: scenarios of equal duration, rate
     and controller stepped together (``simulate_batch``); with the motor model on, the sensor
     suite, a law that does not run batches (a plug-in may not), or fewer than MIN_BATCH of
-    them (ARRAY_BATCH when their estimator steps batches as arrays), one by one. Only
+    them (fewer than its ``batch_from`` when their estimator steps batches as arrays),
+    one by one. Only
     ``signals``, those ``evaluate`` reads, are kept.
 
     A batch that raises is run again one by one, so that one bad run does not take the others
@@ -71,9 +71,9 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
     for indices in groups.values():
         group = [scenarios[i] for i in indices]
         group_config = group[0].model_config() if config is None else config
+        fewest = array_batch_from(group[0].estimator, ARRAY_BATCH) or MIN_BATCH
         batchable = (law_attribute(law_factory(group[0].controller.name), 'supports_batch')
-                     and len(group) >= (ARRAY_BATCH if steps_batches(group[0].estimator)
-                                        else MIN_BATCH))
+                     and len(group) >= fewest)
         results = None
         if batchable and not group_config.rotor.enabled and not group[0].suite.enabled:
             try:

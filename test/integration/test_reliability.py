@@ -670,13 +670,13 @@ def test_strangers_on_a_chosen_domain_are_refused_before_the_run_or_warned_witho
 
 # --- a long run ------------------------------------------------------------------------------
 
-def test_ten_simulated_minutes_keep_every_process_memory_flat(tmp_path):
+def test_five_simulated_minutes_keep_every_process_memory_flat(tmp_path):
     import psutil
 
     from quad_ftc_ros.bags.reader import message_counts
 
-    scenario = tmp_path / 'ten_minutes.yaml'
-    scenario.write_text(SHORT.format(duration=600.0))
+    scenario = tmp_path / 'five_minutes.yaml'
+    scenario.write_text(SHORT.format(duration=300.0))
     bag = tmp_path / 'bag'
     run = Run(str(scenario), '--bag', str(bag), '--composed', '--compression', 'zstd',
               '--markers-every', '0')
@@ -696,7 +696,8 @@ def test_ten_simulated_minutes_keep_every_process_memory_flat(tmp_path):
         samples.append((written, rss))
         time.sleep(0.5)
     assert run.wait() == 0, run.text()
-    # after the first simulated minute (a tenth of the bag), no process grows by 10 MB
+    # after the first 30 simulated seconds (a tenth of the bag), no process grows by 10 MB
+    # (a leak of 40 kB per simulated second would; an hour is benchmarks/bench_long.py's)
     final = max(written for written, _ in samples)
     baseline = next(s for s in samples if s[0] >= final / 10)
     for pid, start_rss in baseline[1].items():
@@ -704,7 +705,7 @@ def test_ten_simulated_minutes_keep_every_process_memory_flat(tmp_path):
         assert max(later) - start_rss < 10.0, (pid, start_rss, max(later))
     assert len(baseline[1]) >= 2                # the entry script and the composed process
     counts = message_counts(bag)
-    assert all(counts[t] == 120_000 for t in PER_STEP_TOPICS), counts
+    assert all(counts[t] == 60_000 for t in PER_STEP_TOPICS), counts
 
 
 # --- logs and the user's home ------------------------------------------------------------------

@@ -12,6 +12,8 @@ from quad_ftc_ros.core.closed_loop import SIGNALS, simulate, simulate_batch
 from quad_ftc_ros.core.controllers.registry import parse_controller
 from quad_ftc_ros.core.delays import delay_vector, LockstepDelays, StateDelayLine, TABLE_I
 from quad_ftc_ros.core.disturbance import Disturbance
+from quad_ftc_ros.core.estimators import registry
+from quad_ftc_ros.core.estimators.registry import parse_estimator
 from quad_ftc_ros.core.faults import Fault
 from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.reference import Reference
@@ -129,11 +131,11 @@ def test_lockstep_delays_equal_the_stamp_search():
         np.testing.assert_array_equal(lockstep.push_release(state), search.release(k * period))
 
 
-def test_the_executor_batches_from_min_batch_runs_or_array_batch_when_the_estimator_batches(
+def test_the_executor_batches_from_min_batch_runs_or_from_the_estimators_batch_from(
         monkeypatch):
     """A group below MIN_BATCH goes one by one (the batch core costs more than it saves
-    there), and below ARRAY_BATCH when its fault estimator steps batches as arrays; either way
-    each value is the run's own."""
+    there), and below its factory's batch_from (ARRAY_BATCH when it says none) when its fault
+    estimator steps batches as arrays; either way each value is the run's own."""
     from quad_ftc_ros.evaluation import executor
 
     batched: list[int] = []
@@ -153,12 +155,18 @@ def test_the_executor_batches_from_min_batch_runs_or_array_batch_when_the_estima
         assert_allclose(final, simulate(run, CONFIG).state[-1], rtol=0, atol=1e-9)
     executor.evaluate_in_process(lambda r: r.state[-1], runs, CONFIG, signals=('state',))
     assert batched == [executor.MIN_BATCH]
-    for name in ('hover_fault_mm', 'hover_fault_ekf'):
-        on_array = [dataclasses.replace(run, estimator=load_scenario(name).estimator)
-                    for run in runs[:executor.ARRAY_BATCH]]
+
+    def batched_from(name: str, fewest: int) -> None:
+        on_array = [dataclasses.replace(run, estimator=parse_estimator(name, 'test'))
+                    for run in runs[:fewest]]
         executor.evaluate_in_process(lambda r: r.state[-1], on_array[:-1], CONFIG,
                                      signals=('state',))
         assert batched == [executor.MIN_BATCH], name         # one fewer: one by one
         executor.evaluate_in_process(lambda r: r.state[-1], on_array, CONFIG, signals=('state',))
-        assert batched == [executor.MIN_BATCH, executor.ARRAY_BATCH], name
+        assert batched == [executor.MIN_BATCH, fewest], name
         batched.pop()
+
+    for name in ('mm', 'ekf'):
+        batched_from(name, registry.ESTIMATORS.factory(name).batch_from)
+    monkeypatch.delattr(registry.ESTIMATORS.factory('ekf'), 'batch_from')
+    batched_from('ekf', executor.ARRAY_BATCH)              # a factory that says none

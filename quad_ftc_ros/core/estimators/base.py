@@ -11,8 +11,9 @@ It is built by a factory called as ``factory(vehicle, params, control_rate=..., 
 (``delays``: the 12 delays [s] of the feedback it is given, which it needs to know when each
 component was measured); the factory carries ``Params``, a frozen dataclass with ``validate()``.
 A factory whose ``batches`` is True steps a batch of vehicles as arrays: built once with delays
-(12, B), updated with (12, B) feedback and (4, B) thrusts, it returns (4, B) parts; any other
-is built once per vehicle of a batch.
+(12, B), updated with (12, B) feedback and (4, B) thrusts, it returns (4, B) parts (its
+``batch_from``, an int, says from how many runs a batch is worth it: campaigns run smaller
+groups one by one); any other is built once per vehicle of a batch.
 """
 
 from __future__ import annotations

@@ -94,6 +94,9 @@ class EffectivenessEkf(FeedbackChannels):
 
     Params = EkfParams
     batches = True
+    # From 8 runs a batch costs less than its runs one by one (4 s of paper_fig4_dsf, one by
+    # one / batched: 0.63 at 4, 1.34 at 8, 1.85 at 12; 35x per vehicle at 256).
+    batch_from = 8
 
     def __new__(cls, vehicle: VehicleParams, params: EkfParams, *, control_rate: float,
                 delays):

@@ -102,6 +102,15 @@ def steps_batches(spec: EstimatorSpec | None) -> bool:
     return spec is not None and getattr(ESTIMATORS.factory(spec.name), 'batches', False) is True
 
 
+def array_batch_from(spec: EstimatorSpec | None, default: int) -> int | None:
+    """The fewest runs from which a group on the estimator of ``spec`` is worth stepping as
+    one batch of arrays: its factory's ``batch_from``, or ``default`` when it says none; None
+    when it does not step batches as arrays."""
+    if not steps_batches(spec):
+        return None
+    return int(getattr(ESTIMATORS.factory(spec.name), 'batch_from', default))
+
+
 class EstimatorBatch:
     """The estimator of a batch of vehicles, stepped together: ``step(stamp, state (12, B),
     last_thrusts (4, B))``; ``last`` holds (4, B) arrays. An estimator whose factory

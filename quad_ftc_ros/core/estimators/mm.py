@@ -121,6 +121,8 @@ class MultipleModel(FeedbackBatch):
 
     Params = MmParams
     batches = True
+    # 4 s of paper_fig4_dsf, one by one / batched: 1.93 at 4, 3.61 at 8
+    batch_from = 4
 
     def __init__(self, vehicle: VehicleParams, params: MmParams, *, control_rate: float,
                  delays) -> None:
