@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from quad_ftc_ros.campaigns import engine
 from quad_ftc_ros.campaigns.spec import Campaign, load_campaign
 from quad_ftc_ros.core.vehicle import ModelConfig
+from quad_ftc_ros.reports.campaigns import flown
 from quad_ftc_ros.reports.tables import computed_phrase, render_table
 from quad_ftc_ros.reports.verdicts import share_claim
 
@@ -61,44 +61,34 @@ def cell_figures(estimated: dict, truth: dict, cells: int) -> list[dict]:
     tracks = np.array(estimated['tracks'], dtype=bool)
     truth_tracks = np.array([bool(on_truth[run_id]) for run_id in estimated['run_id']])
     errors = np.array([status == 'error' for status in estimated['status']])
+    position, attitude, stale = (np.array(estimated[name], dtype=float) for name in
+                                 ('est_position_rms', 'est_attitude_rms', 'stale_time'))
     out = []
-    for i in range(cells):
-        mask = cell == i
-        position = np.array(estimated['est_position_rms'], dtype=float)[mask]
-        attitude = np.array(estimated['est_attitude_rms'], dtype=float)[mask]
-        stale = np.array(estimated['stale_time'], dtype=float)[mask]
+    for mask in (cell == i for i in range(cells)):
         out.append({
             'runs': int(mask.sum()), 'errors': int(errors[mask].sum()),
             'tracks': float(tracks[mask].mean()), 'truth_tracks': float(truth_tracks[mask].mean()),
             'lost': int((truth_tracks & ~tracks)[mask].sum()),
             'gained': int((tracks & ~truth_tracks)[mask].sum()),
-            'position_median': float(np.nanmedian(position)),
-            'position_p95': float(np.nanpercentile(position, 95)),
-            'attitude_median': float(np.nanmedian(attitude)),
-            'stale_median': float(np.nanmedian(stale)), 'stale_max': float(np.nanmax(stale))})
+            'position_median': float(np.nanmedian(position[mask])),
+            'position_p95': float(np.nanpercentile(position[mask], 95)),
+            'attitude_median': float(np.nanmedian(attitude[mask])),
+            'stale_median': float(np.nanmedian(stale[mask])),
+            'stale_max': float(np.nanmax(stale[mask]))})
     return out
-
-
-def _about(campaign: Campaign, done: dict) -> dict:
-    return {'size': campaign.size, 'computed': done['computed'], 'wall': done['wall'],
-            'workers': done['workers']}
 
 
 def measure_rig(results_root: Path, config: ModelConfig) -> dict:
     """Run rig_mc and its true-state twin into ``results_root``; the numbers."""
     print(f'{CAMPAIGN}: the rig\'s sensors varied (Dask, this machine)', flush=True)
     campaign = load_campaign(CAMPAIGN)
-    twin = on_the_true_state(campaign)
-    done = {c.name: engine.run_campaign(c, results_root / c.name, config, resume=True)
-            for c in (campaign, twin)}
-    columns = {c.name: engine.read_results(results_root / c.name).to_pydict()
-               for c in (campaign, twin)}
+    estimated, on_estimate = flown(campaign, results_root, config)
+    truth, on_truth = flown(on_the_true_state(campaign), results_root, config)
     labels = [fault_label(faults) for faults in campaign.grid[CELLS]]
     return {'description': campaign.description, 'draws': campaign.draws,
             'seed': campaign.seed, 'labels': labels,
-            'cells': cell_figures(columns[CAMPAIGN], columns[TRUE_STATE], len(labels)),
-            'estimated': _about(campaign, done[CAMPAIGN]),
-            'true_state': _about(twin, done[TRUE_STATE]),
+            'cells': cell_figures(estimated, truth, len(labels)),
+            'estimated': on_estimate, 'true_state': on_truth,
             'results_root': str(results_root)}
 
 

@@ -198,8 +198,8 @@ class EkfBatch(FeedbackBatch):
         return self._estimate()
 
     def _estimate(self) -> FaultEstimate:
-        std = np.sqrt(np.diagonal(self.P, axis1=1, axis2=2).T)
-        return FaultEstimate(self.k_hat.copy(), std.copy(), self.faulty.copy())
+        std = np.sqrt(np.diagonal(self.P, axis1=1, axis2=2).T)      # a new array
+        return FaultEstimate(self.k_hat.copy(), std, self.faulty.copy())
 
     def _measure(self, seen, c: int) -> None:
         """Channel ``c``'s scalar update of every vehicle that measured it."""
