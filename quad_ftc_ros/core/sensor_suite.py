@@ -341,16 +341,18 @@ class SensorSuite:
         self.last_mocap: MocapSample | None = None
         self._faults = {sensor: [f for f in model.faults if f.sensor == sensor]
                         for sensor in SENSORS}
+        self._bias_faults = [f for f in self._faults['imu'] if f.kind == 'bias_step']
 
     def _fault(self, sensor: str, kind: str, stamp_ns: int) -> bool:
         return any(f.kind == kind and f.active(stamp_ns) for f in self._faults[sensor])
 
-    def _bias_steps(self, stamp_ns: int) -> np.ndarray:
-        steps = np.zeros(6)
-        for fault in self._faults['imu']:
-            if fault.kind == 'bias_step' and fault.active(stamp_ns):
+    def _bias_steps(self, stamp_ns: int) -> tuple[float, ...]:
+        """What the active bias steps add to the six IMU channels at ``stamp_ns``."""
+        steps = [0.0] * 6
+        for fault in self._bias_faults:
+            if fault.active(stamp_ns):
                 steps[IMU_CHANNELS.index(fault.channel)] += fault.value
-        return steps
+        return tuple(steps)
 
     def deliver(self, k: int, state: np.ndarray, sampled) -> SensorStep:
         """What step k publishes (see the class)."""
@@ -369,9 +371,12 @@ class SensorSuite:
         return SensorStep(imu, mocap)
 
     def _imu(self, k: int, sampled) -> list[ImuSample]:
+        # on floats: numpy's per-call cost on 3-vectors was most of a run's sensor time
         model, n = self.model.imu, self.imu_samples_per_step
-        noise = normals(self.draws(k)[:self._imu_slots]).reshape(n, 6)
-        gyro_bias, accel_bias = np.array(model.gyro_bias), np.array(model.accel_bias)
+        noise = normals(self.draws(k)[:self._imu_slots]).reshape(n, 6).tolist()
+        bgx, bgy, bgz = model.gyro_bias
+        bax, bay, baz = model.accel_bias
+        gyro_noise, accel_noise = model.gyro_noise, model.accel_noise
         out = []
         for j, (state, world_accel) in enumerate(sampled):
             stamp = k * self.period_ns + (j + 1) * self.period_ns // n
@@ -382,14 +387,17 @@ class SensorSuite:
                 out.append(frozen)
                 self.last_imu = frozen
                 continue
-            _, _, _, _, _, _, roll, droll, pitch, dpitch, yaw, dyaw = (float(v) for v in state)
-            rates = np.array(euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw)))
-            force = np.asarray(world_accel, dtype=float) + (0.0, 0.0, self.gravity)
-            specific = _world_to_body(roll, pitch, yaw, force)
-            steps = self._bias_steps(stamp)
-            gyro = rates + gyro_bias + model.gyro_noise * noise[j, :3] + steps[:3]
-            accel = specific + accel_bias + model.accel_noise * noise[j, 3:] + steps[3:]
-            sample = ImuSample(stamp, tuple(map(float, gyro)), tuple(map(float, accel)))
+            _, _, _, _, _, _, roll, droll, pitch, dpitch, yaw, dyaw = state.tolist()
+            p, q, r = euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw))
+            ax, ay, az = (float(a) for a in world_accel)
+            fx, fy, fz = _world_to_body(roll, pitch, yaw, (ax, ay, az + self.gravity))
+            s1, s2, s3, s4, s5, s6 = self._bias_steps(stamp)
+            w = noise[j]
+            gyro = (p + bgx + gyro_noise * w[0] + s1, q + bgy + gyro_noise * w[1] + s2,
+                    r + bgz + gyro_noise * w[2] + s3)
+            accel = (fx + bax + accel_noise * w[3] + s4, fy + bay + accel_noise * w[4] + s5,
+                     fz + baz + accel_noise * w[5] + s6)
+            sample = ImuSample(stamp, gyro, accel)
             out.append(sample)
             self.last_imu = sample
         return out
@@ -416,10 +424,13 @@ class SensorSuite:
         return self.last_mocap
 
 
-def _world_to_body(roll: float, pitch: float, yaw: float, vector) -> np.ndarray:
+def _world_to_body(roll: float, pitch: float, yaw: float,
+                   vector: tuple[float, float, float]) -> tuple[float, float, float]:
     """R^T v: a world (ENU) vector in base_link (FLU)."""
-    rows = np.array(rotation_matrix(roll, pitch, yaw))
-    return rows.T @ np.asarray(vector, dtype=float)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_matrix(roll, pitch, yaw)
+    x, y, z = vector
+    return (r00 * x + r10 * y + r20 * z, r01 * x + r11 * y + r21 * z,
+            r02 * x + r12 * y + r22 * z)
 
 
 def imu_array(samples: list[ImuSample]) -> np.ndarray:

@@ -150,7 +150,13 @@ def node_from(error: np.ndarray, base: _Node) -> _Node:
     """The nominal node moved by a 15-entry error state (R_true = R Exp(dtheta))."""
     return _Node(base.stamp, base.p + error[0:3], base.v + error[3:6],
                  base.r @ _exp(error[6:9]), base.bg + error[9:12], base.ba + error[12:15],
-                 base.cov, None)
+                 base.cov, None, None, 0)
+
+
+def transition(ekf: InertialEkf, node: _Node, sample: ImuSample, dt: float):
+    """(p, v, R, Phi) of ``node`` propagated by ``sample`` over ``dt`` seconds."""
+    done = ekf._propagate(node, sample, node.stamp + round(dt * 1e9))
+    return done.p, done.v, done.r, done.phi
 
 
 def error_between(node: _Node, moved) -> np.ndarray:
@@ -164,18 +170,18 @@ def test_the_inertial_jacobian_is_the_derivative_to_first_order_in_dt():
     ekf = InertialEkf(VEHICLE, InertialEkfParams(), control_rate=RATE, initial_state=np.zeros(12))
     rng = np.random.default_rng(5)
     base = _Node(0, rng.normal(size=3), rng.normal(size=3), _exp(rng.normal(0, 0.5, 3)),
-                 rng.normal(0, 0.02, 3), rng.normal(0, 0.2, 3), np.eye(15), None)
+                 rng.normal(0, 0.02, 3), rng.normal(0, 0.2, 3), np.eye(15), None, None, 0)
     sample = ImuSample(0, tuple(rng.normal(0, 1.0, 3)), (0.5, -0.3, 9.9))
     worst = []
     for dt in (1e-2, 1e-3):
-        *nominal, phi = ekf._transition(base, sample, dt)
+        *nominal, phi = transition(ekf, base, sample, dt)
         numeric = np.zeros((9, 15))
         step = 1e-7
         for i in range(15):
             e = np.zeros(15)
             e[i] = step
-            plus = error_between(nominal, ekf._transition(node_from(e, base), sample, dt)[:3])
-            minus = error_between(nominal, ekf._transition(node_from(-e, base), sample, dt)[:3])
+            plus = error_between(nominal, transition(ekf, node_from(e, base), sample, dt)[:3])
+            minus = error_between(nominal, transition(ekf, node_from(-e, base), sample, dt)[:3])
             numeric[:, i] = (plus - minus)[:9] / (2 * step)
         worst.append(np.max(np.abs(numeric - phi[:9])))
         assert worst[-1] < 20.0 * dt ** 2, (dt, worst[-1])
@@ -220,3 +226,119 @@ def test_the_inertial_ekf_learns_its_biases_on_a_manoeuvre(seed, monkeypatch):
     np.testing.assert_allclose(learnt['ba'], MANOEUVRE['sensors']['imu']['accel_bias'],
                                atol=0.04)
     assert not result.stale.any() and set(result.sensor_warnings) <= {'', 'mocap_rejected'}
+
+
+class FullyRepropagated(InertialEkf):
+    """The filter as it would be with every state after a pose propagated again from the
+    fused one through its samples (what the carried correction stands for)."""
+
+    def _corrected(self, base, fused, after, *, within):
+        return self._propagated(fused, after)
+
+
+class NotCarried(InertialEkf):
+    """A fusion that reaches no later state (the correction dropped)."""
+
+    def _corrected(self, base, fused, after, *, within):
+        return after
+
+
+class NotCaughtUp(InertialEkf):
+    """Corrections carried to the newest state only, never to those between."""
+
+    def _catch_up(self, i):
+        pass
+
+
+@pytest.fixture(scope='module')
+def manoeuvre_inputs() -> list[tuple]:
+    """Every update call of the inertial EKF on the manoeuvre: (stamp, imu, mocap)."""
+    calls = []
+    update = InertialEkf.update
+
+    def record(self, stamp_ns, imu, mocap):
+        calls.append((stamp_ns, list(imu), list(mocap)))
+        return update(self, stamp_ns, imu, mocap)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(InertialEkf, 'update', record)
+        simulate(parse_scenario({**MANOEUVRE, 'duration': 4.0, 'seed': 3}, 'manoeuvre'),
+                 CONFIG)
+    return calls
+
+
+def replayed(kind, calls, shift_ns: int = 0):
+    """The estimates (N, 12) and stds of a filter of ``kind`` fed ``calls``, each pose's stamp
+    moved ``shift_ns`` earlier (between two IMU samples), and the filter."""
+    ekf = kind(VEHICLE, InertialEkfParams(), control_rate=RATE, initial_state=np.zeros(12))
+    out = [ekf.update(stamp, imu, [pose._replace(stamp_ns=pose.stamp_ns - shift_ns)
+                                   for pose in mocap])
+           for stamp, imu, mocap in calls]
+    return np.array([e.state for e in out]), np.array([e.std for e in out]), ekf
+
+
+@pytest.mark.parametrize('shift_ns', [0, 400_000])
+def test_a_late_pose_carried_forward_is_the_full_re_propagation_to_first_order(
+        manoeuvre_inputs, shift_ns):
+    """Poses 12 ms late (on an IMU sample's stamp, or 0.4 ms before one) on an 8 m/s^2
+    manoeuvre: the correction carried through the stored transitions gives the estimate of
+    propagating every later state again, to a few micrometres and microradians; dropping
+    the carry, or the catch-up of the states between, misses by far more."""
+    full, full_std, _ = replayed(FullyRepropagated, manoeuvre_inputs, shift_ns)
+    carried, carried_std, _ = replayed(InertialEkf, manoeuvre_inputs, shift_ns)
+    position, attitude = [0, 2, 4], [6, 8, 10]
+
+    def misses(estimate):
+        return (np.abs(estimate[:, position] - full[:, position]).max(),
+                np.abs(estimate[:, attitude] - full[:, attitude]).max())
+    assert max(misses(carried)) < 2e-5, misses(carried)
+    # (a pose between two samples splits the full re-propagation's first step in two, which
+    # adds a little less velocity noise: 0.2 % of a velocity std at most)
+    np.testing.assert_allclose(carried_std, full_std, rtol=3e-3)
+    assert np.isfinite(carried_std).all()
+    for broken in (NotCarried, NotCaughtUp):
+        with np.errstate(invalid='ignore'):     # (a broken filter's covariance may fail)
+            estimate = replayed(broken, manoeuvre_inputs, shift_ns)[0]
+        assert max(misses(estimate)) > 2e-4, broken
+
+
+def test_a_late_pose_costs_no_propagation_of_the_states_after_it(manoeuvre_inputs):
+    """Each IMU sample is propagated once, and each pose adds at most two (to its stamp
+    and on to the next sample, when it falls between two), but for the first, which moves
+    the prior and so propagates again the 15 samples since it; the full re-propagation
+    would add one per sample since each pose (~15 at 12 ms of latency)."""
+    samples = sum(len(imu) for _, imu, _ in manoeuvre_inputs)
+    poses = sum(len(mocap) for _, _, mocap in manoeuvre_inputs)
+    counts = {}
+    for kind in (InertialEkf, FullyRepropagated):
+        propagate = kind._propagate
+        calls = [0]
+
+        def counted(self, *args, _propagate=propagate):
+            calls[0] += 1
+            return _propagate(self, *args)
+
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(kind, '_propagate', counted)
+            replayed(kind, manoeuvre_inputs, 400_000)
+        counts[kind] = calls[0]
+    assert counts[InertialEkf] <= samples + 2 * poses + 16, (counts, samples, poses)
+    assert counts[FullyRepropagated] > samples + 10 * poses, (counts, samples, poses)
+
+
+def test_corrections_are_kept_only_while_the_states_they_cover_are():
+    """A correction is forgotten once its states leave the history (0.25 s): the filter
+    holds about history x pose rate of them, not one per pose of the run."""
+    calls = []
+    update = InertialEkf.update
+
+    def record(self, stamp_ns, imu, mocap):
+        calls.append(len(self.corrections))
+        return update(self, stamp_ns, imu, mocap)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(InertialEkf, 'update', record)
+        simulate(parse_scenario({**MANOEUVRE, 'duration': 3.0, 'seed': 3}, 'manoeuvre'),
+                 CONFIG)
+    history, pose_rate = InertialEkfParams().history, MANOEUVRE['sensors']['mocap']['rate']
+    assert 0 < max(calls) <= history * pose_rate + 2, max(calls)

@@ -8,12 +8,13 @@ rosbag2_bagfile_information:
       "/mocap/pose": {"received": 494, "written": 494}, "/quad/control_effort": {"received":
       1000, "written": 1000}, "/quad/disturbance": {"received": 0, "written": 0},
       "/quad/fault_estimate": {"received": 0, "written": 0}, "/quad/fault_state":
-      {"received": 1000, "written": 1000}, "/quad/markers": {"received": 100, "written":
-      100}, "/quad/odom": {"received": 1000, "written": 1000}, "/quad/odom_delayed":
-      {"received": 1000, "written": 1000}, "/quad/odom_est": {"received": 1000, "written":
-      1000}, "/quad/reference": {"received": 0, "written": 0}, "/quad/sensors_sent":
-      {"received": 1000, "written": 1000}, "/quad/thrust_applied": {"received": 1000,
-      "written": 1000}, "/quad/thrust_cmd": {"received": 1000, "written": 1000}}'
+      {"received": 1000, "written": 1000}, "/quad/fault_stuck_thrust": {"received":
+      0, "written": 0}, "/quad/markers": {"received": 100, "written": 100}, "/quad/odom":
+      {"received": 1000, "written": 1000}, "/quad/odom_delayed": {"received": 1000,
+      "written": 1000}, "/quad/odom_est": {"received": 1000, "written": 1000}, "/quad/reference":
+      {"received": 0, "written": 0}, "/quad/sensors_sent": {"received": 1000, "written":
+      1000}, "/quad/thrust_applied": {"received": 1000, "written": 1000}, "/quad/thrust_cmd":
+      {"received": 1000, "written": 1000}}'
     quad_ftc_ros.failures: '[]'
     quad_ftc_ros.markers_every: '10'
     quad_ftc_ros.no_plant: 'false'
@@ -38,14 +39,17 @@ rosbag2_bagfile_information:
       1000.0}, "mocap": {"attitude_noise": 0.002, "dropout": 0.01, "latency": 0.012,
       "position_noise": 0.001, "rate": 100.0}}, "source": "/work/main/msg_configs/scenarios/hover_fault_suite.yaml",
       "state_estimator": {"name": "ekf", "params": {"accel_bias_walk": 0.02, "accel_noise":
-      0.05, "attitude_noise": 0.002, "gate": 30.0, "gyro_bias_walk": 0.002, "gyro_noise":
-      0.005, "history": 0.25, "imu_timeout": 0.02, "initial_accel_bias_std": 0.2,
-      "initial_attitude_std": 0.05, "initial_gyro_bias_std": 0.02, "initial_position_std":
-      0.05, "initial_velocity_std": 0.1, "mocap_timeout": 0.05, "position_noise":
-      0.001}}}'
-    quad_ftc_ros.vehicle: '{"arm_length": 0.23, "drag_coeff": 7.5e-07, "gravity":
-      9.81, "inertia_x": 0.0075, "inertia_y": 0.0075, "inertia_z": 0.013, "mass":
-      0.65, "max_thrust": 2.54, "rotor_inertia": 6e-05, "thrust_coeff": 3.13e-05}'
+      0.05, "attitude_noise": 0.002, "frozen_change": 1e-09, "gate": 30.0, "gyro_bias_walk":
+      0.002, "gyro_noise": 0.005, "history": 0.25, "imu_timeout": 0.02, "initial_accel_bias_std":
+      0.2, "initial_attitude_std": 0.05, "initial_gyro_bias_std": 0.02, "initial_position_std":
+      0.05, "initial_velocity_std": 0.1, "lost_accel": 10.0, "lost_angular_accel":
+      50.0, "mocap_timeout": 0.05, "position_noise": 0.001}}}'
+    quad_ftc_ros.vehicle: '{"arm_length": 0.23, "command": "newtons", "curve_cr":
+      0.0, "curve_wb": 0.0, "drag_coeff": 7.5e-07, "gravity": 9.81, "inertia_x": 0.0075,
+      "inertia_y": 0.0075, "inertia_z": 0.013, "mass": 0.65, "max_thrust": 2.54, "motor_time_constant":
+      0.0, "name": "os4", "pwm_max": 2000.0, "pwm_min": 1000.0, "rotor_inertia": 6e-05,
+      "rotor_spin": [-1.0, 1.0, -1.0, 1.0], "rotor_x": [0.23, 0.0, -0.23, 0.0], "rotor_y":
+      [0.0, -0.23, 0.0, 0.23], "rotor_z": [0.0, 0.0, 0.0, 0.0], "thrust_coeff": 3.13e-05}'
   duration:
     nanoseconds: 4995000000
   files:
@@ -319,6 +323,29 @@ rosbag2_bagfile_information:
   - message_count: 0
     topic_metadata:
       name: /quad/fault_estimate
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1000
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 0
+    topic_metadata:
+      name: /quad/fault_stuck_thrust
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:

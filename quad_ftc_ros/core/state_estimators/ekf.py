@@ -8,9 +8,14 @@ interval it closes) propagates it: w = gyro - b_g, f = accel - b_a, R <- R Exp(w
 a = R f + g, p <- p + v dt + a dt^2 / 2, v <- v + a dt. Each mocap pose is fused at the time
 it describes: the filter keeps its states after every IMU sample over ``history`` seconds, goes
 back to the one at the pose's stamp, fuses the pose there (position and attitude residuals,
-innovation gate), and propagates again through the samples since (latency included). The first
-pose places the prior's position and attitude (on a rig the scenario's initial state is a
-guess); its velocity and the biases start from the prior.
+innovation gate), and carries the fusion's correction forward through the states since
+(latency included): each later state moves by the correction's transport dx_j = Phi dx and its
+covariance by Phi (P+ - P-) Phi^T, Phi the product of the transitions stored when the state was
+propagated. That is the full re-propagation to first order in the correction (the transitions
+are not re-linearized about the corrected states) at a fraction of its cost. The first pose
+places the prior's position and attitude (on a rig the scenario's initial state is a guess);
+its velocity and the biases start from the prior, and the states since are propagated again
+from it (a jump of the prior is not small).
 
 Sensor warnings: ``mocap_lost`` (no pose fused for ``mocap_timeout``), ``mocap_frozen`` (a frozen
 pose, not fused), ``mocap_rejected`` (a pose outside the gate), ``mocap_late`` (older than the
@@ -49,6 +54,7 @@ from quad_ftc_ros.core.vehicle import VehicleParams
 
 I3 = np.eye(3)
 P, V, TH, BG, BA = (slice(3 * i, 3 * i + 3) for i in range(5))   # error-state blocks
+MEASURED = np.r_[0:3, 6:9]       # the error states a pose measures: position, attitude
 
 
 @dataclasses.dataclass(frozen=True)
@@ -133,12 +139,19 @@ def _skew(w) -> np.ndarray:
 
 
 def _exp(w) -> np.ndarray:
-    """Rotation matrix of the rotation vector w (Rodrigues)."""
-    angle = math.sqrt(float(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]))
-    k = _skew(w)
+    """Rotation matrix of the rotation vector w (Rodrigues), written out on floats: it runs
+    once per IMU sample and per carried correction."""
+    x, y, z = float(w[0]), float(w[1]), float(w[2])
+    xx, yy, zz = x * x, y * y, z * z
+    angle = math.sqrt(xx + yy + zz)
     if angle < 1e-9:
-        return I3 + k
-    return I3 + math.sin(angle) / angle * k + (1.0 - math.cos(angle)) / angle ** 2 * (k @ k)
+        return np.array([[1.0, -z, y], [z, 1.0, -x], [-y, x, 1.0]])
+    a = math.sin(angle) / angle
+    b = (1.0 - math.cos(angle)) / angle ** 2
+    xy, xz, yz = b * x * y, b * x * z, b * y * z
+    return np.array([[1.0 - b * (yy + zz), xy - a * z, xz + a * y],
+                     [xy + a * z, 1.0 - b * (xx + zz), yz - a * x],
+                     [xz - a * y, yz + a * x, 1.0 - b * (xx + yy)]])
 
 
 def _log(r: np.ndarray) -> np.ndarray:
@@ -157,13 +170,41 @@ def _quaternion_matrix(quat) -> np.ndarray:
 
 
 class _Node:
-    """The filter at one IMU stamp: nominal state, covariance, and the sample that led here."""
+    """The filter at one IMU stamp: nominal state, covariance, the sample that led here, the
+    error state's transition over it (None at the first node and at a pose's stamp), and how
+    many of the filter's corrections it has had (``seen``: those numbered below)."""
 
-    __slots__ = ('stamp', 'p', 'v', 'r', 'bg', 'ba', 'cov', 'sample')
+    __slots__ = ('stamp', 'p', 'v', 'r', 'bg', 'ba', 'cov', 'sample', 'phi', 'seen')
 
-    def __init__(self, stamp, p, v, r, bg, ba, cov, sample) -> None:
+    def __init__(self, stamp, p, v, r, bg, ba, cov, sample, phi, seen) -> None:
         self.stamp, self.p, self.v, self.r = stamp, p, v, r
-        self.bg, self.ba, self.cov, self.sample = bg, ba, cov, sample
+        self.bg, self.ba, self.cov, self.sample, self.phi = bg, ba, cov, sample, phi
+        self.seen = seen
+
+
+class _Correction:
+    """A fusion not yet carried to the states between its pose and the newest sample:
+    ``covers`` (as they were), of which the first is reached by ``first`` from the pose's
+    stamp and each next by its own transition; the error ``dx`` and the covariance's
+    ``change`` at the pose."""
+
+    __slots__ = ('number', 'covers', 'first', 'dx', 'change')
+
+    def __init__(self, number, covers, first, dx, change) -> None:
+        self.number, self.covers, self.first = number, covers, first
+        self.dx, self.change = dx, change
+
+    def transport(self, stamp: int) -> np.ndarray | None:
+        """The transition from the pose to the covered state at ``stamp`` (None when it is
+        not covered)."""
+        if not self.covers[0].stamp <= stamp <= self.covers[-1].stamp:
+            return None
+        transport = self.first
+        for node in self.covers[1:]:
+            if node.stamp > stamp:
+                break
+            transport = node.phi @ transport
+        return transport
 
 
 class InertialEkf:
@@ -179,6 +220,7 @@ class InertialEkf:
         self.initial_state = np.asarray(initial_state, dtype=float)
         self.mocap_noise = np.diag([params.position_noise ** 2] * 3
                                    + [params.attitude_noise ** 2] * 3)
+        self._blocks_of: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self.reset()
 
     def reset(self) -> None:
@@ -189,7 +231,10 @@ class InertialEkf:
                       + [p.initial_accel_bias_std ** 2] * 3)
         self.nodes: list[_Node] = [_Node(
             None, np.array([x, y, z]), np.array([vx, vy, vz]),
-            np.array(rotation_matrix(roll, pitch, yaw)), np.zeros(3), np.zeros(3), cov, None)]
+            np.array(rotation_matrix(roll, pitch, yaw)), np.zeros(3), np.zeros(3), cov, None,
+            None, 0)]
+        self.corrections: list[_Correction] = []   # oldest first
+        self.made = 0                               # corrections numbered so far
         droll, dpitch, dyaw = self.initial_state[7::2]
         self.rates = np.array(euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw)))
         # (the prior's body rates, until a sample is used)
@@ -201,64 +246,85 @@ class InertialEkf:
         self.pose_warning: str | None = None     # held until a pose is fused
 
     # -- propagation ---------------------------------------------------------------------------
-    def _propagate(self, node: _Node, sample, dt: float, stamp: int) -> _Node:
-        prm = self.params
-        p, v, r, phi = self._transition(node, sample, dt)
-        q = np.zeros(15)
-        q[V] = (prm.accel_noise * dt) ** 2
-        q[TH] = (prm.gyro_noise * dt) ** 2
-        q[BG] = prm.gyro_bias_walk ** 2 * dt
-        q[BA] = prm.accel_bias_walk ** 2 * dt
-        cov = phi @ node.cov @ phi.T + np.diag(q)
-        return _Node(stamp, p, v, r, node.bg, node.ba, cov, sample)
+    def _chain(self, start: _Node, samples: list, stamps: list[int]) -> list[_Node]:
+        """The nodes after ``start`` propagated through ``samples``, the j-th to ``stamps[j]``
+        (its sample's stamp, or a pose's within it)."""
+        nodes, node = [], start
+        for sample, stamp in zip(samples, stamps):
+            node = self._propagate(node, sample, stamp)
+            nodes.append(node)
+        return nodes
 
-    def _transition(self, node: _Node, sample, dt: float):
-        """(p, v, R) after one sample of ``dt`` seconds, and the error state's transition
-        matrix, to first order in dt (the dt^2 terms of the position rows are left out)."""
-        w = np.asarray(sample.gyro) - node.bg
-        f = np.asarray(sample.accel) - node.ba
-        turn = _exp(w * dt)
+    def _propagate(self, node: _Node, sample, stamp: int) -> _Node:
+        """The node propagated by ``sample`` to ``stamp``: the nominal state, and the error
+        state's transition to first order in dt (the dt^2 terms of the position rows left
+        out) applied to the covariance."""
+        dt = (stamp - node.stamp) / NS_PER_S
+        gyro, accel, bg, ba = sample.gyro, sample.accel, node.bg, node.ba
+        turn = _exp(((gyro[0] - bg[0]) * dt, (gyro[1] - bg[1]) * dt, (gyro[2] - bg[2]) * dt))
+        f = (accel[0] - ba[0], accel[1] - ba[1], accel[2] - ba[2])
         r = node.r @ turn
-        a = r @ f + self.gravity
-        p = node.p + node.v * dt + 0.5 * a * dt * dt
-        v = node.v + a * dt
-        phi = np.eye(15)
-        phi[P, V] = I3 * dt
-        phi[V, TH] = -r @ _skew(f) * dt
-        phi[V, BA] = -r * dt
+        dv = (r @ f + self.gravity) * dt
+        v = node.v + dv
+        p = node.p + (node.v + 0.5 * dv) * dt
+        phi, q = self._constant_blocks(dt)
+        r_dt = r * dt
+        phi[V, TH] = -r_dt @ _skew(f)
+        phi[V, BA] = -r_dt
         phi[TH, TH] = turn.T
-        phi[TH, BG] = -I3 * dt
-        return p, v, r, phi
+        cov = phi @ node.cov @ phi.T + q
+        return _Node(stamp, p, v, r, bg, ba, cov, sample, phi, node.seen)
 
-    def _add_imu(self, sample) -> str | None:
-        """Propagate by one sample; the name of a warning when it is not used."""
-        newest = self.nodes[-1]
-        if sample.stamp_ns <= newest.stamp:
-            return self.imu_warning             # already used (or out of order): no news
-        if self.imu_repeats.frozen((*sample.gyro, *sample.accel)):
-            return 'imu_frozen'
-        dt = (sample.stamp_ns - newest.stamp) / NS_PER_S
-        self.nodes.append(self._propagate(newest, sample, dt, sample.stamp_ns))
-        return None
+    def _constant_blocks(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """A new transition matrix with its blocks that depend on ``dt`` alone filled, and
+        the process noise Q over ``dt`` (both kept per dt: the samples' periods repeat)."""
+        kept = self._blocks_of.get(dt)
+        if kept is None:
+            phi = np.eye(15)
+            phi[P, V] = I3 * dt
+            phi[TH, BG] = -I3 * dt
+            prm = self.params
+            q = np.zeros(15)
+            q[V] = (prm.accel_noise * dt) ** 2
+            q[TH] = (prm.gyro_noise * dt) ** 2
+            q[BG] = prm.gyro_bias_walk ** 2 * dt
+            q[BA] = prm.accel_bias_walk ** 2 * dt
+            kept = self._blocks_of[dt] = (phi, np.diag(q))
+        return kept[0].copy(), kept[1]
+
+    def _add_imu(self, imu: list) -> None:
+        """Propagate through the step's samples, each used unless already used (or out of
+        order) or frozen; ``imu_warning`` says what the last sample was."""
+        used, newest = [], self.nodes[-1].stamp
+        for sample in imu:
+            if sample.stamp_ns <= newest:
+                continue                        # no news: the warning stays what it was
+            if self.imu_repeats.frozen((*sample.gyro, *sample.accel)):
+                self.imu_warning = 'imu_frozen'
+                continue
+            used.append(sample)
+            newest = sample.stamp_ns
+            self.imu_warning = None
+        self.nodes += self._chain(self.nodes[-1], used, [s.stamp_ns for s in used])
 
     # -- mocap ---------------------------------------------------------------------------------
     def _fuse(self, node: _Node, pose, gate: bool) -> tuple[_Node, bool]:
-        """The node with the pose fused; False when the ``gate`` rejected it."""
+        """The node with the pose fused; False when the ``gate`` rejected it. The pose
+        measures the position and the attitude: H selects those six error states."""
         r_meas = _quaternion_matrix(pose.quaternion)
         residual = np.concatenate([np.asarray(pose.position) - node.p, _log(node.r.T @ r_meas)])
-        h = np.zeros((6, 15))
-        h[0:3, P] = I3
-        h[3:6, TH] = I3
-        s = h @ node.cov @ h.T + self.mocap_noise
-        s_inv = np.linalg.inv(s)
+        cov_h = node.cov[:, MEASURED]                          # P H^T
+        s_inv = np.linalg.inv(cov_h[MEASURED] + self.mocap_noise)
         if gate and self.params.gate > 0.0 and residual @ s_inv @ residual > self.params.gate:
             return node, False
-        gain = node.cov @ h.T @ s_inv
+        gain = cov_h @ s_inv
         dx = gain @ residual
-        joseph = np.eye(15) - gain @ h
+        joseph = np.eye(15)
+        joseph[:, MEASURED] -= gain                            # I - K H
         cov = joseph @ node.cov @ joseph.T + gain @ self.mocap_noise @ gain.T
         return _Node(node.stamp, node.p + dx[P], node.v + dx[V], node.r @ _exp(dx[TH]),
-                     node.bg + dx[BG], node.ba + dx[BA], 0.5 * (cov + cov.T), node.sample), True
+                     node.bg + dx[BG], node.ba + dx[BA], 0.5 * (cov + cov.T), node.sample,
+                     node.phi, node.seen), True
 
     def _add_pose(self, pose) -> str | None:
         """Fuse a pose at the time it describes; the name of a warning when it is not."""
@@ -266,34 +332,83 @@ class InertialEkf:
             return 'mocap_frozen'
         if pose.stamp_ns < self.nodes[0].stamp:
             return 'mocap_late'
-        i = max(j for j, node in enumerate(self.nodes) if node.stamp <= pose.stamp_ns)
+        i = len(self.nodes) - 1     # the newest node at or before the pose (poses are recent)
+        while self.nodes[i].stamp > pose.stamp_ns:
+            i -= 1
+        self._catch_up(i)
         if self.fused_at is None:       # the first pose places the prior (a rig's start)
             self.nodes[i] = self._aligned(self.nodes[i], pose)
         base, after = self.nodes[i], self.nodes[i + 1:]
         between = bool(after) and pose.stamp_ns > base.stamp
         if between:       # propagate to the pose's time with the sample that spans it
-            base = self._propagate(base, after[0].sample,
-                                   (pose.stamp_ns - base.stamp) / NS_PER_S, pose.stamp_ns)
+            base, = self._chain(base, [after[0].sample], [pose.stamp_ns])
         lost = pose.stamp_ns - self._last_fix() > seconds_to_ns(self.params.mocap_timeout)
         fused, accepted = self._fuse(base, pose, gate=not lost)
         if not accepted:
             return 'mocap_rejected'
         # (a pose newer than the newest sample is fused there: its time is not reached yet)
-        nodes = self.nodes[:i + 1] if between else self.nodes[:i] + [fused]
-        previous = fused
-        for node in after:
-            previous = self._propagate(previous, node.sample,
-                                       (node.stamp - previous.stamp) / NS_PER_S, node.stamp)
-            nodes.append(previous)
-        self.nodes = nodes
+        kept = self.nodes[:i + 1] if between else self.nodes[:i] + [fused]
+        if self.fused_at is None:
+            self.nodes = kept + self._propagated(fused, after)
+        else:
+            self.nodes = kept + self._corrected(base, fused, after, within=between)
         self.fused_at = pose.stamp_ns
         return None
+
+    def _propagated(self, start: _Node, after: list[_Node]) -> list[_Node]:
+        """``after`` propagated again from ``start`` through their samples."""
+        return self._chain(start, [node.sample for node in after],
+                           [node.stamp for node in after])
+
+    def _corrected(self, base: _Node, fused: _Node, after: list[_Node], *,
+                   within: bool) -> list[_Node]:
+        """``after`` with the fusion at ``base`` carried forward to first order: the newest
+        moved now by the correction dx and the covariance's change transported through the
+        transitions stored in each node (the first from the pose's stamp when the pose fell
+        ``within`` its sample); those before it when a pose needs them (``_catch_up``)."""
+        if not after:
+            return []
+        dx = np.concatenate([fused.p - base.p, fused.v - base.v, _log(base.r.T @ fused.r),
+                             fused.bg - base.bg, fused.ba - base.ba])
+        change = fused.cov - base.cov
+        first = (self._chain(base, [after[0].sample], [after[0].stamp])[0].phi if within
+                 else after[0].phi)
+        transport = first
+        for node in after[1:]:
+            transport = node.phi @ transport
+        self.made += 1
+        if len(after) > 1:
+            self.corrections.append(_Correction(self.made - 1, after[:-1], first, dx, change))
+        return after[:-1] + [self._moved(after[-1], transport, dx, change)]
+
+    def _moved(self, node: _Node, transport: np.ndarray, dx: np.ndarray,
+               change: np.ndarray) -> _Node:
+        """``node`` with a correction (dx, change) carried to it by ``transport``."""
+        d = transport @ dx
+        cov = node.cov + transport @ change @ transport.T
+        return _Node(node.stamp, node.p + d[P], node.v + d[V], node.r @ _exp(d[TH]),
+                     node.bg + d[BG], node.ba + d[BA], 0.5 * (cov + cov.T), node.sample,
+                     node.phi, self.made)
+
+    def _catch_up(self, i: int) -> None:
+        """Give the i-th node the corrections it has not had, oldest first."""
+        node = self.nodes[i]
+        seen = node.seen
+        if seen == self.made:
+            return
+        for correction in self.corrections:
+            if correction.number >= seen:
+                transport = correction.transport(node.stamp)
+                if transport is not None:
+                    node = self._moved(node, transport, correction.dx, correction.change)
+        node.seen = self.made
+        self.nodes[i] = node
 
     def _aligned(self, node: _Node, pose) -> _Node:
         """The node moved to the pose's position and attitude, its velocity and biases kept."""
         return _Node(node.stamp, np.array(pose.position, dtype=float), node.v,
                      _quaternion_matrix(pose.quaternion), node.bg, node.ba, node.cov,
-                     node.sample)
+                     node.sample, node.phi, node.seen)
 
     def _last_fix(self) -> int:
         """The stamp of the last pose fused (the start when none was)."""
@@ -303,8 +418,7 @@ class InertialEkf:
     def update(self, stamp_ns: int, imu: list, mocap: list) -> StateEstimate:
         if self.started_at is None:       # the prior describes the first step's stamp
             self.started_at = self.nodes[0].stamp = stamp_ns
-        for sample in imu:
-            self.imu_warning = self._add_imu(sample)
+        self._add_imu(imu)
         for pose in mocap:
             self.pose_warning = self._add_pose(pose)
         warnings = {w for w in (self.imu_warning, self.pose_warning) if w}
@@ -312,6 +426,8 @@ class InertialEkf:
         oldest = stamp_ns - seconds_to_ns(prm.history)
         while len(self.nodes) > 1 and self.nodes[1].stamp <= oldest:
             self.nodes.pop(0)
+        while self.corrections and self.corrections[0].covers[-1].stamp < self.nodes[0].stamp:
+            self.corrections.pop(0)
         if stamp_ns - self._last_fix() > seconds_to_ns(prm.mocap_timeout):
             warnings.add('mocap_lost')
         newest = self.nodes[-1]

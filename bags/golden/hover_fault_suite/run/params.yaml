@@ -1,36 +1,37 @@
 recorder:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
-    bag_path: /tmp/quad-ftc-bless-hover_fault_suite-0nqt1i18/hover_fault_suite
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
+    bag_path: '/tmp/quad-ftc-bless-hover_fault_suite-e1q3ab6i/hover_fault_suite'
     roles:
-    - clock
-    - state_in
-    - state_delayed
-    - effort
-    - thrust_cmd
-    - thrust_applied
-    - fault_state
-    - reference
-    - markers
-    - disturbance
-    - diagnostics
-    - fault_estimate
-    - imu
-    - mocap
-    - sensors_sent
-    - state_estimate
+    - 'clock'
+    - 'state_in'
+    - 'state_delayed'
+    - 'effort'
+    - 'thrust_cmd'
+    - 'thrust_applied'
+    - 'fault_state'
+    - 'reference'
+    - 'markers'
+    - 'disturbance'
+    - 'diagnostics'
+    - 'fault_estimate'
+    - 'fault_stuck_thrust'
+    - 'imu'
+    - 'mocap'
+    - 'sensors_sent'
+    - 'state_estimate'
     expected_messages: 1000
     expected_roles:
-    - clock
-    - state_in
-    - sensors_sent
-    - state_estimate
-    - state_delayed
-    - effort
-    - thrust_cmd
-    - thrust_applied
-    - fault_state
-    log_time: stamp
+    - 'clock'
+    - 'state_in'
+    - 'sensors_sent'
+    - 'state_estimate'
+    - 'state_delayed'
+    - 'effort'
+    - 'thrust_cmd'
+    - 'thrust_applied'
+    - 'fault_state'
+    log_time: 'stamp'
     metadata_json: '{"scenario": {"name": "hover_fault_suite", "duration": 5.0, "control_rate":
       200.0, "initial_state": {"x": 0.0, "vx": 0.0, "y": 0.0, "vy": 0.0, "z": 0.0,
       "vz": 0.0, "roll": 0.0, "roll_rate": 0.0, "pitch": 0.0, "pitch_rate": 0.0, "yaw":
@@ -54,17 +55,22 @@ recorder:
       "position_noise": 0.001, "attitude_noise": 0.002, "initial_position_std": 0.05,
       "initial_velocity_std": 0.1, "initial_attitude_std": 0.05, "initial_gyro_bias_std":
       0.02, "initial_accel_bias_std": 0.2, "gate": 30.0, "history": 0.25, "mocap_timeout":
-      0.05, "imu_timeout": 0.02}}}, "vehicle": {"mass": 0.65, "arm_length": 0.23,
-      "inertia_x": 0.0075, "inertia_y": 0.0075, "inertia_z": 0.013, "rotor_inertia":
-      6e-05, "thrust_coeff": 3.13e-05, "drag_coeff": 7.5e-07, "gravity": 9.81, "max_thrust":
-      2.54}, "realtime": false, "no_plant": false, "markers_every": 10}'
-    compression: zstd
+      0.05, "imu_timeout": 0.02, "lost_accel": 10.0, "lost_angular_accel": 50.0, "frozen_change":
+      1e-09}}}, "vehicle": {"name": "os4", "mass": 0.65, "arm_length": 0.23, "inertia_x":
+      0.0075, "inertia_y": 0.0075, "inertia_z": 0.013, "rotor_inertia": 6e-05, "thrust_coeff":
+      3.13e-05, "drag_coeff": 7.5e-07, "gravity": 9.81, "max_thrust": 2.54, "rotor_x":
+      [0.23, 0.0, -0.23, 0.0], "rotor_y": [0.0, -0.23, 0.0, 0.23], "rotor_z": [0.0,
+      0.0, 0.0, 0.0], "rotor_spin": [-1.0, 1.0, -1.0, 1.0], "command": "newtons",
+      "pwm_min": 1000.0, "pwm_max": 2000.0, "curve_cr": 0.0, "curve_wb": 0.0, "motor_time_constant":
+      0.0}, "realtime": false, "no_plant": false, "markers_every": 10}'
+    compression: 'zstd'
     live_port: 0
 state_estimator:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     health_period: 0.0
     vehicle:
+      name: 'os4'
       mass: 0.65
       arm_length: 0.23
       inertia_x: 0.0075
@@ -75,8 +81,34 @@ state_estimator:
       drag_coeff: 7.5e-07
       gravity: 9.81
       max_thrust: 2.54
+      rotor_x:
+      - 0.23
+      - 0.0
+      - -0.23
+      - 0.0
+      rotor_y:
+      - 0.0
+      - -0.23
+      - 0.0
+      - 0.23
+      rotor_z:
+      - 0.0
+      - 0.0
+      - 0.0
+      - 0.0
+      rotor_spin:
+      - -1.0
+      - 1.0
+      - -1.0
+      - 1.0
+      command: 'newtons'
+      pwm_min: 1000.0
+      pwm_max: 2000.0
+      curve_cr: 0.0
+      curve_wb: 0.0
+      motor_time_constant: 0.0
     control_rate: 200.0
-    state_estimator: ekf
+    state_estimator: 'ekf'
     ekf:
       gyro_noise: 0.005
       accel_noise: 0.05
@@ -93,6 +125,9 @@ state_estimator:
       history: 0.25
       mocap_timeout: 0.05
       imu_timeout: 0.02
+      lost_accel: 10.0
+      lost_angular_accel: 50.0
+      frozen_change: 1.0e-09
     initial_state:
     - 0.0
     - 0.0
@@ -112,7 +147,7 @@ state_estimator:
       diagnostics: 1
 delay:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     health_period: 0.0
     delay:
       x: 0.0
@@ -129,28 +164,30 @@ delay:
       yaw_rate: 0.0
     sensors: '{}'
     seed: 7
-    feedback: state_estimate
+    feedback: 'state_estimate'
     min_subscribers:
       state_delayed: 2
 fault_estimator:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     min_subscribers:
       diagnostics: 1
+      fault_stuck_thrust: 1
 fault_injector:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     health_period: 0.0
     faults: '[{"rotor": 1, "k": 0.7, "start": 1.0, "end": null}]'
-    time_origin: zero
+    time_origin: 'zero'
     min_subscribers:
       thrust_applied: 2
       fault_state: 1
 smc_controller:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     health_period: 0.0
     vehicle:
+      name: 'os4'
       mass: 0.65
       arm_length: 0.23
       inertia_x: 0.0075
@@ -161,7 +198,33 @@ smc_controller:
       drag_coeff: 7.5e-07
       gravity: 9.81
       max_thrust: 2.54
-    controller: ftsmc
+      rotor_x:
+      - 0.23
+      - 0.0
+      - -0.23
+      - 0.0
+      rotor_y:
+      - 0.0
+      - -0.23
+      - 0.0
+      - 0.23
+      rotor_z:
+      - 0.0
+      - 0.0
+      - 0.0
+      - 0.0
+      rotor_spin:
+      - -1.0
+      - 1.0
+      - -1.0
+      - 1.0
+      command: 'newtons'
+      pwm_min: 1000.0
+      pwm_max: 2000.0
+      curve_cr: 0.0
+      curve_wb: 0.0
+      motor_time_constant: 0.0
+    controller: 'ftsmc'
     ftsmc:
       x:
         lam: 1.0
@@ -200,7 +263,7 @@ smc_controller:
         boundary: 1.0
         integral_limit: 0.5
       max_tilt: 0.4363
-      switching: sat
+      switching: 'sat'
     reference:
       x: 0.0
       y: 0.0
@@ -210,15 +273,16 @@ smc_controller:
     fallback:
       stale_after: 0.0
     wait_for_fault_state: true
-    estimator: oracle
+    estimator: 'oracle'
     min_subscribers:
       effort: 1
       thrust_cmd: 2
       diagnostics: 1
 plant:
   ros__parameters:
-    topic_map: /work/main/msg_configs/topics/sim.yaml
+    topic_map: '/work/main/msg_configs/topics/sim.yaml'
     vehicle:
+      name: 'os4'
       mass: 0.65
       arm_length: 0.23
       inertia_x: 0.0075
@@ -229,6 +293,32 @@ plant:
       drag_coeff: 7.5e-07
       gravity: 9.81
       max_thrust: 2.54
+      rotor_x:
+      - 0.23
+      - 0.0
+      - -0.23
+      - 0.0
+      rotor_y:
+      - 0.0
+      - -0.23
+      - 0.0
+      - 0.23
+      rotor_z:
+      - 0.0
+      - 0.0
+      - 0.0
+      - 0.0
+      rotor_spin:
+      - -1.0
+      - 1.0
+      - -1.0
+      - 1.0
+      command: 'newtons'
+      pwm_min: 1000.0
+      pwm_max: 2000.0
+      curve_cr: 0.0
+      curve_wb: 0.0
+      motor_time_constant: 0.0
     rotor:
       enabled: false
       motor_inertia: 6.0e-05
