@@ -336,3 +336,12 @@ def read_results(out: Path):
     import pyarrow.parquet as pq
 
     return pq.read_table(results_dir(out))
+
+
+def completed(campaign: Campaign, out: Path, config: ModelConfig | None):
+    """Run the runs of ``campaign`` missing from ``out``: its whole dataset as one pyarrow
+    table, and how it came to be (size, and computed, wall, workers of this call: 0 computed
+    when every row was there already)."""
+    done = run_campaign(campaign, out, config, resume=True)
+    return read_results(out), {'size': campaign.size, 'computed': done['computed'],
+                               'wall': done['wall'], 'workers': done['workers']}

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from quad_ftc_ros.campaigns import engine
-from quad_ftc_ros.campaigns.spec import Campaign, load_campaign
+from quad_ftc_ros.campaigns.spec import load_campaign
 from quad_ftc_ros.core.vehicle import ModelConfig
 from quad_ftc_ros.reports import campaign_figures, figures, verdicts
 from quad_ftc_ros.reports.tables import computed_phrase, render_table
@@ -43,20 +43,10 @@ def render_campaigns(r: dict, drawn: set[str]) -> str:
     ])
 
 
-def flown(campaign: Campaign, results_root: Path, config: ModelConfig) -> tuple[dict, dict]:
-    """Run the runs of ``campaign`` missing from ``results_root / its name``: its result
-    columns, and how they came to be (size, computed, wall, workers: computed_phrase's)."""
-    folder = results_root / campaign.name
-    done = engine.run_campaign(campaign, folder, config, resume=True)
-    return engine.read_results(folder).to_pydict(), {
-        'size': campaign.size, 'computed': done['computed'], 'wall': done['wall'],
-        'workers': done['workers']}
-
-
 def _run(name: str, results_root: Path, config: ModelConfig):
     campaign = load_campaign(name)
-    columns, how = flown(campaign, results_root, config)
-    return campaign, columns, how
+    table, how = engine.completed(campaign, results_root / campaign.name, config)
+    return campaign, table.to_pydict(), how
 
 
 def _about(campaign, how) -> dict:

@@ -195,10 +195,9 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
         def fly(estimator: str, share: int) -> tuple[Campaign, dict, list[dict]]:
             if (estimator, share) not in flights:
                 flown = with_estimator(base, estimator, share)
-                folder = results_root / flight_folder(name, estimator, share)
-                done = engine.run_campaign(flown, folder, config, resume=True)
-                flights[estimator, share] = (flown, done,
-                                             engine.read_results(folder).to_pylist())
+                table, done = engine.completed(
+                    flown, results_root / flight_folder(name, estimator, share), config)
+                flights[estimator, share] = (flown, done, table.to_pylist())
             return flights[estimator, share]
 
         for estimator in ESTIMATORS:
@@ -267,8 +266,7 @@ def law_outcomes(results_root: Path, config: ModelConfig) -> dict:
         by_label: dict = {}
         for name in FAULTY:
             flown, folder = flight(name, law, estimator)
-            engine.run_campaign(flown, results_root / folder, config, resume=True)
-            for row in engine.read_results(results_root / folder).to_pylist():
+            for row in engine.completed(flown, results_root / folder, config)[0].to_pylist():
                 by_label.setdefault(row['recoverable'], []).append({**row, 'campaign': name})
         flown_rows[key] = by_label
         out[key] = {label: outcome(rows) for label, rows in by_label.items()}

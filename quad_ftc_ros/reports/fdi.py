@@ -133,12 +133,9 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
     out = {}
     for name in ('fdi_mc', 'fdi_healthy', 'fdi_stuck'):
         campaign = load_campaign(str(config_dir() / 'campaigns' / f'{name}.yaml'))
-        folder = results_root / name
-        done = engine.run_campaign(campaign, folder, config, resume=True)
-        out[name] = {'size': campaign.size, 'description': campaign.description,
-                     'computed': done['computed'], 'wall': done['wall'],
-                     'workers': done['workers'],
-                     'rows': [_slim(row) for row in engine.read_results(folder).to_pylist()]}
+        table, how = engine.completed(campaign, results_root / name, config)
+        out[name] = {**how, 'description': campaign.description,
+                     'rows': [_slim(row) for row in table.to_pylist()]}
     return out
 
 

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
+from quad_ftc_ros.campaigns import engine
 from quad_ftc_ros.campaigns.spec import Campaign, load_campaign
 from quad_ftc_ros.core.vehicle import ModelConfig
-from quad_ftc_ros.reports.campaigns import flown
 from quad_ftc_ros.reports.tables import computed_phrase, render_table
 from quad_ftc_ros.reports.verdicts import share_claim
 
@@ -82,12 +82,13 @@ def measure_rig(results_root: Path, config: ModelConfig) -> dict:
     """Run rig_mc and its true-state twin into ``results_root``; the numbers."""
     print(f'{CAMPAIGN}: the rig\'s sensors varied (Dask, this machine)', flush=True)
     campaign = load_campaign(CAMPAIGN)
-    estimated, on_estimate = flown(campaign, results_root, config)
-    truth, on_truth = flown(on_the_true_state(campaign), results_root, config)
+    twin = on_the_true_state(campaign)
+    estimated, on_estimate = engine.completed(campaign, results_root / campaign.name, config)
+    truth, on_truth = engine.completed(twin, results_root / twin.name, config)
     labels = [fault_label(faults) for faults in campaign.grid[CELLS]]
     return {'description': campaign.description, 'draws': campaign.draws,
             'seed': campaign.seed, 'labels': labels,
-            'cells': cell_figures(estimated, truth, len(labels)),
+            'cells': cell_figures(estimated.to_pydict(), truth.to_pydict(), len(labels)),
             'estimated': on_estimate, 'true_state': on_truth,
             'results_root': str(results_root)}
 
