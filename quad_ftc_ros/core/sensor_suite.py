@@ -273,6 +273,9 @@ def _contradict(a: SensorFault, b: SensorFault) -> bool:
     return a.kind == b.kind == 'bias_step' and a.channel == b.channel
 
 
+NO_STEPS = (0.0,) * 6       # what no bias step adds to the IMU's six channels
+
+
 class ImuSample(NamedTuple):
     """One IMU sample: stamp [ns], body rates p q r [rad/s], specific force [m/s^2]."""
 
@@ -377,12 +380,12 @@ class SensorSuite:
         bgx, bgy, bgz = model.gyro_bias
         bax, bay, baz = model.accel_bias
         gyro_noise, accel_noise = model.gyro_noise, model.accel_noise
-        out = []
+        out, faults = [], bool(self._faults['imu'])
         for j, (state, world_accel) in enumerate(sampled):
             stamp = k * self.period_ns + (j + 1) * self.period_ns // n
-            if self._fault('imu', 'outage', stamp):
+            if faults and self._fault('imu', 'outage', stamp):
                 continue
-            if self._fault('imu', 'freeze', stamp) and self.last_imu is not None:
+            if faults and self._fault('imu', 'freeze', stamp) and self.last_imu is not None:
                 frozen = self.last_imu._replace(stamp_ns=stamp)
                 out.append(frozen)
                 self.last_imu = frozen
@@ -391,7 +394,7 @@ class SensorSuite:
             p, q, r = euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw))
             ax, ay, az = (float(a) for a in world_accel)
             fx, fy, fz = _world_to_body(roll, pitch, yaw, (ax, ay, az + self.gravity))
-            s1, s2, s3, s4, s5, s6 = self._bias_steps(stamp)
+            s1, s2, s3, s4, s5, s6 = self._bias_steps(stamp) if faults else NO_STEPS
             w = noise[j]
             gyro = (p + bgx + gyro_noise * w[0] + s1, q + bgy + gyro_noise * w[1] + s2,
                     r + bgz + gyro_noise * w[2] + s3)

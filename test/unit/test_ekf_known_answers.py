@@ -150,12 +150,12 @@ def node_from(error: np.ndarray, base: _Node) -> _Node:
     """The nominal node moved by a 15-entry error state (R_true = R Exp(dtheta))."""
     return _Node(base.stamp, base.p + error[0:3], base.v + error[3:6],
                  base.r @ _exp(error[6:9]), base.bg + error[9:12], base.ba + error[12:15],
-                 base.cov, None, None, 0)
+                 base.cov, (), None, 0)
 
 
-def transition(ekf: InertialEkf, node: _Node, sample: ImuSample, dt: float):
-    """(p, v, R, Phi) of ``node`` propagated by ``sample`` over ``dt`` seconds."""
-    done = ekf._propagate(node, sample, node.stamp + round(dt * 1e9))
+def transition(ekf: InertialEkf, node: _Node, samples: list[ImuSample]):
+    """(p, v, R, Phi) of ``node`` propagated by ``samples`` (stamped from ``node``'s on)."""
+    done = ekf._interval(node, samples, samples[-1].stamp_ns)
     return done.p, done.v, done.r, done.phi
 
 
@@ -164,27 +164,32 @@ def error_between(node: _Node, moved) -> np.ndarray:
     return np.concatenate([p - node[0], v - node[1], _log(node[2].T @ r), np.zeros(6)])
 
 
-def test_the_inertial_jacobian_is_the_derivative_to_first_order_in_dt():
-    """The propagation's transition against finite differences of the nominal propagation:
-    what it leaves out is of order dt^2 (the error falls 100x when dt falls 10x)."""
+@pytest.mark.parametrize('count', [1, 5])
+def test_the_inertial_jacobian_is_the_derivative_to_first_order_in_dt(count):
+    """The transition over ``count`` samples (the covariance is propagated once per
+    interval) against finite differences of the nominal propagation, sample by sample:
+    what it leaves out is of order dt^2 (the error falls ~100x when dt falls 10x)."""
     ekf = InertialEkf(VEHICLE, InertialEkfParams(), control_rate=RATE, initial_state=np.zeros(12))
     rng = np.random.default_rng(5)
     base = _Node(0, rng.normal(size=3), rng.normal(size=3), _exp(rng.normal(0, 0.5, 3)),
-                 rng.normal(0, 0.02, 3), rng.normal(0, 0.2, 3), np.eye(15), None, None, 0)
-    sample = ImuSample(0, tuple(rng.normal(0, 1.0, 3)), (0.5, -0.3, 9.9))
+                 rng.normal(0, 0.02, 3), rng.normal(0, 0.2, 3), np.eye(15), (), None, 0)
+    readings = [(tuple(rng.normal(0, 1.0, 3)), tuple(rng.normal(0, 1.0, 3) + (0, 0, 9.9)))
+                for _ in range(count)]
     worst = []
     for dt in (1e-2, 1e-3):
-        *nominal, phi = transition(ekf, base, sample, dt)
+        samples = [ImuSample(round((j + 1) * dt * 1e9), gyro, accel)
+                   for j, (gyro, accel) in enumerate(readings)]
+        *nominal, phi = transition(ekf, base, samples)
         numeric = np.zeros((9, 15))
         step = 1e-7
         for i in range(15):
             e = np.zeros(15)
             e[i] = step
-            plus = error_between(nominal, transition(ekf, node_from(e, base), sample, dt)[:3])
-            minus = error_between(nominal, transition(ekf, node_from(-e, base), sample, dt)[:3])
+            plus = error_between(nominal, transition(ekf, node_from(e, base), samples)[:3])
+            minus = error_between(nominal, transition(ekf, node_from(-e, base), samples)[:3])
             numeric[:, i] = (plus - minus)[:9] / (2 * step)
         worst.append(np.max(np.abs(numeric - phi[:9])))
-        assert worst[-1] < 20.0 * dt ** 2, (dt, worst[-1])
+        assert worst[-1] < 20.0 * (count * dt) ** 2, (dt, worst[-1])
     assert worst[0] / worst[1] > 30.0, worst
 
 
@@ -232,14 +237,14 @@ class FullyRepropagated(InertialEkf):
     """The filter as it would be with every state after a pose propagated again from the
     fused one through its samples (what the carried correction stands for)."""
 
-    def _corrected(self, base, fused, after, *, within):
+    def _corrected(self, base, fused, after, **_):
         return self._propagated(fused, after)
 
 
 class NotCarried(InertialEkf):
     """A fusion that reaches no later state (the correction dropped)."""
 
-    def _corrected(self, base, fused, after, *, within):
+    def _corrected(self, base, fused, after, **_):
         return after
 
 
@@ -303,27 +308,27 @@ def test_a_late_pose_carried_forward_is_the_full_re_propagation_to_first_order(
 
 
 def test_a_late_pose_costs_no_propagation_of_the_states_after_it(manoeuvre_inputs):
-    """Each IMU sample is propagated once, and each pose adds at most two (to its stamp
-    and on to the next sample, when it falls between two), but for the first, which moves
-    the prior and so propagates again the 15 samples since it; the full re-propagation
-    would add one per sample since each pose (~15 at 12 ms of latency)."""
-    samples = sum(len(imu) for _, imu, _ in manoeuvre_inputs)
+    """Each step's samples are propagated once (one interval), and each pose adds at most
+    two (to its stamp and on to the interval's end, when it falls within one), but for the
+    first, which moves the prior and so propagates again the 3 intervals since it; the full
+    re-propagation would add one per interval since each pose (3 at 12 ms of latency)."""
+    intervals = sum(1 for _, imu, _ in manoeuvre_inputs if imu)
     poses = sum(len(mocap) for _, _, mocap in manoeuvre_inputs)
     counts = {}
     for kind in (InertialEkf, FullyRepropagated):
-        propagate = kind._propagate
+        interval = kind._interval
         calls = [0]
 
-        def counted(self, *args, _propagate=propagate):
+        def counted(self, *args, _interval=interval):
             calls[0] += 1
-            return _propagate(self, *args)
+            return _interval(self, *args)
 
         with pytest.MonkeyPatch.context() as patch:
-            patch.setattr(kind, '_propagate', counted)
+            patch.setattr(kind, '_interval', counted)
             replayed(kind, manoeuvre_inputs, 400_000)
         counts[kind] = calls[0]
-    assert counts[InertialEkf] <= samples + 2 * poses + 16, (counts, samples, poses)
-    assert counts[FullyRepropagated] > samples + 10 * poses, (counts, samples, poses)
+    assert counts[InertialEkf] <= intervals + 2 * poses + 4, (counts, intervals, poses)
+    assert counts[FullyRepropagated] > intervals + 4 * poses, (counts, intervals, poses)
 
 
 def test_corrections_are_kept_only_while_the_states_they_cover_are():

@@ -4,18 +4,19 @@
 Nominal state: position p and velocity v in ``world``, attitude R (base_link to world), gyro
 bias b_g and accelerometer bias b_a; error state (15): dp, dv, dtheta (a small rotation in the
 body frame, R_true = R Exp(dtheta)), db_g, db_a. Each IMU sample (stamped at the end of the
-interval it closes) propagates it: w = gyro - b_g, f = accel - b_a, R <- R Exp(w dt),
-a = R f + g, p <- p + v dt + a dt^2 / 2, v <- v + a dt. Each mocap pose is fused at the time
-it describes: the filter keeps its states after every IMU sample over ``history`` seconds, goes
-back to the one at the pose's stamp, fuses the pose there (position and attitude residuals,
-innovation gate), and carries the fusion's correction forward through the states since
-(latency included): each later state moves by the correction's transport dx_j = Phi dx and its
-covariance by Phi (P+ - P-) Phi^T, Phi the product of the transitions stored when the state was
-propagated. That is the full re-propagation to first order in the correction (the transitions
-are not re-linearized about the corrected states) at a fraction of its cost. The first pose
-places the prior's position and attitude (on a rig the scenario's initial state is a guess);
-its velocity and the biases start from the prior, and the states since are propagated again
-from it (a jump of the prior is not small).
+interval it closes) moves the nominal state: w = gyro - b_g, f = accel - b_a, R <- R Exp(w dt),
+a = R f + g, p <- p + v dt + a dt^2 / 2, v <- v + a dt. The covariance moves once per step,
+by the transition over the step's samples (``_interval``). Each mocap pose is fused at the time
+it describes: the filter keeps its state after every step over ``history`` seconds, goes back
+to the one at or before the pose's stamp (and through the samples to that stamp), fuses the
+pose there (position and attitude residuals, innovation gate), and carries the fusion's
+correction forward through the states since (latency included): each later state moves by the
+correction's transport dx_j = Phi dx and its covariance by Phi (P+ - P-) Phi^T, Phi the product
+of the transitions stored when the state was propagated. That is the full re-propagation to
+first order in the correction (the transitions are not re-linearized about the corrected
+states) at a fraction of its cost. The first pose places the prior's position and attitude (on
+a rig the scenario's initial state is a guess); its velocity and the biases start from the
+prior, and the states since are propagated again from it (a jump of the prior is not small).
 
 Sensor warnings: ``mocap_lost`` (no pose fused for ``mocap_timeout``), ``mocap_frozen`` (a frozen
 pose, not fused), ``mocap_rejected`` (a pose outside the gate), ``mocap_late`` (older than the
@@ -54,6 +55,7 @@ from quad_ftc_ros.core.vehicle import VehicleParams
 
 I3 = np.eye(3)
 P, V, TH, BG, BA = (slice(3 * i, 3 * i + 3) for i in range(5))   # error-state blocks
+DIAGONAL = np.arange(15)
 MEASURED = np.r_[0:3, 6:9]       # the error states a pose measures: position, attitude
 
 
@@ -138,6 +140,20 @@ def _skew(w) -> np.ndarray:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
+def _exp_floats(x: float, y: float, z: float) -> tuple[tuple[float, float, float], ...]:
+    """_exp of (x, y, z) by rows, on floats."""
+    xx, yy, zz = x * x, y * y, z * z
+    angle = math.sqrt(xx + yy + zz)
+    if angle < 1e-9:
+        return (1.0, -z, y), (z, 1.0, -x), (-y, x, 1.0)
+    a = math.sin(angle) / angle
+    b = (1.0 - math.cos(angle)) / angle ** 2
+    xy, xz, yz = b * x * y, b * x * z, b * y * z
+    return ((1.0 - b * (yy + zz), xy - a * z, xz + a * y),
+            (xy + a * z, 1.0 - b * (xx + zz), yz - a * x),
+            (xz - a * y, yz + a * x, 1.0 - b * (xx + yy)))
+
+
 def _exp(w) -> np.ndarray:
     """Rotation matrix of the rotation vector w (Rodrigues), written out on floats: it runs
     once per IMU sample and per carried correction."""
@@ -170,15 +186,16 @@ def _quaternion_matrix(quat) -> np.ndarray:
 
 
 class _Node:
-    """The filter at one IMU stamp: nominal state, covariance, the sample that led here, the
-    error state's transition over it (None at the first node and at a pose's stamp), and how
+    """The filter at the end of a step's samples (or at a pose's stamp): nominal state,
+    covariance, the samples that led here (the last may span beyond ``stamp``), the error
+    state's transition over them (None at the first node and at a pose's stamp), and how
     many of the filter's corrections it has had (``seen``: those numbered below)."""
 
-    __slots__ = ('stamp', 'p', 'v', 'r', 'bg', 'ba', 'cov', 'sample', 'phi', 'seen')
+    __slots__ = ('stamp', 'p', 'v', 'r', 'bg', 'ba', 'cov', 'samples', 'phi', 'seen')
 
-    def __init__(self, stamp, p, v, r, bg, ba, cov, sample, phi, seen) -> None:
+    def __init__(self, stamp, p, v, r, bg, ba, cov, samples, phi, seen) -> None:
         self.stamp, self.p, self.v, self.r = stamp, p, v, r
-        self.bg, self.ba, self.cov, self.sample, self.phi = bg, ba, cov, sample, phi
+        self.bg, self.ba, self.cov, self.samples, self.phi = bg, ba, cov, samples, phi
         self.seen = seen
 
 
@@ -231,7 +248,7 @@ class InertialEkf:
                       + [p.initial_accel_bias_std ** 2] * 3)
         self.nodes: list[_Node] = [_Node(
             None, np.array([x, y, z]), np.array([vx, vy, vz]),
-            np.array(rotation_matrix(roll, pitch, yaw)), np.zeros(3), np.zeros(3), cov, None,
+            np.array(rotation_matrix(roll, pitch, yaw)), np.zeros(3), np.zeros(3), cov, (),
             None, 0)]
         self.corrections: list[_Correction] = []   # oldest first
         self.made = 0                               # corrections numbered so far
@@ -246,51 +263,83 @@ class InertialEkf:
         self.pose_warning: str | None = None     # held until a pose is fused
 
     # -- propagation ---------------------------------------------------------------------------
-    def _chain(self, start: _Node, samples: list, stamps: list[int]) -> list[_Node]:
-        """The nodes after ``start`` propagated through ``samples``, the j-th to ``stamps[j]``
-        (its sample's stamp, or a pose's within it)."""
-        nodes, node = [], start
-        for sample, stamp in zip(samples, stamps):
-            node = self._propagate(node, sample, stamp)
-            nodes.append(node)
-        return nodes
-
-    def _propagate(self, node: _Node, sample, stamp: int) -> _Node:
-        """The node propagated by ``sample`` to ``stamp``: the nominal state, and the error
-        state's transition to first order in dt (the dt^2 terms of the position rows left
-        out) applied to the covariance."""
-        dt = (stamp - node.stamp) / NS_PER_S
-        gyro, accel, bg, ba = sample.gyro, sample.accel, node.bg, node.ba
-        turn = _exp(((gyro[0] - bg[0]) * dt, (gyro[1] - bg[1]) * dt, (gyro[2] - bg[2]) * dt))
-        f = (accel[0] - ba[0], accel[1] - ba[1], accel[2] - ba[2])
-        r = node.r @ turn
-        dv = (r @ f + self.gravity) * dt
-        v = node.v + dv
-        p = node.p + (node.v + 0.5 * dv) * dt
-        phi, q = self._constant_blocks(dt)
-        r_dt = r * dt
-        phi[V, TH] = -r_dt @ _skew(f)
-        phi[V, BA] = -r_dt
-        phi[TH, TH] = turn.T
-        cov = phi @ node.cov @ phi.T + q
-        return _Node(stamp, p, v, r, bg, ba, cov, sample, phi, node.seen)
-
-    def _constant_blocks(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """A new transition matrix with its blocks that depend on ``dt`` alone filled, and
-        the process noise Q over ``dt`` (both kept per dt: the samples' periods repeat)."""
-        kept = self._blocks_of.get(dt)
-        if kept is None:
-            phi = np.eye(15)
-            phi[P, V] = I3 * dt
-            phi[TH, BG] = -I3 * dt
-            prm = self.params
-            q = np.zeros(15)
-            q[V] = (prm.accel_noise * dt) ** 2
-            q[TH] = (prm.gyro_noise * dt) ** 2
-            q[BG] = prm.gyro_bias_walk ** 2 * dt
-            q[BA] = prm.accel_bias_walk ** 2 * dt
-            kept = self._blocks_of[dt] = (phi, np.diag(q))
-        return kept[0].copy(), kept[1]
+    def _interval(self, start: _Node, samples: list, end: int) -> _Node:
+        """The node at ``end`` propagated from ``start`` through ``samples``: each sample
+        spans from the one before (``start``'s stamp for the first) to its stamp, the last
+        to ``end`` when it spans it. The nominal state moves sample by sample; the
+        covariance once, by the interval's transition to first order in each sample's dt
+        (the dt^2 terms of each sample left out, as for one sample): with R_k after sample
+        k, U the sum of R_k f_k dt_k and S of R_k dt_k, (v, theta) is -[U]x R_0, (v, b_a)
+        -S, (theta, theta) R_m^T R_0, (theta, b_g) -R_m^T S, and the position rows hold the
+        running sums of those over dt."""
+        prm = self.params
+        # on floats: numpy's cost per call on 3-vectors would be most of the filter's time
+        bg0, bg1, bg2 = start.bg.tolist()
+        ba0, ba1, ba2 = start.ba.tolist()
+        px, py, pz = start.p.tolist()
+        vx, vy, vz = start.v.tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = start.r.tolist()
+        gz = float(self.gravity[2])
+        ux = uy = uz = wx = wy = wz = 0.0
+        s00 = s01 = s02 = s10 = s11 = s12 = s20 = s21 = s22 = 0.0
+        p00 = p01 = p02 = p10 = p11 = p12 = p20 = p21 = p22 = 0.0
+        t, span, sq = start.stamp, 0.0, 0.0
+        for sample in samples:
+            if sample.stamp_ns <= t:
+                continue             # all before the start (a pose's within the interval)
+            stamp = min(sample.stamp_ns, end)
+            dt = (stamp - t) / NS_PER_S
+            t = stamp
+            g, a = sample.gyro, sample.accel
+            (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = _exp_floats(
+                (g[0] - bg0) * dt, (g[1] - bg1) * dt, (g[2] - bg2) * dt)
+            r00, r01, r02 = (r00 * e00 + r01 * e10 + r02 * e20, r00 * e01 + r01 * e11 + r02 * e21,
+                             r00 * e02 + r01 * e12 + r02 * e22)
+            r10, r11, r12 = (r10 * e00 + r11 * e10 + r12 * e20, r10 * e01 + r11 * e11 + r12 * e21,
+                             r10 * e02 + r11 * e12 + r12 * e22)
+            r20, r21, r22 = (r20 * e00 + r21 * e10 + r22 * e20, r20 * e01 + r21 * e11 + r22 * e21,
+                             r20 * e02 + r21 * e12 + r22 * e22)
+            fx, fy, fz = a[0] - ba0, a[1] - ba1, a[2] - ba2
+            sx = (r00 * fx + r01 * fy + r02 * fz) * dt
+            sy = (r10 * fx + r11 * fy + r12 * fz) * dt
+            sz = (r20 * fx + r21 * fy + r22 * fz) * dt
+            dvz = sz + gz * dt
+            px += (vx + 0.5 * sx) * dt
+            py += (vy + 0.5 * sy) * dt
+            pz += (vz + 0.5 * dvz) * dt
+            vx, vy, vz = vx + sx, vy + sy, vz + dvz
+            wx, wy, wz = wx + ux * dt, wy + uy * dt, wz + uz * dt
+            ux, uy, uz = ux + sx, uy + sy, uz + sz
+            p00, p01, p02 = p00 + s00 * dt, p01 + s01 * dt, p02 + s02 * dt
+            p10, p11, p12 = p10 + s10 * dt, p11 + s11 * dt, p12 + s12 * dt
+            p20, p21, p22 = p20 + s20 * dt, p21 + s21 * dt, p22 + s22 * dt
+            s00, s01, s02 = s00 + r00 * dt, s01 + r01 * dt, s02 + r02 * dt
+            s10, s11, s12 = s10 + r10 * dt, s11 + r11 * dt, s12 + r12 * dt
+            s20, s21, s22 = s20 + r20 * dt, s21 + r21 * dt, s22 + r22 * dt
+            span += dt
+            sq += dt * dt
+        p, v = np.array([px, py, pz]), np.array([vx, vy, vz])
+        r = np.array([[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]])
+        s = np.array([[s00, s01, s02], [s10, s11, s12], [s20, s21, s22]])
+        s_p = np.array([[p00, p01, p02], [p10, p11, p12], [p20, p21, p22]])
+        u, w = (ux, uy, uz), (wx, wy, wz)
+        phi = np.eye(15)
+        r0 = start.r
+        phi[P, V] = I3 * span
+        phi[P, TH] = -_skew(w) @ r0
+        phi[P, BA] = -s_p
+        phi[V, TH] = -_skew(u) @ r0
+        phi[V, BA] = -s
+        phi[TH, TH] = r.T @ r0
+        phi[TH, BG] = -r.T @ s
+        q = np.zeros(15)
+        q[V] = prm.accel_noise ** 2 * sq
+        q[TH] = prm.gyro_noise ** 2 * sq
+        q[BG] = prm.gyro_bias_walk ** 2 * span
+        q[BA] = prm.accel_bias_walk ** 2 * span
+        cov = phi @ start.cov @ phi.T
+        cov[DIAGONAL, DIAGONAL] += q
+        return _Node(end, p, v, r, start.bg, start.ba, cov, tuple(samples), phi, start.seen)
 
     def _add_imu(self, imu: list) -> None:
         """Propagate through the step's samples, each used unless already used (or out of
@@ -305,7 +354,8 @@ class InertialEkf:
             used.append(sample)
             newest = sample.stamp_ns
             self.imu_warning = None
-        self.nodes += self._chain(self.nodes[-1], used, [s.stamp_ns for s in used])
+        if used:
+            self.nodes.append(self._interval(self.nodes[-1], used, used[-1].stamp_ns))
 
     # -- mocap ---------------------------------------------------------------------------------
     def _fuse(self, node: _Node, pose, gate: bool) -> tuple[_Node, bool]:
@@ -314,16 +364,19 @@ class InertialEkf:
         r_meas = _quaternion_matrix(pose.quaternion)
         residual = np.concatenate([np.asarray(pose.position) - node.p, _log(node.r.T @ r_meas)])
         cov_h = node.cov[:, MEASURED]                          # P H^T
-        s_inv = np.linalg.inv(cov_h[MEASURED] + self.mocap_noise)
+        s = cov_h[MEASURED] + self.mocap_noise
+        s_inv = np.linalg.inv(s)
         if gate and self.params.gate > 0.0 and residual @ s_inv @ residual > self.params.gate:
             return node, False
         gain = cov_h @ s_inv
         dx = gain @ residual
-        joseph = np.eye(15)
-        joseph[:, MEASURED] -= gain                            # I - K H
-        cov = joseph @ node.cov @ joseph.T + gain @ self.mocap_noise @ gain.T
+        # the Joseph form (I - K H) P (I - K H)^T + K R K^T, multiplied out: P - K C^T - C K^T
+        # + K S K^T with C = P H^T (it holds for any K, so it keeps the Joseph form's guard
+        # against a gain that is not quite optimal)
+        spread = gain @ cov_h.T
+        cov = node.cov - spread - spread.T + gain @ s @ gain.T
         return _Node(node.stamp, node.p + dx[P], node.v + dx[V], node.r @ _exp(dx[TH]),
-                     node.bg + dx[BG], node.ba + dx[BA], 0.5 * (cov + cov.T), node.sample,
+                     node.bg + dx[BG], node.ba + dx[BA], 0.5 * (cov + cov.T), node.samples,
                      node.phi, node.seen), True
 
     def _add_pose(self, pose) -> str | None:
@@ -340,8 +393,12 @@ class InertialEkf:
             self.nodes[i] = self._aligned(self.nodes[i], pose)
         base, after = self.nodes[i], self.nodes[i + 1:]
         between = bool(after) and pose.stamp_ns > base.stamp
-        if between:       # propagate to the pose's time with the sample that spans it
-            base, = self._chain(base, [after[0].sample], [pose.stamp_ns])
+        first = None
+        if between:       # to the pose's time through the samples up to it (the last spans it)
+            samples = after[0].samples
+            cut = next(j for j, sample in enumerate(samples) if sample.stamp_ns >= pose.stamp_ns)
+            base = self._interval(base, samples[:cut + 1], pose.stamp_ns)
+            first = self._interval(base, samples, after[0].stamp).phi
         lost = pose.stamp_ns - self._last_fix() > seconds_to_ns(self.params.mocap_timeout)
         fused, accepted = self._fuse(base, pose, gate=not lost)
         if not accepted:
@@ -351,17 +408,20 @@ class InertialEkf:
         if self.fused_at is None:
             self.nodes = kept + self._propagated(fused, after)
         else:
-            self.nodes = kept + self._corrected(base, fused, after, within=between)
+            self.nodes = kept + self._corrected(base, fused, after, first=first)
         self.fused_at = pose.stamp_ns
         return None
 
     def _propagated(self, start: _Node, after: list[_Node]) -> list[_Node]:
         """``after`` propagated again from ``start`` through their samples."""
-        return self._chain(start, [node.sample for node in after],
-                           [node.stamp for node in after])
+        nodes, node = [], start
+        for later in after:
+            node = self._interval(node, later.samples, later.stamp)
+            nodes.append(node)
+        return nodes
 
     def _corrected(self, base: _Node, fused: _Node, after: list[_Node], *,
-                   within: bool) -> list[_Node]:
+                   first: np.ndarray | None) -> list[_Node]:
         """``after`` with the fusion at ``base`` carried forward to first order: the newest
         moved now by the correction dx and the covariance's change transported through the
         transitions stored in each node (the first from the pose's stamp when the pose fell
@@ -371,8 +431,7 @@ class InertialEkf:
         dx = np.concatenate([fused.p - base.p, fused.v - base.v, _log(base.r.T @ fused.r),
                              fused.bg - base.bg, fused.ba - base.ba])
         change = fused.cov - base.cov
-        first = (self._chain(base, [after[0].sample], [after[0].stamp])[0].phi if within
-                 else after[0].phi)
+        first = after[0].phi if first is None else first
         transport = first
         for node in after[1:]:
             transport = node.phi @ transport
@@ -387,7 +446,7 @@ class InertialEkf:
         d = transport @ dx
         cov = node.cov + transport @ change @ transport.T
         return _Node(node.stamp, node.p + d[P], node.v + d[V], node.r @ _exp(d[TH]),
-                     node.bg + d[BG], node.ba + d[BA], 0.5 * (cov + cov.T), node.sample,
+                     node.bg + d[BG], node.ba + d[BA], 0.5 * (cov + cov.T), node.samples,
                      node.phi, self.made)
 
     def _catch_up(self, i: int) -> None:
@@ -408,7 +467,7 @@ class InertialEkf:
         """The node moved to the pose's position and attitude, its velocity and biases kept."""
         return _Node(node.stamp, np.array(pose.position, dtype=float), node.v,
                      _quaternion_matrix(pose.quaternion), node.bg, node.ba, node.cov,
-                     node.sample, node.phi, node.seen)
+                     node.samples, node.phi, node.seen)
 
     def _last_fix(self) -> int:
         """The stamp of the last pose fused (the start when none was)."""
@@ -439,24 +498,27 @@ class InertialEkf:
     def _estimate(self, node: _Node, held: float, warnings: tuple[str, ...]) -> StateEstimate:
         """The estimate of ``node``, ``held`` seconds after its IMU sample (0 while samples
         come): its std grown by what the unknown accelerations may have done since."""
-        r = node.r
-        roll = math.atan2(r[2, 1], r[2, 2])
-        pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
-        yaw = math.atan2(r[1, 0], r[0, 0])
+        (r00, _, _), (r10, _, _), (r20, r21, r22) = node.r.tolist()
+        roll = math.atan2(r21, r22)
+        pitch = math.asin(max(-1.0, min(1.0, -r20)))
+        yaw = math.atan2(r10, r00)
         # the newest sample used, less the gyro bias as the poses since have corrected it
-        rates = self.rates if node.sample is None else np.asarray(node.sample.gyro) - node.bg
-        droll, dpitch, dyaw = body_rates_to_euler_rates(roll, pitch, tuple(rates))
-        state = np.array([node.p[0], node.v[0], node.p[1], node.v[1], node.p[2], node.v[2],
-                          roll, droll, pitch, dpitch, yaw, dyaw])
+        rates = (np.asarray(node.samples[-1].gyro) - node.bg if node.samples else self.rates)
+        droll, dpitch, dyaw = body_rates_to_euler_rates(roll, pitch, tuple(rates.tolist()))
+        (x, y, z), (vx, vy, vz) = node.p.tolist(), node.v.tolist()
+        state = np.array([x, vx, y, vy, z, vz, roll, droll, pitch, dpitch, yaw, dyaw])
         prm = self.params
-        var = np.diag(node.cov).copy()
-        rate_std = math.hypot(prm.gyro_noise, math.sqrt(max(var[BG].max(), 0.0)))
+        var = np.diag(node.cov).tolist()
+        rate_std = math.hypot(prm.gyro_noise, math.sqrt(max(max(var[BG]), 0.0)))
+        vp, vv, vt = var[P], var[V], var[TH]
         if held > 0.0:
-            var[P] += (0.5 * prm.lost_accel * held ** 2) ** 2
-            var[V] += (prm.lost_accel * held) ** 2
-            var[TH] += (0.5 * prm.lost_angular_accel * held ** 2) ** 2
+            grow_p = (0.5 * prm.lost_accel * held ** 2) ** 2
+            grow_v = (prm.lost_accel * held) ** 2
+            grow_t = (0.5 * prm.lost_angular_accel * held ** 2) ** 2
+            vp, vv, vt = ([value + grow_p for value in vp], [value + grow_v for value in vv],
+                          [value + grow_t for value in vt])
             rate_std = math.hypot(rate_std, prm.lost_angular_accel * held)
-        std = np.sqrt(np.array([var[0], var[3], var[1], var[4], var[2], var[5],
-                                var[6], rate_std ** 2, var[7], rate_std ** 2, var[8],
-                                rate_std ** 2]))
+        rate_var = rate_std ** 2
+        std = np.sqrt([vp[0], vv[0], vp[1], vv[1], vp[2], vv[2],
+                       vt[0], rate_var, vt[1], rate_var, vt[2], rate_var])
         return StateEstimate(state, std, warnings)
