@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 
 import numpy as np
 
@@ -128,7 +129,7 @@ class RepeatWatch:
         previous, self.previous = self.previous, values
         if previous is None:
             return False
-        step = max(abs(a - b) for a, b in zip(values, previous))
+        step = max(map(abs, map(operator.sub, values, previous)))
         if step == 0.0:
             return self.change > self.threshold
         self.change += self.WEIGHT * (step - self.change)
@@ -172,12 +173,14 @@ def _exp(w) -> np.ndarray:
 
 def _log(r: np.ndarray) -> np.ndarray:
     """Rotation vector of the rotation matrix r."""
-    cos = min(1.0, max(-1.0, (r[0, 0] + r[1, 1] + r[2, 2] - 1.0) / 2.0))
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r.tolist()
+    cos = min(1.0, max(-1.0, (r00 + r11 + r22 - 1.0) / 2.0))
     angle = math.acos(cos)
-    vee = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / 2.0
+    vee = ((r21 - r12) / 2.0, (r02 - r20) / 2.0, (r10 - r01) / 2.0)
     if angle < 1e-9:
-        return vee
-    return angle / math.sin(angle) * vee
+        return np.array(vee)
+    scale = angle / math.sin(angle)
+    return np.array([scale * vee[0], scale * vee[1], scale * vee[2]])
 
 
 def _quaternion_matrix(quat) -> np.ndarray:
@@ -237,7 +240,10 @@ class InertialEkf:
         self.initial_state = np.asarray(initial_state, dtype=float)
         self.mocap_noise = np.diag([params.position_noise ** 2] * 3
                                    + [params.attitude_noise ** 2] * 3)
-        self._blocks_of: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        # (the clocks' thresholds in ns, once: the step reads them every time)
+        self.history_ns = seconds_to_ns(params.history)
+        self.mocap_timeout_ns = seconds_to_ns(params.mocap_timeout)
+        self.imu_timeout_ns = seconds_to_ns(params.imu_timeout)
         self.reset()
 
     def reset(self) -> None:
@@ -318,27 +324,53 @@ class InertialEkf:
             s20, s21, s22 = s20 + r20 * dt, s21 + r21 * dt, s22 + r22 * dt
             span += dt
             sq += dt * dt
+        # the transition's blocks on floats too, then its nine moving rows in one conversion
+        (q00, q01, q02), (q10, q11, q12), (q20, q21, q22) = start.r.tolist()       # R_0
+        # (p, theta) = -[W]x R_0 and (v, theta) = -[U]x R_0
+        a00, a01, a02 = wz * q10 - wy * q20, wz * q11 - wy * q21, wz * q12 - wy * q22
+        a10, a11, a12 = wx * q20 - wz * q00, wx * q21 - wz * q01, wx * q22 - wz * q02
+        a20, a21, a22 = wy * q00 - wx * q10, wy * q01 - wx * q11, wy * q02 - wx * q12
+        b00, b01, b02 = uz * q10 - uy * q20, uz * q11 - uy * q21, uz * q12 - uy * q22
+        b10, b11, b12 = ux * q20 - uz * q00, ux * q21 - uz * q01, ux * q22 - uz * q02
+        b20, b21, b22 = uy * q00 - ux * q10, uy * q01 - ux * q11, uy * q02 - ux * q12
+        # (theta, theta) = R_m^T R_0 and (theta, b_g) = -R_m^T S
+        c00 = r00 * q00 + r10 * q10 + r20 * q20
+        c01 = r00 * q01 + r10 * q11 + r20 * q21
+        c02 = r00 * q02 + r10 * q12 + r20 * q22
+        c10 = r01 * q00 + r11 * q10 + r21 * q20
+        c11 = r01 * q01 + r11 * q11 + r21 * q21
+        c12 = r01 * q02 + r11 * q12 + r21 * q22
+        c20 = r02 * q00 + r12 * q10 + r22 * q20
+        c21 = r02 * q01 + r12 * q11 + r22 * q21
+        c22 = r02 * q02 + r12 * q12 + r22 * q22
+        d00 = -(r00 * s00 + r10 * s10 + r20 * s20)
+        d01 = -(r00 * s01 + r10 * s11 + r20 * s21)
+        d02 = -(r00 * s02 + r10 * s12 + r20 * s22)
+        d10 = -(r01 * s00 + r11 * s10 + r21 * s20)
+        d11 = -(r01 * s01 + r11 * s11 + r21 * s21)
+        d12 = -(r01 * s02 + r11 * s12 + r21 * s22)
+        d20 = -(r02 * s00 + r12 * s10 + r22 * s20)
+        d21 = -(r02 * s01 + r12 * s11 + r22 * s21)
+        d22 = -(r02 * s02 + r12 * s12 + r22 * s22)
+        rows = [
+            [1.0, 0.0, 0.0, span, 0.0, 0.0, a00, a01, a02, 0.0, 0.0, 0.0, -p00, -p01, -p02],
+            [0.0, 1.0, 0.0, 0.0, span, 0.0, a10, a11, a12, 0.0, 0.0, 0.0, -p10, -p11, -p12],
+            [0.0, 0.0, 1.0, 0.0, 0.0, span, a20, a21, a22, 0.0, 0.0, 0.0, -p20, -p21, -p22],
+            [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, b00, b01, b02, 0.0, 0.0, 0.0, -s00, -s01, -s02],
+            [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, b10, b11, b12, 0.0, 0.0, 0.0, -s10, -s11, -s12],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, b20, b21, b22, 0.0, 0.0, 0.0, -s20, -s21, -s22],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c00, c01, c02, d00, d01, d02, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c10, c11, c12, d10, d11, d12, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c20, c21, c22, d20, d21, d22, 0.0, 0.0, 0.0]]
+        phi = np.eye(15)
+        phi[:9] = rows
+        noise_v, noise_t = prm.accel_noise ** 2 * sq, prm.gyro_noise ** 2 * sq
+        walk_g, walk_a = prm.gyro_bias_walk ** 2 * span, prm.accel_bias_walk ** 2 * span
+        cov = np.dot(np.dot(phi, start.cov), phi.T)
+        cov.flat[::16] += (0.0, 0.0, 0.0, noise_v, noise_v, noise_v, noise_t, noise_t,
+                           noise_t, walk_g, walk_g, walk_g, walk_a, walk_a, walk_a)
         p, v = np.array([px, py, pz]), np.array([vx, vy, vz])
         r = np.array([[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]])
-        s = np.array([[s00, s01, s02], [s10, s11, s12], [s20, s21, s22]])
-        s_p = np.array([[p00, p01, p02], [p10, p11, p12], [p20, p21, p22]])
-        u, w = (ux, uy, uz), (wx, wy, wz)
-        phi = np.eye(15)
-        r0 = start.r
-        phi[P, V] = I3 * span
-        phi[P, TH] = -_skew(w) @ r0
-        phi[P, BA] = -s_p
-        phi[V, TH] = -_skew(u) @ r0
-        phi[V, BA] = -s
-        phi[TH, TH] = r.T @ r0
-        phi[TH, BG] = -r.T @ s
-        q = np.zeros(15)
-        q[V] = prm.accel_noise ** 2 * sq
-        q[TH] = prm.gyro_noise ** 2 * sq
-        q[BG] = prm.gyro_bias_walk ** 2 * span
-        q[BA] = prm.accel_bias_walk ** 2 * span
-        cov = phi @ start.cov @ phi.T
-        cov[DIAGONAL, DIAGONAL] += q
         return _Node(end, p, v, r, start.bg, start.ba, cov, tuple(samples), phi, start.seen)
 
     def _add_imu(self, imu: list) -> None:
@@ -399,7 +431,7 @@ class InertialEkf:
             cut = next(j for j, sample in enumerate(samples) if sample.stamp_ns >= pose.stamp_ns)
             base = self._interval(base, samples[:cut + 1], pose.stamp_ns)
             first = self._interval(base, samples, after[0].stamp).phi
-        lost = pose.stamp_ns - self._last_fix() > seconds_to_ns(self.params.mocap_timeout)
+        lost = pose.stamp_ns - self._last_fix() > self.mocap_timeout_ns
         fused, accepted = self._fuse(base, pose, gate=not lost)
         if not accepted:
             return 'mocap_rejected'
@@ -455,11 +487,13 @@ class InertialEkf:
         seen = node.seen
         if seen == self.made:
             return
-        for correction in self.corrections:
-            if correction.number >= seen:
-                transport = correction.transport(node.stamp)
-                if transport is not None:
-                    node = self._moved(node, transport, correction.dx, correction.change)
+        first = len(self.corrections)      # (numbered in order: those from ``seen`` on)
+        while first and self.corrections[first - 1].number >= seen:
+            first -= 1
+        for correction in self.corrections[first:]:
+            transport = correction.transport(node.stamp)
+            if transport is not None:
+                node = self._moved(node, transport, correction.dx, correction.change)
         node.seen = self.made
         self.nodes[i] = node
 
@@ -481,16 +515,15 @@ class InertialEkf:
         for pose in mocap:
             self.pose_warning = self._add_pose(pose)
         warnings = {w for w in (self.imu_warning, self.pose_warning) if w}
-        prm = self.params
-        oldest = stamp_ns - seconds_to_ns(prm.history)
+        oldest = stamp_ns - self.history_ns
         while len(self.nodes) > 1 and self.nodes[1].stamp <= oldest:
             self.nodes.pop(0)
         while self.corrections and self.corrections[0].covers[-1].stamp < self.nodes[0].stamp:
             self.corrections.pop(0)
-        if stamp_ns - self._last_fix() > seconds_to_ns(prm.mocap_timeout):
+        if stamp_ns - self._last_fix() > self.mocap_timeout_ns:
             warnings.add('mocap_lost')
         newest = self.nodes[-1]
-        if stamp_ns - newest.stamp > seconds_to_ns(prm.imu_timeout):
+        if stamp_ns - newest.stamp > self.imu_timeout_ns:
             warnings.add('imu_lost')
         return self._estimate(newest, (stamp_ns - newest.stamp) / NS_PER_S,
                               tuple(sorted(warnings)))
@@ -503,8 +536,12 @@ class InertialEkf:
         pitch = math.asin(max(-1.0, min(1.0, -r20)))
         yaw = math.atan2(r10, r00)
         # the newest sample used, less the gyro bias as the poses since have corrected it
-        rates = (np.asarray(node.samples[-1].gyro) - node.bg if node.samples else self.rates)
-        droll, dpitch, dyaw = body_rates_to_euler_rates(roll, pitch, tuple(rates.tolist()))
+        if node.samples:
+            (g0, g1, g2), (b0, b1, b2) = node.samples[-1].gyro, node.bg.tolist()
+            rates = (g0 - b0, g1 - b1, g2 - b2)
+        else:
+            rates = tuple(self.rates.tolist())
+        droll, dpitch, dyaw = body_rates_to_euler_rates(roll, pitch, rates)
         (x, y, z), (vx, vy, vz) = node.p.tolist(), node.v.tolist()
         state = np.array([x, vx, y, vy, z, vz, roll, droll, pitch, dpitch, yaw, dyaw])
         prm = self.params

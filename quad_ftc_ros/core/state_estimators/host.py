@@ -72,7 +72,7 @@ def checked_state_estimate(name: str, stamp_ns: int, out) -> StateEstimate:
     if state.shape != (STATE_SIZE,) or std.shape != (STATE_SIZE,):
         raise StateEstimatorError(name, stamp_ns, f'expected a state and a std of '
                                   f'{STATE_SIZE} entries each')
-    if not (np.all(np.isfinite(state)) and np.all(np.isfinite(std))) or np.any(std < 0):
+    if not (np.isfinite(state).all() and np.isfinite(std).all() and std.min() >= 0.0):
         raise StateEstimatorError(name, stamp_ns, f'non-finite estimate {plain(state)} or '
                                   f'negative std {plain(std)}')
     if isinstance(warnings, (str, bytes)) or not all(
