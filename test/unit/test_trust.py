@@ -22,6 +22,7 @@ from quad_ftc_ros.core.estimators.host import checked_estimate, EstimatorError
 from quad_ftc_ros.core.estimators.registry import ESTIMATORS
 from quad_ftc_ros.core.params import load_yaml
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
+from quad_ftc_ros.core.state_estimators.host import checked_state_estimate, StateEstimatorError
 from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS
 from quad_ftc_ros.core.vehicle import load_model_config
 
@@ -157,6 +158,18 @@ def test_a_failed_state_estimator_is_stale_from_its_failure_on(test_plugins):
     result = simulate(scenario, CONFIG)
     assert not result.stale[:100].any() and result.stale[100:].all()
     assert np.all(np.isinf(result.state_std[100:])) and fallback_flown(result, 100)
+
+
+@pytest.mark.parametrize('entry, value', [('state', np.nan), ('state', np.inf),
+                                          ('std', np.nan), ('std', np.inf), ('std', -1e-9)])
+def test_a_state_estimate_not_finite_or_with_a_negative_std_is_a_failure(entry, value):
+    estimate = {'state': np.zeros(12), 'std': np.ones(12)}
+    estimate[entry][7] = value
+    with pytest.raises(StateEstimatorError, match=r"state estimator 'se' at 0\.250 s: non-finite "
+                       r'estimate .* or negative std'):
+        checked_state_estimate('se', 250_000_000, (estimate['state'], estimate['std'], ()))
+    fine = checked_state_estimate('se', 0, (np.zeros(12), np.zeros(12), ['imu_lost']))
+    assert fine.warnings == ('imu_lost',) and not fine.std.any()
 
 
 def test_noise_free_sensors_raise_no_warning():
