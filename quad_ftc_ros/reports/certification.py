@@ -205,8 +205,7 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
             flown, done, rows = fly(estimator, share)
             groups, kept = grouped(rows, fly('oracle', share)[2], name, config)
             out[name]['by'][estimator] = {
-                'size': flown.size, 'computed': done['computed'], 'wall': done['wall'],
-                'workers': done['workers'], 'steps': steps(flown),
+                **done, 'steps': steps(flown),
                 'groups': {key: figures(rows) for key, rows in sorted(groups.items())},
                 'held': {key: figures(rows) for key, rows in sorted(kept.items())}}
     return out

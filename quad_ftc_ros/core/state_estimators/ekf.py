@@ -56,7 +56,6 @@ from quad_ftc_ros.core.vehicle import VehicleParams
 
 I3 = np.eye(3)
 P, V, TH, BG, BA = (slice(3 * i, 3 * i + 3) for i in range(5))   # error-state blocks
-DIAGONAL = np.arange(15)
 MEASURED = np.r_[0:3, 6:9]       # the error states a pose measures: position, attitude
 
 
@@ -136,13 +135,9 @@ class RepeatWatch:
         return False
 
 
-def _skew(w) -> np.ndarray:
-    x, y, z = w
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
 def _exp_floats(x: float, y: float, z: float) -> tuple[tuple[float, float, float], ...]:
-    """_exp of (x, y, z) by rows, on floats."""
+    """The rotation matrix of the rotation vector (x, y, z) (Rodrigues) by rows, on floats:
+    it runs once per IMU sample."""
     xx, yy, zz = x * x, y * y, z * z
     angle = math.sqrt(xx + yy + zz)
     if angle < 1e-9:
@@ -156,19 +151,8 @@ def _exp_floats(x: float, y: float, z: float) -> tuple[tuple[float, float, float
 
 
 def _exp(w) -> np.ndarray:
-    """Rotation matrix of the rotation vector w (Rodrigues), written out on floats: it runs
-    once per IMU sample and per carried correction."""
-    x, y, z = float(w[0]), float(w[1]), float(w[2])
-    xx, yy, zz = x * x, y * y, z * z
-    angle = math.sqrt(xx + yy + zz)
-    if angle < 1e-9:
-        return np.array([[1.0, -z, y], [z, 1.0, -x], [-y, x, 1.0]])
-    a = math.sin(angle) / angle
-    b = (1.0 - math.cos(angle)) / angle ** 2
-    xy, xz, yz = b * x * y, b * x * z, b * y * z
-    return np.array([[1.0 - b * (yy + zz), xy - a * z, xz + a * y],
-                     [xy + a * z, 1.0 - b * (xx + zz), yz - a * x],
-                     [xz - a * y, yz + a * x, 1.0 - b * (xx + yy)]])
+    """Rotation matrix of the rotation vector w (Rodrigues)."""
+    return np.array(_exp_floats(float(w[0]), float(w[1]), float(w[2])))
 
 
 def _log(r: np.ndarray) -> np.ndarray:
@@ -191,8 +175,8 @@ def _quaternion_matrix(quat) -> np.ndarray:
 class _Node:
     """The filter at the end of a step's samples (or at a pose's stamp): nominal state,
     covariance, the samples that led here (the last may span beyond ``stamp``), the error
-    state's transition over them (None at the first node and at a pose's stamp), and how
-    many of the filter's corrections it has had (``seen``: those numbered below)."""
+    state's transition over them (None at the first node), and how many of the filter's
+    corrections it has had (``seen``: those numbered below)."""
 
     __slots__ = ('stamp', 'p', 'v', 'r', 'bg', 'ba', 'cov', 'samples', 'phi', 'seen')
 
@@ -284,7 +268,8 @@ class InertialEkf:
         ba0, ba1, ba2 = start.ba.tolist()
         px, py, pz = start.p.tolist()
         vx, vy, vz = start.v.tolist()
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = start.r.tolist()
+        r0 = (q00, q01, q02), (q10, q11, q12), (q20, q21, q22) = start.r.tolist()   # R_0
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r0
         gz = float(self.gravity[2])
         ux = uy = uz = wx = wy = wz = 0.0
         s00 = s01 = s02 = s10 = s11 = s12 = s20 = s21 = s22 = 0.0
@@ -325,7 +310,6 @@ class InertialEkf:
             span += dt
             sq += dt * dt
         # the transition's blocks on floats too, then its nine moving rows in one conversion
-        (q00, q01, q02), (q10, q11, q12), (q20, q21, q22) = start.r.tolist()       # R_0
         # (p, theta) = -[W]x R_0 and (v, theta) = -[U]x R_0
         a00, a01, a02 = wz * q10 - wy * q20, wz * q11 - wy * q21, wz * q12 - wy * q22
         a10, a11, a12 = wx * q20 - wz * q00, wx * q21 - wz * q01, wx * q22 - wz * q02
@@ -456,8 +440,8 @@ class InertialEkf:
                    first: np.ndarray | None) -> list[_Node]:
         """``after`` with the fusion at ``base`` carried forward to first order: the newest
         moved now by the correction dx and the covariance's change transported through the
-        transitions stored in each node (the first from the pose's stamp when the pose fell
-        ``within`` its sample); those before it when a pose needs them (``_catch_up``)."""
+        transitions stored in each node (the first by ``first``, from the pose's stamp, when
+        the pose fell within a step); those before it when a pose needs them (``_catch_up``)."""
         if not after:
             return []
         dx = np.concatenate([fused.p - base.p, fused.v - base.v, _log(base.r.T @ fused.r),
