@@ -1,7 +1,7 @@
 recorder:
   ros__parameters:
     topic_map: '/work/main/msg_configs/topics/sim.yaml'
-    bag_path: '/tmp/quad-ftc-bless-hover_fault_suite-6fa7ni1_/hover_fault_suite'
+    bag_path: '/tmp/quad-ftc-bless-hover_fault_suite-s7vrcfrk/hover_fault_suite'
     roles:
     - 'clock'
     - 'state_in'
