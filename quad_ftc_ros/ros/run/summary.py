@@ -168,8 +168,12 @@ def summarize_wall(bag: Path, topic_map: TopicMap, source_role: str = 'state_in'
     print(f'bag: {bag} ({sum(data.counts().values())} messages)')
     for topic, count in data.counts().items():
         print(f'  {topic:<24} {count}')
-    if len(source) < 2 or len(commands) == 0:
-        run_notice(f'bag {bag}: nothing arrived on {topic_map.name(source_role)}')
+    if len(source) < 2:
+        run_notice(f'bag {bag}: {len(source)} messages arrived on {topic_map.name(source_role)}')
+        return EXIT_FAILED
+    if len(commands) == 0:
+        run_notice(f'bag {bag}: {len(source)} messages arrived on {topic_map.name(source_role)}'
+                   f' but no command on {topic_map.name("thrust_cmd")}')
         return EXIT_FAILED
     gaps = np.diff(source.log_ns) / 1e6
     print(f'source {topic_map.name(source_role)}: {1e3 / gaps.mean():.1f} Hz, inter-arrival '
