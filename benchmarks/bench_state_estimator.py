@@ -7,6 +7,9 @@ published, the controller still on the true state), and the suite with the inert
 loop.
 
 - in process: `simulate`, best of REPEATS;
+- in a batch: BATCH vehicles of the same flights (their seeds differ) stepped together by
+  `simulate_batch`, BATCH_SECONDS each, cost per vehicle-step; and the suite + ekf batch
+  against its runs flown one by one;
 - in the graph: `quad-ftc run` (separate processes, and composed), the loop's wall time from
   the plant's log; median of ROUNDS interleaved rounds.
 
@@ -24,13 +27,16 @@ from bench_core import best_wall_time, REPEATS
 from bench_v2_keys import graph_loop
 import yaml
 
-from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
 from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.core.sensor_suite import SuiteModel
 from quad_ftc_ros.core.vehicle import load_model_config
 
 ROUNDS = 3
 BASE = 'hover_fault_suite'
+BATCH = 256
+BATCH_SECONDS = 1.0          # [s] per vehicle in the batch (cost is linear in it)
+ALONE = 16                   # runs flown one by one against the batch's cost per vehicle
 
 
 def variants():
@@ -50,6 +56,27 @@ def in_process(config) -> None:
     base = per_step['true state']
     for label, value in per_step.items():
         print(f'  {label:<12} {value:>8.1f} us/step ({value / base:.2f}x)')
+
+
+def in_batch(config) -> None:
+    print(f'\nin a batch of {BATCH} ({BATCH_SECONDS:g} s each, seeds differ), one run')
+    per_vehicle_step = {}
+    for label, scenario in variants():
+        runs = [dataclasses.replace(scenario, duration=BATCH_SECONDS, seed=seed)
+                for seed in range(BATCH)]
+        steps = runs[0].steps
+        simulate_batch(runs[:4], config)                                     # warm-up
+        per_vehicle_step[label] = (best_wall_time(lambda: simulate_batch(runs, config), 1)
+                                   / (BATCH * steps) * 1e6)
+        if label == 'suite + ekf':
+            alone = best_wall_time(lambda: [simulate(r, config) for r in runs[:ALONE]], 1)
+            one_by_one = alone / (ALONE * steps) * 1e6
+    base = per_vehicle_step['true state']
+    for label, value in per_vehicle_step.items():
+        print(f'  {label:<12} {value:>8.1f} us/vehicle-step ({value / base:.2f}x; target '
+              'suite + ekf <= 5x)')
+    print(f'  suite + ekf one by one: {one_by_one:.1f} us/step, '
+          f'{one_by_one / per_vehicle_step["suite + ekf"]:.2f}x the batch\'s per vehicle')
 
 
 def in_graph() -> None:
@@ -78,7 +105,9 @@ def in_graph() -> None:
 
 
 def main() -> None:
-    in_process(load_model_config())
+    config = load_model_config()
+    in_process(config)
+    in_batch(config)
     in_graph()
 
 

@@ -37,10 +37,11 @@ from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.randomness import BatchDraws, StepDraws
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import Scenario
-from quad_ftc_ros.core.sensor_suite import imu_array, mocap_array, SensorSuite
+from quad_ftc_ros.core.sensor_suite import imu_array, mocap_array, SensorSuite, SuiteBatch
 from quad_ftc_ros.core.sensors import Sensors
 from quad_ftc_ros.core.state_estimators.host import (
     position_std,
+    StateEstimatorBatch,
     StateEstimatorError,
     StateEstimatorHost,
 )
@@ -70,7 +71,7 @@ class Conditions:
     wind: Wind | None = None
     draws: Callable[[int], np.ndarray] | None = None   # the random draws of step k
     stuck: bool = False                      # some rotor is stuck at some step
-    suite: SensorSuite | None = None         # the rig's sensors (one vehicle only)
+    suite: SensorSuite | SuiteBatch | None = None    # the rig's sensors
 
 
 @dataclasses.dataclass
@@ -227,11 +228,12 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
                    signals: Sequence[str] = ALL_SIGNALS) -> list[Result]:
     """Run many scenarios stepped together with numpy: the same results as ``simulate`` each.
 
-    They may differ in initial state, reference, faults, delays, sensors, disturbance, seed
-    and plant; they must share the duration, the control rate (one step advances every
-    vehicle) and the controller (one law instance steps them all, so the law must support
-    batches). A law that raises ends the batch with its LawError (run each alone to tell
-    which run it was). Only ``signals`` are recorded
+    They may differ in initial state, reference, faults, delays, sensors, the sensor suite's
+    noise, latency and faults, disturbance, seed and plant; they must share the duration, the
+    control rate (one step advances every vehicle), the controller (one law instance steps
+    them all, so the law must support batches), the fault and the state estimator, and
+    whether a sensor suite runs. A law or an estimator that raises ends the batch with its
+    error (run each alone to tell which run it was). Only ``signals`` are recorded
     (the others are None in the results): all of them take 368 bytes per vehicle and step, and
     recording is a third of the cost of a large batch. Each result's arrays are views into the
     batch's.
@@ -245,18 +247,13 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
         raise ValueError(f'batch: unknown signals {unknown}; known: {", ".join(ALL_SIGNALS)}')
     if not scenarios:
         return []
-    suited = [s.name for s in scenarios if s.suite.enabled]
-    if suited:
-        raise ValueError(f'batch: scenario {suited[0]!r} has a sensor suite, which runs one '
-                         'vehicle at a time (simulate it alone)')
     first = scenarios[0]
     for scenario in scenarios[1:]:
         if batch_key(scenario) != batch_key(first):
             raise ValueError(
-                f'batch: scenario {scenario.name!r} has {scenario.steps} steps of '
-                f'{scenario.period_ns} ns under {scenario.controller.name}, {first.name!r} '
-                f'{first.steps} of {first.period_ns} ns under {first.controller.name} '
-                '(a batch shares duration, control rate and controller)')
+                f'batch: scenario {scenario.name!r} has {_batch_said(scenario)}, '
+                f'{first.name!r} {_batch_said(first)} (a batch shares duration, control rate, '
+                'controller, estimators and whether a sensor suite runs)')
     stamps = first.stamps_ns()
     reference = Reference(*(np.array(values) for values in
                             zip(*(s.reference.as_array() for s in scenarios))))
@@ -272,15 +269,21 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
         wind=(Wind.batch([s.disturbance for s in scenarios], period_s)
               if any(s.disturbance.enabled for s in scenarios) else None),
         draws=BatchDraws([s.run_seed if s.random else None for s in scenarios])
-        if random else None, stuck=faults.has_stuck)
+        if random else None, stuck=faults.has_stuck,
+        suite=(SuiteBatch([SensorSuite(s.suite, seed=s.run_seed, control_rate=s.control_rate,
+                                       gravity=s.plant_vehicle(config.vehicle).gravity)
+                           for s in scenarios]) if first.suite.enabled else None))
     rows, final_state, _ = _run_loop(
         BATCH, config, first.controller, first.control_rate, first.steps,
         np.stack([s.initial_state for s in scenarios], axis=-1),
         np.stack([s.delays for s in scenarios], axis=-1), reference, conditions, signals,
-        estimator=first.estimator)
+        estimator=first.estimator, state_estimator=first.state_estimator)
+    samples = {name: rows.pop(name, None) for name in ('imu', 'mocap')}   # a list per vehicle
     results = []
     for b, (scenario, schedule) in enumerate(zip(scenarios, schedules)):
         columns = {name: _column(values, b) for name, values in rows.items()}
+        columns.update({name: None if per_vehicle is None else per_vehicle[b]
+                        for name, per_vehicle in samples.items()})
         if not scenario.disturbance.enabled:
             columns['disturbance'] = None
         if not schedule.has_stuck:
@@ -303,7 +306,17 @@ def batch_vehicle(vehicles: Sequence[VehicleParams]) -> VehicleParams:
 def batch_key(scenario: Scenario) -> tuple:
     """Scenarios with equal keys can be stepped together in one batch."""
     return (scenario.steps, scenario.period_ns, scenario.controller, scenario.estimator,
-            scenario.suite.enabled, scenario.vehicle)
+            scenario.suite.enabled, scenario.state_estimator, scenario.vehicle)
+
+
+def _batch_said(scenario: Scenario) -> str:
+    """What of ``scenario`` a batch must share, in words."""
+    estimators = ', '.join(f'{what} {spec.name}' for what, spec in (
+        ('estimator', scenario.estimator), ('state estimator', scenario.state_estimator))
+        if spec is not None)
+    return (f'{scenario.steps} steps of {scenario.period_ns} ns under '
+            f'{scenario.controller.name}' + (f', {estimators}' if estimators else '')
+            + (', a sensor suite' if scenario.suite.enabled else ''))
 
 
 def _column(values, b: int):
@@ -340,10 +353,11 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     it instead of the injector's fault state: k_hat where a rotor is declared faulty, 1
     elsewhere; a batch whose estimator fails raises it, as for a law.
 
-    With the sensor suite (one vehicle) step k delivers its samples; with a ``state_estimator``
-    the feedback is its estimate of t_k from them instead of the true state, and the
-    controller's fallback flies on every step whose estimate is stale (its position 1-sigma
-    above ``fallback.max_position_std``)."""
+    With the sensor suite step k delivers its samples (in a batch, each vehicle's own); with a
+    ``state_estimator`` the feedback is its estimate of t_k from them instead of the true
+    state, and the controller's fallback flies on every step whose estimate is stale (its
+    position 1-sigma above ``fallback.max_position_std``), in a batch for those vehicles
+    alone; a batch whose state estimator fails raises it."""
     host = ControllerHost(controller, config.vehicle, control_rate=control_rate, xp=xp)
     estimating = (None if estimator is None else
                   EstimatorHost(estimator, config.vehicle, control_rate=control_rate,
@@ -359,14 +373,17 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     sensors, wind, draws = conditions.sensors, conditions.wind, conditions.draws
     suite = conditions.suite
     states = (None if state_estimator is None else
-              StateEstimatorHost(state_estimator, config.vehicle, control_rate=control_rate,
-                                 initial_state=initial_state))
-    imu_samples, mocap_samples = [], []
+              (StateEstimatorHost if xp is SCALAR else StateEstimatorBatch)(
+                  state_estimator, config.vehicle, control_rate=control_rate,
+                  initial_state=initial_state))
+    # the samples delivered (a list per vehicle in a batch)
+    imu_samples, mocap_samples = ([], []) if xp is SCALAR else (
+        [[] for _ in range(batch[0])], [[] for _ in range(batch[0])])
     records = 0 if states is None else steps        # the estimate's, with an estimator only
-    estimated = {name: np.empty((records, STATE_SIZE)) for name in ('state_estimate',
-                                                                    'state_std')}
-    warnings = np.empty(records, dtype=object)
-    stale = np.zeros(records, dtype=bool)
+    estimated = {name: np.empty((records, STATE_SIZE) + batch) for name in ('state_estimate',
+                                                                            'state_std')}
+    warnings = np.empty((records,) + batch, dtype=object)
+    stale = np.zeros((records,) + batch, dtype=bool)
     state_failure: StateEstimatorError | None = None
     widths = dict(SIGNALS, **{f'telemetry.{name}': width
                               for name, width in host.telemetry.items()})
@@ -392,17 +409,25 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
         sample = plant.state if sensors is None else sensors.measure(step_draws, plant.state)
         if suite is not None:
             delivered = suite.deliver(k, plant.state, plant.sampled)
-            imu_samples += delivered.imu
-            mocap_samples += delivered.mocap
+            if xp is SCALAR:
+                imu_samples += delivered.imu
+                mocap_samples += delivered.mocap
+            else:
+                for kept_samples, new in zip(imu_samples + mocap_samples,
+                                             delivered.imu + delivered.mocap):
+                    kept_samples += new
             if states is not None:
                 if state_failure is None:
                     try:
                         states.step(k * period, delivered.imu, delivered.mocap)
                     except StateEstimatorError as exc:
+                        if xp is not SCALAR:
+                            raise
                         state_failure = exc
                 sample = states.last.state
                 estimated['state_estimate'][k], estimated['state_std'][k] = states.last[:2]
-                warnings[k] = '|'.join(states.last.warnings)
+                warnings[k] = ('|'.join(states.last.warnings) if xp is SCALAR else
+                               ['|'.join(said) for said in states.last.warnings])
                 stale[k] = estimate_is_stale(host.fallback_params, position_std(states.last))
         measured = delay.push_release(sample)
         reported = (None if lag is None else healthy if k < lag
@@ -428,8 +453,10 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                 if xp is not SCALAR:
                     raise
                 failure = exc
-        if failure is not None or (states is not None and stale[k]):
+        if failure is not None or (states is not None and xp is SCALAR and stale[k]):
             output = host.fallback()
+        elif states is not None and xp is not SCALAR:
+            output = host.fallback_where(output, stale[k])
         fault = conditions.faults_at(k)
         applied = fault.apply(output.thrusts)
         if wind is not None:
@@ -448,8 +475,11 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     kept_rows = {name: values if keep[name] else None for name, values in rows.items()
                  if name in SIGNALS}
     kept_rows['telemetry'] = {name: row for name, (row, kept) in telemetry_rows.items() if kept}
-    if suite is not None:
+    if suite is not None and xp is SCALAR:
         kept_rows.update(imu=imu_array(imu_samples), mocap=mocap_array(mocap_samples))
+    elif suite is not None:
+        kept_rows.update(imu=[imu_array(s) for s in imu_samples],
+                         mocap=[mocap_array(s) for s in mocap_samples])
     if states is not None:
         kept_rows.update(estimated, sensor_warnings=warnings.astype(str), stale=stale)
     return kept_rows, plant.state.copy(), (failure, estimator_failure, state_failure)

@@ -427,6 +427,32 @@ class SensorSuite:
         return self.last_mocap
 
 
+
+class SuiteBatch:
+    """The suites of a batch of vehicles (each its own seed, noise, latency and faults),
+    stepped together: ``deliver(k, state (12, B), sampled)`` (sampled: the batch plant's
+    (state (12, B), world acceleration (3 of (B,) or floats)) per sample) returns one
+    SensorStep whose ``imu`` and ``mocap`` hold a list per vehicle. Each vehicle's suite is
+    stepped on its own column, so each delivers what it would alone."""
+
+    def __init__(self, suites: list[SensorSuite]) -> None:
+        rates = {suite.imu_samples_per_step for suite in suites}
+        if len(rates) > 1:
+            raise ValueError(f'batch: IMU samples per step differ ({sorted(rates)}): the '
+                             'plant of a batch keeps one number of samples a step')
+        self.suites = suites
+        self.imu_samples_per_step = rates.pop() if rates else 0
+
+    def deliver(self, k: int, state: np.ndarray, sampled) -> SensorStep:
+        vehicles = len(self.suites)
+        columns = [(samples, [np.broadcast_to(a, (vehicles,)) for a in accel])
+                   for samples, accel in sampled]
+        steps = [suite.deliver(k, state[:, b],
+                               [(samples[:, b], tuple(float(a[b]) for a in accel))
+                                for samples, accel in columns])
+                 for b, suite in enumerate(self.suites)]
+        return SensorStep([step.imu for step in steps], [step.mocap for step in steps])
+
 def _world_to_body(roll: float, pitch: float, yaw: float,
                    vector: tuple[float, float, float]) -> tuple[float, float, float]:
     """R^T v: a world (ENU) vector in base_link (FLU)."""

@@ -55,8 +55,8 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
                         config: ModelConfig | None, *, signals: Sequence[str],
                         on_error: Callable[[Scenario, Exception], T] | None = None) -> list[T]:
     """``evaluate`` of every run, in order, in this process: scenarios of equal duration, rate
-    and controller stepped together (``simulate_batch``); with the motor model on, the sensor
-    suite, a law that does not run batches (a plug-in may not), or fewer than MIN_BATCH of
+    and controller stepped together (``simulate_batch``); with the motor model on, a law that
+    does not run batches (a plug-in may not), or fewer than MIN_BATCH of
     them (fewer than its ``batch_from`` when their estimator steps batches as arrays),
     one by one. Only
     ``signals``, those ``evaluate`` reads, are kept.
@@ -75,7 +75,7 @@ def evaluate_in_process(evaluate: Callable[[Result], T], scenarios: Sequence[Sce
         batchable = (law_attribute(law_factory(group[0].controller.name), 'supports_batch')
                      and len(group) >= fewest)
         results = None
-        if batchable and not group_config.rotor.enabled and not group[0].suite.enabled:
+        if batchable and not group_config.rotor.enabled:
             try:
                 with np.errstate(all='ignore'):      # a diverging run is judged, not reported
                     results = simulate_batch(group, group_config, signals=signals)

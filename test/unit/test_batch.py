@@ -106,7 +106,8 @@ def test_a_batch_refuses_mixed_durations_and_unknown_signals():
     with pytest.raises(ValueError, match="'short' has 200 steps"):
         simulate_batch([nominal, short], CONFIG)
     lqr = nominal.with_controller(parse_controller('lqr', 'test'))
-    with pytest.raises(ValueError, match='under lqr.*duration, control rate and controller'):
+    with pytest.raises(ValueError, match='under lqr.*duration, control rate, controller, '
+                       'estimators'):
         simulate_batch([nominal, lqr], CONFIG)
     with pytest.raises(ValueError, match='unknown signals'):
         simulate_batch([nominal], CONFIG, signals=('state', 'altitude'))

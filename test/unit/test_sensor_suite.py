@@ -9,10 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from quad_ftc_ros.core.closed_loop import simulate
+from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample, SensorSuite
+from quad_ftc_ros.core.state_estimators.host import StateEstimatorError
 from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS
 from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros import conversions
@@ -204,3 +205,73 @@ def test_a_state_estimator_that_fails_mid_run_is_named_and_its_last_estimate_hel
         'positive definite; its last good estimate was held from then on, marked stale '
         '(infinite std): the fallback flew']
     assert np.all(result.state_estimate[100:] == result.state_estimate[99])
+
+
+# Vehicles that differ in all a batch of runs on the rig's sensors may differ in: noise and
+# biases, latency, dropout, seed, the rotor fault, and sensor faults (one goes stale and flies
+# the fallback, one has its IMU frozen, one an accelerometer bias step).
+BATCH_RUNS = (
+    {'seed': 3},
+    {'seed': 4, 'sensors': {**SUITE, 'faults': [{'sensor': 'mocap', 'kind': 'outage',
+                                                 'start': 0.2}]}},
+    {'seed': 5, 'faults': [{'rotor': 2, 'k': 0.7, 'start': 0.5}],
+     'sensors': {**SUITE, 'faults': [{'sensor': 'imu', 'kind': 'freeze', 'start': 0.6,
+                                      'end': 0.8}]}},
+    {'seed': 6, 'sensors': {'imu': {**SUITE['imu'], 'gyro_noise': 0.01},
+                            'mocap': {**SUITE['mocap'], 'latency': 0.02, 'dropout': 0.05},
+                            'faults': [{'sensor': 'imu', 'kind': 'bias_step',
+                                        'channel': 'accel_z', 'value': 1.0, 'start': 1.0}]}},
+)
+COMPARED = ('state', 'state_delayed', 'effort', 'thrust_cmd', 'thrust_applied',
+            'state_estimate', 'state_std', 'imu', 'mocap')
+
+
+def test_a_batch_on_the_rigs_sensors_equals_its_runs_flown_alone():
+    runs = [scenario(duration=2.5, **changes) for changes in BATCH_RUNS]
+    batch = simulate_batch(runs, CONFIG)
+    for run, batched in zip(runs, batch):
+        alone = simulate(run, CONFIG)
+        for name in COMPARED:
+            np.testing.assert_allclose(getattr(batched, name), getattr(alone, name), rtol=0,
+                                       atol=1e-9, err_msg=name)
+        np.testing.assert_array_equal(batched.sensor_warnings, alone.sensor_warnings)
+        np.testing.assert_array_equal(batched.stale, alone.stale)
+        assert batched.failures == alone.failures == []
+    stale = [result.stale.any() for result in batch]
+    assert stale == [False, True, False, False]      # the fallback flew for one vehicle alone
+    fallback = 0.9 * CONFIG.vehicle.hover_thrust
+    np.testing.assert_allclose(batch[1].thrust_cmd[batch[1].stale], fallback)
+    assert np.isnan(batch[1].telemetry['surfaces'][batch[1].stale]).all()
+    assert not np.isnan(batch[0].telemetry['surfaces']).any()
+    warned = [{name for w in result.sensor_warnings for name in w.split('|') if name}
+              for result in batch]
+    assert 'imu_frozen' in warned[2] and 'imu_frozen' not in warned[0] | warned[1]
+
+
+def test_a_batch_shares_its_state_estimator_and_imu_rate():
+    runs = [scenario(), scenario(state_estimator=None)]
+    with pytest.raises(ValueError, match='state estimator ekf, a sensor suite.*estimators'):
+        simulate_batch(runs, CONFIG)
+    slow = scenario(sensors={**SUITE, 'imu': {**SUITE['imu'], 'rate': 200.0}})
+    with pytest.raises(ValueError, match=r'IMU samples per step differ \(\[1, 5\]\)'):
+        simulate_batch([scenario(), slow], CONFIG)
+
+
+def test_a_state_estimator_that_fails_in_a_batch_raises_and_each_run_alone_says_it(
+        monkeypatch):
+    monkeypatch.setitem(STATE_ESTIMATORS.builtin, 'failing',
+                        'test.unit.test_sensor_suite:Failing')
+    STATE_ESTIMATORS.cache_clear()
+    try:
+        runs = [scenario(state_estimator='failing', seed=seed) for seed in range(3)]
+        with pytest.raises(StateEstimatorError,
+                           match="state estimator 'failing' at 0.500 s: update raised"):
+            simulate_batch(runs, CONFIG)
+        from quad_ftc_ros.evaluation.executor import evaluate_in_process
+        said = evaluate_in_process(lambda result: result.failures, runs, CONFIG,
+                                   signals=('state',), on_error=lambda s, exc: 'raised')
+    finally:
+        STATE_ESTIMATORS.cache_clear()
+    # the batch raised, so each run was flown alone, and each says its own failure
+    assert [len(lines) for lines in said] == [1, 1, 1]
+    assert all("'failing' failed at 0.500 s" in lines[0] for lines in said)

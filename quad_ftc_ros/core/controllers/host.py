@@ -113,6 +113,24 @@ class ControllerHost:
         return ControlStep(allocation(self.fallback_thrusts, self.vehicle),
                            MixResult(self.fallback_thrusts, 1.0, 1.0, 0.0), {})
 
+    def fallback_where(self, step: ControlStep, stale) -> ControlStep:
+        """A batch's ``step`` with the fallback command in place of the law's for the
+        vehicles ``stale`` (B,) marks: for each of those, what ``fallback`` gives one vehicle
+        (its telemetry nan, as a step without the law's)."""
+        if not np.any(stale):
+            return step
+        fallback = self.fallback_thrusts[:, None]
+        thrusts = np.where(stale, fallback, step.thrusts)
+        efforts = np.where(stale, np.asarray(allocation(fallback, self.vehicle)),
+                           np.asarray(step.efforts))
+        mix = step.mix
+        self.last_thrusts = thrusts
+        return ControlStep(efforts, MixResult(thrusts, np.where(stale, 1.0, mix.yaw_scale),
+                                              np.where(stale, 1.0, mix.attitude_scale),
+                                              np.where(stale, 0.0, mix.thrust_shift)),
+                           {name: np.where(stale, np.nan, value)
+                            for name, value in step.telemetry.items()})
+
     def _check(self, stamp_ns: int, state, out: LawOutput) -> None:
         """A law's efforts must be 4 numbers, finite while its input is (a diverged state
         gives non-finite efforts honestly; a plug-in that returns NaN for a finite state is

@@ -59,6 +59,34 @@ class StateEstimatorHost:
         return self.last
 
 
+
+class StateEstimatorBatch:
+    """The state estimators of a batch of vehicles, one host per vehicle, stepped together:
+    ``step(stamp, imu, mocap)`` with a list of samples per vehicle each; ``last`` holds the
+    states and std as (12, B) and the warnings as one tuple per vehicle. The first that
+    fails raises its StateEstimatorError (a batch that raises is run again one by one, as
+    for a law)."""
+
+    def __init__(self, spec: StateEstimatorSpec, vehicle: VehicleParams, *,
+                 control_rate: float, initial_state) -> None:
+        initial_state = np.asarray(initial_state, dtype=float)          # (12, B)
+        self.hosts = [StateEstimatorHost(spec, vehicle, control_rate=control_rate,
+                                         initial_state=initial_state[:, b])
+                      for b in range(initial_state.shape[1])]
+        self.last = self._stacked()
+
+    def _stacked(self) -> StateEstimate:
+        lasts = [host.last for host in self.hosts]
+        return StateEstimate(np.stack([last.state for last in lasts], axis=-1),
+                             np.stack([last.std for last in lasts], axis=-1),
+                             [last.warnings for last in lasts])
+
+    def step(self, stamp_ns: int, imu: list, mocap: list) -> StateEstimate:
+        for host, samples, poses in zip(self.hosts, imu, mocap):
+            host.step(stamp_ns, samples, poses)
+        self.last = self._stacked()
+        return self.last
+
 def checked_state_estimate(name: str, stamp_ns: int, out) -> StateEstimate:
     """A state estimator's output as a StateEstimate, or the StateEstimatorError that says
     what is wrong with it: 12 finite states, 12 finite std >= 0, and a sequence of warning
@@ -89,6 +117,6 @@ def _sequence(value) -> list:
         return [None]          # not a sequence: refused by the caller
 
 
-def position_std(estimate: StateEstimate) -> float:
-    """The largest one-sigma of the position estimate [m]."""
-    return float(np.max(np.asarray(estimate.std)[list(POSITION)]))
+def position_std(estimate: StateEstimate):
+    """The largest one-sigma of the position estimate [m] (per vehicle of a batch)."""
+    return np.max(np.asarray(estimate.std)[list(POSITION)], axis=0)
