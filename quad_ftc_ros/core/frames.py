@@ -1,7 +1,8 @@
 """Frame math for the paper's state: Z-Y-X Euler angles, quaternions, body rates (REP 103).
 
 Angles are scalars, so the trigonometry is ``math``'s (a numpy call on one float costs ~20x
-more); this runs for every odometry message.
+more); this runs for every odometry message. ``trig=numpy`` takes arrays of angles instead (a
+batch of vehicles).
 """
 
 from __future__ import annotations
@@ -13,11 +14,12 @@ import numpy as np
 Vector3 = tuple[float, float, float]
 
 
-def rotation_matrix(roll: float, pitch: float, yaw: float) -> tuple[Vector3, Vector3, Vector3]:
+def rotation_matrix(roll: float, pitch: float, yaw: float,
+                    trig=math) -> tuple[Vector3, Vector3, Vector3]:
     """R = Rz(yaw) Ry(pitch) Rx(roll), by rows: body (FLU) to world (ENU)."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
+    cr, sr = trig.cos(roll), trig.sin(roll)
+    cp, sp = trig.cos(pitch), trig.sin(pitch)
+    cy, sy = trig.cos(yaw), trig.sin(yaw)
     return (
         (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
         (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
@@ -48,11 +50,12 @@ def quaternion_to_euler(quat) -> Vector3:
     return roll, pitch, yaw
 
 
-def euler_rates_to_body_rates(roll: float, pitch: float, rates: Vector3) -> Vector3:
+def euler_rates_to_body_rates(roll: float, pitch: float, rates: Vector3,
+                              trig=math) -> Vector3:
     """Body rates (p, q, r) from Euler rates (roll_rate, pitch_rate, yaw_rate)."""
     droll, dpitch, dyaw = rates
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
+    cr, sr = trig.cos(roll), trig.sin(roll)
+    cp, sp = trig.cos(pitch), trig.sin(pitch)
     return (
         droll - sp * dyaw,
         cr * dpitch + sr * cp * dyaw,

@@ -359,10 +359,17 @@ class SensorSuite:
 
     def deliver(self, k: int, state: np.ndarray, sampled) -> SensorStep:
         """What step k publishes (see the class)."""
+        return SensorStep(self.deliver_imu(k, sampled), self.deliver_mocap(k, state))
+
+    def deliver_imu(self, k: int, sampled) -> list[ImuSample]:
+        """The IMU samples step k publishes: those of [t_(k-1), t_k]."""
+        if self.model.imu is None or k == 0:
+            return []
+        return self._imu(k - 1, sampled)
+
+    def deliver_mocap(self, k: int, state: np.ndarray) -> list[MocapSample]:
+        """The poses step k publishes: those whose latency has passed."""
         stamp = k * self.period_ns
-        imu: list[ImuSample] = []
-        if self.model.imu is not None and k > 0:
-            imu = self._imu(k - 1, sampled)
         mocap: list[MocapSample] = []
         if self.model.mocap is not None:
             if k % self.mocap_every == 0:
@@ -371,35 +378,38 @@ class SensorSuite:
                     self.pending.append((stamp + self.latency_ns, sample))
             while self.pending and self.pending[0][0] <= stamp:
                 mocap.append(self.pending.pop(0)[1])
-        return SensorStep(imu, mocap)
+        return mocap
+
+    def imu_stamp(self, k: int, j: int) -> int:
+        """The stamp of the j-th IMU sample of the integration that starts at t_k."""
+        n = self.imu_samples_per_step
+        return k * self.period_ns + (j + 1) * self.period_ns // n
+
+    def imu_fault(self, stamp: int) -> tuple[bool, ImuSample | None]:
+        """(whether an IMU fault decides the sample of ``stamp``, what it gives: None when
+        the sample is lost, the last one again, stamped anew, when the IMU is frozen)."""
+        if self._fault('imu', 'outage', stamp):
+            return True, None
+        if self._fault('imu', 'freeze', stamp) and self.last_imu is not None:
+            self.last_imu = self.last_imu._replace(stamp_ns=stamp)
+            return True, self.last_imu
+        return False, None
 
     def _imu(self, k: int, sampled) -> list[ImuSample]:
         # on floats: numpy's per-call cost on 3-vectors was most of a run's sensor time
         model, n = self.model.imu, self.imu_samples_per_step
         noise = normals(self.draws(k)[:self._imu_slots]).reshape(n, 6).tolist()
-        bgx, bgy, bgz = model.gyro_bias
-        bax, bay, baz = model.accel_bias
-        gyro_noise, accel_noise = model.gyro_noise, model.accel_noise
         out, faults = [], bool(self._faults['imu'])
         for j, (state, world_accel) in enumerate(sampled):
-            stamp = k * self.period_ns + (j + 1) * self.period_ns // n
-            if faults and self._fault('imu', 'outage', stamp):
-                continue
-            if faults and self._fault('imu', 'freeze', stamp) and self.last_imu is not None:
-                frozen = self.last_imu._replace(stamp_ns=stamp)
-                out.append(frozen)
-                self.last_imu = frozen
-                continue
-            _, _, _, _, _, _, roll, droll, pitch, dpitch, yaw, dyaw = state.tolist()
-            p, q, r = euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw))
+            stamp = self.imu_stamp(k, j)
+            if faults:
+                decided, sample = self.imu_fault(stamp)
+                if decided:
+                    out += [] if sample is None else [sample]
+                    continue
             ax, ay, az = (float(a) for a in world_accel)
-            fx, fy, fz = _world_to_body(roll, pitch, yaw, (ax, ay, az + self.gravity))
-            s1, s2, s3, s4, s5, s6 = self._bias_steps(stamp) if faults else NO_STEPS
-            w = noise[j]
-            gyro = (p + bgx + gyro_noise * w[0] + s1, q + bgy + gyro_noise * w[1] + s2,
-                    r + bgz + gyro_noise * w[2] + s3)
-            accel = (fx + bax + accel_noise * w[3] + s4, fy + bay + accel_noise * w[4] + s5,
-                     fz + baz + accel_noise * w[5] + s6)
+            gyro, accel = imu_reading(state.tolist()[6:], (ax, ay, az), self.gravity, model,
+                                      noise[j], self._bias_steps(stamp) if faults else NO_STEPS)
             sample = ImuSample(stamp, gyro, accel)
             out.append(sample)
             self.last_imu = sample
@@ -429,11 +439,12 @@ class SensorSuite:
 
 
 class SuiteBatch:
-    """The suites of a batch of vehicles (each its own seed, noise, latency and faults),
-    stepped together: ``deliver(k, state (12, B), sampled)`` (sampled: the batch plant's
-    (state (12, B), world acceleration (3 of (B,) or floats)) per sample) returns one
-    SensorStep whose ``imu`` and ``mocap`` hold a list per vehicle. Each vehicle's suite is
-    stepped on its own column, so each delivers what it would alone."""
+    """The suites of a batch of vehicles (each its own seed, noise, biases, latency and
+    faults), stepped together: ``deliver(k, state (12, B), sampled)`` (sampled: the batch
+    plant's (state (12, B), world acceleration (3 of (B,) or floats)) per sample) returns one
+    SensorStep whose ``imu`` and ``mocap`` hold a list per vehicle, each what that vehicle's
+    suite delivers alone. The IMU samples are computed as arrays over the batch (where every
+    vehicle has an IMU); a vehicle's IMU faults and its poses are its own suite's."""
 
     def __init__(self, suites: list[SensorSuite]) -> None:
         rates = {suite.imu_samples_per_step for suite in suites}
@@ -442,21 +453,78 @@ class SuiteBatch:
                              'plant of a batch keeps one number of samples a step')
         self.suites = suites
         self.imu_samples_per_step = rates.pop() if rates else 0
+        imus = [suite.model.imu for suite in suites]
+        self.arrays = bool(suites) and all(imu is not None for imu in imus)
+        if self.arrays:
+            # the IMU models' fields as (B,) arrays, for imu_reading
+            self.imu = ImuModel(**{field.name: np.array([getattr(imu, field.name)
+                                                         for imu in imus]).T
+                                   for field in dataclasses.fields(ImuModel)})
+            self.gravity = np.array([suite.gravity for suite in suites])
+            self.faulted = [b for b, suite in enumerate(suites) if suite._faults['imu']]
 
     def deliver(self, k: int, state: np.ndarray, sampled) -> SensorStep:
         vehicles = len(self.suites)
         columns = [(samples, [np.broadcast_to(a, (vehicles,)) for a in accel])
                    for samples, accel in sampled]
-        steps = [suite.deliver(k, state[:, b],
-                               [(samples[:, b], tuple(float(a[b]) for a in accel))
-                                for samples, accel in columns])
-                 for b, suite in enumerate(self.suites)]
-        return SensorStep([step.imu for step in steps], [step.mocap for step in steps])
+        if self.arrays:
+            imu = self._imu(k - 1, columns) if k > 0 else [[] for _ in self.suites]
+        else:
+            imu = [suite.deliver_imu(k, [(samples[:, b], [a[b] for a in accel])
+                                         for samples, accel in columns])
+                   for b, suite in enumerate(self.suites)]
+        return SensorStep(imu, [suite.deliver_mocap(k, state[:, b])
+                                for b, suite in enumerate(self.suites)])
+
+    def _imu(self, k: int, columns) -> list[list[ImuSample]]:
+        """Each vehicle's IMU samples of the integration that starts at t_k (SensorSuite's
+        ``_imu``, as arrays)."""
+        suites, n = self.suites, self.imu_samples_per_step
+        noise = normals(np.stack([suite.draws(k)[:suite._imu_slots] for suite in suites])
+                        ).reshape(len(suites), n, 6)
+        out: list[list[ImuSample]] = [[] for _ in suites]
+        steps = np.zeros((6, len(suites)))
+        for j, (state, accel) in enumerate(columns):
+            stamp = suites[0].imu_stamp(k, j)
+            decided = {}
+            for b in self.faulted:
+                decided[b] = suites[b].imu_fault(stamp)
+                steps[:, b] = suites[b]._bias_steps(stamp)
+            gyro, force = imu_reading(state[6:], accel, self.gravity, self.imu,
+                                      noise[:, j].T, steps, np)
+            rows = np.stack([*gyro, *force], axis=1).tolist()
+            for b, (suite, (gx, gy, gz, fx, fy, fz)) in enumerate(zip(suites, rows)):
+                done, sample = decided.get(b, (False, None))
+                if not done:
+                    sample = suite.last_imu = ImuSample(stamp, (gx, gy, gz), (fx, fy, fz))
+                if sample is not None:
+                    out[b].append(sample)
+        return out
+
+
+def imu_reading(attitude, world_accel, gravity, model, w, steps, trig=math):
+    """What the IMU reads, (gyro, specific force), of a vehicle whose attitude is ``attitude``
+    (roll, its rate, pitch, its rate, yaw, its rate) under the world acceleration
+    ``world_accel``: the body rates and R^T (a + g) plus the model's bias, the noise of the
+    six standard normals ``w`` and the bias ``steps``. On floats (``trig=math``) or on (B,)
+    arrays, a batch's (``trig=numpy``; the model's fields then (B,) arrays too)."""
+    roll, droll, pitch, dpitch, yaw, dyaw = attitude
+    p, q, r = euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw), trig)
+    ax, ay, az = world_accel
+    fx, fy, fz = _world_to_body(roll, pitch, yaw, (ax, ay, az + gravity), trig)
+    (bgx, bgy, bgz), (bax, bay, baz) = model.gyro_bias, model.accel_bias
+    gyro_noise, accel_noise = model.gyro_noise, model.accel_noise
+    s1, s2, s3, s4, s5, s6 = steps
+    return ((p + bgx + gyro_noise * w[0] + s1, q + bgy + gyro_noise * w[1] + s2,
+             r + bgz + gyro_noise * w[2] + s3),
+            (fx + bax + accel_noise * w[3] + s4, fy + bay + accel_noise * w[4] + s5,
+             fz + baz + accel_noise * w[5] + s6))
+
 
 def _world_to_body(roll: float, pitch: float, yaw: float,
-                   vector: tuple[float, float, float]) -> tuple[float, float, float]:
+                   vector: tuple[float, float, float], trig=math) -> tuple[float, float, float]:
     """R^T v: a world (ENU) vector in base_link (FLU)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_matrix(roll, pitch, yaw)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_matrix(roll, pitch, yaw, trig)
     x, y, z = vector
     return (r00 * x + r10 * y + r20 * z, r01 * x + r11 * y + r21 * z,
             r02 * x + r12 * y + r22 * z)

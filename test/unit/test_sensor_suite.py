@@ -248,6 +248,18 @@ def test_a_batch_on_the_rigs_sensors_equals_its_runs_flown_alone():
     assert 'imu_frozen' in warned[2] and 'imu_frozen' not in warned[0] | warned[1]
 
 
+def test_a_batch_of_suites_without_an_imu_equals_its_runs_alone():
+    # each vehicle's suite on its own column (there are no IMU samples to take as arrays)
+    mocap = {'mocap': SUITE['mocap']}
+    runs = [scenario(duration=0.5, state_estimator=None, seed=seed, sensors=mocap)
+            for seed in (3, 4)]
+    for batched, run in zip(simulate_batch(runs, CONFIG), runs):
+        alone = simulate(run, CONFIG)
+        assert len(batched.mocap) > 20 and batched.imu.shape == (0, 7)
+        np.testing.assert_allclose(batched.mocap, alone.mocap, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(batched.state, alone.state, rtol=0, atol=1e-9)
+
+
 def test_a_batch_shares_its_state_estimator_and_imu_rate():
     runs = [scenario(), scenario(state_estimator=None)]
     with pytest.raises(ValueError, match='state estimator ekf, a sensor suite.*estimators'):
