@@ -25,8 +25,9 @@ from test.integration.mocap_trajectory import trajectory
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
 SENSOR_RATE = 100.0        # [Hz]
-SENSOR_SECONDS = 2.0       # the sensor publishes this long, then stops
-RECORD_SECONDS = 3.0       # the run records this long from the first state
+SENSOR_SECONDS = 2.0       # the sensor publishes its trajectory this long, then stops
+PRIMING_SECONDS = 3.5      # the longest it holds the first sample waiting for an answer
+RECORD_SECONDS = 6.0       # the run records this long from the first state
 FAULT = {'rotor': 2, 'k': 0.5, 'start': 1.0}
 SCENARIO = f'''name: mocap_hover
 duration: {RECORD_SECONDS}
@@ -36,23 +37,34 @@ faults: [{{rotor: {FAULT["rotor"]}, k: {FAULT["k"]}, start: {FAULT["start"]}}}]
 delays: table1
 '''
 
-# A known trajectory, published by a separate process as a motion-capture system would.
+# A known trajectory, published by a separate process as a motion-capture system would. Like a
+# tracker streaming a vehicle at rest, it repeats the first sample until the graph answers one
+# (its nodes act once those they feed are matched, which a loaded machine may take seconds
+# to do), then runs the trajectory from its second sample.
 SENSOR = f'''
-import math, time
-import numpy as np
+import sys, time
 import rclpy
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
 from quad_ftc_ros.ros import conversions
+from quad_ftc_ros.ros.qos import CONTRACT_QOS
 from test.integration.mocap_trajectory import trajectory
 rclpy.init()
 node = rclpy.create_node('mocap')
 pub = node.create_publisher(Odometry, '/mocap/odom', qos_profile_sensor_data)
+answers = []
+node.create_subscription(Odometry, '/quad/odom_delayed', answers.append, CONTRACT_QOS)
 from test.integration.standin_ready import wait_for_nodes
 wait_for_nodes(node, ('recorder', 'delay', 'fault_injector', 'smc_controller'),
                {{pub: 2}})                            # the delay node and the recorder
+deadline = time.monotonic() + {PRIMING_SECONDS}
+while not answers:
+    if time.monotonic() > deadline:
+        sys.exit('no answer on /quad/odom_delayed within {PRIMING_SECONDS} s')
+    pub.publish(conversions.odometry_from_state(trajectory(0.0), time.time_ns()))
+    rclpy.spin_once(node, timeout_sec=1 / {SENSOR_RATE})
 start = time.monotonic()
-for k in range(int({SENSOR_SECONDS} * {SENSOR_RATE})):
+for k in range(1, int({SENSOR_SECONDS} * {SENSOR_RATE})):
     due = start + k / {SENSOR_RATE}
     time.sleep(max(0.0, due - time.monotonic()))
     now = time.time_ns()
@@ -97,13 +109,14 @@ def test_delayed_odometry_is_the_sensor_delayed_per_table_i_by_header_stamps(moc
     # (another real-time graph beside this one lost 12 in a row): most are answered, and each
     # answer is judged below by its stamps.
     assert len(delayed) >= 0.5 * len(source), ('no answer to the samples', lost)
-    # Which sample k each recorded one is (x = sin(k / 200) is increasing): the sensor's stream
-    # is best effort, so the recorder and the delay node may each miss a sample the other has.
+    # Which sample k each recorded one is (x = sin(k / 200) is increasing; the first, k = 0, is
+    # repeated until the graph answers): the sensor's stream is best effort, so the recorder
+    # and the delay node may each miss a sample the other has.
     samples = np.array([trajectory(k / SENSOR_RATE)
                         for k in range(int(SENSOR_SECONDS * SENSOR_RATE))])
     recorded_k = np.abs(source.values['state'][:, :1] - samples[:, 0]).argmin(axis=1)
     assert_allclose(source.values['state'], samples[recorded_k], rtol=0, atol=1e-9)
-    assert np.all(np.diff(recorded_k) > 0)
+    assert np.all(np.diff(recorded_k) >= 0) and np.all(np.diff(recorded_k[recorded_k > 0]) > 0)
     # The node answers every sample it receives (stamp for stamp), so its answers' stamps are
     # the samples it holds: each release is the newest of those at or before t - tau (before
     # the first, the first). Which sample k a held stamp is: the recorder's, where it has that
@@ -121,6 +134,8 @@ def test_delayed_odometry_is_the_sensor_delayed_per_table_i_by_header_stamps(moc
             else:
                 low = recorded_k[at - 1] + 1 if at > 0 else 0
                 high = recorded_k[at] - 1 if at < len(source) else len(samples) - 1
+                if low > high:              # between two of the first sample's repeats
+                    low = high = recorded_k[max(at - 1, 0)]
             candidates = samples[low:high + 1, i]
             assert np.min(np.abs(candidates - released[i])) < 1e-9, (name, stamp)
     assert 'source /mocap/odom: ' in out and 'median' in out
