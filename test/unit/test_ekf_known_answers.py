@@ -12,8 +12,10 @@ from scipy.stats import chi2
 
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.estimators.ekf import EffectivenessEkf, EkfParams
+from quad_ftc_ros.core.frames import euler_to_quaternion
+from quad_ftc_ros.core.plugins import hosted
 from quad_ftc_ros.core.scenario import parse_scenario
-from quad_ftc_ros.core.sensor_suite import ImuSample
+from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample
 from quad_ftc_ros.core.state_estimators.ekf import (
     _exp,
     _log,
@@ -21,6 +23,8 @@ from quad_ftc_ros.core.state_estimators.ekf import (
     InertialEkf,
     InertialEkfParams,
 )
+from quad_ftc_ros.core.state_estimators.host import StateEstimatorError, StateEstimatorHost
+from quad_ftc_ros.core.state_estimators.registry import StateEstimatorSpec
 from quad_ftc_ros.core.vehicle import load_model_config
 
 CONFIG = load_model_config()
@@ -329,6 +333,99 @@ def test_a_late_pose_costs_no_propagation_of_the_states_after_it(manoeuvre_input
         counts[kind] = calls[0]
     assert counts[InertialEkf] <= intervals + 2 * poses + 4, (counts, intervals, poses)
     assert counts[FullyRepropagated] > intervals + 4 * poses, (counts, intervals, poses)
+
+
+class NotJoined(InertialEkf):
+    """A pose fused between two states that does not join the history (the next pose in the
+    same interval then starts from the state before it)."""
+
+    def _joined(self, i, fused, after, first):
+        nxt = after[0]
+        return self.nodes[:i + 1], [_Node(nxt.stamp, nxt.p, nxt.v, nxt.r, nxt.bg, nxt.ba,
+                                          nxt.cov, nxt.samples, first, nxt.seen)] + after[1:]
+
+
+class NotGuarded(InertialEkf):
+    """A carried covariance taken whatever it has become."""
+
+    @staticmethod
+    def _holds(cov):
+        return True
+
+
+def test_poses_in_a_burst_between_two_states_are_each_counted_once(manoeuvre_inputs):
+    """Three poses 0.8, 0.6 and 0.4 ms before a sample (a tracker that caught up after a
+    stall): each fusion starts from the one before, so the carried filter stays on the full
+    re-propagation; were the fused state not kept, each later pose would start from the
+    state before the first and its information would be counted again."""
+    def burst(kind):
+        ekf = kind(VEHICLE, InertialEkfParams(), control_rate=RATE, initial_state=np.zeros(12))
+        out = [ekf.update(stamp, imu, [
+            pose._replace(stamp_ns=pose.stamp_ns - shift,      # (distinct: not a frozen one)
+                          position=tuple(c + shift * 1e-10 for c in pose.position))
+            for pose in mocap for shift in (800_000, 600_000, 400_000)])
+            for stamp, imu, mocap in manoeuvre_inputs]
+        return np.array([e.state for e in out]), np.array([e.std for e in out])
+    full, full_std = burst(FullyRepropagated)
+    estimate, std = burst(InertialEkf)
+    assert np.abs(estimate - full)[:, [0, 2, 4, 6, 8, 10]].max() < 2e-5
+    np.testing.assert_allclose(std, full_std, rtol=5e-3)
+    counted_twice = burst(NotJoined)[1]
+    assert np.min(counted_twice[:, 0] / full_std[:, 0]) < 0.6       # overconfident
+
+
+def bunched_run(kind, seed: int, seconds: float = 1.0) -> str | None:
+    """The rig stand-in's trajectory (250 Hz IMU, 120 Hz poses 8 ms late) as a node on the
+    wall clock is given it when both the driver and the node stall now and then: samples
+    bunched, a long gap between two IMU samples, bursts of poses 0.2 ms apart between two
+    states. The first failure's line, or None."""
+    from test.integration.rig_standin import imu_sample, trajectory
+
+    rng = np.random.default_rng(seed)
+    start, events, pending = 10 ** 12, [], []
+    now = next_imu = next_pose = 0.0
+    while now < seconds:
+        if now >= next_imu:
+            gyro, force = imu_sample(now)
+            events.append((now, 0, ImuSample(start + int(now * 1e9), tuple(gyro),
+                                             tuple(force))))
+            next_imu += (1 + 0.1 * rng.uniform(-1, 1)) / 250
+        if now >= next_pose:
+            s = trajectory(now)
+            pending.append((now + 0.008, MocapSample(start + int(now * 1e9), (s[0], s[2], s[4]),
+                                                      euler_to_quaternion(s[6], s[8], s[10]))))
+            next_pose += 1 / 120
+        while pending and pending[0][0] <= now:
+            events.append((now, 1, pending.pop(0)[1]))
+        now += 0.0002 if rng.uniform() > 0.003 else rng.uniform(0.01, 0.1)     # a stall
+    host = StateEstimatorHost(StateEstimatorSpec('ekf', InertialEkfParams(
+        gyro_noise=0.002, accel_noise=0.02, position_noise=0.0005)), VEHICLE,
+        control_rate=RATE, initial_state=np.array([0, 0, 0, 0, 1.0, 0, 0, 0, 0, 0, 0, 0]))
+    host.estimator = hosted(kind(VEHICLE, host.spec.params, control_rate=RATE,
+                                 initial_state=host.initial_state), 'state estimator', 'ekf')
+    tick, held = 0.0, ([], [])
+    for when, which, sample in events:
+        while when > tick:            # the node's timer, stalled now and then too
+            if held[0]:
+                try:
+                    host.step(max(s.stamp_ns for s in held[0]), *held)
+                except StateEstimatorError as exc:
+                    return exc.failure
+                held = ([], [])
+            tick += 0.005 if rng.uniform() > 0.05 else rng.uniform(0.01, 0.15)
+        held[which].append(sample)
+    return None
+
+
+def test_samples_bunched_by_stalls_keep_the_estimate_a_number():
+    """The carry is first order in each sample's dt; after a 10-100 ms gap it can take from
+    the covariance more than it holds (measured: a negative variance within 0.3 s on 10 of
+    these 10 runs with neither the joined poses nor the guard, which then propagates the
+    states again from the fusion; on 4 of 10 without the guard alone)."""
+    with np.errstate(invalid='ignore'):
+        assert [bunched_run(InertialEkf, seed) for seed in range(10)] == [None] * 10
+        unguarded = [bunched_run(NotGuarded, seed) for seed in range(10)]
+    assert any('non-finite estimate' in (line or '') for line in unguarded), unguarded
 
 
 def test_corrections_are_kept_only_while_the_states_they_cover_are():

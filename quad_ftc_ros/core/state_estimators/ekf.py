@@ -409,7 +409,6 @@ class InertialEkf:
             self.nodes[i] = self._aligned(self.nodes[i], pose)
         base, after = self.nodes[i], self.nodes[i + 1:]
         between = bool(after) and pose.stamp_ns > base.stamp
-        first = None
         if between:       # to the pose's time through the samples up to it (the last spans it)
             samples = after[0].samples
             cut = next(j for j, sample in enumerate(samples) if sample.stamp_ns >= pose.stamp_ns)
@@ -419,14 +418,29 @@ class InertialEkf:
         fused, accepted = self._fuse(base, pose, gate=not lost)
         if not accepted:
             return 'mocap_rejected'
-        # (a pose newer than the newest sample is fused there: its time is not reached yet)
-        kept = self.nodes[:i + 1] if between else self.nodes[:i] + [fused]
+        if between:
+            kept, after = self._joined(i, fused, after, first)
+        else:
+            # (a pose newer than the newest sample is fused there: its time is not reached)
+            kept = self.nodes[:i] + [fused]
         if self.fused_at is None:
             self.nodes = kept + self._propagated(fused, after)
         else:
-            self.nodes = kept + self._corrected(base, fused, after, first=first)
+            self.nodes = kept + self._corrected(base, fused, after)
         self.fused_at = pose.stamp_ns
         return None
+
+    def _joined(self, i: int, fused: _Node, after: list[_Node], first: np.ndarray
+                ) -> tuple[list[_Node], list[_Node]]:
+        """(the states kept, those after) when a pose fused between the i-th state and the
+        next: the fused state joins the history at the pose's time, and the next state is
+        reached from it by ``first``. A later pose in the same interval so starts from this
+        fusion; from the state before it, its information would be counted twice where the
+        two corrections meet, and the covariance could lose its rank."""
+        nxt = after[0]
+        return self.nodes[:i + 1] + [fused], [_Node(
+            nxt.stamp, nxt.p, nxt.v, nxt.r, nxt.bg, nxt.ba, nxt.cov, nxt.samples, first,
+            nxt.seen)] + after[1:]
 
     def _propagated(self, start: _Node, after: list[_Node]) -> list[_Node]:
         """``after`` propagated again from ``start`` through their samples."""
@@ -436,25 +450,29 @@ class InertialEkf:
             nodes.append(node)
         return nodes
 
-    def _corrected(self, base: _Node, fused: _Node, after: list[_Node], *,
-                   first: np.ndarray | None) -> list[_Node]:
+    def _corrected(self, base: _Node, fused: _Node, after: list[_Node]) -> list[_Node]:
         """``after`` with the fusion at ``base`` carried forward to first order: the newest
         moved now by the correction dx and the covariance's change transported through the
-        transitions stored in each node (the first by ``first``, from the pose's stamp, when
-        the pose fell within a step); those before it when a pose needs them (``_catch_up``)."""
+        transitions stored in each node (the first's from the pose's time); those before it
+        when a pose needs them (``_catch_up``)."""
         if not after:
             return []
         dx = np.concatenate([fused.p - base.p, fused.v - base.v, _log(base.r.T @ fused.r),
                              fused.bg - base.bg, fused.ba - base.ba])
         change = fused.cov - base.cov
-        first = after[0].phi if first is None else first
-        transport = first
+        first = transport = after[0].phi
         for node in after[1:]:
             transport = node.phi @ transport
         self.made += 1
+        newest = self._moved(after[-1], transport, dx, change)
+        if not self._holds(newest.cov):
+            # The carry is first order in each sample's dt: across a long gap between samples
+            # (a stalled driver) it can take away more than the covariance holds. The states
+            # after are then propagated again from the fusion, as for the first pose.
+            return self._propagated(fused, after)
         if len(after) > 1:
             self.corrections.append(_Correction(self.made - 1, after[:-1], first, dx, change))
-        return after[:-1] + [self._moved(after[-1], transport, dx, change)]
+        return after[:-1] + [newest]
 
     def _moved(self, node: _Node, transport: np.ndarray, dx: np.ndarray,
                change: np.ndarray) -> _Node:
@@ -464,6 +482,15 @@ class InertialEkf:
         return _Node(node.stamp, node.p + d[P], node.v + d[V], node.r @ _exp(d[TH]),
                      node.bg + d[BG], node.ba + d[BA], 0.5 * (cov + cov.T), node.samples,
                      node.phi, self.made)
+
+    @staticmethod
+    def _holds(cov: np.ndarray) -> bool:
+        """Whether a carried covariance is still one (finite, positive definite)."""
+        try:
+            np.linalg.cholesky(cov)
+        except np.linalg.LinAlgError:
+            return False
+        return bool(np.isfinite(cov).all())
 
     def _catch_up(self, i: int) -> None:
         """Give the i-th node the corrections it has not had, oldest first."""
