@@ -437,7 +437,6 @@ class SensorSuite:
         return self.last_mocap
 
 
-
 class SuiteBatch:
     """The suites of a batch of vehicles (each its own seed, noise, biases, latency and
     faults), stepped together: ``deliver(k, state (12, B), sampled)`` (sampled: the batch

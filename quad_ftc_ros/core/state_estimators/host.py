@@ -59,7 +59,6 @@ class StateEstimatorHost:
         return self.last
 
 
-
 class StateEstimatorBatch:
     """The state estimators of a batch of vehicles, one host per vehicle, stepped together:
     ``step(stamp, imu, mocap)`` with a list of samples per vehicle each; ``last`` holds the
@@ -86,6 +85,7 @@ class StateEstimatorBatch:
             host.step(stamp_ns, samples, poses)
         self.last = self._stacked()
         return self.last
+
 
 def checked_state_estimate(name: str, stamp_ns: int, out) -> StateEstimate:
     """A state estimator's output as a StateEstimate, or the StateEstimatorError that says
