@@ -37,7 +37,13 @@ from quad_ftc_ros.core.plant import Plant
 from quad_ftc_ros.core.randomness import BatchDraws, StepDraws
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import Scenario
-from quad_ftc_ros.core.sensor_suite import imu_array, mocap_array, SensorSuite, SuiteBatch
+from quad_ftc_ros.core.sensor_suite import (
+    batch_rows,
+    imu_array,
+    mocap_array,
+    SensorSuite,
+    SuiteBatch,
+)
 from quad_ftc_ros.core.sensors import Sensors
 from quad_ftc_ros.core.state_estimators.host import (
     position_std,
@@ -376,9 +382,9 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
               (StateEstimatorHost if xp is SCALAR else StateEstimatorBatch)(
                   state_estimator, config.vehicle, control_rate=control_rate,
                   initial_state=initial_state))
-    # the samples delivered (a list per vehicle in a batch)
-    imu_samples, mocap_samples = ([], []) if xp is SCALAR else (
-        [[] for _ in range(batch[0])], [[] for _ in range(batch[0])])
+    # the samples delivered (in a batch, each step's SampleBatch)
+    imu_samples: list = []
+    mocap_samples: list = []
     records = 0 if states is None else steps        # the estimate's, with an estimator only
     estimated = {name: np.empty((records, STATE_SIZE) + batch) for name in ('state_estimate',
                                                                             'state_std')}
@@ -413,9 +419,8 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                 imu_samples += delivered.imu
                 mocap_samples += delivered.mocap
             else:
-                for kept_samples, new in zip(imu_samples + mocap_samples,
-                                             delivered.imu + delivered.mocap):
-                    kept_samples += new
+                imu_samples.append(delivered.imu)
+                mocap_samples.append(delivered.mocap)
             if states is not None:
                 if state_failure is None:
                     try:
@@ -478,8 +483,8 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
     if suite is not None and xp is SCALAR:
         kept_rows.update(imu=imu_array(imu_samples), mocap=mocap_array(mocap_samples))
     elif suite is not None:
-        kept_rows.update(imu=[imu_array(s) for s in imu_samples],
-                         mocap=[mocap_array(s) for s in mocap_samples])
+        kept_rows.update(imu=batch_rows(imu_samples, batch[0]),
+                         mocap=batch_rows(mocap_samples, batch[0]))
     if states is not None:
         kept_rows.update(estimated, sensor_warnings=warnings.astype(str), stale=stale)
     return kept_rows, plant.state.copy(), (failure, estimator_failure, state_failure)

@@ -71,19 +71,21 @@ class StepDraws:
 
 
 class BatchDraws:
-    """The draws of B seeds at once; a step's row is (16, B) (columns of unseeded vehicles,
-    ``None`` seeds, are never drawn and read 0.5)."""
+    """The draws of B seeds at once; a step's row is (slots, B) (default 16; columns of
+    unseeded vehicles, ``None`` seeds, are never drawn and read 0.5)."""
 
-    def __init__(self, seeds: Sequence[int | None]) -> None:
-        self.seeds = list(seeds)
+    def __init__(self, seeds: Sequence[int | None], *, slots: int = SLOTS,
+                 stream: int = _STREAM) -> None:
+        self.seeds, self.slots, self.stream = list(seeds), slots, stream
         self._first = -1
-        self._rows = np.empty((0, SLOTS, len(self.seeds)))
+        self._rows = np.empty((0, slots, len(self.seeds)))
 
     def __call__(self, step: int) -> np.ndarray:
         if not self._first <= step < self._first + len(self._rows):
             self._first = step
-            self._rows = np.full((_CHUNK, SLOTS, len(self.seeds)), 0.5)
+            self._rows = np.full((_CHUNK, self.slots, len(self.seeds)), 0.5)
             for b, seed in enumerate(self.seeds):
                 if seed is not None:
-                    self._rows[:, :, b] = uniforms(seed, step, _CHUNK)
+                    self._rows[:, :, b] = uniforms(seed, step, _CHUNK, slots=self.slots,
+                                                   stream=self.stream)
         return self._rows[step - self._first]

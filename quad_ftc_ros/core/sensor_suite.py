@@ -30,7 +30,7 @@ from quad_ftc_ros.core.frames import (
     rotation_matrix,
 )
 from quad_ftc_ros.core.params import as_float
-from quad_ftc_ros.core.randomness import normals, StepDraws, SUITE_STREAM
+from quad_ftc_ros.core.randomness import BatchDraws, normals, StepDraws, SUITE_STREAM
 from quad_ftc_ros.core.timebase import NS_PER_S, period_ns, seconds_to_ns, windows_overlap
 
 SENSORS = ('imu', 'mocap')
@@ -437,13 +437,50 @@ class SensorSuite:
         return self.last_mocap
 
 
+class SampleBatch(NamedTuple):
+    """One step's samples of one sensor for a batch of vehicles, as arrays: vehicle b's are the
+    first ``counts[b]`` of its row, in stamp order. ``stamps`` (B, N) [ns]; ``data`` (B, N, W):
+    an IMU's gyro xyz [rad/s] and specific force xyz [m/s^2] (W = 6), a pose's position xyz
+    [m] and quaternion xyzw (W = 7); ``counts`` (B,). ``kind`` is ImuSample or MocapSample."""
+
+    stamps: np.ndarray
+    data: np.ndarray
+    counts: np.ndarray
+    kind: type
+
+    def lists(self) -> list[list]:
+        """Each vehicle's samples as a list of ``kind``."""
+        stamps, data = self.stamps.tolist(), self.data.tolist()
+        return [[self.kind(stamp, tuple(row[:3]), tuple(row[3:]))
+                 for stamp, row in zip(stamps[b][:count], data[b][:count])]
+                for b, count in enumerate(self.counts.tolist())]
+
+    @classmethod
+    def of(cls, lists: list[list], kind: type) -> 'SampleBatch':
+        """The batch of each vehicle's list of ``kind`` samples."""
+        counts = np.array([len(samples) for samples in lists], dtype=np.int64)
+        width = {ImuSample: 6, MocapSample: 7}[kind]
+        stamps = np.zeros((len(lists), max(int(counts.max(initial=0)), 1)), dtype=np.int64)
+        data = np.zeros(stamps.shape + (width,))
+        for b, samples in enumerate(lists):
+            for j, (stamp, first, second) in enumerate(samples):
+                stamps[b, j], data[b, j] = stamp, (*first, *second)
+        return cls(stamps, data, counts, kind)
+
+    def rows(self, b: int) -> np.ndarray:
+        """Vehicle b's samples as rows of (stamp [s], data...)."""
+        count = int(self.counts[b])
+        return np.column_stack([self.stamps[b, :count] / NS_PER_S, self.data[b, :count]])
+
+
 class SuiteBatch:
     """The suites of a batch of vehicles (each its own seed, noise, biases, latency and
     faults), stepped together: ``deliver(k, state (12, B), sampled)`` (sampled: the batch
     plant's (state (12, B), world acceleration (3 of (B,) or floats)) per sample) returns one
-    SensorStep whose ``imu`` and ``mocap`` hold a list per vehicle, each what that vehicle's
-    suite delivers alone. The IMU samples are computed as arrays over the batch (where every
-    vehicle has an IMU); a vehicle's IMU faults and its poses are its own suite's."""
+    SensorStep whose ``imu`` and ``mocap`` are SampleBatches, each vehicle's row what its
+    suite delivers alone (to rounding: numpy's trigonometry). The samples are computed as
+    arrays over the batch (where every vehicle has an IMU); a vehicle's sensor faults are
+    decided by its own suite."""
 
     def __init__(self, suites: list[SensorSuite]) -> None:
         rates = {suite.imu_samples_per_step for suite in suites}
@@ -454,34 +491,57 @@ class SuiteBatch:
         self.imu_samples_per_step = rates.pop() if rates else 0
         imus = [suite.model.imu for suite in suites]
         self.arrays = bool(suites) and all(imu is not None for imu in imus)
+        if not suites:
+            return
+        self.draws = BatchDraws([suite.draws.seed for suite in suites],
+                                slots=suites[0].draws.slots, stream=SUITE_STREAM)
+        self.gravity = np.array([suite.gravity for suite in suites])
         if self.arrays:
             # the IMU models' fields as (B,) arrays, for imu_reading
             self.imu = ImuModel(**{field.name: np.array([getattr(imu, field.name)
                                                          for imu in imus]).T
                                    for field in dataclasses.fields(ImuModel)})
-            self.gravity = np.array([suite.gravity for suite in suites])
             self.faulted = [b for b, suite in enumerate(suites) if suite._faults['imu']]
+        mocaps = [suite.model.mocap for suite in suites]
+        self.has_mocap = np.array([m is not None for m in mocaps])
+        self.mocap_every = np.array([max(suite.mocap_every, 1) for suite in suites])
+        self.mocap_steps = np.array([-(-suite.latency_ns // suite.period_ns)
+                                     for suite in suites])   # steps from measured to delivered
+        self.mocap_model = {name: np.array([0.0 if m is None else getattr(m, name)
+                                            for m in mocaps])
+                            for name in ('position_noise', 'attitude_noise', 'dropout')}
+        self.mocap_faulted = [b for b, suite in enumerate(suites) if suite._faults['mocap']]
+        depth = int(self.mocap_steps.max()) + 1
+        vehicles = len(suites)
+        # the poses measured over the last ``depth`` steps, by step modulo depth
+        self.measured = (np.zeros((depth, vehicles), dtype=np.int64),
+                         np.zeros((depth, vehicles, 7)), np.zeros((depth, vehicles), dtype=bool))
+        self.last_mocap = (np.zeros(vehicles, dtype=np.int64), np.zeros((vehicles, 7)),
+                           np.zeros(vehicles, dtype=bool))
 
     def deliver(self, k: int, state: np.ndarray, sampled) -> SensorStep:
         vehicles = len(self.suites)
         columns = [(samples, [np.broadcast_to(a, (vehicles,)) for a in accel])
                    for samples, accel in sampled]
         if self.arrays:
-            imu = self._imu(k - 1, columns) if k > 0 else [[] for _ in self.suites]
+            imu = (self._imu(k - 1, columns) if k > 0 else
+                   SampleBatch(np.zeros((vehicles, 1), dtype=np.int64),
+                               np.zeros((vehicles, 1, 6)), np.zeros(vehicles, dtype=np.int64),
+                               ImuSample))
         else:
-            imu = [suite.deliver_imu(k, [(samples[:, b], [a[b] for a in accel])
-                                         for samples, accel in columns])
-                   for b, suite in enumerate(self.suites)]
-        return SensorStep(imu, [suite.deliver_mocap(k, state[:, b])
-                                for b, suite in enumerate(self.suites)])
+            imu = SampleBatch.of([suite.deliver_imu(k, [(samples[:, b], [a[b] for a in accel])
+                                                        for samples, accel in columns])
+                                  for b, suite in enumerate(self.suites)], ImuSample)
+        return SensorStep(imu, self._mocap(k, state))
 
-    def _imu(self, k: int, columns) -> list[list[ImuSample]]:
+    def _imu(self, k: int, columns) -> SampleBatch:
         """Each vehicle's IMU samples of the integration that starts at t_k (SensorSuite's
         ``_imu``, as arrays)."""
         suites, n = self.suites, self.imu_samples_per_step
-        noise = normals(np.stack([suite.draws(k)[:suite._imu_slots] for suite in suites])
-                        ).reshape(len(suites), n, 6)
-        out: list[list[ImuSample]] = [[] for _ in suites]
+        noise = normals(self.draws(k)[:suites[0]._imu_slots]).reshape(n, 6, len(suites))
+        stamps = np.zeros((len(suites), n), dtype=np.int64)
+        data = np.zeros((len(suites), n, 6))
+        taken = np.ones((len(suites), n), dtype=bool)
         steps = np.zeros((6, len(suites)))
         for j, (state, accel) in enumerate(columns):
             stamp = suites[0].imu_stamp(k, j)
@@ -489,16 +549,101 @@ class SuiteBatch:
             for b in self.faulted:
                 decided[b] = suites[b].imu_fault(stamp)
                 steps[:, b] = suites[b]._bias_steps(stamp)
-            gyro, force = imu_reading(state[6:], accel, self.gravity, self.imu,
-                                      noise[:, j].T, steps, np)
-            rows = np.stack([*gyro, *force], axis=1).tolist()
-            for b, (suite, (gx, gy, gz, fx, fy, fz)) in enumerate(zip(suites, rows)):
-                done, sample = decided.get(b, (False, None))
+            gyro, force = imu_reading(state[6:], accel, self.gravity, self.imu, noise[j],
+                                      steps, np)
+            stamps[:, j] = stamp
+            data[:, j] = np.stack([*gyro, *force], axis=1)
+            for b, (done, sample) in decided.items():
                 if not done:
-                    sample = suite.last_imu = ImuSample(stamp, (gx, gy, gz), (fx, fy, fz))
-                if sample is not None:
-                    out[b].append(sample)
-        return out
+                    suites[b].last_imu = ImuSample(stamp, tuple(data[b, j, :3].tolist()),
+                                                   tuple(data[b, j, 3:].tolist()))
+                elif sample is None:
+                    taken[b, j] = False
+                else:
+                    data[b, j] = (*sample.gyro, *sample.accel)
+        counts = taken.sum(axis=1)
+        for b in np.flatnonzero(counts < n):       # a lost sample: the others move up
+            stamps[b, :counts[b]], data[b, :counts[b]] = stamps[b, taken[b]], data[b, taken[b]]
+        return SampleBatch(stamps, data, counts, ImuSample)
+
+    def _mocap(self, k: int, state: np.ndarray) -> SampleBatch:
+        """The poses step k delivers (SensorSuite's ``deliver_mocap`` as arrays): measured
+        at step k by the vehicles whose rate is due, delivered ``mocap_steps`` later."""
+        stamp = k * self.suites[0].period_ns
+        vehicles = len(self.suites)
+        due = self.has_mocap & (k % self.mocap_every == 0)
+        slot = k % len(self.measured[0])
+        m_stamps, m_data, m_made = self.measured
+        m_made[slot] = False
+        if due.any():
+            row = self.draws(k)[self.suites[0]._imu_slots:self.suites[0]._imu_slots + 7]
+            made = due & ~((k > 0) & (row[6] < self.mocap_model['dropout']))
+            noise = normals(row[:6])
+            x, _, y, _, z, _, roll, _, pitch, _, yaw, _ = state
+            model = self.mocap_model
+            position = np.stack([x + model['position_noise'] * noise[0],
+                                 y + model['position_noise'] * noise[1],
+                                 z + model['position_noise'] * noise[2]], axis=-1)
+            quat = _rotated(_quaternions(roll, pitch, yaw), model['attitude_noise'] * noise[3:6])
+            data = np.concatenate([position, quat], axis=1)
+            last_stamps, last_data, has_last = self.last_mocap
+            for b in self.mocap_faulted:
+                if not due[b]:
+                    continue
+                suite = self.suites[b]
+                if suite._fault('mocap', 'outage', stamp):
+                    made[b] = False
+                elif suite._fault('mocap', 'freeze', stamp) and has_last[b]:
+                    made[b], data[b] = True, last_data[b]
+            last_data[made], last_stamps[made], has_last[made] = data[made], stamp, True
+            m_stamps[slot], m_data[slot], m_made[slot] = stamp, data, made
+        back = k - self.mocap_steps            # the step each vehicle's pose now due was made
+        rows = np.arange(vehicles)
+        slots = back % len(m_made)
+        counts = ((back >= 0) & m_made[slots, rows]).astype(np.int64)
+        return SampleBatch(m_stamps[slots, rows][:, None], m_data[slots, rows][:, None],
+                           counts, MocapSample)
+
+
+def batch_rows(steps: list[SampleBatch], vehicles: int) -> list[np.ndarray]:
+    """Each vehicle's samples of a batch run, from its steps' SampleBatches: (M, 1 + W) rows
+    of (stamp [s], data...), as ``imu_array`` and ``mocap_array`` give for one vehicle."""
+    width = max([step.stamps.shape[1] for step in steps], default=1)
+    size = 1 + (steps[0].data.shape[2] if steps else 6)
+    rows = np.zeros((len(steps), vehicles, width, size))
+    taken = np.zeros((len(steps), vehicles, width), dtype=bool)
+    for k, step in enumerate(steps):
+        n = step.stamps.shape[1]
+        rows[k, :, :n, 0] = step.stamps / NS_PER_S
+        rows[k, :, :n, 1:] = step.data
+        taken[k, :, :n] = np.arange(n) < step.counts[:, None]
+    return [rows[:, b][taken[:, b]] for b in range(vehicles)]
+
+
+def _quaternions(roll, pitch, yaw) -> np.ndarray:
+    """``frames.euler_to_quaternion`` of arrays: (B, 4) xyzw, w >= 0."""
+    cr, sr = np.cos(roll / 2), np.sin(roll / 2)
+    cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
+    cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
+    quat = np.stack([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy], axis=-1)
+    return np.where(quat[:, 3:] >= 0.0, quat, -quat)
+
+
+def _rotated(quat: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """``_rotate_small`` of arrays: quaternions (B, 4), small rotations (3, B)."""
+    ax, ay, az = angles
+    angle = np.sqrt(ax * ax + ay * ay + az * az)
+    small = angle < 1e-12
+    safe = np.where(small, 1.0, angle)
+    s = np.sin(safe / 2) / safe
+    bx, by, bz, bw = ax * s, ay * s, az * s, np.cos(safe / 2)
+    x, y, z, w = quat.T
+    out = np.stack([w * bx + x * bw + y * bz - z * by, w * by - x * bz + y * bw + z * bx,
+                    w * bz + x * by - y * bx + z * bw, w * bw - x * bx - y * by - z * bz],
+                   axis=-1)
+    out = np.where(out[:, 3:] >= 0.0, out, -out)
+    return np.where(small[:, None], quat, out)
 
 
 def imu_reading(attitude, world_accel, gravity, model, w, steps, trig=math):

@@ -374,11 +374,11 @@ def test_poses_in_a_burst_between_two_states_are_each_counted_once(manoeuvre_inp
     assert np.min(counted_twice[:, 0] / full_std[:, 0]) < 0.6       # overconfident
 
 
-def bunched_run(kind, seed: int, seconds: float = 1.0) -> str | None:
+def bunched_steps(seed: int, seconds: float = 1.0) -> list:
     """The rig stand-in's trajectory (250 Hz IMU, 120 Hz poses 8 ms late) as a node on the
     wall clock is given it when both the driver and the node stall now and then: samples
     bunched, a long gap between two IMU samples, bursts of poses 0.2 ms apart between two
-    states. The first failure's line, or None."""
+    states. The node's steps, (stamp, (IMU samples, poses)) each."""
     from test.integration.rig_standin import imu_sample, trajectory
 
     rng = np.random.default_rng(seed)
@@ -398,22 +398,29 @@ def bunched_run(kind, seed: int, seconds: float = 1.0) -> str | None:
         while pending and pending[0][0] <= now:
             events.append((now, 1, pending.pop(0)[1]))
         now += 0.0002 if rng.uniform() > 0.003 else rng.uniform(0.01, 0.1)     # a stall
+    steps, tick, held = [], 0.0, ([], [])
+    for when, which, sample in events:
+        while when > tick:            # the node's timer, stalled now and then too
+            if held[0]:
+                steps.append((max(s.stamp_ns for s in held[0]), held))
+                held = ([], [])
+            tick += 0.005 if rng.uniform() > 0.05 else rng.uniform(0.01, 0.15)
+        held[which].append(sample)
+    return steps
+
+
+def bunched_run(kind, seed: int, seconds: float = 1.0) -> str | None:
+    """``bunched_steps`` through the filter ``kind``: the first failure's line, or None."""
     host = StateEstimatorHost(StateEstimatorSpec('ekf', InertialEkfParams(
         gyro_noise=0.002, accel_noise=0.02, position_noise=0.0005)), VEHICLE,
         control_rate=RATE, initial_state=np.array([0, 0, 0, 0, 1.0, 0, 0, 0, 0, 0, 0, 0]))
     host.estimator = hosted(kind(VEHICLE, host.spec.params, control_rate=RATE,
                                  initial_state=host.initial_state), 'state estimator', 'ekf')
-    tick, held = 0.0, ([], [])
-    for when, which, sample in events:
-        while when > tick:            # the node's timer, stalled now and then too
-            if held[0]:
-                try:
-                    host.step(max(s.stamp_ns for s in held[0]), *held)
-                except StateEstimatorError as exc:
-                    return exc.failure
-                held = ([], [])
-            tick += 0.005 if rng.uniform() > 0.05 else rng.uniform(0.01, 0.15)
-        held[which].append(sample)
+    for stamp, held in bunched_steps(seed, seconds):
+        try:
+            host.step(stamp, *held)
+        except StateEstimatorError as exc:
+            return exc.failure
     return None
 
 

@@ -51,6 +51,7 @@ from quad_ftc_ros.core.frames import (
 )
 from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.state_estimators.base import StateEstimate
+from quad_ftc_ros.core.state_estimators.ekf_batch import InertialEkfBatch
 from quad_ftc_ros.core.timebase import NS_PER_S, seconds_to_ns
 from quad_ftc_ros.core.vehicle import VehicleParams
 
@@ -212,9 +213,19 @@ class _Correction:
 
 
 class InertialEkf:
-    """The built-in state estimator (see the module)."""
+    """The built-in state estimator (see the module). With an initial state of shape (12, B)
+    the factory builds the InertialEkfBatch of B vehicles (``batches``)."""
 
     Params = InertialEkfParams
+    batches = True
+
+    def __new__(cls, vehicle: VehicleParams, params: InertialEkfParams, *,
+                control_rate: float, initial_state):
+        if np.ndim(initial_state) == 2:
+            return InertialEkfBatch(vehicle, params, control_rate=control_rate,
+                                    initial_state=initial_state,
+                                    repeat_weight=RepeatWatch.WEIGHT)
+        return super().__new__(cls)
 
     def __init__(self, vehicle: VehicleParams, params: InertialEkfParams, *,
                  control_rate: float, initial_state) -> None:

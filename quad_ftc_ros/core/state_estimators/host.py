@@ -60,15 +60,25 @@ class StateEstimatorHost:
 
 
 class StateEstimatorBatch:
-    """The state estimators of a batch of vehicles, one host per vehicle, stepped together:
-    ``step(stamp, imu, mocap)`` with a list of samples per vehicle each; ``last`` holds the
-    states and std as (12, B) and the warnings as one tuple per vehicle. The first that
-    fails raises its StateEstimatorError (a batch that raises is run again one by one, as
-    for a law)."""
+    """The state estimators of a batch of vehicles, stepped together: ``step(stamp, imu,
+    mocap)`` with the step's samples as SampleBatches (core.sensor_suite); ``last`` holds the
+    states and std as (12, B) and the warnings as one tuple per vehicle. An estimator whose
+    factory ``batches`` is built once with an initial state (12, B) and steps them all as
+    arrays, given the SampleBatches; any other, one host per vehicle, given its own lists of
+    samples. The first that fails raises its StateEstimatorError (a batch that raises is run
+    again one by one, as for a law)."""
 
     def __init__(self, spec: StateEstimatorSpec, vehicle: VehicleParams, *,
                  control_rate: float, initial_state) -> None:
         initial_state = np.asarray(initial_state, dtype=float)          # (12, B)
+        self.spec = spec
+        self.together = getattr(STATE_ESTIMATORS.factory(spec.name), 'batches', False) is True
+        if self.together:
+            self.hosts = [StateEstimatorHost(spec, vehicle, control_rate=control_rate,
+                                             initial_state=initial_state)]
+            self.last = StateEstimate(initial_state.copy(), np.zeros_like(initial_state),
+                                      [()] * initial_state.shape[1])
+            return
         self.hosts = [StateEstimatorHost(spec, vehicle, control_rate=control_rate,
                                          initial_state=initial_state[:, b])
                       for b in range(initial_state.shape[1])]
@@ -81,10 +91,37 @@ class StateEstimatorBatch:
                              [last.warnings for last in lasts])
 
     def step(self, stamp_ns: int, imu: list, mocap: list) -> StateEstimate:
-        for host, samples, poses in zip(self.hosts, imu, mocap):
+        if self.together:
+            out = updated(StateEstimatorError, self.spec.name, stamp_ns,
+                          self.hosts[0].estimator.update, imu, mocap)
+            self.last = checked_state_estimates(self.spec.name, stamp_ns, out,
+                                                len(self.last.warnings))
+            return self.last
+        for host, samples, poses in zip(self.hosts, imu.lists(), mocap.lists()):
             host.step(stamp_ns, samples, poses)
         self.last = self._stacked()
         return self.last
+
+
+def checked_state_estimates(name: str, stamp_ns: int, out, vehicles: int) -> StateEstimate:
+    """A batch estimator's output, (12, B) states and std and B warning tuples, as a
+    StateEstimate; the StateEstimatorError of its first vehicle whose estimate cannot be
+    used (``checked_state_estimate``'s checks, vehicle by vehicle where the batch fails)."""
+    try:
+        state, std, warnings = out
+        state, std = np.asarray(state, dtype=float), np.asarray(std, dtype=float)
+        warnings = list(warnings)
+    except (TypeError, ValueError) as exc:
+        raise StateEstimatorError(name, stamp_ns, 'expected (states, std, warnings) of a '
+                                  f'batch, got {type(out).__name__} ({exc})') from None
+    if state.shape != (STATE_SIZE, vehicles) or std.shape != (STATE_SIZE, vehicles) \
+            or len(warnings) != vehicles:
+        raise StateEstimatorError(name, stamp_ns, f'expected states and std of shape '
+                                  f'({STATE_SIZE}, {vehicles}) and {vehicles} warning tuples')
+    if not (np.isfinite(state).all() and np.isfinite(std).all() and std.min() >= 0.0):
+        for b in range(vehicles):
+            checked_state_estimate(name, stamp_ns, (state[:, b], std[:, b], warnings[b]))
+    return StateEstimate(state, std, warnings)
 
 
 def checked_state_estimate(name: str, stamp_ns: int, out) -> StateEstimate:

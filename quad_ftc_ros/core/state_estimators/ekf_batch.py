@@ -1,0 +1,597 @@
+"""The inertial EKF (``ekf``) of a batch of vehicles as arrays (``InertialEkf`` with an
+initial state of shape (12, B) builds one): each vehicle's numbers are those of its own
+InertialEkf to rounding (tested to 1e-9), at a fraction of the cost per vehicle.
+
+The filter is the one derived in docs/STATE_ESTIMATION.md; only its bookkeeping differs:
+- the history is a ring of arrays (C, B, ...) per field, each vehicle's in time order from
+  its ``start``;
+- a fusion's correction is carried at once to every state after the pose. The scalar filter
+  carries it to the newest at once and to the others when a later pose lands on them; the
+  products are the same, in the same order, and no correction is computed from a state that
+  has not had the ones before it, so the numbers are too.
+The common step (one interval of samples, a pose landing on a state) runs as arrays over the
+vehicles; what is rare (a pose between two states, the first pose, a carried covariance that
+fails its check) runs on the few vehicles concerned, still through the same array functions.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from quad_ftc_ros.core.frames import rotation_matrix
+from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample, SampleBatch
+from quad_ftc_ros.core.state_estimators.base import StateEstimate
+from quad_ftc_ros.core.timebase import NS_PER_S, seconds_to_ns
+
+I15 = np.eye(15)
+MEASURED = np.r_[0:3, 6:9]       # the error states a pose measures: position, attitude
+NO_STAMP = np.iinfo(np.int64).max
+# pose warnings by code (0: none)
+POSE_WARNINGS = (None, 'mocap_frozen', 'mocap_late', 'mocap_rejected')
+FROZEN, LATE, REJECTED = 1, 2, 3
+
+
+class Nodes:
+    """States of the filter for S vehicles (one each): stamp (S,) [ns], p v bg ba (S, 3),
+    r (S, 3, 3), cov and phi (S, 15, 15), and the samples that led there: their stamps
+    (S, N) [ns], gyro and accel (S, N, 6), how many (S,)."""
+
+    FIELDS = ('stamp', 'p', 'v', 'r', 'bg', 'ba', 'cov', 'phi', 'sst', 'sdat', 'scnt')
+    __slots__ = FIELDS
+    STATE = ('stamp', 'p', 'v', 'r', 'bg', 'ba', 'cov')    # what a propagation starts from
+    MOVED = ('p', 'v', 'r', 'bg', 'ba', 'cov')             # what a correction moves
+
+    def __init__(self, **fields) -> None:
+        for name in self.FIELDS:
+            setattr(self, name, fields.get(name))      # (None: a field not read)
+
+    def replaced(self, **fields) -> 'Nodes':
+        return Nodes(**{name: fields.get(name, getattr(self, name)) for name in self.FIELDS})
+
+    def take(self, rows) -> 'Nodes':
+        """The states of ``rows`` (indices into S)."""
+        return Nodes(**{name: None if value is None else value[rows]
+                        for name in self.FIELDS for value in (getattr(self, name),)})
+
+
+def _exp_parts(w: np.ndarray):
+    """The entries of the rotation matrices of the rotation vectors w (S, 3), by rows
+    (Rodrigues; below 1e-9 rad the first order form, as ``ekf._exp_floats``: b = 0, a = 1)."""
+    x, y, z = w[:, 0], w[:, 1], w[:, 2]
+    xx, yy, zz = x * x, y * y, z * z
+    angle = np.sqrt(xx + yy + zz)
+    small = angle < 1e-9
+    safe = np.where(small, 1.0, angle)
+    a = np.where(small, 1.0, np.sin(safe) / safe)
+    b = np.where(small, 0.0, (1.0 - np.cos(safe)) / safe ** 2)
+    xy, xz, yz = b * x * y, b * x * z, b * y * z
+    return ((1.0 - b * (yy + zz), xy - a * z, xz + a * y),
+            (xy + a * z, 1.0 - b * (xx + zz), yz - a * x),
+            (xz - a * y, yz + a * x, 1.0 - b * (xx + yy)))
+
+
+def _times_exp(r: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """r Exp(w) for rotation matrices r (S, 3, 3) and vectors w (S, 3), column by column
+    (cheaper than building Exp(w) and multiplying)."""
+    (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = _exp_parts(w)
+    c0, c1, c2 = r[:, :, 0], r[:, :, 1], r[:, :, 2]
+    return np.stack([c0 * e00[:, None] + c1 * e10[:, None] + c2 * e20[:, None],
+                     c0 * e01[:, None] + c1 * e11[:, None] + c2 * e21[:, None],
+                     c0 * e02[:, None] + c1 * e12[:, None] + c2 * e22[:, None]], axis=2)
+
+
+def _skew(x: np.ndarray) -> np.ndarray:
+    """The cross-product matrices (S, 3, 3) of the vectors x (S, 3)."""
+    out = np.zeros(x.shape[:1] + (3, 3))
+    out[:, 0, 1], out[:, 0, 2], out[:, 1, 2] = -x[:, 2], x[:, 1], -x[:, 0]
+    out[:, 1, 0], out[:, 2, 0], out[:, 2, 1] = x[:, 2], -x[:, 1], x[:, 0]
+    return out
+
+
+def _log(r: np.ndarray) -> np.ndarray:
+    """Rotation vectors (S, 3) of the rotation matrices r (S, 3, 3)."""
+    cos = np.clip((r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2] - 1.0) / 2.0, -1.0, 1.0)
+    angle = np.arccos(cos)
+    vee = np.stack([(r[:, 2, 1] - r[:, 1, 2]) / 2.0, (r[:, 0, 2] - r[:, 2, 0]) / 2.0,
+                    (r[:, 1, 0] - r[:, 0, 1]) / 2.0], axis=-1)
+    small = angle < 1e-9
+    scale = np.where(small, 1.0, angle / np.sin(np.where(small, 1.0, angle)))
+    return vee * scale[:, None]
+
+
+def _quaternion_matrices(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrices (S, 3, 3) of quaternions (S, 4) xyzw, through the Euler angles as
+    ``ekf._quaternion_matrix``."""
+    x, y, z, w = quat.T
+    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    rows = rotation_matrix(roll, pitch, yaw, np)
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+
+
+def _sym(cov: np.ndarray) -> np.ndarray:
+    return 0.5 * (cov + np.swapaxes(cov, -1, -2))
+
+
+class RepeatWatches:
+    """``ekf.RepeatWatch`` of each vehicle, as arrays."""
+
+    def __init__(self, vehicles: int, channels: int, threshold: float, weight: float) -> None:
+        self.threshold, self.weight = threshold, weight
+        self.previous = np.zeros((vehicles, channels))
+        self.seen = np.zeros(vehicles, dtype=bool)
+        self.change = np.zeros(vehicles)
+
+    def frozen(self, rows, values: np.ndarray) -> np.ndarray:
+        """Take a sample of each vehicle of ``rows``; True where it is frozen."""
+        previous, seen = self.previous[rows], self.seen[rows]
+        self.previous[rows], self.seen[rows] = values, True
+        step = np.max(np.abs(values - previous), axis=1)
+        change = self.change[rows]
+        repeat = step == 0.0
+        self.change[rows] = np.where(seen & ~repeat, change + self.weight * (step - change),
+                                     change)
+        return seen & repeat & (change > self.threshold)
+
+
+class InertialEkfBatch:
+    """The ``ekf`` of B vehicles (the module): ``update(stamp, imu, mocap)``, with the step's
+    samples as SampleBatches (or a list of samples per vehicle each), returns the states and
+    std as (12, B) and the warnings as one tuple per vehicle."""
+
+    def __init__(self, vehicle, params, *, control_rate: float, initial_state,
+                 repeat_weight: float) -> None:
+        self.params = params
+        self.gravity = -vehicle.gravity            # [m/s^2] along world z
+        self.repeat_weight = repeat_weight
+        self.initial_state = np.asarray(initial_state, dtype=float)
+        self.vehicles = self.initial_state.shape[1]
+        prm = self.params
+        self.mocap_noise = np.diag([prm.position_noise ** 2] * 3 + [prm.attitude_noise ** 2] * 3)
+        self.history_ns = seconds_to_ns(prm.history)
+        self.mocap_timeout_ns = seconds_to_ns(prm.mocap_timeout)
+        self.imu_timeout_ns = seconds_to_ns(prm.imu_timeout)
+        # one state a step over the history, the one before it and a few poses between
+        # (more are made room for when needed)
+        self.capacity = int(math.ceil(prm.history * control_rate)) + 4
+        self.per_node = 1
+        self.reset()
+
+    def reset(self) -> None:
+        prm, n = self.params, self.vehicles
+        x, vx, y, vy, z, vz, roll, droll, pitch, dpitch, yaw, dyaw = self.initial_state
+        self._allocate(self.capacity, self.per_node)
+        self.start = np.zeros(n, dtype=np.int64)
+        self.count = np.ones(n, dtype=np.int64)
+        cov = np.diag([prm.initial_position_std ** 2] * 3 + [prm.initial_velocity_std ** 2] * 3
+                      + [prm.initial_attitude_std ** 2] * 3
+                      + [prm.initial_gyro_bias_std ** 2] * 3
+                      + [prm.initial_accel_bias_std ** 2] * 3)
+        rows = rotation_matrix(roll, pitch, yaw, np)
+        self._put(np.arange(n), np.zeros(n, dtype=np.int64), Nodes(
+            stamp=np.zeros(n, dtype=np.int64), p=np.stack([x, y, z], axis=-1),
+            v=np.stack([vx, vy, vz], axis=-1),
+            r=np.stack([np.stack(row, axis=-1) for row in rows], axis=-2),
+            bg=np.zeros((n, 3)), ba=np.zeros((n, 3)), cov=np.repeat(cov[None], n, 0),
+            phi=np.repeat(I15[None], n, 0), sst=np.zeros((n, self.per_node), dtype=np.int64),
+            sdat=np.zeros((n, self.per_node, 6)), scnt=np.zeros(n, dtype=np.int64)))
+        cr, sr, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
+        self.rates = np.stack([droll - sp * dyaw, cr * dpitch + sr * cp * dyaw,
+                               -sr * dpitch + cr * cp * dyaw], axis=-1)
+        weight = self.repeat_weight
+        self.imu_repeats = RepeatWatches(n, 6, prm.frozen_change, weight)
+        self.pose_repeats = RepeatWatches(n, 7, prm.frozen_change, weight)
+        self.fused = np.zeros(n, dtype=bool)
+        self.fused_at = np.zeros(n, dtype=np.int64)
+        self.started_at: int | None = None
+        self.imu_frozen = np.zeros(n, dtype=bool)     # held until a sample is used
+        self.pose_warning = np.zeros(n, dtype=np.int8)  # held until a pose is fused
+
+    # -- the ring ------------------------------------------------------------------------------
+    def _allocate(self, capacity: int, per_node: int) -> None:
+        # slot first: the states of one slot, which the vehicles mostly share, are contiguous
+        n = self.vehicles
+        self.capacity, self.per_node = capacity, per_node
+        self.ring = {'stamp': np.zeros((capacity, n), dtype=np.int64),
+                     'p': np.zeros((capacity, n, 3)), 'v': np.zeros((capacity, n, 3)),
+                     'r': np.zeros((capacity, n, 3, 3)), 'bg': np.zeros((capacity, n, 3)),
+                     'ba': np.zeros((capacity, n, 3)), 'cov': np.zeros((capacity, n, 15, 15)),
+                     'phi': np.zeros((capacity, n, 15, 15)),
+                     'sst': np.zeros((capacity, n, per_node), dtype=np.int64),
+                     'sdat': np.zeros((capacity, n, per_node, 6)),
+                     'scnt': np.zeros((capacity, n), dtype=np.int64)}
+
+    def _grow(self, capacity: int, per_node: int) -> None:
+        """Room for ``capacity`` states of ``per_node`` samples each, in time order from 0."""
+        capacity, per_node = max(capacity, self.capacity), max(per_node, self.per_node)
+        everyone = np.arange(self.vehicles)
+        most = int(self.count.max())
+        old = [self._get(everyone, np.minimum(i, self.count - 1)) for i in range(most)]
+        counts = self.count.copy()
+        self._allocate(capacity, per_node)
+        self.start = np.zeros(self.vehicles, dtype=np.int64)
+        for i, nodes in enumerate(old):
+            rows = np.flatnonzero(i < counts)
+            self._put(rows, np.full(len(rows), i), nodes.take(rows))
+        self.count = counts
+
+    def _where(self, rows, i):
+        """The ring's index of the i-th states (logical, per row) of the vehicles ``rows``:
+        one slot when all the vehicles are there (the common step: a plain slice)."""
+        slots = (self.start[rows] + i) % self.capacity
+        if len(rows) == self.vehicles and slots.min() == slots.max():
+            return int(slots[0])
+        return slots, rows
+
+    def _slot(self, rows, i) -> np.ndarray:
+        return (self.start[rows] + i) % self.capacity
+
+    def _get(self, rows, i, fields=Nodes.FIELDS) -> Nodes:
+        """The i-th states (logical, per row) of the vehicles ``rows``: their ``fields``."""
+        where = self._where(rows, i)
+        return Nodes(**{name: self.ring[name][where].copy() if isinstance(where, int)
+                        else self.ring[name][where] for name in fields})
+
+    def _put(self, rows, i, nodes: Nodes) -> None:
+        """Write the fields ``nodes`` has over the i-th states of the vehicles ``rows``."""
+        width = 0 if nodes.sst is None else nodes.sst.shape[1]
+        if width > self.per_node:
+            self._grow(self.capacity, width)
+        where = self._where(rows, i)
+        for name in Nodes.FIELDS:
+            value = getattr(nodes, name)
+            if value is None:
+                continue
+            if name in ('sst', 'sdat'):
+                target = self.ring[name][where]
+                if isinstance(where, int):
+                    target[:, :width] = value
+                else:
+                    self.ring[name][where + (slice(0, width),)] = value
+            else:
+                self.ring[name][where] = value
+
+    def _stamps(self, rows) -> np.ndarray:
+        """The states' stamps of the vehicles ``rows`` (S, C) in time order, NO_STAMP past
+        each one's count."""
+        order = (self.start[rows, None] + np.arange(self.capacity)) % self.capacity
+        stamps = self.ring['stamp'][order, rows[:, None]]
+        return np.where(np.arange(self.capacity) < self.count[rows, None], stamps, NO_STAMP)
+
+    def _append(self, rows, nodes: Nodes) -> None:
+        if len(rows) and int(self.count[rows].max()) >= self.capacity:
+            self._grow(2 * self.capacity, self.per_node)
+        self._put(rows, self.count[rows], nodes)
+        self.count[rows] += 1
+
+    def _insert(self, b: int, i: int, node: Nodes) -> None:
+        """Vehicle b's state ``node`` (one row) at logical position i, the later ones moved
+        one on (a pose fused between two states: rare)."""
+        if int(self.count[b]) >= self.capacity:
+            self._grow(2 * self.capacity, self.per_node)
+        rows = np.array([b])
+        for j in range(int(self.count[b]) - 1, i - 1, -1):
+            self._put(rows, np.array([j + 1]), self._get(rows, np.array([j])))
+        self._put(rows, np.array([i]), node)
+        self.count[b] += 1
+
+    # -- propagation ---------------------------------------------------------------------------
+    def _interval(self, start: Nodes, sst, sdat, scnt, end) -> Nodes:
+        """``ekf.InertialEkf._interval`` for each row: ``start`` propagated through its
+        samples (stamps sst (S, N), data sdat (S, N, 6), the first scnt (S,) of them) to
+        ``end`` (S,). A sample not taken moves nothing (its dt is 0: the same numbers)."""
+        prm = self.params
+        rows = len(end)
+        p, v, r0 = start.p, start.v, start.r
+        r = r0
+        gravity = np.array([0.0, 0.0, self.gravity])
+        u, w = np.zeros((rows, 3)), np.zeros((rows, 3))          # U and W of the docstring
+        big_s, big_p = np.zeros((rows, 3, 3)), np.zeros((rows, 3, 3))
+        t, span, sq = start.stamp, np.zeros(rows), np.zeros(rows)
+        for j in range(sst.shape[1]):
+            stamp = sst[:, j]
+            taken = (j < scnt) & (stamp > t)
+            stamp = np.minimum(stamp, end)
+            dt = np.where(taken, (stamp - t) / NS_PER_S, 0.0)
+            t = np.where(taken, stamp, t)
+            data = np.where(taken[:, None], sdat[:, j], 0.0)
+            step = dt[:, None]
+            r = _times_exp(r, (data[:, 0:3] - start.bg) * step)
+            force = (r @ (data[:, 3:6] - start.ba)[:, :, None])[:, :, 0] * step   # R f dt
+            moved = force + gravity * step
+            p = p + (v + 0.5 * moved) * step
+            v = v + moved
+            w = w + u * step
+            u = u + force
+            big_p = big_p + big_s * step[:, :, None]
+            big_s = big_s + r * step[:, :, None]
+            span = span + dt
+            sq = sq + dt * dt
+        phi = np.repeat(I15[None], rows, 0)
+        # (p, theta) = -[W]x R_0, (v, theta) = -[U]x R_0, (theta, theta) = R_m^T R_0,
+        # (theta, b_g) = -R_m^T S, (p, v) the span, (p, b_a) -P and (v, b_a) -S
+        phi[:, 0:3, 6:9] = -_skew(w) @ r0
+        phi[:, 3:6, 6:9] = -_skew(u) @ r0
+        r_t = np.swapaxes(r, 1, 2)
+        phi[:, 6:9, 6:9] = r_t @ r0
+        phi[:, 6:9, 9:12] = -(r_t @ big_s)
+        phi[:, 0:3, 12:15] = -big_p
+        phi[:, 3:6, 12:15] = -big_s
+        for axis in range(3):
+            phi[:, axis, 3 + axis] = span
+        noise_v, noise_t = prm.accel_noise ** 2 * sq, prm.gyro_noise ** 2 * sq
+        walk_g, walk_a = prm.gyro_bias_walk ** 2 * span, prm.accel_bias_walk ** 2 * span
+        cov = phi @ start.cov @ np.swapaxes(phi, 1, 2)
+        for axis in range(3):
+            cov[:, 3 + axis, 3 + axis] += noise_v
+            cov[:, 6 + axis, 6 + axis] += noise_t
+            cov[:, 9 + axis, 9 + axis] += walk_g
+            cov[:, 12 + axis, 12 + axis] += walk_a
+        return Nodes(stamp=np.asarray(end, dtype=np.int64), p=p, v=v, r=r, bg=start.bg,
+                     ba=start.ba, cov=cov, phi=phi, sst=sst, sdat=sdat, scnt=scnt)
+
+    def _add_imu(self, sst, sdat, scnt) -> None:
+        """``InertialEkf._add_imu`` for every vehicle: the step's samples (stamps sst (B, N),
+        data sdat (B, N, 6), the first scnt of each row) taken unless already used or frozen."""
+        everyone = np.arange(self.vehicles)
+        newest = self.ring['stamp'][self._slot(everyone, self.count - 1), everyone]
+        used = np.zeros(sst.shape, dtype=bool)
+        for j in range(sst.shape[1]):
+            news = (j < scnt) & (sst[:, j] > newest)
+            rows = np.flatnonzero(news)
+            if not len(rows):
+                continue
+            frozen = self.imu_repeats.frozen(rows, sdat[rows, j])
+            used[rows, j] = ~frozen
+            self.imu_frozen[rows] = frozen
+            newest = np.where(used[:, j], sst[:, j], newest)
+        rows = np.flatnonzero(used.any(axis=1))
+        if not len(rows):
+            return
+        count = used[rows].sum(axis=1)
+        if (used[rows].all(axis=1)).all():
+            sst_used, sdat_used = sst[rows], sdat[rows]
+        else:         # the samples used, first in each row, in order
+            order = np.argsort(~used[rows], axis=1, kind='stable')
+            sst_used = np.take_along_axis(sst[rows], order, 1)
+            sdat_used = np.take_along_axis(sdat[rows], order[..., None], 1)
+        end = sst_used[np.arange(len(rows)), count - 1]
+        start = self._get(rows, self.count[rows] - 1, Nodes.STATE)
+        self._append(rows, self._interval(start, sst_used, sdat_used, count, end))
+
+    def _propagated(self, rows, start: Nodes, first: np.ndarray) -> None:
+        """The states of ``rows`` from logical position ``first`` on propagated again from
+        ``start`` through their samples (``InertialEkf._propagated``)."""
+        node = start
+        position = first.copy()
+        rows = np.asarray(rows)
+        while len(rows):
+            going = position < self.count[rows]
+            rows, position, node = rows[going], position[going], node.take(np.flatnonzero(going))
+            if not len(rows):
+                return
+            later = self._get(rows, position, ('stamp', 'sst', 'sdat', 'scnt'))
+            node = self._interval(node, later.sst, later.sdat, later.scnt, later.stamp)
+            self._put(rows, position, node)
+            position = position + 1
+
+    # -- mocap ---------------------------------------------------------------------------------
+    def _fuse(self, node: Nodes, position, quat, gate) -> tuple[Nodes, np.ndarray]:
+        """``InertialEkf._fuse`` for each row: the states with the poses fused, and where the
+        gate accepted them."""
+        r_meas = _quaternion_matrices(quat)
+        residual = np.concatenate([position - node.p,
+                                   _log(np.swapaxes(node.r, 1, 2) @ r_meas)], axis=1)
+        cov_h = node.cov[:, :, MEASURED]                          # P H^T
+        s = cov_h[:, MEASURED] + self.mocap_noise
+        s_inv = np.linalg.inv(s)
+        nis = ((residual[:, None, :] @ s_inv) @ residual[:, :, None])[:, 0, 0]
+        accepted = ~(gate & (self.params.gate > 0.0) & (nis > self.params.gate))
+        gain = cov_h @ s_inv
+        dx = (gain @ residual[:, :, None])[:, :, 0]
+        spread = gain @ np.swapaxes(cov_h, 1, 2)
+        cov = (node.cov - spread - np.swapaxes(spread, 1, 2)
+               + gain @ s @ np.swapaxes(gain, 1, 2))
+        return node.replaced(p=node.p + dx[:, 0:3], v=node.v + dx[:, 3:6],
+                             r=_times_exp(node.r, dx[:, 6:9]), bg=node.bg + dx[:, 9:12],
+                             ba=node.ba + dx[:, 12:15], cov=_sym(cov)), accepted
+
+    @staticmethod
+    def _moved(node: Nodes, transport: np.ndarray, dx: np.ndarray, change: np.ndarray) -> Nodes:
+        d = (transport @ dx[:, :, None])[:, :, 0]
+        cov = node.cov + transport @ change @ np.swapaxes(transport, 1, 2)
+        return node.replaced(p=node.p + d[:, 0:3], v=node.v + d[:, 3:6],
+                             r=_times_exp(node.r, d[:, 6:9]), bg=node.bg + d[:, 9:12],
+                             ba=node.ba + d[:, 12:15], cov=_sym(cov))
+
+    @staticmethod
+    def _holds(cov: np.ndarray) -> np.ndarray:
+        """Where a carried covariance is still one (finite, positive definite)."""
+        finite = np.isfinite(cov).all(axis=(1, 2))
+        try:
+            np.linalg.cholesky(np.where(finite[:, None, None], cov, I15))
+            return finite
+        except np.linalg.LinAlgError:
+            held = finite.copy()
+            for s in np.flatnonzero(finite):
+                try:
+                    np.linalg.cholesky(cov[s])
+                except np.linalg.LinAlgError:
+                    held[s] = False
+            return held
+
+    def _add_poses(self, rows, stamp, position, quat) -> None:
+        """One pose for each vehicle of ``rows`` (``InertialEkf._add_pose``); sets their
+        pose warnings."""
+        frozen = self.pose_repeats.frozen(rows, np.concatenate([position, quat], axis=1))
+        self.pose_warning[rows[frozen]] = FROZEN
+        stamps = self._stamps(rows)
+        late = ~frozen & (stamp < stamps[:, 0])
+        self.pose_warning[rows[late]] = LATE
+        go = np.flatnonzero(~(frozen | late))
+        rows, stamp, position, quat, stamps = (rows[go], stamp[go], position[go], quat[go],
+                                               stamps[go])
+        if not len(rows):
+            return
+        i = (stamps <= stamp[:, None]).sum(axis=1) - 1     # the newest state at or before
+        base = self._get(rows, i)
+        first_pose = ~self.fused[rows]
+        if first_pose.any():          # the first pose places the prior (a rig's start)
+            base.p = np.where(first_pose[:, None], position, base.p)
+            base.r = np.where(first_pose[:, None, None], _quaternion_matrices(quat), base.r)
+            aligned = np.flatnonzero(first_pose)
+            self._put(rows[aligned], i[aligned], base.take(aligned))
+        between = (i + 1 < self.count[rows]) & (stamp > base.stamp)
+        first = np.zeros((len(rows), 15, 15))
+        if between.any():   # to the pose's time through the samples up to it (the last spans)
+            inside = np.flatnonzero(between)
+            nxt = self._get(rows[inside], i[inside] + 1)
+            cut = np.argmax(nxt.sst >= stamp[inside, None], axis=1)
+            kept = np.arange(nxt.sst.shape[1]) <= cut[:, None]
+            part = self._interval(base.take(inside), nxt.sst, nxt.sdat,
+                                  np.minimum(nxt.scnt, cut + 1), stamp[inside])
+            # (the state at the pose keeps the samples up to it, as the scalar filter's)
+            part.sst, part.sdat = np.where(kept, nxt.sst, 0), np.where(kept[..., None],
+                                                                        nxt.sdat, 0.0)
+            part.scnt = np.minimum(nxt.scnt, cut + 1)
+            first[inside] = self._interval(part, nxt.sst, nxt.sdat, nxt.scnt, nxt.stamp).phi
+            for name in Nodes.FIELDS:
+                value = getattr(base, name).copy()
+                value[inside] = getattr(part, name)
+                setattr(base, name, value)
+        last_fix = np.where(self.fused[rows], self.fused_at[rows], self.started_at)
+        lost = stamp - last_fix > self.mocap_timeout_ns
+        fused, accepted = self._fuse(base, position, quat, ~lost)
+        self.pose_warning[rows] = np.where(accepted, 0, REJECTED)
+        keep = np.flatnonzero(accepted)
+        if not len(keep):
+            return
+        rows, i, stamp, base, fused = rows[keep], i[keep], stamp[keep], base.take(keep), \
+            fused.take(keep)
+        between, first_pose, first = between[keep], first_pose[keep], first[keep]
+        self.fused[rows], self.fused_at[rows] = True, stamp
+        # the fusion joins the history at the pose's time between two states (the next one
+        # then reached from it by ``first``), or takes the place of the state it landed on
+        on = np.flatnonzero(~between)
+        self._put(rows[on], i[on], fused.take(on))
+        for s in np.flatnonzero(between):
+            b = int(rows[s])
+            self._insert(b, int(i[s]) + 1, fused.take([s]))
+            self._put(np.array([b]), np.array([i[s] + 2]), Nodes(phi=first[[s]]))
+        after = np.where(between, i + 2, i + 1)      # the states after the fusion
+        anew = np.flatnonzero(first_pose)
+        if len(anew):     # (a jump of the prior is not small: propagated again)
+            self._propagated(rows[anew], fused.take(anew), after[anew])
+        carry = np.flatnonzero(~first_pose & (after < self.count[rows]))
+        if len(carry):
+            self._corrected(rows[carry], base.take(carry), fused.take(carry), after[carry])
+
+    def _corrected(self, rows, base: Nodes, fused: Nodes, after) -> None:
+        """``InertialEkf._corrected`` for each row, the correction carried to every state
+        from logical position ``after`` on: the newest first, checked, then the others."""
+        dx = np.concatenate([fused.p - base.p, fused.v - base.v,
+                             _log(np.swapaxes(base.r, 1, 2) @ fused.r), fused.bg - base.bg,
+                             fused.ba - base.ba], axis=1)
+        change = fused.cov - base.cov
+        newest = self.count[rows] - 1
+        # every state from ``after`` to the newest, by (row, position), in chain order
+        length = newest - after + 1
+        chain = [np.flatnonzero(length > o) for o in range(int(length.max()))]
+        which = np.concatenate(chain)
+        position = np.concatenate([after[going] + o for o, going in enumerate(chain)])
+        phi = self._get(rows[which], position, ('phi',)).phi
+        transport = np.empty_like(phi)
+        done = 0
+        for o, going in enumerate(chain):        # T_o = phi_o T_(o-1), T_0 = phi_0
+            here = slice(done, done + len(going))
+            if o == 0:
+                transport[here] = phi[here]
+            else:
+                back = slice(done - len(chain[o - 1]), done)
+                # (the rows going on are the first of the previous ones: flatnonzero order)
+                transport[here] = phi[here] @ transport[back][np.searchsorted(chain[o - 1],
+                                                                               going)]
+            done += len(going)
+        moved = self._moved(self._get(rows[which], position, Nodes.MOVED), transport,
+                            dx[which], change[which])
+        last = position == newest[which]
+        held = np.zeros(len(rows), dtype=bool)
+        held[which[last]] = self._holds(moved.cov[last])
+        good = np.flatnonzero(held[which])
+        self._put(rows[which[good]], position[good], moved.take(good))
+        bad = np.flatnonzero(~held)
+        if len(bad):
+            # The carry is first order in each sample's dt: across a long gap between
+            # samples it can take away more than the covariance holds. The states after are
+            # then propagated again from the fusion, as for the first pose.
+            self._propagated(rows[bad], fused.take(bad), after[bad])
+
+    # -- the step ------------------------------------------------------------------------------
+    def update(self, stamp_ns: int, imu: list, mocap: list) -> StateEstimate:
+        if self.started_at is None:       # the prior describes the first step's stamp
+            self.started_at = stamp_ns
+            self.ring['stamp'][self.start, np.arange(self.vehicles)] = stamp_ns
+        if not isinstance(imu, SampleBatch):             # lists of samples per vehicle
+            imu, mocap = SampleBatch.of(imu, ImuSample), SampleBatch.of(mocap, MocapSample)
+        self._add_imu(imu.stamps, imu.data, imu.counts)
+        for m in range(int(mocap.counts.max(initial=0))):
+            rows = np.flatnonzero(mocap.counts > m)
+            self._add_poses(rows, mocap.stamps[rows, m], mocap.data[rows, m, :3],
+                            mocap.data[rows, m, 3:])
+        everyone = np.arange(self.vehicles)
+        stamps = self._stamps(everyone)
+        oldest = stamp_ns - self.history_ns
+        drop = np.clip((stamps <= oldest).sum(axis=1) - 1, 0, self.count - 1)
+        self.start = (self.start + drop) % self.capacity
+        self.count = self.count - drop
+        last_fix = np.where(self.fused, self.fused_at, self.started_at)
+        newest = self._get(everyone, self.count - 1, ('stamp', 'p', 'v', 'r', 'bg', 'cov',
+                                                       'sdat', 'scnt'))
+        codes = (self.imu_frozen.astype(np.int64)
+                 + 2 * (stamp_ns - newest.stamp > self.imu_timeout_ns)
+                 + 4 * self.pose_warning.astype(np.int64)
+                 + 16 * (stamp_ns - last_fix > self.mocap_timeout_ns))
+        return self._estimate(newest, (stamp_ns - newest.stamp) / NS_PER_S,
+                              [WARNINGS[code] for code in codes.tolist()])
+
+    def _estimate(self, node: Nodes, held: np.ndarray, warnings: list) -> StateEstimate:
+        """``InertialEkf._estimate`` for every vehicle."""
+        r = node.r
+        roll = np.arctan2(r[:, 2, 1], r[:, 2, 2])
+        pitch = np.arcsin(np.clip(-r[:, 2, 0], -1.0, 1.0))
+        yaw = np.arctan2(r[:, 1, 0], r[:, 0, 0])
+        rows = np.arange(len(held))
+        gyro = node.sdat[rows, np.maximum(node.scnt - 1, 0), 0:3]
+        rates = np.where((node.scnt > 0)[:, None], gyro - node.bg, self.rates)
+        p, q, w = rates.T
+        cr, sr, cp, tp = np.cos(roll), np.sin(roll), np.cos(pitch), np.tan(pitch)
+        droll, dpitch, dyaw = p + (q * sr + w * cr) * tp, q * cr - w * sr, (q * sr + w * cr) / cp
+        state = np.stack([node.p[:, 0], node.v[:, 0], node.p[:, 1], node.v[:, 1], node.p[:, 2],
+                          node.v[:, 2], roll, droll, pitch, dpitch, yaw, dyaw])
+        prm = self.params
+        var = np.diagonal(node.cov, axis1=1, axis2=2).T        # (15, B)
+        rate_std = np.hypot(prm.gyro_noise, np.sqrt(np.maximum(var[9:12].max(axis=0), 0.0)))
+        grow_p = (0.5 * prm.lost_accel * held ** 2) ** 2
+        grow_v = (prm.lost_accel * held) ** 2
+        grow_t = (0.5 * prm.lost_angular_accel * held ** 2) ** 2
+        waiting = held > 0.0
+        vp = np.where(waiting, var[0:3] + grow_p, var[0:3])
+        vv = np.where(waiting, var[3:6] + grow_v, var[3:6])
+        vt = np.where(waiting, var[6:9] + grow_t, var[6:9])
+        rate_std = np.where(waiting, np.hypot(rate_std, prm.lost_angular_accel * held), rate_std)
+        rate_var = rate_std ** 2
+        std = np.sqrt(np.stack([vp[0], vv[0], vp[1], vv[1], vp[2], vv[2], vt[0], rate_var,
+                                vt[1], rate_var, vt[2], rate_var]))
+        return StateEstimate(state, std, warnings)
+
+
+def _warnings(code: int) -> tuple[str, ...]:
+    names = {'imu_frozen' if code & 1 else None, 'imu_lost' if code & 2 else None,
+             POSE_WARNINGS[(code >> 2) & 3], 'mocap_lost' if code & 16 else None}
+    return tuple(sorted(name for name in names if name))
+
+
+WARNINGS = [_warnings(code) for code in range(32)]
