@@ -8,8 +8,8 @@ loop.
 
 - in process: `simulate`, best of REPEATS;
 - in a batch: BATCH vehicles of the same flights (their seeds differ) stepped together by
-  `simulate_batch`, BATCH_SECONDS each, cost per vehicle-step; and the suite + ekf batch
-  against its runs flown one by one;
+  `simulate_batch`, BATCH_SECONDS each, cost per vehicle-step, best of REPEATS interleaved
+  rounds; and the suite + ekf batch against its runs flown one by one;
 - in the graph: `quad-ftc run` (separate processes, and composed), the loop's wall time from
   the plant's log; median of ROUNDS interleaved rounds.
 
@@ -59,18 +59,24 @@ def in_process(config) -> None:
 
 
 def in_batch(config) -> None:
-    print(f'\nin a batch of {BATCH} ({BATCH_SECONDS:g} s each, seeds differ), one run')
-    per_vehicle_step = {}
-    for label, scenario in variants():
-        runs = [dataclasses.replace(scenario, duration=BATCH_SECONDS, seed=seed)
-                for seed in range(BATCH)]
-        steps = runs[0].steps
+    print(f'\nin a batch of {BATCH} ({BATCH_SECONDS:g} s each, seeds differ), best of '
+          f'{REPEATS} rounds, the three flights interleaved in each')
+    batches = {label: [dataclasses.replace(scenario, duration=BATCH_SECONDS, seed=seed)
+                       for seed in range(BATCH)] for label, scenario in variants()}
+    steps = batches['true state'][0].steps
+    for runs in batches.values():
         simulate_batch(runs[:4], config)                                     # warm-up
-        per_vehicle_step[label] = (best_wall_time(lambda: simulate_batch(runs, config), 1)
-                                   / (BATCH * steps) * 1e6)
-        if label == 'suite + ekf':
-            alone = best_wall_time(lambda: [simulate(r, config) for r in runs[:ALONE]], 1)
-            one_by_one = alone / (ALONE * steps) * 1e6
+    # (interleaved: this machine's speed drifts within minutes, and a single batch of the
+    # true state measured 6.6 and 13.4 us per vehicle-step in two runs of one session)
+    per_vehicle_step = {label: float('inf') for label in batches}
+    for _ in range(REPEATS):
+        for label, runs in batches.items():
+            wall = best_wall_time(lambda: simulate_batch(runs, config), 1)
+            per_vehicle_step[label] = min(per_vehicle_step[label],
+                                          wall / (BATCH * steps) * 1e6)
+    runs = batches['suite + ekf']
+    alone = best_wall_time(lambda: [simulate(r, config) for r in runs[:ALONE]], 1)
+    one_by_one = alone / (ALONE * steps) * 1e6
     base = per_vehicle_step['true state']
     for label, value in per_vehicle_step.items():
         print(f'  {label:<12} {value:>8.1f} us/vehicle-step ({value / base:.2f}x; target '

@@ -6,7 +6,8 @@ reference), ``LawOutput`` (what it may return instead of a bare U1..U4), ``Refer
 namespaces ``SCALAR`` (one vehicle, floats) and ``BATCH`` (numpy arrays, one column per
 vehicle). A fault estimator returns a ``FaultEstimate`` (k_hat, its 1-sigma, the decision codes
 ``HEALTHY``, ``LOSS``, ``STUCK`` and a stuck rotor's thrust [N]). A state estimator is given
-``ImuSample`` and ``MocapSample`` lists and returns a ``StateEstimate``; the frame helpers
+``ImuSample`` and ``MocapSample`` lists and returns a ``StateEstimate`` (one that steps a batch
+of vehicles as arrays is given a ``SampleBatch`` per sensor instead); the frame helpers
 (``rotation_matrix``, ``quaternion_to_euler``, ``body_rates_to_euler_rates`` and back) convert
 between the paper's Euler angles and rates and what sensors give. A script needs
 ``load_scenario``, ``simulate``, ``simulate_batch``, the campaigns (``load_campaign``,
@@ -31,7 +32,7 @@ from quad_ftc_ros.core.frames import (
 from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.reference import Reference
 from quad_ftc_ros.core.scenario import load_scenario, Scenario
-from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample
+from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample, SampleBatch
 from quad_ftc_ros.core.state_estimators.base import StateEstimate
 from quad_ftc_ros.core.vehicle import load_model_config, ModelConfig, VehicleParams
 from quad_ftc_ros.core.xp import BATCH, SCALAR
@@ -43,6 +44,7 @@ __all__ = [
     'FaultEstimate', 'HEALTHY', 'ImuSample', 'LawInputs', 'LawOutput', 'load_campaign',
     'load_model_config', 'load_scenario', 'LOSS', 'MocapSample', 'ModelConfig', 'param',
     'QuadFtcError', 'quaternion_to_euler', 'read_results', 'Reference', 'Result', 'result_metrics',
-    'rotation_matrix', 'run_campaign', 'RunMetrics', 'SCALAR', 'Scenario', 'simulate',
-    'simulate_batch', 'StateEstimate', 'STUCK', 'tracks', 'transient_cost', 'VehicleParams',
+    'rotation_matrix', 'run_campaign', 'RunMetrics', 'SampleBatch', 'SCALAR', 'Scenario',
+    'simulate', 'simulate_batch', 'StateEstimate', 'STUCK', 'tracks', 'transient_cost',
+    'VehicleParams',
 ]

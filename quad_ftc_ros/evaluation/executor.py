@@ -39,7 +39,9 @@ MAX_CHUNK = 1024
 # paper_fig4_ftsmc batched in 1.45x the time of one by one at 8, 0.75x at 16). A fault
 # estimator that steps batches as arrays costs less per vehicle the more vehicles it steps at
 # once, so its groups are batched from as few runs as its factory's ``batch_from`` says (ekf 8,
-# mm 4: measured there), ARRAY_BATCH for one that says none.
+# mm 4: measured there), ARRAY_BATCH for one that says none. Runs on the rig's sensors with the
+# inertial EKF, which steps batches as arrays too, pay from 12 as well (hover_fault_suite, one
+# by one / batched: 0.92 at 8, 1.43 at 12).
 MIN_BATCH = 12
 ARRAY_BATCH = 4
 

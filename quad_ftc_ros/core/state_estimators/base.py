@@ -7,7 +7,9 @@ of the sensor warnings it raises now (``mocap_lost``, ``mocap_frozen``, ...; emp
 well). It is given nothing a vehicle lacks: no true state, no fault state. It is built by a
 factory called as ``factory(vehicle, params, control_rate=..., initial_state=...)``
 (``initial_state``: the scenario's, its prior); the factory carries ``Params``, a frozen
-dataclass with ``validate()``.
+dataclass with ``validate()``. A factory whose ``batches`` is True is built once per batch of
+vehicles with ``initial_state`` of shape (12, B): its ``update`` is then given the step's two
+``core.sensor_suite.SampleBatch``es and returns (12, B) states and std and B warning tuples.
 """
 
 from __future__ import annotations

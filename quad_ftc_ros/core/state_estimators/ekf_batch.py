@@ -51,7 +51,10 @@ class Nodes:
         return Nodes(**{name: fields.get(name, getattr(self, name)) for name in self.FIELDS})
 
     def take(self, rows) -> 'Nodes':
-        """The states of ``rows`` (indices into S)."""
+        """The states of ``rows`` (indices into S, ascending): these states when it is all
+        of them."""
+        if len(rows) == len(self.stamp if self.stamp is not None else self.cov):
+            return self
         return Nodes(**{name: None if value is None else value[rows]
                         for name in self.FIELDS for value in (getattr(self, name),)})
 
@@ -222,7 +225,8 @@ class InertialEkfBatch:
         """The ring's index of the i-th states (logical, per row) of the vehicles ``rows``:
         one slot when all the vehicles are there (the common step: a plain slice)."""
         slots = (self.start[rows] + i) % self.capacity
-        if len(rows) == self.vehicles and slots.min() == slots.max():
+        if (len(rows) == self.vehicles and slots.min() == slots.max()
+                and (len(rows) < 2 or (rows[1:] > rows[:-1]).all())):     # (in order)
             return int(slots[0])
         return slots, rows
 
