@@ -6,7 +6,7 @@ suite and the estimator taken out), the sensor suite alone (IMU at 1 kHz, mocap 
 published, the controller still on the true state), and the suite with the inertial EKF in the
 loop.
 
-- in process: `simulate`, best of REPEATS;
+- in process: `simulate`, best of REPEATS interleaved rounds;
 - in a batch: BATCH vehicles of the same flights (their seeds differ) stepped together by
   `simulate_batch`, BATCH_SECONDS each, cost per vehicle-step, best of REPEATS interleaved
   rounds; and the suite + ekf batch against its runs flown one by one;
@@ -48,11 +48,16 @@ def variants():
 
 
 def in_process(config) -> None:
-    print(f'in process: {BASE} ({load_scenario(BASE).steps} steps), best of {REPEATS}')
-    per_step = {}
-    for label, scenario in variants():
+    print(f'in process: {BASE} ({load_scenario(BASE).steps} steps), best of {REPEATS} '
+          'rounds, the three flights interleaved in each')
+    flights = dict(variants())
+    for scenario in flights.values():
         simulate(dataclasses.replace(scenario, duration=0.5), config)     # warm-up
-        per_step[label] = best_wall_time(lambda: simulate(scenario, config)) / scenario.steps * 1e6
+    per_step = {label: float('inf') for label in flights}
+    for _ in range(REPEATS):
+        for label, scenario in flights.items():
+            wall = best_wall_time(lambda: simulate(scenario, config), 1)
+            per_step[label] = min(per_step[label], wall / scenario.steps * 1e6)
     base = per_step['true state']
     for label, value in per_step.items():
         print(f'  {label:<12} {value:>8.1f} us/step ({value / base:.2f}x)')

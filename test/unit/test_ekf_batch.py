@@ -168,7 +168,7 @@ def test_sample_batches_hold_each_vehicles_samples_in_order():
 
 
 class Broken:
-    """A batch state estimator whose second vehicle's estimate is not a number."""
+    """A batch state estimator; each test gives it the answer it returns."""
 
     batches = True
     Params = InertialEkfParams
@@ -180,14 +180,17 @@ class Broken:
         pass
 
     def update(self, stamp_ns, imu, mocap):
-        state = np.zeros((12, 3))
-        state[4, 1] = np.nan
-        return state, np.ones((12, 3)), [()] * 3
+        raise NotImplementedError     # (each test sets the answer)
+
+
+NOT_A_NUMBER = np.zeros((12, 3))
+NOT_A_NUMBER[4, 1] = np.nan
 
 
 @pytest.mark.parametrize('out, said', [
     (None, r'expected \(states, std, warnings\) of a batch'),
     ((np.zeros((12, 2)), np.ones((12, 2)), [()] * 2), r'shape \(12, 3\) and 3 warning'),
+    ((NOT_A_NUMBER, np.ones((12, 3)), [()] * 3), r"'broken' at 0.005 s: non-finite"),
 ])
 def test_a_batch_estimate_that_cannot_be_used_is_refused_in_one_line(out, said, monkeypatch):
     from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS
@@ -199,23 +202,7 @@ def test_a_batch_estimate_that_cannot_be_used_is_refused_in_one_line(out, said, 
         batch = StateEstimatorBatch(StateEstimatorSpec('broken', InertialEkfParams()),
                                     VEHICLE, control_rate=RATE,
                                     initial_state=np.stack([PRIOR] * 3, 1))
-        empty = SampleBatch.of([[], [], []], ImuSample)
         with pytest.raises(StateEstimatorError, match=said):
-            batch.step(5_000_000, empty, SampleBatch.of([[], [], []], MocapSample))
-    finally:
-        STATE_ESTIMATORS.cache_clear()
-
-
-def test_a_batch_estimate_that_is_not_a_number_names_the_check_that_failed(monkeypatch):
-    from quad_ftc_ros.core.state_estimators.registry import STATE_ESTIMATORS
-
-    monkeypatch.setitem(STATE_ESTIMATORS.builtin, 'broken', 'test.unit.test_ekf_batch:Broken')
-    STATE_ESTIMATORS.cache_clear()
-    try:
-        batch = StateEstimatorBatch(StateEstimatorSpec('broken', InertialEkfParams()),
-                                    VEHICLE, control_rate=RATE,
-                                    initial_state=np.stack([PRIOR] * 3, 1))
-        with pytest.raises(StateEstimatorError, match="'broken' at 0.005 s: non-finite"):
             batch.step(5_000_000, SampleBatch.of([[], [], []], ImuSample),
                        SampleBatch.of([[], [], []], MocapSample))
     finally:

@@ -129,15 +129,17 @@ class RepeatWatches:
         self.change = np.zeros(vehicles)
 
     def frozen(self, rows, values: np.ndarray) -> np.ndarray:
-        """Take a sample of each vehicle of ``rows``; True where it is frozen."""
-        previous, seen = self.previous[rows], self.seen[rows]
-        self.previous[rows], self.seen[rows] = values, True
+        """Take a sample of each vehicle of ``rows`` (ascending); True where it is frozen."""
+        if len(rows) == len(self.seen):
+            rows = slice(None)
+        previous, seen, change = self.previous[rows], self.seen[rows], self.change[rows]
         step = np.max(np.abs(values - previous), axis=1)
-        change = self.change[rows]
         repeat = step == 0.0
+        frozen = seen & repeat & (change > self.threshold)
         self.change[rows] = np.where(seen & ~repeat, change + self.weight * (step - change),
                                      change)
-        return seen & repeat & (change > self.threshold)
+        self.previous[rows], self.seen[rows] = values, True
+        return frozen
 
 
 class InertialEkfBatch:
@@ -257,13 +259,6 @@ class InertialEkfBatch:
                     self.ring[name][where + (slice(0, width),)] = value
             else:
                 self.ring[name][where] = value
-
-    def _stamps(self, rows) -> np.ndarray:
-        """The states' stamps of the vehicles ``rows`` (S, C) in time order, NO_STAMP past
-        each one's count."""
-        order = (self.start[rows, None] + np.arange(self.capacity)) % self.capacity
-        stamps = self.ring['stamp'][order, rows[:, None]]
-        return np.where(np.arange(self.capacity) < self.count[rows, None], stamps, NO_STAMP)
 
     def _append(self, rows, nodes: Nodes) -> None:
         if len(rows) and int(self.count[rows].max()) >= self.capacity:
@@ -432,15 +427,18 @@ class InertialEkfBatch:
         pose warnings."""
         frozen = self.pose_repeats.frozen(rows, np.concatenate([position, quat], axis=1))
         self.pose_warning[rows[frozen]] = FROZEN
-        stamps = self._stamps(rows)
-        late = ~frozen & (stamp < stamps[:, 0])
+        late = ~frozen & (stamp < self.ring['stamp'][self.start[rows], rows])
         self.pose_warning[rows[late]] = LATE
         go = np.flatnonzero(~(frozen | late))
-        rows, stamp, position, quat, stamps = (rows[go], stamp[go], position[go], quat[go],
-                                               stamps[go])
+        rows, stamp, position, quat = rows[go], stamp[go], position[go], quat[go]
         if not len(rows):
             return
-        i = (stamps <= stamp[:, None]).sum(axis=1) - 1     # the newest state at or before
+        i = self.count[rows] - 1        # the newest state at or before (poses are recent)
+        while True:
+            after = self.ring['stamp'][self._slot(rows, i), rows] > stamp
+            if not after.any():
+                break
+            i = i - after
         base = self._get(rows, i)
         first_pose = ~self.fused[rows]
         if first_pose.any():          # the first pose places the prior (a rig's start)
@@ -546,11 +544,15 @@ class InertialEkfBatch:
             self._add_poses(rows, mocap.stamps[rows, m], mocap.data[rows, m, :3],
                             mocap.data[rows, m, 3:])
         everyone = np.arange(self.vehicles)
-        stamps = self._stamps(everyone)
         oldest = stamp_ns - self.history_ns
-        drop = np.clip((stamps <= oldest).sum(axis=1) - 1, 0, self.count - 1)
-        self.start = (self.start + drop) % self.capacity
-        self.count = self.count - drop
+        stamps = self.ring['stamp']
+        while True:    # drop the oldest state while the next is at or before the history's start
+            drop = (self.count > 1) & (stamps[(self.start + 1) % self.capacity, everyone]
+                                       <= oldest)
+            if not drop.any():
+                break
+            self.start = (self.start + drop) % self.capacity
+            self.count = self.count - drop
         last_fix = np.where(self.fused, self.fused_at, self.started_at)
         newest = self._get(everyone, self.count - 1, ('stamp', 'p', 'v', 'r', 'bg', 'cov',
                                                        'sdat', 'scnt'))
