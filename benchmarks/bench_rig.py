@@ -1,10 +1,10 @@
 """What a campaign on the rig's sensors costs against the same campaign on the true state,
 measured in one run on this machine: `rig_mc` (the sensor suite and the inertial EKF in the
-loop; its runs batch, the suite and the EKF stepped per vehicle) against its draws flown on
+loop; its runs batch, the suite and the EKF stepped as arrays) against its draws flown on
 the true state with the suite removed, each through the campaign engine on a LocalCluster.
 
 Run: python benchmarks/bench_rig.py [DRAWS]   (DRAWS per sensor-fault cell, default the
-campaign's 200: 1,000 runs, ~10 min on 2 cores; prints figures, asserts nothing)
+campaign's 200: 1,000 runs, ~2 min on 2 cores; prints figures, asserts nothing)
 """
 
 from __future__ import annotations
