@@ -242,12 +242,57 @@ def strip_topics(source: Path, target: Path, drop: list[str]) -> None:
         writer.close()
 
 
+class Lines:
+    """The lines of a child's text stream as they come, read by a thread of their own (so
+    that the child never blocks on a full pipe)."""
+
+    def __init__(self, stream) -> None:
+        import queue
+        import threading
+
+        self.queue: queue.Queue = queue.Queue()
+        self.said: list[str] = []
+        threading.Thread(target=self._read, args=(stream,), daemon=True).start()
+
+    def _read(self, stream) -> None:
+        for line in iter(stream.readline, ''):
+            self.queue.put(line)
+        self.queue.put(None)
+
+    def until(self, wanted: str, *, timeout: float) -> None:
+        """Read up to the first line that holds ``wanted`` (an AssertionError with what came
+        when it does not within ``timeout`` seconds, or the stream ends first)."""
+        import queue
+
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                line = self.queue.get(timeout=max(deadline - time.monotonic(), 0.0))
+            except queue.Empty:
+                raise AssertionError(f'no {wanted!r} within {timeout:g} s: '
+                                     + ''.join(self.said)) from None
+            if line is None:
+                raise AssertionError(f'the output ended before {wanted!r}: ' + ''.join(self.said))
+            self.said.append(line)
+            if wanted in line:
+                return
+
+    def rest(self) -> str:
+        """Everything the stream said, once it has ended."""
+        while (line := self.queue.get()) is not None:
+            self.said.append(line)
+        return ''.join(self.said)
+
+
 def play_golden_into_no_plant(name: str, tmp_path: Path):
     """Run the golden scenario ``name`` (3 s longer: the margin of a wall-clock start) as a
     no-plant graph on a domain of its own, recording to ``tmp_path/bag``, and play the golden
-    bag's /quad/odom into it at the recorded rate once the delay node and the recorder
-    listen; (the golden bag, the player's result, the run's result, the run's bag)."""
+    bag's /quad/odom into it at the recorded rate once the run says its graph is matched
+    (ready.READY: a controller still starting would leave the fault estimator without its
+    commands) and the delay node and the recorder listen; (the golden bag, the player's
+    result, the run's result, the run's bag)."""
     from quad_ftc_ros.ros.run.golden import golden_dir
+    from quad_ftc_ros.ros.run.ready import READY
 
     golden = golden_dir() / name
     source = (REPO / 'msg_configs' / 'scenarios' / f'{name}.yaml').read_text()
@@ -258,18 +303,23 @@ def play_golden_into_no_plant(name: str, tmp_path: Path):
     lease = DomainLease()
     env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain)}
     cli = [sys.executable, '-m', 'quad_ftc_ros.cli']
-    run = subprocess.Popen(cli + ['run', str(scenario_file), '--realtime', '--no-plant',
-                                  '--domain', str(lease.domain), '--bag', str(bag)],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    errors = tmp_path / 'run.stderr'
+    with open(errors, 'w') as err_file:
+        run = subprocess.Popen(cli + ['run', str(scenario_file), '--realtime', '--no-plant',
+                                      '--domain', str(lease.domain), '--bag', str(bag)],
+                               stdout=subprocess.PIPE, stderr=err_file, text=True, env=env)
+    out = Lines(run.stdout)
     try:
+        out.until(READY, timeout=150)           # every node of the run is matched
         play = subprocess.run(cli + ['play', str(golden), '--topics', '/quad/odom', '--rate',
                                      '1', '--wait', '2', '--domain', str(lease.domain)],
                               capture_output=True, text=True, timeout=120, env=env)
-        out, err = run.communicate(timeout=120)
+        run.wait(timeout=120)
     finally:
         stop_process(run)
         lease.release()
-    return golden, play, subprocess.CompletedProcess(run.args, run.returncode, out, err), bag
+    return golden, play, subprocess.CompletedProcess(run.args, run.returncode, out.rest(),
+                                                     errors.read_text()), bag
 
 
 def joint_state_names(bag: Path) -> dict[str, set[tuple[str, ...]]]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import datetime
 from pathlib import Path
 import signal
+import subprocess
 import tempfile
 import time
 
@@ -38,6 +39,7 @@ from quad_ftc_ros.ros.run.processes import (
     run_notice,
     supervise,
 )
+from quad_ftc_ros.ros.run.ready import watch
 from quad_ftc_ros.ros.run.shm import clean_zombie_segments
 from quad_ftc_ros.ros.run.summary import (
     keep_run_files,
@@ -175,8 +177,16 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
               'msg_configs/foxglove_layout.json)', flush=True)
     deferred: QuadFtcError | None = None
     summarized = False
+    watcher = None
     try:
         group.start()
+        if no_plant:       # says when the source may start (ready.READY)
+            counts = graph.subscriber_counts(nodes, active=host.active,
+                                             estimated=scenario.estimator is not None,
+                                             state_estimated=scenario.state_estimator is not None)
+            watcher = watch(ros_environment(lease.domain, run_dir / 'ros_log'),
+                            {topic_map.name(role): count for role, count in counts.items()
+                             if count})
         finishers = ((COMPOSED,) if composed else
                      tuple(name for name in nodes if graph.node(name).finishes))
         status = supervise(group, finishers, stop_others=not realtime)
@@ -203,6 +213,13 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
         status = EXIT_INTERRUPTED
     finally:
         try:
+            if watcher is not None and watcher.poll() is None:
+                watcher.send_signal(signal.SIGINT)    # (it closes its DDS participant)
+                try:
+                    watcher.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    watcher.kill()
+                    watcher.wait()
             group.stop()
         finally:
             for signum, handler in previous.items():
