@@ -27,8 +27,9 @@ from quad_ftc_ros.reports.figures import figure_hold
 from quad_ftc_ros.reports.tables import render_table
 
 ESTIMATORS = ('mm', 'ekf', 'oracle')
-# The share of fdi_certify's draws each estimator flies: ekf, a Python filter per vehicle,
-# flies the first fifth of each cell's draws (~14x mm's cost per run)
+# The share of fdi_certify's draws each estimator flies: ekf flies the first fifth of each
+# cell's draws (when they were first flown, a Python filter per vehicle: ~14x mm's cost per
+# run; the page states the measured ratio)
 DRAWS_SHARE = {'mm': 1, 'ekf': 5, 'oracle': 1}
 TUNE = ('fdi_tune',)
 CERTIFY = ('fdi_certify', 'fdi_certify_healthy', 'fdi_certify_stuck')
@@ -580,12 +581,28 @@ def stuck_case_text(case: dict) -> str:
             'gives up yaw first.')
 
 
+def cost_per_run_step(campaigns: dict, estimator: str) -> float:
+    """What a run-step of ``estimator``'s certification cost [us] (wall x workers / steps),
+    nan where some of its runs were resumed rather than flown."""
+    by = merged(campaigns, estimator)
+    return (by['wall'] * by['workers'] / by['vehicle_steps'] * 1e6
+            if by['computed'] == by['size'] else math.nan)
+
+
+def ekf_cost_said(campaigns: dict) -> str:
+    """Why ``ekf`` flies a share of the draws, with its measured cost against ``mm``'s."""
+    ratio = cost_per_run_step(campaigns, 'ekf') / cost_per_run_step(campaigns, 'mm')
+    return ('these runs were flown with ekf as a Python filter per vehicle, '
+            + (f'{ratio:.0f} times `mm`\'s cost per run-step (the table below); it steps '
+               if math.isfinite(ratio) else 'its cost is in the table below; it steps ')
+            + 'batches as arrays since, docs/SPEED.md')
+
+
 def cost_rows(campaigns: dict) -> list[list[str]]:
     rows = []
     for estimator in ESTIMATORS:
         by = merged(campaigns, estimator)
-        per_step = (by['wall'] * by['workers'] / by['vehicle_steps'] * 1e6
-                    if by['computed'] == by['size'] else math.nan)
+        per_step = cost_per_run_step(campaigns, estimator)
         rows.append([f'`{estimator}`', str(by['size']),
                      f'{by["wall"]:.0f}' if by['computed'] else 'resumed',
                      str(by['workers']),
@@ -629,8 +646,7 @@ def render_certification(r: dict, drawn: set[str]) -> str:
         'is flown three times: the active FT-SMC on the oracle (told the injector\'s fault one '
         'period late), on `mm` (the same runs, seeds and draws) and on `ekf`, which flies '
         f'1/{DRAWS_SHARE["ekf"]} as many draws of each cell of `fdi_certify` (other draws of '
-        'the same distributions: a Python filter per vehicle, it costs ~14 times `mm` per '
-        'run). Every figure and target is over the held runs: those the same run on the '
+        f'the same distributions: {ekf_cost_said(campaigns)}). Every figure and target is over the held runs: those the same run on the '
         f'oracle holds (tilt below {HELD_TILT:g} deg, altitude within {HELD_ALTITUDE:g} m, '
         f'at the end within {HELD_POSITION:g} m of the reference: a law told the fault keeps '
         'the vehicle; with a loss down to k = 0.5 on a vehicle up to 20 % heavier, many runs '

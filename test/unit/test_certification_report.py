@@ -13,6 +13,7 @@ from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.reports.certification import (
     alarm_bound,
     CERTIFY,
+    ekf_cost_said,
     figures,
     grouped,
     holds_verdict,
@@ -278,3 +279,21 @@ def test_why_the_active_law_on_mm_lost_a_run_is_said_by_what_mm_declared():
 
 def test_a_count_of_runs_is_said_in_the_singular_only_for_one():
     assert [runs_count(n) for n in (0, 1, 2, 35)] == ['0 runs', '1 run', '2 runs', '35 runs']
+
+
+def cost_campaigns(ekf_wall: float, computed: bool = True) -> dict:
+    """fdi_certify's three campaigns with only their cost: mm 100 runs of 100 steps in 1 s,
+    ekf 20 runs in ``ekf_wall`` s (resumed, not flown, unless ``computed``)."""
+    def part(size, wall, flown):
+        return {'size': size, 'wall': wall, 'computed': size if flown else 0, 'workers': 2,
+                'steps': 100, 'held': {}, 'groups': {}}
+    return {name: {'by': {'mm': part(100, 1.0, True), 'ekf': part(20, ekf_wall, computed),
+                          'oracle': part(100, 0.5, True)}} for name in CERTIFY}
+
+
+def test_ekfs_share_of_the_draws_is_said_with_its_measured_cost():
+    # mm: 3 s x 2 / 30000 run-steps = 200 us; ekf 6 s x 2 / 6000 = 2000 us: 10 times
+    assert '10 times `mm`\'s cost per run-step' in ekf_cost_said(cost_campaigns(2.0))
+    assert '25 times' in ekf_cost_said(cost_campaigns(5.0))
+    resumed = ekf_cost_said(cost_campaigns(2.0, computed=False))
+    assert 'times' not in resumed and 'its cost is in the table below' in resumed
