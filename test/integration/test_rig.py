@@ -65,7 +65,9 @@ def test_the_rig_topic_map_estimates_the_stand_in_trajectory(tmp_path):
     data = read_bag(bag)
     imu, poses, estimate = data['/imu/data'], data['/vrpn_mocap/quad/pose'], data['/quad/odom_est']
     assert len(imu) >= 0.9 * 250 * SECONDS and len(poses) >= 0.9 * 120 * SECONDS
-    assert len(estimate) >= 0.4 * 200 * SECONDS        # the timer, on a loaded machine too
+    # the timer, on a loaded machine too (with two busy loops beside the suite on 2 cores:
+    # 315 of the 800 a free machine publishes)
+    assert len(estimate) >= 0.3 * 200 * SECONDS
     # each estimate is stamped with the time of the newest IMU sample it used (one the
     # stand-in sent: best effort, the recorder may miss one the estimator had)
     sent = np.array(next(line for line in rig.splitlines() if line.startswith('imu '))

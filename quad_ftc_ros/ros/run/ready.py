@@ -17,6 +17,7 @@ import sys
 READY = 'graph ready: every node of the run is up and matched; the source may start'
 TIMEOUT = 120.0     # [s] for the graph to come up (a starved machine takes tens of seconds)
 PROBE_NAME = 'quad_ftc_ready'
+POLL = 0.2          # [s] between looks (it runs beside the graph's start: a light touch)
 
 
 def watch(env: dict[str, str], readers: dict[str, int], *, timeout: float = TIMEOUT,
@@ -41,7 +42,7 @@ def _probe(request: dict) -> int:
     deadline = time.monotonic() + request['timeout']
     try:
         while True:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            rclpy.spin_once(node, timeout_sec=POLL)
             short = {topic: node.count_subscribers(topic)
                      for topic, count in request['readers'].items()
                      if node.count_subscribers(topic) < count}
