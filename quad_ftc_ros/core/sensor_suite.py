@@ -467,11 +467,6 @@ class SampleBatch(NamedTuple):
                 stamps[b, j], data[b, j] = stamp, (*first, *second)
         return cls(stamps, data, counts, kind)
 
-    def rows(self, b: int) -> np.ndarray:
-        """Vehicle b's samples as rows of (stamp [s], data...)."""
-        count = int(self.counts[b])
-        return np.column_stack([self.stamps[b, :count] / NS_PER_S, self.data[b, :count]])
-
 
 class SuiteBatch:
     """The suites of a batch of vehicles (each its own seed, noise, biases, latency and

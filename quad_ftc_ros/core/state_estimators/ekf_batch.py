@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from quad_ftc_ros.core.frames import rotation_matrix
+from quad_ftc_ros.core.frames import euler_rates_to_body_rates, rotation_matrix
 from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample, SampleBatch
 from quad_ftc_ros.core.state_estimators.base import StateEstimate
 from quad_ftc_ros.core.timebase import NS_PER_S, seconds_to_ns
@@ -183,9 +183,8 @@ class InertialEkfBatch:
             bg=np.zeros((n, 3)), ba=np.zeros((n, 3)), cov=np.repeat(cov[None], n, 0),
             phi=np.repeat(I15[None], n, 0), sst=np.zeros((n, self.per_node), dtype=np.int64),
             sdat=np.zeros((n, self.per_node, 6)), scnt=np.zeros(n, dtype=np.int64)))
-        cr, sr, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
-        self.rates = np.stack([droll - sp * dyaw, cr * dpitch + sr * cp * dyaw,
-                               -sr * dpitch + cr * cp * dyaw], axis=-1)
+        self.rates = np.stack(euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw), np),
+                              axis=-1)
         weight = self.repeat_weight
         self.imu_repeats = RepeatWatches(n, 6, prm.frozen_change, weight)
         self.pose_repeats = RepeatWatches(n, 7, prm.frozen_change, weight)
@@ -226,7 +225,7 @@ class InertialEkfBatch:
     def _where(self, rows, i):
         """The ring's index of the i-th states (logical, per row) of the vehicles ``rows``:
         one slot when all the vehicles are there (the common step: a plain slice)."""
-        slots = (self.start[rows] + i) % self.capacity
+        slots = self._slot(rows, i)
         if (len(rows) == self.vehicles and slots.min() == slots.max()
                 and (len(rows) < 2 or (rows[1:] > rows[:-1]).all())):     # (in order)
             return int(slots[0])
