@@ -534,24 +534,27 @@ class SuiteBatch:
         ``_imu``, as arrays)."""
         suites, n = self.suites, self.imu_samples_per_step
         noise = normals(self.draws(k)[:suites[0]._imu_slots]).reshape(n, 6, len(suites))
-        stamps = np.zeros((len(suites), n), dtype=np.int64)
-        data = np.zeros((len(suites), n, 6))
-        taken = np.ones((len(suites), n), dtype=bool)
-        steps = np.zeros((6, len(suites)))
-        for j, (state, accel) in enumerate(columns):
-            stamp = suites[0].imu_stamp(k, j)
-            decided = {}
-            for b in self.faulted:
-                decided[b] = suites[b].imu_fault(stamp)
-                steps[:, b] = suites[b]._bias_steps(stamp)
-            gyro, force = imu_reading(state[6:], accel, self.gravity, self.imu, noise[j],
-                                      steps, np)
-            stamps[:, j] = stamp
-            data[:, j] = np.stack([*gyro, *force], axis=1)
-            for b, (done, sample) in decided.items():
+        vehicles = len(suites)
+        stamps = np.array([suites[0].imu_stamp(k, j) for j in range(n)], dtype=np.int64)
+        steps = np.zeros((6, n, vehicles))
+        for b in self.faulted:       # (a bias step depends on the stamp alone)
+            for j, stamp in enumerate(stamps.tolist()):
+                steps[:, j, b] = suites[b]._bias_steps(stamp)
+        # every sample of the step at once: (n, B) arrays
+        attitude = np.stack([state[6:] for state, _ in columns], axis=1)
+        accel = np.stack([np.stack(a) for _, a in columns], axis=1)
+        gyro, force = imu_reading(attitude, accel, self.gravity, self.imu,
+                                  noise.transpose(1, 0, 2), steps, np)
+        data = np.stack([*gyro, *force], axis=-1).transpose(1, 0, 2).copy()    # (B, n, 6)
+        stamps = np.repeat(stamps[None], vehicles, 0)
+        taken = np.ones((vehicles, n), dtype=bool)
+        for b in self.faulted:       # in time order: a freeze repeats the sample before it
+            suite = suites[b]
+            for j, stamp in enumerate(stamps[b].tolist()):
+                done, sample = suite.imu_fault(stamp)
                 if not done:
-                    suites[b].last_imu = ImuSample(stamp, tuple(data[b, j, :3].tolist()),
-                                                   tuple(data[b, j, 3:].tolist()))
+                    suite.last_imu = ImuSample(stamp, tuple(data[b, j, :3].tolist()),
+                                               tuple(data[b, j, 3:].tolist()))
                 elif sample is None:
                     taken[b, j] = False
                 else:

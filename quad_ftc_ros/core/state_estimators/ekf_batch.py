@@ -2,13 +2,17 @@
 initial state of shape (12, B) builds one): each vehicle's numbers are those of its own
 InertialEkf to rounding (tested to 1e-9), at a fraction of the cost per vehicle.
 
-The filter is the one derived in docs/STATE_ESTIMATION.md; only its bookkeeping differs:
+The filter is the one derived in docs/STATE_ESTIMATION.md; its bookkeeping differs, and how
+its sums are grouped:
 - the history is a ring of arrays (C, B, ...) per field, each vehicle's in time order from
   its ``start``;
 - a fusion's correction is carried at once to every state after the pose. The scalar filter
   carries it to the newest at once and to the others when a later pose lands on them; the
   products are the same, in the same order, and no correction is computed from a state that
-  has not had the ones before it, so the numbers are too.
+  has not had the ones before it, so the numbers are too;
+- the arithmetic is grouped for arrays: an interval's recursions are running sums over its
+  samples at once, and a transition is kept as its nine moving rows (the biases' are the
+  identity's), whose products alone are computed: the same sums in another order.
 The common step (one interval of samples, a pose landing on a state) runs as arrays over the
 vehicles; what is rare (a pose between two states, the first pose, a carried covariance that
 fails its check) runs on the few vehicles concerned, still through the same array functions.
@@ -35,8 +39,9 @@ FROZEN, LATE, REJECTED = 1, 2, 3
 
 class Nodes:
     """States of the filter for S vehicles (one each): stamp (S,) [ns], p v bg ba (S, 3),
-    r (S, 3, 3), cov and phi (S, 15, 15), and the samples that led there: their stamps
-    (S, N) [ns], gyro and accel (S, N, 6), how many (S,)."""
+    r (S, 3, 3), cov (S, 15, 15), the transition from the state before (phi (S, 9, 15): its
+    nine moving rows; the bias rows are the identity's), and the samples that led there:
+    their stamps (S, N) [ns], gyro and accel (S, N, 6), how many (S,)."""
 
     FIELDS = ('stamp', 'p', 'v', 'r', 'bg', 'ba', 'cov', 'phi', 'sst', 'sdat', 'scnt')
     __slots__ = FIELDS
@@ -60,9 +65,9 @@ class Nodes:
 
 
 def _exp_parts(w: np.ndarray):
-    """The entries of the rotation matrices of the rotation vectors w (S, 3), by rows
+    """The entries of the rotation matrices of the rotation vectors w (..., 3), by rows
     (Rodrigues; below 1e-9 rad the first order form, as ``ekf._exp_floats``: b = 0, a = 1)."""
-    x, y, z = w[:, 0], w[:, 1], w[:, 2]
+    x, y, z = w[..., 0], w[..., 1], w[..., 2]
     xx, yy, zz = x * x, y * y, z * z
     angle = np.sqrt(xx + yy + zz)
     small = angle < 1e-9
@@ -113,6 +118,17 @@ def _quaternion_matrices(quat: np.ndarray) -> np.ndarray:
     yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     rows = rotation_matrix(roll, pitch, yaw, np)
     return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+
+
+def _transported(phi: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    """Phi C Phi^T for the transitions Phi given by their nine moving rows phi (S, 9, 15)
+    (the bias rows are the identity's) and covariances C (S, 15, 15): the products of the
+    moving rows only."""
+    left = np.concatenate([phi @ cov, cov[:, 9:]], axis=1)                  # Phi C
+    out = np.empty_like(cov)
+    out[:, :, :9] = left @ np.swapaxes(phi, 1, 2)
+    out[:, :, 9:] = left[:, :, 9:]
+    return out
 
 
 def _sym(cov: np.ndarray) -> np.ndarray:
@@ -181,7 +197,7 @@ class InertialEkfBatch:
             v=np.stack([vx, vy, vz], axis=-1),
             r=np.stack([np.stack(row, axis=-1) for row in rows], axis=-2),
             bg=np.zeros((n, 3)), ba=np.zeros((n, 3)), cov=np.repeat(cov[None], n, 0),
-            phi=np.repeat(I15[None], n, 0), sst=np.zeros((n, self.per_node), dtype=np.int64),
+            phi=np.repeat(I15[None, :9], n, 0), sst=np.zeros((n, self.per_node), dtype=np.int64),
             sdat=np.zeros((n, self.per_node, 6)), scnt=np.zeros(n, dtype=np.int64)))
         self.rates = np.stack(euler_rates_to_body_rates(roll, pitch, (droll, dpitch, dyaw), np),
                               axis=-1)
@@ -203,7 +219,7 @@ class InertialEkfBatch:
                      'p': np.zeros((capacity, n, 3)), 'v': np.zeros((capacity, n, 3)),
                      'r': np.zeros((capacity, n, 3, 3)), 'bg': np.zeros((capacity, n, 3)),
                      'ba': np.zeros((capacity, n, 3)), 'cov': np.zeros((capacity, n, 15, 15)),
-                     'phi': np.zeros((capacity, n, 15, 15)),
+                     'phi': np.zeros((capacity, n, 9, 15)),
                      'sst': np.zeros((capacity, n, per_node), dtype=np.int64),
                      'sdat': np.zeros((capacity, n, per_node, 6)),
                      'scnt': np.zeros((capacity, n), dtype=np.int64)}
@@ -234,11 +250,14 @@ class InertialEkfBatch:
     def _slot(self, rows, i) -> np.ndarray:
         return (self.start[rows] + i) % self.capacity
 
-    def _get(self, rows, i, fields=Nodes.FIELDS) -> Nodes:
-        """The i-th states (logical, per row) of the vehicles ``rows``: their ``fields``."""
+    def _get(self, rows, i, fields=Nodes.FIELDS, *, read=False) -> Nodes:
+        """The i-th states (logical, per row) of the vehicles ``rows``: their ``fields``;
+        ``read``: only read before those states are written again (the ring's own arrays
+        then, where the states are one slot: no copy)."""
         where = self._where(rows, i)
-        return Nodes(**{name: self.ring[name][where].copy() if isinstance(where, int)
-                        else self.ring[name][where] for name in fields})
+        return Nodes(**{name: self.ring[name][where].copy()
+                        if isinstance(where, int) and not read else self.ring[name][where]
+                        for name in fields})
 
     def _put(self, rows, i, nodes: Nodes) -> None:
         """Write the fields ``nodes`` has over the i-th states of the vehicles ``rows``."""
@@ -280,37 +299,45 @@ class InertialEkfBatch:
     def _interval(self, start: Nodes, sst, sdat, scnt, end) -> Nodes:
         """``ekf.InertialEkf._interval`` for each row: ``start`` propagated through its
         samples (stamps sst (S, N), data sdat (S, N, 6), the first scnt (S,) of them) to
-        ``end`` (S,). A sample not taken moves nothing (its dt is 0: the same numbers)."""
+        ``end`` (S,). A sample not taken moves nothing (its dt is 0: the same numbers).
+        The sample-by-sample recursions are running sums over the samples, taken at once;
+        only the attitude's product runs sample by sample."""
         prm = self.params
-        rows = len(end)
-        p, v, r0 = start.p, start.v, start.r
-        r = r0
-        gravity = np.array([0.0, 0.0, self.gravity])
-        u, w = np.zeros((rows, 3)), np.zeros((rows, 3))          # U and W of the docstring
-        big_s, big_p = np.zeros((rows, 3, 3)), np.zeros((rows, 3, 3))
-        t, span, sq = start.stamp, np.zeros(rows), np.zeros(rows)
-        for j in range(sst.shape[1]):
-            stamp = sst[:, j]
-            taken = (j < scnt) & (stamp > t)
-            stamp = np.minimum(stamp, end)
-            dt = np.where(taken, (stamp - t) / NS_PER_S, 0.0)
-            t = np.where(taken, stamp, t)
-            data = np.where(taken[:, None], sdat[:, j], 0.0)
-            step = dt[:, None]
-            r = _times_exp(r, (data[:, 0:3] - start.bg) * step)
-            force = (r @ (data[:, 3:6] - start.ba)[:, :, None])[:, :, 0] * step   # R f dt
-            moved = force + gravity * step
-            p = p + (v + 0.5 * moved) * step
-            v = v + moved
-            w = w + u * step
-            u = u + force
-            big_p = big_p + big_s * step[:, :, None]
-            big_s = big_s + r * step[:, :, None]
-            span = span + dt
-            sq = sq + dt * dt
-        phi = np.repeat(I15[None], rows, 0)
+        rows, n = sst.shape
+        # a sample is taken when it is later than the last one taken; it spans to its stamp,
+        # the last to ``end`` (the running time: the largest stamp so far, capped at end)
+        valid = np.arange(n) < scnt[:, None]
+        t = np.maximum.accumulate(np.concatenate(
+            [start.stamp[:, None], np.where(valid, np.minimum(sst, end[:, None]), 0)], axis=1),
+            axis=1)
+        taken = valid & (sst > t[:, :-1])
+        dt = np.where(taken, np.diff(t, axis=1) / NS_PER_S, 0.0)          # (S, N)
+        data = np.where(taken[..., None], sdat, 0.0)
+        step = dt[..., None]
+        turn = np.stack([np.stack(row, axis=-1) for row in
+                         _exp_parts((data[..., 0:3] - start.bg[:, None]) * step)], axis=-2)
+        r0 = start.r
+        r = np.empty((rows, n, 3, 3))               # R_k: the attitude after sample k
+        previous = r0
+        for j in range(n):
+            previous = r[:, j] = previous @ turn[:, j]
+        force = (r @ (data[..., 3:6] - start.ba[:, None])[..., None])[..., 0] * step  # R f dt
+        moved = force.copy()
+        moved[..., 2] += self.gravity * dt
+        v = start.v[:, None] + np.cumsum(moved, axis=1)                   # after each sample
+        before = np.concatenate([start.v[:, None], v[:, :-1]], axis=1)
+        p = start.p + ((before + 0.5 * moved) * step).sum(axis=1)
+        u = np.cumsum(force, axis=1)                                      # U, S after each
+        big_s = np.cumsum(r * step[..., None], axis=1)
+        w = (u[:, :-1] * step[:, 1:]).sum(axis=1)                         # W and P: the sums of
+        big_p = (big_s[:, :-1] * step[:, 1:, None]).sum(axis=1)           # those before, by dt
+        u, big_s, r = u[:, -1], big_s[:, -1], r[:, -1]
+        span, sq = dt.sum(axis=1), (dt * dt).sum(axis=1)
+        # the nine moving rows of the transition (the biases' rows are the identity's):
         # (p, theta) = -[W]x R_0, (v, theta) = -[U]x R_0, (theta, theta) = R_m^T R_0,
         # (theta, b_g) = -R_m^T S, (p, v) the span, (p, b_a) -P and (v, b_a) -S
+        phi = np.zeros((rows, 9, 15))
+        phi[:, 0:3, 0:3] = phi[:, 3:6, 3:6] = I15[:3, :3]
         phi[:, 0:3, 6:9] = -_skew(w) @ r0
         phi[:, 3:6, 6:9] = -_skew(u) @ r0
         r_t = np.swapaxes(r, 1, 2)
@@ -320,16 +347,16 @@ class InertialEkfBatch:
         phi[:, 3:6, 12:15] = -big_s
         for axis in range(3):
             phi[:, axis, 3 + axis] = span
+        cov = _transported(phi, start.cov)
         noise_v, noise_t = prm.accel_noise ** 2 * sq, prm.gyro_noise ** 2 * sq
         walk_g, walk_a = prm.gyro_bias_walk ** 2 * span, prm.accel_bias_walk ** 2 * span
-        cov = phi @ start.cov @ np.swapaxes(phi, 1, 2)
         for axis in range(3):
             cov[:, 3 + axis, 3 + axis] += noise_v
             cov[:, 6 + axis, 6 + axis] += noise_t
             cov[:, 9 + axis, 9 + axis] += walk_g
             cov[:, 12 + axis, 12 + axis] += walk_a
-        return Nodes(stamp=np.asarray(end, dtype=np.int64), p=p, v=v, r=r, bg=start.bg,
-                     ba=start.ba, cov=cov, phi=phi, sst=sst, sdat=sdat, scnt=scnt)
+        return Nodes(stamp=np.asarray(end, dtype=np.int64), p=p, v=v[:, -1], r=r,
+                     bg=start.bg, ba=start.ba, cov=cov, phi=phi, sst=sst, sdat=sdat, scnt=scnt)
 
     def _add_imu(self, sst, sdat, scnt) -> None:
         """``InertialEkf._add_imu`` for every vehicle: the step's samples (stamps sst (B, N),
@@ -357,7 +384,7 @@ class InertialEkfBatch:
             sst_used = np.take_along_axis(sst[rows], order, 1)
             sdat_used = np.take_along_axis(sdat[rows], order[..., None], 1)
         end = sst_used[np.arange(len(rows)), count - 1]
-        start = self._get(rows, self.count[rows] - 1, Nodes.STATE)
+        start = self._get(rows, self.count[rows] - 1, Nodes.STATE, read=True)
         self._append(rows, self._interval(start, sst_used, sdat_used, count, end))
 
     def _propagated(self, rows, start: Nodes, first: np.ndarray) -> None:
@@ -399,8 +426,10 @@ class InertialEkfBatch:
 
     @staticmethod
     def _moved(node: Nodes, transport: np.ndarray, dx: np.ndarray, change: np.ndarray) -> Nodes:
-        d = (transport @ dx[:, :, None])[:, :, 0]
-        cov = node.cov + transport @ change @ np.swapaxes(transport, 1, 2)
+        # (the transports' nine moving rows, as phi's: the biases' corrections move nothing)
+        d = np.concatenate([(transport @ dx[:, :, None])[:, :, 0], dx[:, 9:]], axis=1)
+        cov = _transported(transport, change)
+        cov += node.cov
         return node.replaced(p=node.p + d[:, 0:3], v=node.v + d[:, 3:6],
                              r=_times_exp(node.r, d[:, 6:9]), bg=node.bg + d[:, 9:12],
                              ba=node.ba + d[:, 12:15], cov=_sym(cov))
@@ -410,7 +439,7 @@ class InertialEkfBatch:
         """Where a carried covariance is still one (finite, positive definite)."""
         finite = np.isfinite(cov).all(axis=(1, 2))
         try:
-            np.linalg.cholesky(np.where(finite[:, None, None], cov, I15))
+            np.linalg.cholesky(cov if finite.all() else np.where(finite[:, None, None], cov, I15))
             return finite
         except np.linalg.LinAlgError:
             held = finite.copy()
@@ -446,7 +475,7 @@ class InertialEkfBatch:
             aligned = np.flatnonzero(first_pose)
             self._put(rows[aligned], i[aligned], base.take(aligned))
         between = (i + 1 < self.count[rows]) & (stamp > base.stamp)
-        first = np.zeros((len(rows), 15, 15))
+        first = np.zeros((len(rows), 9, 15))
         if between.any():   # to the pose's time through the samples up to it (the last spans)
             inside = np.flatnonzero(between)
             nxt = self._get(rows[inside], i[inside] + 1)
@@ -512,9 +541,11 @@ class InertialEkfBatch:
                 transport[here] = phi[here]
             else:
                 back = slice(done - len(chain[o - 1]), done)
-                # (the rows going on are the first of the previous ones: flatnonzero order)
-                transport[here] = phi[here] @ transport[back][np.searchsorted(chain[o - 1],
-                                                                               going)]
+                # (the rows going on are the first of the previous ones: flatnonzero order;
+                # of phi_o's columns, those of the biases multiply the identity's rows)
+                transport[here] = phi[here, :, :9] @ transport[back][
+                    np.searchsorted(chain[o - 1], going)]
+                transport[here, :, 9:] += phi[here, :, 9:]
             done += len(going)
         moved = self._moved(self._get(rows[which], position, Nodes.MOVED), transport,
                             dx[which], change[which])
@@ -554,7 +585,7 @@ class InertialEkfBatch:
             self.count = self.count - drop
         last_fix = np.where(self.fused, self.fused_at, self.started_at)
         newest = self._get(everyone, self.count - 1, ('stamp', 'p', 'v', 'r', 'bg', 'cov',
-                                                       'sdat', 'scnt'))
+                                                       'sdat', 'scnt'), read=True)
         codes = (self.imu_frozen.astype(np.int64)
                  + 2 * (stamp_ns - newest.stamp > self.imu_timeout_ns)
                  + 4 * self.pose_warning.astype(np.int64)
