@@ -11,13 +11,16 @@ from pathlib import Path
 import tempfile
 import time
 
+import numpy as np
+
 from quad_ftc_ros.bags.flight_log import import_log
 from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.estimators.base import KIND_NAMES
 from quad_ftc_ros.core.estimators.registry import parse_estimator
+from quad_ftc_ros.core.scenario import load_scenario
 from quad_ftc_ros.core.state_estimators.registry import parse_state_estimator
 from quad_ftc_ros.core.vehicle import load_model_config
-from quad_ftc_ros.evaluation import flight_fdi
+from quad_ftc_ros.evaluation import flight_fdi, flight_response
 from quad_ftc_ros.evaluation.flight_state import PoseStream, run_on_log
 from quad_ftc_ros.evaluation.identify import identify
 from quad_ftc_ros.reports.tables import render_table
@@ -39,9 +42,10 @@ def logs_folder() -> Path:
 
 def measure_flight_logs() -> dict:
     """Every number the section states."""
-    vehicle = load_model_config(VEHICLE).vehicle
+    config = load_model_config(VEHICLE)
+    vehicle = config.vehicle
     logs = sorted(logs_folder().glob('hil_*.ulg'))
-    scores, seconds, identified = {}, {}, {}
+    scores, seconds, identified, responses = {}, {}, {}, {}
     with tempfile.TemporaryDirectory(prefix='quad-ftc-logs-') as tmp:
         for path in logs:
             began = time.perf_counter()
@@ -62,6 +66,7 @@ def measure_flight_logs() -> dict:
                 'lag_residuals': {f'{lag * 1e3:g}': res
                                   for lag, res in ident.lag_residuals.items()},
                 'lag_pinned': ident.lag_pinned, 'lag': ident.vehicle.motor_time_constant}
+            responses[path.name] = measure_response(path, config, ident.vehicle)
         # mm on the vehicle the first log's hover gives
         first = identify(logs[0], vehicle).vehicle
         on_identified = {}
@@ -76,11 +81,34 @@ def measure_flight_logs() -> dict:
                            control_rate=STATE_RATE, stream=POSE_STREAM)
     state = {'log': SIL_LOG, 'stream': dataclasses.asdict(POSE_STREAM), 'rate': STATE_RATE,
              'ekf': dataclasses.asdict(own), 'ekf2': dataclasses.asdict(ekf2)}
+    hover = load_scenario(flight_response.HOVER_SCENARIO)
     return {'scores': scores, 'seconds': seconds, 'identified': identified, 'state': state,
             'identified_from': logs[0].name, 'on_identified': on_identified,
+            'responses': responses,
+            'response_rules': {'onset_rate': flight_response.ONSET_RATE,
+                               'slope_span': flight_response.SLOPE_SPAN,
+                               'peak_span': flight_response.PEAK_SPAN,
+                               'rate': flight_response.SIMULATED_RATE,
+                               'scenario': flight_response.HOVER_SCENARIO,
+                               'law': hover.controller.name,
+                               'fails_at': flight_response.FAILS_AT},
             'targets': {'declared_by': flight_fdi.DECLARED_BY, 'held_to': flight_fdi.HELD_TO,
                         'k_window': list(flight_fdi.K_WINDOW), 'k_max': flight_fdi.K_MAX,
                         'hover_after': flight_fdi.HOVER_AFTER}}
+
+
+def measure_response(path: Path, config, identified) -> dict:
+    """The log's turn after its fault against the simulated X450's, on the vehicle file and
+    on the vehicle the log's hover gives, with motor 1 at the label's k and at 0."""
+    turn, fault = flight_response.log_response(path, config.vehicle)
+    k = float(fault['k'][np.argmax(fault['stamps'] == fault['first_faulty_ns']), 0])
+    simulated = {}
+    for name, model in (('file', config), ('identified',
+                                           dataclasses.replace(config, vehicle=identified))):
+        simulated[name] = {'label': flight_response.simulated_response(model, k).peak,
+                           'total': flight_response.simulated_response(model, 0.0).peak}
+    return {'label_k': k, 'onset': turn.after(fault['first_faulty_ns']), 'peak': turn.peak,
+            'peak_after': turn.peak_after, **simulated}
 
 
 def _ms(seconds: float) -> str:
@@ -198,6 +226,70 @@ def state_text(state: dict) -> str:
         f'{times_better(own["attitude_rms"], ekf2["attitude_rms"])}.'])
 
 
+RESPONSE_HEADER = ['log', 'label k', 'turn begins [ms]', 'peak: the log',
+                   'file, label k', 'file, k = 0', 'identified, label k', 'identified, k = 0']
+PARTIAL = 0.1           # a label's k from which it says a partial loss
+
+
+def onset_words(responses: dict) -> str:
+    """When the logs' turn begins against the label's first faulty sample."""
+    onsets = [-1e3 * t['onset'] for t in responses.values()]
+    if max(onsets) <= 0.0:
+        return (f'the vehicle turns {-max(onsets):.0f}-{-min(onsets):.0f} ms after it')
+    if min(onsets) > 0.0:
+        return f'the vehicle turns {min(onsets):.0f}-{max(onsets):.0f} ms before it'
+    return (f'the vehicle turns from {max(onsets):.0f} ms before it to {-min(onsets):.0f} ms '
+            'after')
+
+
+def nearer_total(t: dict, vehicle: str) -> bool:
+    """The log's peak is nearer (in ratio) the simulated total loss's than the label's k's."""
+    return (abs(np.log(t['peak'] / t[vehicle]['total']))
+            < abs(np.log(t['peak'] / t[vehicle]['label'])))
+
+
+def turn_words(ratios: list[float]) -> str:
+    """How hard a simulated turn is against the logs', from its peaks over theirs."""
+    than = ('less hard than the logs' if max(ratios) < 1.0 else
+            'harder than the logs' if min(ratios) > 1.0 else 'as hard as the logs, either way')
+    return f'{than} ({min(ratios):.0%}-{max(ratios):.0%} of their peaks)'
+
+
+def response_text(r: dict) -> str:
+    """The subsection "The X450 simulated against the logs' fault"."""
+    rules, responses = r['response_rules'], r['responses']
+    rows = [[f'`{log}`', f'{t["label_k"]:.1f}', f'{1e3 * t["onset"]:.0f}', f'{t["peak"]:.1f}',
+             f'{t["file"]["label"]:.1f}', f'{t["file"]["total"]:.1f}',
+             f'{t["identified"]["label"]:.1f}', f'{t["identified"]["total"]:.1f}']
+            for log, t in responses.items()]
+    partial = {log: t for log, t in responses.items() if t['label_k'] >= PARTIAL}
+    claims, turns = [], []
+    for vehicle, words in (('file', 'the vehicle file'),
+                           ('identified', "each log's identified vehicle")):
+        wins = sum(nearer_total(t, vehicle) for t in partial.values())
+        claims.append(f'on {words}: **{share_claim(wins, len(partial))}** ({wins} of '
+                      f'{len(partial)})')
+        turns.append(f'on {words} ' + turn_words([t[vehicle]['total'] / t['peak']
+                                                  for t in responses.values()]))
+    return '\n\n'.join([
+        '### The X450 simulated against the logs\' fault',
+        'How hard each log\'s vehicle turns when motor 1 fails, against the simulator\'s X450 '
+        f'failing alike (`{rules["scenario"]}`, motor 1 at the label\'s k and at 0 from '
+        f'{rules["fails_at"]:g} s, stepped at {rules["rate"]:g} Hz under `{rules["law"]}`), on '
+        'the vehicle file and on the vehicle the '
+        'log\'s own hover gives (`quad-ftc identify`, above). Measured alike on both '
+        '(`evaluation/flight_response.py`): the turn begins where the roll-pitch rate leaves '
+        f'the hover by {rules["onset_rate"]:g} rad/s (on a log: after the label\'s last healthy '
+        'sample; [ms] from its first faulty one); its peak is the largest roll-pitch angular '
+        f'acceleration [rad/s^2] (slopes over {rules["slope_span"] * 1e3:g} ms) within '
+        f'{rules["peak_span"] * 1e3:g} ms of it, before the controller\'s counter-moment has '
+        'built up through the motor lag.',
+        render_table(RESPONSE_HEADER, rows, markdown=True),
+        f'Where the label says a partial loss (k at least {PARTIAL:g}), the log turns nearer '
+        'the simulated total loss than the simulated label\'s k (in ratio) '
+        + ', and '.join(claims) + '. The simulated total loss turns ' + '; '.join(turns) + '.'])
+
+
 def render_flight_logs(r: dict, drawn: set[str]) -> str:
     """The section from its numbers (``measure_flight_logs``)."""
     rows = [score_row(log, name, s) for log, by in r['scores'].items()
@@ -212,7 +304,7 @@ def render_flight_logs(r: dict, drawn: set[str]) -> str:
         f'on the vehicle file `{VEHICLE}` (its mass, inertia and curve assumed, the hover '
         'thrust set to the weight). The estimators are as certified on the simulator: '
         'nothing was tuned on a log. Times are from the label\'s first faulty sample (it is '
-        'sampled every ~100 ms; the vehicle responds 14-46 ms before it).',
+        f'sampled every ~100 ms; {onset_words(r["responses"])}: below).',
         render_table(HEADER, rows, markdown=True),
         '### The targets, `mm`', targets_text(r['scores'], r['targets']),
         f'Import and `fdi` with `mm` of one log: at most {slowest:.1f} s on a 2-core machine '
@@ -227,4 +319,5 @@ def render_flight_logs(r: dict, drawn: set[str]) -> str:
         render_table(HEADER, on_identified, markdown=True),
         identified_text([by['mm'] for by in r['scores'].values()],
                         list(r['on_identified'].values()), r['targets']['k_max']),
+        response_text(r),
         '### The state estimator on a SIL log', state_text(r['state'])])

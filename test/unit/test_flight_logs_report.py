@@ -5,7 +5,14 @@ from __future__ import annotations
 
 import pytest
 
-from quad_ftc_ros.reports.flight_logs import identified_text, render_flight_logs, targets_text
+from quad_ftc_ros.reports.flight_logs import (
+    identified_text,
+    onset_words,
+    render_flight_logs,
+    response_text,
+    targets_text,
+    turn_words,
+)
 
 TARGETS = {'declared_by': 0.13, 'held_to': 0.15, 'k_window': [0.1, 0.15], 'k_max': 0.4,
            'hover_after': 2.0}
@@ -66,7 +73,8 @@ def test_the_section_renders_its_numbers():
          'identified_from': 'log0.ulg', 'on_identified': {'log0.ulg': run(), 'log1.ulg': run()},
          'targets': TARGETS, 'state': {'log': 'sil.ulg', 'rate': 250.0, 'stream': {
              'rate': 50.0, 'latency': 0.01, 'position_noise': 0.001, 'attitude_noise': 0.002,
-             'seed': 0}, 'ekf': STATE, 'ekf2': {**STATE, 'position_rms': 0.03, 'warned': {}}}}
+             'seed': 0}, 'ekf': STATE, 'ekf2': {**STATE, 'position_rms': 0.03, 'warned': {}}},
+         **responses(turn(0.0, 60.0), turn(0.6, 70.0))}
     page = render_flight_logs(r, set())
     assert '## On PX4 flight logs (RflyMAD)' in page
     assert 'at most 5.1 s on a 2-core machine (met: at most 10 s asked)' in page
@@ -76,3 +84,61 @@ def test_the_section_renders_its_numbers():
     assert '1.47e-05 (1.44e-05-1.51e-05)' in page and '0 (yes)' in page
     assert 'stepped at 250 Hz' in page and '| `ekf` | 3.0 / 10.0 | 16.0 |' in page
     assert 'Its position error is 10.0x smaller than EKF2\'s, its attitude error as large' in page
+
+
+RULES = {'onset_rate': 0.05, 'slope_span': 0.012, 'peak_span': 0.05, 'rate': 1000.0,
+         'scenario': 'x450_hover', 'law': 'ftsmc', 'fails_at': 1.0}
+
+
+def turn(k: float, peak: float, onset=-0.02, file=(15.0, 40.0), fitted=(20.0, 50.0)) -> dict:
+    """A log's turn (label k, its peak) and the simulated ones (label k, k = 0)."""
+    return {'label_k': k, 'onset': onset, 'peak': peak, 'peak_after': 0.03,
+            'file': dict(zip(('label', 'total'), file)),
+            'identified': dict(zip(('label', 'total'), fitted))}
+
+
+def responses(*turns) -> dict:
+    return {'responses': {f'log{i}.ulg': t for i, t in enumerate(turns)},
+            'response_rules': RULES}
+
+
+def test_the_response_table_states_its_numbers_and_its_rules():
+    text = response_text(responses(turn(0.0, 60.0, file=(40.0, 40.0)), turn(0.6, 70.0)))
+    assert '| `log1.ulg` | 0.6 | -20 | 70.0 | 15.0 | 40.0 | 20.0 | 50.0 |' in text, text
+    assert 'leaves the hover by 0.05 rad/s' in text and 'slopes over 12 ms' in text
+    assert 'within 50 ms' in text and 'stepped at 1000 Hz under `ftsmc`' in text
+
+
+@pytest.mark.parametrize('peak, verdict', [
+    (70.0, '**Holds** (1 of 1)'),            # nearer 40 than 15 (in ratio)
+    (23.0, '**Does not hold** (0 of 1)'),    # 23/15 = 1.53 against 40/23 = 1.74: nearer 15
+])
+def test_whether_a_partial_label_turns_like_a_total_loss(peak, verdict):
+    # the log of label 0 is not counted: its label is a total loss
+    text = response_text(responses(turn(0.0, 10.0, file=(40.0, 40.0)), turn(0.6, peak,
+                                                                            fitted=(15, 40))))
+    assert f'on the vehicle file: {verdict}' in text, text
+    assert f"on each log's identified vehicle: {verdict}" in text, text
+
+
+def test_a_label_below_a_partial_loss_is_not_counted():
+    text = response_text(responses(turn(0.09, 70.0), turn(0.1, 70.0)))
+    assert 'on the vehicle file: **Holds** (1 of 1)' in text, text
+
+
+@pytest.mark.parametrize('ratios, words', [
+    ([0.5, 0.99], 'less hard than the logs (50%-99% of their peaks)'),
+    ([1.01, 2.0], 'harder than the logs (101%-200% of their peaks)'),
+    ([0.9, 1.1], 'as hard as the logs, either way (90%-110% of their peaks)'),
+])
+def test_how_hard_the_simulated_turn_is(ratios, words):
+    assert turn_words(ratios) == words
+
+
+@pytest.mark.parametrize('onsets, words', [
+    ([-0.014, -0.046], 'the vehicle turns 14-46 ms before it'),
+    ([0.002, 0.010], 'the vehicle turns 2-10 ms after it'),
+    ([-0.030, 0.005], 'the vehicle turns from 30 ms before it to 5 ms after'),
+])
+def test_when_the_turn_begins_against_the_label(onsets, words):
+    assert onset_words({f'log{i}': {'onset': t} for i, t in enumerate(onsets)}) == words
