@@ -26,5 +26,8 @@ thrust:                                 # T = Ct (Cr sigma + wb)^2, torque Cm (C
                                         # command at 10.9 N, 26 % short of 1.5 kg; this value
                                         # puts it at 14.7 N (the weight within 0.1 %)
   Cm: 1.489e-7                          # N m s^2, FlyEval
+                                        # (logs: a motor PX4 drives to pwm_min after a fault
+                                        # gives ~0 N there, not this curve's 1.57 N; above it
+                                        # the curve is as assumed: docs/REPRODUCTION.md)
 motor_time_constant: 0.0136             # s, FlyEval
 gravity: 9.81

@@ -9,6 +9,13 @@ simulated flight's body rates, so that the simulator's vehicle can be set agains
   over the SLOPE_SPAN centred on it, their magnitude; the response's peak: its largest over the
   PEAK_SPAN from the onset (before the controller's counter-moment has built up through the
   motor lag and the saturated rotors: a loss's turn is the plant's then, whatever the law).
+
+``floor_thrust`` reads what a motor commanded at the PWM floor gives after the fault: over
+FLOOR_WINDOW from the label's first faulty sample, at each command where a motor the label
+does not name is at pwm_min, the thrust the vehicle makes (the accelerometer's z times the
+mass: the mean vertical specific force is the thrusts over the mass) less the curve's thrusts
+of the other motors the label does not name, the labelled motors taken as giving none (their
+turn is a total loss's, above).
 """
 
 from __future__ import annotations
@@ -19,17 +26,19 @@ from pathlib import Path
 
 import numpy as np
 
-from quad_ftc_ros.bags.flight_log import imu_arrays, label, read_log_of
+from quad_ftc_ros.bags.flight_log import imu_arrays, label, read_log_of, thrust_arrays
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.frames import euler_rates_to_body_rates
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
 from quad_ftc_ros.core.timebase import NS_PER_S
-from quad_ftc_ros.core.vehicle import ModelConfig, VehicleParams
+from quad_ftc_ros.core.vehicle import ModelConfig, thrust_from_command, VehicleParams
 
 HOVER_SPAN = 0.5        # [s] before the search: the hover's rate
 ONSET_RATE = 0.05       # [rad/s] a departure from it (the HIL logs' gyro noise: ~0.005)
 SLOPE_SPAN = 0.012      # [s] the slopes' window (~3 samples of a log's 222 Hz gyro)
 PEAK_SPAN = 0.05        # [s] after the onset, the peak is taken over
+FLOOR_WINDOW = (0.04, 0.14)     # [s] after the label's first faulty sample (the floor motor
+                                # has come down through its lag; the vehicle not yet tumbled)
 # the simulated failure: the bundled X450 hover, motor 1 failing at FAILS_AT
 HOVER_SCENARIO = 'x450_hover'
 FAILS_AT = 1.0          # [s]
@@ -111,3 +120,47 @@ def simulated_response(config: ModelConfig, k: float) -> Response:
                                'faults': [{'rotor': 1, 'k': float(k), 'start': FAILS_AT,
                                            'end': None}]}, f'{HOVER_SCENARIO}_motor1_k{k:g}')
     return response(*simulated_rates(simulate(scenario, config)), int(FAILS_AT * NS_PER_S))
+
+
+@dataclasses.dataclass(frozen=True)
+class FloorThrust:
+    """What the motors at the PWM floor give after a fault, against the curve."""
+
+    motors: tuple[int, ...]     # 1-based, those at the floor in the window
+    samples: int                # commands in the window with one at the floor
+    made: float                 # [N] the thrust the vehicle made (mean)
+    others: float               # [N] the curve's of the unlabelled motors not at the floor
+    floor: float                # [N] what the floor motors gave: made - others
+    curve: float                # [N] what the curve says they give
+
+
+def floor_thrust(path: Path, vehicle: VehicleParams) -> FloorThrust:
+    """``FloorThrust`` of the log at ``path`` (module docstring); ValueError when no motor
+    the label does not name is at the floor in FLOOR_WINDOW."""
+    log = read_log_of(Path(path), vehicle)
+    fault = label(log)
+    if fault is None or fault['first_faulty_ns'] is None:
+        raise ValueError(f'{Path(path).name}: no fault in its label: no floor to read')
+    first = fault['first_faulty_ns']
+    rotors = len(vehicle.rotor_x)
+    labelled = fault['k'][np.argmax(fault['stamps'] == first), :rotors] < 1.0
+    command_ns, thrust = thrust_arrays(log, vehicle)
+    pwm = np.column_stack([np.asarray(log.get_dataset('actuator_outputs').data[f'output[{i}]'],
+                                      dtype=float) for i in range(rotors)])
+    imu_ns, _, accel = imu_arrays(log)
+    t = (command_ns - first) / NS_PER_S
+    at_floor = (np.abs(pwm - vehicle.pwm_min) < 0.5) & ~labelled       # (PX4 clamps to it)
+    use = (t >= FLOOR_WINDOW[0]) & (t <= FLOOR_WINDOW[1]) & at_floor.any(axis=1)
+    if not use.any():
+        raise ValueError(f'{Path(path).name}: no motor the label does not name is at the PWM '
+                         f'floor ({vehicle.pwm_min:g} us) {FLOOR_WINDOW[0] * 1e3:g}-'
+                         f'{FLOOR_WINDOW[1] * 1e3:g} ms after its first faulty sample')
+    nearest = np.clip(np.searchsorted(imu_ns, command_ns[use]), 0, len(imu_ns) - 1)
+    made = accel[nearest, 2] * vehicle.mass
+    others = np.where(~labelled & ~at_floor[use], thrust[use], 0.0).sum(axis=1)
+    floors = at_floor[use]
+    return FloorThrust(tuple(int(m) + 1 for m in np.flatnonzero(floors.any(axis=0))),
+                       int(use.sum()), float(made.mean()), float(others.mean()),
+                       float((made - others).mean()),
+                       float((floors * thrust_from_command(vehicle, vehicle.pwm_min)).sum(axis=1)
+                             .mean()))

@@ -91,7 +91,8 @@ def measure_flight_logs() -> dict:
                                'rate': flight_response.SIMULATED_RATE,
                                'scenario': flight_response.HOVER_SCENARIO,
                                'law': hover.controller.name,
-                               'fails_at': flight_response.FAILS_AT},
+                               'fails_at': flight_response.FAILS_AT,
+                               'floor_window': list(flight_response.FLOOR_WINDOW)},
             'targets': {'declared_by': flight_fdi.DECLARED_BY, 'held_to': flight_fdi.HELD_TO,
                         'k_window': list(flight_fdi.K_WINDOW), 'k_max': flight_fdi.K_MAX,
                         'hover_after': flight_fdi.HOVER_AFTER}}
@@ -108,7 +109,8 @@ def measure_response(path: Path, config, identified) -> dict:
         simulated[name] = {'label': flight_response.simulated_response(model, k).peak,
                            'total': flight_response.simulated_response(model, 0.0).peak}
     return {'label_k': k, 'onset': turn.after(fault['first_faulty_ns']), 'peak': turn.peak,
-            'peak_after': turn.peak_after, **simulated}
+            'peak_after': turn.peak_after, **simulated,
+            'floor': dataclasses.asdict(flight_response.floor_thrust(path, config.vehicle))}
 
 
 def _ms(seconds: float) -> str:
@@ -290,6 +292,40 @@ def response_text(r: dict) -> str:
         + ', and '.join(claims) + '. The simulated total loss turns ' + '; '.join(turns) + '.'])
 
 
+FLOOR_HEADER = ['log', 'motors at the floor', 'commands', 'thrust made [N]',
+                'the other healthy motors [N]', 'the floor motors gave [N]', 'their curve [N]']
+
+
+def floor_text(r: dict) -> str:
+    """What the motors at the PWM floor gave after the fault, against the curve, and whether
+    they are the ones ``mm`` declares besides the labelled motor."""
+    floors = {log: t['floor'] for log, t in r['responses'].items()}
+    window = r['response_rules']['floor_window']
+    rows = [[f'`{log}`', ', '.join(map(str, f['motors'])), str(f['samples']), f'{f["made"]:.2f}',
+             f'{f["others"]:.2f}', f'{f["floor"]:.2f}', f'{f["curve"]:.2f}']
+            for log, f in floors.items()]
+    short = sum(f['floor'] < 0.5 * f['curve'] for f in floors.values())
+    given = [f['floor'] for f in floors.values()]
+    curve = max(f['curve'] for f in floors.values())
+    named = [log for log, f in floors.items()
+             if set(f['motors']) <= set(r['scores'][log]['mm']['others'])]
+    return '\n\n'.join([
+        'Where PX4 drives a healthy motor to its PWM floor after the fault (1000 us), what that '
+        f'motor gave {window[0] * 1e3:g}-{window[1] * 1e3:g} ms after the label\'s first faulty '
+        'sample: the thrust the vehicle made (the accelerometer\'s z times the mass) less the '
+        'curve\'s thrusts of the other healthy motors, the labelled one taken as giving none '
+        '(its turn is a total loss\'s, above); at each command with a motor at the floor.',
+        render_table(FLOOR_HEADER, rows, markdown=True),
+        f'The floor motors gave less than half their curve on **{short} of {len(floors)}** '
+        f'logs ({min(given):.2f} to {max(given):.2f} N where the curve says {curve:.2f}): '
+        + ('the vehicle file\'s curve is wrong at its floor. ' if short == len(floors) else
+           'the vehicle file\'s curve holds at its floor on some logs. ')
+        + f'They are the motors `mm` declares besides motor 1 on {len(named)} of '
+        f'{len(floors)} logs: '
+        + ('what it reads as their loss of effectiveness is that thrust the curve promises and '
+           'the motor does not give.' if named else 'its other declarations are not theirs.')])
+
+
 def render_flight_logs(r: dict, drawn: set[str]) -> str:
     """The section from its numbers (``measure_flight_logs``)."""
     rows = [score_row(log, name, s) for log, by in r['scores'].items()
@@ -319,5 +355,5 @@ def render_flight_logs(r: dict, drawn: set[str]) -> str:
         render_table(HEADER, on_identified, markdown=True),
         identified_text([by['mm'] for by in r['scores'].values()],
                         list(r['on_identified'].values()), r['targets']['k_max']),
-        response_text(r),
+        response_text(r), floor_text(r),
         '### The state estimator on a SIL log', state_text(r['state'])])

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from quad_ftc_ros.reports.flight_logs import (
+    floor_text,
     identified_text,
     onset_words,
     render_flight_logs,
@@ -87,14 +88,18 @@ def test_the_section_renders_its_numbers():
 
 
 RULES = {'onset_rate': 0.05, 'slope_span': 0.012, 'peak_span': 0.05, 'rate': 1000.0,
-         'scenario': 'x450_hover', 'law': 'ftsmc', 'fails_at': 1.0}
+         'scenario': 'x450_hover', 'law': 'ftsmc', 'fails_at': 1.0, 'floor_window': [0.04, 0.14]}
 
 
-def turn(k: float, peak: float, onset=-0.02, file=(15.0, 40.0), fitted=(20.0, 50.0)) -> dict:
-    """A log's turn (label k, its peak) and the simulated ones (label k, k = 0)."""
+def turn(k: float, peak: float, onset=-0.02, file=(15.0, 40.0), fitted=(20.0, 50.0),
+         floor=0.05) -> dict:
+    """A log's turn (label k, its peak) and the simulated ones (label k, k = 0); what its
+    motor 2 at the PWM floor gave (the curve: 1.57 N)."""
     return {'label_k': k, 'onset': onset, 'peak': peak, 'peak_after': 0.03,
             'file': dict(zip(('label', 'total'), file)),
-            'identified': dict(zip(('label', 'total'), fitted))}
+            'identified': dict(zip(('label', 'total'), fitted)),
+            'floor': {'motors': (2,), 'samples': 7, 'made': 7.9 + floor, 'others': 7.9,
+                      'floor': floor, 'curve': 1.57}}
 
 
 def responses(*turns) -> dict:
@@ -142,3 +147,28 @@ def test_how_hard_the_simulated_turn_is(ratios, words):
 ])
 def test_when_the_turn_begins_against_the_label(onsets, words):
     assert onset_words({f'log{i}': {'onset': t} for i, t in enumerate(onsets)}) == words
+
+
+@pytest.mark.parametrize('floors, words', [
+    ((0.05, 0.7), '**2 of 2** logs (0.05 to 0.70 N where the curve says 1.57): the vehicle '
+                  "file's curve is wrong at its floor."),
+    ((0.05, 0.8), '**1 of 2** logs (0.05 to 0.80 N where the curve says 1.57): the vehicle '
+                  "file's curve holds at its floor on some logs."),      # 0.8 > 1.57 / 2
+])
+def test_whether_the_floor_motors_give_their_curve(floors, words):
+    r = {**responses(*(turn(0.0, 60.0, floor=f) for f in floors)),
+         'scores': logs(run(others=(2,)), run(others=(2,)))}
+    text = floor_text(r)
+    assert words in text, text
+    assert '| `log1.ulg` | 2 | 7 |' in text and '40-140 ms after' in text
+
+
+@pytest.mark.parametrize('others, words', [
+    (((2,), (2, 4)), 'on 2 of 2 logs: what it reads as their loss'),
+    (((2,), ()), 'on 1 of 2 logs: what it reads as their loss'),
+    (((3,), ()), 'on 0 of 2 logs: its other declarations are not theirs.'),
+])
+def test_whether_mm_declares_the_motors_at_the_floor(others, words):
+    r = {**responses(turn(0.0, 60.0), turn(0.0, 60.0)),
+         'scores': logs(*(run(others=o) for o in others))}
+    assert words in floor_text(r)

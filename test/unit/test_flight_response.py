@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 
 from quad_ftc_ros.core.vehicle import load_model_config
+from quad_ftc_ros.evaluation import flight_response
 from quad_ftc_ros.evaluation.flight_response import (
+    floor_thrust,
     log_response,
     response,
     simulated_response,
@@ -134,3 +136,23 @@ def test_the_simulated_x450_turns_by_its_loss_and_no_harder_than_its_physics():
     light = dataclasses.replace(config, vehicle=dataclasses.replace(
         v, inertia_x=0.7 * v.inertia_x, inertia_y=0.7 * v.inertia_y))
     assert simulated_response(light, 0.0).peak > 1.2 * peaks[0]
+
+
+def test_the_motor_at_the_pwm_floor_gives_what_the_vehicle_made_less_the_others():
+    """On the k0.0 log, 40-140 ms after the label: motor 2 at 1000 us gives next to nothing
+    (the curve says 1.57 N); the labelled motor counted as giving none and the floor motor
+    not counted among the others, the thrust made is the others' to within 0.2 N."""
+    vehicle = load_model_config('rflymad_x450').vehicle
+    floor = floor_thrust(LOG, vehicle)
+    assert floor.motors == (2,) and floor.samples >= 5
+    assert floor.curve == pytest.approx(1.5707, abs=1e-3)
+    assert -0.2 < floor.floor < 0.2 and floor.made == pytest.approx(floor.others, abs=0.2)
+    assert floor.made == pytest.approx(floor.others + floor.floor)
+
+
+def test_a_window_without_a_motor_at_the_floor_is_one_clear_error(monkeypatch):
+    vehicle = load_model_config('rflymad_x450').vehicle
+    monkeypatch.setattr(flight_response, 'FLOOR_WINDOW', (-0.5, -0.1))    # the hover before
+    with pytest.raises(ValueError, match='no motor the label does not name is at the PWM floor '
+                                         r'\(1000 us\) -500--100 ms'):
+        floor_thrust(LOG, vehicle)
