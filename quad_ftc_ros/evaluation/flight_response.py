@@ -164,3 +164,11 @@ def floor_thrust(path: Path, vehicle: VehicleParams) -> FloorThrust:
                        float((made - others).mean()),
                        float((floors * thrust_from_command(vehicle, vehicle.pwm_min)).sum(axis=1)
                              .mean()))
+
+
+def floor_given_as_none(commands: np.ndarray, vehicle: VehicleParams) -> np.ndarray:
+    """Commanded thrusts [N] (flight_fdi's grid) with those at the curve's floor (a PWM at
+    pwm_min, read through the curve) given as 0 N: what the floor motors of the HIL logs gave,
+    to ask whether a fault estimator's declarations come from the floor."""
+    floor = thrust_from_command(vehicle, vehicle.pwm_min)
+    return np.where(np.abs(commands - floor) < 1e-9, 0.0, commands)

@@ -45,7 +45,7 @@ def measure_flight_logs() -> dict:
     config = load_model_config(VEHICLE)
     vehicle = config.vehicle
     logs = sorted(logs_folder().glob('hil_*.ulg'))
-    scores, seconds, identified, responses = {}, {}, {}, {}
+    scores, seconds, identified, responses, floor_off = {}, {}, {}, {}, {}
     with tempfile.TemporaryDirectory(prefix='quad-ftc-logs-') as tmp:
         for path in logs:
             began = time.perf_counter()
@@ -60,6 +60,11 @@ def measure_flight_logs() -> dict:
                 scores[path.name][name] = dataclasses.asdict(flight_fdi.score(run, label))
                 if name == 'mm':
                     seconds[path.name] = time.perf_counter() - began
+            # mm again, the floor motors' commands given as what they gave (0 N)
+            run = flight_fdi.run_estimator(dataclasses.replace(
+                inputs, commands=flight_response.floor_given_as_none(inputs.commands, vehicle)),
+                parse_estimator('mm', 'report'), vehicle)
+            floor_off[path.name] = dataclasses.asdict(flight_fdi.score(run, label))
             ident = identify(path, vehicle)
             identified[path.name] = {
                 'fits': [dataclasses.asdict(fit) for fit in ident.fits],
@@ -84,7 +89,7 @@ def measure_flight_logs() -> dict:
     hover = load_scenario(flight_response.HOVER_SCENARIO)
     return {'scores': scores, 'seconds': seconds, 'identified': identified, 'state': state,
             'identified_from': logs[0].name, 'on_identified': on_identified,
-            'responses': responses,
+            'responses': responses, 'floor_off': floor_off,
             'response_rules': {'onset_rate': flight_response.ONSET_RATE,
                                'slope_span': flight_response.SLOPE_SPAN,
                                'peak_span': flight_response.PEAK_SPAN,
@@ -309,6 +314,8 @@ def floor_text(r: dict) -> str:
     curve = max(f['curve'] for f in floors.values())
     named = [log for log, f in floors.items()
              if set(f['motors']) <= set(r['scores'][log]['mm']['others'])]
+    still = [log for log in named if set(floors[log]['motors'])
+             & set(r['floor_off'][log]['others'])]
     return '\n\n'.join([
         'Where PX4 drives a healthy motor to its PWM floor after the fault (1000 us), what that '
         f'motor gave {window[0] * 1e3:g}-{window[1] * 1e3:g} ms after the label\'s first faulty '
@@ -321,9 +328,13 @@ def floor_text(r: dict) -> str:
         + ('the vehicle file\'s curve is wrong at its floor. ' if short == len(floors) else
            'the vehicle file\'s curve holds at its floor on some logs. ')
         + f'They are the motors `mm` declares besides motor 1 on {len(named)} of '
-        f'{len(floors)} logs: '
-        + ('what it reads as their loss of effectiveness is that thrust the curve promises and '
-           'the motor does not give.' if named else 'its other declarations are not theirs.')])
+        f'{len(floors)} logs' + ('.' if not named else
+                                 f'; given their commands as what they gave (0 N at the floor), '
+                                 f'it still declares them on {len(still)} of {len(named)}: '
+                                 + ('the floor is not why it declares them.'
+                                    if len(still) == len(named) else
+                                    'the curve\'s floor is why it declared them.' if not still
+                                    else 'the curve\'s floor is why on some logs only.'))])
 
 
 def render_flight_logs(r: dict, drawn: set[str]) -> str:

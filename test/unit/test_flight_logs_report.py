@@ -75,7 +75,8 @@ def test_the_section_renders_its_numbers():
          'targets': TARGETS, 'state': {'log': 'sil.ulg', 'rate': 250.0, 'stream': {
              'rate': 50.0, 'latency': 0.01, 'position_noise': 0.001, 'attitude_noise': 0.002,
              'seed': 0}, 'ekf': STATE, 'ekf2': {**STATE, 'position_rms': 0.03, 'warned': {}}},
-         **responses(turn(0.0, 60.0), turn(0.6, 70.0))}
+         **responses(turn(0.0, 60.0), turn(0.6, 70.0)),
+         'floor_off': {'log0.ulg': run(), 'log1.ulg': run()}}
     page = render_flight_logs(r, set())
     assert '## On PX4 flight logs (RflyMAD)' in page
     assert 'at most 5.1 s on a 2-core machine (met: at most 10 s asked)' in page
@@ -157,18 +158,27 @@ def test_when_the_turn_begins_against_the_label(onsets, words):
 ])
 def test_whether_the_floor_motors_give_their_curve(floors, words):
     r = {**responses(*(turn(0.0, 60.0, floor=f) for f in floors)),
-         'scores': logs(run(others=(2,)), run(others=(2,)))}
+         'scores': logs(run(others=(2,)), run(others=(2,))),
+         'floor_off': {'log0.ulg': run(), 'log1.ulg': run()}}
     text = floor_text(r)
     assert words in text, text
     assert '| `log1.ulg` | 2 | 7 |' in text and '40-140 ms after' in text
 
 
-@pytest.mark.parametrize('others, words', [
-    (((2,), (2, 4)), 'on 2 of 2 logs: what it reads as their loss'),
-    (((2,), ()), 'on 1 of 2 logs: what it reads as their loss'),
-    (((3,), ()), 'on 0 of 2 logs: its other declarations are not theirs.'),
+@pytest.mark.parametrize('others, off, words', [
+    # declared besides motor 1 as flown, and with the floor's commands given as 0 N
+    (((2,), (2, 4)), ((2,), (2,)), 'on 2 of 2 logs; given their commands as what they gave '
+                                   '(0 N at the floor), it still declares them on 2 of 2: '
+                                   'the floor is not why it declares them.'),
+    (((2,), (2, 4)), ((), (4,)), 'still declares them on 0 of 2: the curve\'s floor is why it '
+                                 'declared them.'),
+    (((2,), (2,)), ((2,), ()), 'on 1 of 2: the curve\'s floor is why on some logs only.'),
+    (((2,), ()), ((2,), ()), 'on 1 of 2 logs; given'),
+    (((3,), ()), ((3,), ()), 'besides motor 1 on 0 of 2 logs.'),
 ])
-def test_whether_mm_declares_the_motors_at_the_floor(others, words):
+def test_whether_mm_declares_the_motors_at_the_floor_and_because_of_it(others, off, words):
     r = {**responses(turn(0.0, 60.0), turn(0.0, 60.0)),
-         'scores': logs(*(run(others=o) for o in others))}
-    assert words in floor_text(r)
+         'scores': logs(*(run(others=o) for o in others)),
+         'floor_off': {f'log{i}.ulg': run(others=o) for i, o in enumerate(off)}}
+    text = floor_text(r)
+    assert words in text, text

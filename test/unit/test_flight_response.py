@@ -11,9 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quad_ftc_ros.core.vehicle import load_model_config
+from quad_ftc_ros.core.vehicle import load_model_config, thrust_from_command
 from quad_ftc_ros.evaluation import flight_response
 from quad_ftc_ros.evaluation.flight_response import (
+    floor_given_as_none,
     floor_thrust,
     log_response,
     response,
@@ -156,3 +157,11 @@ def test_a_window_without_a_motor_at_the_floor_is_one_clear_error(monkeypatch):
     with pytest.raises(ValueError, match='no motor the label does not name is at the PWM floor '
                                          r'\(1000 us\) -500--100 ms'):
         floor_thrust(LOG, vehicle)
+
+
+def test_the_floor_given_as_none_changes_the_floor_commands_alone():
+    vehicle = load_model_config('rflymad_x450').vehicle
+    floor = thrust_from_command(vehicle, vehicle.pwm_min)
+    above = thrust_from_command(vehicle, vehicle.pwm_min + 1.0)      # one microsecond up
+    commands = np.array([[floor, above, 3.68, 0.0]])
+    assert floor_given_as_none(commands, vehicle).tolist() == [[0.0, above, 3.68, 0.0]]
