@@ -34,9 +34,7 @@ def uniforms(seed: int, first_step: int, steps: int, *, slots: int = SLOTS,
     where a chunk began."""
     if slots % 4:
         raise ValueError(f'slots per step must be a multiple of 4, got {slots}')
-    generator = np.random.Generator(np.random.Philox(
-        key=[int(seed), stream], counter=[int(first_step) * (slots // 4), 0, 0, 0]))
-    return generator.random((steps, slots)) + _HALF_ULP
+    return _generator(seed, first_step, slots, stream).random((steps, slots)) + _HALF_ULP
 
 
 def normals(values: np.ndarray) -> np.ndarray:
@@ -72,20 +70,39 @@ class StepDraws:
 
 class BatchDraws:
     """The draws of B seeds at once; a step's row is (slots, B) (default 16; columns of
-    unseeded vehicles, ``None`` seeds, are never drawn and read 0.5)."""
+    unseeded vehicles, ``None`` seeds, are never drawn and read 0.5). Each seed keeps its
+    stream: steps read in order continue it chunk after chunk into one buffer (a step's row is
+    a view of it, valid until the next chunk), a step out of order starts it there again."""
 
     def __init__(self, seeds: Sequence[int | None], *, slots: int = SLOTS,
                  stream: int = _STREAM) -> None:
         self.seeds, self.slots, self.stream = list(seeds), slots, stream
-        self._first = -1
-        self._rows = np.empty((0, slots, len(self.seeds)))
+        if slots % 4:
+            raise ValueError(f'slots per step must be a multiple of 4, got {slots}')
+        # (a small chunk: the buffer is reused, and a fresh one of 256 steps for 256 vehicles
+        # cost more in page faults than its numbers)
+        self._chunk = _BATCH_CHUNK
+        self._first = -self._chunk
+        self._next = None             # the step the streams continue at
+        self._rows = np.full((len(self.seeds), self._chunk, slots), 0.5)
+        self._generators: dict[int, np.random.Generator] = {}
 
     def __call__(self, step: int) -> np.ndarray:
-        if not self._first <= step < self._first + len(self._rows):
-            self._first = step
-            self._rows = np.full((_CHUNK, self.slots, len(self.seeds)), 0.5)
-            for b, seed in enumerate(self.seeds):
-                if seed is not None:
-                    self._rows[:, :, b] = uniforms(seed, step, _CHUNK, slots=self.slots,
-                                                   stream=self.stream)
-        return self._rows[step - self._first]
+        if not self._first <= step < self._first + self._chunk:
+            if step != self._next:
+                self._generators = {b: _generator(seed, step, self.slots, self.stream)
+                                    for b, seed in enumerate(self.seeds) if seed is not None}
+            for b, generator in self._generators.items():
+                generator.random(out=self._rows[b])
+                self._rows[b] += _HALF_ULP
+            self._first, self._next = step, step + self._chunk
+        return self._rows[:, step - self._first].T
+
+
+_BATCH_CHUNK = 32             # steps a BatchDraws draws at once
+
+
+def _generator(seed: int, first_step: int, slots: int, stream: int) -> np.random.Generator:
+    """The stream of ``seed`` from step ``first_step`` on (``uniforms``' numbers)."""
+    return np.random.Generator(np.random.Philox(
+        key=[int(seed), stream], counter=[int(first_step) * (slots // 4), 0, 0, 0]))

@@ -175,6 +175,9 @@ class InertialEkfBatch:
         self.history_ns = seconds_to_ns(prm.history)
         self.mocap_timeout_ns = seconds_to_ns(prm.mocap_timeout)
         self.imu_timeout_ns = seconds_to_ns(prm.imu_timeout)
+        self.noise_by_sq = np.repeat([0.0, prm.accel_noise ** 2, prm.gyro_noise ** 2, 0.0, 0.0], 3)
+        self.noise_by_span = np.repeat([0.0, 0.0, 0.0, prm.gyro_bias_walk ** 2,
+                                        prm.accel_bias_walk ** 2], 3)
         # one state a step over the history, the one before it and a few poses between
         # (more are made room for when needed)
         self.capacity = int(math.ceil(prm.history * control_rate)) + 4
@@ -302,7 +305,6 @@ class InertialEkfBatch:
         ``end`` (S,). A sample not taken moves nothing (its dt is 0: the same numbers).
         The sample-by-sample recursions are running sums over the samples, taken at once;
         only the attitude's product runs sample by sample."""
-        prm = self.params
         rows, n = sst.shape
         # a sample is taken when it is later than the last one taken; it spans to its stamp,
         # the last to ``end`` (the running time: the largest stamp so far, capped at end)
@@ -348,13 +350,9 @@ class InertialEkfBatch:
         for axis in range(3):
             phi[:, axis, 3 + axis] = span
         cov = _transported(phi, start.cov)
-        noise_v, noise_t = prm.accel_noise ** 2 * sq, prm.gyro_noise ** 2 * sq
-        walk_g, walk_a = prm.gyro_bias_walk ** 2 * span, prm.accel_bias_walk ** 2 * span
-        for axis in range(3):
-            cov[:, 3 + axis, 3 + axis] += noise_v
-            cov[:, 6 + axis, 6 + axis] += noise_t
-            cov[:, 9 + axis, 9 + axis] += walk_g
-            cov[:, 12 + axis, 12 + axis] += walk_a
+        # the noise on the diagonal: accel and gyro by the sum of dt^2, the walks by the span
+        cov.reshape(rows, 225)[:, ::16] += (np.multiply.outer(sq, self.noise_by_sq)
+                                            + np.multiply.outer(span, self.noise_by_span))
         return Nodes(stamp=np.asarray(end, dtype=np.int64), p=p, v=v[:, -1], r=r,
                      bg=start.bg, ba=start.ba, cov=cov, phi=phi, sst=sst, sdat=sdat, scnt=scnt)
 
@@ -467,7 +465,7 @@ class InertialEkfBatch:
             if not after.any():
                 break
             i = i - after
-        base = self._get(rows, i)
+        base = self._get(rows, i, Nodes.STATE)
         first_pose = ~self.fused[rows]
         if first_pose.any():          # the first pose places the prior (a rig's start)
             base.p = np.where(first_pose[:, None], position, base.p)
@@ -477,6 +475,8 @@ class InertialEkfBatch:
         between = (i + 1 < self.count[rows]) & (stamp > base.stamp)
         first = np.zeros((len(rows), 9, 15))
         if between.any():   # to the pose's time through the samples up to it (the last spans)
+            rest = self._get(rows, i, ('phi', 'sst', 'sdat', 'scnt'))  # (the fusion joins)
+            base.phi, base.sst, base.sdat, base.scnt = rest.phi, rest.sst, rest.sdat, rest.scnt
             inside = np.flatnonzero(between)
             nxt = self._get(rows[inside], i[inside] + 1)
             cut = np.argmax(nxt.sst >= stamp[inside, None], axis=1)
