@@ -66,7 +66,7 @@ class Plant:
             for _ in range(chunks):
                 state = rk4_rigid_body(accelerations, state, dt, per_chunk)
                 if samples:
-                    self.sampled.append((xp.stack(state),
+                    self.sampled.append((self._sample(state),
                                          accelerations(*state[6::2], *state[7::2])[:3]))
             self.state = xp.stack(state)
             return self.state
@@ -102,10 +102,15 @@ class Plant:
                 state = rk4_rigid_body(accelerations, state, dt, 1)
                 self.lagged = held + (self.lagged - held) * decay
             if samples:
-                self.sampled.append((xp.stack(state),
+                self.sampled.append((self._sample(state),
                                      accelerations(*state[6::2], *state[7::2])[:3]))
         self.state = xp.stack(state)
         return self.state
+
+    def _sample(self, state: list):
+        """A sampled state: the 12 floats as they are for one vehicle (the suite reads them
+        so), (12, B) for a batch."""
+        return state if self.xp is SCALAR else self.xp.stack(state)
 
     def _with_motors(self, t: float, joint: np.ndarray, voltage: np.ndarray,
                      force) -> np.ndarray:

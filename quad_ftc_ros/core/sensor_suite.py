@@ -407,8 +407,10 @@ class SensorSuite:
                 if decided:
                     out += [] if sample is None else [sample]
                     continue
+            # (the plant's floats as they are; an array from its motor model)
+            attitude = state[6:] if isinstance(state, list) else state.tolist()[6:]
             ax, ay, az = (float(a) for a in world_accel)
-            gyro, accel = imu_reading(state.tolist()[6:], (ax, ay, az), self.gravity, model,
+            gyro, accel = imu_reading(attitude, (ax, ay, az), self.gravity, model,
                                       noise[j], self._bias_steps(stamp) if faults else NO_STEPS)
             sample = ImuSample(stamp, gyro, accel)
             out.append(sample)

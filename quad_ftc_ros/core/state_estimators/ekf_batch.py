@@ -122,12 +122,14 @@ def _quaternion_matrices(quat: np.ndarray) -> np.ndarray:
 
 def _transported(phi: np.ndarray, cov: np.ndarray) -> np.ndarray:
     """Phi C Phi^T for the transitions Phi given by their nine moving rows phi (S, 9, 15)
-    (the bias rows are the identity's) and covariances C (S, 15, 15): the products of the
-    moving rows only."""
-    left = np.concatenate([phi @ cov, cov[:, 9:]], axis=1)                  # Phi C
+    (the bias rows are the identity's) and symmetric C (S, 15, 15): the products of the
+    moving rows only, the bias block C's own and its rows the transpose of its columns."""
+    top = phi @ cov                         # the moving rows of Phi C
     out = np.empty_like(cov)
-    out[:, :, :9] = left @ np.swapaxes(phi, 1, 2)
-    out[:, :, 9:] = left[:, :, 9:]
+    out[:, :9, :9] = top @ np.swapaxes(phi, 1, 2)
+    out[:, :9, 9:] = top[:, :, 9:]
+    out[:, 9:, :9] = np.swapaxes(top[:, :, 9:], 1, 2)     # (C symmetric: C_b Phi^T = (Phi C_b)^T)
+    out[:, 9:, 9:] = cov[:, 9:, 9:]
     return out
 
 
