@@ -90,6 +90,8 @@ def measure_flight_logs() -> dict:
     return {'scores': scores, 'seconds': seconds, 'identified': identified, 'state': state,
             'identified_from': logs[0].name, 'on_identified': on_identified,
             'responses': responses, 'floor_off': floor_off,
+            'spins': [float(spin) for spin in vehicle.rotor_spin],
+            'drag': {'file': vehicle.drag_coeff, 'identified': first.drag_coeff},
             'response_rules': {'onset_rate': flight_response.ONSET_RATE,
                                'slope_span': flight_response.SLOPE_SPAN,
                                'peak_span': flight_response.PEAK_SPAN,
@@ -179,6 +181,36 @@ def identified_text(file_runs: list[dict], identified_runs: list[dict], k_max: f
     return (f'On it `mm` is **{verdict}**: k_hat at most {k_max:g} on {k_fit} of {total} logs '
             f'({k_file} on the vehicle file), motor 1 isolated alone on {alone_fit} '
             f'({alone_file}).')
+
+
+def spin_words(runs: list[dict], spins: list[float]) -> str:
+    """Which way the motors declared besides the labelled one spin, against it."""
+    same = other = 0
+    for run in runs:
+        for motor in run['others']:
+            labelled = spins[run['motors'][0] - 1]
+            same, other = ((same + 1, other) if spins[motor - 1] == labelled
+                           else (same, other + 1))
+    if not same + other:
+        return 'no motor besides the labelled one'
+    if not other:
+        return 'only motors that spin as the labelled one'
+    if not same:
+        return 'only motors that spin the other way'
+    return f'{same} that spin as the labelled one and {other} the other way'
+
+
+def besides_text(r: dict) -> str:
+    """Which way the motors ``mm`` declares besides motor 1 spin, on the vehicle file and on
+    the identified vehicle, whose rotor drags differ."""
+    on_file = spin_words([by['mm'] for by in r['scores'].values()], r['spins'])
+    on_fit = spin_words(list(r['on_identified'].values()), r['spins'])
+    drag = r['drag']
+    return (f'Besides motor 1 it declares, on the vehicle file (rotor drag Cm '
+            f'{drag["file"]:.3g}), {on_file}; on the identified vehicle (Cm '
+            f'{drag["identified"]:.3g}), {on_fit}'
+            + (': which ones it declares besides turns with the yaw its model expects of the '
+               'lost motor\'s drag.' if on_file != on_fit else '.'))
 
 
 def fits_table(identified: dict) -> str:
@@ -365,6 +397,7 @@ def render_flight_logs(r: dict, drawn: set[str]) -> str:
         f'`mm` on the vehicle the hover of `{r["identified_from"]}` gives:',
         render_table(HEADER, on_identified, markdown=True),
         identified_text([by['mm'] for by in r['scores'].values()],
-                        list(r['on_identified'].values()), r['targets']['k_max']),
+                        list(r['on_identified'].values()), r['targets']['k_max'])
+        + ' ' + besides_text(r),
         response_text(r), floor_text(r),
         '### The state estimator on a SIL log', state_text(r['state'])])

@@ -6,11 +6,13 @@ from __future__ import annotations
 import pytest
 
 from quad_ftc_ros.reports.flight_logs import (
+    besides_text,
     floor_text,
     identified_text,
     onset_words,
     render_flight_logs,
     response_text,
+    spin_words,
     targets_text,
     turn_words,
 )
@@ -61,6 +63,7 @@ def test_whether_the_identified_vehicle_helps(fitted, verdict):
     assert f'**{verdict}**' in text, text
 
 
+X450_SPINS = [-1.0, -1.0, 1.0, 1.0]      # motors 1 and 2 spin one way, 3 and 4 the other
 STATE = {'position_rms': 0.003, 'velocity_rms': 0.016, 'attitude_rms': 0.0006,
          'position_peak': 0.01, 'attitude_peak': 0.002, 'warned': {'mocap_lost': 3}}
 
@@ -76,7 +79,8 @@ def test_the_section_renders_its_numbers():
              'rate': 50.0, 'latency': 0.01, 'position_noise': 0.001, 'attitude_noise': 0.002,
              'seed': 0}, 'ekf': STATE, 'ekf2': {**STATE, 'position_rms': 0.03, 'warned': {}}},
          **responses(turn(0.0, 60.0), turn(0.6, 70.0)),
-         'floor_off': {'log0.ulg': run(), 'log1.ulg': run()}}
+         'floor_off': {'log0.ulg': run(), 'log1.ulg': run()}, 'spins': X450_SPINS,
+         'drag': {'file': 1.49e-7, 'identified': 6.4e-6}}
     page = render_flight_logs(r, set())
     assert '## On PX4 flight logs (RflyMAD)' in page
     assert 'at most 5.1 s on a 2-core machine (met: at most 10 s asked)' in page
@@ -182,3 +186,23 @@ def test_whether_mm_declares_the_motors_at_the_floor_and_because_of_it(others, o
          'floor_off': {f'log{i}.ulg': run(others=o) for i, o in enumerate(off)}}
     text = floor_text(r)
     assert words in text, text
+
+
+@pytest.mark.parametrize('others, words', [
+    (((2,), ()), 'only motors that spin as the labelled one'),
+    (((3,), (4,)), 'only motors that spin the other way'),
+    (((2, 3), ()), '1 that spin as the labelled one and 1 the other way'),
+    (((), ()), 'no motor besides the labelled one'),
+])
+def test_which_way_the_motors_declared_besides_spin(others, words):
+    runs = [{**run(others=o), 'motors': (1,)} for o in others]
+    assert spin_words(runs, X450_SPINS) == words
+
+
+@pytest.mark.parametrize('fitted, turns', [((3,), True), ((2,), False)])
+def test_whether_the_motors_declared_besides_turn_with_the_drag(fitted, turns):
+    r = {'scores': logs(run(others=(2,))), 'on_identified': {'log0.ulg': run(others=fitted)},
+         'spins': X450_SPINS, 'drag': {'file': 1.49e-7, 'identified': 6.4e-6}}
+    text = besides_text(r)
+    assert ('turns with the yaw its model expects' in text) == turns, text
+    assert 'on the vehicle file (rotor drag Cm 1.49e-07), only motors that spin as' in text
