@@ -409,7 +409,7 @@ class SensorSuite:
                     continue
             # (the plant's floats as they are; an array from its motor model)
             attitude = state[6:] if isinstance(state, list) else state.tolist()[6:]
-            ax, ay, az = (float(a) for a in world_accel)
+            ax, ay, az = map(float, world_accel)
             gyro, accel = imu_reading(attitude, (ax, ay, az), self.gravity, model,
                                       noise[j], self._bias_steps(stamp) if faults else NO_STEPS)
             sample = ImuSample(stamp, gyro, accel)

@@ -567,7 +567,7 @@ class InertialEkf:
         (x, y, z), (vx, vy, vz) = node.p.tolist(), node.v.tolist()
         state = np.array([x, vx, y, vy, z, vz, roll, droll, pitch, dpitch, yaw, dyaw])
         prm = self.params
-        var = np.diag(node.cov).tolist()
+        var = node.cov.diagonal().tolist()
         rate_std = math.hypot(prm.gyro_noise, math.sqrt(max(max(var[BG]), 0.0)))
         vp, vv, vt = var[P], var[V], var[TH]
         if held > 0.0:

@@ -18,6 +18,7 @@ from quad_ftc_ros.core.vehicle import VehicleParams
 
 # Position entries of the paper order: the controller falls back when their std is too large.
 POSITION = (0, 2, 4)
+POSITION_ROWS = slice(0, 5, 2)      # (those, as a slice: a step reads them)
 
 
 class StateEstimatorError(PluginError):
@@ -156,4 +157,4 @@ def _sequence(value) -> list:
 
 def position_std(estimate: StateEstimate):
     """The largest one-sigma of the position estimate [m] (per vehicle of a batch)."""
-    return np.max(np.asarray(estimate.std)[list(POSITION)], axis=0)
+    return np.asarray(estimate.std)[POSITION_ROWS].max(axis=0)
