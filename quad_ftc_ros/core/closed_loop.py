@@ -63,7 +63,9 @@ SIGNALS = {'state': STATE_SIZE, 'state_delayed': STATE_SIZE, 'effort': 4, 'thrus
            'fault_estimate': 4, 'fault_std': 4, 'fault_decision': 4, 'fault_stuck_thrust': 4}
 # with an estimator, in the order of estimators.base.FaultEstimate's fields
 ESTIMATE_SIGNALS = ('fault_estimate', 'fault_std', 'fault_decision', 'fault_stuck_thrust')
-ALL_SIGNALS = (*SIGNALS, 'telemetry')
+# the sensor suite's samples (runs with a suite): each run's own rows, kept only when asked
+SAMPLE_SIGNALS = ('imu', 'mocap')
+ALL_SIGNALS = (*SIGNALS, 'telemetry', *SAMPLE_SIGNALS)
 
 
 @dataclasses.dataclass
@@ -241,8 +243,8 @@ def simulate_batch(scenarios: Sequence[Scenario], config: ModelConfig | None = N
     whether a sensor suite runs. A law or an estimator that raises ends the batch with its
     error (run each alone to tell which run it was). Only ``signals`` are recorded
     (the others are None in the results): all of them take 368 bytes per vehicle and step, and
-    recording is a third of the cost of a large batch. Each result's arrays are views into the
-    batch's.
+    recording is a third of the cost of a large batch; a suite's samples ('imu', 'mocap') are
+    each run's own rows, kept when asked. Each result's arrays are views into the batch's.
     """
     if any(s.vehicle != scenarios[0].vehicle for s in scenarios):
         raise ValueError('a batch flies one vehicle: these scenarios name '
@@ -382,9 +384,10 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
               (StateEstimatorHost if xp is SCALAR else StateEstimatorBatch)(
                   state_estimator, config.vehicle, control_rate=control_rate,
                   initial_state=initial_state))
-    # the samples delivered (in a batch, each step's SampleBatch)
+    # the samples delivered (in a batch, each step's SampleBatch), when kept
     imu_samples: list = []
     mocap_samples: list = []
+    keep_imu, keep_mocap = 'imu' in signals, 'mocap' in signals
     records = 0 if states is None else steps        # the estimate's, with an estimator only
     estimated = {name: np.empty((records, STATE_SIZE) + batch) for name in ('state_estimate',
                                                                             'state_std')}
@@ -416,11 +419,11 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
         if suite is not None:
             delivered = suite.deliver(k, plant.state, plant.sampled)
             if xp is SCALAR:
-                imu_samples += delivered.imu
-                mocap_samples += delivered.mocap
+                imu_samples += delivered.imu if keep_imu else ()
+                mocap_samples += delivered.mocap if keep_mocap else ()
             else:
-                imu_samples.append(delivered.imu)
-                mocap_samples.append(delivered.mocap)
+                imu_samples += (delivered.imu,) if keep_imu else ()
+                mocap_samples += (delivered.mocap,) if keep_mocap else ()
             if states is not None:
                 if state_failure is None:
                     try:
@@ -481,10 +484,11 @@ def _run_loop(xp, config: ModelConfig, controller: ControllerSpec, control_rate:
                  if name in SIGNALS}
     kept_rows['telemetry'] = {name: row for name, (row, kept) in telemetry_rows.items() if kept}
     if suite is not None and xp is SCALAR:
-        kept_rows.update(imu=imu_array(imu_samples), mocap=mocap_array(mocap_samples))
+        kept_rows.update(imu=imu_array(imu_samples) if keep_imu else None,
+                         mocap=mocap_array(mocap_samples) if keep_mocap else None)
     elif suite is not None:
-        kept_rows.update(imu=batch_rows(imu_samples, batch[0]),
-                         mocap=batch_rows(mocap_samples, batch[0]))
+        kept_rows.update(imu=batch_rows(imu_samples, batch[0]) if keep_imu else None,
+                         mocap=batch_rows(mocap_samples, batch[0]) if keep_mocap else None)
     if states is not None:
         kept_rows.update(estimated, sensor_warnings=warnings.astype(str), stale=stale)
     return kept_rows, plant.state.copy(), (failure, estimator_failure, state_failure)

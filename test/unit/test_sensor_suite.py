@@ -248,6 +248,21 @@ def test_a_batch_on_the_rigs_sensors_equals_its_runs_flown_alone():
     assert 'imu_frozen' in warned[2] and 'imu_frozen' not in warned[0] | warned[1]
 
 
+def test_a_batch_keeps_the_suites_samples_only_when_asked():
+    """Without 'imu' and 'mocap' among the signals a batch keeps neither (a campaign reads
+    neither; 256 runs of 5 s hold ~70 MB of IMU rows), and flies the same numbers."""
+    runs = [scenario(duration=0.5, seed=seed) for seed in (3, 4)]
+    everything = simulate_batch(runs, CONFIG)
+    lean = simulate_batch(runs, CONFIG, signals=('state',))
+    only_imu = simulate_batch(runs, CONFIG, signals=('state', 'imu'))
+    for full, bare, imu in zip(everything, lean, only_imu):
+        assert len(full.imu) > 400 and len(full.mocap) > 20
+        assert bare.imu is None and bare.mocap is None and imu.mocap is None
+        np.testing.assert_array_equal(imu.imu, full.imu)
+        np.testing.assert_array_equal(bare.state_estimate, full.state_estimate)
+        np.testing.assert_array_equal(bare.state, full.state)
+
+
 def test_a_batch_of_suites_without_an_imu_equals_its_runs_alone():
     # each vehicle's suite on its own column (there are no IMU samples to take as arrays)
     mocap = {'mocap': SUITE['mocap']}
