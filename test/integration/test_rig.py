@@ -15,7 +15,8 @@ import numpy as np
 from quad_ftc_ros.bags.reader import decoded_messages, read_bag
 from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.ros.run.domains import DomainLease
-from test.conftest import stop_process
+from quad_ftc_ros.ros.run.ready import READY
+from test.conftest import Lines, stop_process
 from test.integration.rig_standin import trajectory
 
 CLI = [sys.executable, '-m', 'quad_ftc_ros.cli']
@@ -35,26 +36,33 @@ state_estimator: {{name: ekf, params: {{gyro_noise: 0.002, accel_noise: 0.02,
 
 
 def fly_on_the_stand_in(tmp_path, *rig_args: str):
-    """The no-plant graph on the rig map, fed by the stand-in: (its stdout, the run's stdout,
-    the bag)."""
+    """The no-plant graph on the rig map, fed by the stand-in once the run says every node of
+    it is matched (a controller still starting on a loaded machine would miss the seconds of
+    IMU a test times its checks by): (its stdout, the run's stdout, the bag)."""
     scenario = tmp_path / 'rig_hover.yaml'
     scenario.write_text(SCENARIO)
     lease = DomainLease()
     env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain), 'PYTHONPATH': str(REPO)}
     bag = tmp_path / 'bag'
-    run = subprocess.Popen(CLI + ['run', str(scenario), '--realtime', '--no-plant', '--topics',
-                                  'rig', '--domain', str(lease.domain), '--bag', str(bag)],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    errors = tmp_path / 'run.stderr'
+    with open(errors, 'w') as err_file:
+        run = subprocess.Popen(CLI + ['run', str(scenario), '--realtime', '--no-plant',
+                                      '--topics', 'rig', '--domain', str(lease.domain), '--bag',
+                                      str(bag)],
+                               stdout=subprocess.PIPE, stderr=err_file, text=True, env=env)
+    said = Lines(run.stdout)
     try:
+        said.until(READY, timeout=150)
         rig = subprocess.run([sys.executable, '-m', 'test.integration.rig_standin',
                               str(SECONDS + 2.0), *rig_args], env=env, capture_output=True,
                              text=True, timeout=120, cwd=REPO)
-        out, err = run.communicate(timeout=120)
+        run.wait(timeout=120)
     finally:
         stop_process(run)
         lease.release()
+    out = said.rest()
     assert rig.returncode == 0 and rig.stdout.startswith('start '), rig.stdout + rig.stderr
-    assert run.returncode == 0, out + err
+    assert run.returncode == 0, out + errors.read_text()
     return rig.stdout, out, bag
 
 
