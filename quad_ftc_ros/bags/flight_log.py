@@ -152,8 +152,9 @@ def _columns(data: dict, names: list[str]) -> np.ndarray:
 
 def label(log: ULog) -> dict | None:
     """RflyMAD's fault label: its stamps [ns], the effectiveness of each motor at each (1
-    before its first sample with mode != 0), the last healthy and first faulty stamps; None
-    when the log has none."""
+    before its first sample with mode != 0), the last healthy and first faulty stamps and the
+    effectiveness at the first faulty one (None without a fault); None when the log has
+    none."""
     if LABEL not in {data.name for data in log.data_list}:
         return None
     data = _data(log, LABEL)
@@ -163,11 +164,12 @@ def label(log: ULog) -> dict | None:
     k = _columns(data, [f'controls[{i}]' for i in range(count)])
     k = np.where(faulty[:, None], k, 1.0)
     if not faulty.any():
-        healthy, first = int(stamps[-1]), None
+        healthy, first, first_k = int(stamps[-1]), None, None
     else:
         at = int(np.argmax(faulty))
-        healthy, first = (int(stamps[at - 1]) if at else None), int(stamps[at])
-    return {'stamps': stamps, 'k': k, 'last_healthy_ns': healthy, 'first_faulty_ns': first}
+        healthy, first, first_k = (int(stamps[at - 1]) if at else None), int(stamps[at]), k[at]
+    return {'stamps': stamps, 'k': k, 'last_healthy_ns': healthy, 'first_faulty_ns': first,
+            'first_faulty_k': first_k}
 
 
 def takeoff_ns(log: ULog) -> int | None:
@@ -233,13 +235,17 @@ def imu_arrays(log: ULog) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             frd_to_flu(_columns(data, [f'accelerometer_m_s2[{i}]' for i in range(3)])))
 
 
+def pwm_arrays(log: ULog, rotors: int) -> tuple[np.ndarray, np.ndarray]:
+    """The motors' commands as logged: stamps [ns] and PWM [us] of the first ``rotors``."""
+    data = _data(log, 'actuator_outputs')
+    return _ns(data['timestamp']), _columns(data, [f'output[{i}]' for i in range(rotors)])
+
+
 def thrust_arrays(log: ULog, vehicle: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
     """The motors' commands: stamps [ns] and thrusts [N] through the vehicle's curve (0 N
     below its pwm_min, PX4's disarmed output: the ESC does not turn the motor)."""
-    data = _data(log, 'actuator_outputs')
-    pwm = _columns(data, [f'output[{i}]' for i in range(len(vehicle.rotor_x))])
-    return (_ns(data['timestamp']),
-            np.where(pwm < vehicle.pwm_min, 0.0, thrust_from_command(vehicle, pwm)))
+    stamps, pwm = pwm_arrays(log, len(vehicle.rotor_x))
+    return stamps, np.where(pwm < vehicle.pwm_min, 0.0, thrust_from_command(vehicle, pwm))
 
 
 def _imu(store, log: ULog) -> list[tuple[int, object]]:

@@ -22,11 +22,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 
-from quad_ftc_ros.bags.flight_log import imu_arrays, label, read_log_of, thrust_arrays
+from quad_ftc_ros.bags.flight_log import imu_arrays, label, pwm_arrays, thrust_arrays
 from quad_ftc_ros.core.closed_loop import simulate
 from quad_ftc_ros.core.frames import euler_rates_to_body_rates
 from quad_ftc_ros.core.scenario import load_scenario, parse_scenario
@@ -91,15 +90,20 @@ def response(stamps_ns: np.ndarray, rates: np.ndarray, search_from_ns: int) -> R
     return Response(float(search_from_ns / NS_PER_S + onset), peak, peak_at)
 
 
-def log_response(path: Path, vehicle: VehicleParams) -> tuple[Response, dict]:
-    """The response in the log at ``path`` after its label's last healthy sample, with the
-    label (``flight_log.label``); ValueError for a log without a fault label."""
-    log = read_log_of(Path(path), vehicle)
+def fault_of(log, name: str) -> dict:
+    """The fault label (``flight_log.label``) of a ULog (``flight_log.read_log_of``);
+    ValueError, naming the log ``name``, for one without a fault in it."""
     fault = label(log)
     if fault is None or fault['first_faulty_ns'] is None:
-        raise ValueError(f'{Path(path).name}: no fault in its label: no response to measure')
+        raise ValueError(f'{name}: no fault in its label: no response to measure')
+    return fault
+
+
+def log_response(log, name: str) -> Response:
+    """The response in the log (read by ``flight_log.read_log_of``; ``name`` for its errors)
+    after its label's last healthy sample."""
     stamps, gyro, _ = imu_arrays(log)
-    return response(stamps, gyro, fault['last_healthy_ns']), fault
+    return response(stamps, gyro, fault_of(log, name)['last_healthy_ns'])
 
 
 def simulated_rates(result) -> tuple[np.ndarray, np.ndarray]:
@@ -134,25 +138,20 @@ class FloorThrust:
     curve: float                # [N] what the curve says they give
 
 
-def floor_thrust(path: Path, vehicle: VehicleParams) -> FloorThrust:
-    """``FloorThrust`` of the log at ``path`` (module docstring); ValueError when no motor
-    the label does not name is at the floor in FLOOR_WINDOW."""
-    log = read_log_of(Path(path), vehicle)
-    fault = label(log)
-    if fault is None or fault['first_faulty_ns'] is None:
-        raise ValueError(f'{Path(path).name}: no fault in its label: no floor to read')
+def floor_thrust(log, name: str, vehicle: VehicleParams) -> FloorThrust:
+    """``FloorThrust`` of the log (as ``log_response``; module docstring); ValueError when
+    no motor the label does not name is at the floor in FLOOR_WINDOW."""
+    fault = fault_of(log, name)
     first = fault['first_faulty_ns']
-    rotors = len(vehicle.rotor_x)
-    labelled = fault['k'][np.argmax(fault['stamps'] == first), :rotors] < 1.0
+    labelled = fault['first_faulty_k'][:len(vehicle.rotor_x)] < 1.0
     command_ns, thrust = thrust_arrays(log, vehicle)
-    pwm = np.column_stack([np.asarray(log.get_dataset('actuator_outputs').data[f'output[{i}]'],
-                                      dtype=float) for i in range(rotors)])
+    _, pwm = pwm_arrays(log, len(vehicle.rotor_x))
     imu_ns, _, accel = imu_arrays(log)
     t = (command_ns - first) / NS_PER_S
     at_floor = (np.abs(pwm - vehicle.pwm_min) < 0.5) & ~labelled       # (PX4 clamps to it)
     use = (t >= FLOOR_WINDOW[0]) & (t <= FLOOR_WINDOW[1]) & at_floor.any(axis=1)
     if not use.any():
-        raise ValueError(f'{Path(path).name}: no motor the label does not name is at the PWM '
+        raise ValueError(f'{name}: no motor the label does not name is at the PWM '
                          f'floor ({vehicle.pwm_min:g} us) {FLOOR_WINDOW[0] * 1e3:g}-'
                          f'{FLOOR_WINDOW[1] * 1e3:g} ms after its first faulty sample')
     nearest = np.clip(np.searchsorted(imu_ns, command_ns[use]), 0, len(imu_ns) - 1)

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from quad_ftc_ros.bags.flight_log import import_log
+from quad_ftc_ros.bags.flight_log import import_log, read_log_of
 from quad_ftc_ros.bags.reader import read_bag
 from quad_ftc_ros.core.estimators.base import KIND_NAMES
 from quad_ftc_ros.core.estimators.registry import parse_estimator
@@ -46,6 +46,7 @@ def measure_flight_logs() -> dict:
     vehicle = config.vehicle
     logs = sorted(logs_folder().glob('hil_*.ulg'))
     scores, seconds, identified, responses, floor_off = {}, {}, {}, {}, {}
+    file_total = flight_response.simulated_response(config, 0.0).peak    # the same for every log
     with tempfile.TemporaryDirectory(prefix='quad-ftc-logs-') as tmp:
         for path in logs:
             began = time.perf_counter()
@@ -71,7 +72,7 @@ def measure_flight_logs() -> dict:
                 'lag_residuals': {f'{lag * 1e3:g}': res
                                   for lag, res in ident.lag_residuals.items()},
                 'lag_pinned': ident.lag_pinned, 'lag': ident.vehicle.motor_time_constant}
-            responses[path.name] = measure_response(path, config, ident.vehicle)
+            responses[path.name] = measure_response(path, config, ident.vehicle, file_total)
         # mm on the vehicle the first log's hover gives
         first = identify(logs[0], vehicle).vehicle
         on_identified = {}
@@ -105,19 +106,25 @@ def measure_flight_logs() -> dict:
                         'hover_after': flight_fdi.HOVER_AFTER}}
 
 
-def measure_response(path: Path, config, identified) -> dict:
-    """The log's turn after its fault against the simulated X450's, on the vehicle file and
-    on the vehicle the log's hover gives, with motor 1 at the label's k and at 0."""
-    turn, fault = flight_response.log_response(path, config.vehicle)
-    k = float(fault['k'][np.argmax(fault['stamps'] == fault['first_faulty_ns']), 0])
-    simulated = {}
-    for name, model in (('file', config), ('identified',
-                                           dataclasses.replace(config, vehicle=identified))):
-        simulated[name] = {'label': flight_response.simulated_response(model, k).peak,
-                           'total': flight_response.simulated_response(model, 0.0).peak}
+def measure_response(path: Path, config, identified, file_total: float) -> dict:
+    """The log's turn after its fault against the simulated X450's, on the vehicle file (its
+    total loss's peak: ``file_total``) and on the vehicle the log's hover gives, with motor 1
+    at the label's k and at 0; and what its motors at the PWM floor gave."""
+    log = read_log_of(path, config.vehicle)
+    turn = flight_response.log_response(log, path.name)
+    fault = flight_response.fault_of(log, path.name)
+    k = float(fault['first_faulty_k'][0])
+
+    def peaks(model, total: float) -> dict:
+        label = total if k == 0.0 else flight_response.simulated_response(model, k).peak
+        return {'label': label, 'total': total}
+
+    fitted = dataclasses.replace(config, vehicle=identified)
     return {'label_k': k, 'onset': turn.after(fault['first_faulty_ns']), 'peak': turn.peak,
-            'peak_after': turn.peak_after, **simulated,
-            'floor': dataclasses.asdict(flight_response.floor_thrust(path, config.vehicle))}
+            'peak_after': turn.peak_after, 'file': peaks(config, file_total),
+            'identified': peaks(fitted, flight_response.simulated_response(fitted, 0.0).peak),
+            'floor': dataclasses.asdict(flight_response.floor_thrust(log, path.name,
+                                                                     config.vehicle))}
 
 
 def _ms(seconds: float) -> str:

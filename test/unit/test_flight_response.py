@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from quad_ftc_ros.bags.flight_log import label, read_log_of
 from quad_ftc_ros.core.vehicle import load_model_config, thrust_from_command
 from quad_ftc_ros.evaluation import flight_response
 from quad_ftc_ros.evaluation.flight_response import (
@@ -115,7 +116,8 @@ def test_no_hover_or_no_samples_is_one_clear_error():
 
 def test_a_logs_turn_begins_within_its_labels_interval_and_turns_like_a_total_loss():
     vehicle = load_model_config('rflymad_x450').vehicle
-    turn, fault = log_response(LOG, vehicle)
+    log = read_log_of(LOG, vehicle)
+    turn, fault = log_response(log, LOG.name), label(log)
     assert fault['last_healthy_ns'] < turn.onset * 1e9 < fault['first_faulty_ns']
     # losing the hover thrust of motor 1 (m g / 4 at 0.159 m on both axes): the vehicle
     # file's inertia puts it at 47 rad/s^2 (the log's vehicle turns harder)
@@ -144,7 +146,7 @@ def test_the_motor_at_the_pwm_floor_gives_what_the_vehicle_made_less_the_others(
     (the curve says 1.57 N); the labelled motor counted as giving none and the floor motor
     not counted among the others, the thrust made is the others' to within 0.2 N."""
     vehicle = load_model_config('rflymad_x450').vehicle
-    floor = floor_thrust(LOG, vehicle)
+    floor = floor_thrust(read_log_of(LOG, vehicle), LOG.name, vehicle)
     assert floor.motors == (2,) and floor.samples >= 5
     assert floor.curve == pytest.approx(1.5707, abs=1e-3)
     assert -0.2 < floor.floor < 0.2 and floor.made == pytest.approx(floor.others, abs=0.2)
@@ -156,7 +158,7 @@ def test_a_window_without_a_motor_at_the_floor_is_one_clear_error(monkeypatch):
     monkeypatch.setattr(flight_response, 'FLOOR_WINDOW', (-0.5, -0.1))    # the hover before
     with pytest.raises(ValueError, match='no motor the label does not name is at the PWM floor '
                                          r'\(1000 us\) -500--100 ms'):
-        floor_thrust(LOG, vehicle)
+        floor_thrust(read_log_of(LOG, vehicle), LOG.name, vehicle)
 
 
 def test_the_floor_given_as_none_changes_the_floor_commands_alone():
