@@ -373,6 +373,33 @@ def test_a_stalled_node_trips_the_watchdog_naming_the_topic(tmp_path):
     assert_clean(run, bag, complete=False)
 
 
+# A node that reports, from a callback while spinning, how many objects the collector skips.
+FROZEN = '''
+import gc, sys
+from quad_ftc_ros.ros.nodes import main
+from quad_ftc_ros.ros.nodes.base import QuadNode
+class Counts(QuadNode):
+    def __init__(self):
+        super().__init__('counts')
+        self.create_timer(0.05, self.report)
+    def report(self):
+        print(f'frozen {gc.get_freeze_count()}', flush=True)
+        self.finish(0, 'done')
+sys.exit(main.run_node(Counts))
+'''
+
+
+def test_a_spinning_node_keeps_its_startup_objects_out_of_the_collector():
+    # A full collection over the ~80,000 objects a node starts with took 55 ms of processor
+    # time under load: in a window of 20 wall-clock steps, enough to read as a plug-in that
+    # cannot keep up (StepPace)
+    node = subprocess.run([sys.executable, '-c', FROZEN], capture_output=True, text=True,
+                          timeout=60, cwd=REPO)
+    assert node.returncode == 0, node.stderr
+    frozen = int(re.search(r'frozen (\d+)', node.stdout).group(1))
+    assert frozen > 10_000, node.stdout
+
+
 # A node that finishes, then stalls in the middleware's teardown (as a busy machine once did).
 STALLED_TEARDOWN = '''
 import sys, time

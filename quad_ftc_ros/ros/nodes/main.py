@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -74,6 +75,10 @@ def spin_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] 
         executor = EventsExecutor()
         for node in nodes:
             executor.add_node(node)
+        # What was built to start (modules, the node, its plug-in) lives to the end: moved out
+        # of the collector's reach, a full collection scans only what the run makes since, not
+        # ~55 ms of startup objects in the middle of a wall-clock step
+        gc.freeze()
         while not stop and not done.done():
             executor.spin_until_future_complete(done, timeout_sec=0.05)
         status = _failed(nodes) or EXIT_OK
