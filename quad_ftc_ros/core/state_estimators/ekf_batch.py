@@ -120,12 +120,13 @@ def _quaternion_matrices(quat: np.ndarray) -> np.ndarray:
     return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
 
 
-def _transported(phi: np.ndarray, cov: np.ndarray) -> np.ndarray:
+def _transported(phi: np.ndarray, cov: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Phi C Phi^T for the transitions Phi given by their nine moving rows phi (S, 9, 15)
     (the bias rows are the identity's) and symmetric C (S, 15, 15): the products of the
-    moving rows only, the bias block C's own and its rows the transpose of its columns."""
+    moving rows only, the bias block C's own and its rows the transpose of its columns;
+    written into ``out`` when given."""
     top = phi @ cov                         # the moving rows of Phi C
-    out = np.empty_like(cov)
+    out = np.empty_like(cov) if out is None else out
     out[:, :9, :9] = top @ np.swapaxes(phi, 1, 2)
     out[:, :9, 9:] = top[:, :, 9:]
     out[:, 9:, :9] = np.swapaxes(top[:, :, 9:], 1, 2)     # (C symmetric: C_b Phi^T = (Phi C_b)^T)
@@ -134,7 +135,10 @@ def _transported(phi: np.ndarray, cov: np.ndarray) -> np.ndarray:
 
 
 def _sym(cov: np.ndarray) -> np.ndarray:
-    return 0.5 * (cov + np.swapaxes(cov, -1, -2))
+    """The symmetric part of ``cov``, in place (a fresh array of the caller's)."""
+    out = cov + np.swapaxes(cov, -1, -2)
+    out *= 0.5
+    return out
 
 
 class RepeatWatches:
@@ -301,12 +305,13 @@ class InertialEkfBatch:
         self.count[b] += 1
 
     # -- propagation ---------------------------------------------------------------------------
-    def _interval(self, start: Nodes, sst, sdat, scnt, end) -> Nodes:
+    def _interval(self, start: Nodes, sst, sdat, scnt, end, into: int | None = None) -> Nodes:
         """``ekf.InertialEkf._interval`` for each row: ``start`` propagated through its
         samples (stamps sst (S, N), data sdat (S, N, 6), the first scnt (S,) of them) to
         ``end`` (S,). A sample not taken moves nothing (its dt is 0: the same numbers).
         The sample-by-sample recursions are running sums over the samples, taken at once;
-        only the attitude's product runs sample by sample."""
+        only the attitude's product runs sample by sample. ``into``: the ring's slot whose
+        covariance and transition it is (every vehicle's), written there in place."""
         rows, n = sst.shape
         # a sample is taken when it is later than the last one taken; it spans to its stamp,
         # the last to ``end`` (the running time: the largest stamp so far, capped at end)
@@ -340,7 +345,11 @@ class InertialEkfBatch:
         # the nine moving rows of the transition (the biases' rows are the identity's):
         # (p, theta) = -[W]x R_0, (v, theta) = -[U]x R_0, (theta, theta) = R_m^T R_0,
         # (theta, b_g) = -R_m^T S, (p, v) the span, (p, b_a) -P and (v, b_a) -S
-        phi = np.zeros((rows, 9, 15))
+        if into is None:
+            phi, cov = np.zeros((rows, 9, 15)), None
+        else:       # (a fresh array per step is memory no cache holds: cold pages each time)
+            phi, cov = self.ring['phi'][into], self.ring['cov'][into]
+            phi[...] = 0.0
         phi[:, 0:3, 0:3] = phi[:, 3:6, 3:6] = I15[:3, :3]
         phi[:, 0:3, 6:9] = -_skew(w) @ r0
         phi[:, 3:6, 6:9] = -_skew(u) @ r0
@@ -351,7 +360,7 @@ class InertialEkfBatch:
         phi[:, 3:6, 12:15] = -big_s
         for axis in range(3):
             phi[:, axis, 3 + axis] = span
-        cov = _transported(phi, start.cov)
+        cov = _transported(phi, start.cov, cov)
         # the noise on the diagonal: accel and gyro by the sum of dt^2, the walks by the span
         cov.reshape(rows, 225)[:, ::16] += (np.multiply.outer(sq, self.noise_by_sq)
                                             + np.multiply.outer(span, self.noise_by_span))
@@ -385,7 +394,11 @@ class InertialEkfBatch:
             sdat_used = np.take_along_axis(sdat[rows], order[..., None], 1)
         end = sst_used[np.arange(len(rows)), count - 1]
         start = self._get(rows, self.count[rows] - 1, Nodes.STATE, read=True)
-        self._append(rows, self._interval(start, sst_used, sdat_used, count, end))
+        if len(rows) and int(self.count[rows].max()) >= self.capacity:
+            self._grow(2 * self.capacity, self.per_node)
+        into = self._where(rows, self.count[rows])
+        self._append(rows, self._interval(start, sst_used, sdat_used, count, end,
+                                          into if isinstance(into, int) else None))
 
     def _propagated(self, rows, start: Nodes, first: np.ndarray) -> None:
         """The states of ``rows`` from logical position ``first`` on propagated again from
@@ -418,8 +431,9 @@ class InertialEkfBatch:
         gain = cov_h @ s_inv
         dx = (gain @ residual[:, :, None])[:, :, 0]
         spread = gain @ np.swapaxes(cov_h, 1, 2)
-        cov = (node.cov - spread - np.swapaxes(spread, 1, 2)
-               + gain @ s @ np.swapaxes(gain, 1, 2))
+        cov = node.cov - spread                 # (in place from here: the same sums)
+        cov -= np.swapaxes(spread, 1, 2)
+        cov += gain @ s @ np.swapaxes(gain, 1, 2)
         return node.replaced(p=node.p + dx[:, 0:3], v=node.v + dx[:, 3:6],
                              r=_times_exp(node.r, dx[:, 6:9]), bg=node.bg + dx[:, 9:12],
                              ba=node.ba + dx[:, 12:15], cov=_sym(cov)), accepted
