@@ -66,6 +66,9 @@ HOLD_FOR = 5.0              # [s] after the onset, in the hold ball
 # many times as long as the passive law, at least this long [s], and this share of the oracle's
 STUCK_CASE = (2.0, 1.5, 0.9)
 STUCK_PNG = 'certification_hover_stuck.png'
+# Loss isolation against the plant's inertias as a share of the model's, at noise level 0
+INERTIA = 'fdi_inertia'
+INERTIA_ESTIMATORS = ('mm', 'ekf')
 
 
 def alarm_bound(alarms: int, runs: int) -> float:
@@ -332,14 +335,43 @@ def heavier(config: ModelConfig) -> dict:
     return out
 
 
+def inertia_scale(row: dict, config: ModelConfig) -> float:
+    """The plant's inertias as a share of the model's, of a fdi_inertia row (they are
+    scaled together: the yaw inertia's share)."""
+    plant = row['plant'] if isinstance(row['plant'], dict) else json.loads(row['plant'])
+    return round(plant['inertia_z'] / config.vehicle.inertia_z, 3)
+
+
+def inertia_isolation(results_root: Path, config: ModelConfig) -> dict:
+    """fdi_inertia flown on each of INERTIA_ESTIMATORS, and on the oracle over the same
+    draws: per share of the model's inertias, the figures of the held runs (those the oracle
+    holds, as in the certification)."""
+    base = load_campaign(INERTIA)
+    rows = {estimator: engine.completed(with_estimator(base, estimator),
+                                        results_root / flight_folder(INERTIA, estimator, 1),
+                                        config)[0].to_pylist()
+            for estimator in (*INERTIA_ESTIMATORS, 'oracle')}
+    holds = {r['run_id'] for r in rows['oracle'] if held(r)}
+    out: dict = {'description': base.description, 'size': base.size, 'by': {}}
+    for estimator in INERTIA_ESTIMATORS:
+        cells: dict = {}
+        for r in rows[estimator]:
+            if r['run_id'] in holds:
+                cells.setdefault(inertia_scale(r, config), []).append(r)
+        out['by'][estimator] = {f'{scale:.3f}': figures(cell)
+                                for scale, cell in sorted(cells.items())}
+    return out
+
+
 def measure_certification(figures_dir: Path, results_root: Path, config: ModelConfig) -> dict:
-    """The campaigns on every estimator, the heavier vehicle, the laws and the stuck rotor:
-    the numbers and the stuck rotor's figure."""
-    print('certification: fdi_tune, fdi_certify (+ healthy, stuck) on mm, ekf and the '
-          'oracle (in process, Dask)', flush=True)
+    """The campaigns on every estimator, the heavier vehicle, the laws, the stuck rotor and
+    the inertias: the numbers and the stuck rotor's figure."""
+    print('certification: fdi_tune, fdi_certify (+ healthy, stuck), fdi_inertia on mm, ekf '
+          'and the oracle (in process, Dask)', flush=True)
     return {'campaigns': run_campaigns(results_root, config), 'heavier': heavier(config),
             'laws': law_outcomes(results_root, config),
-            'stuck_case': stuck_case(config, figures_dir)}
+            'stuck_case': stuck_case(config, figures_dir),
+            'inertias': inertia_isolation(results_root, config)}
 
 
 def runs_count(n: int) -> str:
@@ -610,6 +642,56 @@ def cost_rows(campaigns: dict) -> list[list[str]]:
     return rows
 
 
+def _tenths(value: float) -> str:
+    return '-' if math.isnan(value) else f'{value:.1%}'
+
+
+def _label_cell(group: dict, label: str) -> str:
+    part = group.get('labels', {}).get(label)
+    return '-' if part is None else f'{_tenths(part["isolated"])} of {part["runs"]}'
+
+
+def inertia_rows(inertias: dict) -> list[list[str]]:
+    """Per share of the model's inertias, the held runs and the share isolated: `mm` over
+    all and by label, `ekf` over all."""
+    by = inertias['by']
+    return [[f'{float(scale):.2f}', str(group['runs']), _tenths(group['isolated']),
+             _label_cell(group, 'yes'), _label_cell(group, 'without_yaw'),
+             _tenths(by['ekf'][scale]['isolated']) if scale in by['ekf'] else '-']
+            for scale, group in by['mm'].items()]
+
+
+def inertia_verdict(inertias: dict, estimator: str = 'mm') -> str:
+    """From which share of the model's inertias up an estimator isolates at least the noise-0
+    target of the held loss runs at every share, and what it does below: how many it did not
+    isolate at the lowest share, and of those how many had a healthy rotor declared."""
+    target = ISOLATION[0]
+    cells = sorted((float(scale), group) for scale, group in inertias['by'][estimator].items())
+    meets = [group['isolated'] >= target for _, group in cells]
+    # the lowest share from which every share up meets the target
+    start = next((i for i in range(len(cells)) if all(meets[i:])), None)
+    name, span = f'`{estimator}`', f'{cells[0][0]:.2f} to {cells[-1][0]:.2f}'
+    if start == 0:
+        least = min(group['isolated'] for _, group in cells)
+        return (f'**{name} isolates at least {_share(target)} of the held loss runs at every '
+                f'share of the model\'s inertias, {span}** (at least {_tenths(least)}).')
+    lowest, low = cells[0]
+    missed = int(round(low['runs'] * (1.0 - low['isolated'])))
+    spinning = low.get('labels', {}).get('without_yaw')
+    below = (f'{_tenths(low["isolated"])} at {lowest:.2f}'
+             + (f' ({_tenths(spinning["isolated"])} of the runs that could hover only with the '
+                'heading turning)' if spinning else '')
+             + f'; of the {missed} runs not isolated there, {low["alarms"]} had a healthy '
+             'rotor declared')
+    if start is None:
+        return (f'**{name} isolates fewer than {_share(target)} of the held loss runs at '
+                f'{cells[-1][0]:.2f} of the model\'s inertias already**, and {below}.')
+    least = min(group['isolated'] for _, group in cells[start:])
+    return (f'**{name} isolates at least {_share(target)} of the held loss runs where the '
+            f'plant\'s inertias are {cells[start][0]:.2f} of the model\'s or more** (at least '
+            f'{_tenths(least)}), and fewer where they are smaller: {below}.')
+
+
 def render_certification(r: dict, drawn: set[str]) -> str:
     """The certification section from its numbers (``measure_certification``) and the
     figures ``drawn`` from them."""
@@ -667,6 +749,14 @@ def render_certification(r: dict, drawn: set[str]) -> str:
                       '`without_yaw`: `mm` isolated', '`ekf` isolated'],
                      heading_rows(by), markdown=True),
         ' '.join(isolation_by_heading(by[e], e) for e in ('mm', 'ekf')),
+        '### Loss isolation and the inertias',
+        f'`{INERTIA}`: {r["inertias"]["size"]} runs; {r["inertias"]["description"]} Flown on '
+        '`mm`, `ekf` and the oracle (the held runs, as above), by the plant\'s inertias as a '
+        'share of the model\'s:',
+        render_table(['inertias / model', 'held runs', '`mm` isolated', '`mm`, `yes`',
+                      '`mm`, `without_yaw`', '`ekf` isolated'], inertia_rows(r['inertias']),
+                     markdown=True),
+        inertia_verdict(r['inertias']),
         '### Whether anything could have saved the vehicle',
         'Each law over the faulty runs of `fdi_certify` and `fdi_certify_stuck` (`ekf`: its '
         f'1/{DRAWS_SHARE["ekf"]} of the draws), their draws and seeds flown for at least '

@@ -9,6 +9,7 @@ import math
 
 import pytest
 
+from quad_ftc_ros.campaigns.spec import load_campaign
 from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.reports.certification import (
     alarm_bound,
@@ -17,6 +18,10 @@ from quad_ftc_ros.reports.certification import (
     figures,
     grouped,
     holds_verdict,
+    INERTIA,
+    inertia_rows,
+    inertia_scale,
+    inertia_verdict,
     isolation_by_heading,
     kind,
     law_rows,
@@ -137,14 +142,16 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
     campaigns['fdi_tune'] = {'description': 'd.', 'size': 10, 'by': by}
     text = render_certification({'campaigns': campaigns, 'heavier': {'mm': [6, 0],
                                                                      'ekf': [6, 6]},
-                                 'laws': {}, 'stuck_case': CASE}, set())
+                                 'laws': {}, 'stuck_case': CASE,
+                                 'inertias': inertias({'1.000': 1.0})}, set())
     assert '`mm` meets 9 of 9 targets and `ekf` 7.**' in text
     assert 'Not met by `mm`' not in text
     assert 'took 5.0 min on 2 workers, within the 10 min asked' in text
     by['mm'] = campaign(poor, wall=250.0)      # three files: 12.5 min
     text = render_certification({'campaigns': campaigns, 'heavier': {'mm': [6, 0],
                                                                      'ekf': [6, 6]},
-                                 'laws': {}, 'stuck_case': CASE}, set())
+                                 'laws': {}, 'stuck_case': CASE,
+                                 'inertias': inertias({'1.000': 1.0})}, set())
     assert '`mm` meets 8 of 9 targets' in text and 'Not met by `mm`: loss k <= 0.8' in text
     assert 'took 12.5 min on 2 workers, over the 10 min asked' in text
 
@@ -297,3 +304,73 @@ def test_ekfs_share_of_the_draws_is_said_with_its_measured_cost():
     assert '25 times' in ekf_cost_said(cost_campaigns(5.0))
     resumed = ekf_cost_said(cost_campaigns(2.0, computed=False))
     assert 'times' not in resumed and 'its cost is in the table below' in resumed
+
+
+def inertias(isolated: dict, spinning: float = 0.5) -> dict:
+    """fdi_inertia's figures with 20 held loss runs per share, of which the share
+    ``isolated[share]`` isolated (the not isolated with a healthy rotor declared), 8 of them
+    without_yaw runs isolated ``spinning`` of the time where the share misses."""
+    def group(share: float) -> dict:
+        done = round(20 * share)
+        group = figures([row(isolated=1.0)] * done
+                        + [row(isolated=0.0, false_alarm=1.0)] * (20 - done))
+        group['labels'] = {'yes': {'runs': 12, 'isolated': 1.0},
+                           'without_yaw': {'runs': 8, 'isolated': 1.0 if share >= 1.0
+                                           else spinning}}
+        return group
+    cells = {scale: group(share) for scale, share in isolated.items()}
+    return {'description': 'd.', 'size': 20 * len(cells),
+            'by': {'mm': cells, 'ekf': {scale: group(0.75) for scale in cells}}}
+
+
+def test_the_inertia_verdict_says_from_which_share_up_isolation_meets_the_target():
+    # every share meets 98 %: said as such
+    text = inertia_verdict(inertias({'0.800': 1.0, '1.000': 1.0, '1.200': 1.0}))
+    assert text.startswith('**`mm` isolates at least 98% of the held loss runs at every share '
+                           "of the model's inertias, 0.80 to 1.20**"), text
+    # the lowest share misses (19 of 20: 95 %): the target is met from the next share up
+    text = inertia_verdict(inertias({'0.800': 0.95, '1.000': 1.0, '1.200': 1.0}))
+    assert ("where the plant's inertias are 1.00 of the model's or more** (at least 100.0%), "
+            'and fewer where they are smaller: 95.0% at 0.80 (50.0% of the runs that could '
+            'hover only with the heading turning); of the 1 runs not isolated there, 1 had a '
+            'healthy rotor declared.') in text, text
+    # a miss above a share that meets it: met only from above the miss
+    text = inertia_verdict(inertias({'0.800': 1.0, '1.000': 0.95, '1.200': 1.0}))
+    assert "inertias are 1.20 of the model's or more" in text, text
+    # the highest share misses: met nowhere
+    text = inertia_verdict(inertias({'0.800': 1.0, '1.000': 1.0, '1.200': 0.95}))
+    assert text.startswith('**`mm` isolates fewer than 98% of the held loss runs at 1.20 of '
+                           "the model's inertias already**"), text
+    # exactly at the target meets it; a tenth of a percent below it does not
+    at = inertias({'0.800': 1.0})
+    at['by']['mm']['0.800']['isolated'] = 0.98
+    assert 'at every share' in inertia_verdict(at)
+    at['by']['mm']['0.800']['isolated'] = 0.979
+    assert 'fewer than 98%' in inertia_verdict(at)
+
+
+def test_the_inertia_table_gives_each_share_with_mm_by_label_and_ekf_beside():
+    table = inertias({'0.800': 0.95, '1.000': 1.0})
+    del table['by']['ekf']['1.000']
+    assert inertia_rows(table) == [
+        ['0.80', '20', '95.0%', '100.0% of 12', '50.0% of 8', '75.0%'],
+        ['1.00', '20', '100.0%', '100.0% of 12', '100.0% of 8', '-']]
+
+
+def test_the_inertia_campaign_scales_the_three_inertias_together_at_noise_0():
+    campaign = load_campaign(INERTIA)
+    shares = set()
+    for run in campaign.runs():
+        scenario = campaign.scenario(run)
+        plant, model = dict(scenario.plant), CONFIG.vehicle
+        share = plant['inertia_z'] / model.inertia_z
+        assert plant['inertia_x'] / model.inertia_x == pytest.approx(share)
+        assert plant['inertia_y'] / model.inertia_y == pytest.approx(share)
+        assert inertia_scale({'plant': json.dumps(plant)}, CONFIG) == round(share, 3)
+        assert not scenario.sensors.noise.any()
+        shares.add(round(share, 3))
+    assert sorted(shares) == [0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.2]
+    assert campaign.size == 540
+    # its own seeds: none of the certification's or the tuning's
+    seeds = {load_campaign(name).seed for name in ('fdi_tune', *CERTIFY)}
+    assert campaign.seed not in seeds
