@@ -374,3 +374,29 @@ def test_the_inertia_campaign_scales_the_three_inertias_together_at_noise_0():
     # its own seeds: none of the certification's or the tuning's
     seeds = {load_campaign(name).seed for name in ('fdi_tune', *CERTIFY)}
     assert campaign.seed not in seeds
+
+
+def test_the_inertia_runs_are_grouped_by_share_over_the_runs_the_oracle_holds(monkeypatch):
+    import pyarrow as pa
+
+    from quad_ftc_ros.reports import certification
+
+    def flown(run_id: int, share: float, **changes) -> dict:
+        plant = {'inertia_z': share * CONFIG.vehicle.inertia_z, 'mass': CONFIG.vehicle.mass}
+        return row(**{'run_id': run_id, 'plant': json.dumps(plant), 'recoverable': 'yes',
+                      'max_tilt_deg': 5.0, 'altitude_dip': 0.1, 'final_error_x': 0.0,
+                      'final_error_y': 0.0, **changes})
+    tables = {   # run 2's vehicle the oracle loses: not judged; run 3 not isolated by mm
+        'oracle': [flown(1, 0.8), flown(2, 0.8, max_tilt_deg=90.0), flown(3, 1.2)],
+        'mm': [flown(1, 0.8), flown(2, 0.8, isolated=0.0), flown(3, 1.2, isolated=0.0)],
+        'ekf': [flown(1, 0.8, isolated=0.0), flown(2, 0.8), flown(3, 1.2)]}
+
+    def completed(campaign, out, config):
+        assert campaign.fixed['estimator'] in out.name        # its own folder
+        return pa.Table.from_pylist(tables[campaign.fixed['estimator']]), {}
+    monkeypatch.setattr(certification.engine, 'completed', completed)
+    got = certification.inertia_isolation(certification.Path('/nonexistent'), CONFIG)
+    assert got['size'] == 540
+    assert {scale: (g['runs'], g['isolated']) for scale, g in got['by']['mm'].items()} == {
+        '0.800': (1, 1.0), '1.200': (1, 0.0)}
+    assert got['by']['ekf']['0.800']['isolated'] == 0.0
