@@ -66,6 +66,10 @@ HOLD_FOR = 5.0              # [s] after the onset, in the hold ball
 # many times as long as the passive law, at least this long [s], and this share of the oracle's
 STUCK_CASE = (2.0, 1.5, 0.9)
 STUCK_PNG = 'certification_hover_stuck.png'
+# The stated false-alarm rate against the target's 0 alarms in ALARM_RUNS healthy runs: the
+# rate at which a detector would pass it with probability STATED_PASS
+ALARM_RUNS = 300
+STATED_PASS = 0.9
 # Loss isolation against the plant's inertias as a share of the model's, at noise level 0
 INERTIA = 'fdi_inertia'
 INERTIA_ESTIMATORS = ('mm', 'ekf')
@@ -363,6 +367,16 @@ def inertia_isolation(results_root: Path, config: ModelConfig) -> dict:
     return out
 
 
+def stated_rate() -> dict:
+    """mm's stated false-alarm rate [1/s] as fdi_certify_healthy flies it, and the healthy
+    flight one of its runs tests [s]: the run's duration less the warm-up."""
+    campaign = with_estimator(load_campaign(CERTIFY[1]), 'mm')
+    scenario = campaign.scenario(campaign.runs()[0])
+    params = scenario.estimator.params
+    return {'false_alarm_rate': params.false_alarm_rate,
+            'tested': scenario.duration - params.warmup}
+
+
 def measure_certification(figures_dir: Path, results_root: Path, config: ModelConfig) -> dict:
     """The campaigns on every estimator, the heavier vehicle, the laws, the stuck rotor and
     the inertias: the numbers and the stuck rotor's figure."""
@@ -371,7 +385,7 @@ def measure_certification(figures_dir: Path, results_root: Path, config: ModelCo
     return {'campaigns': run_campaigns(results_root, config), 'heavier': heavier(config),
             'laws': law_outcomes(results_root, config),
             'stuck_case': stuck_case(config, figures_dir),
-            'inertias': inertia_isolation(results_root, config)}
+            'inertias': inertia_isolation(results_root, config), 'stated': stated_rate()}
 
 
 def runs_count(n: int) -> str:
@@ -692,6 +706,31 @@ def inertia_verdict(inertias: dict, estimator: str = 'mm') -> str:
             f'{_tenths(least)}), and fewer where they are smaller: {below}.')
 
 
+def stated_rate_text(by: dict, stated: dict) -> str:
+    """mm's runs with a false alarm per noise level against those its stated rate predicts
+    (a run of ``tested`` s has one with probability 1 - exp(-rate tested)), and the rate the
+    target's 0 in ALARM_RUNS asks for."""
+    rate, tested = stated['false_alarm_rate'], stated['tested']
+    cells = sorted((at, group) for (name, at), group in by['groups'].items() if name == 'healthy')
+    expected = {at: group['runs'] * -math.expm1(-rate * tested) for at, group in cells}
+    over = [str(at) for at, group in cells if group['alarms'] > expected[at]]
+    per = ', '.join(f'{at}: {group["alarms"]} of {group["runs"]} ({expected[at]:.1f} expected)'
+                    for at, group in cells)
+    passing = math.exp(-rate * tested * ALARM_RUNS)
+    implied = -math.log(STATED_PASS) / (ALARM_RUNS * tested)
+    verdict = ('**At every noise level `mm` had no more runs with a false alarm than its stated '
+               'rate predicts**' if not over else
+               '**`mm` had more runs with a false alarm than its stated rate predicts at noise '
+               f'level {", ".join(over)}**')
+    return (f'`mm` is set for {rate:g} false alarms per second of healthy flight '
+            f'(`false_alarm_rate`); a healthy run tests {tested:g} s after the warm-up. Runs '
+            f'with a false alarm, per noise level: {per}. {verdict}. A detector at exactly that '
+            f'rate would have none in {ALARM_RUNS} runs with probability {passing:.0%}: to meet '
+            f'the target (0 in {ALARM_RUNS}) {STATED_PASS:.0%} of the time it would be set for '
+            f'{implied:.1e} per second at most, and the stated rate is {rate / implied:.0f} '
+            'times that.')
+
+
 def render_certification(r: dict, drawn: set[str]) -> str:
     """The certification section from its numbers (``measure_certification``) and the
     figures ``drawn`` from them."""
@@ -741,6 +780,7 @@ def render_certification(r: dict, drawn: set[str]) -> str:
         '### Against the targets',
         render_table(['target', 'asked', '`mm`', 'met', '`ekf`', 'met'], rows, markdown=True),
         verdict,
+        stated_rate_text(by['mm'], r['stated']),
         '### Loss isolation and the heading',
         'Each run\'s label (docs/SCENARIOS.md, Recoverability) says from physics alone whether '
         'its vehicle could still hover holding its heading (`yes`) or only with the heading '

@@ -28,6 +28,8 @@ from quad_ftc_ros.reports.certification import (
     outcome,
     render_certification,
     runs_count,
+    stated_rate,
+    stated_rate_text,
     stuck_case_text,
     stuck_sentence,
     targets,
@@ -143,7 +145,8 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
     text = render_certification({'campaigns': campaigns, 'heavier': {'mm': [6, 0],
                                                                      'ekf': [6, 6]},
                                  'laws': {}, 'stuck_case': CASE,
-                                 'inertias': inertias({'1.000': 1.0})}, set())
+                                 'inertias': inertias({'1.000': 1.0}),
+                                 'stated': {'false_alarm_rate': 1e-3, 'tested': 4.5}}, set())
     assert '`mm` meets 9 of 9 targets and `ekf` 7.**' in text
     assert 'Not met by `mm`' not in text
     assert 'took 5.0 min on 2 workers, within the 10 min asked' in text
@@ -151,7 +154,8 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
     text = render_certification({'campaigns': campaigns, 'heavier': {'mm': [6, 0],
                                                                      'ekf': [6, 6]},
                                  'laws': {}, 'stuck_case': CASE,
-                                 'inertias': inertias({'1.000': 1.0})}, set())
+                                 'inertias': inertias({'1.000': 1.0}),
+                                 'stated': {'false_alarm_rate': 1e-3, 'tested': 4.5}}, set())
     assert '`mm` meets 8 of 9 targets' in text and 'Not met by `mm`: loss k <= 0.8' in text
     assert 'took 12.5 min on 2 workers, over the 10 min asked' in text
 
@@ -400,3 +404,28 @@ def test_the_inertia_runs_are_grouped_by_share_over_the_runs_the_oracle_holds(mo
     assert {scale: (g['runs'], g['isolated']) for scale, g in got['by']['mm'].items()} == {
         '0.800': (1, 1.0), '1.200': (1, 0.0)}
     assert got['by']['ekf']['0.800']['isolated'] == 0.0
+
+
+def test_the_stated_false_alarm_rate_is_held_to_the_runs_it_predicts_on_both_sides():
+    def healthy(alarms: list[int]) -> dict:
+        return {'groups': {('healthy', at): {'runs': 320, 'alarms': n}
+                           for at, n in enumerate(alarms)}}
+    stated = {'false_alarm_rate': 1e-3, 'tested': 4.5}
+    # 320 runs of 4.5 s at 1e-3 / s: 320 (1 - exp(-0.0045)) = 1.44 runs with an alarm expected
+    text = stated_rate_text(healthy([1, 0]), stated)
+    assert '0: 1 of 320 (1.4 expected), 1: 0 of 320 (1.4 expected)' in text, text
+    assert '**At every noise level `mm` had no more runs with a false alarm than its' in text
+    # exp(-1e-3 x 4.5 x 300) = 26 %; -ln 0.9 / (300 x 4.5) = 7.8e-05 / s, 1e-3 is 13 times it
+    assert 'with probability 26%' in text and 'set for 7.8e-05 per second at most' in text
+    assert 'the stated rate is 13 times that' in text
+    text = stated_rate_text(healthy([1, 2, 0, 3]), stated)
+    assert ('**`mm` had more runs with a false alarm than its stated rate predicts at noise '
+            'level 1, 3**') in text, text
+
+
+def test_the_stated_rate_is_the_certified_mm_s_and_a_run_s_time_after_the_warm_up():
+    from quad_ftc_ros.core.params import config_dir, load_yaml
+    settings = load_yaml(config_dir() / 'estimators' / 'mm.yaml')
+    healthy = load_yaml(config_dir() / 'campaigns' / f'{CERTIFY[1]}.yaml')
+    assert stated_rate() == {'false_alarm_rate': settings['false_alarm_rate'],
+                             'tested': healthy['set']['duration'] - settings['warmup']}
