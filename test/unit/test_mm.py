@@ -123,6 +123,38 @@ def test_under_heavy_noise_a_second_rotor_needs_evidence_beyond_the_first_ones_m
         assert not result.fault_decision[:, 1:].any(), seed
 
 
+# fdi_tune's run c05r09: rotor 1 at k = 0.7 under noise level 2, whose first rejected block
+# fits rotor 3 best (a healthy rotor declared at 1.755 s when isolating on one block)
+LEAD_RUN = {'duration': 3.0, 'delays': 'table1', 'plant': {'mass': 0.6987821726627531},
+            'faults': [{'rotor': 1, 'k': 0.7, 'start': 1.711577931408617}],
+            'sensors': {'noise': {name: 2 * value for name, value in LEVEL_1.items()}},
+            'seed': 2145234552760790694}
+
+
+def isolating(**params):
+    record = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault_ekf.yaml'),
+              **LEAD_RUN, 'estimator': {'name': 'mm', 'params': params}}
+    return result_fdi_metrics(simulate(parse_scenario(record, 'test'), CONFIG))
+
+
+def test_a_first_rotor_is_declared_once_its_summed_fit_leads_the_next():
+    alone = isolating()                             # the first rejected block's best
+    assert alone.isolated == 0.0 and alone.false_alarm, alone
+    led = isolating(isolation_lead=0.5)
+    assert led.isolated == 1.0 and not led.false_alarm, led
+    assert led.detection_time <= 0.1, led
+    # held for one block at most, the lead is never waited for
+    once = isolating(isolation_lead=0.5, isolation_blocks=1)
+    assert once.isolated == 0.0 and once.detection_time == alone.detection_time, once
+
+
+def test_a_lead_never_reached_declares_the_leader_after_the_blocks_in_a_row():
+    # a lead no fit reaches: the leader of isolation_blocks rejected blocks in a row (a block
+    # healthy explains starts the count again: summed across such gaps it came at 0.34 s)
+    never = isolating(isolation_lead=1e6)
+    assert never.isolated == 1.0 and 0.5 < never.detection_time < 1.0, never
+
+
 def test_nothing_is_declared_in_the_warmup():
     result = run(faults=[{'rotor': 3, 'k': 0.6, 'start': 0.0}])
     declared = np.flatnonzero(result.fault_decision[:, 2])
@@ -229,7 +261,8 @@ def test_a_gap_in_the_feedback_is_passed_over_not_waited_for():
 
 @pytest.mark.parametrize('key, value', [('false_alarm_rate', 0.0), ('block', 0.0),
                                         ('memory', 0.0), ('release_level', 0.0),
-                                        ('release_blocks', 0), ('kind_ratio', 0.5)])
+                                        ('release_blocks', 0), ('kind_ratio', 0.5),
+                                        ('isolation_lead', -0.1), ('isolation_blocks', 0)])
 def test_bad_parameters_are_refused_where_the_scenario_is_read(key, value):
     record = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault.yaml'),
               'estimator': {'name': 'mm', 'params': {key: value}}}

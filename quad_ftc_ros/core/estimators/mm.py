@@ -19,7 +19,11 @@ quantile at false_alarm_rate x block per block, so false alarms come at false_al
 second. Isolation is the bank's best fit: one rotor, or two where the pair fits better by a
 chi-square (1) quantile at the same level; once rotors are declared, their model (not healthy)
 is what a block must reject for another to be declared. A declared rotor is released
-once its loss is insignificant in ``release_blocks`` blocks in a row.
+once its loss is insignificant in ``release_blocks`` blocks in a row. With ``isolation_lead``
+above 0 a first single rotor is declared only once its fit, summed over the blocks in a row
+that reject healthy, leads the next rotor's by that many pair levels (or after
+``isolation_blocks`` such blocks): one block at the onset of a small loss under noise often
+fits a wrong rotor best.
 
 Kind and k_hat: over the last ``memory`` seconds of blocks since a rotor was declared, a loss
 (its thrust k times the command) and a stuck thrust (a constant, whatever the command) are
@@ -73,6 +77,12 @@ class MmParams:
                                'than a loss to be declared [1]', low=0.0)
     kind_ratio: float = param(4.0, 'and leave at most 1/kind_ratio of the loss\'s residual '
                               '(a thrust that drifts fits neither) [1]', low=1.0)
+    isolation_lead: float = param(0.0, 'how far the best single rotor\'s fit, summed over the '
+                                  'rejected blocks in a row, must lead the next one\'s before '
+                                  'it is declared, in units of the pair test\'s level; 0: the '
+                                  'best of the first rejected block [1]', low=0.0)
+    isolation_blocks: int = param(4, 'rejected blocks in a row after which the leading rotor '
+                                  'is declared however small its lead', low=1, high=100)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""
@@ -166,6 +176,8 @@ class MultipleModel(FeedbackBatch):
         self.decision = np.zeros((4, b), dtype=np.int64)
         self.quiet = np.zeros((4, b), dtype=np.int64)   # blocks in a row a loss was small
         self.window: list[list] = [[] for _ in range(b)]    # each vehicle's fit's blocks
+        self.lead: list[dict] = [{} for _ in range(b)]      # summed gains while isolating
+        self.lead_blocks = np.zeros(b, dtype=np.int64)
         self.k_hat, self.std = np.ones((4, b)), np.zeros((4, b))
         self.stuck = np.full((4, b), np.nan)
         self.last_command = np.zeros((4, b))
@@ -275,6 +287,8 @@ class MultipleModel(FeedbackBatch):
         alone = (declared > 0) | (warm & (healthy > threshold))
         calm = cols[~alone]
         self.k_hat[:, calm], self.std[:, calm], self.stuck[:, calm] = 1.0, 0.0, np.nan
+        for b in calm[self.lead_blocks[calm] > 0]:      # healthy explains it: isolate anew
+            self.lead[b], self.lead_blocks[b] = {}, 0
         for n in np.flatnonzero(alone):
             rows = full[:, n]
             self._test_one(int(cols[n]), (y[n, rows], jac[n, rows], by_thrust[n, rows]),
@@ -325,9 +339,28 @@ class MultipleModel(FeedbackBatch):
             best = max(pairs, key=pairs.get, default=None)
             if best is not None and pairs[best] - gain[single] > self.pair_level:
                 chosen = best
+            elif self.params.isolation_lead > 0.0:
+                chosen = self._leader(b, gain)
+                if chosen is None:
+                    return
+            self.lead[b], self.lead_blocks[b] = {}, 0
         self.decision[list(chosen), b] = LOSS
         if not declared:
             self.window[b] = []                 # the fit starts at the declaration
+
+    def _leader(self, b: int, gain: dict) -> tuple[int] | None:
+        """The single rotor to declare after this rejected block: the best of the gains
+        summed over the rejected blocks in a row, once it leads the next by isolation_lead
+        pair levels or isolation_blocks blocks have been summed; None before."""
+        summed = self.lead[b]
+        for key, value in gain.items():
+            summed[key] = summed.get(key, 0.0) + value
+        self.lead_blocks[b] += 1
+        first, second = sorted(summed.values(), reverse=True)[:2]
+        if (first - second < self.params.isolation_lead * self.pair_level
+                and self.lead_blocks[b] < self.params.isolation_blocks):
+            return None
+        return max(summed, key=summed.get)
 
     def _fit(self, b: int, rows) -> None:
         """k_hat, its std and each declared rotor's kind from the last ``memory`` seconds of
