@@ -508,9 +508,10 @@ def figures_table(by: dict) -> str:
                         rows, markdown=True)
 
 
-def _isolated(group: dict | None, label: str) -> str:
+def _isolated(group: dict | None, label: str, share=_share) -> str:
+    """The share of a group's runs of one label isolated, of how many ('-' without any)."""
     part = (group or {}).get('labels', {}).get(label)
-    return '-' if part is None else f'{_share(part["isolated"])} of {part["runs"]}'
+    return '-' if part is None else f'{share(part["isolated"])} of {part["runs"]}'
 
 
 def heading_rows(by: dict) -> list[list[str]]:
@@ -660,17 +661,12 @@ def _tenths(value: float) -> str:
     return '-' if math.isnan(value) else f'{value:.1%}'
 
 
-def _label_cell(group: dict, label: str) -> str:
-    part = group.get('labels', {}).get(label)
-    return '-' if part is None else f'{_tenths(part["isolated"])} of {part["runs"]}'
-
-
 def inertia_rows(inertias: dict) -> list[list[str]]:
     """Per share of the model's inertias, the held runs and the share isolated: `mm` over
     all and by label, `ekf` over all."""
     by = inertias['by']
     return [[f'{float(scale):.2f}', str(group['runs']), _tenths(group['isolated']),
-             _label_cell(group, 'yes'), _label_cell(group, 'without_yaw'),
+             _isolated(group, 'yes', _tenths), _isolated(group, 'without_yaw', _tenths),
              _tenths(by['ekf'][scale]['isolated']) if scale in by['ekf'] else '-']
             for scale, group in by['mm'].items()]
 

@@ -288,7 +288,7 @@ class MultipleModel(FeedbackBatch):
         calm = cols[~alone]
         self.k_hat[:, calm], self.std[:, calm], self.stuck[:, calm] = 1.0, 0.0, np.nan
         for b in calm[self.lead_blocks[calm] > 0]:      # healthy explains it: isolate anew
-            self.lead[b], self.lead_blocks[b] = {}, 0
+            self._restart_isolation(b)
         for n in np.flatnonzero(alone):
             rows = full[:, n]
             self._test_one(int(cols[n]), (y[n, rows], jac[n, rows], by_thrust[n, rows]),
@@ -343,10 +343,13 @@ class MultipleModel(FeedbackBatch):
                 chosen = self._leader(b, gain)
                 if chosen is None:
                     return
-            self.lead[b], self.lead_blocks[b] = {}, 0
+            self._restart_isolation(b)
         self.decision[list(chosen), b] = LOSS
         if not declared:
             self.window[b] = []                 # the fit starts at the declaration
+
+    def _restart_isolation(self, b: int) -> None:
+        self.lead[b], self.lead_blocks[b] = {}, 0
 
     def _leader(self, b: int, gain: dict) -> tuple[int] | None:
         """The single rotor to declare after this rejected block: the best of the gains

@@ -135,7 +135,7 @@ def _transported(phi: np.ndarray, cov: np.ndarray, out: np.ndarray | None = None
 
 
 def _sym(cov: np.ndarray) -> np.ndarray:
-    """The symmetric part of ``cov``, in place (a fresh array of the caller's)."""
+    """The symmetric part of ``cov``: one new array, halved in place."""
     out = cov + np.swapaxes(cov, -1, -2)
     out *= 0.5
     return out
@@ -287,9 +287,15 @@ class InertialEkfBatch:
             else:
                 self.ring[name][where] = value
 
-    def _append(self, rows, nodes: Nodes) -> None:
+    def _next(self, rows):
+        """The ring's index of the states the vehicles ``rows`` append next (``_where``), room
+        made for them first."""
         if len(rows) and int(self.count[rows].max()) >= self.capacity:
             self._grow(2 * self.capacity, self.per_node)
+        return self._where(rows, self.count[rows])
+
+    def _append(self, rows, nodes: Nodes) -> None:
+        self._next(rows)
         self._put(rows, self.count[rows], nodes)
         self.count[rows] += 1
 
@@ -394,9 +400,7 @@ class InertialEkfBatch:
             sdat_used = np.take_along_axis(sdat[rows], order[..., None], 1)
         end = sst_used[np.arange(len(rows)), count - 1]
         start = self._get(rows, self.count[rows] - 1, Nodes.STATE, read=True)
-        if len(rows) and int(self.count[rows].max()) >= self.capacity:
-            self._grow(2 * self.capacity, self.per_node)
-        into = self._where(rows, self.count[rows])
+        into = self._next(rows)
         self._append(rows, self._interval(start, sst_used, sdat_used, count, end,
                                           into if isinstance(into, int) else None))
 
