@@ -1,7 +1,7 @@
 """The certification campaign's time: fdi_certify's three files (10,100 runs of 5 s) flown on
 `mm` on a LocalCluster of this machine's cores, against the target of 10 minutes on a 2-core
-machine; the same draws on the oracle, and 1/5 of them on `ekf` (reports.certification), each
-one's wall, runs per second and cost per run-step (wall x workers / steps), in one run.
+machine; the same draws on the oracle and on `ekf` (reports.certification), each one's wall,
+runs per second and cost per run-step (wall x workers / steps), in one run.
 
 Run: python benchmarks/bench_certification.py   (prints figures; asserts nothing; ~20 min
 here)
@@ -16,7 +16,7 @@ import tempfile
 from quad_ftc_ros.campaigns import engine
 from quad_ftc_ros.campaigns.spec import load_campaign
 from quad_ftc_ros.core.vehicle import load_model_config
-from quad_ftc_ros.reports.certification import CERTIFY, DRAWS_SHARE, steps, with_estimator
+from quad_ftc_ros.reports.certification import CERTIFY, steps, with_estimator
 
 
 def main() -> None:
@@ -27,7 +27,7 @@ def main() -> None:
             runs = wall = run_steps = 0.0
             workers = 1
             for name in CERTIFY:
-                flown = with_estimator(load_campaign(name), estimator, DRAWS_SHARE[estimator])
+                flown = with_estimator(load_campaign(name), estimator)
                 done = engine.run_campaign(flown, Path(tmp) / f'{name}-{estimator}', config)
                 runs += done['computed']
                 wall += done['wall']

@@ -12,5 +12,5 @@ release_blocks: 2           # blocks in a row of an insignificant loss that rele
 memory: 0.5                 # [s] memory of the fit of k_hat and of the kind
 kind_margin: 10.0           # chi-square a stuck thrust must fit better than a loss by
 kind_ratio: 4.0             # ... and leave at most 1/kind_ratio of a loss's residual
-isolation_lead: 0.0         # pair levels the first rotor's summed fit must lead the next by; 0: the first block's best
+isolation_lead: 0.5         # pair levels the first rotor's summed fit must lead the next by; 0: the first block's best
 isolation_blocks: 4         # ... at most this many rejected blocks in a row, then the leader

@@ -27,10 +27,6 @@ from quad_ftc_ros.reports.figures import figure_hold
 from quad_ftc_ros.reports.tables import render_table
 
 ESTIMATORS = ('mm', 'ekf', 'oracle')
-# The share of fdi_certify's draws each estimator flies: ekf flies the first fifth of each
-# cell's draws (when they were first flown, a Python filter per vehicle: ~14x mm's cost per
-# run; the page states the measured ratio)
-DRAWS_SHARE = {'mm': 1, 'ekf': 5, 'oracle': 1}
 TUNE = ('fdi_tune',)
 CERTIFY = ('fdi_certify', 'fdi_certify_healthy', 'fdi_certify_stuck')
 LEVEL_1_X = 0.01            # [m] the position std of noise level 1 (docs/SCENARIOS.md)
@@ -82,11 +78,9 @@ def alarm_bound(alarms: int, runs: int) -> float:
     return 1.0 if alarms >= runs else float(stats.beta.ppf(0.95, alarms + 1, runs - alarms))
 
 
-def with_estimator(campaign: Campaign, estimator: str, share: int = 1) -> Campaign:
-    """The campaign flown on ``estimator`` (its ``set`` key replaced), over the first
-    1/``share`` of each cell's draws."""
-    return dataclasses.replace(campaign, fixed={**campaign.fixed, 'estimator': estimator},
-                               draws=max(1, campaign.draws // share))
+def with_estimator(campaign: Campaign, estimator: str) -> Campaign:
+    """The campaign flown on ``estimator`` (its ``set`` key replaced)."""
+    return dataclasses.replace(campaign, fixed={**campaign.fixed, 'estimator': estimator})
 
 
 def level(row: dict) -> int:
@@ -198,20 +192,19 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
     for name in TUNE + CERTIFY:
         base = load_campaign(name)
         out[name] = {'description': base.description, 'size': base.size, 'by': {}}
-        flights: dict = {}          # (estimator, share) -> (campaign, what was done, rows)
+        flights: dict = {}          # estimator -> (campaign, what was done, rows)
 
-        def fly(estimator: str, share: int) -> tuple[Campaign, dict, list[dict]]:
-            if (estimator, share) not in flights:
-                flown = with_estimator(base, estimator, share)
+        def fly(estimator: str) -> tuple[Campaign, dict, list[dict]]:
+            if estimator not in flights:
+                flown = with_estimator(base, estimator)
                 table, done = engine.completed(
-                    flown, results_root / flight_folder(name, estimator, share), config)
-                flights[estimator, share] = (flown, done, table.to_pylist())
-            return flights[estimator, share]
+                    flown, results_root / flight_folder(name, estimator), config)
+                flights[estimator] = (flown, done, table.to_pylist())
+            return flights[estimator]
 
         for estimator in ESTIMATORS:
-            share = DRAWS_SHARE[estimator] if name in CERTIFY else 1
-            flown, done, rows = fly(estimator, share)
-            groups, kept = grouped(rows, fly('oracle', share)[2], name, config)
+            flown, done, rows = fly(estimator)
+            groups, kept = grouped(rows, fly('oracle')[2], name, config)
             out[name]['by'][estimator] = {
                 **done, 'steps': steps(flown),
                 'groups': {key: figures(rows) for key, rows in sorted(groups.items())},
@@ -219,25 +212,24 @@ def run_campaigns(results_root: Path, config: ModelConfig) -> dict:
     return out
 
 
-def flight_folder(name: str, flown_by: str, share: int) -> str:
+def flight_folder(name: str, flown_by: str) -> str:
     """The folder under the results root of campaign ``name`` flown by ``flown_by`` (an
-    estimator under the active law, or a law) over 1/``share`` of its draws."""
-    return f'{name}-{flown_by}' + ('' if share == 1 else f'-1of{share}')
+    estimator under the active law, or a law)."""
+    return f'{name}-{flown_by}'
 
 
 def flight(name: str, law: str, estimator: str) -> tuple[Campaign, str]:
-    """A certification campaign flown by ``law`` on ``estimator`` over the estimator's draw
-    share, each run long enough to be held HOLD_FOR after the latest onset; and its folder's
-    name (the same draws and seeds as the estimators' certification, flown longer)."""
+    """A certification campaign flown by ``law`` on ``estimator``, each run long enough to be
+    held HOLD_FOR after the latest onset; and its folder's name (the same draws and seeds as
+    the estimators' certification, flown longer)."""
     base = load_campaign(name)
-    share = DRAWS_SHARE[estimator]
     duration = float(base.fixed['duration'])
     latest = max(float(spec['uniform'][1]) for key, spec in base.vary.items()
                  if key.endswith('.start'))
-    flown = dataclasses.replace(with_estimator(base, estimator, share), fixed={
+    flown = dataclasses.replace(with_estimator(base, estimator), fixed={
         **base.fixed, 'estimator': estimator, 'controller': law,
         'duration': max(duration, latest + HOLD_FOR)})
-    return flown, flight_folder(name, f'{law}-{estimator}-{flown.fixed["duration"]:g}s', share)
+    return flown, flight_folder(name, f'{law}-{estimator}-{flown.fixed["duration"]:g}s')
 
 
 def outcome(rows: list[dict]) -> dict:
@@ -280,7 +272,7 @@ def law_outcomes(results_root: Path, config: ModelConfig) -> dict:
     told = {(r['campaign'], r['run_id']) for rows in flown_rows[TOLD].values() for r in rows
             if r['hold_time'] >= HOLD_FOR}
     for key, law, estimator in LAW_FLIGHTS:     # flown on the oracle's own runs
-        if law == 'aftsmc' and estimator != 'oracle' and DRAWS_SHARE[estimator] == 1:
+        if law == 'aftsmc' and estimator != 'oracle':
             for label, rows in flown_rows[key].items():
                 out[key][label]['why'] = why_lost(rows, told)
     return out
@@ -352,7 +344,7 @@ def inertia_isolation(results_root: Path, config: ModelConfig) -> dict:
     holds, as in the certification)."""
     base = load_campaign(INERTIA)
     rows = {estimator: engine.completed(with_estimator(base, estimator),
-                                        results_root / flight_folder(INERTIA, estimator, 1),
+                                        results_root / flight_folder(INERTIA, estimator),
                                         config)[0].to_pylist()
             for estimator in (*INERTIA_ESTIMATORS, 'oracle')}
     holds = {r['run_id'] for r in rows['oracle'] if held(r)}
@@ -368,13 +360,16 @@ def inertia_isolation(results_root: Path, config: ModelConfig) -> dict:
 
 
 def stated_rate() -> dict:
-    """mm's stated false-alarm rate [1/s] as fdi_certify_healthy flies it, and the healthy
-    flight one of its runs tests [s]: the run's duration less the warm-up."""
+    """mm's stated false-alarm rate [1/s] as fdi_certify_healthy flies it, the healthy
+    flight one of its runs tests [s] (the run's duration less the warm-up), and the
+    isolation settings it flies."""
     campaign = with_estimator(load_campaign(CERTIFY[1]), 'mm')
     scenario = campaign.scenario(campaign.runs()[0])
     params = scenario.estimator.params
     return {'false_alarm_rate': params.false_alarm_rate,
-            'tested': scenario.duration - params.warmup}
+            'tested': scenario.duration - params.warmup,
+            'isolation_lead': params.isolation_lead,
+            'isolation_blocks': params.isolation_blocks}
 
 
 def measure_certification(figures_dir: Path, results_root: Path, config: ModelConfig) -> dict:
@@ -636,15 +631,6 @@ def cost_per_run_step(campaigns: dict, estimator: str) -> float:
             if by['computed'] == by['size'] else math.nan)
 
 
-def ekf_cost_said(campaigns: dict) -> str:
-    """Why ``ekf`` flies a share of the draws, with its measured cost against ``mm``'s."""
-    ratio = cost_per_run_step(campaigns, 'ekf') / cost_per_run_step(campaigns, 'mm')
-    return ('these runs were flown with ekf as a Python filter per vehicle, '
-            + (f'{ratio:.0f} times `mm`\'s cost per run-step (the table below); it steps '
-               if math.isfinite(ratio) else 'its cost is in the table below; it steps ')
-            + 'batches as arrays since, docs/SPEED.md')
-
-
 def cost_rows(campaigns: dict) -> list[list[str]]:
     rows = []
     for estimator in ESTIMATORS:
@@ -727,6 +713,19 @@ def stated_rate_text(by: dict, stated: dict) -> str:
             'times that.')
 
 
+def settings_said(stated: dict) -> str:
+    """Where each of mm's settings was chosen, with the isolation it flies."""
+    lead = stated['isolation_lead']
+    isolation = (f'its isolation over several blocks (`isolation_lead` {lead:g}, '
+                 f'`isolation_blocks` {stated["isolation_blocks"]}) on `fdi_tune` itself'
+                 if lead > 0 else 'its isolation the best fit of the first block that '
+                 'rejects healthy (`isolation_lead` 0: nothing to choose)')
+    return ('None of the settings was chosen on these runs: `mm`\'s false-alarm rate is '
+            'stated (`false_alarm_rate`), its noise floors, model error and release were '
+            f'chosen by hand on hover runs like `fdi_tune`\'s, {isolation}, and `ekf`\'s '
+            'threshold on `fdi_mc` and `fdi_healthy` (above).')
+
+
 def render_certification(r: dict, drawn: set[str]) -> str:
     """The certification section from its numbers (``measure_certification``) and the
     figures ``drawn`` from them."""
@@ -753,18 +752,13 @@ def render_certification(r: dict, drawn: set[str]) -> str:
                + (f'The {mm["size"]}-run certification with `mm` took {mm["wall"] / 60:.1f} '
                   f'min on {mm["workers"]} workers, {"within" if wall_ok else "over"} the '
                   f'{WALL / 60:.0f} min asked. ' if mm['computed'] == mm['size'] else '')
-               + 'The settings were not changed after `fdi_certify` was first flown: `mm`\'s '
-               'false-alarm rate is stated (`false_alarm_rate`), its noise floors, model '
-               'error and release were chosen by hand on hover runs like `fdi_tune`\'s, and '
-               '`ekf`\'s threshold on `fdi_mc` and `fdi_healthy` (above).')
+               + settings_said(r['stated']))
     return '\n\n'.join([
         '## Fault detection certified on runs it was not tuned on',
         f'`fdi_tune`: {tune["size"]} runs; {tune["description"]} {certify_text} Each campaign '
         'is flown three times: the active FT-SMC on the oracle (told the injector\'s fault one '
-        'period late), on `mm` (the same runs, seeds and draws) and on `ekf`, which flies '
-        f'1/{DRAWS_SHARE["ekf"]} as many draws of each cell of `fdi_certify` (other draws of '
-        f'the same distributions: {ekf_cost_said(campaigns)}). Every figure and target is '
-        'over the held runs: those the same run on the '
+        'period late), on `mm` and on `ekf` (the same runs, seeds and draws). Every figure '
+        'and target is over the held runs: those the same run on the '
         f'oracle holds (tilt below {HELD_TILT:g} deg, altitude within {HELD_ALTITUDE:g} m, '
         f'at the end within {HELD_POSITION:g} m of the reference: a law told the fault keeps '
         'the vehicle; with a loss down to k = 0.5 on a vehicle up to 20 % heavier, many runs '
@@ -794,8 +788,8 @@ def render_certification(r: dict, drawn: set[str]) -> str:
                      markdown=True),
         inertia_verdict(r['inertias']),
         '### Whether anything could have saved the vehicle',
-        'Each law over the faulty runs of `fdi_certify` and `fdi_certify_stuck` (`ekf`: its '
-        f'1/{DRAWS_SHARE["ekf"]} of the draws), their draws and seeds flown for at least '
+        'Each law over the faulty runs of `fdi_certify` and `fdi_certify_stuck`, their draws '
+        f'and seeds flown for at least '
         f'{HOLD_FOR:g} s after the onset, by the runs\' label: where the heading could be '
         'held, the share that tracks; where it could only turn, and where nothing could hold '
         f'the vehicle level, the share held for {HOLD_FOR:g} s (never farther than '

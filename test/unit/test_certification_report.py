@@ -14,7 +14,6 @@ from quad_ftc_ros.core.vehicle import load_model_config
 from quad_ftc_ros.reports.certification import (
     alarm_bound,
     CERTIFY,
-    ekf_cost_said,
     figures,
     grouped,
     holds_verdict,
@@ -28,6 +27,7 @@ from quad_ftc_ros.reports.certification import (
     outcome,
     render_certification,
     runs_count,
+    settings_said,
     stated_rate,
     stated_rate_text,
     stuck_case_text,
@@ -146,7 +146,9 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
                                                                      'ekf': [6, 6]},
                                  'laws': {}, 'stuck_case': CASE,
                                  'inertias': inertias({'1.000': 1.0}),
-                                 'stated': {'false_alarm_rate': 1e-3, 'tested': 4.5}}, set())
+                                 'stated': {'false_alarm_rate': 1e-3, 'tested': 4.5,
+                                            'isolation_lead': 0.5, 'isolation_blocks': 4}},
+                                 set())
     assert '`mm` meets 9 of 9 targets and `ekf` 7.**' in text
     assert 'Not met by `mm`' not in text
     assert 'took 5.0 min on 2 workers, within the 10 min asked' in text
@@ -155,7 +157,9 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
                                                                      'ekf': [6, 6]},
                                  'laws': {}, 'stuck_case': CASE,
                                  'inertias': inertias({'1.000': 1.0}),
-                                 'stated': {'false_alarm_rate': 1e-3, 'tested': 4.5}}, set())
+                                 'stated': {'false_alarm_rate': 1e-3, 'tested': 4.5,
+                                            'isolation_lead': 0.5, 'isolation_blocks': 4}},
+                                 set())
     assert '`mm` meets 8 of 9 targets' in text and 'Not met by `mm`: loss k <= 0.8' in text
     assert 'took 12.5 min on 2 workers, over the 10 min asked' in text
 
@@ -292,24 +296,6 @@ def test_a_count_of_runs_is_said_in_the_singular_only_for_one():
     assert [runs_count(n) for n in (0, 1, 2, 35)] == ['0 runs', '1 run', '2 runs', '35 runs']
 
 
-def cost_campaigns(ekf_wall: float, computed: bool = True) -> dict:
-    """fdi_certify's three campaigns with only their cost: mm 100 runs of 100 steps in 1 s,
-    ekf 20 runs in ``ekf_wall`` s (resumed, not flown, unless ``computed``)."""
-    def part(size, wall, flown):
-        return {'size': size, 'wall': wall, 'computed': size if flown else 0, 'workers': 2,
-                'steps': 100, 'held': {}, 'groups': {}}
-    return {name: {'by': {'mm': part(100, 1.0, True), 'ekf': part(20, ekf_wall, computed),
-                          'oracle': part(100, 0.5, True)}} for name in CERTIFY}
-
-
-def test_ekfs_share_of_the_draws_is_said_with_its_measured_cost():
-    # mm: 3 s x 2 / 30000 run-steps = 200 us; ekf 6 s x 2 / 6000 = 2000 us: 10 times
-    assert '10 times `mm`\'s cost per run-step' in ekf_cost_said(cost_campaigns(2.0))
-    assert '25 times' in ekf_cost_said(cost_campaigns(5.0))
-    resumed = ekf_cost_said(cost_campaigns(2.0, computed=False))
-    assert 'times' not in resumed and 'its cost is in the table below' in resumed
-
-
 def inertias(isolated: dict, spinning: float = 0.5) -> dict:
     """fdi_inertia's figures with 20 held loss runs per share, of which the share
     ``isolated[share]`` isolated (the not isolated with a healthy rotor declared), 8 of them
@@ -428,4 +414,15 @@ def test_the_stated_rate_is_the_certified_mm_s_and_a_run_s_time_after_the_warm_u
     settings = load_yaml(config_dir() / 'estimators' / 'mm.yaml')
     healthy = load_yaml(config_dir() / 'campaigns' / f'{CERTIFY[1]}.yaml')
     assert stated_rate() == {'false_alarm_rate': settings['false_alarm_rate'],
-                             'tested': healthy['set']['duration'] - settings['warmup']}
+                             'tested': healthy['set']['duration'] - settings['warmup'],
+                             'isolation_lead': settings['isolation_lead'],
+                             'isolation_blocks': settings['isolation_blocks']}
+
+
+def test_the_page_says_where_mm_s_isolation_was_chosen_on_both_sides():
+    led = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4})
+    assert ('its isolation over several blocks (`isolation_lead` 0.5, `isolation_blocks` 4) '
+            'on `fdi_tune` itself') in led, led
+    off = settings_said({'isolation_lead': 0.0, 'isolation_blocks': 4})
+    assert 'its isolation the best fit of the first block that rejects healthy' in off, off
+    assert 'fdi_tune` itself' not in off and 'isolation_blocks' not in off

@@ -114,10 +114,13 @@ def test_two_opposite_rotors_losing_alike_are_two_losses_not_the_other_two_makin
 
 def test_under_heavy_noise_a_second_rotor_needs_evidence_beyond_the_first_ones_model():
     """Level 4: a loss of rotor 1 looks, but for the yaw channel, like rotor 3 making more;
-    once rotor 1 is declared, its model (not healthy) is what a block must reject."""
+    once rotor 1 is declared, its model (not healthy) is what a block must reject. Isolated
+    on one block, so that rotor 1 is declared on both seeds (with isolation_lead, seed 2
+    declares nothing in the 3 s after the onset)."""
     noise = {name: 4 * value for name, value in LEVEL_1.items()}
     for seed in (1, 2):
         result = run(duration=4.0, seed=seed, sensors={'noise': noise},
+                     estimator={'name': 'mm', 'params': {'isolation_lead': 0.0}},
                      faults=[{'rotor': 1, 'k': 0.7, 'start': 1.0}])
         assert result.fault_decision[-1, 0] == LOSS
         assert not result.fault_decision[:, 1:].any(), seed
@@ -138,7 +141,7 @@ def isolating(**params):
 
 
 def test_a_first_rotor_is_declared_once_its_summed_fit_leads_the_next():
-    alone = isolating()                             # the first rejected block's best
+    alone = isolating(isolation_lead=0.0)           # the first rejected block's best
     assert alone.isolated == 0.0 and alone.false_alarm, alone
     led = isolating(isolation_lead=0.5)
     assert led.isolated == 1.0 and not led.false_alarm, led

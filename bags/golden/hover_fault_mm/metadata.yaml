@@ -8,12 +8,13 @@ rosbag2_bagfile_information:
       {"received": 0, "written": 0}, "/quad/control_effort": {"received": 4000, "written":
       4000}, "/quad/disturbance": {"received": 0, "written": 0}, "/quad/fault_estimate":
       {"received": 4000, "written": 4000}, "/quad/fault_state": {"received": 4000,
-      "written": 4000}, "/quad/markers": {"received": 400, "written": 400}, "/quad/odom":
-      {"received": 4000, "written": 4000}, "/quad/odom_delayed": {"received": 4000,
-      "written": 4000}, "/quad/odom_est": {"received": 0, "written": 0}, "/quad/reference":
-      {"received": 0, "written": 0}, "/quad/sensors_sent": {"received": 0, "written":
-      0}, "/quad/thrust_applied": {"received": 4000, "written": 4000}, "/quad/thrust_cmd":
-      {"received": 4000, "written": 4000}}'
+      "written": 4000}, "/quad/fault_stuck_thrust": {"received": 0, "written": 0},
+      "/quad/markers": {"received": 400, "written": 400}, "/quad/odom": {"received":
+      4000, "written": 4000}, "/quad/odom_delayed": {"received": 4000, "written":
+      4000}, "/quad/odom_est": {"received": 0, "written": 0}, "/quad/reference": {"received":
+      0, "written": 0}, "/quad/sensors_sent": {"received": 0, "written": 0}, "/quad/thrust_applied":
+      {"received": 4000, "written": 4000}, "/quad/thrust_cmd": {"received": 4000,
+      "written": 4000}}'
     quad_ftc_ros.failures: '[]'
     quad_ftc_ros.markers_every: '10'
     quad_ftc_ros.no_plant: 'false'
@@ -30,14 +31,15 @@ rosbag2_bagfile_information:
       "lam": 2.0, "switch_gain": 4.0}}}, "delays": {"pitch": 0.0, "pitch_rate": 0.0,
       "roll": 0.0, "roll_rate": 0.0, "vx": 0.0, "vy": 0.0, "vz": 0.0, "x": 0.0, "y":
       0.0, "yaw": 0.0, "yaw_rate": 0.0, "z": 0.0}, "duration": 20.0, "estimator":
-      {"name": "mm", "params": {"block": 0.05, "false_alarm_rate": 0.001, "kind_margin":
-      10.0, "kind_ratio": 4.0, "memory": 0.5, "model_error": 0.2, "noise_memory":
-      2.0, "rate_noise_floor": 0.002, "release_blocks": 2, "release_level": 0.1, "velocity_noise_floor":
-      0.004, "warmup": 0.5}}, "faults": [{"end": null, "k": 0.7, "rotor": 1, "start":
-      1.0}], "initial_state": {"pitch": 0.0, "pitch_rate": 0.0, "roll": 0.0, "roll_rate":
-      0.0, "vx": 0.0, "vy": 0.0, "vz": 0.0, "x": 0.0, "y": 0.0, "yaw": 0.0, "yaw_rate":
-      0.0, "z": 0.0}, "name": "hover_fault_mm", "reference": {"x": 0.0, "y": 0.0,
-      "yaw": 0.0, "z": 0.0}, "source": "/work/main/msg_configs/scenarios/hover_fault_mm.yaml"}'
+      {"name": "mm", "params": {"block": 0.05, "false_alarm_rate": 0.001, "isolation_blocks":
+      4, "isolation_lead": 0.5, "kind_margin": 10.0, "kind_ratio": 4.0, "memory":
+      0.5, "model_error": 0.2, "noise_memory": 2.0, "rate_noise_floor": 0.002, "release_blocks":
+      2, "release_level": 0.1, "velocity_noise_floor": 0.004, "warmup": 0.5}}, "faults":
+      [{"end": null, "k": 0.7, "rotor": 1, "start": 1.0}], "initial_state": {"pitch":
+      0.0, "pitch_rate": 0.0, "roll": 0.0, "roll_rate": 0.0, "vx": 0.0, "vy": 0.0,
+      "vz": 0.0, "x": 0.0, "y": 0.0, "yaw": 0.0, "yaw_rate": 0.0, "z": 0.0}, "name":
+      "hover_fault_mm", "reference": {"x": 0.0, "y": 0.0, "yaw": 0.0, "z": 0.0}, "source":
+      "/work/main/msg_configs/scenarios/hover_fault_mm.yaml"}'
     quad_ftc_ros.vehicle: '{"arm_length": 0.23, "command": "newtons", "curve_cr":
       0.0, "curve_wb": 0.0, "drag_coeff": 7.5e-07, "gravity": 9.81, "inertia_x": 0.0075,
       "inertia_y": 0.0075, "inertia_z": 0.013, "mass": 0.65, "max_thrust": 2.54, "motor_time_constant":
@@ -317,6 +319,29 @@ rosbag2_bagfile_information:
   - message_count: 4000
     topic_metadata:
       name: /quad/fault_estimate
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1000
+        durability: volatile
+        history: keep_all
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 0
+    topic_metadata:
+      name: /quad/fault_stuck_thrust
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:

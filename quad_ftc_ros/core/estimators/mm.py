@@ -77,7 +77,7 @@ class MmParams:
                                'than a loss to be declared [1]', low=0.0)
     kind_ratio: float = param(4.0, 'and leave at most 1/kind_ratio of the loss\'s residual '
                               '(a thrust that drifts fits neither) [1]', low=1.0)
-    isolation_lead: float = param(0.0, 'how far the best single rotor\'s fit, summed over the '
+    isolation_lead: float = param(0.5, 'how far the best single rotor\'s fit, summed over the '
                                   'rejected blocks in a row, must lead the next one\'s before '
                                   'it is declared, in units of the pair test\'s level; 0: the '
                                   'best of the first rejected block [1]', low=0.0)
