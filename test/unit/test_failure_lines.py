@@ -32,3 +32,11 @@ def test_a_node_that_warned_of_nothing_shows_its_last_lines(tmp_path):
     headline, shown = exit_report(group, 'recorder', -9)
     assert headline == 'node recorder was killed by SIGKILL (no error in its log)'
     assert shown == [INFO, CPU]
+
+
+def test_a_stopped_node_is_given_longer_than_its_own_teardown_limit_before_it_is_killed():
+    # A node sees SIGINT within 0.05 s and ends itself TEARDOWN_LIMIT after its flush begins;
+    # a kill before that (a 5 s grace under two busy loops) reports a kill nothing needed
+    from quad_ftc_ros.ros.nodes.main import TEARDOWN_LIMIT
+    from quad_ftc_ros.ros.run.processes import STOP_GRACE
+    assert STOP_GRACE >= TEARDOWN_LIMIT + 1.0

@@ -12,7 +12,9 @@ from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_OK
 from quad_ftc_ros.ros import graph
 
 COMPOSED = 'composed'         # the one process of --composed
-STOP_GRACE = 5.0             # [s] a node has to exit after SIGINT before it is killed
+# [s] a node has to exit after SIGINT before it is killed: more than its own teardown limit
+# (nodes/main.py, TEARDOWN_LIMIT), so a node slow to shut down on a busy machine ends itself
+STOP_GRACE = 8.0
 RECORDER_GRACE = 10.0        # [s] the other finishers have after the first finished
 
 
