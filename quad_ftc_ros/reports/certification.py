@@ -226,7 +226,7 @@ def flight(name: str, law: str, estimator: str) -> tuple[Campaign, str]:
     duration = float(base.fixed['duration'])
     latest = max(float(spec['uniform'][1]) for key, spec in base.vary.items()
                  if key.endswith('.start'))
-    flown = dataclasses.replace(with_estimator(base, estimator), fixed={
+    flown = dataclasses.replace(base, fixed={
         **base.fixed, 'estimator': estimator, 'controller': law,
         'duration': max(duration, latest + HOLD_FOR)})
     return flown, flight_folder(name, f'{law}-{estimator}-{flown.fixed["duration"]:g}s')
