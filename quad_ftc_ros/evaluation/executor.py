@@ -243,10 +243,12 @@ def as_finished(client, function: Callable[[Any], Any], tasks: Sequence[Any], *,
                 ) -> Iterator[tuple[int, Any]]:
     """(index of the task, ``function(task)``) for every task, as each finishes on the
     client's workers; a task that raises there (or whose worker is lost) gives
-    ``failed(task, exception)`` instead, where given."""
+    ``failed(task, exception)`` instead, where given. Each task is sent alone: a map sends
+    every task's data in one graph, and a campaign's thousands of scenarios make one of
+    10 MB and more, which Dask warns about."""
     from distributed import as_completed
 
-    futures = client.map(function, tasks, pure=False)
+    futures = [client.submit(function, task, pure=False) for task in tasks]
     index = {future.key: i for i, future in enumerate(futures)}
     for future in as_completed(futures, loop=client.loop):
         i = index[future.key]

@@ -225,3 +225,20 @@ def test_an_unreachable_scheduler_is_one_line_within_the_timeout(campaign_file, 
     assert len(lines) == 1 and 'cannot reach a Dask scheduler' in lines[0], done.stderr
     assert 'tcp://127.0.0.1:9' in lines[0]
     assert time.monotonic() - started < 60
+
+
+def test_the_tasks_data_goes_to_the_workers_task_by_task_not_as_one_large_graph():
+    """Eight tasks of 2 MB each: one graph of them all would be 16 MB, which Dask warns
+    about (a campaign's thousands of scenarios made one of 10 MB); sent one by one, none is
+    near its threshold, and every task's value still comes back under its index."""
+    import warnings
+
+    from quad_ftc_ros.evaluation.executor import as_finished, local_client
+
+    tasks = [bytes([i]) * 2_000_000 for i in range(8)]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter('always')
+        got = dict(as_finished(local_client(2), bytes.hex, tasks))
+    assert not [w for w in caught if 'large graph' in str(w.message)]
+    assert sorted(got) == list(range(8))
+    assert all(got[i][:2] == f'{i:02x}' and len(got[i]) == 4_000_000 for i in range(8))
