@@ -14,3 +14,4 @@ kind_margin: 10.0           # chi-square a stuck thrust must fit better than a l
 kind_ratio: 4.0             # ... and leave at most 1/kind_ratio of a loss's residual
 isolation_lead: 0.5         # pair levels the first rotor's summed fit must lead the next by; 0: the first block's best
 isolation_blocks: 4         # ... at most this many rejected blocks in a row, then the leader
+angular_error: 0.05         # prior std of a gain on the angular accelerations the rotors make (inertias off); 0: none

@@ -362,14 +362,15 @@ def inertia_isolation(results_root: Path, config: ModelConfig) -> dict:
 def stated_rate() -> dict:
     """mm's stated false-alarm rate [1/s] as fdi_certify_healthy flies it, the healthy
     flight one of its runs tests [s] (the run's duration less the warm-up), and the
-    isolation settings it flies."""
+    isolation settings and the angular error it flies."""
     campaign = with_estimator(load_campaign(CERTIFY[1]), 'mm')
     scenario = campaign.scenario(campaign.runs()[0])
     params = scenario.estimator.params
     return {'false_alarm_rate': params.false_alarm_rate,
             'tested': scenario.duration - params.warmup,
             'isolation_lead': params.isolation_lead,
-            'isolation_blocks': params.isolation_blocks}
+            'isolation_blocks': params.isolation_blocks,
+            'angular_error': params.angular_error}
 
 
 def measure_certification(figures_dir: Path, results_root: Path, config: ModelConfig) -> dict:
@@ -714,16 +715,22 @@ def stated_rate_text(by: dict, stated: dict) -> str:
 
 
 def settings_said(stated: dict) -> str:
-    """Where each of mm's settings was chosen, with the isolation it flies."""
+    """Where each of mm's settings was chosen, with the isolation and the angular error it
+    flies."""
     lead = stated['isolation_lead']
     isolation = (f'its isolation over several blocks (`isolation_lead` {lead:g}, '
                  f'`isolation_blocks` {stated["isolation_blocks"]}) on `fdi_tune` itself'
                  if lead > 0 else 'its isolation the best fit of the first block that '
                  'rejects healthy (`isolation_lead` 0: nothing to choose)')
+    error = stated.get('angular_error', 0.0)
+    angular = (f'its gain on the angular accelerations (`angular_error` {error:g}) on '
+               '`fdi_tune_inertia` (loss and ramp runs with the mass and each inertia drawn '
+               'within 20 %, its own seeds)' if error > 0 else 'no gain on the angular '
+               'accelerations (`angular_error` 0)')
     return ('None of the settings was chosen on these runs: `mm`\'s false-alarm rate is '
             'stated (`false_alarm_rate`), its noise floors, model error and release were '
-            f'chosen by hand on hover runs like `fdi_tune`\'s, {isolation}, and `ekf`\'s '
-            'threshold on `fdi_mc` and `fdi_healthy` (above).')
+            f'chosen by hand on hover runs like `fdi_tune`\'s, {isolation}, {angular}, and '
+            '`ekf`\'s threshold on `fdi_mc` and `fdi_healthy` (above).')
 
 
 def render_certification(r: dict, drawn: set[str]) -> str:

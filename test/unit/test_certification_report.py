@@ -416,13 +416,25 @@ def test_the_stated_rate_is_the_certified_mm_s_and_a_run_s_time_after_the_warm_u
     assert stated_rate() == {'false_alarm_rate': settings['false_alarm_rate'],
                              'tested': healthy['set']['duration'] - settings['warmup'],
                              'isolation_lead': settings['isolation_lead'],
-                             'isolation_blocks': settings['isolation_blocks']}
+                             'isolation_blocks': settings['isolation_blocks'],
+                             'angular_error': settings['angular_error']}
 
 
 def test_the_page_says_where_mm_s_isolation_was_chosen_on_both_sides():
     led = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4})
     assert ('its isolation over several blocks (`isolation_lead` 0.5, `isolation_blocks` 4) '
             'on `fdi_tune` itself') in led, led
-    off = settings_said({'isolation_lead': 0.0, 'isolation_blocks': 4})
+    off = settings_said({'isolation_lead': 0.0, 'isolation_blocks': 4, 'angular_error': 0.0})
     assert 'its isolation the best fit of the first block that rejects healthy' in off, off
     assert 'fdi_tune` itself' not in off and 'isolation_blocks' not in off
+    assert 'its gain on the angular accelerations' not in off and 'no gain' in off
+
+
+def test_the_page_says_where_mm_s_angular_error_was_chosen_on_both_sides():
+    fitted = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4,
+                            'angular_error': 0.05})
+    assert ('its gain on the angular accelerations (`angular_error` 0.05) on '
+            '`fdi_tune_inertia`') in fitted, fitted
+    none = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4, 'angular_error': 0.0})
+    assert 'no gain on the angular accelerations (`angular_error` 0)' in none, none
+    assert 'fdi_tune_inertia' not in none

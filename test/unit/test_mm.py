@@ -13,7 +13,14 @@ from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.estimators.base import LOSS, STUCK
 from quad_ftc_ros.core.estimators.channels import FeedbackChannels
-from quad_ftc_ros.core.estimators.mm import healthy_threshold, MmParams, MultipleModel
+from quad_ftc_ros.core.estimators.mm import (
+    healthy_fit,
+    healthy_threshold,
+    hypothesis,
+    MmParams,
+    MultipleModel,
+    with_angular_gain,
+)
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import load_yaml
 from quad_ftc_ros.core.scenario import parse_scenario
@@ -158,6 +165,60 @@ def test_a_lead_never_reached_declares_the_leader_after_the_blocks_in_a_row():
     assert never.isolated == 1.0 and 0.5 < never.detection_time < 1.0, never
 
 
+# fdi_tune_inertia's run c0r25: rotor 1 at k = 0.51, no noise, gusts, the Table I delays x1.37,
+# the plant's roll and pitch inertias 15 % below the model's: the loss shows larger in the
+# angular accelerations than in the thrust, and without the angular gain a pair fits better
+# (rotor 3 declared beside rotor 1)
+INERTIA_RUN = {'duration': 5.0, 'seed': 241329730521837322,
+               'delays': {'x': 0.34, 'vx': 0.015, 'y': 0.48, 'vy': 0.015, 'z': 0.135,
+                          'vz': 0.015, 'roll': 0.06, 'roll_rate': 0.0, 'pitch': 0.06,
+                          'pitch_rate': 0.0, 'yaw': 0.005, 'yaw_rate': 0.0},
+               'disturbance': {'gust': {'std': [0.2, 0.2, 0.05], 'tau': 1.0}},
+               'plant': {'mass': 0.7065471419605743, 'inertia_x': 0.00626514642028185,
+                         'inertia_y': 0.006425498633915859,
+                         'inertia_z': 0.011802789131415864},
+               'faults': [{'rotor': 1, 'k': 0.5064120877363902, 'start': 2.0980475396779417}]}
+
+
+def inertia_run(**params):
+    record = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault_ekf.yaml'),
+              **INERTIA_RUN, 'estimator': {'name': 'mm', 'params': params}}
+    return result_fdi_metrics(simulate(parse_scenario(record, 'test'), CONFIG))
+
+
+def test_a_gain_on_the_angular_accelerations_keeps_an_inertia_error_from_a_second_rotor():
+    without = inertia_run(angular_error=0.0)
+    assert without.isolated == 0.0 and without.false_alarm, without
+    fitted = inertia_run()                                  # angular_error 0.05
+    assert fitted.isolated == 1.0 and not fitted.false_alarm, fitted
+    assert fitted.detection_time == without.detection_time <= 0.1
+
+
+def test_the_gains_prior_keeps_it_from_explaining_a_loss_away():
+    # the gain scales what the rotors are predicted to make, as a loss does once the
+    # controller has answered it: unbounded, it takes the loss for an inertia error
+    loose = result_fdi_metrics(run(faults=[{'rotor': 3, 'k': 0.6, 'start': 1.0}],
+                                   estimator={'name': 'mm', 'params': {'angular_error': 0.5}}))
+    assert loose.isolated == 0.0, loose
+    bounded = result_fdi_metrics(run(faults=[{'rotor': 3, 'k': 0.6, 'start': 1.0}]))
+    assert bounded.isolated == 1.0 and bounded.detection_time <= 0.1, bounded
+
+
+def test_the_healthy_fit_in_closed_form_is_the_least_squares_fit():
+    rng = np.random.default_rng(3)
+    y, jac = rng.standard_normal((6, 4)), rng.standard_normal((6, 4, 4))
+    full = np.ones((4, 6), dtype=bool)
+    for error in (0.0, 0.05):
+        wy, wj, wg, _ = (with_angular_gain(y, jac, jac, full, error) if error
+                         else (y, jac, jac, full))
+        want = [hypothesis(wy[n], wj[n], wg[n], (), ())[0] for n in range(6)]
+        np.testing.assert_allclose(healthy_fit(wy, wj), want, rtol=1e-12)
+    # the gain's column is the angular rows of sum J, its prior the fifth row
+    _, wj, _, wfull = with_angular_gain(y, jac, jac, full, 0.05)
+    np.testing.assert_allclose(wj[:, :3, 4], jac.sum(axis=2)[:, :3])
+    assert np.all(wj[:, 3, 4] == 0.0) and np.all(wj[:, 4, 4] == 20.0) and wfull.all()
+
+
 def test_nothing_is_declared_in_the_warmup():
     result = run(faults=[{'rotor': 3, 'k': 0.6, 'start': 0.0}])
     declared = np.flatnonzero(result.fault_decision[:, 2])
@@ -265,7 +326,8 @@ def test_a_gap_in_the_feedback_is_passed_over_not_waited_for():
 @pytest.mark.parametrize('key, value', [('false_alarm_rate', 0.0), ('block', 0.0),
                                         ('memory', 0.0), ('release_level', 0.0),
                                         ('release_blocks', 0), ('kind_ratio', 0.5),
-                                        ('isolation_lead', -0.1), ('isolation_blocks', 0)])
+                                        ('isolation_lead', -0.1), ('isolation_blocks', 0),
+                                        ('angular_error', -0.1), ('angular_error', 1.5)])
 def test_bad_parameters_are_refused_where_the_scenario_is_read(key, value):
     record = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault.yaml'),
               'estimator': {'name': 'mm', 'params': {key: value}}}

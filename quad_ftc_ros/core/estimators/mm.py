@@ -9,7 +9,12 @@ velocity change over the block, so its noise does not grow with the block's leng
 
 Hypotheses, each with a common-mode factor c on every rotor (a heavier vehicle, a sagging
 battery, a thrust curve off: not a rotor fault): healthy (r = c ΣJ), loss of rotor i (r = c ΣJ +
-d_i J_i), loss of rotors i and j together. Each block is a test of them on its own residuals,
+d_i J_i), loss of rotors i and j together; and, with ``angular_error`` above 0, in each a gain
+g on the angular accelerations the rotors' thrusts are predicted to make (the inertias, the
+arms or the drag off the vehicle description), its prior g ~ N(0, angular_error^2) one more
+row of each block, so the test's degrees of freedom stay the channels less c (unbounded, the
+gain would take a loss the controller has answered for an inertia error). Each block is a
+test of them on its own residuals,
 whitened by a noise estimated from the data as the run goes (the difference of consecutive
 blocks, which a steady fault cancels; never below the floors): the generalized likelihood
 ratio of healthy against the whole bank is the healthy fit's whitened residual, chi-square
@@ -49,6 +54,7 @@ from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.vehicle import VehicleParams
 
 PAIRS = tuple(itertools.combinations(range(4), 2))
+ANGULAR = np.array([1.0, 1.0, 1.0, 0.0])    # the channels of angular accelerations
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,6 +89,10 @@ class MmParams:
                                   'best of the first rejected block [1]', low=0.0)
     isolation_blocks: int = param(4, 'rejected blocks in a row after which the leading rotor '
                                   'is declared however small its lead', low=1, high=100)
+    angular_error: float = param(0.05, 'how far the angular accelerations the rotors make may '
+                                 'be off the model\'s, as a share (its inertias, arms or '
+                                 'drag off): the prior std of a gain on them that every '
+                                 'hypothesis fits; 0: none [1]', low=0.0, high=1.0)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""
@@ -274,16 +284,15 @@ class MultipleModel(FeedbackBatch):
         y = (y * scale).T                                         # (n, 4)
         jac = self.block_j[slot, :, :, cols] * scale.T[:, :, None]    # (n, 4 channels, 4)
         by_thrust = self.block_g[slot, :, :, cols] * scale.T[:, :, None]
-        # healthy: a common mode on every rotor, for all at once
-        common = jac.sum(axis=2)
-        normal = np.sum(common ** 2, axis=1)
-        c = np.sum(common * y, axis=1) / np.where(normal > 0.0, normal, 1.0)
-        healthy = np.sum((y - common * c[:, None]) ** 2, axis=1)
         warm = self.tested[cols] > self.warmup_blocks
         declared = np.count_nonzero(self.decision[:, cols], axis=0)
         # the level of each vehicle's test: its channels less the common mode and the
-        # declared rotors' parameters
+        # declared rotors' parameters (the angular gain brings its prior's row with it)
         threshold = healthy_threshold(self.alpha_block, full.sum(axis=0) - 1 - declared, dof)
+        if self.params.angular_error > 0.0:
+            y, jac, by_thrust, full = with_angular_gain(y, jac, by_thrust, full,
+                                                        self.params.angular_error)
+        healthy = healthy_fit(y, jac)
         alone = (declared > 0) | (warm & (healthy > threshold))
         calm = cols[~alone]
         self.k_hat[:, calm], self.std[:, calm], self.stuck[:, calm] = 1.0, 0.0, np.nan
@@ -334,7 +343,7 @@ class MultipleModel(FeedbackBatch):
                 rss, theta, _ = hypothesis(*rows, pair, stuck)
                 # two losses, each rotor making less: equal losses of two opposite rotors
                 # fit as well as a common loss with the other two making more
-                if np.all(theta[1:] < 0.0):
+                if np.all(theta[1:3] < 0.0):
                     pairs[pair] = baseline - rss
             best = max(pairs, key=pairs.get, default=None)
             if best is not None and pairs[best] - gain[single] > self.pair_level:
@@ -417,12 +426,49 @@ class MultipleModel(FeedbackBatch):
             self._stuck(b, i, float(stuck[1]))
 
 
+def with_angular_gain(y: np.ndarray, jac: np.ndarray, by_thrust: np.ndarray, full: np.ndarray,
+                      error: float) -> tuple[np.ndarray, ...]:
+    """A block's whitened sums (n, 4), J (n, 4, 4), G (n, 4, 4) and rows used (4, n) with the
+    angular gain: a fifth column of J, the angular rows of sum J (what the rotors' thrusts
+    are predicted to make of the angular accelerations), and a fifth row, its prior
+    (g / error ~ N(0, 1)), which every vehicle uses."""
+    n = len(y)
+    gain = jac.sum(axis=2) * ANGULAR
+    prior = np.zeros((n, 1, 5))
+    prior[:, 0, 4] = 1.0 / error
+    jac = np.concatenate([np.concatenate([jac, gain[:, :, None]], axis=2), prior], axis=1)
+    return (np.concatenate([y, np.zeros((n, 1))], axis=1), jac,
+            np.concatenate([by_thrust, np.zeros((n, 1, 4))], axis=1),
+            np.concatenate([full, np.ones((1, n), dtype=bool)]))
+
+
+def healthy_fit(y: np.ndarray, jac: np.ndarray) -> np.ndarray:
+    """The healthy hypothesis's whitened residual sum of squares of each vehicle (y (n, R),
+    J (n, R, 4) or, with the angular gain, (n, R, 5)): a common mode on every rotor, and
+    the gain, fitted in closed form for all at once."""
+    common = jac[:, :, :4].sum(axis=2)
+    aa, ay = np.sum(common ** 2, axis=1), np.sum(common * y, axis=1)
+    if jac.shape[2] == 4:
+        c = ay / np.where(aa > 0.0, aa, 1.0)
+        return np.sum((y - common * c[:, None]) ** 2, axis=1)
+    gain = jac[:, :, 4]
+    ab, bb, by = (np.sum(common * gain, axis=1), np.sum(gain ** 2, axis=1),
+                  np.sum(gain * y, axis=1))
+    # (bb > 0: the prior's row; the determinant > 0 with a common mode, which that row lacks)
+    det = np.where(aa > 0.0, aa * bb - ab ** 2, 1.0)
+    c = np.where(aa > 0.0, (bb * ay - ab * by) / det, 0.0)
+    g = np.where(aa > 0.0, (aa * by - ab * ay) / det, by / bb)
+    return np.sum((y - common * c[:, None] - gain * g[:, None]) ** 2, axis=1)
+
+
 def hypothesis(y: np.ndarray, J: np.ndarray, G: np.ndarray, losses: tuple[int, ...],
                stuck: tuple[int, ...]) -> tuple[float, np.ndarray, np.ndarray]:
     """The fit of whitened residuals ``y`` (R,) with a common mode on every rotor not stuck,
-    a loss d_i on each of ``losses`` (columns J_i: r = c sum J + d_i J_i) and a thrust s_i of
+    a loss d_i on each of ``losses`` (columns J_i: r = c sum J + d_i J_i), a thrust s_i of
     its own on each of ``stuck`` (r + J_i = s_i G_i: the healthy prediction's share of rotor
-    i taken out); parameters (c, d..., s...)."""
+    i taken out) and, where J has a fifth column, the angular gain g; parameters (c, d...,
+    s..., g)."""
     free = [j for j in range(4) if j not in stuck]
-    columns = [J[:, free].sum(axis=1, keepdims=True), J[:, list(losses)], G[:, list(stuck)]]
+    columns = [J[:, free].sum(axis=1, keepdims=True), J[:, list(losses)], G[:, list(stuck)],
+               J[:, 4:]]
     return fit(y + J[:, list(stuck)].sum(axis=1), np.hstack(columns))
