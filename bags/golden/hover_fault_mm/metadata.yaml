@@ -31,15 +31,15 @@ rosbag2_bagfile_information:
       "lam": 2.0, "switch_gain": 4.0}}}, "delays": {"pitch": 0.0, "pitch_rate": 0.0,
       "roll": 0.0, "roll_rate": 0.0, "vx": 0.0, "vy": 0.0, "vz": 0.0, "x": 0.0, "y":
       0.0, "yaw": 0.0, "yaw_rate": 0.0, "z": 0.0}, "duration": 20.0, "estimator":
-      {"name": "mm", "params": {"block": 0.05, "false_alarm_rate": 0.001, "isolation_blocks":
-      4, "isolation_lead": 0.5, "kind_margin": 10.0, "kind_ratio": 4.0, "memory":
-      0.5, "model_error": 0.2, "noise_memory": 2.0, "rate_noise_floor": 0.002, "release_blocks":
-      2, "release_level": 0.1, "velocity_noise_floor": 0.004, "warmup": 0.5}}, "faults":
-      [{"end": null, "k": 0.7, "rotor": 1, "start": 1.0}], "initial_state": {"pitch":
-      0.0, "pitch_rate": 0.0, "roll": 0.0, "roll_rate": 0.0, "vx": 0.0, "vy": 0.0,
-      "vz": 0.0, "x": 0.0, "y": 0.0, "yaw": 0.0, "yaw_rate": 0.0, "z": 0.0}, "name":
-      "hover_fault_mm", "reference": {"x": 0.0, "y": 0.0, "yaw": 0.0, "z": 0.0}, "source":
-      "/work/main/msg_configs/scenarios/hover_fault_mm.yaml"}'
+      {"name": "mm", "params": {"angular_error": 0.05, "block": 0.05, "false_alarm_rate":
+      0.001, "isolation_blocks": 4, "isolation_lead": 0.5, "kind_margin": 10.0, "kind_ratio":
+      4.0, "memory": 0.5, "model_error": 0.2, "noise_memory": 2.0, "rate_noise_floor":
+      0.002, "release_blocks": 2, "release_level": 0.1, "velocity_noise_floor": 0.004,
+      "warmup": 0.5}}, "faults": [{"end": null, "k": 0.7, "rotor": 1, "start": 1.0}],
+      "initial_state": {"pitch": 0.0, "pitch_rate": 0.0, "roll": 0.0, "roll_rate":
+      0.0, "vx": 0.0, "vy": 0.0, "vz": 0.0, "x": 0.0, "y": 0.0, "yaw": 0.0, "yaw_rate":
+      0.0, "z": 0.0}, "name": "hover_fault_mm", "reference": {"x": 0.0, "y": 0.0,
+      "yaw": 0.0, "z": 0.0}, "source": "/work/main/msg_configs/scenarios/hover_fault_mm.yaml"}'
     quad_ftc_ros.vehicle: '{"arm_length": 0.23, "command": "newtons", "curve_cr":
       0.0, "curve_wb": 0.0, "drag_coeff": 7.5e-07, "gravity": 9.81, "inertia_x": 0.0075,
       "inertia_y": 0.0075, "inertia_z": 0.013, "mass": 0.65, "max_thrust": 2.54, "motor_time_constant":
