@@ -433,10 +433,10 @@ def with_angular_gain(y: np.ndarray, jac: np.ndarray, by_thrust: np.ndarray, ful
     are predicted to make of the angular accelerations), and a fifth row, its prior
     (g / error ~ N(0, 1)), which every vehicle uses."""
     n = len(y)
-    gain = jac.sum(axis=2) * ANGULAR
+    angular = jac.sum(axis=2) * ANGULAR
     prior = np.zeros((n, 1, 5))
     prior[:, 0, 4] = 1.0 / error
-    jac = np.concatenate([np.concatenate([jac, gain[:, :, None]], axis=2), prior], axis=1)
+    jac = np.concatenate([np.concatenate([jac, angular[:, :, None]], axis=2), prior], axis=1)
     return (np.concatenate([y, np.zeros((n, 1))], axis=1), jac,
             np.concatenate([by_thrust, np.zeros((n, 1, 4))], axis=1),
             np.concatenate([full, np.ones((1, n), dtype=bool)]))
@@ -451,14 +451,14 @@ def healthy_fit(y: np.ndarray, jac: np.ndarray) -> np.ndarray:
     if jac.shape[2] == 4:
         c = ay / np.where(aa > 0.0, aa, 1.0)
         return np.sum((y - common * c[:, None]) ** 2, axis=1)
-    gain = jac[:, :, 4]
-    ab, bb, by = (np.sum(common * gain, axis=1), np.sum(gain ** 2, axis=1),
-                  np.sum(gain * y, axis=1))
+    angular = jac[:, :, 4]
+    ab, bb, by = (np.sum(common * angular, axis=1), np.sum(angular ** 2, axis=1),
+                  np.sum(angular * y, axis=1))
     # (bb > 0: the prior's row; the determinant > 0 with a common mode, which that row lacks)
     det = np.where(aa > 0.0, aa * bb - ab ** 2, 1.0)
     c = np.where(aa > 0.0, (bb * ay - ab * by) / det, 0.0)
     g = np.where(aa > 0.0, (aa * by - ab * ay) / det, by / bb)
-    return np.sum((y - common * c[:, None] - gain * g[:, None]) ** 2, axis=1)
+    return np.sum((y - common * c[:, None] - angular * g[:, None]) ** 2, axis=1)
 
 
 def hypothesis(y: np.ndarray, J: np.ndarray, G: np.ndarray, losses: tuple[int, ...],
