@@ -722,7 +722,7 @@ def settings_said(stated: dict) -> str:
                  f'`isolation_blocks` {stated["isolation_blocks"]}) on `fdi_tune` itself'
                  if lead > 0 else 'its isolation the best fit of the first block that '
                  'rejects healthy (`isolation_lead` 0: nothing to choose)')
-    error = stated.get('angular_error', 0.0)
+    error = stated['angular_error']
     angular = (f'its gain on the angular accelerations (`angular_error` {error:g}) on '
                '`fdi_tune_inertia` (loss and ramp runs with the mass and each inertia drawn '
                'within 20 %, its own seeds)' if error > 0 else 'no gain on the angular '

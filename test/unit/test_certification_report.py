@@ -147,7 +147,8 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
                                  'laws': {}, 'stuck_case': CASE,
                                  'inertias': inertias({'1.000': 1.0}),
                                  'stated': {'false_alarm_rate': 1e-3, 'tested': 4.5,
-                                            'isolation_lead': 0.5, 'isolation_blocks': 4}},
+                                            'isolation_lead': 0.5, 'isolation_blocks': 4,
+                                            'angular_error': 0.05}},
                                  set())
     assert '`mm` meets 9 of 9 targets and `ekf` 7.**' in text
     assert 'Not met by `mm`' not in text
@@ -158,7 +159,8 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
                                  'laws': {}, 'stuck_case': CASE,
                                  'inertias': inertias({'1.000': 1.0}),
                                  'stated': {'false_alarm_rate': 1e-3, 'tested': 4.5,
-                                            'isolation_lead': 0.5, 'isolation_blocks': 4}},
+                                            'isolation_lead': 0.5, 'isolation_blocks': 4,
+                                            'angular_error': 0.05}},
                                  set())
     assert '`mm` meets 8 of 9 targets' in text and 'Not met by `mm`: loss k <= 0.8' in text
     assert 'took 12.5 min on 2 workers, over the 10 min asked' in text
@@ -421,7 +423,7 @@ def test_the_stated_rate_is_the_certified_mm_s_and_a_run_s_time_after_the_warm_u
 
 
 def test_the_page_says_where_mm_s_isolation_was_chosen_on_both_sides():
-    led = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4})
+    led = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4, 'angular_error': 0.05})
     assert ('its isolation over several blocks (`isolation_lead` 0.5, `isolation_blocks` 4) '
             'on `fdi_tune` itself') in led, led
     off = settings_said({'isolation_lead': 0.0, 'isolation_blocks': 4, 'angular_error': 0.0})

@@ -14,9 +14,9 @@ g on the angular accelerations the rotors' thrusts are predicted to make (the in
 arms or the drag off the vehicle description), its prior g ~ N(0, angular_error^2) one more
 row of each block, so the test's degrees of freedom stay the channels less c (unbounded, the
 gain would take a loss the controller has answered for an inertia error). Each block is a
-test of them on its own residuals,
-whitened by a noise estimated from the data as the run goes (the difference of consecutive
-blocks, which a steady fault cancels; never below the floors): the generalized likelihood
+test of them on its own residuals, whitened by a noise estimated from the data as the run
+goes (the difference of consecutive blocks, which a steady fault cancels; never below the
+floors): the generalized likelihood
 ratio of healthy against the whole bank is the healthy fit's whitened residual, chi-square
 with (channels - 1) degrees of freedom (F-distributed for a noise estimated from few blocks),
 since every fault of the bank lies in the span of the channels; the threshold is its
@@ -48,13 +48,14 @@ import numpy as np
 from scipy import stats
 
 from quad_ftc_ros.core.estimators.base import FaultEstimate, HEALTHY, LOSS, STUCK
-from quad_ftc_ros.core.estimators.channels import FeedbackBatch, NO_STEP
+from quad_ftc_ros.core.estimators.channels import CHANNELS, FeedbackBatch, NO_STEP, VERTICAL
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import param
 from quad_ftc_ros.core.vehicle import VehicleParams
 
 PAIRS = tuple(itertools.combinations(range(4), 2))
-ANGULAR = np.array([1.0, 1.0, 1.0, 0.0])    # the channels of angular accelerations
+# the channels of angular accelerations (all but the vertical one), as a row mask
+ANGULAR = (np.arange(len(CHANNELS)) != VERTICAL).astype(float)
 
 
 @dataclasses.dataclass(frozen=True)
