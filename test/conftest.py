@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 import signal
@@ -55,6 +56,32 @@ def no_idle_cluster():
     from quad_ftc_ros.evaluation.executor import close_local_clusters
 
     close_local_clusters()
+
+
+@contextlib.contextmanager
+def own_shm_removed():
+    """Remove, on leaving, the Fast DDS files in /dev/shm made or touched inside the block
+    that no live process uses: what a process killed with SIGKILL there (a node, a recorder,
+    a campaign's workers) left behind. The files of processes that were not the block's are
+    left alone."""
+    from quad_ftc_ros.ros.run.shm import fastdds_files, zombie_files
+
+    before, started = fastdds_files(), time.time()
+    yield
+    for path in zombie_files(min_age=0.0) if fastdds_files() else []:
+        try:
+            if path.name not in before or path.stat().st_mtime >= started:
+                path.unlink()
+        except FileNotFoundError:
+            continue
+
+
+@pytest.fixture(autouse=True)
+def no_shm_left_by_kills():
+    """A later run's start-up sweep finds nothing a test's kills left, so it has nothing to
+    report. The tests of quad-ftc's own cleanup look for leftovers before this runs."""
+    with own_shm_removed():
+        yield
 
 
 @pytest.fixture(scope='session')

@@ -28,6 +28,7 @@ from quad_ftc_ros.ros.run.processes import COMPOSED
 from quad_ftc_ros.ros.run.shm import zombie_files
 from quad_ftc_ros.ros.topics import PER_STEP_TOPICS
 from test.conftest import (
+    own_shm_removed,
     parameter_client,
     processes_on_domain,
     REPO,
@@ -477,6 +478,26 @@ pub.wait_for_all_acked(); print('fed', flush=True)
     assert done.returncode == 0, done.stderr
     assert len(read_bag(bag)['/quad/odom']) == 300         # everything up to the last flush
     assert 'Complete:     no' in describe(bag)
+
+
+def test_the_files_a_node_killed_in_a_test_leaves_are_removed_when_the_test_ends(tmp_path,
+                                                                               start_node):
+    with own_shm_removed():
+        recorder = start_node(MODULES['recorder'], {'bag_path': str(tmp_path / 'bag'),
+                                                    'topics': ['/quad/odom'],
+                                                    'types': ['nav_msgs/msg/Odometry']})
+        watch = ShmWatch([recorder.proc.pid])
+        deadline = time.monotonic() + 60
+        while not watch.seen:
+            assert time.monotonic() < deadline and recorder.proc.poll() is None, \
+                recorder.output()
+            time.sleep(0.05)
+        time.sleep(0.5)                        # its segments and port files all mapped
+        os.kill(recorder.proc.pid, signal.SIGKILL)
+        recorder.proc.wait()
+        left = watch.leftovers()
+        assert left, watch.seen                # the kill left files behind
+    assert [name for name in left if (Path('/dev/shm') / name).exists()] == []
 
 
 # --- the bag folder, before any node starts ------------------------------------------------
