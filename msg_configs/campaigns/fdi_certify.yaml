@@ -8,10 +8,10 @@ description: >
   Table I delays scaled from 0 to 2, gusts or none, and the plant's mass and inertias up to 20 %
   off the model either way. Healthy runs are fdi_certify_healthy's, stuck rotors
   fdi_certify_stuck's; every draw's seeds differ from fdi_tune's and
-  fdi_tune_inertia's. Two draws of the three were flown, and their misses looked at, before
+  fdi_tune_inertia's. Three draws of the four were flown, and their misses looked at, before
   a setting was chosen: seeds 3201 to 3203 before mm's isolation over several blocks was
-  chosen on fdi_tune, 3211 to 3213 before its angular error was chosen on fdi_tune_inertia;
-  these runs are a third draw.
+  chosen on fdi_tune, 3211 to 3213 before its angular error was chosen on fdi_tune_inertia,
+  3221 to 3223 before its coupling error was chosen there; these runs are a fourth draw.
 base: hover_fault_ekf
 set:
   duration: 5.0
@@ -36,7 +36,7 @@ grid:
                pitch: 0.008, yaw: 0.008, roll_rate: 0.04, pitch_rate: 0.04, yaw_rate: 0.04}}
 random:
   n: 330
-  seed: 3221
+  seed: 3231
   vary:
     faults.0.rotor: {choice: [1, 2, 3]}       # rotor 4 fails as the second of a pair
     faults.*.start: {uniform: [1.5, 2.5]}      # both rotors of a pair at one instant

@@ -23,7 +23,7 @@ grid:
                pitch: 0.008, yaw: 0.008, roll_rate: 0.04, pitch_rate: 0.04, yaw_rate: 0.04}}
 random:
   n: 320
-  seed: 3222
+  seed: 3232
   vary:
     plant.mass: {uniform: [0.52, 0.78]}        # the model: 0.65 kg, 7.5e-3, 7.5e-3, 1.3e-2 kg m^2
     plant.inertia_x: {uniform: [0.006, 0.009]}

@@ -25,7 +25,7 @@ grid:
                pitch: 0.008, yaw: 0.008, roll_rate: 0.04, pitch_rate: 0.04, yaw_rate: 0.04}}
 random:
   n: 380
-  seed: 3223
+  seed: 3233
   vary:
     faults.0.rotor: {choice: [1, 2, 3, 4]}
     faults.0.start: {uniform: [1.5, 2.5]}

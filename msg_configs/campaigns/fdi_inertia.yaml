@@ -4,8 +4,8 @@ description: >
   effectiveness (a random rotor of 1..3 at a random time, 1.5 to 2.5 s, and k, 0.5 to 0.8) at
   noise level 0, without gusts, the Table I delays, the plant's mass up to 20 % off the model
   either way and its three inertias scaled together from 0.8 to 1.2 of the model's; its own
-  seeds (a first draw, seed 3301, was looked at before mm's angular error was chosen: these
-  runs are a second).
+  seeds (a first draw, seed 3301, was looked at before mm's angular error was chosen, a
+  second, 3311, before its coupling error was: these runs are a third).
 base: hover_fault_ekf
 set:
   duration: 5.0
@@ -26,7 +26,7 @@ grid:
     - {inertia_x: 0.009, inertia_y: 0.009, inertia_z: 0.0156}
 random:
   n: 60
-  seed: 3311
+  seed: 3321
   vary:
     faults.0.rotor: {choice: [1, 2, 3]}
     faults.*.start: {uniform: [1.5, 2.5]}

@@ -15,3 +15,4 @@ kind_ratio: 4.0             # ... and leave at most 1/kind_ratio of a loss's res
 isolation_lead: 0.5         # pair levels the first rotor's summed fit must lead the next by; 0: the first block's best
 isolation_blocks: 4         # ... at most this many rejected blocks in a row, then the leader
 angular_error: 0.05         # prior std of a gain on the angular accelerations the rotors make (inertias off); 0: none
+coupling_error: 0.3          # prior std of a correction to each inertia coupling coefficient ((Iy - Iz) / Ix, ...); 0: none

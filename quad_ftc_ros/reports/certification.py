@@ -362,7 +362,7 @@ def inertia_isolation(results_root: Path, config: ModelConfig) -> dict:
 def stated_rate() -> dict:
     """mm's stated false-alarm rate [1/s] as fdi_certify_healthy flies it, the healthy
     flight one of its runs tests [s] (the run's duration less the warm-up), and the
-    isolation settings and the angular error it flies."""
+    isolation settings and the model errors it flies."""
     campaign = with_estimator(load_campaign(CERTIFY[1]), 'mm')
     scenario = campaign.scenario(campaign.runs()[0])
     params = scenario.estimator.params
@@ -370,7 +370,8 @@ def stated_rate() -> dict:
             'tested': scenario.duration - params.warmup,
             'isolation_lead': params.isolation_lead,
             'isolation_blocks': params.isolation_blocks,
-            'angular_error': params.angular_error}
+            'angular_error': params.angular_error,
+            'coupling_error': params.coupling_error}
 
 
 def measure_certification(figures_dir: Path, results_root: Path, config: ModelConfig) -> dict:
@@ -715,7 +716,7 @@ def stated_rate_text(by: dict, stated: dict) -> str:
 
 
 def settings_said(stated: dict) -> str:
-    """Where each of mm's settings was chosen, with the isolation and the angular error it
+    """Where each of mm's settings was chosen, with the isolation and the model errors it
     flies."""
     lead = stated['isolation_lead']
     isolation = (f'its isolation over several blocks (`isolation_lead` {lead:g}, '
@@ -727,10 +728,14 @@ def settings_said(stated: dict) -> str:
                '`fdi_tune_inertia` (loss and ramp runs with the mass and each inertia drawn '
                'within 20 %, its own seeds)' if error > 0 else 'no gain on the angular '
                'accelerations (`angular_error` 0)')
+    coupling = stated['coupling_error']
+    coupled = (f'its correction of the inertias\' coupling (`coupling_error` {coupling:g}) on '
+               '`fdi_tune_inertia` too' if coupling > 0 else 'no correction of the inertias\' '
+               'coupling (`coupling_error` 0)')
     return ('None of the settings was chosen on these runs: `mm`\'s false-alarm rate is '
             'stated (`false_alarm_rate`), its noise floors, model error and release were '
-            f'chosen by hand on hover runs like `fdi_tune`\'s, {isolation}, {angular}, and '
-            '`ekf`\'s threshold on `fdi_mc` and `fdi_healthy` (above).')
+            f'chosen by hand on hover runs like `fdi_tune`\'s, {isolation}, {angular}, '
+            f'{coupled}, and `ekf`\'s threshold on `fdi_mc` and `fdi_healthy` (above).')
 
 
 def render_certification(r: dict, drawn: set[str]) -> str:

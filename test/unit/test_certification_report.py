@@ -148,7 +148,7 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
                                  'inertias': inertias({'1.000': 1.0}),
                                  'stated': {'false_alarm_rate': 1e-3, 'tested': 4.5,
                                             'isolation_lead': 0.5, 'isolation_blocks': 4,
-                                            'angular_error': 0.05}},
+                                            'angular_error': 0.05, 'coupling_error': 0.3}},
                                  set())
     assert '`mm` meets 9 of 9 targets and `ekf` 7.**' in text
     assert 'Not met by `mm`' not in text
@@ -160,7 +160,7 @@ def test_the_verdict_counts_the_targets_met_and_names_the_missed():
                                  'inertias': inertias({'1.000': 1.0}),
                                  'stated': {'false_alarm_rate': 1e-3, 'tested': 4.5,
                                             'isolation_lead': 0.5, 'isolation_blocks': 4,
-                                            'angular_error': 0.05}},
+                                            'angular_error': 0.05, 'coupling_error': 0.3}},
                                  set())
     assert '`mm` meets 8 of 9 targets' in text and 'Not met by `mm`: loss k <= 0.8' in text
     assert 'took 12.5 min on 2 workers, over the 10 min asked' in text
@@ -419,14 +419,17 @@ def test_the_stated_rate_is_the_certified_mm_s_and_a_run_s_time_after_the_warm_u
                              'tested': healthy['set']['duration'] - settings['warmup'],
                              'isolation_lead': settings['isolation_lead'],
                              'isolation_blocks': settings['isolation_blocks'],
-                             'angular_error': settings['angular_error']}
+                             'angular_error': settings['angular_error'],
+                             'coupling_error': settings['coupling_error']}
 
 
 def test_the_page_says_where_mm_s_isolation_was_chosen_on_both_sides():
-    led = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4, 'angular_error': 0.05})
+    led = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4, 'angular_error': 0.05,
+                         'coupling_error': 0.3})
     assert ('its isolation over several blocks (`isolation_lead` 0.5, `isolation_blocks` 4) '
             'on `fdi_tune` itself') in led, led
-    off = settings_said({'isolation_lead': 0.0, 'isolation_blocks': 4, 'angular_error': 0.0})
+    off = settings_said({'isolation_lead': 0.0, 'isolation_blocks': 4, 'angular_error': 0.0,
+                         'coupling_error': 0.0})
     assert 'its isolation the best fit of the first block that rejects healthy' in off, off
     assert 'fdi_tune` itself' not in off and 'isolation_blocks' not in off
     assert 'its gain on the angular accelerations' not in off and 'no gain' in off
@@ -434,9 +437,27 @@ def test_the_page_says_where_mm_s_isolation_was_chosen_on_both_sides():
 
 def test_the_page_says_where_mm_s_angular_error_was_chosen_on_both_sides():
     fitted = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4,
-                            'angular_error': 0.05})
+                            'angular_error': 0.05, 'coupling_error': 0.3})
     assert ('its gain on the angular accelerations (`angular_error` 0.05) on '
             '`fdi_tune_inertia`') in fitted, fitted
-    none = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4, 'angular_error': 0.0})
+    none = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4, 'angular_error': 0.0,
+                          'coupling_error': 0.0})
     assert 'no gain on the angular accelerations (`angular_error` 0)' in none, none
-    assert 'fdi_tune_inertia' not in none
+    assert 'fdi_tune_inertia` (loss' not in none
+
+
+def test_the_page_says_where_mm_s_coupling_error_was_chosen_on_both_sides():
+    fitted = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4,
+                            'angular_error': 0.05, 'coupling_error': 0.3})
+    assert ('its correction of the inertias\' coupling (`coupling_error` 0.3) on '
+            '`fdi_tune_inertia` too') in fitted, fitted
+    none = settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4,
+                          'angular_error': 0.05, 'coupling_error': 0.0})
+    assert 'no correction of the inertias\' coupling (`coupling_error` 0)' in none, none
+    assert '`fdi_tune_inertia` too' not in none
+    try:
+        settings_said({'isolation_lead': 0.5, 'isolation_blocks': 4, 'angular_error': 0.05})
+    except KeyError as missing:
+        assert 'coupling_error' in str(missing)
+    else:
+        raise AssertionError('a settings record without coupling_error was read as 0')

@@ -5,6 +5,7 @@ loss, warm-up, release, kinds), each on the side it must hold and the side it mu
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -14,12 +15,14 @@ from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.estimators.base import LOSS, STUCK
 from quad_ftc_ros.core.estimators.channels import FeedbackChannels
 from quad_ftc_ros.core.estimators.mm import (
+    coupling_columns,
+    gain_column,
     healthy_fit,
     healthy_threshold,
     hypothesis,
     MmParams,
     MultipleModel,
-    with_angular_gain,
+    with_priors,
 )
 from quad_ftc_ros.core.model import STATE_NAMES
 from quad_ftc_ros.core.params import load_yaml
@@ -187,9 +190,9 @@ def inertia_run(**params):
 
 
 def test_a_gain_on_the_angular_accelerations_keeps_an_inertia_error_from_a_second_rotor():
-    without = inertia_run(angular_error=0.0)
+    without = inertia_run(angular_error=0.0, coupling_error=0.0)
     assert without.isolated == 0.0 and without.false_alarm, without
-    fitted = inertia_run()                                  # angular_error 0.05
+    fitted = inertia_run(coupling_error=0.0)                # angular_error 0.05
     assert fitted.isolated == 1.0 and not fitted.false_alarm, fitted
     assert fitted.detection_time == without.detection_time <= 0.1
 
@@ -204,19 +207,70 @@ def test_the_gains_prior_keeps_it_from_explaining_a_loss_away():
     assert bounded.isolated == 1.0 and bounded.detection_time <= 0.1, bounded
 
 
+# fdi_tune_inertia's run c0r15: rotor 1 at k = 0.53, no noise, gusts, the Table I delays
+# x0.46, the plant 4 % heavier and its inertias 12 % (roll), 10 % (pitch) and 9 % (yaw) below
+# the model's. The active law gives up the yaw, the vehicle spins up to 7 rad/s, and without
+# the coupling's correction the inertias' wrong coupling of the rates is read, 1.9 s after the
+# onset, as a loss of rotor 4 beside rotor 1
+SPINNING_RUN = {'duration': 5.0, 'seed': 9100293855517751183,
+                'delays': {'x': 0.115, 'vx': 0.005, 'y': 0.16, 'vy': 0.005, 'z': 0.045,
+                           'vz': 0.005, 'roll': 0.02, 'roll_rate': 0.0, 'pitch': 0.02,
+                           'pitch_rate': 0.0, 'yaw': 0.0, 'yaw_rate': 0.0},
+                'disturbance': {'gust': {'std': [0.2, 0.2, 0.05], 'tau': 1.0}},
+                'plant': {'mass': 0.7437450817483259, 'inertia_x': 0.006616797049048698,
+                          'inertia_y': 0.008285431151554227,
+                          'inertia_z': 0.011856846471991492},
+                'faults': [{'rotor': 1, 'k': 0.5321887380217138, 'start': 2.2978129145041595}]}
+
+
+def test_a_correction_of_the_inertias_coupling_keeps_a_spinning_vehicle_from_a_second_rotor():
+    record = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault_ekf.yaml'),
+              **SPINNING_RUN}
+
+    def flown(**params):
+        return result_fdi_metrics(simulate(parse_scenario(
+            {**record, 'estimator': {'name': 'mm', 'params': params}}, 'test'), CONFIG))
+    without = flown(coupling_error=0.0)
+    assert without.isolated == 0.0 and without.false_alarm, without
+    corrected = flown()                                     # coupling_error 0.3
+    assert corrected.isolated == 1.0 and not corrected.false_alarm, corrected
+    assert corrected.detection_time == without.detection_time <= 0.1
+
+
+def test_the_couplings_prior_keeps_it_from_explaining_a_loss_away():
+    # loosened, the correction takes up what the loss makes of the rates once the vehicle
+    # turns: INERTIA_RUN's loss is then never declared
+    loose = inertia_run(coupling_error=5.0)
+    assert loose.detection_time == math.inf, loose
+    bounded = inertia_run()
+    assert bounded.isolated == 1.0 and bounded.detection_time <= 0.1, bounded
+
+
 def test_the_healthy_fit_in_closed_form_is_the_least_squares_fit():
     rng = np.random.default_rng(3)
     y, jac = rng.standard_normal((6, 4)), rng.standard_normal((6, 4, 4))
     full = np.ones((4, 6), dtype=bool)
-    for error in (0.0, 0.05):
-        wy, wj, wg, _ = (with_angular_gain(y, jac, jac, full, error) if error
-                         else (y, jac, jac, full))
+    products = rng.standard_normal((6, 4))
+    for angular, coupling in ((0.0, 0.0), (0.05, 0.0), (0.05, 0.3), (0.0, 0.3)):
+        wy, wj, wg, wfull = y, jac, jac, full
+        if angular:
+            wy, wj, wg, wfull = with_priors(wy, wj, wg, wfull, gain_column(wj), angular)
+        if coupling:
+            wy, wj, wg, wfull = with_priors(wy, wj, wg, wfull,
+                                            coupling_columns(products, wy.shape[1]), coupling)
         want = [hypothesis(wy[n], wj[n], wg[n], (), ())[0] for n in range(6)]
         np.testing.assert_allclose(healthy_fit(wy, wj), want, rtol=1e-12)
     # the gain's column is the angular rows of sum J, its prior the fifth row
-    _, wj, _, wfull = with_angular_gain(y, jac, jac, full, 0.05)
+    _, wj, _, wfull = with_priors(y, jac, jac, full, gain_column(jac), 0.05)
     np.testing.assert_allclose(wj[:, :3, 4], jac.sum(axis=2)[:, :3])
     assert np.all(wj[:, 3, 4] == 0.0) and np.all(wj[:, 4, 4] == 20.0) and wfull.all()
+    # each coupling correction's column is its channel's rate products on its own row, after
+    # the gain's prior row; its prior the row after
+    _, wj, _, wfull = with_priors(*with_priors(y, jac, jac, full, gain_column(jac), 0.05),
+                                  coupling_columns(products, 5), 0.3)
+    np.testing.assert_allclose(wj[:, :3, 5:8], products[:, :3, None] * np.eye(3))
+    assert np.all(wj[:, 3:5, 5:8] == 0.0) and wfull.shape == (8, 6) and wfull.all()
+    np.testing.assert_allclose(wj[:, 5:8, 5:8], np.broadcast_to(np.eye(3) / 0.3, (6, 3, 3)))
 
 
 def test_nothing_is_declared_in_the_warmup():
@@ -327,7 +381,9 @@ def test_a_gap_in_the_feedback_is_passed_over_not_waited_for():
                                         ('memory', 0.0), ('release_level', 0.0),
                                         ('release_blocks', 0), ('kind_ratio', 0.5),
                                         ('isolation_lead', -0.1), ('isolation_blocks', 0),
-                                        ('angular_error', -0.1), ('angular_error', 1.5)])
+                                        ('angular_error', -0.1), ('angular_error', 1.5),
+                                        ('coupling_error', -0.1),
+                                        ('coupling_error', 10.5)])
 def test_bad_parameters_are_refused_where_the_scenario_is_read(key, value):
     record = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault.yaml'),
               'estimator': {'name': 'mm', 'params': {key: value}}}

@@ -31,12 +31,12 @@ rosbag2_bagfile_information:
       "lam": 2.0, "switch_gain": 4.0}}}, "delays": {"pitch": 0.0, "pitch_rate": 0.0,
       "roll": 0.0, "roll_rate": 0.0, "vx": 0.0, "vy": 0.0, "vz": 0.0, "x": 0.0, "y":
       0.0, "yaw": 0.0, "yaw_rate": 0.0, "z": 0.0}, "duration": 20.0, "estimator":
-      {"name": "mm", "params": {"angular_error": 0.05, "block": 0.05, "false_alarm_rate":
-      0.001, "isolation_blocks": 4, "isolation_lead": 0.5, "kind_margin": 10.0, "kind_ratio":
-      4.0, "memory": 0.5, "model_error": 0.2, "noise_memory": 2.0, "rate_noise_floor":
-      0.002, "release_blocks": 2, "release_level": 0.1, "velocity_noise_floor": 0.004,
-      "warmup": 0.5}}, "faults": [{"end": null, "k": 0.7, "rotor": 1, "start": 1.0}],
-      "initial_state": {"pitch": 0.0, "pitch_rate": 0.0, "roll": 0.0, "roll_rate":
+      {"name": "mm", "params": {"angular_error": 0.05, "block": 0.05, "coupling_error":
+      0.3, "false_alarm_rate": 0.001, "isolation_blocks": 4, "isolation_lead": 0.5,
+      "kind_margin": 10.0, "kind_ratio": 4.0, "memory": 0.5, "model_error": 0.2, "noise_memory":
+      2.0, "rate_noise_floor": 0.002, "release_blocks": 2, "release_level": 0.1, "velocity_noise_floor":
+      0.004, "warmup": 0.5}}, "faults": [{"end": null, "k": 0.7, "rotor": 1, "start":
+      1.0}], "initial_state": {"pitch": 0.0, "pitch_rate": 0.0, "roll": 0.0, "roll_rate":
       0.0, "vx": 0.0, "vy": 0.0, "vz": 0.0, "x": 0.0, "y": 0.0, "yaw": 0.0, "yaw_rate":
       0.0, "z": 0.0}, "name": "hover_fault_mm", "reference": {"x": 0.0, "y": 0.0,
       "yaw": 0.0, "z": 0.0}, "source": "/work/main/msg_configs/scenarios/hover_fault_mm.yaml"}'

@@ -13,7 +13,11 @@ d_i J_i), loss of rotors i and j together; and, with ``angular_error`` above 0, 
 g on the angular accelerations the rotors' thrusts are predicted to make (the inertias, the
 arms or the drag off the vehicle description), its prior g ~ N(0, angular_error^2) one more
 row of each block, so the test's degrees of freedom stay the channels less c (unbounded, the
-gain would take a loss the controller has answered for an inertia error). Each block is a
+gain would take a loss the controller has answered for an inertia error); with
+``coupling_error`` above 0, a correction e_a to each angular channel's inertia coupling
+coefficient (roll's (Iy - Iz) / Ix on pitch rate x yaw rate, and its turns), each with its
+prior e_a ~ N(0, coupling_error^2) the same way: a vehicle that spins turns the model's
+inertia error into an angular acceleration no rotor explains. Each block is a
 test of them on its own residuals, whitened by a noise estimated from the data as the run
 goes (the difference of consecutive blocks, which a steady fault cancels; never below the
 floors): the generalized likelihood
@@ -94,6 +98,10 @@ class MmParams:
                                  'be off the model\'s, as a share (its inertias, arms or '
                                  'drag off): the prior std of a gain on them that every '
                                  'hypothesis fits; 0: none [1]', low=0.0, high=1.0)
+    coupling_error: float = param(0.3, 'how far the inertias\' coupling coefficients '
+                                  '((Iy - Iz) / Ix and its turns) may be off the model\'s: '
+                                  'the prior std of a correction to each that every '
+                                  'hypothesis fits; 0: none [1]', low=0.0, high=10.0)
 
     def validate(self) -> tuple[str, str] | None:
         """Return (key, reason) of the first invalid field, or None."""
@@ -177,6 +185,7 @@ class MultipleModel(FeedbackBatch):
         self.block_j = np.zeros((self.slots, 4, 4, b))      # ... of its derivative by k_i
         self.block_g = np.zeros((self.slots, 4, 4, b))      # ... by the thrust of rotor i
         self.block_n = np.zeros((self.slots, 4, b), dtype=np.int64)
+        self.block_c = np.zeros((self.slots, 4, b))         # ... of the coupling's rate product
         self.done = np.full(b, -1)                          # the last block tested
         self.previous_y = np.full((4, b), np.nan)           # the last block's sums
         self.square_sum = np.zeros((4, b))      # forgotten sums of the blocks' differences^2
@@ -233,13 +242,15 @@ class MultipleModel(FeedbackBatch):
         if fresh.any():
             s, b = slot[fresh], vehicle[fresh]
             self.block_id[s, b] = index[fresh]
-            for sums in (self.block_y, self.block_j, self.block_g, self.block_n):
+            for sums in (self.block_y, self.block_j, self.block_g, self.block_n,
+                         self.block_c):
                 sums[s, ..., b] = 0
         jacobian, by_thrust = jacobian[:, channel, vehicle], by_thrust[:, channel, vehicle]
         self.block_y[slot, channel, vehicle] += (seen.measured - predicted)[channel, vehicle]
         self.block_j[slot, channel, :, vehicle] += jacobian.T
         self.block_g[slot, channel, :, vehicle] += by_thrust.T
         self.block_n[slot, channel, vehicle] += 1
+        self.block_c[slot, channel, vehicle] += coupling_products(seen.rates)[channel, vehicle]
 
     def _noise(self, cols=None) -> tuple[np.ndarray, np.ndarray]:
         """The block sums' noise variance per channel (4, n) and its degrees of freedom (the
@@ -291,8 +302,13 @@ class MultipleModel(FeedbackBatch):
         # declared rotors' parameters (the angular gain brings its prior's row with it)
         threshold = healthy_threshold(self.alpha_block, full.sum(axis=0) - 1 - declared, dof)
         if self.params.angular_error > 0.0:
-            y, jac, by_thrust, full = with_angular_gain(y, jac, by_thrust, full,
-                                                        self.params.angular_error)
+            y, jac, by_thrust, full = with_priors(y, jac, by_thrust, full, gain_column(jac),
+                                                  self.params.angular_error)
+        if self.params.coupling_error > 0.0:
+            products = self.block_c[slot, :, cols] * scale.T            # (n, 4), whitened
+            y, jac, by_thrust, full = with_priors(
+                y, jac, by_thrust, full, coupling_columns(products, y.shape[1]),
+                self.params.coupling_error)
         healthy = healthy_fit(y, jac)
         alone = (declared > 0) | (warm & (healthy > threshold))
         calm = cols[~alone]
@@ -427,39 +443,70 @@ class MultipleModel(FeedbackBatch):
             self._stuck(b, i, float(stuck[1]))
 
 
-def with_angular_gain(y: np.ndarray, jac: np.ndarray, by_thrust: np.ndarray, full: np.ndarray,
-                      error: float) -> tuple[np.ndarray, ...]:
-    """A block's whitened sums (n, 4), J (n, 4, 4), G (n, 4, 4) and rows used (4, n) with the
-    angular gain: a fifth column of J, the angular rows of sum J (what the rotors' thrusts
-    are predicted to make of the angular accelerations), and a fifth row, its prior
-    (g / error ~ N(0, 1)), which every vehicle uses."""
-    n = len(y)
-    angular = jac.sum(axis=2) * ANGULAR
-    prior = np.zeros((n, 1, 5))
-    prior[:, 0, 4] = 1.0 / error
-    jac = np.concatenate([np.concatenate([jac, angular[:, :, None]], axis=2), prior], axis=1)
-    return (np.concatenate([y, np.zeros((n, 1))], axis=1), jac,
-            np.concatenate([by_thrust, np.zeros((n, 1, 4))], axis=1),
-            np.concatenate([full, np.ones((1, n), dtype=bool)]))
+def coupling_products(rates) -> np.ndarray:
+    """The rate products the inertias' coupling multiplies in each channel (4, B), CHANNELS
+    order: pitch x yaw rate for roll, roll x yaw for pitch, roll x pitch for yaw, none for
+    the vertical channel (model.held_input_accelerations), from the Euler rates 3 x (4, B)."""
+    droll, dpitch, dyaw = rates
+    return np.stack([dpitch[0] * dyaw[0], droll[1] * dyaw[1], droll[2] * dpitch[2],
+                     np.zeros_like(droll[3])])
+
+
+def gain_column(jac: np.ndarray) -> np.ndarray:
+    """The angular gain's column (n, R, 1): the angular rows of sum J, what the rotors'
+    thrusts are predicted to make of the angular accelerations."""
+    return (jac.sum(axis=2) * np.pad(ANGULAR, (0, jac.shape[1] - len(ANGULAR))))[:, :, None]
+
+
+def coupling_columns(products: np.ndarray, rows: int) -> np.ndarray:
+    """The coupling corrections' columns (n, rows, 3): each angular channel's rate products
+    (n, 4) (``coupling_products``, summed over the block and whitened) on its own row."""
+    own = products[:, :, None] * np.eye(len(CHANNELS))[:, np.flatnonzero(ANGULAR)]
+    return np.pad(own, ((0, 0), (0, rows - len(CHANNELS)), (0, 0)))
+
+
+def with_priors(y: np.ndarray, jac: np.ndarray, by_thrust: np.ndarray, full: np.ndarray,
+                columns: np.ndarray, error: float) -> tuple[np.ndarray, ...]:
+    """A block's whitened sums (n, R), J (n, R, p), G (n, R, 4) and rows used (R, n) with m
+    more parameters that every hypothesis fits: their columns of J (n, R, m) and, below the
+    rows, one row each, its prior (x / error ~ N(0, 1)), which every vehicle uses."""
+    n, m = len(y), columns.shape[2]
+    prior = np.zeros((n, m, jac.shape[2] + m))
+    prior[:, np.arange(m), jac.shape[2] + np.arange(m)] = 1.0 / error
+    jac = np.concatenate([np.concatenate([jac, columns], axis=2), prior], axis=1)
+    return (np.concatenate([y, np.zeros((n, m))], axis=1), jac,
+            np.concatenate([by_thrust, np.zeros((n, m, 4))], axis=1),
+            np.concatenate([full, np.ones((m, n), dtype=bool)]))
 
 
 def healthy_fit(y: np.ndarray, jac: np.ndarray) -> np.ndarray:
     """The healthy hypothesis's whitened residual sum of squares of each vehicle (y (n, R),
-    J (n, R, 4) or, with the angular gain, (n, R, 5)): a common mode on every rotor, and
-    the gain, fitted in closed form for all at once."""
+    J (n, R, 4 + m), the m columns of the parameters every hypothesis fits after the rotors'):
+    a common mode on every rotor, and those, fitted in closed form for all at once."""
     common = jac[:, :, :4].sum(axis=2)
     aa, ay = np.sum(common ** 2, axis=1), np.sum(common * y, axis=1)
     if jac.shape[2] == 4:
         c = ay / np.where(aa > 0.0, aa, 1.0)
         return np.sum((y - common * c[:, None]) ** 2, axis=1)
-    angular = jac[:, :, 4]
-    ab, bb, by = (np.sum(common * angular, axis=1), np.sum(angular ** 2, axis=1),
-                  np.sum(angular * y, axis=1))
-    # (bb > 0: the prior's row; the determinant > 0 with a common mode, which that row lacks)
-    det = np.where(aa > 0.0, aa * bb - ab ** 2, 1.0)
-    c = np.where(aa > 0.0, (bb * ay - ab * by) / det, 0.0)
-    g = np.where(aa > 0.0, (aa * by - ab * ay) / det, by / bb)
-    return np.sum((y - common * c[:, None] - angular * g[:, None]) ** 2, axis=1)
+    if jac.shape[2] == 5:
+        angular = jac[:, :, 4]
+        ab, bb, by = (np.sum(common * angular, axis=1), np.sum(angular ** 2, axis=1),
+                      np.sum(angular * y, axis=1))
+        # (bb > 0: the prior's row; the determinant > 0 with a common mode, which that row
+        # lacks)
+        det = np.where(aa > 0.0, aa * bb - ab ** 2, 1.0)
+        c = np.where(aa > 0.0, (bb * ay - ab * by) / det, 0.0)
+        g = np.where(aa > 0.0, (aa * by - ab * ay) / det, by / bb)
+        return np.sum((y - common * c[:, None] - angular * g[:, None]) ** 2, axis=1)
+    # more: the normal equations, each parameter's prior row making them regular but the
+    # common mode's, which is held at 0 where no row measures it
+    columns = np.concatenate([common[:, :, None], jac[:, :, 4:]], axis=2)
+    normal = np.swapaxes(columns, 1, 2) @ columns
+    right = np.einsum('nrp,nr->np', columns, y)
+    none = aa <= 0.0
+    normal[none, 0, :], normal[none, :, 0], normal[none, 0, 0], right[none, 0] = 0, 0, 1, 0
+    theta = np.linalg.solve(normal, right[:, :, None])[:, :, 0]
+    return np.sum((y - np.einsum('nrp,np->nr', columns, theta)) ** 2, axis=1)
 
 
 def hypothesis(y: np.ndarray, J: np.ndarray, G: np.ndarray, losses: tuple[int, ...],

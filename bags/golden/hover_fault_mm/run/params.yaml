@@ -1,7 +1,7 @@
 recorder:
   ros__parameters:
     topic_map: '/work/main/msg_configs/topics/sim.yaml'
-    bag_path: '/tmp/quad-ftc-bless-hover_fault_mm-0r0pb5bo/hover_fault_mm'
+    bag_path: '/tmp/quad-ftc-bless-hover_fault_mm-g2u92vmx/hover_fault_mm'
     roles:
     - 'clock'
     - 'state_in'
@@ -51,14 +51,14 @@ recorder:
       0.5, "noise_memory": 2.0, "rate_noise_floor": 0.002, "velocity_noise_floor":
       0.004, "model_error": 0.2, "release_level": 0.1, "release_blocks": 2, "memory":
       0.5, "kind_margin": 10.0, "kind_ratio": 4.0, "isolation_lead": 0.5, "isolation_blocks":
-      4, "angular_error": 0.05}}}, "vehicle": {"name": "os4", "mass": 0.65, "arm_length":
-      0.23, "inertia_x": 0.0075, "inertia_y": 0.0075, "inertia_z": 0.013, "rotor_inertia":
-      6e-05, "thrust_coeff": 3.13e-05, "drag_coeff": 7.5e-07, "gravity": 9.81, "max_thrust":
-      2.54, "rotor_x": [0.23, 0.0, -0.23, 0.0], "rotor_y": [0.0, -0.23, 0.0, 0.23],
-      "rotor_z": [0.0, 0.0, 0.0, 0.0], "rotor_spin": [-1.0, 1.0, -1.0, 1.0], "command":
-      "newtons", "pwm_min": 1000.0, "pwm_max": 2000.0, "curve_cr": 0.0, "curve_wb":
-      0.0, "motor_time_constant": 0.0}, "realtime": false, "no_plant": false, "markers_every":
-      10}'
+      4, "angular_error": 0.05, "coupling_error": 0.3}}}, "vehicle": {"name": "os4",
+      "mass": 0.65, "arm_length": 0.23, "inertia_x": 0.0075, "inertia_y": 0.0075,
+      "inertia_z": 0.013, "rotor_inertia": 6e-05, "thrust_coeff": 3.13e-05, "drag_coeff":
+      7.5e-07, "gravity": 9.81, "max_thrust": 2.54, "rotor_x": [0.23, 0.0, -0.23,
+      0.0], "rotor_y": [0.0, -0.23, 0.0, 0.23], "rotor_z": [0.0, 0.0, 0.0, 0.0], "rotor_spin":
+      [-1.0, 1.0, -1.0, 1.0], "command": "newtons", "pwm_min": 1000.0, "pwm_max":
+      2000.0, "curve_cr": 0.0, "curve_wb": 0.0, "motor_time_constant": 0.0}, "realtime":
+      false, "no_plant": false, "markers_every": 10}'
     compression: 'zstd'
     live_port: 0
 state_estimator:
@@ -148,6 +148,7 @@ fault_estimator:
       isolation_lead: 0.5
       isolation_blocks: 4
       angular_error: 0.05
+      coupling_error: 0.3
     delay:
       x: 0.0
       vx: 0.0
