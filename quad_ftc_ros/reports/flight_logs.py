@@ -204,7 +204,12 @@ def spin_words(runs: list[dict], spins: list[float]) -> str:
         return 'only motors that spin as the labelled one'
     if not same:
         return 'only motors that spin the other way'
-    return f'{same} that spin as the labelled one and {other} the other way'
+    return (f'{motors(same)} that {"spins" if same == 1 else "spin"} as the labelled one and '
+            f'{motors(other)} that {"spins" if other == 1 else "spin"} the other way')
+
+
+def motors(count: int) -> str:
+    return f'{count} motor' + ('' if count == 1 else 's')
 
 
 def besides_text(r: dict) -> str:

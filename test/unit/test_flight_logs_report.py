@@ -191,7 +191,10 @@ def test_whether_mm_declares_the_motors_at_the_floor_and_because_of_it(others, o
 @pytest.mark.parametrize('others, words', [
     (((2,), ()), 'only motors that spin as the labelled one'),
     (((3,), (4,)), 'only motors that spin the other way'),
-    (((2, 3), ()), '1 that spin as the labelled one and 1 the other way'),
+    (((2, 3), ()), '1 motor that spins as the labelled one and 1 motor that spins the other '
+                   'way'),
+    (((2, 3), (2, 4)), '2 motors that spin as the labelled one and 2 motors that spin the '
+                       'other way'),
     (((), ()), 'no motor besides the labelled one'),
 ])
 def test_which_way_the_motors_declared_besides_spin(others, words):
