@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from quad_ftc_ros.campaigns.spec import load_campaign
 from quad_ftc_ros.core.closed_loop import simulate, simulate_batch
 from quad_ftc_ros.core.errors import ConfigError
 from quad_ftc_ros.core.estimators.base import LOSS, STUCK
@@ -183,10 +184,15 @@ INERTIA_RUN = {'duration': 5.0, 'seed': 241329730521837322,
                'faults': [{'rotor': 1, 'k': 0.5064120877363902, 'start': 2.0980475396779417}]}
 
 
-def inertia_run(**params):
+def flown(run_record: dict, **params):
+    """A run of fdi_tune_inertia (its record) on mm with ``params``: its FDI metrics."""
     record = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault_ekf.yaml'),
-              **INERTIA_RUN, 'estimator': {'name': 'mm', 'params': params}}
+              **run_record, 'estimator': {'name': 'mm', 'params': params}}
     return result_fdi_metrics(simulate(parse_scenario(record, 'test'), CONFIG))
+
+
+def inertia_run(**params):
+    return flown(INERTIA_RUN, **params)
 
 
 def test_a_gain_on_the_angular_accelerations_keeps_an_inertia_error_from_a_second_rotor():
@@ -208,31 +214,18 @@ def test_the_gains_prior_keeps_it_from_explaining_a_loss_away():
 
 
 # fdi_tune_inertia's run c0r15: rotor 1 at k = 0.53, no noise, gusts, the Table I delays
-# x0.46, the plant 4 % heavier and its inertias 12 % (roll), 10 % (pitch) and 9 % (yaw) below
-# the model's. The active law gives up the yaw, the vehicle spins up to 7 rad/s, and without
-# the coupling's correction the inertias' wrong coupling of the rates is read, 1.9 s after the
-# onset, as a loss of rotor 4 beside rotor 1
-SPINNING_RUN = {'duration': 5.0, 'seed': 9100293855517751183,
-                'delays': {'x': 0.115, 'vx': 0.005, 'y': 0.16, 'vy': 0.005, 'z': 0.045,
-                           'vz': 0.005, 'roll': 0.02, 'roll_rate': 0.0, 'pitch': 0.02,
-                           'pitch_rate': 0.0, 'yaw': 0.0, 'yaw_rate': 0.0},
-                'disturbance': {'gust': {'std': [0.2, 0.2, 0.05], 'tau': 1.0}},
-                'plant': {'mass': 0.7437450817483259, 'inertia_x': 0.006616797049048698,
-                          'inertia_y': 0.008285431151554227,
-                          'inertia_z': 0.011856846471991492},
-                'faults': [{'rotor': 1, 'k': 0.5321887380217138, 'start': 2.2978129145041595}]}
+# x0.46, the plant 14 % heavier than the model, its roll inertia 12 % below, pitch 10 % above
+# and yaw 9 % below. The active law gives up the yaw, the vehicle spins up to 7 rad/s, and
+# without the coupling's correction the inertias' wrong coupling of the rates is read, 1.9 s
+# after the onset, as a loss of rotor 4 beside rotor 1
+SPINNING_RUN = next(run.record for run in load_campaign('fdi_tune_inertia').runs()
+                    if run.run_id == 'c0r15')
 
 
 def test_a_correction_of_the_inertias_coupling_keeps_a_spinning_vehicle_from_a_second_rotor():
-    record = {**load_yaml(REPO / 'msg_configs' / 'scenarios' / 'hover_fault_ekf.yaml'),
-              **SPINNING_RUN}
-
-    def flown(**params):
-        return result_fdi_metrics(simulate(parse_scenario(
-            {**record, 'estimator': {'name': 'mm', 'params': params}}, 'test'), CONFIG))
-    without = flown(coupling_error=0.0)
+    without = flown(SPINNING_RUN, coupling_error=0.0)
     assert without.isolated == 0.0 and without.false_alarm, without
-    corrected = flown()                                     # coupling_error 0.3
+    corrected = flown(SPINNING_RUN)                         # coupling_error 0.3
     assert corrected.isolated == 1.0 and not corrected.false_alarm, corrected
     assert corrected.detection_time == without.detection_time <= 0.1
 
