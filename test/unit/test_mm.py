@@ -266,6 +266,23 @@ def test_the_healthy_fit_in_closed_form_is_the_least_squares_fit():
     np.testing.assert_allclose(wj[:, 5:8, 5:8], np.broadcast_to(np.eye(3) / 0.3, (6, 3, 3)))
 
 
+
+def test_the_healthy_fit_without_a_measured_common_mode_is_the_least_squares_fit():
+    # a vehicle whose rows measure no rotor (its J zero where not a prior's): the common mode
+    # is held at 0, as the minimum-norm fit holds it, and the priors' parameters still fit
+    rng = np.random.default_rng(4)
+    y, jac = rng.standard_normal((2, 4)), rng.standard_normal((2, 4, 4))
+    jac[0] = 0.0
+    products = rng.standard_normal((2, 4))
+    wy, wj, wg, wfull = with_priors(*with_priors(y, jac, jac, np.ones((4, 2), dtype=bool),
+                                                 gain_column(jac), 0.05),
+                                    coupling_columns(products, 5), 0.3)
+    want = [hypothesis(wy[n], wj[n], wg[n], (), ())[0] for n in range(2)]
+    got = healthy_fit(wy, wj)
+    assert np.all(np.isfinite(got))
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+    assert got[0] < np.sum(wy[0] ** 2)             # the correction fits part of it
+
 def test_nothing_is_declared_in_the_warmup():
     result = run(faults=[{'rotor': 3, 'k': 0.6, 'start': 0.0}])
     declared = np.flatnonzero(result.fault_decision[:, 2])
