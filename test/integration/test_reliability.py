@@ -481,23 +481,28 @@ pub.wait_for_all_acked(); print('fed', flush=True)
 
 
 def test_the_files_a_node_killed_in_a_test_leaves_are_removed_when_the_test_ends(tmp_path,
-                                                                               start_node):
-    with own_shm_removed():
-        recorder = start_node(MODULES['recorder'], {'bag_path': str(tmp_path / 'bag'),
-                                                    'topics': ['/quad/odom'],
-                                                    'types': ['nav_msgs/msg/Odometry']})
-        watch = ShmWatch([recorder.proc.pid])
-        deadline = time.monotonic() + 60
-        while not watch.seen:
-            assert time.monotonic() < deadline and recorder.proc.poll() is None, \
-                recorder.output()
-            time.sleep(0.05)
-        time.sleep(0.5)                        # its segments and port files all mapped
-        os.kill(recorder.proc.pid, signal.SIGKILL)
-        recorder.proc.wait()
-        left = watch.leftovers()
-        assert left, watch.seen                # the kill left files behind
-    assert [name for name in left if (Path('/dev/shm') / name).exists()] == []
+                                                                               start_node,
+                                                                               ros):
+    probe = ros.create_node('shm_probe')
+    try:
+        with own_shm_removed():
+            recorder = start_node(MODULES['recorder'], {'bag_path': str(tmp_path / 'bag'),
+                                                        'topics': ['/quad/odom'],
+                                                        'types': ['nav_msgs/msg/Odometry']})
+            watch = ShmWatch([recorder.proc.pid])
+            deadline = time.monotonic() + 60
+            # its participant is discovered, its segments mapped and seen
+            while not (watch.seen and probe.count_subscribers('/quad/odom') >= 1):
+                assert time.monotonic() < deadline and recorder.proc.poll() is None, \
+                    recorder.output()
+                time.sleep(0.05)
+            os.kill(recorder.proc.pid, signal.SIGKILL)
+            recorder.proc.wait()
+            left = watch.leftovers()
+            assert left, watch.seen                # the kill left files behind
+        assert [name for name in left if (Path('/dev/shm') / name).exists()] == []
+    finally:
+        probe.destroy_node()
 
 
 # --- the bag folder, before any node starts ------------------------------------------------

@@ -218,14 +218,12 @@ def test_the_gains_prior_keeps_it_from_explaining_a_loss_away():
 # and yaw 9 % below. The active law gives up the yaw, the vehicle spins up to 7 rad/s, and
 # without the coupling's correction the inertias' wrong coupling of the rates is read, 1.9 s
 # after the onset, as a loss of rotor 4 beside rotor 1
-SPINNING_RUN = next(run.record for run in load_campaign('fdi_tune_inertia').runs()
-                    if run.run_id == 'c0r15')
-
-
 def test_a_correction_of_the_inertias_coupling_keeps_a_spinning_vehicle_from_a_second_rotor():
-    without = flown(SPINNING_RUN, coupling_error=0.0)
+    spinning = next(run.record for run in load_campaign('fdi_tune_inertia').runs()
+                    if run.run_id == 'c0r15')
+    without = flown(spinning, coupling_error=0.0)
     assert without.isolated == 0.0 and without.false_alarm, without
-    corrected = flown(SPINNING_RUN)                         # coupling_error 0.3
+    corrected = flown(spinning)                             # coupling_error 0.3
     assert corrected.isolated == 1.0 and not corrected.false_alarm, corrected
     assert corrected.detection_time == without.detection_time <= 0.1
 

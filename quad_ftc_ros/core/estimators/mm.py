@@ -250,7 +250,9 @@ class MultipleModel(FeedbackBatch):
         self.block_j[slot, channel, :, vehicle] += jacobian.T
         self.block_g[slot, channel, :, vehicle] += by_thrust.T
         self.block_n[slot, channel, vehicle] += 1
-        self.block_c[slot, channel, vehicle] += coupling_products(seen.rates)[channel, vehicle]
+        if self.params.coupling_error > 0.0:        # (read only with the correction)
+            self.block_c[slot, channel, vehicle] += coupling_products(seen.rates)[channel,
+                                                                                  vehicle]
 
     def _noise(self, cols=None) -> tuple[np.ndarray, np.ndarray]:
         """The block sums' noise variance per channel (4, n) and its degrees of freedom (the
@@ -453,9 +455,9 @@ def coupling_products(rates) -> np.ndarray:
 
 
 def gain_column(jac: np.ndarray) -> np.ndarray:
-    """The angular gain's column (n, R, 1): the angular rows of sum J, what the rotors'
-    thrusts are predicted to make of the angular accelerations."""
-    return (jac.sum(axis=2) * np.pad(ANGULAR, (0, jac.shape[1] - len(ANGULAR))))[:, :, None]
+    """The angular gain's column (n, 4, 1) of a block's J (n, 4, 4): the angular rows of
+    sum J, what the rotors' thrusts are predicted to make of the angular accelerations."""
+    return (jac.sum(axis=2) * ANGULAR)[:, :, None]
 
 
 def coupling_columns(products: np.ndarray, rows: int) -> np.ndarray:
