@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import gc
 import os
 import signal
@@ -34,6 +35,16 @@ def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None)
     return spin_nodes([factory], args)
 
 
+STACK_SIGNAL = signal.SIGUSR1    # asks a node for its threads' stacks (processes.py)
+
+
+def register_stack_dump() -> None:
+    """On STACK_SIGNAL, write every thread's stack to stderr (the node's log): from C, so it
+    answers even where the process is stuck in a call that holds the GIL and no Python
+    handler (SIGINT's, the teardown watch) can run."""
+    faulthandler.register(STACK_SIGNAL, all_threads=True)
+
+
 def spin_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] | None = None,
               *, finishers: Sequence[str] | None = None) -> int:
     """``run_node`` for several nodes in one process, on one executor (composed mode).
@@ -46,6 +57,7 @@ def spin_nodes(factories: Sequence[Callable[[], QuadNode]], args: Sequence[str] 
     except RCLError as exc:      # e.g. a --params-file rcl cannot parse
         print(f'[{_program()}] error: {str(exc).splitlines()[0]}', file=sys.stderr, flush=True)
         return EXIT_BAD_INPUT
+    register_stack_dump()
     stop = []
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda number, frame: stop.append(number))

@@ -229,6 +229,8 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     removed = clean_zombie_segments()
     if removed:
         run_notice(cleanup_notice(len(removed), group.killed))
+    elif group.killed:
+        run_notice(f'the run killed {", ".join(group.killed)} at its end')
     keep_run_files(run_dir, bag)
     if deferred is not None:
         raise deferred

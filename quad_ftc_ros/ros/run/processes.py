@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+import re
 import signal
 import subprocess
 import sys
@@ -10,12 +11,18 @@ import time
 
 from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_OK
 from quad_ftc_ros.ros import graph
+from quad_ftc_ros.ros.nodes.main import STACK_SIGNAL
 
 COMPOSED = 'composed'         # the one process of --composed
 # [s] a node has to exit after SIGINT before it is killed: more than its own teardown limit
 # (nodes/main.py, TEARDOWN_LIMIT), so a node slow to shut down on a busy machine ends itself
 STOP_GRACE = 8.0
 RECORDER_GRACE = 10.0        # [s] the other finishers have after the first finished
+STACK_WAIT = 2.0             # [s] at most, for a node's stacks before it is killed
+# faulthandler's lines: a thread's header, then its frames, the innermost first
+THREAD_HEADER = re.compile(r'^(Current thread|Thread) 0x[0-9a-f]+ \(most recent call first\):$',
+                           re.MULTILINE)
+FRAME = re.compile(r'^  File "(?P<path>.*)", line (?P<line>\d+) in (?P<function>\S+)$')
 
 
 def run_notice(text: str) -> None:
@@ -41,7 +48,7 @@ class ProcessGroup:
         self.params_file, self.run_dir, self.env, self.nodes = params_file, run_dir, env, nodes
         self.composed = composed
         self.processes: dict[str, subprocess.Popen] = {}
-        self.killed: list[str] = []         # what stop() had to SIGKILL
+        self.killed: list[str] = []         # what stop() had to SIGKILL, each with where it was
 
     def log_path(self, name: str) -> Path:
         """Where a node's stdout and stderr go."""
@@ -78,9 +85,47 @@ class ProcessGroup:
             try:
                 proc.wait(timeout=max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
+                where = self.stuck_at(name, proc)
                 proc.kill()
                 proc.wait()
-                self.killed.append(name)
+                self.killed.append(f'{name} (stuck in {where})' if where else name)
+
+    def stuck_at(self, name: str, proc: subprocess.Popen) -> str | None:
+        """Where a node that outlived its grace is stuck: the innermost frame of the thread
+        that ran its stack dump (STACK_SIGNAL, nodes/main.py), read from its log once the
+        dump has begun and one poll more (faulthandler writes it at once); STACK_WAIT at
+        most; None without one."""
+        log = self.log_path(name)
+        start = log.stat().st_size if log.exists() else 0
+        proc.send_signal(STACK_SIGNAL)
+        deadline, begun = time.monotonic() + STACK_WAIT, False
+        while time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.02)
+            with open(log, 'rb') as file:
+                file.seek(start)
+                dump = file.read().decode(errors='replace')
+            if begun:
+                return innermost_frame(dump)
+            begun = THREAD_HEADER.search(dump) is not None
+        return None
+
+
+def innermost_frame(dump: str) -> str | None:
+    """'folder/file.py:line in function': the first frame of the dump's current thread (else
+    of its first thread); None where the dump has none."""
+    threads: list[tuple[bool, list[re.Match]]] = []
+    for line in dump.splitlines():
+        header = THREAD_HEADER.match(line)
+        if header:
+            threads.append((header.group(1) == 'Current thread', []))
+        elif threads and (frame := FRAME.match(line)):
+            threads[-1][1].append(frame)
+    threads = [(current, frames) for current, frames in threads if frames]
+    if not threads:
+        return None
+    frame = next((frames for current, frames in threads if current), threads[0][1])[0]
+    path = Path(frame.group('path'))
+    return f'{path.parent.name}/{path.name}:{frame.group("line")} in {frame.group("function")}'
 
 
 def cleanup_notice(removed: int, killed: list[str]) -> str:
