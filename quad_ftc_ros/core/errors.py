@@ -1,8 +1,9 @@
-"""Errors raised on purpose, each one line meant for the user, and the exit statuses that every
-command and node of the package ends with."""
+"""Errors raised on purpose, each one line meant for the user, the exit statuses that every
+command and node of the package ends with, and the signal that asks a node for its stacks."""
 
 from __future__ import annotations
 
+import signal
 from typing import Any, Iterable
 
 from quad_ftc_ros.core.timebase import NS_PER_S
@@ -11,6 +12,8 @@ EXIT_OK = 0             # done
 EXIT_FAILED = 1         # a node or a plug-in failed, or a check of the run did not pass
 EXIT_BAD_INPUT = 2      # a user mistake: a bad file, option or parameter; nothing was started
 EXIT_INTERRUPTED = 130  # SIGINT or SIGTERM
+# asks a node process for its threads' stacks, into its log (nodes/main.py, run/processes.py)
+STACK_SIGNAL = signal.SIGUSR1
 
 
 def plain(values: Iterable[Any] | Any) -> str:

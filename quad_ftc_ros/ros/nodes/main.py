@@ -20,7 +20,7 @@ from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
-from quad_ftc_ros.core.errors import EXIT_BAD_INPUT, EXIT_OK, QuadFtcError
+from quad_ftc_ros.core.errors import EXIT_BAD_INPUT, EXIT_OK, QuadFtcError, STACK_SIGNAL
 from quad_ftc_ros.ros.nodes.base import QuadNode
 
 TEARDOWN_LIMIT = 6.0     # [s] from the flush (at most 2 s) to the end of rclpy's shutdown
@@ -33,9 +33,6 @@ def run_node(factory: Callable[[], QuadNode], args: Sequence[str] | None = None)
     published; bad parameters end it with one line and exit status 2.
     """
     return spin_nodes([factory], args)
-
-
-STACK_SIGNAL = signal.SIGUSR1    # asks a node for its threads' stacks (processes.py)
 
 
 def register_stack_dump() -> None:

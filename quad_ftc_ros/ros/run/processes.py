@@ -9,9 +9,8 @@ import subprocess
 import sys
 import time
 
-from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_OK
+from quad_ftc_ros.core.errors import EXIT_FAILED, EXIT_OK, STACK_SIGNAL
 from quad_ftc_ros.ros import graph
-from quad_ftc_ros.ros.nodes.main import STACK_SIGNAL
 
 COMPOSED = 'composed'         # the one process of --composed
 # [s] a node has to exit after SIGINT before it is killed: more than its own teardown limit
@@ -92,11 +91,13 @@ class ProcessGroup:
 
     def stuck_at(self, name: str, proc: subprocess.Popen) -> str | None:
         """Where a node that outlived its grace is stuck: the innermost frame of the thread
-        that ran its stack dump (STACK_SIGNAL, nodes/main.py), read from its log once the
-        dump has begun and one poll more (faulthandler writes it at once); STACK_WAIT at
-        most; None without one."""
+        that ran its stack dump (STACK_SIGNAL), read from its log once the dump has begun
+        and one poll more (faulthandler writes it at once); STACK_WAIT at most; None
+        without one."""
         log = self.log_path(name)
-        start = log.stat().st_size if log.exists() else 0
+        if not log.exists():
+            return None
+        start = log.stat().st_size
         proc.send_signal(STACK_SIGNAL)
         deadline, begun = time.monotonic() + STACK_WAIT, False
         while time.monotonic() < deadline and proc.poll() is None:
