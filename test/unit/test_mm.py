@@ -264,7 +264,6 @@ def test_the_healthy_fit_in_closed_form_is_the_least_squares_fit():
     np.testing.assert_allclose(wj[:, 5:8, 5:8], np.broadcast_to(np.eye(3) / 0.3, (6, 3, 3)))
 
 
-
 def test_the_healthy_fit_without_a_measured_common_mode_is_the_least_squares_fit():
     # a vehicle whose rows measure no rotor (its J zero where not a prior's): the common mode
     # is held at 0, as the minimum-norm fit holds it, and the priors' parameters still fit
@@ -280,6 +279,7 @@ def test_the_healthy_fit_without_a_measured_common_mode_is_the_least_squares_fit
     assert np.all(np.isfinite(got))
     np.testing.assert_allclose(got, want, rtol=1e-12)
     assert got[0] < np.sum(wy[0] ** 2)             # the correction fits part of it
+
 
 def test_nothing_is_declared_in_the_warmup():
     result = run(faults=[{'rotor': 3, 'k': 0.6, 'start': 0.0}])

@@ -30,7 +30,7 @@ def test_a_file_younger_than_the_minimum_age_is_never_taken(tmp_path):
 
 
 def test_the_clean_up_says_what_happened_and_names_a_kill_only_when_there_was_one():
-    from quad_ftc_ros.ros.run.processes import cleanup_notice
+    from quad_ftc_ros.ros.run.processes import cleanup_notice, killed_notice
 
     quiet = cleanup_notice(15, [])
     assert quiet == 'removed 15 Fast DDS shared-memory files that no live process used'
@@ -38,3 +38,6 @@ def test_the_clean_up_says_what_happened_and_names_a_kill_only_when_there_was_on
     assert cleanup_notice(1, ['plant']) == ('removed 1 Fast DDS shared-memory file that no '
                                             'live process used (the run killed plant at its '
                                             'end)')
+    # with no file removed, the kill alone (each node named with where it was stuck)
+    assert killed_notice(['plant', 'recorder (stuck in re/__init__.py:166 in match)']) == (
+        'the run killed plant, recorder (stuck in re/__init__.py:166 in match) at its end')

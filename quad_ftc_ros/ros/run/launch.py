@@ -35,6 +35,7 @@ from quad_ftc_ros.ros.run.params_files import (
 from quad_ftc_ros.ros.run.processes import (
     cleanup_notice,
     COMPOSED,
+    killed_notice,
     ProcessGroup,
     run_notice,
     supervise,
@@ -230,7 +231,7 @@ def run_graph(scenario_name: str, *, bag: Path | None = None, realtime: bool = F
     if removed:
         run_notice(cleanup_notice(len(removed), group.killed))
     elif group.killed:
-        run_notice(f'the run killed {", ".join(group.killed)} at its end')
+        run_notice(killed_notice(group.killed))
     keep_run_files(run_dir, bag)
     if deferred is not None:
         raise deferred

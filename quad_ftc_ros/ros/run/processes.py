@@ -129,12 +129,16 @@ def innermost_frame(dump: str) -> str | None:
     return f'{path.parent.name}/{path.name}:{frame.group("line")} in {frame.group("function")}'
 
 
+def killed_notice(killed: list[str]) -> str:
+    """What the run says of the nodes it had to kill (ProcessGroup.killed)."""
+    return f'the run killed {", ".join(killed)} at its end'
+
+
 def cleanup_notice(removed: int, killed: list[str]) -> str:
     """What the run says of the Fast DDS files it removed after it: what happened, not a
     guess at who left them."""
     return (f'removed {removed} Fast DDS shared-memory file{"s" if removed != 1 else ""} '
-            'that no live process used' + (f' (the run killed {", ".join(killed)} at its end)'
-                                           if killed else ''))
+            'that no live process used' + (f' ({killed_notice(killed)})' if killed else ''))
 
 
 def exit_report(group: ProcessGroup, name: str, code: int) -> tuple[str, list[str]]:
