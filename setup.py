@@ -74,6 +74,8 @@ setup(
         'ros-jazzy-ament-index-python',
         'numpy',
         'scipy',
+        # the inertial EKF's arithmetic, compiled (core/state_estimators/kernels.py)
+        'numba',
         'pyyaml',
         'rosbags>=0.11',
         'mcap',

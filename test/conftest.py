@@ -41,6 +41,16 @@ H_FRAME = {
 }
 
 
+def pytest_sessionstart(session):
+    """The inertial EKF's kernels compiled (or loaded from their cache) once, before any test:
+    in a fresh checkout the first compilation takes seconds, which a node process would
+    otherwise spend inside a graph test's start-up."""
+    from quad_ftc_ros.core.state_estimators import kernels
+
+    kernels.warm(batch=False)
+    kernels.warm(batch=True)
+
+
 def pytest_collection_modifyitems(items):
     """The quick tier (-m "not slow") is test/unit without the tests marked slow there."""
     for item in items:

@@ -5,8 +5,12 @@ sensor faults, and however its ring of states has to grow."""
 
 from __future__ import annotations
 
+import ast
 import dataclasses
+import subprocess
+import sys
 
+import numba
 import numpy as np
 import pytest
 
@@ -17,7 +21,7 @@ from quad_ftc_ros.core.sensor_suite import (
     MocapSample,
     SampleBatch,
 )
-from quad_ftc_ros.core.state_estimators import ekf_batch
+from quad_ftc_ros.core.state_estimators import ekf_batch, kernels
 from quad_ftc_ros.core.state_estimators.ekf import InertialEkf, InertialEkfParams
 from quad_ftc_ros.core.state_estimators.ekf_batch import InertialEkfBatch
 from quad_ftc_ros.core.state_estimators.host import (
@@ -207,3 +211,45 @@ def test_a_batch_estimate_that_cannot_be_used_is_refused_in_one_line(out, said, 
                        SampleBatch.of([[], [], []], MocapSample))
     finally:
         STATE_ESTIMATORS.cache_clear()
+
+
+def test_no_step_waits_for_a_compilation():
+    """The filters' kernels are compiled (or loaded from the cache) when a filter is built,
+    with the argument types its steps pass: flown through every rare path (a stalling clock,
+    poses between states, a carried covariance that fails its check), one by one and as a
+    batch, no kernel has been compiled for any other types (a second signature would be a
+    compilation in the middle of a run)."""
+    steps = bunched_steps(0)
+    flown_side_by_side([steps, thinned(steps, 0, 0.8), thinned(steps, 10, 0.5)])
+    flown_side_by_side([steps, thinned(steps, 1, 0.7)], as_batches=True)
+    compiled = {name: len(kernel.signatures) for name, kernel in vars(kernels).items()
+                if isinstance(kernel, numba.core.registry.CPUDispatcher)}
+    # (a kernel only other kernels call shows none when its callers came from the cache)
+    assert {name: compiled[name] for name in ENTRIES} == dict.fromkeys(ENTRIES, 1)
+    assert max(compiled.values()) == 1
+
+
+def test_building_the_filters_compiles_every_kernel():
+    """In a fresh interpreter, building one filter and one batch (no step yet) leaves every
+    kernel compiled, once."""
+    code = '''
+import numba, numpy as np
+from quad_ftc_ros.core.state_estimators import kernels
+from quad_ftc_ros.core.state_estimators.ekf import InertialEkf, InertialEkfParams
+from quad_ftc_ros.core.vehicle import load_model_config
+vehicle = load_model_config().vehicle
+InertialEkf(vehicle, InertialEkfParams(), control_rate=200.0, initial_state=np.zeros(12))
+InertialEkf(vehicle, InertialEkfParams(), control_rate=200.0, initial_state=np.zeros((12, 3)))
+print({name: len(k.signatures) for name, k in vars(kernels).items()
+       if isinstance(k, numba.core.registry.CPUDispatcher)})
+'''
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    counts = ast.literal_eval(done.stdout.strip())
+    assert {name: counts[name] for name in ENTRIES} == dict.fromkeys(ENTRIES, 1)
+
+
+# the kernels the two filters call (the others are called by these)
+ENTRIES = ('interval', 'intervals', 'fuse', 'fuse_each', 'moved', 'carry', 'holds',
+           'holds_each', 'imu_taken', 'estimate', 'estimates')

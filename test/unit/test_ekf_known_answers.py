@@ -8,6 +8,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 from scipy.stats import chi2
 
 from quad_ftc_ros.core.closed_loop import simulate
@@ -17,7 +18,6 @@ from quad_ftc_ros.core.plugins import hosted
 from quad_ftc_ros.core.scenario import parse_scenario
 from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample
 from quad_ftc_ros.core.state_estimators.ekf import (
-    _exp,
     _log,
     _Node,
     InertialEkf,
@@ -148,6 +148,11 @@ def test_the_effectiveness_nees_is_inside_its_95_percent_band():
         nees.append(float(error @ np.linalg.solve(ekf.P, error)))
     low, high = chi2.ppf([0.025, 0.975], 4 * runs) / runs
     assert low < np.mean(nees) < high, (np.mean(nees), low, high)
+
+
+def _exp(w) -> np.ndarray:
+    """The rotation matrix of the rotation vector w (scipy's, not the filter's)."""
+    return Rotation.from_rotvec(w).as_matrix()
 
 
 def node_from(error: np.ndarray, base: _Node) -> _Node:

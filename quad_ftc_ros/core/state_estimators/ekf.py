@@ -17,6 +17,8 @@ first order in the correction (the transitions are not re-linearized about the c
 states) at a fraction of its cost. The first pose places the prior's position and attitude (on
 a rig the scenario's initial state is a guess); its velocity and the biases start from the
 prior, and the states since are propagated again from it (a jump of the prior is not small).
+The arithmetic on the matrices is core/state_estimators/kernels.py's (compiled), shared with
+the batch (ekf_batch).
 
 Sensor warnings: ``mocap_lost`` (no pose fused for ``mocap_timeout``), ``mocap_frozen`` (a frozen
 pose, not fused), ``mocap_rejected`` (a pose outside the gate), ``mocap_late`` (older than the
@@ -44,20 +46,16 @@ import operator
 import numpy as np
 
 from quad_ftc_ros.core.frames import (
-    body_rates_to_euler_rates,
     euler_rates_to_body_rates,
     quaternion_to_euler,
     rotation_matrix,
 )
 from quad_ftc_ros.core.params import param
+from quad_ftc_ros.core.state_estimators import kernels
 from quad_ftc_ros.core.state_estimators.base import StateEstimate
 from quad_ftc_ros.core.state_estimators.ekf_batch import InertialEkfBatch
 from quad_ftc_ros.core.timebase import NS_PER_S, seconds_to_ns
 from quad_ftc_ros.core.vehicle import VehicleParams
-
-I3 = np.eye(3)
-P, V, TH, BG, BA = (slice(3 * i, 3 * i + 3) for i in range(5))   # error-state blocks
-MEASURED = np.r_[0:3, 6:9]       # the error states a pose measures: position, attitude
 
 
 @dataclasses.dataclass(frozen=True)
@@ -134,26 +132,6 @@ class RepeatWatch:
             return self.change > self.threshold
         self.change += self.WEIGHT * (step - self.change)
         return False
-
-
-def _exp_floats(x: float, y: float, z: float) -> tuple[tuple[float, float, float], ...]:
-    """The rotation matrix of the rotation vector (x, y, z) (Rodrigues) by rows, on floats:
-    it runs once per IMU sample."""
-    xx, yy, zz = x * x, y * y, z * z
-    angle = math.sqrt(xx + yy + zz)
-    if angle < 1e-9:
-        return (1.0, -z, y), (z, 1.0, -x), (-y, x, 1.0)
-    a = math.sin(angle) / angle
-    b = (1.0 - math.cos(angle)) / angle ** 2
-    xy, xz, yz = b * x * y, b * x * z, b * y * z
-    return ((1.0 - b * (yy + zz), xy - a * z, xz + a * y),
-            (xy + a * z, 1.0 - b * (xx + zz), yz - a * x),
-            (xz - a * y, yz + a * x, 1.0 - b * (xx + yy)))
-
-
-def _exp(w) -> np.ndarray:
-    """Rotation matrix of the rotation vector w (Rodrigues)."""
-    return np.array(_exp_floats(float(w[0]), float(w[1]), float(w[2])))
 
 
 def _log(r: np.ndarray) -> np.ndarray:
@@ -233,12 +211,18 @@ class InertialEkf:
         self.params = params
         self.gravity = np.array([0.0, 0.0, -vehicle.gravity])
         self.initial_state = np.asarray(initial_state, dtype=float)
-        self.mocap_noise = np.diag([params.position_noise ** 2] * 3
-                                   + [params.attitude_noise ** 2] * 3)
+        self.mocap_noise = np.array([params.position_noise ** 2] * 3
+                                    + [params.attitude_noise ** 2] * 3)   # variances
         # (the clocks' thresholds in ns, once: the step reads them every time)
         self.history_ns = seconds_to_ns(params.history)
         self.mocap_timeout_ns = seconds_to_ns(params.mocap_timeout)
         self.imu_timeout_ns = seconds_to_ns(params.imu_timeout)
+        # an interval's noise on the covariance's diagonal: by the sum of dt^2, by the span
+        self.noise_by_sq = np.repeat([0.0, params.accel_noise ** 2, params.gyro_noise ** 2,
+                                      0.0, 0.0], 3)
+        self.noise_by_span = np.repeat([0.0, 0.0, 0.0, params.gyro_bias_walk ** 2,
+                                        params.accel_bias_walk ** 2], 3)
+        kernels.warm(batch=False)
         self.reset()
 
     def reset(self) -> None:
@@ -267,105 +251,16 @@ class InertialEkf:
     def _interval(self, start: _Node, samples: list, end: int) -> _Node:
         """The node at ``end`` propagated from ``start`` through ``samples``: each sample
         spans from the one before (``start``'s stamp for the first) to its stamp, the last
-        to ``end`` when it spans it. The nominal state moves sample by sample; the
-        covariance once, by the interval's transition to first order in each sample's dt
-        (the dt^2 terms of each sample left out, as for one sample): with R_k after sample
-        k, U the sum of R_k f_k dt_k and S of R_k dt_k, (v, theta) is -[U]x R_0, (v, b_a)
-        -S, (theta, theta) R_m^T R_0, (theta, b_g) -R_m^T S, and the position rows hold the
-        running sums of those over dt."""
-        prm = self.params
-        # on floats: numpy's cost per call on 3-vectors would be most of the filter's time
-        bg0, bg1, bg2 = start.bg.tolist()
-        ba0, ba1, ba2 = start.ba.tolist()
-        px, py, pz = start.p.tolist()
-        vx, vy, vz = start.v.tolist()
-        r0 = (q00, q01, q02), (q10, q11, q12), (q20, q21, q22) = start.r.tolist()   # R_0
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r0
-        gz = float(self.gravity[2])
-        ux = uy = uz = wx = wy = wz = 0.0
-        s00 = s01 = s02 = s10 = s11 = s12 = s20 = s21 = s22 = 0.0
-        p00 = p01 = p02 = p10 = p11 = p12 = p20 = p21 = p22 = 0.0
-        t, span, sq = start.stamp, 0.0, 0.0
-        for sample in samples:
-            if sample.stamp_ns <= t:
-                continue             # all before the start (a pose's within the interval)
-            stamp = min(sample.stamp_ns, end)
-            dt = (stamp - t) / NS_PER_S
-            t = stamp
-            g, a = sample.gyro, sample.accel
-            (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = _exp_floats(
-                (g[0] - bg0) * dt, (g[1] - bg1) * dt, (g[2] - bg2) * dt)
-            r00, r01, r02 = (r00 * e00 + r01 * e10 + r02 * e20, r00 * e01 + r01 * e11 + r02 * e21,
-                             r00 * e02 + r01 * e12 + r02 * e22)
-            r10, r11, r12 = (r10 * e00 + r11 * e10 + r12 * e20, r10 * e01 + r11 * e11 + r12 * e21,
-                             r10 * e02 + r11 * e12 + r12 * e22)
-            r20, r21, r22 = (r20 * e00 + r21 * e10 + r22 * e20, r20 * e01 + r21 * e11 + r22 * e21,
-                             r20 * e02 + r21 * e12 + r22 * e22)
-            fx, fy, fz = a[0] - ba0, a[1] - ba1, a[2] - ba2
-            sx = (r00 * fx + r01 * fy + r02 * fz) * dt
-            sy = (r10 * fx + r11 * fy + r12 * fz) * dt
-            sz = (r20 * fx + r21 * fy + r22 * fz) * dt
-            dvz = sz + gz * dt
-            px += (vx + 0.5 * sx) * dt
-            py += (vy + 0.5 * sy) * dt
-            pz += (vz + 0.5 * dvz) * dt
-            vx, vy, vz = vx + sx, vy + sy, vz + dvz
-            wx, wy, wz = wx + ux * dt, wy + uy * dt, wz + uz * dt
-            ux, uy, uz = ux + sx, uy + sy, uz + sz
-            p00, p01, p02 = p00 + s00 * dt, p01 + s01 * dt, p02 + s02 * dt
-            p10, p11, p12 = p10 + s10 * dt, p11 + s11 * dt, p12 + s12 * dt
-            p20, p21, p22 = p20 + s20 * dt, p21 + s21 * dt, p22 + s22 * dt
-            s00, s01, s02 = s00 + r00 * dt, s01 + r01 * dt, s02 + r02 * dt
-            s10, s11, s12 = s10 + r10 * dt, s11 + r11 * dt, s12 + r12 * dt
-            s20, s21, s22 = s20 + r20 * dt, s21 + r21 * dt, s22 + r22 * dt
-            span += dt
-            sq += dt * dt
-        # the transition's blocks on floats too, then its nine moving rows in one conversion
-        # (p, theta) = -[W]x R_0 and (v, theta) = -[U]x R_0
-        a00, a01, a02 = wz * q10 - wy * q20, wz * q11 - wy * q21, wz * q12 - wy * q22
-        a10, a11, a12 = wx * q20 - wz * q00, wx * q21 - wz * q01, wx * q22 - wz * q02
-        a20, a21, a22 = wy * q00 - wx * q10, wy * q01 - wx * q11, wy * q02 - wx * q12
-        b00, b01, b02 = uz * q10 - uy * q20, uz * q11 - uy * q21, uz * q12 - uy * q22
-        b10, b11, b12 = ux * q20 - uz * q00, ux * q21 - uz * q01, ux * q22 - uz * q02
-        b20, b21, b22 = uy * q00 - ux * q10, uy * q01 - ux * q11, uy * q02 - ux * q12
-        # (theta, theta) = R_m^T R_0 and (theta, b_g) = -R_m^T S
-        c00 = r00 * q00 + r10 * q10 + r20 * q20
-        c01 = r00 * q01 + r10 * q11 + r20 * q21
-        c02 = r00 * q02 + r10 * q12 + r20 * q22
-        c10 = r01 * q00 + r11 * q10 + r21 * q20
-        c11 = r01 * q01 + r11 * q11 + r21 * q21
-        c12 = r01 * q02 + r11 * q12 + r21 * q22
-        c20 = r02 * q00 + r12 * q10 + r22 * q20
-        c21 = r02 * q01 + r12 * q11 + r22 * q21
-        c22 = r02 * q02 + r12 * q12 + r22 * q22
-        d00 = -(r00 * s00 + r10 * s10 + r20 * s20)
-        d01 = -(r00 * s01 + r10 * s11 + r20 * s21)
-        d02 = -(r00 * s02 + r10 * s12 + r20 * s22)
-        d10 = -(r01 * s00 + r11 * s10 + r21 * s20)
-        d11 = -(r01 * s01 + r11 * s11 + r21 * s21)
-        d12 = -(r01 * s02 + r11 * s12 + r21 * s22)
-        d20 = -(r02 * s00 + r12 * s10 + r22 * s20)
-        d21 = -(r02 * s01 + r12 * s11 + r22 * s21)
-        d22 = -(r02 * s02 + r12 * s12 + r22 * s22)
-        rows = [
-            [1.0, 0.0, 0.0, span, 0.0, 0.0, a00, a01, a02, 0.0, 0.0, 0.0, -p00, -p01, -p02],
-            [0.0, 1.0, 0.0, 0.0, span, 0.0, a10, a11, a12, 0.0, 0.0, 0.0, -p10, -p11, -p12],
-            [0.0, 0.0, 1.0, 0.0, 0.0, span, a20, a21, a22, 0.0, 0.0, 0.0, -p20, -p21, -p22],
-            [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, b00, b01, b02, 0.0, 0.0, 0.0, -s00, -s01, -s02],
-            [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, b10, b11, b12, 0.0, 0.0, 0.0, -s10, -s11, -s12],
-            [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, b20, b21, b22, 0.0, 0.0, 0.0, -s20, -s21, -s22],
-            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c00, c01, c02, d00, d01, d02, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c10, c11, c12, d10, d11, d12, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c20, c21, c22, d20, d21, d22, 0.0, 0.0, 0.0]]
-        phi = np.eye(15)
-        phi[:9] = rows
-        noise_v, noise_t = prm.accel_noise ** 2 * sq, prm.gyro_noise ** 2 * sq
-        walk_g, walk_a = prm.gyro_bias_walk ** 2 * span, prm.accel_bias_walk ** 2 * span
-        cov = np.dot(np.dot(phi, start.cov), phi.T)
-        cov.flat[::16] += (0.0, 0.0, 0.0, noise_v, noise_v, noise_v, noise_t, noise_t,
-                           noise_t, walk_g, walk_g, walk_g, walk_a, walk_a, walk_a)
-        p, v = np.array([px, py, pz]), np.array([vx, vy, vz])
-        r = np.array([[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]])
+        to ``end`` when it spans it (kernels.interval: the nominal state sample by sample,
+        the covariance once by the interval's transition)."""
+        stamps = np.array([sample.stamp_ns for sample in samples], dtype=np.int64)
+        data = np.array([sample.gyro + sample.accel for sample in samples],
+                        dtype=float).reshape(-1, 6)
+        p, v, r = np.empty(3), np.empty(3), np.empty((3, 3))
+        phi, cov = np.eye(15), np.empty((15, 15))
+        kernels.interval(stamps, data, len(samples), start.stamp, end, start.p, start.v,
+                         start.r, start.bg, start.ba, start.cov, self.gravity[2],
+                         self.noise_by_sq, self.noise_by_span, p, v, r, phi[:9], cov)
         return _Node(end, p, v, r, start.bg, start.ba, cov, tuple(samples), phi, start.seen)
 
     def _add_imu(self, imu: list) -> None:
@@ -386,25 +281,16 @@ class InertialEkf:
 
     # -- mocap ---------------------------------------------------------------------------------
     def _fuse(self, node: _Node, pose, gate: bool) -> tuple[_Node, bool]:
-        """The node with the pose fused; False when the ``gate`` rejected it. The pose
-        measures the position and the attitude: H selects those six error states."""
-        r_meas = _quaternion_matrix(pose.quaternion)
-        residual = np.concatenate([np.asarray(pose.position) - node.p, _log(node.r.T @ r_meas)])
-        cov_h = node.cov[:, MEASURED]                          # P H^T
-        s = cov_h[MEASURED] + self.mocap_noise
-        s_inv = np.linalg.inv(s)
-        if gate and self.params.gate > 0.0 and residual @ s_inv @ residual > self.params.gate:
+        """The node with the pose fused (kernels.fuse); False when the ``gate`` rejected it.
+        The pose measures the position and the attitude: H selects those six error states."""
+        p, v, bg, ba = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+        r, cov = np.empty((3, 3)), np.empty((15, 15))
+        nis = kernels.fuse(np.asarray(pose.position, dtype=float),
+                           _quaternion_matrix(pose.quaternion), self.mocap_noise, node.p,
+                           node.v, node.r, node.bg, node.ba, node.cov, p, v, r, bg, ba, cov)
+        if gate and self.params.gate > 0.0 and nis > self.params.gate:
             return node, False
-        gain = cov_h @ s_inv
-        dx = gain @ residual
-        # the Joseph form (I - K H) P (I - K H)^T + K R K^T, multiplied out: P - K C^T - C K^T
-        # + K S K^T with C = P H^T (it holds for any K, so it keeps the Joseph form's guard
-        # against a gain that is not quite optimal)
-        spread = gain @ cov_h.T
-        cov = node.cov - spread - spread.T + gain @ s @ gain.T
-        return _Node(node.stamp, node.p + dx[P], node.v + dx[V], node.r @ _exp(dx[TH]),
-                     node.bg + dx[BG], node.ba + dx[BA], 0.5 * (cov + cov.T), node.samples,
-                     node.phi, node.seen), True
+        return _Node(node.stamp, p, v, r, bg, ba, cov, node.samples, node.phi, node.seen), True
 
     def _add_pose(self, pose) -> str | None:
         """Fuse a pose at the time it describes; the name of a warning when it is not."""
@@ -488,20 +374,16 @@ class InertialEkf:
     def _moved(self, node: _Node, transport: np.ndarray, dx: np.ndarray,
                change: np.ndarray) -> _Node:
         """``node`` with a correction (dx, change) carried to it by ``transport``."""
-        d = transport @ dx
-        cov = node.cov + transport @ change @ transport.T
-        return _Node(node.stamp, node.p + d[P], node.v + d[V], node.r @ _exp(d[TH]),
-                     node.bg + d[BG], node.ba + d[BA], 0.5 * (cov + cov.T), node.samples,
-                     node.phi, self.made)
+        p, v, bg, ba = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+        r, cov = np.empty((3, 3)), np.empty((15, 15))
+        kernels.moved(transport[:9], dx, change, node.p, node.v, node.r, node.bg, node.ba,
+                      node.cov, p, v, r, bg, ba, cov)
+        return _Node(node.stamp, p, v, r, bg, ba, cov, node.samples, node.phi, self.made)
 
     @staticmethod
     def _holds(cov: np.ndarray) -> bool:
         """Whether a carried covariance is still one (finite, positive definite)."""
-        try:
-            np.linalg.cholesky(cov)
-        except np.linalg.LinAlgError:
-            return False
-        return bool(np.isfinite(cov).all())
+        return bool(kernels.holds(cov))
 
     def _catch_up(self, i: int) -> None:
         """Give the i-th node the corrections it has not had, oldest first."""
@@ -552,32 +434,12 @@ class InertialEkf:
 
     def _estimate(self, node: _Node, held: float, warnings: tuple[str, ...]) -> StateEstimate:
         """The estimate of ``node``, ``held`` seconds after its IMU sample (0 while samples
-        come): its std grown by what the unknown accelerations may have done since."""
-        (r00, _, _), (r10, _, _), (r20, r21, r22) = node.r.tolist()
-        roll = math.atan2(r21, r22)
-        pitch = math.asin(max(-1.0, min(1.0, -r20)))
-        yaw = math.atan2(r10, r00)
-        # the newest sample used, less the gyro bias as the poses since have corrected it
-        if node.samples:
-            (g0, g1, g2), (b0, b1, b2) = node.samples[-1].gyro, node.bg.tolist()
-            rates = (g0 - b0, g1 - b1, g2 - b2)
-        else:
-            rates = tuple(self.rates.tolist())
-        droll, dpitch, dyaw = body_rates_to_euler_rates(roll, pitch, rates)
-        (x, y, z), (vx, vy, vz) = node.p.tolist(), node.v.tolist()
-        state = np.array([x, vx, y, vy, z, vz, roll, droll, pitch, dpitch, yaw, dyaw])
+        come; kernels.estimate): its std grown by what the unknown accelerations may have
+        done since. Its rates: the newest sample used, less the gyro bias as the poses since
+        have corrected it."""
+        rates = (np.subtract(node.samples[-1].gyro, node.bg) if node.samples else self.rates)
+        state, std = np.empty(12), np.empty(12)
         prm = self.params
-        var = node.cov.diagonal().tolist()
-        rate_std = math.hypot(prm.gyro_noise, math.sqrt(max(max(var[BG]), 0.0)))
-        vp, vv, vt = var[P], var[V], var[TH]
-        if held > 0.0:
-            grow_p = (0.5 * prm.lost_accel * held ** 2) ** 2
-            grow_v = (prm.lost_accel * held) ** 2
-            grow_t = (0.5 * prm.lost_angular_accel * held ** 2) ** 2
-            vp, vv, vt = ([value + grow_p for value in vp], [value + grow_v for value in vv],
-                          [value + grow_t for value in vt])
-            rate_std = math.hypot(rate_std, prm.lost_angular_accel * held)
-        rate_var = rate_std ** 2
-        std = np.sqrt([vp[0], vv[0], vp[1], vv[1], vp[2], vv[2],
-                       vt[0], rate_var, vt[1], rate_var, vt[2], rate_var])
+        kernels.estimate(node.p, node.v, node.r, node.bg, node.cov, rates, held, prm.gyro_noise,
+                         prm.lost_accel, prm.lost_angular_accel, state, std)
         return StateEstimate(state, std, warnings)

@@ -1,21 +1,19 @@
-"""The inertial EKF (``ekf``) of a batch of vehicles as arrays (``InertialEkf`` with an
-initial state of shape (12, B) builds one): each vehicle's numbers are those of its own
-InertialEkf to rounding (tested to 1e-9), at a fraction of the cost per vehicle.
+"""The inertial EKF (``ekf``) of a batch of vehicles (``InertialEkf`` with an initial state of
+shape (12, B) builds one): each vehicle's numbers are those of its own InertialEkf to rounding
+(tested to 1e-9), at a fraction of the cost per vehicle.
 
-The filter is the one derived in docs/STATE_ESTIMATION.md; its bookkeeping differs, and how
-its sums are grouped:
+The filter is the one derived in docs/STATE_ESTIMATION.md, its arithmetic the scalar filter's
+(core/state_estimators/kernels.py, looped over the vehicles); its bookkeeping differs:
 - the history is a ring of arrays (C, B, ...) per field, each vehicle's in time order from
   its ``start``;
-- a fusion's correction is carried at once to every state after the pose. The scalar filter
-  carries it to the newest at once and to the others when a later pose lands on them; the
-  products are the same, in the same order, and no correction is computed from a state that
-  has not had the ones before it, so the numbers are too;
-- the arithmetic is grouped for arrays: an interval's recursions are running sums over its
-  samples at once, and a transition is kept as its nine moving rows (the biases' are the
-  identity's), whose products alone are computed: the same sums in another order.
-The common step (one interval of samples, a pose landing on a state) runs as arrays over the
-vehicles; what is rare (a pose between two states, the first pose, a carried covariance that
-fails its check) runs on the few vehicles concerned, still through the same array functions.
+- a fusion's correction is carried at once to every state after the pose (kernels.carry),
+  from each state to the next by the transition stored in the next. The scalar filter
+  carries it to the newest at once, by the product of the transitions, and to the others
+  when a later pose lands on them; no correction is computed from a state that has not had
+  the ones before it, so the numbers are equal to rounding.
+The common step (one interval of samples, a pose landing on a state) runs over the vehicles
+at once; what is rare (a pose between two states, the first pose, a carried covariance that
+fails its check) runs on the few vehicles concerned, through the same functions.
 """
 
 from __future__ import annotations
@@ -26,11 +24,11 @@ import numpy as np
 
 from quad_ftc_ros.core.frames import euler_rates_to_body_rates, rotation_matrix
 from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample, SampleBatch
+from quad_ftc_ros.core.state_estimators import kernels
 from quad_ftc_ros.core.state_estimators.base import StateEstimate
 from quad_ftc_ros.core.timebase import NS_PER_S, seconds_to_ns
 
 I15 = np.eye(15)
-MEASURED = np.r_[0:3, 6:9]       # the error states a pose measures: position, attitude
 NO_STAMP = np.iinfo(np.int64).max
 # pose warnings by code (0: none)
 POSE_WARNINGS = (None, 'mocap_frozen', 'mocap_late', 'mocap_rejected')
@@ -64,40 +62,6 @@ class Nodes:
                         for name in self.FIELDS for value in (getattr(self, name),)})
 
 
-def _exp_parts(w: np.ndarray):
-    """The entries of the rotation matrices of the rotation vectors w (..., 3), by rows
-    (Rodrigues; below 1e-9 rad the first order form, as ``ekf._exp_floats``: b = 0, a = 1)."""
-    x, y, z = w[..., 0], w[..., 1], w[..., 2]
-    xx, yy, zz = x * x, y * y, z * z
-    angle = np.sqrt(xx + yy + zz)
-    small = angle < 1e-9
-    safe = np.where(small, 1.0, angle)
-    a = np.where(small, 1.0, np.sin(safe) / safe)
-    b = np.where(small, 0.0, (1.0 - np.cos(safe)) / safe ** 2)
-    xy, xz, yz = b * x * y, b * x * z, b * y * z
-    return ((1.0 - b * (yy + zz), xy - a * z, xz + a * y),
-            (xy + a * z, 1.0 - b * (xx + zz), yz - a * x),
-            (xz - a * y, yz + a * x, 1.0 - b * (xx + yy)))
-
-
-def _times_exp(r: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """r Exp(w) for rotation matrices r (S, 3, 3) and vectors w (S, 3), column by column
-    (cheaper than building Exp(w) and multiplying)."""
-    (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = _exp_parts(w)
-    c0, c1, c2 = r[:, :, 0], r[:, :, 1], r[:, :, 2]
-    return np.stack([c0 * e00[:, None] + c1 * e10[:, None] + c2 * e20[:, None],
-                     c0 * e01[:, None] + c1 * e11[:, None] + c2 * e21[:, None],
-                     c0 * e02[:, None] + c1 * e12[:, None] + c2 * e22[:, None]], axis=2)
-
-
-def _skew(x: np.ndarray) -> np.ndarray:
-    """The cross-product matrices (S, 3, 3) of the vectors x (S, 3)."""
-    out = np.zeros(x.shape[:1] + (3, 3))
-    out[:, 0, 1], out[:, 0, 2], out[:, 1, 2] = -x[:, 2], x[:, 1], -x[:, 0]
-    out[:, 1, 0], out[:, 2, 0], out[:, 2, 1] = x[:, 2], -x[:, 1], x[:, 0]
-    return out
-
-
 def _log(r: np.ndarray) -> np.ndarray:
     """Rotation vectors (S, 3) of the rotation matrices r (S, 3, 3)."""
     cos = np.clip((r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2] - 1.0) / 2.0, -1.0, 1.0)
@@ -118,27 +82,6 @@ def _quaternion_matrices(quat: np.ndarray) -> np.ndarray:
     yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     rows = rotation_matrix(roll, pitch, yaw, np)
     return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
-
-
-def _transported(phi: np.ndarray, cov: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """Phi C Phi^T for the transitions Phi given by their nine moving rows phi (S, 9, 15)
-    (the bias rows are the identity's) and symmetric C (S, 15, 15): the products of the
-    moving rows only, the bias block C's own and its rows the transpose of its columns;
-    written into ``out`` when given."""
-    top = phi @ cov                         # the moving rows of Phi C
-    out = np.empty_like(cov) if out is None else out
-    out[:, :9, :9] = top @ np.swapaxes(phi, 1, 2)
-    out[:, :9, 9:] = top[:, :, 9:]
-    out[:, 9:, :9] = np.swapaxes(top[:, :, 9:], 1, 2)     # (C symmetric: C_b Phi^T = (Phi C_b)^T)
-    out[:, 9:, 9:] = cov[:, 9:, 9:]
-    return out
-
-
-def _sym(cov: np.ndarray) -> np.ndarray:
-    """The symmetric part of ``cov``: one new array, halved in place."""
-    out = cov + np.swapaxes(cov, -1, -2)
-    out *= 0.5
-    return out
 
 
 class RepeatWatches:
@@ -177,7 +120,8 @@ class InertialEkfBatch:
         self.initial_state = np.asarray(initial_state, dtype=float)
         self.vehicles = self.initial_state.shape[1]
         prm = self.params
-        self.mocap_noise = np.diag([prm.position_noise ** 2] * 3 + [prm.attitude_noise ** 2] * 3)
+        self.mocap_noise = np.array([prm.position_noise ** 2] * 3
+                                    + [prm.attitude_noise ** 2] * 3)   # variances
         self.history_ns = seconds_to_ns(prm.history)
         self.mocap_timeout_ns = seconds_to_ns(prm.mocap_timeout)
         self.imu_timeout_ns = seconds_to_ns(prm.imu_timeout)
@@ -188,6 +132,7 @@ class InertialEkfBatch:
         # (more are made room for when needed)
         self.capacity = int(math.ceil(prm.history * control_rate)) + 4
         self.per_node = 1
+        kernels.warm(batch=True)
         self.reset()
 
     def reset(self) -> None:
@@ -312,66 +257,22 @@ class InertialEkfBatch:
 
     # -- propagation ---------------------------------------------------------------------------
     def _interval(self, start: Nodes, sst, sdat, scnt, end, into: int | None = None) -> Nodes:
-        """``ekf.InertialEkf._interval`` for each row: ``start`` propagated through its
-        samples (stamps sst (S, N), data sdat (S, N, 6), the first scnt (S,) of them) to
-        ``end`` (S,). A sample not taken moves nothing (its dt is 0: the same numbers).
-        The sample-by-sample recursions are running sums over the samples, taken at once;
-        only the attitude's product runs sample by sample. ``into``: the ring's slot whose
-        covariance and transition it is (every vehicle's), written there in place."""
-        rows, n = sst.shape
-        # a sample is taken when it is later than the last one taken; it spans to its stamp,
-        # the last to ``end`` (the running time: the largest stamp so far, capped at end)
-        valid = np.arange(n) < scnt[:, None]
-        t = np.maximum.accumulate(np.concatenate(
-            [start.stamp[:, None], np.where(valid, np.minimum(sst, end[:, None]), 0)], axis=1),
-            axis=1)
-        taken = valid & (sst > t[:, :-1])
-        dt = np.where(taken, np.diff(t, axis=1) / NS_PER_S, 0.0)          # (S, N)
-        data = np.where(taken[..., None], sdat, 0.0)
-        step = dt[..., None]
-        turn = np.stack([np.stack(row, axis=-1) for row in
-                         _exp_parts((data[..., 0:3] - start.bg[:, None]) * step)], axis=-2)
-        r0 = start.r
-        r = np.empty((rows, n, 3, 3))               # R_k: the attitude after sample k
-        previous = r0
-        for j in range(n):
-            previous = r[:, j] = previous @ turn[:, j]
-        force = (r @ (data[..., 3:6] - start.ba[:, None])[..., None])[..., 0] * step  # R f dt
-        moved = force.copy()
-        moved[..., 2] += self.gravity * dt
-        v = start.v[:, None] + np.cumsum(moved, axis=1)                   # after each sample
-        before = np.concatenate([start.v[:, None], v[:, :-1]], axis=1)
-        p = start.p + ((before + 0.5 * moved) * step).sum(axis=1)
-        u = np.cumsum(force, axis=1)                                      # U, S after each
-        big_s = np.cumsum(r * step[..., None], axis=1)
-        w = (u[:, :-1] * step[:, 1:]).sum(axis=1)                         # W and P: the sums of
-        big_p = (big_s[:, :-1] * step[:, 1:, None]).sum(axis=1)           # those before, by dt
-        u, big_s, r = u[:, -1], big_s[:, -1], r[:, -1]
-        span, sq = dt.sum(axis=1), (dt * dt).sum(axis=1)
-        # the nine moving rows of the transition (the biases' rows are the identity's):
-        # (p, theta) = -[W]x R_0, (v, theta) = -[U]x R_0, (theta, theta) = R_m^T R_0,
-        # (theta, b_g) = -R_m^T S, (p, v) the span, (p, b_a) -P and (v, b_a) -S
+        """``ekf.InertialEkf._interval`` for each row (kernels.interval): ``start``
+        propagated through its samples (stamps sst (S, N), data sdat (S, N, 6), the first
+        scnt (S,) of them) to ``end`` (S,). ``into``: the ring's slot whose covariance and
+        transition it is (every vehicle's), written there in place."""
+        rows = len(scnt)
         if into is None:
-            phi, cov = np.zeros((rows, 9, 15)), None
+            phi, cov = np.empty((rows, 9, 15)), np.empty((rows, 15, 15))
         else:       # (a fresh array per step is memory no cache holds: cold pages each time)
             phi, cov = self.ring['phi'][into], self.ring['cov'][into]
-            phi[...] = 0.0
-        phi[:, 0:3, 0:3] = phi[:, 3:6, 3:6] = I15[:3, :3]
-        phi[:, 0:3, 6:9] = -_skew(w) @ r0
-        phi[:, 3:6, 6:9] = -_skew(u) @ r0
-        r_t = np.swapaxes(r, 1, 2)
-        phi[:, 6:9, 6:9] = r_t @ r0
-        phi[:, 6:9, 9:12] = -(r_t @ big_s)
-        phi[:, 0:3, 12:15] = -big_p
-        phi[:, 3:6, 12:15] = -big_s
-        for axis in range(3):
-            phi[:, axis, 3 + axis] = span
-        cov = _transported(phi, start.cov, cov)
-        # the noise on the diagonal: accel and gyro by the sum of dt^2, the walks by the span
-        cov.reshape(rows, 225)[:, ::16] += (np.multiply.outer(sq, self.noise_by_sq)
-                                            + np.multiply.outer(span, self.noise_by_span))
-        return Nodes(stamp=np.asarray(end, dtype=np.int64), p=p, v=v[:, -1], r=r,
-                     bg=start.bg, ba=start.ba, cov=cov, phi=phi, sst=sst, sdat=sdat, scnt=scnt)
+        p, v, r = np.empty((rows, 3)), np.empty((rows, 3)), np.empty((rows, 3, 3))
+        end = np.asarray(end, dtype=np.int64)
+        kernels.intervals(sst, sdat, scnt, start.stamp, end, start.p, start.v, start.r,
+                          start.bg, start.ba, start.cov, self.gravity, self.noise_by_sq,
+                          self.noise_by_span, p, v, r, phi, cov)
+        return Nodes(stamp=end, p=p, v=v, r=r, bg=start.bg, ba=start.ba, cov=cov, phi=phi,
+                     sst=sst, sdat=sdat, scnt=scnt)
 
     def _add_imu(self, sst, sdat, scnt) -> None:
         """``InertialEkf._add_imu`` for every vehicle: the step's samples (stamps sst (B, N),
@@ -379,15 +280,9 @@ class InertialEkfBatch:
         everyone = np.arange(self.vehicles)
         newest = self.ring['stamp'][self._slot(everyone, self.count - 1), everyone]
         used = np.zeros(sst.shape, dtype=bool)
-        for j in range(sst.shape[1]):
-            news = (j < scnt) & (sst[:, j] > newest)
-            rows = np.flatnonzero(news)
-            if not len(rows):
-                continue
-            frozen = self.imu_repeats.frozen(rows, sdat[rows, j])
-            used[rows, j] = ~frozen
-            self.imu_frozen[rows] = frozen
-            newest = np.where(used[:, j], sst[:, j], newest)
+        watch = self.imu_repeats
+        kernels.imu_taken(sst, sdat, scnt, newest, watch.previous, watch.seen, watch.change,
+                          watch.threshold, watch.weight, used, self.imu_frozen)
         rows = np.flatnonzero(used.any(axis=1))
         if not len(rows):
             return
@@ -422,51 +317,24 @@ class InertialEkfBatch:
 
     # -- mocap ---------------------------------------------------------------------------------
     def _fuse(self, node: Nodes, position, quat, gate) -> tuple[Nodes, np.ndarray]:
-        """``InertialEkf._fuse`` for each row: the states with the poses fused, and where the
-        gate accepted them."""
-        r_meas = _quaternion_matrices(quat)
-        residual = np.concatenate([position - node.p,
-                                   _log(np.swapaxes(node.r, 1, 2) @ r_meas)], axis=1)
-        cov_h = node.cov[:, :, MEASURED]                          # P H^T
-        s = cov_h[:, MEASURED] + self.mocap_noise
-        s_inv = np.linalg.inv(s)
-        nis = ((residual[:, None, :] @ s_inv) @ residual[:, :, None])[:, 0, 0]
+        """``InertialEkf._fuse`` for each row (kernels.fuse): the states with the poses
+        fused, and where the gate accepted them."""
+        n = len(position)
+        fused = Nodes(p=np.empty((n, 3)), v=np.empty((n, 3)), r=np.empty((n, 3, 3)),
+                      bg=np.empty((n, 3)), ba=np.empty((n, 3)), cov=np.empty((n, 15, 15)))
+        nis = np.empty(n)
+        kernels.fuse_each(np.ascontiguousarray(position), _quaternion_matrices(quat),
+                          self.mocap_noise, node.p, node.v, node.r, node.bg, node.ba, node.cov,
+                          fused.p, fused.v, fused.r, fused.bg, fused.ba, fused.cov, nis)
         accepted = ~(gate & (self.params.gate > 0.0) & (nis > self.params.gate))
-        gain = cov_h @ s_inv
-        dx = (gain @ residual[:, :, None])[:, :, 0]
-        spread = gain @ np.swapaxes(cov_h, 1, 2)
-        cov = node.cov - spread                 # (in place from here: the same sums)
-        cov -= np.swapaxes(spread, 1, 2)
-        cov += gain @ s @ np.swapaxes(gain, 1, 2)
-        return node.replaced(p=node.p + dx[:, 0:3], v=node.v + dx[:, 3:6],
-                             r=_times_exp(node.r, dx[:, 6:9]), bg=node.bg + dx[:, 9:12],
-                             ba=node.ba + dx[:, 12:15], cov=_sym(cov)), accepted
-
-    @staticmethod
-    def _moved(node: Nodes, transport: np.ndarray, dx: np.ndarray, change: np.ndarray) -> Nodes:
-        # (the transports' nine moving rows, as phi's: the biases' corrections move nothing)
-        d = np.concatenate([(transport @ dx[:, :, None])[:, :, 0], dx[:, 9:]], axis=1)
-        cov = _transported(transport, change)
-        cov += node.cov
-        return node.replaced(p=node.p + d[:, 0:3], v=node.v + d[:, 3:6],
-                             r=_times_exp(node.r, d[:, 6:9]), bg=node.bg + d[:, 9:12],
-                             ba=node.ba + d[:, 12:15], cov=_sym(cov))
+        return node.replaced(**{name: getattr(fused, name) for name in Nodes.MOVED}), accepted
 
     @staticmethod
     def _holds(cov: np.ndarray) -> np.ndarray:
-        """Where a carried covariance is still one (finite, positive definite)."""
-        finite = np.isfinite(cov).all(axis=(1, 2))
-        try:
-            np.linalg.cholesky(cov if finite.all() else np.where(finite[:, None, None], cov, I15))
-            return finite
-        except np.linalg.LinAlgError:
-            held = finite.copy()
-            for s in np.flatnonzero(finite):
-                try:
-                    np.linalg.cholesky(cov[s])
-                except np.linalg.LinAlgError:
-                    held[s] = False
-            return held
+        """Where a carried covariance (S, 15, 15) is still one (finite, positive definite)."""
+        held = np.empty(len(cov), dtype=bool)
+        kernels.holds_each(cov, held)
+        return held
 
     def _add_poses(self, rows, stamp, position, quat) -> None:
         """One pose for each vehicle of ``rows`` (``InertialEkf._add_pose``); sets their
@@ -541,44 +409,22 @@ class InertialEkfBatch:
 
     def _corrected(self, rows, base: Nodes, fused: Nodes, after) -> None:
         """``InertialEkf._corrected`` for each row, the correction carried to every state
-        from logical position ``after`` on: the newest first, checked, then the others."""
+        from logical position ``after`` on (kernels.carry, in the ring), the newest checked."""
         dx = np.concatenate([fused.p - base.p, fused.v - base.v,
                              _log(np.swapaxes(base.r, 1, 2) @ fused.r), fused.bg - base.bg,
                              fused.ba - base.ba], axis=1)
         change = fused.cov - base.cov
-        newest = self.count[rows] - 1
-        # every state from ``after`` to the newest, by (row, position), in chain order
-        length = newest - after + 1
-        chain = [np.flatnonzero(length > o) for o in range(int(length.max()))]
-        which = np.concatenate(chain)
-        position = np.concatenate([after[going] + o for o, going in enumerate(chain)])
-        phi = self._get(rows[which], position, ('phi',)).phi
-        transport = np.empty_like(phi)
-        done = 0
-        for o, going in enumerate(chain):        # T_o = phi_o T_(o-1), T_0 = phi_0
-            here = slice(done, done + len(going))
-            if o == 0:
-                transport[here] = phi[here]
-            else:
-                back = slice(done - len(chain[o - 1]), done)
-                # (the rows going on are the first of the previous ones: flatnonzero order;
-                # of phi_o's columns, those of the biases multiply the identity's rows)
-                transport[here] = phi[here, :, :9] @ transport[back][
-                    np.searchsorted(chain[o - 1], going)]
-                transport[here, :, 9:] += phi[here, :, 9:]
-            done += len(going)
-        moved = self._moved(self._get(rows[which], position, Nodes.MOVED), transport,
-                            dx[which], change[which])
-        last = position == newest[which]
-        held = np.zeros(len(rows), dtype=bool)
-        held[which[last]] = self._holds(moved.cov[last])
-        good = np.flatnonzero(held[which])
-        self._put(rows[which[good]], position[good], moved.take(good))
-        bad = np.flatnonzero(~held)
+        newest = np.empty((len(rows), 15, 15))
+        ring = self.ring
+        kernels.carry(ring['p'], ring['v'], ring['r'], ring['bg'], ring['ba'], ring['cov'],
+                      ring['phi'], self.start, rows, after, self.count[rows] - 1, dx, change,
+                      newest)
+        bad = np.flatnonzero(~self._holds(newest))
         if len(bad):
             # The carry is first order in each sample's dt: across a long gap between
             # samples it can take away more than the covariance holds. The states after are
-            # then propagated again from the fusion, as for the first pose.
+            # then propagated again from the fusion, as for the first pose (every field of
+            # theirs written anew).
             self._propagated(rows[bad], fused.take(bad), after[bad])
 
     # -- the step ------------------------------------------------------------------------------
@@ -604,44 +450,18 @@ class InertialEkfBatch:
             self.start = (self.start + drop) % self.capacity
             self.count = self.count - drop
         last_fix = np.where(self.fused, self.fused_at, self.started_at)
-        newest = self._get(everyone, self.count - 1, ('stamp', 'p', 'v', 'r', 'bg', 'cov',
-                                                       'sdat', 'scnt'), read=True)
+        slot = self._slot(everyone, self.count - 1)
+        newest = stamps[slot, everyone]
         codes = (self.imu_frozen.astype(np.int64)
-                 + 2 * (stamp_ns - newest.stamp > self.imu_timeout_ns)
+                 + 2 * (stamp_ns - newest > self.imu_timeout_ns)
                  + 4 * self.pose_warning.astype(np.int64)
                  + 16 * (stamp_ns - last_fix > self.mocap_timeout_ns))
-        return self._estimate(newest, (stamp_ns - newest.stamp) / NS_PER_S,
-                              [WARNINGS[code] for code in codes.tolist()])
-
-    def _estimate(self, node: Nodes, held: np.ndarray, warnings: list) -> StateEstimate:
-        """``InertialEkf._estimate`` for every vehicle."""
-        r = node.r
-        roll = np.arctan2(r[:, 2, 1], r[:, 2, 2])
-        pitch = np.arcsin(np.clip(-r[:, 2, 0], -1.0, 1.0))
-        yaw = np.arctan2(r[:, 1, 0], r[:, 0, 0])
-        rows = np.arange(len(held))
-        gyro = node.sdat[rows, np.maximum(node.scnt - 1, 0), 0:3]
-        rates = np.where((node.scnt > 0)[:, None], gyro - node.bg, self.rates)
-        p, q, w = rates.T
-        cr, sr, cp, tp = np.cos(roll), np.sin(roll), np.cos(pitch), np.tan(pitch)
-        droll, dpitch, dyaw = p + (q * sr + w * cr) * tp, q * cr - w * sr, (q * sr + w * cr) / cp
-        state = np.stack([node.p[:, 0], node.v[:, 0], node.p[:, 1], node.v[:, 1], node.p[:, 2],
-                          node.v[:, 2], roll, droll, pitch, dpitch, yaw, dyaw])
-        prm = self.params
-        var = np.diagonal(node.cov, axis1=1, axis2=2).T        # (15, B)
-        rate_std = np.hypot(prm.gyro_noise, np.sqrt(np.maximum(var[9:12].max(axis=0), 0.0)))
-        grow_p = (0.5 * prm.lost_accel * held ** 2) ** 2
-        grow_v = (prm.lost_accel * held) ** 2
-        grow_t = (0.5 * prm.lost_angular_accel * held ** 2) ** 2
-        waiting = held > 0.0
-        vp = np.where(waiting, var[0:3] + grow_p, var[0:3])
-        vv = np.where(waiting, var[3:6] + grow_v, var[3:6])
-        vt = np.where(waiting, var[6:9] + grow_t, var[6:9])
-        rate_std = np.where(waiting, np.hypot(rate_std, prm.lost_angular_accel * held), rate_std)
-        rate_var = rate_std ** 2
-        std = np.sqrt(np.stack([vp[0], vv[0], vp[1], vv[1], vp[2], vv[2], vt[0], rate_var,
-                                vt[1], rate_var, vt[2], rate_var]))
-        return StateEstimate(state, std, warnings)
+        state, std = np.empty((12, self.vehicles)), np.empty((12, self.vehicles))
+        ring, prm = self.ring, self.params
+        kernels.estimates(ring['p'], ring['v'], ring['r'], ring['bg'], ring['cov'], ring['sdat'],
+                          ring['scnt'], slot, (stamp_ns - newest) / NS_PER_S, self.rates,
+                          prm.gyro_noise, prm.lost_accel, prm.lost_angular_accel, state, std)
+        return StateEstimate(state, std, [WARNINGS[code] for code in codes.tolist()])
 
 
 def _warnings(code: int) -> tuple[str, ...]:
