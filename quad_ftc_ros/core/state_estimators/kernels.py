@@ -223,6 +223,13 @@ def applied(d, carried, p, v, r, bg, ba, cov, p_out, v_out, r_out, bg_out, ba_ou
             value = 0.5 * ((cov[i, j] + carried[i, j]) + (cov[j, i] + carried[j, i]))
             cov_out[i, j] = value
             cov_out[j, i] = value
+    shifted(d, p, v, r, bg, ba, p_out, v_out, r_out, bg_out, ba_out)
+
+
+@compiled
+def shifted(d, p, v, r, bg, ba, p_out, v_out, r_out, bg_out, ba_out):
+    """The nominal state (p, v, r, bg, ba) moved by the error d (15,): the attitude as
+    r Exp(dtheta), the rest added. Writes into the ``_out`` arrays (which may be the inputs)."""
     times_exp(r, d[6], d[7], d[8], r_out)
     for a in range(3):
         p_out[a] = p[a] + d[a]
@@ -344,12 +351,7 @@ def fuse(position, r_meas, noise, p, v, r, bg, ba, cov, p_out, v_out, r_out, bg_
             value = cov[i, j] - spread_ij - spread_ji + joseph
             cov_out[i, j] = value
             cov_out[j, i] = value
-    times_exp(r, dx[6], dx[7], dx[8], r_out)
-    for a in range(3):
-        p_out[a] = p[a] + dx[a]
-        v_out[a] = v[a] + dx[3 + a]
-        bg_out[a] = bg[a] + dx[9 + a]
-        ba_out[a] = ba[a] + dx[12 + a]
+    shifted(dx, p, v, r, bg, ba, p_out, v_out, r_out, bg_out, ba_out)
     return nis
 
 
