@@ -17,11 +17,12 @@ ROS_PACKAGES = ('rclpy', 'rosidl_runtime_py', 'builtin_interfaces', 'diagnostic_
                 'visualization_msgs')
 
 
-def _ros_modules_after(code: str) -> list[str]:
-    """The ROS modules in sys.modules after ``code`` runs in a fresh interpreter."""
+def _ros_modules_after(code: str, packages=ROS_PACKAGES) -> list[str]:
+    """The modules of ``packages`` (ROS's by default) in sys.modules after ``code`` runs in a
+    fresh interpreter."""
     probe = (f'{code}\nimport json, sys\n'
              f'print(json.dumps(sorted(m for m in sys.modules '
-             f'if m.split(".")[0] in {ROS_PACKAGES!r})))')
+             f'if m.split(".")[0] in {tuple(packages)!r})))')
     done = subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True,
                           cwd=REPO, timeout=120)
     assert done.returncode == 0, done.stderr
@@ -96,6 +97,20 @@ def test_help_and_sim_load_no_ros():
             'with contextlib.redirect_stdout(io.StringIO()):\n'
             '    assert main(["sim", "nominal"]) == 0')
     assert _ros_modules_after(code) == []
+
+
+def test_numba_is_loaded_only_where_the_inertial_ekf_runs():
+    """numba's import costs ~0.3 s and ~145 MB (docs/SPEED.md): `quad-ftc --help` and a
+    simulation on the true state go without it; a simulation with the inertial EKF loads it."""
+    def loaded(argv) -> bool:
+        code = ('import contextlib, io\n'
+                'from quad_ftc_ros.cli import main\n'
+                'with contextlib.redirect_stdout(io.StringIO()):\n'
+                f'    try:\n        main({argv!r})\n    except SystemExit:\n        pass')
+        return _ros_modules_after(code, ('numba',)) != []
+    assert not loaded(['--help'])
+    assert not loaded(['sim', 'nominal'])
+    assert loaded(['sim', 'hover_fault_suite'])
 
 
 def test_the_library_simulates_and_runs_a_campaign_chunk_without_ros():
