@@ -251,5 +251,5 @@ print({name: len(k.signatures) for name, k in vars(kernels).items()
 
 
 # the kernels the two filters call (the others are called by these)
-ENTRIES = ('interval', 'intervals', 'fuse', 'fuse_each', 'moved', 'carry', 'holds',
-           'holds_each', 'imu_taken', 'estimate', 'estimates')
+ENTRIES = ('interval', 'intervals', 'fuse', 'fuse_each', 'moved', 'carry', 'error', 'errors',
+           'holds', 'holds_each', 'imu_taken', 'estimate', 'estimates')

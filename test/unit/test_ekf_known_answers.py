@@ -18,7 +18,6 @@ from quad_ftc_ros.core.plugins import hosted
 from quad_ftc_ros.core.scenario import parse_scenario
 from quad_ftc_ros.core.sensor_suite import ImuSample, MocapSample
 from quad_ftc_ros.core.state_estimators.ekf import (
-    _log,
     _Node,
     InertialEkf,
     InertialEkfParams,
@@ -153,6 +152,11 @@ def test_the_effectiveness_nees_is_inside_its_95_percent_band():
 def _exp(w) -> np.ndarray:
     """The rotation matrix of the rotation vector w (scipy's, not the filter's)."""
     return Rotation.from_rotvec(w).as_matrix()
+
+
+def _log(r: np.ndarray) -> np.ndarray:
+    """The rotation vector of the rotation matrix r (scipy's, not the filter's)."""
+    return Rotation.from_matrix(r).as_rotvec()
 
 
 def node_from(error: np.ndarray, base: _Node) -> _Node:

@@ -134,18 +134,6 @@ class RepeatWatch:
         return False
 
 
-def _log(r: np.ndarray) -> np.ndarray:
-    """Rotation vector of the rotation matrix r."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r.tolist()
-    cos = min(1.0, max(-1.0, (r00 + r11 + r22 - 1.0) / 2.0))
-    angle = math.acos(cos)
-    vee = ((r21 - r12) / 2.0, (r02 - r20) / 2.0, (r10 - r01) / 2.0)
-    if angle < 1e-9:
-        return np.array(vee)
-    scale = angle / math.sin(angle)
-    return np.array([scale * vee[0], scale * vee[1], scale * vee[2]])
-
-
 def _quaternion_matrix(quat) -> np.ndarray:
     x, y, z, w = quat
     return np.array(rotation_matrix(*quaternion_to_euler((x, y, z, w))))
@@ -211,17 +199,11 @@ class InertialEkf:
         self.params = params
         self.gravity = np.array([0.0, 0.0, -vehicle.gravity])
         self.initial_state = np.asarray(initial_state, dtype=float)
-        self.mocap_noise = np.array([params.position_noise ** 2] * 3
-                                    + [params.attitude_noise ** 2] * 3)   # variances
+        self.mocap_noise, self.noise_by_sq, self.noise_by_span = kernels.noises(params)
         # (the clocks' thresholds in ns, once: the step reads them every time)
         self.history_ns = seconds_to_ns(params.history)
         self.mocap_timeout_ns = seconds_to_ns(params.mocap_timeout)
         self.imu_timeout_ns = seconds_to_ns(params.imu_timeout)
-        # an interval's noise on the covariance's diagonal: by the sum of dt^2, by the span
-        self.noise_by_sq = np.repeat([0.0, params.accel_noise ** 2, params.gyro_noise ** 2,
-                                      0.0, 0.0], 3)
-        self.noise_by_span = np.repeat([0.0, 0.0, 0.0, params.gyro_bias_walk ** 2,
-                                        params.accel_bias_walk ** 2], 3)
         kernels.warm(batch=False)
         self.reset()
 
@@ -354,8 +336,9 @@ class InertialEkf:
         when a pose needs them (``_catch_up``)."""
         if not after:
             return []
-        dx = np.concatenate([fused.p - base.p, fused.v - base.v, _log(base.r.T @ fused.r),
-                             fused.bg - base.bg, fused.ba - base.ba])
+        dx = np.empty(15)
+        kernels.error(base.p, base.v, base.r, base.bg, base.ba, fused.p, fused.v, fused.r,
+                      fused.bg, fused.ba, dx)
         change = fused.cov - base.cov
         first = transport = after[0].phi
         for node in after[1:]:

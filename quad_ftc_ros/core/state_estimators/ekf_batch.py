@@ -62,17 +62,6 @@ class Nodes:
                         for name in self.FIELDS for value in (getattr(self, name),)})
 
 
-def _log(r: np.ndarray) -> np.ndarray:
-    """Rotation vectors (S, 3) of the rotation matrices r (S, 3, 3)."""
-    cos = np.clip((r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2] - 1.0) / 2.0, -1.0, 1.0)
-    angle = np.arccos(cos)
-    vee = np.stack([(r[:, 2, 1] - r[:, 1, 2]) / 2.0, (r[:, 0, 2] - r[:, 2, 0]) / 2.0,
-                    (r[:, 1, 0] - r[:, 0, 1]) / 2.0], axis=-1)
-    small = angle < 1e-9
-    scale = np.where(small, 1.0, angle / np.sin(np.where(small, 1.0, angle)))
-    return vee * scale[:, None]
-
-
 def _quaternion_matrices(quat: np.ndarray) -> np.ndarray:
     """Rotation matrices (S, 3, 3) of quaternions (S, 4) xyzw, through the Euler angles as
     ``ekf._quaternion_matrix``."""
@@ -120,14 +109,10 @@ class InertialEkfBatch:
         self.initial_state = np.asarray(initial_state, dtype=float)
         self.vehicles = self.initial_state.shape[1]
         prm = self.params
-        self.mocap_noise = np.array([prm.position_noise ** 2] * 3
-                                    + [prm.attitude_noise ** 2] * 3)   # variances
+        self.mocap_noise, self.noise_by_sq, self.noise_by_span = kernels.noises(prm)
         self.history_ns = seconds_to_ns(prm.history)
         self.mocap_timeout_ns = seconds_to_ns(prm.mocap_timeout)
         self.imu_timeout_ns = seconds_to_ns(prm.imu_timeout)
-        self.noise_by_sq = np.repeat([0.0, prm.accel_noise ** 2, prm.gyro_noise ** 2, 0.0, 0.0], 3)
-        self.noise_by_span = np.repeat([0.0, 0.0, 0.0, prm.gyro_bias_walk ** 2,
-                                        prm.accel_bias_walk ** 2], 3)
         # one state a step over the history, the one before it and a few poses between
         # (more are made room for when needed)
         self.capacity = int(math.ceil(prm.history * control_rate)) + 4
@@ -410,9 +395,9 @@ class InertialEkfBatch:
     def _corrected(self, rows, base: Nodes, fused: Nodes, after) -> None:
         """``InertialEkf._corrected`` for each row, the correction carried to every state
         from logical position ``after`` on (kernels.carry, in the ring), the newest checked."""
-        dx = np.concatenate([fused.p - base.p, fused.v - base.v,
-                             _log(np.swapaxes(base.r, 1, 2) @ fused.r), fused.bg - base.bg,
-                             fused.ba - base.ba], axis=1)
+        dx = np.empty((len(rows), 15))
+        kernels.errors(base.p, base.v, base.r, base.bg, base.ba, fused.p, fused.v, fused.r,
+                       fused.bg, fused.ba, dx)
         change = fused.cov - base.cov
         newest = np.empty((len(rows), 15, 15))
         ring = self.ring

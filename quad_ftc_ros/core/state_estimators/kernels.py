@@ -1,7 +1,8 @@
 """The inertial EKF's arithmetic on one vehicle, compiled (numba): an interval's propagation,
-a transition's transport of a covariance, and a correction carried to a later state. The
-scalar filter (``ekf``) calls them for its one vehicle and the batch (``ekf_batch``) loops them
-over its vehicles, so both run the same sums in the same order.
+a transition's transport of a covariance, a pose's fusion, the error between two states, a
+correction carried to a later state, the covariance's check, the IMU samples taken and the
+estimate. The scalar filter (``ekf``) calls them for its one vehicle and the batch
+(``ekf_batch``) loops them over its vehicles, so both run the same sums in the same order.
 
 Why compiled: the filter's matrices are 15 x 15 and its vectors 3 long; numpy's cost per call
 on arrays that small (1-7 us) was most of the filter's time, in a batch as one by one.
@@ -21,6 +22,17 @@ import numpy as np
 from quad_ftc_ros.core.timebase import NS_PER_S
 
 compiled = numba.njit(cache=True, nogil=True)
+
+
+def noises(params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The noise the kernels take, from the filter's parameters (InertialEkfParams): a pose's
+    variances (6,) for ``fuse``, and an interval's on the covariance's diagonal (15,) by the
+    sum of dt^2 and by the span for ``interval``."""
+    pose = np.array([params.position_noise ** 2] * 3 + [params.attitude_noise ** 2] * 3)
+    by_sq = np.repeat([0.0, params.accel_noise ** 2, params.gyro_noise ** 2, 0.0, 0.0], 3)
+    by_span = np.repeat([0.0, 0.0, 0.0, params.gyro_bias_walk ** 2,
+                         params.accel_bias_walk ** 2], 3)
+    return pose, by_sq, by_span
 
 
 @compiled
@@ -262,6 +274,26 @@ def log_rows(r, m, out):
     out[0] = scale * ((d[2, 1] - d[1, 2]) / 2.0)
     out[1] = scale * ((d[0, 2] - d[2, 0]) / 2.0)
     out[2] = scale * ((d[1, 0] - d[0, 1]) / 2.0)
+
+
+@compiled
+def error(p, v, r, bg, ba, p_to, v_to, r_to, bg_to, ba_to, out):
+    """The error state (15,) from one nominal state to another: the differences, the
+    attitude's as Log(r^T r_to)."""
+    for a in range(3):
+        out[a] = p_to[a] - p[a]
+        out[3 + a] = v_to[a] - v[a]
+        out[9 + a] = bg_to[a] - bg[a]
+        out[12 + a] = ba_to[a] - ba[a]
+    log_rows(r, r_to, out[6:9])
+
+
+@compiled
+def errors(p, v, r, bg, ba, p_to, v_to, r_to, bg_to, ba_to, out):
+    """``error`` of each of S pairs of states (every argument with a first axis of S)."""
+    for s in range(len(out)):
+        error(p[s], v[s], r[s], bg[s], ba[s], p_to[s], v_to[s], r_to[s], bg_to[s], ba_to[s],
+              out[s])
 
 
 @compiled
@@ -535,6 +567,7 @@ def warm(batch: bool) -> None:
                 phi[None])
         carry(*ring, one, one, one, one, np.zeros((1, 15)), cov, cov.copy())
         holds_each(cov, np.zeros(1, dtype=bool))
+        errors(vec, vec, rot, vec, vec, vec, vec, rot, vec, vec, np.zeros((1, 15)))
         imu_taken(np.ones((1, 1), dtype=np.int64), np.zeros((1, 1, 6)), one + 1, one,
                   np.zeros((1, 6)), np.zeros(1, dtype=bool), np.zeros(1), 1e-9, 0.1,
                   np.zeros((1, 1), dtype=bool), np.zeros(1, dtype=bool))
@@ -550,6 +583,7 @@ def warm(batch: bool) -> None:
         fuse(v3, i3, np.ones(6), v3, v3, i3, v3, v3, i15, *out)
         moved(np.eye(15)[:9], np.zeros(15), i15, v3, v3, i3, v3, v3, i15, *out)
         holds(i15)
+        error(v3, v3, i3, v3, v3, v3, v3, i3, v3, v3, np.zeros(15))
         estimate(v3, v3, i3, v3, i15, v3, 0.0, 0.0, 0.0, 0.0, np.zeros(12), np.zeros(12))
     _warmed.add(batch)
 
